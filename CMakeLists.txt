@@ -1,0 +1,51 @@
+cmake_minimum_required(VERSION 3.20)
+project(bvhtok VERSION 0.1.0 LANGUAGES CXX)
+
+# Release by default: the numbers in the issues are release numbers.
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+
+option(BVHTOK_BUILD_TESTS "Build the doctest suites" ON)
+option(BVHTOK_BUILD_BENCH "Build the benchmarks in bench/" ON)
+option(BVHTOK_SANITIZE "Build everything with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(BVHTOK_FUZZ "Build the libFuzzer harnesses (needs clang)" OFF)
+
+add_compile_options(-Wall -Wextra)
+if(BVHTOK_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+include(GNUInstallDirs)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(yaml-cpp REQUIRED)
+find_package(Threads REQUIRED)
+
+add_subdirectory(skeleton)
+add_subdirectory(motion)
+add_subdirectory(cli)
+
+if(BVHTOK_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(BVHTOK_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
+
+# --- installation and the CMake package (find_package(bvhtok)) ---
+include(CMakePackageConfigHelpers)
+install(EXPORT bvhtokTargets NAMESPACE bvhtok:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/bvhtok)
+configure_package_config_file(cmake/bvhtokConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/bvhtokConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/bvhtok)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/bvhtokConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/bvhtokConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/bvhtokConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/bvhtok)

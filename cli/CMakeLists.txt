@@ -1,0 +1,12 @@
+# The bvhtok command-line program: parses arguments and calls the library, nothing more.
+find_package(CLI11 REQUIRED)
+add_executable(bvhtok
+  main.cpp
+  info_command.cpp
+  convert_command.cpp
+  features_command.cpp
+  subsets_command.cpp
+  progress.cpp
+)
+target_link_libraries(bvhtok PRIVATE bvhtok::motion bvhtok::skeleton CLI11::CLI11 Threads::Threads)
+install(TARGETS bvhtok EXPORT bvhtokTargets RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

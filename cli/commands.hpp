@@ -1,0 +1,25 @@
+// The subcommands of the bvhtok program. Each `add_*_command` registers its flags and help on `app`
+// and stores what to run in `run`; main() runs it after parsing.
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <functional>
+
+namespace bvhtok::cli {
+
+/// Exit codes of every command (documented in `bvhtok --help` and the README).
+enum ExitCode : int {
+  kExitOk = 0,          ///< everything succeeded
+  kExitInputError = 1,  ///< an input file was missing or invalid; the message names file and line
+  kExitUsage = 2,       ///< bad command line
+  kExitOutputError = 3, ///< an output could not be written (nothing half-written is left)
+};
+
+using Runner = std::function<int()>;
+
+void add_info_command(CLI::App& app, Runner& run);
+void add_convert_command(CLI::App& app, Runner& run);
+void add_features_command(CLI::App& app, Runner& run);
+void add_subsets_command(CLI::App& app, Runner& run);
+
+}  // namespace bvhtok::cli

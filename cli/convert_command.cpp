@@ -1,0 +1,170 @@
+// `bvhtok convert IN -o OUT`: resample, select joints, write BVH and features; files or directories.
+#include <algorithm>
+#include <atomic>
+#include <filesystem>
+#include <iostream>
+#include <mutex>
+#include <thread>
+
+#include "bvhtok/motion/convert.hpp"
+#include "commands.hpp"
+#include "progress.hpp"
+
+namespace bvhtok::cli {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct ConvertFlags {
+  std::string input, output, features, joints, method = "interpolate";
+  double fps = 0;
+  bool strict = false, root_positions = false;
+  unsigned jobs = 0;
+};
+
+struct Job {
+  std::string input, output, features;
+};
+
+bool has_bvh_extension(const fs::path& p) {
+  std::string ext = p.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return ext == ".bvh";
+}
+
+// Every .bvh under `dir` (recursively), mapped to the same relative path under the output folders.
+std::vector<Job> directory_jobs(const ConvertFlags& flags) {
+  std::vector<Job> jobs;
+  for (const auto& entry : fs::recursive_directory_iterator(flags.input)) {
+    if (!entry.is_regular_file() || !has_bvh_extension(entry.path())) continue;
+    const fs::path rel = fs::relative(entry.path(), flags.input);
+    Job job{entry.path().string(), (fs::path(flags.output) / rel).string(), ""};
+    if (!flags.features.empty()) job.features = (fs::path(flags.features) / rel).replace_extension(".npy").string();
+    jobs.push_back(std::move(job));
+  }
+  std::sort(jobs.begin(), jobs.end(), [](const Job& a, const Job& b) { return a.input < b.input; });
+  return jobs;
+}
+
+// Runs fn(i) for i in [0, n) on `threads` threads.
+template <class Fn>
+void parallel_for(std::size_t n, unsigned threads, Fn fn) {
+  std::atomic<std::size_t> next{0};
+  auto worker = [&] {
+    for (std::size_t i = next++; i < n; i = next++) fn(i);
+  };
+  std::vector<std::thread> pool;
+  for (unsigned t = 1; t < std::min<std::size_t>(threads, n); ++t) pool.emplace_back(worker);
+  worker();
+  for (auto& t : pool) t.join();
+}
+
+bool is_output_error(const Error& e, const std::vector<Job>& jobs, std::size_t i) {
+  return e.file == jobs[i].output || e.file == jobs[i].features || e.file == root_positions_path(jobs[i].features);
+}
+
+int run_convert(const ConvertFlags& flags) {
+  ConvertOptions options;
+  if (flags.fps > 0) options.fps = flags.fps;
+  options.method = flags.method == "decimate" ? ResampleMethod::Decimate : ResampleMethod::Interpolate;
+  options.root_positions = flags.root_positions;
+  options.read.strict = flags.strict;
+  std::mutex log;
+  options.read.on_warning = [&log](const Error& w) {
+    std::lock_guard<std::mutex> lock(log);
+    std::cerr << w.to_string("warning") << '\n';
+  };
+  if (!flags.joints.empty()) {
+    Expected<JointSubset> subset = resolve_joint_subset(flags.joints);
+    if (!subset) {
+      std::cerr << subset.error().to_string() << '\n';
+      return kExitUsage;
+    }
+    options.joints = *subset;
+  }
+
+  const bool directory = fs::is_directory(flags.input);
+  std::vector<Job> jobs;
+  if (directory) {
+    if (fs::exists(flags.output) && !fs::is_directory(flags.output)) {
+      std::cerr << flags.output << ": error: the input is a directory, so -o must be a directory too\n";
+      return kExitUsage;
+    }
+    jobs = directory_jobs(flags);
+    if (jobs.empty()) {
+      std::cerr << flags.input << ": error: no .bvh files in this directory\n";
+      return kExitInputError;
+    }
+  } else {
+    jobs.push_back({flags.input, flags.output, flags.features});
+  }
+  std::error_code ec;
+  for (const Job& job : jobs)
+    for (const std::string& out : {job.output, job.features}) {
+      const fs::path parent = fs::path(out).parent_path();
+      if (!out.empty() && !parent.empty() && !fs::create_directories(parent, ec) && ec) {
+        std::cerr << parent.string() << ": error: cannot create directory: " << ec.message() << '\n';
+        return kExitOutputError;
+      }
+    }
+
+  ProgressLine progress("convert", static_cast<int>(jobs.size()), "files");
+  std::atomic<int> input_errors{0}, output_errors{0};
+  const unsigned threads = flags.jobs > 0 ? flags.jobs : std::max(1u, std::thread::hardware_concurrency());
+  parallel_for(jobs.size(), threads, [&](std::size_t i) {
+    Status s = convert_file(jobs[i].input, jobs[i].output, jobs[i].features, options);
+    if (!s) {
+      (is_output_error(s.error(), jobs, i) ? output_errors : input_errors)++;
+      std::lock_guard<std::mutex> lock(log);
+      std::cerr << (directory ? "\n" : "") << s.error().to_string() << '\n';
+    }
+    if (directory) progress.step();
+  });
+  if (directory) {
+    progress.finish();
+    const int failed = input_errors + output_errors;
+    if (failed > 0) std::cerr << "convert: " << failed << " of " << jobs.size() << " files failed\n";
+  }
+  if (input_errors > 0) return kExitInputError;
+  if (output_errors > 0) return kExitOutputError;
+  return kExitOk;
+}
+
+}  // namespace
+
+void add_convert_command(CLI::App& app, Runner& run) {
+  auto flags = std::make_shared<ConvertFlags>();
+  CLI::App* cmd = app.add_subcommand(
+      "convert",
+      "Resample a BVH clip to a new frame rate, keep a subset of its joints, and write the BVH and its "
+      "6D-rotation feature file. IN may be a directory: every .bvh below it is converted, in parallel, to the "
+      "same relative path under OUT (and under the --features directory).");
+  cmd->footer(
+      "Resampling is by time: rotations by quaternion slerp, positions linearly; output frame k is at k/fps and\n"
+      "the output never runs past the last input frame (30 -> 20 fps: N frames give floor((N-1)*2/3)+1).\n"
+      "Joint subsets keep every kept joint's world transform: removed in-between joints are folded into\n"
+      "their kept children, removed leaf chains become End Sites (see `bvhtok subsets`).\n\n"
+      "Examples:\n"
+      "  bvhtok convert take.bvh -o take20.bvh --fps 20\n"
+      "  bvhtok convert take.bvh -o upper.bvh --fps 20 --joints twh-upper --features upper.npy\n"
+      "  bvhtok convert trn/bvh -o clean/bvh --fps 20 --joints my_subset.yaml --features clean/npy --jobs 2");
+  cmd->add_option("input", flags->input, "Input BVH file or directory")->required()->check(CLI::ExistingPath);
+  cmd->add_option("-o,--output", flags->output, "Output BVH file (or directory when the input is one)")->required();
+  cmd->add_option("--fps", flags->fps, "Target frame rate in frames per second (default: keep the input's)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--resample", flags->method,
+                  "interpolate (slerp, any ratio; default) or decimate (every n-th frame, integer ratios only)")
+      ->check(CLI::IsMember({"interpolate", "decimate"}));
+  cmd->add_option("--joints", flags->joints,
+                  "Joint subset: a preset (twh-upper, twh-full, trinity-upper, trinity-full) or a YAML file");
+  cmd->add_option("--features", flags->features,
+                  "Also write the T x J x 6 float32 .npy feature file here (a directory for directory input)");
+  cmd->add_flag("--root-position", flags->root_positions,
+                "With --features, also write the root position (T x 3, file units) to NAME.root.npy");
+  cmd->add_flag("--strict", flags->strict, "Treat a 'Frames:' count that disagrees with the data rows as an error");
+  cmd->add_option("-j,--jobs", flags->jobs, "Files converted in parallel (default: one per core)");
+  cmd->callback([&run, flags] { run = [flags] { return run_convert(*flags); }; });
+}
+
+}  // namespace bvhtok::cli

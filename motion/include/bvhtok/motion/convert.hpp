@@ -1,0 +1,33 @@
+// The `convert` pipeline as a library call: read a BVH clip, resample it, restrict it to a joint
+// subset, and write the BVH and (optionally) its feature file. The CLI only maps flags onto
+// ConvertOptions.
+#pragma once
+
+#include <functional>
+#include <optional>
+#include <string>
+
+#include "bvhtok/motion/features.hpp"
+#include "bvhtok/motion/resample.hpp"
+#include "bvhtok/skeleton/bvh_reader.hpp"
+#include "bvhtok/skeleton/joint_subset.hpp"
+
+namespace bvhtok {
+
+struct ConvertOptions {
+  std::optional<double> fps;                 ///< target frame rate; none keeps the clip's rate
+  ResampleMethod method = ResampleMethod::Interpolate;
+  std::optional<JointSubset> joints;         ///< none keeps every joint
+  bool root_positions = false;               ///< also write the root position feature file
+  BvhReadOptions read;                       ///< strictness and warnings of the reader
+};
+
+/// The clip after resampling (first) and joint selection (second).
+Expected<Bvh> convert_clip(const Bvh& bvh, const ConvertOptions& options, const std::string& file_name = "");
+
+/// Reads `input`, converts it, writes `output_bvh` (if not empty) and `output_features` (if not
+/// empty) atomically. Every error names the file it concerns.
+Status convert_file(const std::string& input, const std::string& output_bvh, const std::string& output_features,
+                    const ConvertOptions& options);
+
+}  // namespace bvhtok

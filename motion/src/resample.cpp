@@ -1,0 +1,96 @@
+#include "bvhtok/motion/resample.hpp"
+
+#include <cmath>
+#include <cstdio>
+
+#include "bvhtok/skeleton/pose.hpp"
+
+namespace bvhtok {
+
+namespace {
+constexpr double kTimeEpsilon = 1e-9;  // in frames: guards floor() against 11999.9999999 for 12000
+
+std::string rate_text(double fps) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%g", fps);
+  return text;
+}
+
+Bvh with_rate(const Bvh& bvh, double fps) {
+  Bvh out;
+  out.skeleton = bvh.skeleton;
+  out.set_frame_time(1.0 / fps);
+  return out;
+}
+
+Bvh decimate(const Bvh& bvh, double fps, int ratio) {
+  Bvh out = with_rate(bvh, fps);
+  out.frames = bvh.frames == 0 ? 0 : (bvh.frames - 1) / ratio + 1;
+  const std::size_t channels = static_cast<std::size_t>(bvh.skeleton.channel_count());
+  out.values.resize(static_cast<std::size_t>(out.frames) * channels);
+  for (int k = 0; k < out.frames; ++k)
+    std::copy(bvh.frame(k * ratio), bvh.frame(k * ratio) + channels, out.frame(k));
+  return out;
+}
+
+Bvh interpolate(const Bvh& bvh, double fps) {
+  const double source_fps = bvh.nominal_fps();
+  Bvh out = with_rate(bvh, fps);
+  out.frames = resampled_frame_count(bvh.frames, source_fps, fps);
+  const int nodes = bvh.skeleton.size();
+  std::vector<Eigen::Quaterniond> qa(static_cast<std::size_t>(nodes)), qb(qa);
+  std::vector<Eigen::Vector3d> ta(static_cast<std::size_t>(nodes)), tb(ta);
+  LocalPoses poses(out.frames, nodes);
+  int loaded_a = -1, loaded_b = -1;
+  for (int k = 0; k < out.frames; ++k) {
+    const double u = k * source_fps / fps;  // position in input frames
+    int i = static_cast<int>(std::floor(u + kTimeEpsilon));
+    double a = u - i;
+    if (i >= bvh.frames - 1) {
+      i = bvh.frames - 1;
+      a = 0;
+    }
+    if (std::abs(a) < kTimeEpsilon) a = 0;
+    if (loaded_a != i) {
+      if (loaded_b == i) { std::swap(qa, qb); std::swap(ta, tb); std::swap(loaded_a, loaded_b); }
+      else { local_pose_from_row(bvh.skeleton, bvh.frame(i), qa.data(), ta.data()); loaded_a = i; }
+    }
+    const bool blend = a > 0;
+    if (blend && loaded_b != i + 1) {
+      local_pose_from_row(bvh.skeleton, bvh.frame(i + 1), qb.data(), tb.data());
+      loaded_b = i + 1;
+    }
+    for (int n = 0; n < nodes; ++n) {
+      const std::size_t s = static_cast<std::size_t>(n);
+      poses.rotations[poses.at(k, n)] = blend ? qa[s].slerp(a, qb[s]) : qa[s];
+      poses.translations[poses.at(k, n)] = blend ? Eigen::Vector3d((1 - a) * ta[s] + a * tb[s]) : ta[s];
+    }
+  }
+  out.values = channels_from_local_poses(out.skeleton, poses, bvh.frames > 0 ? bvh.frame(0) : nullptr);
+  return out;
+}
+
+}  // namespace
+
+int resampled_frame_count(int frames, double source_fps, double target_fps) {
+  if (frames <= 0) return 0;
+  return static_cast<int>(std::floor((frames - 1) * target_fps / source_fps + kTimeEpsilon)) + 1;
+}
+
+Expected<Bvh> resample_to_fps(const Bvh& bvh, double fps, ResampleMethod method) {
+  if (!(fps > 0) || !std::isfinite(fps))
+    return Error{"", 0, 0, "target frame rate must be a positive number, got " + rate_text(fps)};
+  const double source_fps = bvh.nominal_fps();
+  if (std::abs(source_fps - fps) <= 1e-9 * fps) return bvh;
+  if (method == ResampleMethod::Decimate) {
+    const double ratio = source_fps / fps;
+    const double rounded = std::round(ratio);
+    if (rounded < 1 || std::abs(ratio - rounded) > 1e-6)
+      return Error{"", 0, 0, "decimation needs an integer ratio, but " + rate_text(source_fps) + " fps to " +
+                                 rate_text(fps) + " fps is " + rate_text(ratio) + ": use interpolation instead"};
+    return decimate(bvh, fps, static_cast<int>(rounded));
+  }
+  return interpolate(bvh, fps);
+}
+
+}  // namespace bvhtok

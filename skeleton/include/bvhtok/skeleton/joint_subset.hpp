@@ -1,0 +1,47 @@
+// Joint subsets: keep some joints of a skeleton, with every kept joint's world transform unchanged.
+//
+// - Removed joints between kept ones (GENEA's p_r_scap, p_l_scap, p_l_delt, p_navel) are folded into
+//   the kept child: its new local transform is the product of the removed ones' and its own. When
+//   the folded translation moves over time the child carries it through position channels; when the
+//   folded rotation is not the identity it gets three rotation channels.
+// - The subset's root absorbs the motion of all removed ancestors (world transform unchanged).
+// - A kept joint left with no children gets one End Site at the mean rest offset of its removed
+//   children (a hand without fingers ends at the centre of the finger roots). Its own End Sites stay.
+// - Joint order: the order of the source file's hierarchy (depth first), whatever the order of the
+//   list. The list must name existing joints exactly (case-sensitive) and form one tree.
+// Presets and the YAML file format are in data-spec/joint-subsets.md.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "bvhtok/skeleton/error.hpp"
+#include "bvhtok/skeleton/skeleton.hpp"
+
+namespace bvhtok {
+
+/// A named list of joint names.
+struct JointSubset {
+  std::string name;
+  std::vector<std::string> joints;
+};
+
+/// The built-in presets: "twh-upper" (GENEA 2022 upper body, 18 joints), "twh-full" (GENEA 2022 full
+/// body, 24), "trinity-upper" (GENEA 2020 / Trinity upper body, 15), "trinity-full" (Trinity, 22).
+std::optional<JointSubset> joint_subset_preset(std::string_view name);
+/// Names of all presets, for help texts.
+std::vector<std::string> joint_subset_preset_names();
+
+/// Reads a subset from a YAML file: `name:` (optional) and `joints:` (a list of names).
+Expected<JointSubset> load_joint_subset(const std::string& path);
+
+/// A preset name, or else the path of a YAML file.
+Expected<JointSubset> resolve_joint_subset(const std::string& preset_or_path);
+
+/// The clip restricted to `subset`. Errors (naming `file_name`) for unknown or repeated names and
+/// for a list that does not form one tree.
+Expected<Bvh> select_joints(const Bvh& bvh, const JointSubset& subset, const std::string& file_name = "");
+
+}  // namespace bvhtok
