@@ -1,0 +1,35 @@
+# doctest suites, one binary per module, one ctest entry per binary (cheap start-up).
+find_package(doctest REQUIRED)
+
+# Real public motion files for tests live beside the repository (../shared/data, see its SOURCES.md).
+# Tests that use them fail (never skip) when the folder is missing.
+set(BVHTOK_SHARED_DATA "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH "Folder of the shared test motion files")
+
+add_library(bvhtok_test_main OBJECT test_main.cpp test_support.cpp)
+target_link_libraries(bvhtok_test_main PUBLIC doctest::doctest bvhtok::skeleton)
+target_compile_definitions(bvhtok_test_main PRIVATE BVHTOK_SHARED_DATA="${BVHTOK_SHARED_DATA}")
+
+function(bvhtok_test name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE bvhtok_test_main bvhtok::motion bvhtok::skeleton doctest::doctest)
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_definitions(${name} PRIVATE
+    BVHTOK_SHARED_DATA="${BVHTOK_SHARED_DATA}"
+    BVHTOK_TEST_CORPUS="${CMAKE_CURRENT_SOURCE_DIR}/corpus"
+    BVHTOK_REPO_DATA="${PROJECT_SOURCE_DIR}/data"
+    BVHTOK_CLI="$<TARGET_FILE:bvhtok>")
+  add_test(NAME ${name} COMMAND ${name})
+endfunction()
+
+bvhtok_test(skeleton_tests
+  skeleton/rotation_test.cpp
+  skeleton/bvh_reader_test.cpp
+  skeleton/bvh_writer_test.cpp
+  skeleton/forward_kinematics_test.cpp
+  skeleton/joint_subset_test.cpp)
+bvhtok_test(motion_tests
+  motion/resample_test.cpp
+  motion/features_test.cpp)
+bvhtok_test(cli_tests
+  cli/cli_test.cpp)
+add_dependencies(cli_tests bvhtok)
