@@ -8,6 +8,7 @@ packages=(
   libeigen3-dev libglm-dev libyaml-cpp-dev doctest-dev libcli11-dev
   libopenblas0-pthread
   clang libclang-rt-dev
+  python3-numpy
 )
 
 missing=()

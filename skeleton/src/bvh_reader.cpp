@@ -3,6 +3,8 @@
 // is reported, so the hot loop tracks nothing but a pointer.
 #include "bvhtok/skeleton/bvh_reader.hpp"
 
+#include <sys/stat.h>
+
 #include <algorithm>
 #include <cctype>
 #include <charconv>
@@ -57,7 +59,7 @@ class Parser {
     Error e;
     e.file = file_;
     e.line = 1 + static_cast<int>(std::count(text_.begin(), text_.begin() + static_cast<std::ptrdiff_t>(pos), '\n'));
-    const std::size_t line_start = text_.rfind('\n', pos == 0 ? std::string_view::npos : pos - 1);
+    const std::size_t line_start = pos == 0 ? std::string_view::npos : text_.rfind('\n', pos - 1);
     e.column = static_cast<int>(pos - (line_start == std::string_view::npos ? 0 : line_start + 1)) + 1;
     e.message = std::move(message);
     return e;
@@ -276,7 +278,6 @@ Status Parser::parse_rows(long long frames_declared, std::size_t frames_pos) {
   bvh_.values.reserve(std::min<std::size_t>(static_cast<std::size_t>(frames_declared) * channels, bound));
   long long rows = 0;
   while (p < end) {
-    const char* row_start = p;
     while (p < end && is_row_space(*p)) ++p;
     if (p == end) break;
     if (*p == '\n') { ++p; continue; }  // blank line
@@ -307,7 +308,6 @@ Status Parser::parse_rows(long long frames_declared, std::size_t frames_pos) {
                       "too many values on frame " + std::to_string(rows) + ": expected " + std::to_string(channels));
     if (p < end) ++p;
     ++rows;
-    (void)row_start;
   }
   if (channels == 0) rows = frames_declared;
   if (rows != frames_declared) {
@@ -362,10 +362,10 @@ Status read_file(const std::string& path, std::string& out) {
   std::unique_ptr<FILE, int (*)(FILE*)> f(std::fopen(path.c_str(), "rb"), &std::fclose);
   if (!f) return Error{path, 0, 0, std::string("cannot open: ") + std::strerror(errno)};
   out.clear();
-  if (std::fseek(f.get(), 0, SEEK_END) == 0) {
-    const long size = std::ftell(f.get());
-    if (size > 0) out.reserve(static_cast<std::size_t>(size));
-    std::fseek(f.get(), 0, SEEK_SET);
+  struct stat info {};
+  if (::fstat(fileno(f.get()), &info) == 0) {
+    if (S_ISDIR(info.st_mode)) return Error{path, 0, 0, "is a directory, not a file"};
+    if (S_ISREG(info.st_mode) && info.st_size > 0) out.reserve(static_cast<std::size_t>(info.st_size));
   }
   char buffer[1 << 16];
   std::size_t n;

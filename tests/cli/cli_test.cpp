@@ -1,0 +1,185 @@
+// The bvhtok program end to end: exit codes, messages, outputs, and nothing left behind on error.
+#include <doctest/doctest.h>
+
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+#include "bvhtok/skeleton/bvh_reader.hpp"
+#include "bvhtok/skeleton/bvh_writer.hpp"
+#include "test_support.hpp"
+
+using namespace bvhtok;
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Run {
+  int code = -1;
+  std::string output;  // stdout and stderr together
+};
+
+Run run(const std::string& args) {
+  Run r;
+  const std::string command = std::string(BVHTOK_CLI) + " " + args + " 2>&1";
+  FILE* pipe = popen(command.c_str(), "r");
+  REQUIRE(pipe != nullptr);
+  char buffer[4096];
+  std::size_t n;
+  while ((n = std::fread(buffer, 1, sizeof buffer, pipe)) > 0) r.output.append(buffer, n);
+  const int status = pclose(pipe);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+bool contains(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
+
+std::size_t files_in(const fs::path& dir) {
+  std::size_t n = 0;
+  for (const auto& e : fs::recursive_directory_iterator(dir)) n += e.is_regular_file();
+  return n;
+}
+
+// A GENEA-skeleton clip with SYNTHETIC motion, written to `path` (30 fps, 0.0333333).
+void write_synthetic_genea(const std::string& path, int frames) {
+  Bvh bvh = test::genea_skeleton();
+  test::synthesise_smooth_motion(bvh, frames, 30.0, 4);
+  REQUIRE(write_bvh(path, bvh).ok());
+}
+
+}  // namespace
+
+TEST_CASE("--help teaches every command, and a bad command line exits 2") {
+  const Run help = run("--help");
+  CHECK(help.code == 0);
+  for (const char* part : {"info", "convert", "from-features", "subsets", "Exit codes"}) CHECK(contains(help.output, part));
+  for (const char* cmd : {"info", "convert", "from-features", "subsets"}) {
+    const Run sub = run(std::string(cmd) + " --help");
+    CAPTURE(cmd);
+    CHECK(sub.code == 0);
+    CHECK(contains(sub.output, "Example"));
+  }
+  CHECK(run("").code == 2);
+  CHECK(run("frobnicate").code == 2);
+  CHECK(run("convert").code == 2);
+  CHECK(run("convert /nonexistent.bvh -o x.bvh").code == 2);
+}
+
+TEST_CASE("info prints the summary; a malformed file gives file:line:column and exit 1") {
+  const Run info = run(test::shared_file("naogestures_trinity/rand_21.bvh"));
+  CHECK(info.code == 2);  // a file is not a command
+  const Run ok = run("info " + test::shared_file("naogestures_trinity/rand_21.bvh"));
+  CHECK(ok.code == 0);
+  CHECK(contains(ok.output, "joints:      57 (+14 End Sites), root Hips"));
+  CHECK(contains(ok.output, "frames:      200"));
+  CHECK(contains(ok.output, "20 fps"));
+  CHECK(contains(ok.output, "RightForeArm"));
+  const std::string bad = std::string(BVHTOK_TEST_CORPUS) + "/reject/row_too_few.bvh";
+  const Run failed = run("info " + bad);
+  CHECK(failed.code == 1);
+  CHECK(contains(failed.output, bad + ":20:"));
+  CHECK(contains(failed.output, ": error: too few values"));
+  const Run strict = run("info --strict " + std::string(BVHTOK_TEST_CORPUS) + "/accept/frames_mismatch_more_rows.bvh");
+  CHECK(strict.code == 1);
+  const Run lenient = run("info " + std::string(BVHTOK_TEST_CORPUS) + "/accept/frames_mismatch_more_rows.bvh");
+  CHECK(lenient.code == 0);
+  CHECK(contains(lenient.output, ": warning: 'Frames: 1' but the file has 2 data rows"));
+}
+
+TEST_CASE("convert: 30 fps GENEA to 20 fps twh-upper with features that numpy opens") {
+  test::TempDir dir;
+  const std::string in = dir.file("take.bvh");
+  write_synthetic_genea(in, 301);
+  const Run r = run("convert " + in + " -o " + dir.file("out/upper.bvh") + " --fps 20 --joints twh-upper --features " +
+                    dir.file("out/upper.npy") + " --root-position");
+  REQUIRE_MESSAGE(r.code == 0, r.output);
+  Expected<Bvh> out = read_bvh(dir.file("out/upper.bvh"));
+  REQUIRE(out.ok());
+  CHECK(out->frames == 201);
+  CHECK(out->skeleton.joint_count() == 18);
+  CHECK(out->frame_time_text == "0.0500000");
+  // numpy opens the feature files (Debian's python3-numpy, installed by scripts/install-deps.sh).
+  const std::string py = "/usr/bin/python3 -c \"import numpy as np; a = np.load('" + dir.file("out/upper.npy") +
+                         "'); r = np.load('" + dir.file("out/upper.root.npy") +
+                         "'); print(a.shape, a.dtype, r.shape, bool(np.isfinite(a).all()))\"";
+  FILE* pipe = popen(py.c_str(), "r");
+  REQUIRE(pipe);
+  char line[256] = {0};
+  const bool got = std::fgets(line, sizeof line, pipe) != nullptr;
+  pclose(pipe);
+  REQUIRE(got);
+  CHECK(std::string(line) == "(201, 18, 6) float32 (201, 3) True\n");
+
+  // And back: features + skeleton -> BVH.
+  const Run back = run("from-features " + dir.file("out/upper.npy") + " --skeleton " + dir.file("out/upper.bvh") +
+                       " -o " + dir.file("back.bvh"));
+  REQUIRE_MESSAGE(back.code == 0, back.output);
+  Expected<Bvh> rebuilt = read_bvh(dir.file("back.bvh"));
+  REQUIRE(rebuilt.ok());
+  CHECK(rebuilt->frames == 201);
+  CHECK(rebuilt->frame_time_text == "0.0500000");
+}
+
+TEST_CASE("convert leaves no output when the input is bad or the output cannot be written") {
+  test::TempDir dir;
+  const std::string bad = std::string(BVHTOK_TEST_CORPUS) + "/reject/value_not_number.bvh";
+  const Run r = run("convert " + bad + " -o " + dir.file("x.bvh") + " --features " + dir.file("x.npy"));
+  CHECK(r.code == 1);
+  CHECK(contains(r.output, bad + ":20:5: error:"));
+  CHECK(files_in(dir.path) == 0);
+
+  const std::string good = test::shared_file("naogestures_trinity/rand_21.bvh");
+  fs::create_directory(dir.file("occupied"));
+  const Run blocked = run("convert " + good + " -o " + dir.file("occupied"));
+  CHECK(blocked.code == 3);
+  CHECK(files_in(dir.path) == 0);  // no temporary file left beside it
+
+  const Run unknown = run("convert " + good + " -o " + dir.file("y.bvh") + " --joints no-such-subset");
+  CHECK(unknown.code == 2);
+  CHECK(contains(unknown.output, "unknown joint subset 'no-such-subset'"));
+  const Run missing_joints = run("convert " + good + " -o " + dir.file("y.bvh") + " --joints twh-upper");
+  CHECK(missing_joints.code == 1);
+  CHECK(contains(missing_joints.output, "does not have: b_spine0"));
+  const Run decimate = run("convert " + good + " -o " + dir.file("y.bvh") + " --fps 15 --resample decimate");
+  CHECK(decimate.code == 1);
+  CHECK(contains(decimate.output, "integer ratio"));
+  CHECK(files_in(dir.path) == 0);
+}
+
+TEST_CASE("convert a directory: every file, same relative paths, failures reported, others written") {
+  test::TempDir dir;
+  fs::create_directories(dir.file("in/trn"));
+  write_synthetic_genea(dir.file("in/trn/a.bvh"), 31);
+  write_synthetic_genea(dir.file("in/b.bvh"), 61);
+  fs::copy_file(std::string(BVHTOK_TEST_CORPUS) + "/reject/row_too_many.bvh", dir.file("in/trn/broken.bvh"));
+  std::ofstream(dir.file("in/notes.txt")) << "not motion\n";
+  const Run r = run("convert " + dir.file("in") + " -o " + dir.file("out") + " --fps 20 --joints twh-full --features " +
+                    dir.file("feat") + " --jobs 2");
+  CHECK(r.code == 1);
+  CHECK(contains(r.output, "broken.bvh:20:"));
+  CHECK(contains(r.output, "convert  3/3 files"));
+  CHECK(contains(r.output, "1 of 3 files failed"));
+  CHECK(fs::exists(dir.file("out/trn/a.bvh")));
+  CHECK(fs::exists(dir.file("out/b.bvh")));
+  CHECK_FALSE(fs::exists(dir.file("out/trn/broken.bvh")));
+  CHECK(fs::exists(dir.file("feat/trn/a.npy")));
+  CHECK(fs::exists(dir.file("feat/b.npy")));
+  CHECK(files_in(dir.file("out")) == 2);
+  Expected<Bvh> b = read_bvh(dir.file("out/b.bvh"));
+  REQUIRE(b.ok());
+  CHECK(b->frames == 41);
+  CHECK(b->skeleton.joint_count() == 24);
+}
+
+TEST_CASE("subsets lists presets and resolves YAML files") {
+  const Run list = run("subsets");
+  CHECK(list.code == 0);
+  CHECK(contains(list.output, "twh-upper (18 joints)"));
+  CHECK(contains(list.output, "twh-full (24 joints)"));
+  const Run one = run("subsets twh-upper");
+  CHECK(one.code == 0);
+  CHECK(contains(one.output, "b_r_wrist_twist"));
+  CHECK(run("subsets nothing-like-it").code == 1);
+}
