@@ -33,3 +33,13 @@ bvhtok_test(motion_tests
 bvhtok_test(cli_tests
   cli/cli_test.cpp)
 add_dependencies(cli_tests bvhtok)
+
+# cmake --install + find_package(bvhtok) from a project outside the repository.
+set(_consumer_flags "")
+if(BVHTOK_SANITIZE)
+  set(_consumer_flags "-fsanitize=address,undefined")
+endif()
+add_test(NAME install_package
+  COMMAND ${CMAKE_COMMAND} -E env CONSUMER_CXX_FLAGS=${_consumer_flags}
+          bash ${CMAKE_CURRENT_SOURCE_DIR}/install/check_install.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR}
+          ${PROJECT_SOURCE_DIR}/data/trinity/rand_21.bvh)

@@ -1,0 +1,13 @@
+#!/usr/bin/env bash
+# The README's test command: installs what it needs, builds, and runs every test suite twice, once in
+# the Release build and once built with AddressSanitizer + UndefinedBehaviorSanitizer.
+# Usage (as root on Debian 12): bash scripts/test.sh
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/install-deps.sh
+echo "== Release build and tests"
+bash scripts/build.sh build
+(cd build && ctest --output-on-failure)
+echo "== ASan + UBSan build and tests"
+bash scripts/build.sh build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DBVHTOK_SANITIZE=ON -DBVHTOK_BUILD_BENCH=OFF
+(cd build-asan && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 ctest --output-on-failure)

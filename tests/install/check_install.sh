@@ -1,0 +1,17 @@
+#!/usr/bin/env bash
+# Installs the build in BUILD_DIR to a temporary prefix, builds tests/install/consumer against it with
+# find_package(bvhtok), and runs it on a BVH file. Usage: check_install.sh BUILD_DIR SOURCE_DIR BVH_FILE
+set -euo pipefail
+build=$1 source=$2 bvh=$3
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+cmake --install "$build" --prefix "$work/prefix" > "$work/install.log"
+test -x "$work/prefix/bin/bvhtok" || { echo "bvhtok binary not installed"; exit 1; }
+test -f "$work/prefix/include/bvhtok/skeleton/bvh_reader.hpp" || { echo "headers not installed"; exit 1; }
+cmake -S "$source/tests/install/consumer" -B "$work/consumer" -DCMAKE_PREFIX_PATH="$work/prefix" \
+  -DCMAKE_CXX_FLAGS="${CONSUMER_CXX_FLAGS:-}" > "$work/configure.log" || { cat "$work/configure.log"; exit 1; }
+cmake --build "$work/consumer" > "$work/build.log" || { cat "$work/build.log"; exit 1; }
+out=$("$work/consumer/consumer" "$bvh")
+echo "$out"
+[ "$out" = "joints=57 frames=200 half=100" ] || { echo "unexpected output: $out"; exit 1; }
+"$work/prefix/bin/bvhtok" --version
