@@ -3,8 +3,7 @@
 # Usage (as root on Debian 12): bash scripts/demo.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
-bash scripts/install-deps.sh
-bash scripts/build.sh build -DBVHTOK_BUILD_TESTS=OFF -DBVHTOK_BUILD_BENCH=OFF > /dev/null
+bash scripts/setup.sh > /dev/null
 bvhtok=build/cli/bvhtok
 clip=data/trinity/rand_21.bvh
 mkdir -p out/demo

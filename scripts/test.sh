@@ -4,9 +4,8 @@
 # Usage (as root on Debian 12): bash scripts/test.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
-bash scripts/install-deps.sh
 echo "== Release build and tests"
-bash scripts/build.sh build
+bash scripts/setup.sh
 (cd build && ctest --output-on-failure)
 echo "== ASan + UBSan build and tests"
 bash scripts/build.sh build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DBVHTOK_SANITIZE=ON -DBVHTOK_BUILD_BENCH=OFF

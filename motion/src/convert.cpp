@@ -1,5 +1,7 @@
 #include "bvhtok/motion/convert.hpp"
 
+#include <cstdio>
+
 #include "bvhtok/skeleton/bvh_writer.hpp"
 
 namespace bvhtok {
@@ -29,10 +31,16 @@ Status convert_file(const std::string& input, const std::string& output_bvh, con
   if (!bvh) return bvh.error();
   Expected<Bvh> clip = convert_clip(*bvh, options, input);
   if (!clip) return clip.error();
+  // Everything is computed before anything is written; if the feature file then cannot be written, the BVH just
+  // written is removed again, so a failed conversion leaves no new output.
+  const Features features = output_features.empty() ? Features{} : features_from_bvh(*clip, options.root_positions);
   if (!output_bvh.empty())
     if (Status s = write_bvh(output_bvh, *clip); !s) return s;
   if (!output_features.empty())
-    if (Status s = write_features(output_features, features_from_bvh(*clip, options.root_positions)); !s) return s;
+    if (Status s = write_features(output_features, features); !s) {
+      if (!output_bvh.empty()) std::remove(output_bvh.c_str());
+      return s;
+    }
   return {};
 }
 

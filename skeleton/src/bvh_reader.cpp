@@ -309,7 +309,8 @@ Status Parser::parse_rows(long long frames_declared, std::size_t frames_pos) {
     if (p < end) ++p;
     ++rows;
   }
-  if (channels == 0) rows = frames_declared;
+  // With no channels the rows hold no values and cannot be counted: such a clip has 0 frames (a
+  // header claiming more gets the mismatch warning below, never an allocation of its size).
   if (rows != frames_declared) {
     Error e = error_at(frames_pos, "'Frames: " + std::to_string(frames_declared) + "' but the file has " +
                                        std::to_string(rows) + " data rows");

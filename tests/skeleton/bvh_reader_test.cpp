@@ -204,3 +204,17 @@ TEST_CASE("every BVH file in the shared data parses with the documented counts")
     CHECK(bvh.frames == e.frames);
   }
 }
+
+TEST_CASE("a hierarchy without channels has no frames, whatever the header claims") {
+  const std::string text = "HIERARCHY\nROOT a\n{\nOFFSET 0 0 0\nCHANNELS 0\n}\nMOTION\nFrames: 2000000000\nFrame Time: 1\n";
+  std::vector<Error> warnings;
+  BvhReadOptions options;
+  options.on_warning = [&](const Error& w) { warnings.push_back(w); };
+  Expected<Bvh> bvh = parse_bvh(text, "empty_channels.bvh", options);
+  REQUIRE(bvh.ok());
+  CHECK(bvh->frames == 0);
+  CHECK(warnings.size() == 1);
+  BvhReadOptions strict;
+  strict.strict = true;
+  CHECK_FALSE(parse_bvh(text, "empty_channels.bvh", strict).ok());
+}
