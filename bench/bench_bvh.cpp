@@ -527,7 +527,7 @@ double from_chars_pass(std::string_view text, std::size_t rows_at, std::size_t& 
   return sum;
 }
 
-double sum_of(const std::vector<double>& values) {
+double sum_of(const bvhtok::LargeVector<double>& values) {
   double sum = 0;
   for (double v : values) sum += v;
   return sum;

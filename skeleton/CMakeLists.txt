@@ -2,6 +2,7 @@
 # Depends on Eigen and yaml-cpp only; never on torch.
 add_library(bvhtok_skeleton
   src/error.cpp
+  src/large_buffer.cpp
   src/skeleton.cpp
   src/rotation.cpp
   src/bvh_reader.cpp

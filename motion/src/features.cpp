@@ -50,7 +50,10 @@ Expected<Bvh> bvh_from_features(const Skeleton& skeleton, const Features& featur
   LocalPoses poses(features.frames, skeleton.size());
   const float* src = features.rotations_6d.data();
   for (int f = 0; f < features.frames; ++f) {
-    for (int n = 0; n < skeleton.size(); ++n) poses.translations[poses.at(f, n)] = skeleton.node(n).offset;
+    for (int n = 0; n < skeleton.size(); ++n) {
+      poses.translations[poses.at(f, n)] = skeleton.node(n).offset;
+      poses.rotations[poses.at(f, n)] = Eigen::Quaterniond::Identity();  // End Sites; joints are set below
+    }
     for (int n : joints) {
       Vector6d v;
       for (int k = 0; k < 6; ++k) v[k] = *src++;

@@ -16,33 +16,24 @@ std::string rate_text(double fps) {
   return text;
 }
 
-Bvh with_rate(const Bvh& bvh, double fps) {
-  Bvh out;
-  out.skeleton = bvh.skeleton;
-  out.set_frame_time(1.0 / fps);
-  return out;
+LocalPoses decimate(const Bvh& bvh, int ratio) {
+  const int frames = bvh.frames == 0 ? 0 : (bvh.frames - 1) / ratio + 1;
+  LocalPoses poses(frames, bvh.skeleton.size());
+  for (int k = 0; k < frames; ++k)
+    local_pose_from_row(bvh.skeleton, bvh.frame(k * ratio), &poses.rotations[poses.at(k, 0)],
+                        &poses.translations[poses.at(k, 0)]);
+  return poses;
 }
 
-Bvh decimate(const Bvh& bvh, double fps, int ratio) {
-  Bvh out = with_rate(bvh, fps);
-  out.frames = bvh.frames == 0 ? 0 : (bvh.frames - 1) / ratio + 1;
-  const std::size_t channels = static_cast<std::size_t>(bvh.skeleton.channel_count());
-  out.values.resize(static_cast<std::size_t>(out.frames) * channels);
-  for (int k = 0; k < out.frames; ++k)
-    std::copy(bvh.frame(k * ratio), bvh.frame(k * ratio) + channels, out.frame(k));
-  return out;
-}
-
-Bvh interpolate(const Bvh& bvh, double fps) {
+LocalPoses interpolate(const Bvh& bvh, double fps) {
   const double source_fps = bvh.nominal_fps();
-  Bvh out = with_rate(bvh, fps);
-  out.frames = resampled_frame_count(bvh.frames, source_fps, fps);
+  const int frames = resampled_frame_count(bvh.frames, source_fps, fps);
   const int nodes = bvh.skeleton.size();
   std::vector<Eigen::Quaterniond> qa(static_cast<std::size_t>(nodes)), qb(qa);
   std::vector<Eigen::Vector3d> ta(static_cast<std::size_t>(nodes)), tb(ta);
-  LocalPoses poses(out.frames, nodes);
-  int loaded_a = -1, loaded_b = -1;
-  for (int k = 0; k < out.frames; ++k) {
+  LocalPoses poses(frames, nodes);
+  int loaded_a = -1, loaded_b = -1;  // input frames held in (qa, ta) and (qb, tb)
+  for (int k = 0; k < frames; ++k) {
     const double u = k * source_fps / fps;  // position in input frames
     int i = static_cast<int>(std::floor(u + kTimeEpsilon));
     double a = u - i;
@@ -52,8 +43,14 @@ Bvh interpolate(const Bvh& bvh, double fps) {
     }
     if (std::abs(a) < kTimeEpsilon) a = 0;
     if (loaded_a != i) {
-      if (loaded_b == i) { std::swap(qa, qb); std::swap(ta, tb); std::swap(loaded_a, loaded_b); }
-      else { local_pose_from_row(bvh.skeleton, bvh.frame(i), qa.data(), ta.data()); loaded_a = i; }
+      if (loaded_b == i) {
+        std::swap(qa, qb);
+        std::swap(ta, tb);
+        std::swap(loaded_a, loaded_b);
+      } else {
+        local_pose_from_row(bvh.skeleton, bvh.frame(i), qa.data(), ta.data());
+        loaded_a = i;
+      }
     }
     const bool blend = a > 0;
     if (blend && loaded_b != i + 1) {
@@ -66,8 +63,7 @@ Bvh interpolate(const Bvh& bvh, double fps) {
       poses.translations[poses.at(k, n)] = blend ? Eigen::Vector3d((1 - a) * ta[s] + a * tb[s]) : ta[s];
     }
   }
-  out.values = channels_from_local_poses(out.skeleton, poses, bvh.frames > 0 ? bvh.frame(0) : nullptr);
-  return out;
+  return poses;
 }
 
 }  // namespace
@@ -77,20 +73,34 @@ int resampled_frame_count(int frames, double source_fps, double target_fps) {
   return static_cast<int>(std::floor((frames - 1) * target_fps / source_fps + kTimeEpsilon)) + 1;
 }
 
-Expected<Bvh> resample_to_fps(const Bvh& bvh, double fps, ResampleMethod method) {
+bool same_rate(const Bvh& bvh, double fps) { return std::abs(bvh.nominal_fps() - fps) <= 1e-9 * fps; }
+
+Expected<LocalPoses> resample_to_poses(const Bvh& bvh, double fps, ResampleMethod method) {
   if (!(fps > 0) || !std::isfinite(fps))
     return Error{"", 0, 0, "target frame rate must be a positive number, got " + rate_text(fps)};
-  const double source_fps = bvh.nominal_fps();
-  if (std::abs(source_fps - fps) <= 1e-9 * fps) return bvh;
+  if (same_rate(bvh, fps)) return local_poses_from_channels(bvh);
   if (method == ResampleMethod::Decimate) {
+    const double source_fps = bvh.nominal_fps();
     const double ratio = source_fps / fps;
     const double rounded = std::round(ratio);
     if (rounded < 1 || std::abs(ratio - rounded) > 1e-6)
       return Error{"", 0, 0, "decimation needs an integer ratio, but " + rate_text(source_fps) + " fps to " +
                                  rate_text(fps) + " fps is " + rate_text(ratio) + ": use interpolation instead"};
-    return decimate(bvh, fps, static_cast<int>(rounded));
+    return decimate(bvh, static_cast<int>(rounded));
   }
   return interpolate(bvh, fps);
+}
+
+Expected<Bvh> resample_to_fps(const Bvh& bvh, double fps, ResampleMethod method) {
+  if (fps > 0 && same_rate(bvh, fps)) return bvh;
+  Expected<LocalPoses> poses = resample_to_poses(bvh, fps, method);
+  if (!poses) return poses.error();
+  Bvh out;
+  out.skeleton = bvh.skeleton;
+  out.set_frame_time(1.0 / fps);
+  out.frames = poses->frames;
+  out.values = channels_from_local_poses(out.skeleton, *poses, bvh.frames > 0 ? bvh.frame(0) : nullptr);
+  return out;
 }
 
 }  // namespace bvhtok

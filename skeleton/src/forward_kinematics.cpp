@@ -18,8 +18,7 @@ void forward_kinematics_frame(const std::vector<int>& parents, const Eigen::Quat
   }
 }
 
-WorldPoses forward_kinematics(const std::vector<int>& parents, const LocalPoses& poses) {
-  WorldPoses world;
+void forward_kinematics(const std::vector<int>& parents, const LocalPoses& poses, WorldPoses& world) {
   world.frames = poses.frames;
   world.nodes = poses.nodes;
   world.rotations.resize(poses.rotations.size());
@@ -29,11 +28,30 @@ WorldPoses forward_kinematics(const std::vector<int>& parents, const LocalPoses&
     forward_kinematics_frame(parents, &poses.rotations[i], &poses.translations[i], &world.rotations[i],
                              &world.positions[i]);
   }
+}
+
+WorldPoses forward_kinematics(const std::vector<int>& parents, const LocalPoses& poses) {
+  WorldPoses world;
+  forward_kinematics(parents, poses, world);
   return world;
 }
 
 WorldPoses forward_kinematics(const Bvh& bvh) {
-  return forward_kinematics(bvh.skeleton.parents(), local_poses_from_channels(bvh));
+  const std::vector<int> parents = bvh.skeleton.parents();
+  const int nodes = bvh.skeleton.size();
+  WorldPoses world;
+  world.frames = bvh.frames;
+  world.nodes = nodes;
+  world.rotations.resize(static_cast<std::size_t>(bvh.frames) * nodes);
+  world.positions.resize(world.rotations.size());
+  std::vector<Eigen::Quaterniond> rotations(static_cast<std::size_t>(nodes));
+  std::vector<Eigen::Vector3d> translations(rotations.size());
+  for (int f = 0; f < bvh.frames; ++f) {
+    local_pose_from_row(bvh.skeleton, bvh.frame(f), rotations.data(), translations.data());
+    forward_kinematics_frame(parents, rotations.data(), translations.data(), &world.rotations[world.at(f, 0)],
+                             &world.positions[world.at(f, 0)]);
+  }
+  return world;
 }
 
 }  // namespace bvhtok

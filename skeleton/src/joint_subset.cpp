@@ -98,8 +98,8 @@ Expected<JointSubset> resolve_joint_subset(const std::string& preset_or_path) {
                "unknown joint subset '" + preset_or_path + "': not a preset (" + names + ") and no such YAML file"};
 }
 
-Expected<Bvh> select_joints(const Bvh& bvh, const JointSubset& subset, const std::string& file_name) {
-  const Skeleton& source = bvh.skeleton;
+Expected<PoseSubset> select_joint_poses(const Skeleton& source, const LocalPoses& local, const JointSubset& subset,
+                                        const std::string& file_name) {
   const int count = source.size();
   Plan plan{std::vector<int>(count, -1), std::vector<int>(count, -1), std::vector<bool>(count, false)};
 
@@ -110,7 +110,7 @@ Expected<Bvh> select_joints(const Bvh& bvh, const JointSubset& subset, const std
       return Error{file_name, 0, 0, "joint subset '" + subset.name + "' lists '" + name + "' twice"};
     const int index = source.find(name);
     if (index < 0) missing.push_back(name);
-    else plan.kept[index] = true;
+    else plan.kept[static_cast<std::size_t>(index)] = true;
   }
   if (!missing.empty()) {
     std::string list;
@@ -118,40 +118,48 @@ Expected<Bvh> select_joints(const Bvh& bvh, const JointSubset& subset, const std
     return Error{file_name, 0, 0, "joint subset '" + subset.name + "' names " + std::to_string(missing.size()) +
                                       " joint(s) this skeleton does not have: " + list};
   }
+  auto kept = [&](int n) { return plan.kept[static_cast<std::size_t>(n)]; };
+  // In the subset: kept joints and the End Sites of kept joints.
+  auto in_subset = [&](int n) { return kept(n) || (source.node(n).end_site && source.node(n).parent >= 0 && kept(source.node(n).parent)); };
   std::vector<int> roots;
+  std::vector<bool> has_subset_child(static_cast<std::size_t>(count), false);
   for (int n = 0; n < count; ++n) {
     const int p = source.node(n).parent;
-    plan.kept_ancestor[n] = p < 0 ? -1 : (plan.kept[p] ? p : plan.kept_ancestor[p]);
-    if (plan.kept[n] && plan.kept_ancestor[n] < 0) roots.push_back(n);
+    plan.kept_ancestor[static_cast<std::size_t>(n)] = p < 0 ? -1 : (kept(p) ? p : plan.kept_ancestor[static_cast<std::size_t>(p)]);
+    if (kept(n) && plan.kept_ancestor[static_cast<std::size_t>(n)] < 0) roots.push_back(n);
+    if (in_subset(n) && plan.kept_ancestor[static_cast<std::size_t>(n)] >= 0)
+      has_subset_child[static_cast<std::size_t>(plan.kept_ancestor[static_cast<std::size_t>(n)])] = true;
   }
   if (roots.size() > 1)
     return Error{file_name, 0, 0, "joint subset '" + subset.name + "' does not form one tree: '" +
                                       source.node(roots[0]).name + "' and '" + source.node(roots[1]).name +
                                       "' have no common kept ancestor (add one, e.g. their parent)"};
 
-  // Composed local transform of each kept joint relative to its kept ancestor, every frame. With no
-  // frames, the rest pose (identity rotations, OFFSETs) stands in for frame 0.
-  const LocalPoses local = bvh.frames > 0 ? local_poses_from_channels(bvh) : LocalPoses(0, count);
-  const int frames = bvh.frames;
+  // With no frames, the rest pose (identity rotations, OFFSETs) decides offsets and channels.
+  const int frames = local.frames;
+  const int samples = std::max(frames, 1);
   auto local_at = [&](int f, int n) -> Transform {
     if (frames == 0) return {Eigen::Quaterniond::Identity(), source.node(n).offset};
     return {local.rotations[local.at(f, n)], local.translations[local.at(f, n)]};
   };
   auto folded_path = [&](int n) {  // removed nodes between the kept ancestor and n, top-down
     std::vector<int> path;
-    for (int p = source.node(n).parent; p >= 0 && !plan.kept[p]; p = source.node(p).parent) path.push_back(p);
+    for (int p = source.node(n).parent; p >= 0 && !kept(p); p = source.node(p).parent) path.push_back(p);
     std::reverse(path.begin(), path.end());
     return path;
   };
 
-  Skeleton out;
-  std::vector<std::vector<Transform>> composed;  // per new node, per frame (frames == 0: one rest entry)
-  std::vector<int> source_of;                    // source node of each new node (-1 for a made End Site)
-  const int samples = std::max(frames, 1);
+  PoseSubset out;
+  std::vector<std::vector<Transform>> composed;  // per subset node, per sample
+  auto add = [&](Joint joint, int source_node, std::vector<Transform> transforms) {
+    const int index = out.skeleton.add(std::move(joint));
+    out.source_of.push_back(source_node);
+    composed.push_back(std::move(transforms));
+    return index;
+  };
   for (int n = 0; n < count; ++n) {
+    if (!in_subset(n)) continue;
     const Joint& joint = source.node(n);
-    const bool keep_end_site = joint.end_site && joint.parent >= 0 && plan.kept[joint.parent];
-    if (!plan.kept[n] && !keep_end_site) continue;
     const std::vector<int> path = folded_path(n);
     std::vector<Transform> transforms(static_cast<std::size_t>(samples));
     bool rotation_moves = false, translation_moves = false;
@@ -160,79 +168,73 @@ Expected<Bvh> select_joints(const Bvh& bvh, const JointSubset& subset, const std
       for (int p : path) t = compose(t, local_at(f, p));
       if (!path.empty() && t.first.vec().norm() > 1e-12) rotation_moves = true;
       t = compose(t, local_at(f, n));
-      if ((t.second - transforms[0].second).norm() > 1e-9 && f > 0) translation_moves = true;
+      if (f > 0 && (t.second - transforms[0].second).norm() > 1e-9) translation_moves = true;
       transforms[static_cast<std::size_t>(f)] = t;
     }
     Joint copy = joint;
-    copy.parent = plan.kept_ancestor[n] < 0 ? -1 : plan.new_index[plan.kept_ancestor[n]];
+    const int ancestor = plan.kept_ancestor[static_cast<std::size_t>(n)];
+    copy.parent = ancestor < 0 ? -1 : plan.new_index[static_cast<std::size_t>(ancestor)];
     if (!path.empty() && !joint.end_site) {
-      // Folded: offset is the composed rest of frame 0; add the channels the composition needs.
+      // Folded: the offset is the composed translation of frame 0; add the channels the composition needs.
       copy.offset = transforms[0].second;
-      std::vector<Channel> channels;
+      copy.channels.clear();
       if (translation_moves || joint.has_position_channels())
-        channels = {Channel::Xposition, Channel::Yposition, Channel::Zposition};
+        copy.channels = {Channel::Xposition, Channel::Yposition, Channel::Zposition};
       if (rotation_moves) {
-        for (int axis : euler_axes(write_order(joint))) channels.push_back(static_cast<Channel>(3 + axis));
+        for (int axis : euler_axes(write_order(joint))) copy.channels.push_back(static_cast<Channel>(3 + axis));
       } else {
-        for (Channel c : joint.rotation_channels()) channels.push_back(c);
+        for (Channel c : joint.rotation_channels()) copy.channels.push_back(c);
       }
-      copy.channels = channels;
     }
-    plan.new_index[n] = out.add(copy);
-    composed.push_back(std::move(transforms));
-    source_of.push_back(n);
-  }
-  // Kept joints left without children end in an End Site at the mean rest offset of their removed children.
-  Skeleton with_ends;
-  std::vector<std::vector<Transform>> final_composed;
-  std::vector<int> final_source;
-  std::vector<int> remap(static_cast<std::size_t>(out.size()), -1);
-  for (int i = 0; i < out.size(); ++i) {
-    Joint joint = out.node(i);
-    if (joint.parent >= 0) joint.parent = remap[static_cast<std::size_t>(joint.parent)];
-    remap[static_cast<std::size_t>(i)] = with_ends.add(joint);
-    final_composed.push_back(composed[static_cast<std::size_t>(i)]);
-    final_source.push_back(source_of[static_cast<std::size_t>(i)]);
-    if (joint.end_site || !out.children(i).empty()) continue;
-    const std::vector<int> removed = source.children(source_of[static_cast<std::size_t>(i)]);
+    const int index = add(copy, n, std::move(transforms));
+    plan.new_index[static_cast<std::size_t>(n)] = index;
+    if (joint.end_site || has_subset_child[static_cast<std::size_t>(n)]) continue;
+    // A kept joint left without children ends in an End Site at the mean rest offset of its removed children.
+    const std::vector<int> removed = source.children(n);
     if (removed.empty()) continue;
     Joint end;
     end.end_site = true;
     end.name = joint.name + "_End";
-    end.parent = remap[static_cast<std::size_t>(i)];
-    end.offset.setZero();
+    end.parent = index;
     for (int r : removed) end.offset += source.node(r).offset;
     end.offset /= static_cast<double>(removed.size());
-    with_ends.add(end);
-    final_composed.emplace_back(static_cast<std::size_t>(samples),
-                                Transform{Eigen::Quaterniond::Identity(), end.offset});
-    final_source.push_back(-1);
+    add(end, -1, std::vector<Transform>(static_cast<std::size_t>(samples), Transform{Eigen::Quaterniond::Identity(), end.offset}));
   }
 
-  Bvh result;
-  result.skeleton = std::move(with_ends);
-  result.frames = frames;
-  result.frame_time = bvh.frame_time;
-  result.frame_time_text = bvh.frame_time_text;
-  LocalPoses poses(frames, result.skeleton.size());
+  out.poses = LocalPoses(frames, out.skeleton.size());
   for (int f = 0; f < frames; ++f)
-    for (int i = 0; i < result.skeleton.size(); ++i) {
-      const Transform& t = final_composed[static_cast<std::size_t>(i)][static_cast<std::size_t>(f)];
-      poses.rotations[poses.at(f, i)] = t.first;
-      poses.translations[poses.at(f, i)] = t.second;
+    for (int i = 0; i < out.skeleton.size(); ++i) {
+      const Transform& t = composed[static_cast<std::size_t>(i)][static_cast<std::size_t>(f)];
+      out.poses.rotations[out.poses.at(f, i)] = t.first;
+      out.poses.translations[out.poses.at(f, i)] = t.second;
     }
+  return out;
+}
+
+LargeVector<double> subset_channels(const PoseSubset& subset, const Skeleton& source, const double* source_first_row) {
   // Hint for frame 0: the source's own values where a joint kept its channels unchanged.
-  std::vector<double> hint(static_cast<std::size_t>(result.skeleton.channel_count()), 0.0);
-  if (frames > 0)
-    for (int i = 0; i < result.skeleton.size(); ++i) {
-      const int s = final_source[static_cast<std::size_t>(i)];
-      const Joint& joint = result.skeleton.node(i);
+  std::vector<double> hint(static_cast<std::size_t>(subset.skeleton.channel_count()), 0.0);
+  if (source_first_row)
+    for (int i = 0; i < subset.skeleton.size(); ++i) {
+      const int s = subset.source_of[static_cast<std::size_t>(i)];
+      const Joint& joint = subset.skeleton.node(i);
       if (s < 0 || joint.channels != source.node(s).channels) continue;
       for (std::size_t c = 0; c < joint.channels.size(); ++c)
-        hint[static_cast<std::size_t>(joint.first_channel) + c] = bvh.frame(0)[source.node(s).first_channel + c];
+        hint[static_cast<std::size_t>(joint.first_channel) + c] = source_first_row[source.node(s).first_channel + static_cast<int>(c)];
     }
-  result.values = channels_from_local_poses(result.skeleton, poses, frames > 0 ? hint.data() : nullptr);
-  return result;
+  return channels_from_local_poses(subset.skeleton, subset.poses, hint.data());
+}
+
+Expected<Bvh> select_joints(const Bvh& bvh, const JointSubset& subset, const std::string& file_name) {
+  Expected<PoseSubset> selected = select_joint_poses(bvh.skeleton, local_poses_from_channels(bvh), subset, file_name);
+  if (!selected) return selected.error();
+  Bvh out;
+  out.frames = bvh.frames;
+  out.frame_time = bvh.frame_time;
+  out.frame_time_text = bvh.frame_time_text;
+  out.values = subset_channels(*selected, bvh.skeleton, bvh.frames > 0 ? bvh.frame(0) : nullptr);
+  out.skeleton = std::move(selected->skeleton);
+  return out;
 }
 
 }  // namespace bvhtok

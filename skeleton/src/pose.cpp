@@ -1,12 +1,14 @@
 #include "bvhtok/skeleton/pose.hpp"
 
+#include <array>
+
 namespace bvhtok {
 
 LocalPoses::LocalPoses(int frames_, int nodes_)
     : frames(frames_),
       nodes(nodes_),
-      rotations(static_cast<std::size_t>(frames_) * nodes_, Eigen::Quaterniond::Identity()),
-      translations(static_cast<std::size_t>(frames_) * nodes_, Eigen::Vector3d::Zero()) {}
+      rotations(static_cast<std::size_t>(frames_) * nodes_),
+      translations(static_cast<std::size_t>(frames_) * nodes_) {}
 
 void local_pose_from_row(const Skeleton& skeleton, const double* row, Eigen::Quaterniond* rotations,
                          Eigen::Vector3d* translations) {
@@ -50,35 +52,61 @@ EulerOrder write_order(const Joint& joint) {
   return *euler_order_from_axes(axes[0], axes[1], axes[2]);
 }
 
-std::vector<double> channels_from_local_poses(const Skeleton& skeleton, const LocalPoses& poses,
+namespace {
+
+// Where one joint's values go in a row, and how its rotation is written back.
+struct ChannelLayout {
+  EulerOrder order = EulerOrder::ZXY;
+  std::array<int, 3> rotation_column{-1, -1, -1};  // by position in `order`; -1: no channel for that axis
+  std::array<int, 3> position_column{-1, -1, -1};  // by axis
+};
+
+ChannelLayout layout_of(const Joint& joint) {
+  ChannelLayout layout;
+  layout.order = write_order(joint);
+  const auto axes = euler_axes(layout.order);
+  for (std::size_t c = 0; c < joint.channels.size(); ++c) {
+    const int column = joint.first_channel + static_cast<int>(c);
+    const int axis = axis_of(joint.channels[c]);
+    if (!is_rotation(joint.channels[c])) {
+      layout.position_column[static_cast<std::size_t>(axis)] = column;
+      continue;
+    }
+    for (std::size_t k = 0; k < 3; ++k)
+      if (axes[k] == axis) layout.rotation_column[k] = column;
+  }
+  return layout;
+}
+
+}  // namespace
+
+LargeVector<double> channels_from_local_poses(const Skeleton& skeleton, const LocalPoses& poses,
                                               const double* first_row_hint) {
   const int channels = skeleton.channel_count();
-  std::vector<double> values(static_cast<std::size_t>(poses.frames) * channels, 0.0);
+  LargeVector<double> values(static_cast<std::size_t>(poses.frames) * channels);
+  std::vector<int> joints;
+  std::vector<ChannelLayout> layouts;
+  std::vector<Eigen::Vector3d> near;  // previous frame's angles (radians, write-order positions)
   for (int n = 0; n < skeleton.size(); ++n) {
-    const Joint& joint = skeleton.node(n);
-    if (joint.channels.empty()) continue;
-    const EulerOrder order = write_order(joint);
-    const auto axes = euler_axes(order);
-    // Where each axis of the write order lives in the row (-1: the joint has no channel for it).
-    int column_of_axis[3] = {-1, -1, -1};
-    int position_column[3] = {-1, -1, -1};
-    for (std::size_t c = 0; c < joint.channels.size(); ++c) {
-      const int column = joint.first_channel + static_cast<int>(c);
-      (is_rotation(joint.channels[c]) ? column_of_axis : position_column)[axis_of(joint.channels[c])] = column;
-    }
-    Eigen::Vector3d near = Eigen::Vector3d::Zero();  // radians, in write-order positions
-    if (first_row_hint)
-      for (int k = 0; k < 3; ++k)
-        if (column_of_axis[axes[k]] >= 0) near[k] = degrees_to_radians(first_row_hint[column_of_axis[axes[k]]]);
-    for (int f = 0; f < poses.frames; ++f) {
-      double* row = values.data() + static_cast<std::size_t>(f) * channels;
-      const std::size_t i = poses.at(f, n);
-      for (int axis = 0; axis < 3; ++axis)
-        if (position_column[axis] >= 0) row[position_column[axis]] = poses.translations[i][axis];
-      const Eigen::Vector3d angles = euler_from_matrix(poses.rotations[i].toRotationMatrix(), order, near);
-      for (int k = 0; k < 3; ++k)
-        if (column_of_axis[axes[k]] >= 0) row[column_of_axis[axes[k]]] = radians_to_degrees(angles[k]);
-      near = angles;
+    if (skeleton.node(n).channels.empty()) continue;
+    joints.push_back(n);
+    layouts.push_back(layout_of(skeleton.node(n)));
+    Eigen::Vector3d hint = Eigen::Vector3d::Zero();
+    for (int k = 0; k < 3; ++k)
+      if (first_row_hint && layouts.back().rotation_column[static_cast<std::size_t>(k)] >= 0)
+        hint[k] = degrees_to_radians(first_row_hint[layouts.back().rotation_column[static_cast<std::size_t>(k)]]);
+    near.push_back(hint);
+  }
+  for (int f = 0; f < poses.frames; ++f) {
+    double* row = values.data() + static_cast<std::size_t>(f) * channels;
+    for (std::size_t j = 0; j < joints.size(); ++j) {
+      const std::size_t i = poses.at(f, joints[j]);
+      const ChannelLayout& layout = layouts[j];
+      for (std::size_t axis = 0; axis < 3; ++axis)
+        if (layout.position_column[axis] >= 0) row[layout.position_column[axis]] = poses.translations[i][static_cast<Eigen::Index>(axis)];
+      near[j] = euler_from_matrix(poses.rotations[i].toRotationMatrix(), layout.order, near[j]);
+      for (std::size_t k = 0; k < 3; ++k)
+        if (layout.rotation_column[k] >= 0) row[layout.rotation_column[k]] = radians_to_degrees(near[j][static_cast<Eigen::Index>(k)]);
     }
   }
   return values;

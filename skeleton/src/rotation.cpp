@@ -102,8 +102,10 @@ Eigen::Vector3d euler_from_matrix(const Eigen::Matrix3d& r, EulerOrder order, co
     return unwrap_all(complete_from_first(r, ax, s, near[0]), near);
   }
   const double a = std::atan2(sin_a_cos_b, cos_a_cos_b);
-  const Eigen::Vector3d first = unwrap_all(complete_from_first(r, ax, s, a), near);
-  const Eigen::Vector3d second = unwrap_all(complete_from_first(r, ax, s, a + kPi), near);
+  const Eigen::Vector3d solution = complete_from_first(r, ax, s, a);
+  // The other solution: R_i(a + pi) R_j(pi - b) R_k(c + pi) is the same rotation.
+  const Eigen::Vector3d first = unwrap_all(solution, near);
+  const Eigen::Vector3d second = unwrap_all(Eigen::Vector3d(a + kPi, kPi - solution[1], solution[2] + kPi), near);
   return distance2(first, near) <= distance2(second, near) ? first : second;
 }
 

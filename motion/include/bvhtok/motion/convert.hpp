@@ -22,8 +22,9 @@ struct ConvertOptions {
   BvhReadOptions read;                       ///< strictness and warnings of the reader
 };
 
-/// The clip after resampling (first) and joint selection (second).
-Expected<Bvh> convert_clip(const Bvh& bvh, const ConvertOptions& options, const std::string& file_name = "");
+/// The clip after resampling (first) and joint selection (second). Works on local poses in between,
+/// so only the kept joints are converted back to Euler channels.
+Expected<Bvh> convert_clip(Bvh bvh, const ConvertOptions& options, const std::string& file_name = "");
 
 /// Reads `input`, converts it, writes `output_bvh` (if not empty) and `output_features` (if not
 /// empty) atomically. Every error names the file it concerns.

@@ -9,6 +9,7 @@
 #pragma once
 
 #include "bvhtok/skeleton/error.hpp"
+#include "bvhtok/skeleton/pose.hpp"
 #include "bvhtok/skeleton/skeleton.hpp"
 
 namespace bvhtok {
@@ -20,6 +21,13 @@ enum class ResampleMethod {
 
 /// Number of output frames for `frames` input frames, `source_fps` -> `target_fps` (see above).
 int resampled_frame_count(int frames, double source_fps, double target_fps);
+
+/// True when `fps` is the clip's rate (Bvh::nominal_fps()) already.
+bool same_rate(const Bvh& bvh, double fps);
+
+/// The local poses of the clip at `fps` (same rules as resample_to_fps), without converting them
+/// back to channels: for pipelines that go on with poses (joint selection, features).
+Expected<LocalPoses> resample_to_poses(const Bvh& bvh, double fps, ResampleMethod method = ResampleMethod::Interpolate);
 
 /// The clip at `fps` frames per second. A clip already at that rate is returned unchanged (its frame
 /// time text kept). Errors for fps <= 0 and for Decimate with a non-integer ratio.

@@ -18,8 +18,8 @@ namespace bvhtok {
 struct WorldPoses {
   int frames = 0;
   int nodes = 0;
-  std::vector<Eigen::Quaterniond> rotations;
-  std::vector<Eigen::Vector3d> positions;
+  LargeVector<Eigen::Quaterniond> rotations;
+  LargeVector<Eigen::Vector3d> positions;
   std::size_t at(int frame, int node) const { return static_cast<std::size_t>(frame) * nodes + node; }
 };
 
@@ -30,8 +30,11 @@ void forward_kinematics_frame(const std::vector<int>& parents, const Eigen::Quat
 
 /// World transforms of every frame of `poses`.
 WorldPoses forward_kinematics(const std::vector<int>& parents, const LocalPoses& poses);
+/// The same into `world`, reusing its storage when it is large enough (for repeated calls).
+void forward_kinematics(const std::vector<int>& parents, const LocalPoses& poses, WorldPoses& world);
 
-/// Shortcut: world transforms of every frame of a BVH clip.
+/// Shortcut: world transforms of every frame of a BVH clip (converted frame by frame, no full
+/// LocalPoses is built).
 WorldPoses forward_kinematics(const Bvh& bvh);
 
 }  // namespace bvhtok

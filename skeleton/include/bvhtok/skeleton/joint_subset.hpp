@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "bvhtok/skeleton/error.hpp"
+#include "bvhtok/skeleton/pose.hpp"
 #include "bvhtok/skeleton/skeleton.hpp"
 
 namespace bvhtok {
@@ -39,6 +40,23 @@ Expected<JointSubset> load_joint_subset(const std::string& path);
 
 /// A preset name, or else the path of a YAML file.
 Expected<JointSubset> resolve_joint_subset(const std::string& preset_or_path);
+
+/// A subset on local poses, for pipelines that already hold them (resample, then select, then write):
+/// the subset skeleton with its channels decided, its poses, and for each subset node the source
+/// node it came from (-1 for an End Site made for a joint that lost its children).
+struct PoseSubset {
+  Skeleton skeleton;
+  LocalPoses poses;
+  std::vector<int> source_of;
+};
+
+/// The subset of `poses` (frames x source.size()); with 0 frames the rest pose decides offsets.
+Expected<PoseSubset> select_joint_poses(const Skeleton& source, const LocalPoses& poses, const JointSubset& subset,
+                                        const std::string& file_name = "");
+
+/// Channel values of a PoseSubset, continuous from frame to frame; frame 0 is chosen nearest the
+/// source's first row (degrees, `source` layout) for joints that kept their channels. May be null.
+LargeVector<double> subset_channels(const PoseSubset& subset, const Skeleton& source, const double* source_first_row);
 
 /// The clip restricted to `subset`. Errors (naming `file_name`) for unknown or repeated names and
 /// for a list that does not form one tree.

@@ -20,10 +20,11 @@ namespace bvhtok {
 struct LocalPoses {
   int frames = 0;
   int nodes = 0;
-  std::vector<Eigen::Quaterniond> rotations;   ///< [f * nodes + n], unit quaternions
-  std::vector<Eigen::Vector3d> translations;   ///< [f * nodes + n], file units
+  LargeVector<Eigen::Quaterniond> rotations;   ///< [f * nodes + n], unit quaternions
+  LargeVector<Eigen::Vector3d> translations;   ///< [f * nodes + n], file units
 
   LocalPoses() = default;
+  /// frames x nodes entries, left uninitialised: the caller writes every one.
   LocalPoses(int frames, int nodes);
   std::size_t at(int frame, int node) const { return static_cast<std::size_t>(frame) * nodes + node; }
 };
@@ -47,7 +48,7 @@ EulerOrder write_order(const Joint& joint);
 /// when given) so that angles stay continuous. Position channels receive the translation components.
 /// Joints must carry channels able to express their pose: a joint with fewer than three rotation
 /// channels gets only the angles of its axes (exact when the pose rotates about those axes only).
-std::vector<double> channels_from_local_poses(const Skeleton& skeleton, const LocalPoses& poses,
+LargeVector<double> channels_from_local_poses(const Skeleton& skeleton, const LocalPoses& poses,
                                               const double* first_row_hint = nullptr);
 
 }  // namespace bvhtok

@@ -9,6 +9,8 @@
 #include <string_view>
 #include <vector>
 
+#include "bvhtok/skeleton/large_buffer.hpp"
+
 namespace bvhtok {
 
 /// One of the six BVH channel names. Positions are in file units (centimetres for GENEA), rotations
@@ -68,7 +70,7 @@ class Skeleton {
 /// The content of a BVH file: the hierarchy and `frames` rows of `skeleton.channel_count()` values.
 struct Bvh {
   Skeleton skeleton;
-  std::vector<double> values;   ///< frame-major: values[f * channel_count + c]; degrees and file units
+  LargeVector<double> values;   ///< frame-major: values[f * channel_count + c]; degrees and file units
   int frames = 0;               ///< number of rows in `values`
   double frame_time = 0;        ///< seconds per frame, as parsed from `frame_time_text`
   std::string frame_time_text;  ///< the exact text of `Frame Time:`, kept for round trips
