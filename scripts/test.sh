@@ -5,8 +5,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 echo "== Release build and tests"
-bash scripts/setup.sh
+bash scripts/setup.sh -DBVHTOK_BUILD_TESTS=ON
 (cd build && ctest --output-on-failure)
 echo "== ASan + UBSan build and tests"
-bash scripts/build.sh build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DBVHTOK_SANITIZE=ON -DBVHTOK_BUILD_BENCH=OFF
+bash scripts/build.sh build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DBVHTOK_SANITIZE=ON -DBVHTOK_BUILD_TESTS=ON -DBVHTOK_BUILD_BENCH=OFF
 (cd build-asan && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 ctest --output-on-failure)

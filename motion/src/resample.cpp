@@ -75,31 +75,50 @@ int resampled_frame_count(int frames, double source_fps, double target_fps) {
 
 bool same_rate(const Bvh& bvh, double fps) { return std::abs(bvh.nominal_fps() - fps) <= 1e-9 * fps; }
 
+namespace {
+// r_in / fps when it is a whole number, else the error that says so.
+Expected<int> decimation_ratio(const Bvh& bvh, double fps) {
+  const double source_fps = bvh.nominal_fps();
+  const double ratio = source_fps / fps;
+  const double rounded = std::round(ratio);
+  if (rounded < 1 || std::abs(ratio - rounded) > 1e-6)
+    return Error{"", 0, 0, "decimation needs an integer ratio, but " + rate_text(source_fps) + " fps to " +
+                               rate_text(fps) + " fps is " + rate_text(ratio) + ": use interpolation instead"};
+  return static_cast<int>(rounded);
+}
+
+Error bad_rate(double fps) { return Error{"", 0, 0, "target frame rate must be a positive number, got " + rate_text(fps)}; }
+}  // namespace
+
 Expected<LocalPoses> resample_to_poses(const Bvh& bvh, double fps, ResampleMethod method) {
-  if (!(fps > 0) || !std::isfinite(fps))
-    return Error{"", 0, 0, "target frame rate must be a positive number, got " + rate_text(fps)};
+  if (!(fps > 0) || !std::isfinite(fps)) return bad_rate(fps);
   if (same_rate(bvh, fps)) return local_poses_from_channels(bvh);
   if (method == ResampleMethod::Decimate) {
-    const double source_fps = bvh.nominal_fps();
-    const double ratio = source_fps / fps;
-    const double rounded = std::round(ratio);
-    if (rounded < 1 || std::abs(ratio - rounded) > 1e-6)
-      return Error{"", 0, 0, "decimation needs an integer ratio, but " + rate_text(source_fps) + " fps to " +
-                                 rate_text(fps) + " fps is " + rate_text(ratio) + ": use interpolation instead"};
-    return decimate(bvh, static_cast<int>(rounded));
+    Expected<int> ratio = decimation_ratio(bvh, fps);
+    if (!ratio) return ratio.error();
+    return decimate(bvh, *ratio);
   }
   return interpolate(bvh, fps);
 }
 
 Expected<Bvh> resample_to_fps(const Bvh& bvh, double fps, ResampleMethod method) {
-  if (fps > 0 && same_rate(bvh, fps)) return bvh;
-  Expected<LocalPoses> poses = resample_to_poses(bvh, fps, method);
-  if (!poses) return poses.error();
+  if (!(fps > 0) || !std::isfinite(fps)) return bad_rate(fps);
+  if (same_rate(bvh, fps)) return bvh;
   Bvh out;
   out.skeleton = bvh.skeleton;
   out.set_frame_time(1.0 / fps);
-  out.frames = poses->frames;
-  out.values = channels_from_local_poses(out.skeleton, *poses, bvh.frames > 0 ? bvh.frame(0) : nullptr);
+  if (method == ResampleMethod::Decimate) {  // rows copied exactly
+    Expected<int> ratio = decimation_ratio(bvh, fps);
+    if (!ratio) return ratio.error();
+    out.frames = bvh.frames == 0 ? 0 : (bvh.frames - 1) / *ratio + 1;
+    const std::size_t channels = static_cast<std::size_t>(bvh.skeleton.channel_count());
+    out.values.resize(static_cast<std::size_t>(out.frames) * channels);
+    for (int k = 0; k < out.frames; ++k) std::copy(bvh.frame(k * *ratio), bvh.frame(k * *ratio) + channels, out.frame(k));
+    return out;
+  }
+  const LocalPoses poses = interpolate(bvh, fps);
+  out.frames = poses.frames;
+  out.values = channels_from_local_poses(out.skeleton, poses, bvh.frames > 0 ? bvh.frame(0) : nullptr);
   return out;
 }
 
