@@ -26,8 +26,10 @@ include(GNUInstallDirs)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
 find_package(Threads REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
 
 add_subdirectory(skeleton)
+add_subdirectory(audio)
 add_subdirectory(motion)
 add_subdirectory(cli)
 

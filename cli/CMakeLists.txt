@@ -6,6 +6,8 @@ add_executable(bvhtok
   convert_command.cpp
   features_command.cpp
   subsets_command.cpp
+  clean_command.cpp
+  dataset_command.cpp
   progress.cpp
 )
 target_link_libraries(bvhtok PRIVATE bvhtok::motion bvhtok::skeleton CLI11::CLI11 Threads::Threads)

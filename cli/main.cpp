@@ -10,7 +10,8 @@ int main(int argc, char** argv) {
       "Examples:\n"
       "  bvhtok info take.bvh\n"
       "  bvhtok convert take.bvh -o take_upper.bvh --fps 20 --joints twh-upper --features take_upper.npy\n"
-      "  bvhtok convert takes/ -o cleaned/ --fps 20 --joints twh-full --features features/\n\n"
+      "  bvhtok convert takes/ -o cleaned/ --fps 20 --joints twh-full --features features/\n"
+      "  bvhtok dataset build genea2022/ -o datasets/upper --joints twh-upper\n\n"
       "Exit codes: 0 success, 1 invalid or missing input (the message names file:line),\n"
       "            2 bad command line, 3 an output could not be written.",
       "bvhtok"};
@@ -21,6 +22,8 @@ int main(int argc, char** argv) {
   add_convert_command(app, run);
   add_features_command(app, run);
   add_subsets_command(app, run);
+  add_clean_command(app, run);
+  add_dataset_command(app, run);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

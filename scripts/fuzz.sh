@@ -1,114 +1,199 @@
 #!/usr/bin/env bash
-# Fuzzes the BVH reader (and the writer, FK and joint subsets on what it accepts) with libFuzzer.
+# Fuzzes the readers with libFuzzer: the BVH reader (and the writer, FK and joint subsets on what it
+# accepts), and the transcript readers (GENEA TSV, with and without --tsv-spaces, and speech-to-text JSON).
 #
 # Usage:
-#   scripts/fuzz.sh [SECONDS]          build, seed a fresh corpus, fuzz for SECONDS (default 60)
-#   scripts/fuzz.sh --repro FILE...    build, then run the harness once on each FILE (a saved crash)
+#   scripts/fuzz.sh [SECONDS] [bvh|transcript|all]
+#       build, seed a fresh corpus, fuzz. SECONDS (default 60) is the total fuzzing time: `all` (the
+#       default) gives each of the two harnesses half of it (rounded up), one after the other.
+#   scripts/fuzz.sh --repro [bvh|transcript|all] FILE...
+#       build, then run the harness(es) once on each FILE (a saved crash); default all
 #
-# Needs clang++ with libFuzzer (Debian: clang libclang-rt-dev; see scripts/install-deps.sh), Eigen
-# and yaml-cpp. No CMake: the harness tests/fuzz/fuzz_bvh_reader.cpp and skeleton/src/*.cpp are
-# compiled in one clang++ call with -fsanitize=fuzzer,address,undefined (UB aborts too).
+# Needs clang++ with libFuzzer (Debian: clang libclang-rt-dev; see scripts/install-deps.sh), Eigen,
+# yaml-cpp and (for the transcript harness) the header-only nlohmann-json3-dev. No CMake: each harness
+# is compiled in one clang++ call with -fsanitize=fuzzer,address,undefined (UB aborts too):
+#   bvh         tests/fuzz/fuzz_bvh_reader.cpp + skeleton/src/*.cpp
+#   transcript  tests/fuzz/fuzz_transcript_reader.cpp + motion/src/transcript.cpp + skeleton/src/*.cpp
 # Everything it writes goes to build-fuzz/:
-#   fuzz_bvh_reader   the harness (rebuilt when a source is newer, or always with FUZZ_REBUILD=1)
-#   corpus/           created fresh each run from tests/fuzz/seeds/ and the small *.bvh files
+#   fuzz_bvh_reader, fuzz_transcript_reader
+#                     the harnesses (rebuilt when a source is newer, or always with FUZZ_REBUILD=1)
+#   corpus/           bvh: created fresh each run from tests/fuzz/seeds/ and the small *.bvh files
 #                     (<= 4096 bytes) under data/ and tests/corpus/ (tests/corpus/fuzz-crashes/ excluded)
-#   artifacts/        crash-*, leak-*, timeout-*, oom-* inputs libFuzzer saves
-#   fuzz.log          libFuzzer's full output
-# Environment: CXX (default clang++), FUZZ_REBUILD=1, FUZZ_ARGS (extra libFuzzer flags).
-# Last line on success: "fuzz: N executions in S s, no crash". When libFuzzer finds a crash, leak,
-# timeout or OOM the script prints the saved input(s) and exits with libFuzzer's exit code; keep a
-# reproducer by copying it to tests/corpus/fuzz-crashes/ and check it with --repro.
+#   corpus-transcript/
+#                     transcript: created fresh each run from tests/fuzz/transcript_seeds/ and the small
+#                     *.tsv and *.json files (<= 4096 bytes) under data/, tests/corpus/ and ../shared/data/
+#   dictionaries      tests/fuzz/bvh.dict, tests/fuzz/transcript_seeds/transcript.dict (read, not written)
+#   artifacts/        crash-*, leak-*, timeout-*, oom-* inputs libFuzzer saves (transcript-crash-* and so
+#                     on for the transcript harness)
+#   fuzz.log, fuzz-transcript.log
+#                     libFuzzer's full output
+# Environment: CXX (default clang++), FUZZ_REBUILD=1, FUZZ_ARGS (extra libFuzzer flags, for every harness).
+# Last line of each harness on success: "fuzz: N executions in S s, no crash". When libFuzzer finds a
+# crash, leak, timeout or OOM the script prints the saved input(s) and exits with libFuzzer's exit code
+# (harnesses after it are not run); keep a reproducer by copying it to tests/corpus/fuzz-crashes/ and
+# check it with --repro.
 set -euo pipefail
 
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
 CXX="${CXX:-clang++}"
 out=build-fuzz
-bin="$out/fuzz_bvh_reader"
-harness=tests/fuzz/fuzz_bvh_reader.cpp
+artifacts="$out/artifacts"
 mkdir -p "$out"
-
-# --- build -------------------------------------------------------------------------------------
-needs_build=0
-if [ "${FUZZ_REBUILD:-0}" = 1 ] || [ ! -x "$bin" ]; then
-  needs_build=1
-elif [ -n "$(find "$harness" skeleton/src skeleton/include -newer "$bin" -print -quit)" ]; then
-  needs_build=1
-fi
-if [ "$needs_build" = 1 ]; then
-  echo "fuzz: building $bin"
-  build_start=$(date +%s.%N)
-  "$CXX" -std=c++17 -O1 -g -fno-omit-frame-pointer \
-    -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined \
-    -I skeleton/include -I /usr/include/eigen3 \
-    "$harness" skeleton/src/*.cpp -lyaml-cpp -o "$bin.tmp"
-  mv "$bin.tmp" "$bin"
-  build_end=$(date +%s.%N)
-  echo "fuzz: build took $(awk -v a="$build_start" -v b="$build_end" 'BEGIN { printf "%.1f", b - a }') s"
-else
-  echo "fuzz: $bin is up to date (FUZZ_REBUILD=1 forces a build)"
-fi
-
 export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}"
 
-# --- reproduce -----------------------------------------------------------------------------------
+# --- per-harness settings ----------------------------------------------------------------------------
+# Sets: bin, harness, sources (array), includes (array), libs (array), watched (array), corpus, log,
+# prefix (artifact name prefix), seed_dirs (array), seed_find (find(1) name tests, array), dict.
+configure() {
+  case "$1" in
+    bvh)
+      bin="$out/fuzz_bvh_reader"
+      harness=tests/fuzz/fuzz_bvh_reader.cpp
+      sources=("$harness" skeleton/src/*.cpp)
+      includes=(-I skeleton/include -I /usr/include/eigen3)
+      libs=(-lyaml-cpp)
+      watched=("$harness" skeleton/src skeleton/include)
+      corpus="$out/corpus"
+      log="$out/fuzz.log"
+      prefix="$artifacts/"
+      seed_dirs=(tests/fuzz/seeds data tests/corpus)
+      seed_find=(-name '*.bvh')
+      dict=tests/fuzz/bvh.dict
+      ;;
+    transcript)
+      bin="$out/fuzz_transcript_reader"
+      harness=tests/fuzz/fuzz_transcript_reader.cpp
+      sources=("$harness" motion/src/transcript.cpp skeleton/src/*.cpp)
+      includes=(-I motion/include -I skeleton/include -I /usr/include/eigen3)
+      libs=(-lyaml-cpp)
+      watched=("$harness" motion/src/transcript.cpp motion/include/bvhtok/motion/transcript.hpp skeleton/src
+               skeleton/include)
+      corpus="$out/corpus-transcript"
+      log="$out/fuzz-transcript.log"
+      prefix="$artifacts/transcript-"
+      seed_dirs=(tests/fuzz/transcript_seeds data tests/corpus ../shared/data)
+      seed_find=(\( -name '*.tsv' -o -name '*.json' \))
+      dict=tests/fuzz/transcript_seeds/transcript.dict  # beside the seeds, not one of them
+      ;;
+    *)
+      echo "fuzz: unknown harness '$1': expected bvh, transcript or all (see the usage at the top of $0)" >&2
+      exit 2
+      ;;
+  esac
+}
+
+# --- build -------------------------------------------------------------------------------------------
+build() {
+  configure "$1"
+  local needs_build=0
+  if [ "${FUZZ_REBUILD:-0}" = 1 ] || [ ! -x "$bin" ]; then
+    needs_build=1
+  elif [ -n "$(find "${watched[@]}" -newer "$bin" -print -quit)" ]; then
+    needs_build=1
+  fi
+  if [ "$needs_build" = 1 ]; then
+    echo "fuzz: building $bin"
+    local build_start build_end
+    build_start=$(date +%s.%N)
+    "$CXX" -std=c++17 -O1 -g -fno-omit-frame-pointer \
+      -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined \
+      "${includes[@]}" "${sources[@]}" "${libs[@]}" -o "$bin.tmp"
+    mv "$bin.tmp" "$bin"
+    build_end=$(date +%s.%N)
+    echo "fuzz: build took $(awk -v a="$build_start" -v b="$build_end" 'BEGIN { printf "%.1f", b - a }') s"
+  else
+    echo "fuzz: $bin is up to date (FUZZ_REBUILD=1 forces a build)"
+  fi
+}
+
+# --- fuzz one harness ----------------------------------------------------------------------------------
+fuzz() {
+  local name="$1" seconds="$2"
+  configure "$name"
+  rm -rf "$corpus"
+  mkdir -p "$corpus" "$artifacts"
+  local seeds=0 dir f
+  for dir in "${seed_dirs[@]}"; do
+    [ -d "$dir" ] || continue
+    while IFS= read -r -d '' f; do
+      # Flatten paths into unique names: data/a/b.bvh -> data__a__b.bvh
+      cp "$f" "$corpus/$(printf '%s' "$f" | sed 's#/#__#g; s#^\.\.#up#')"
+      seeds=$((seeds + 1))
+    done < <(find "$dir" -path tests/corpus/fuzz-crashes -prune -o -type f "${seed_find[@]}" -size -4097c -print0)
+  done
+  echo "fuzz: $seeds seed file(s) in $corpus"
+
+  local dict_args=()
+  [ -f "$dict" ] && dict_args=(-dict="$dict")
+
+  # Artifacts are told apart by file time, so note the newest one before the run.
+  local marker="$out/.run-start-$name"
+  touch "$marker"
+  echo "fuzz: running $name for $seconds s (log: $log)"
+  local fuzz_start fuzz_end elapsed execs rc=0
+  fuzz_start=$(date +%s.%N)
+  # shellcheck disable=SC2086  # FUZZ_ARGS is a list of flags on purpose
+  "$bin" "$corpus" ${dict_args[@]+"${dict_args[@]}"} \
+    -max_total_time="$seconds" -max_len=4096 -timeout=10 -rss_limit_mb=2048 \
+    -print_final_stats=1 -artifact_prefix="$prefix" ${FUZZ_ARGS:-} 2>&1 | tee "$log" || rc=$?
+  fuzz_end=$(date +%s.%N)
+  elapsed=$(awk -v a="$fuzz_start" -v b="$fuzz_end" 'BEGIN { printf "%.0f", b - a }')
+
+  execs=$(sed -n 's/^stat::number_of_executed_units: *\([0-9][0-9]*\).*/\1/p' "$log" | tail -n 1)
+  execs="${execs:-unknown}"
+
+  if [ "$rc" -ne 0 ]; then
+    echo "fuzz: $name: libFuzzer exited with code $rc after $execs executions in $elapsed s" >&2
+    local found
+    found=$(find "$artifacts" -type f -newer "$marker" | sort)
+    if [ -n "$found" ]; then
+      echo "fuzz: saved input(s) (replay with: scripts/fuzz.sh --repro $name FILE):" >&2
+      while IFS= read -r f; do echo "  $f"; done <<<"$found" >&2
+    fi
+    rm -f "$marker"
+    exit "$rc"
+  fi
+  rm -f "$marker"
+  echo "fuzz: $execs executions in $elapsed s, no crash"
+}
+
+harnesses_for() {
+  case "$1" in
+    all) echo "bvh transcript" ;;
+    bvh | transcript) echo "$1" ;;
+    *) echo "fuzz: unknown harness '$1': expected bvh, transcript or all (see the usage at the top of $0)" >&2; exit 2 ;;
+  esac
+}
+
+# --- reproduce -----------------------------------------------------------------------------------------
 if [ "${1:-}" = "--repro" ]; then
   shift
+  which=all
+  case "${1:-}" in bvh | transcript | all) which="$1"; shift ;; esac
   [ "$#" -gt 0 ] || { echo "fuzz: --repro needs at least one input file" >&2; exit 2; }
-  exec "$bin" "$@"
+  list=$(harnesses_for "$which")
+  status=0
+  for name in $list; do build "$name"; done
+  for name in $list; do
+    configure "$name"
+    echo "fuzz: replaying on $bin"
+    "$bin" "$@" || status=$?
+    [ "$status" -eq 0 ] || exit "$status"
+  done
+  exit 0
 fi
 
 seconds="${1:-60}"
 case "$seconds" in
   '' | *[!0-9]*) echo "fuzz: SECONDS must be a whole number, got '$seconds' (see the usage at the top of $0)" >&2; exit 2 ;;
 esac
+list=$(harnesses_for "${2:-all}")
+count=$(wc -w <<<"$list")
+share=$(( (seconds + count - 1) / count ))
 
-# --- corpus --------------------------------------------------------------------------------------
-corpus="$out/corpus"
-artifacts="$out/artifacts"
-rm -rf "$corpus"
-mkdir -p "$corpus" "$artifacts"
-seeds=0
-for dir in tests/fuzz/seeds data tests/corpus; do
-  [ -d "$dir" ] || continue
-  while IFS= read -r -d '' f; do
-    # Flatten paths into unique names: data/a/b.bvh -> data__a__b.bvh
-    cp "$f" "$corpus/$(printf '%s' "$f" | sed 's#/#__#g')"
-    seeds=$((seeds + 1))
-  done < <(find "$dir" -path tests/corpus/fuzz-crashes -prune -o -type f -name '*.bvh' -size -4097c -print0)
+for name in $list; do build "$name"; done
+for name in $list; do
+  [ "$count" -gt 1 ] && echo "fuzz: == $name harness"
+  fuzz "$name" "$share"
 done
-echo "fuzz: $seeds seed file(s) in $corpus"
-
-dict_args=()
-[ -f tests/fuzz/bvh.dict ] && dict_args=(-dict=tests/fuzz/bvh.dict)
-
-# --- fuzz ----------------------------------------------------------------------------------------
-log="$out/fuzz.log"
-# Artifacts are told apart by file time, so note the newest one before the run.
-marker="$out/.run-start"
-touch "$marker"
-echo "fuzz: running for $seconds s (log: $log)"
-fuzz_start=$(date +%s.%N)
-rc=0
-# shellcheck disable=SC2086  # FUZZ_ARGS is a list of flags on purpose
-"$bin" "$corpus" ${dict_args[@]+"${dict_args[@]}"} \
-  -max_total_time="$seconds" -max_len=4096 -timeout=10 -rss_limit_mb=2048 \
-  -print_final_stats=1 -artifact_prefix="$artifacts/" ${FUZZ_ARGS:-} 2>&1 | tee "$log" || rc=$?
-fuzz_end=$(date +%s.%N)
-elapsed=$(awk -v a="$fuzz_start" -v b="$fuzz_end" 'BEGIN { printf "%.0f", b - a }')
-
-execs=$(sed -n 's/^stat::number_of_executed_units: *\([0-9][0-9]*\).*/\1/p' "$log" | tail -n 1)
-execs="${execs:-unknown}"
-
-if [ "$rc" -ne 0 ]; then
-  echo "fuzz: libFuzzer exited with code $rc after $execs executions in $elapsed s" >&2
-  found=$(find "$artifacts" -type f -newer "$marker" | sort)
-  if [ -n "$found" ]; then
-    echo "fuzz: saved input(s) (replay with: scripts/fuzz.sh --repro FILE):" >&2
-    while IFS= read -r f; do echo "  $f"; done <<<"$found" >&2
-  fi
-  rm -f "$marker"
-  exit "$rc"
-fi
-rm -f "$marker"
-echo "fuzz: $execs executions in $elapsed s, no crash"

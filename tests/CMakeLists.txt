@@ -11,7 +11,7 @@ target_compile_definitions(bvhtok_test_main PRIVATE BVHTOK_SHARED_DATA="${BVHTOK
 
 function(bvhtok_test name)
   add_executable(${name} ${ARGN})
-  target_link_libraries(${name} PRIVATE bvhtok_test_main bvhtok::motion bvhtok::skeleton doctest::doctest)
+  target_link_libraries(${name} PRIVATE bvhtok_test_main bvhtok::motion bvhtok::audio bvhtok::skeleton doctest::doctest)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE
     BVHTOK_SHARED_DATA="${BVHTOK_SHARED_DATA}"
@@ -29,7 +29,14 @@ bvhtok_test(skeleton_tests
   skeleton/joint_subset_test.cpp)
 bvhtok_test(motion_tests
   motion/resample_test.cpp
-  motion/features_test.cpp)
+  motion/features_test.cpp
+  motion/transcript_test.cpp
+  motion/window_test.cpp
+  motion/root_test.cpp
+  motion/mirror_test.cpp
+  motion/dataset_test.cpp)
+bvhtok_test(audio_tests
+  audio/audio_test.cpp)
 bvhtok_test(cli_tests
   cli/cli_test.cpp)
 add_dependencies(cli_tests bvhtok)
@@ -42,4 +49,4 @@ endif()
 add_test(NAME install_package
   COMMAND ${CMAKE_COMMAND} -E env CONSUMER_CXX_FLAGS=${_consumer_flags}
           bash ${CMAKE_CURRENT_SOURCE_DIR}/install/check_install.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR}
-          ${PROJECT_SOURCE_DIR}/data/trinity/rand_21.bvh)
+          ${PROJECT_SOURCE_DIR}/data/takes/trn/bvh/demo_000.bvh)

@@ -1,5 +1,7 @@
 #include "bvhtok/motion/npy.hpp"
 
+#include <algorithm>
+#include <cerrno>
 #include <cstdint>
 #include <cstring>
 #include <limits>
@@ -38,19 +40,96 @@ std::string_view dict_value(std::string_view header, std::string_view key) {
 }
 }  // namespace
 
-Status write_npy(const std::string& path, const std::vector<std::size_t>& shape, const float* data) {
-  std::size_t count = 1;
-  for (std::size_t d : shape) count *= d;
-  std::string header = "{'descr': '<f4', 'fortran_order': False, 'shape': " + shape_text(shape) + ", }";
-  const std::size_t unpadded = kMagicSize + 2 + 2 + header.size() + 1;
-  header.append((64 - unpadded % 64) % 64, ' ');
-  header += '\n';
+namespace {
+// The full header (magic .. '\n') for `descr` and `shape`, padded to a multiple of 64 bytes and to
+// at least `min_size` bytes.
+std::string npy_header(const std::string& descr, const std::vector<std::size_t>& shape, std::size_t min_size = 0) {
+  std::string dict = "{'descr': '" + descr + "', 'fortran_order': False, 'shape': " + shape_text(shape) + ", }";
+  std::size_t total = kMagicSize + 4 + dict.size() + 1;
+  std::size_t padded = std::max((total + 63) / 64 * 64, (min_size + 63) / 64 * 64);
+  dict.append(padded - total, ' ');
+  dict += '\n';
   std::string out(kMagic, kMagicSize);
   out += '\x01';
   out += '\x00';
-  out += static_cast<char>(header.size() & 0xff);
-  out += static_cast<char>((header.size() >> 8) & 0xff);
-  out += header;
+  out += static_cast<char>(dict.size() & 0xff);
+  out += static_cast<char>((dict.size() >> 8) & 0xff);
+  return out + dict;
+}
+constexpr std::size_t kStreamHeaderSize = 192;  // room for any row count
+}  // namespace
+
+NpyStreamWriter::NpyStreamWriter(std::string path, std::string descr, std::vector<std::size_t> row_shape)
+    : path_(std::move(path)), descr_(std::move(descr)), row_shape_(std::move(row_shape)) {
+  item_size_ = descr_ == "<i2" ? 2 : 4;
+  row_bytes_ = item_size_;
+  for (std::size_t d : row_shape_) row_bytes_ *= d;
+}
+
+NpyStreamWriter::~NpyStreamWriter() {
+  if (file_) {
+    std::fclose(file_);
+    std::remove(temp_.c_str());
+  }
+}
+
+Status NpyStreamWriter::open() {
+  const std::size_t slash = path_.rfind('/');
+  temp_ = (slash == std::string::npos ? std::string() : path_.substr(0, slash + 1)) + "." +
+          path_.substr(slash == std::string::npos ? 0 : slash + 1) + ".partial";
+  file_ = std::fopen(temp_.c_str(), "wb");
+  if (!file_) return Error{path_, 0, 0, std::string("cannot create: ") + std::strerror(errno)};
+  const std::string header(kStreamHeaderSize, ' ');
+  if (std::fwrite(header.data(), 1, header.size(), file_) != header.size())
+    return Error{path_, 0, 0, std::string("write failed: ") + std::strerror(errno)};
+  return {};
+}
+
+Status NpyStreamWriter::append(const void* data, std::size_t rows) {
+  if (failed_) return Error{path_, 0, 0, "write failed earlier"};
+  if (!file_)
+    if (Status s = open(); !s) { failed_ = true; return s; }
+  if (rows > 0 && std::fwrite(data, row_bytes_, rows, file_) != rows) {
+    failed_ = true;
+    return Error{path_, 0, 0, std::string("write failed: ") + std::strerror(errno)};
+  }
+  rows_ += rows;
+  return {};
+}
+
+Status NpyStreamWriter::finish() {
+  if (!file_)
+    if (Status s = append(nullptr, 0); !s) return s;
+  std::vector<std::size_t> shape = {rows_};
+  shape.insert(shape.end(), row_shape_.begin(), row_shape_.end());
+  const std::string header = npy_header(descr_, shape, kStreamHeaderSize);
+  auto fail = [&](const char* what) {
+    Error e{path_, 0, 0, std::string(what) + ": " + std::strerror(errno)};
+    std::fclose(file_);
+    file_ = nullptr;
+    std::remove(temp_.c_str());
+    return e;
+  };
+  if (header.size() != kStreamHeaderSize) return fail("header too long");
+  if (std::fseek(file_, 0, SEEK_SET) != 0 || std::fwrite(header.data(), 1, header.size(), file_) != header.size())
+    return fail("write failed");
+  if (std::fclose(file_) != 0) {
+    file_ = nullptr;
+    std::remove(temp_.c_str());
+    return Error{path_, 0, 0, std::string("write failed: ") + std::strerror(errno)};
+  }
+  file_ = nullptr;
+  if (std::rename(temp_.c_str(), path_.c_str()) != 0) {
+    std::remove(temp_.c_str());
+    return Error{path_, 0, 0, std::string("cannot rename into place: ") + std::strerror(errno)};
+  }
+  return {};
+}
+
+Status write_npy(const std::string& path, const std::vector<std::size_t>& shape, const float* data) {
+  std::size_t count = 1;
+  for (std::size_t d : shape) count *= d;
+  std::string out = npy_header("<f4", shape);
   static_assert(sizeof(float) == 4, "float32 expected");
   out.append(reinterpret_cast<const char*>(data), count * sizeof(float));  // x86/ARM: little-endian
   return write_file_atomically(path, out);

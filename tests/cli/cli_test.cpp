@@ -54,7 +54,8 @@ void write_synthetic_genea(const std::string& path, int frames) {
 TEST_CASE("--help teaches every command, and a bad command line exits 2") {
   const Run help = run("--help");
   CHECK(help.code == 0);
-  for (const char* part : {"info", "convert", "from-features", "subsets", "Exit codes"}) CHECK(contains(help.output, part));
+  for (const char* part : {"info", "convert", "from-features", "subsets", "clean", "dataset", "Exit codes"})
+    CHECK(contains(help.output, part));
   for (const char* cmd : {"info", "convert", "from-features", "subsets"}) {
     const Run sub = run(std::string(cmd) + " --help");
     CAPTURE(cmd);
@@ -182,4 +183,36 @@ TEST_CASE("subsets lists presets and resolves YAML files") {
   CHECK(one.code == 0);
   CHECK(contains(one.output, "b_r_wrist_twist"));
   CHECK(run("subsets nothing-like-it").code == 1);
+}
+
+TEST_CASE("dataset build and info on the demo takes; clean reports spans") {
+  test::TempDir dir;
+  const std::string takes = std::string(BVHTOK_REPO_DATA) + "/takes";
+  const std::string out = dir.file("ds");
+  const Run build = run("dataset build " + takes + " -o " + out + " --joints trinity-upper");
+  REQUIRE_MESSAGE(build.code == 0, build.output);
+  CHECK(contains(build.output, "takes:   2 built, 0 skipped"));
+  CHECK(contains(build.output, "dataset  2/2 takes"));
+  CHECK(fs::exists(out + "/windows.npy"));
+  const Run again = run("dataset build " + takes + " -o " + out + " --joints trinity-upper");
+  CHECK(again.code == 3);
+  CHECK(contains(again.output, "already exists (use --force to replace it)"));
+  const Run info = run("dataset info " + out);
+  CHECK(info.code == 0);
+  CHECK(contains(info.output, "format version 1"));
+  CHECK(contains(info.output, "trn 1  val 1"));
+  CHECK(contains(info.output, "words per kept window"));
+  CHECK(run("dataset info " + dir.path.string()).code == 1);  // no index.json
+  CHECK(run("dataset build " + takes + " -o " + dir.file("x") + " --joints twh-upper").code == 1);  // wrong skeleton
+  CHECK_FALSE(fs::exists(dir.file("x")));
+
+  const Run clean = run("clean " + takes + "/trn/bvh/demo_000.bvh --transcript " + takes + "/trn/tsv/demo_000.tsv -o " +
+                        dir.file("clean.bvh") + " --joints trinity-upper --root fix");
+  REQUIRE_MESSAGE(clean.code == 0, clean.output);
+  CHECK(contains(clean.output, "200 frames at 20 fps"));
+  CHECK(contains(clean.output, "kept spans cover"));
+  Expected<Bvh> cleaned = read_bvh(dir.file("clean.bvh"));
+  REQUIRE(cleaned.ok());
+  CHECK(cleaned->skeleton.joint_count() == 15);
+  for (const char* cmd : {"dataset build --help", "dataset info --help", "clean --help"}) CHECK(run(cmd).code == 0);
 }

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdio>
 #include <string>
 #include <vector>
 
@@ -18,6 +19,32 @@ struct NpyArray {
 
 /// Writes `data` (product(shape) floats, C order) to `path` atomically.
 Status write_npy(const std::string& path, const std::vector<std::size_t>& shape, const float* data);
+
+/// Writes a .npy file row by row when the number of rows is not known in advance (datasets built
+/// take by take): the header is written with room to spare and rewritten with the final row count
+/// by finish(). The file appears under `path` only when finish() succeeds (temporary + rename).
+class NpyStreamWriter {
+ public:
+  /// `descr`: "<f4" (float32), "<i2" (int16) or "<i4" (int32); `row_shape`: the shape of one row.
+  NpyStreamWriter(std::string path, std::string descr, std::vector<std::size_t> row_shape);
+  ~NpyStreamWriter();
+  NpyStreamWriter(const NpyStreamWriter&) = delete;
+  NpyStreamWriter& operator=(const NpyStreamWriter&) = delete;
+
+  /// Appends `rows` rows of raw little-endian values (rows * row size * item size bytes).
+  Status append(const void* data, std::size_t rows);
+  /// Rewrites the header with the row count, closes and renames the file into place.
+  Status finish();
+  std::size_t rows() const { return rows_; }
+
+ private:
+  Status open();
+  std::string path_, temp_, descr_;
+  std::vector<std::size_t> row_shape_;
+  std::size_t item_size_ = 0, row_bytes_ = 0, rows_ = 0;
+  std::FILE* file_ = nullptr;
+  bool failed_ = false;
+};
 
 /// Reads a '<f4' or '<f8' (converted to float) C-order array. Errors name the file and the problem
 /// (bad magic, unsupported dtype, Fortran order, size mismatch, truncation).

@@ -1,0 +1,93 @@
+// Datasets: a GENEA-style folder of takes (BVH + transcript + WAV) cleaned into the training data of
+// the seed paper: 64-frame windows of 6D joint features at 20 fps, their audio at 16 kHz and the word
+// spoken at each frame, with the non-speech windows dropped. The directory format (numpy-readable
+// .npy files and a JSON index) is specified in data-spec/dataset.md.
+#pragma once
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "bvhtok/motion/root.hpp"
+#include "bvhtok/motion/transcript.hpp"
+#include "bvhtok/motion/window.hpp"
+#include "bvhtok/skeleton/joint_subset.hpp"
+
+namespace bvhtok {
+
+/// Version of the dataset directory format written by build_dataset.
+constexpr int kDatasetFormatVersion = 1;
+
+struct DatasetOptions {
+  WindowOptions windows;               ///< 20 fps, 64 frames, step 10, at least 2 words
+  JointSubset joints;                  ///< required: the joints of the features
+  RootMode root = RootMode::Keep;
+  bool mirror = false;                 ///< also add every take mirrored left/right ("NAME~mirror")
+  bool strict = false;                 ///< a broken take stops the build instead of being skipped
+  TranscriptReadOptions transcript;
+  int audio_rate = 16000;              ///< Hz of the stored audio
+  double audio_tolerance = 1.0;        ///< seconds of audio/motion length difference before a warning
+  unsigned threads = 0;                ///< takes cleaned in parallel; 0 = one per core
+  bool overwrite = false;              ///< replace an existing output directory
+};
+
+/// The files of one take.
+struct TakeFiles {
+  std::string name;        ///< file stem, e.g. trn_2022_v1_000
+  std::string split;       ///< "trn", "val", ... ("trn" for a flat folder)
+  std::string bvh, transcript, audio;  ///< paths; empty when missing
+  std::string speaker;     ///< from a metadata CSV (fname,has_finger,speaker_id), or empty
+};
+
+/// Finds the takes of `dir`: `{SPLIT}/bvh/NAME.bvh` with `{SPLIT}/tsv/NAME.tsv` (or .json) and
+/// `{SPLIT}/wav/NAME.wav`, for every SPLIT folder holding a `bvh/` folder; or a flat folder of
+/// NAME.bvh, NAME.tsv|json, NAME.wav. Sorted by split, then name. Missing partner files are left
+/// empty (build_dataset reports the take as broken).
+Expected<std::vector<TakeFiles>> find_takes(const std::string& dir);
+
+/// What happened to one take.
+struct TakeReport {
+  std::string name, split, speaker;
+  bool ok = false;
+  std::string error;                  ///< why it was skipped (file:line: message)
+  std::vector<std::string> warnings;  ///< e.g. an audio/motion length mismatch
+  int frames = 0;                     ///< after resampling
+  double motion_seconds = 0, audio_seconds = 0;
+  int windows_kept = 0, windows_dropped = 0;
+  int words = 0;
+};
+
+struct DatasetReport {
+  std::vector<TakeReport> takes;  ///< in build order (mirrored copies follow their take)
+  std::size_t windows_kept = 0, windows_dropped = 0;
+  int feature_size = 0;           ///< P: joints x 6 + root features
+};
+
+/// Builds the dataset directory `out_dir` from `takes`: every take is cleaned (resampled, joint
+/// subset, root mode, optional mirror), cut into windows and filtered, in parallel, and streamed to
+/// disk in take order, so memory is bounded by a few takes. The directory is assembled under a
+/// temporary name and renamed when complete. `progress` (may be empty) is called after each take.
+/// Broken takes are reported and skipped (fatal with `strict`); an error also when no window is kept.
+Expected<DatasetReport> build_dataset(const std::vector<TakeFiles>& takes, const std::string& out_dir,
+                                      const DatasetOptions& options,
+                                      const std::function<void(const TakeReport&)>& progress = {});
+
+/// One take cleaned to BVH for people who only want clean motion: resampled, subset, root mode
+/// (velocity writes the same BVH as keep); with its windows, to report kept and dropped spans.
+struct CleanedTake {
+  Bvh bvh;
+  std::vector<Window> windows;
+  Transcript transcript;
+};
+Expected<CleanedTake> clean_take(const std::string& bvh_path, const std::string& transcript_path,
+                                 const DatasetOptions& options, std::vector<std::string>* warnings = nullptr);
+
+/// A run of frames and what the windows did with it.
+struct WindowSpan {
+  enum Kind { Kept, Dropped, Uncovered } kind;  ///< in a kept window / only in dropped ones / in none (the tail)
+  int first_frame = 0, end_frame = 0;           ///< [first, end)
+};
+/// The clip's frames [0, total_frames) as runs of kept, dropped and uncovered frames.
+std::vector<WindowSpan> window_spans(const std::vector<Window>& windows, int total_frames, int window_frames);
+
+}  // namespace bvhtok

@@ -1,0 +1,477 @@
+// build_dataset: clean takes in parallel, stream their windows to .npy files in take order.
+#include "bvhtok/motion/dataset.hpp"
+
+#include <nlohmann/json.hpp>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <optional>
+#include <thread>
+
+#include "bvhtok/audio/audio.hpp"
+#include "bvhtok/motion/mirror.hpp"
+#include "bvhtok/motion/npy.hpp"
+#include "bvhtok/motion/resample.hpp"
+#include "bvhtok/skeleton/atomic_file.hpp"
+#include "bvhtok/skeleton/bvh_reader.hpp"
+#include "bvhtok/skeleton/bvh_writer.hpp"
+
+namespace bvhtok {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+const char* const kTranscriptExtensions[] = {".tsv", ".json"};
+
+std::string lower(std::string s) {
+  std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return s;
+}
+
+// Files of `dir` (not recursive) by lower-case extension -> stem -> path.
+std::map<std::string, std::map<std::string, std::string>> files_by_extension(const fs::path& dir) {
+  std::map<std::string, std::map<std::string, std::string>> out;
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) return out;
+  for (const auto& e : fs::directory_iterator(dir, ec))
+    if (e.is_regular_file()) out[lower(e.path().extension().string())][e.path().stem().string()] = e.path().string();
+  return out;
+}
+
+// Speakers from metadata CSV files (fname,has_finger,speaker_id) in `dir`.
+void read_speakers(const fs::path& dir, std::map<std::string, std::string>& speakers) {
+  const auto csv = files_by_extension(dir)[".csv"];  // a copy: the map returned is a temporary
+  for (const auto& [stem, path] : csv) {
+    std::ifstream in(path);
+    std::string line;
+    while (std::getline(in, line)) {
+      if (!line.empty() && line.back() == '\r') line.pop_back();
+      const std::size_t a = line.find(','), b = a == std::string::npos ? a : line.find(',', a + 1);
+      if (b == std::string::npos) continue;
+      speakers[fs::path(line.substr(0, a)).stem().string()] = line.substr(b + 1);
+    }
+  }
+}
+
+void add_takes(const fs::path& bvh_dir, const fs::path& tsv_dir, const fs::path& wav_dir, const std::string& split,
+               const std::map<std::string, std::string>& speakers, std::vector<TakeFiles>& out) {
+  auto bvhs = files_by_extension(bvh_dir)[".bvh"];
+  auto transcripts = files_by_extension(tsv_dir);
+  auto wavs = files_by_extension(wav_dir)[".wav"];
+  for (const auto& [stem, path] : bvhs) {
+    TakeFiles take;
+    take.name = stem;
+    take.split = split;
+    take.bvh = path;
+    for (const char* ext : kTranscriptExtensions)
+      if (take.transcript.empty() && transcripts[ext].count(stem)) take.transcript = transcripts[ext][stem];
+    if (wavs.count(stem)) take.audio = wavs[stem];
+    if (auto it = speakers.find(stem); it != speakers.end()) take.speaker = it->second;
+    out.push_back(std::move(take));
+  }
+}
+
+// One take, cleaned, in memory until written.
+struct TakeData {
+  TakeReport report;
+  int feature_size = 0;
+  std::vector<float> features;  // frames x P
+  std::vector<Window> windows;
+  Transcript transcript;
+  std::vector<float> audio;     // options.audio_rate
+  Bvh skeleton;                 // the cleaned skeleton, 0 frames
+  std::vector<std::string> joint_names;
+};
+
+Error fail_take(const TakeFiles& take, std::string message) { return Error{take.bvh, 0, 0, std::move(message)}; }
+
+// Resample, subset, root mode: the cleaned poses of a take.
+Expected<PoseSubset> clean_poses(const Bvh& bvh, const std::string& path, const DatasetOptions& options) {
+  Expected<LocalPoses> poses = resample_to_poses(bvh, options.windows.fps);
+  if (!poses) return Error{path, 0, 0, poses.error().message};
+  Expected<PoseSubset> subset = select_joint_poses(bvh.skeleton, *poses, options.joints, path);
+  if (!subset) return subset.error();
+  apply_root_mode(*subset, *poses, options.root);
+  return subset;
+}
+
+// frames x P features: 6D of every joint, then the root trajectory (velocity mode).
+std::vector<float> take_features(const PoseSubset& subset, RootMode mode, double fps, int& feature_size,
+                                 std::vector<std::string>& joint_names) {
+  LocalPoses poses = subset.poses;
+  std::vector<float> root;
+  if (mode == RootMode::Velocity) root = extract_root_velocity(poses, fps);
+  std::vector<int> joints;
+  for (int n = 0; n < subset.skeleton.size(); ++n)
+    if (!subset.skeleton.node(n).end_site) {
+      joints.push_back(n);
+      joint_names.push_back(subset.skeleton.node(n).name);
+    }
+  const int extra = root_feature_count(mode);
+  feature_size = static_cast<int>(joints.size()) * 6 + extra;
+  std::vector<float> out(static_cast<std::size_t>(poses.frames) * static_cast<std::size_t>(feature_size));
+  float* dst = out.data();
+  for (int f = 0; f < poses.frames; ++f) {
+    for (int n : joints) {
+      const Vector6d v = sixd_from_matrix(poses.rotations[poses.at(f, n)].toRotationMatrix());
+      for (int k = 0; k < 6; ++k) *dst++ = static_cast<float>(v[k]);
+    }
+    for (int k = 0; k < extra; ++k) *dst++ = root[static_cast<std::size_t>(f) * 4 + static_cast<std::size_t>(k)];
+  }
+  return out;
+}
+
+Expected<TakeData> process_take(const TakeFiles& take, bool mirrored, const DatasetOptions& options) {
+  TakeData data;
+  data.report.name = mirrored ? take.name + "~mirror" : take.name;
+  data.report.split = take.split;
+  data.report.speaker = take.speaker;
+  if (take.transcript.empty()) return fail_take(take, "no transcript (" + take.name + ".tsv or .json) for this take");
+  if (take.audio.empty()) return fail_take(take, "no audio (" + take.name + ".wav) for this take");
+  BvhReadOptions read;
+  read.on_warning = [&](const Error& w) { data.report.warnings.push_back(w.to_string("warning")); };
+  Expected<Bvh> bvh = read_bvh(take.bvh, read);
+  if (!bvh) return bvh.error();
+  if (mirrored) {
+    Expected<Bvh> m = mirror_left_right(*bvh);
+    if (!m) return fail_take(take, m.error().message);
+    bvh = std::move(m).value();
+  }
+  Expected<PoseSubset> subset = clean_poses(*bvh, take.bvh, options);
+  if (!subset) return subset.error();
+  data.features = take_features(*subset, options.root, options.windows.fps, data.feature_size, data.joint_names);
+  data.skeleton.skeleton = subset->skeleton;
+  data.skeleton.set_frame_time(1.0 / options.windows.fps);
+  Expected<Transcript> transcript = read_transcript(take.transcript, options.transcript);
+  if (!transcript) return transcript.error();
+  data.transcript = std::move(transcript).value();
+  Expected<Audio> audio = read_audio_at(take.audio, options.audio_rate);
+  if (!audio) return audio.error();
+  data.audio = std::move(audio->samples);
+
+  const int frames = subset->poses.frames;
+  data.report.frames = frames;
+  data.report.motion_seconds = frames / options.windows.fps;
+  data.report.audio_seconds = static_cast<double>(data.audio.size()) / options.audio_rate;
+  data.report.words = data.transcript.word_count();
+  const double mismatch = data.report.audio_seconds - data.report.motion_seconds;
+  if (std::abs(mismatch) > options.audio_tolerance) {
+    char text[200];
+    std::snprintf(text, sizeof text, "%s: warning: audio is %.2f s, motion %.2f s (%+.2f s); windows use the motion's "
+                  "length, missing audio is silence", take.audio.c_str(), data.report.audio_seconds,
+                  data.report.motion_seconds, mismatch);
+    data.report.warnings.push_back(text);
+    if (options.strict) return Error{take.audio, 0, 0, text};
+  }
+  data.windows = cut_windows(frames, data.transcript, options.windows);
+  for (const Window& w : data.windows) (w.kept ? data.report.windows_kept : data.report.windows_dropped)++;
+  data.report.ok = true;
+  return data;
+}
+
+// A directory removed on destruction unless released.
+struct TempDirectory {
+  fs::path path;
+  ~TempDirectory() {
+    std::error_code ec;
+    if (!path.empty()) fs::remove_all(path, ec);
+  }
+};
+
+// Everything that is written, in take order, on one thread.
+class DatasetWriter {
+ public:
+  DatasetWriter(const fs::path& dir, const DatasetOptions& options) : dir_(dir), options_(options) {
+    samples_per_window_ = static_cast<std::size_t>(std::llround(options.windows.frames / options.windows.fps * options.audio_rate));
+  }
+
+  Status add(const TakeData& take, bool training) {
+    if (!windows_) {
+      feature_size_ = take.feature_size;
+      joint_names_ = take.joint_names;
+      windows_.emplace((dir_ / "windows.npy").string(), "<f4",
+                       std::vector<std::size_t>{static_cast<std::size_t>(options_.windows.frames), static_cast<std::size_t>(feature_size_)});
+      audio_.emplace((dir_ / "audio.npy").string(), "<i2", std::vector<std::size_t>{samples_per_window_});
+      words_.emplace((dir_ / "word_ids.npy").string(), "<i4", std::vector<std::size_t>{static_cast<std::size_t>(options_.windows.frames)});
+      sum_.assign(static_cast<std::size_t>(feature_size_), 0.0);
+      sum_squares_ = sum_;
+    }
+    if (take.feature_size != feature_size_)
+      return Error{take.report.name, 0, 0, "feature size " + std::to_string(take.feature_size) +
+                                                " differs from the dataset's " + std::to_string(feature_size_)};
+    const std::string skeleton_file = "skeletons/" + take.report.name + ".bvh";
+    if (Status s = write_bvh((dir_ / skeleton_file).string(), take.skeleton); !s) return s;
+    json entry = {{"name", take.report.name}, {"split", take.report.split}, {"speaker", take.report.speaker},
+                  {"frames", take.report.frames}, {"duration_s", take.report.motion_seconds},
+                  {"audio_duration_s", take.report.audio_seconds}, {"words", take.report.words},
+                  {"windows_kept", take.report.windows_kept}, {"windows_dropped", take.report.windows_dropped},
+                  {"first_window", windows_->rows()}, {"skeleton", skeleton_file}};
+    const int take_index = static_cast<int>(takes_.size());
+    takes_.push_back(entry);
+    const std::size_t frames = static_cast<std::size_t>(options_.windows.frames);
+    const std::size_t p = static_cast<std::size_t>(feature_size_);
+    std::vector<std::int16_t> pcm(samples_per_window_);
+    for (const Window& w : take.windows) {
+      if (!w.kept) continue;
+      const float* rows = take.features.data() + static_cast<std::size_t>(w.start_frame) * p;
+      if (Status s = windows_->append(rows, 1); !s) return s;
+      if (training) accumulate(rows, frames);
+      audio_slice(take.audio, w, pcm);
+      if (Status s = audio_->append(pcm.data(), 1); !s) return s;
+      const std::vector<int> ids = frame_word_ids(w, take.transcript, options_.windows, [&](int t) {
+        return word_id(take.transcript.tokens[static_cast<std::size_t>(t)].word);
+      });
+      if (Status s = words_->append(ids.data(), 1); !s) return s;
+      window_take_.push_back(take_index);
+      window_start_.push_back(w.start_frame);
+      window_words_.push_back(w.word_count);
+    }
+    return {};
+  }
+
+  Status finish(const DatasetReport& report, const std::vector<std::pair<std::string, std::string>>& skipped) {
+    for (auto* w : {&windows_, &audio_, &words_})
+      if (Status s = (*w)->finish(); !s) return s;
+    std::vector<float> mean(sum_.size()), std(sum_.size());
+    for (std::size_t i = 0; i < sum_.size(); ++i) {
+      const double n = static_cast<double>(std::max<std::size_t>(training_frames_, 1));
+      const double m = sum_[i] / n;
+      const double var = std::max(0.0, sum_squares_[i] / n - m * m);
+      mean[i] = static_cast<float>(m);
+      std[i] = std::sqrt(var) < 1e-6 ? 1.0f : static_cast<float>(std::sqrt(var));
+    }
+    if (Status s = write_npy((dir_ / "mean.npy").string(), {mean.size()}, mean.data()); !s) return s;
+    if (Status s = write_npy((dir_ / "std.npy").string(), {std.size()}, std.data()); !s) return s;
+    json vocab = {{"none", 0}, {"words", vocabulary_}};
+    if (Status s = write_file_atomically((dir_ / "vocab.json").string(), vocab.dump(1) + "\n"); !s) return s;
+    return write_index(report, skipped);
+  }
+
+ private:
+  void accumulate(const float* rows, std::size_t frames) {
+    const std::size_t p = sum_.size();
+    for (std::size_t f = 0; f < frames; ++f)
+      for (std::size_t i = 0; i < p; ++i) {
+        const double v = rows[f * p + i];
+        sum_[i] += v;
+        sum_squares_[i] += v * v;
+      }
+    training_frames_ += frames;
+  }
+
+  void audio_slice(const std::vector<float>& audio, const Window& w, std::vector<std::int16_t>& pcm) const {
+    const long long first = std::llround(w.start_time * options_.audio_rate);
+    for (std::size_t i = 0; i < pcm.size(); ++i) {
+      const long long s = first + static_cast<long long>(i);
+      const float v = s >= 0 && s < static_cast<long long>(audio.size()) ? audio[static_cast<std::size_t>(s)] : 0.0f;
+      pcm[i] = static_cast<std::int16_t>(std::lround(std::clamp(v, -1.0f, 1.0f) * 32767.0f));
+    }
+  }
+
+  int word_id(const std::string& word) {
+    auto [it, inserted] = ids_.emplace(word, static_cast<int>(vocabulary_.size()) + 1);
+    if (inserted) vocabulary_.push_back(word);
+    return it->second;
+  }
+
+  Status write_index(const DatasetReport& report, const std::vector<std::pair<std::string, std::string>>& skipped) {
+    json joints = json::array();
+    for (const auto& j : options_.joints.joints) joints.push_back(j);
+    json root_features = json::array();
+    if (options_.root == RootMode::Velocity) root_features = {"vx", "vz", "height", "yaw_rate"};
+    json skipped_json = json::array();
+    for (const auto& [name, why] : skipped) skipped_json.push_back({{"name", name}, {"reason", why}});
+    const json index = {
+        {"format", "bvhtok-dataset"},
+        {"version", kDatasetFormatVersion},
+        {"options",
+         {{"fps", options_.windows.fps}, {"window", options_.windows.frames}, {"step", options_.windows.step},
+          {"min_words", options_.windows.min_words}, {"joint_subset", options_.joints.name}, {"joint_list", joints},
+          {"root", std::string(root_mode_name(options_.root))}, {"mirror", options_.mirror},
+          {"audio_rate", options_.audio_rate}, {"tsv_spaces", options_.transcript.allow_space_separated}}},
+        {"features",
+         {{"file", "windows.npy"}, {"size", feature_size_}, {"joints", joint_names_},
+          {"per_joint", "6d: R00 R10 R20 R01 R11 R21 (first two columns of the local rotation)"},
+          {"root_features", root_features}}},
+        {"files",
+         {{"windows", "windows.npy"}, {"audio", "audio.npy"}, {"audio_scale", 1.0 / 32767.0},
+          {"word_ids", "word_ids.npy"}, {"mean", "mean.npy"}, {"std", "std.npy"}, {"vocabulary", "vocab.json"}}},
+        {"statistics_frames", training_frames_},
+        {"windows_kept", report.windows_kept},
+        {"windows_dropped", report.windows_dropped},
+        {"takes", takes_},
+        {"skipped", skipped_json},
+        {"windows", {{"take", window_take_}, {"start_frame", window_start_}, {"word_count", window_words_}}}};
+    return write_file_atomically((dir_ / "index.json").string(), index.dump(1) + "\n");
+  }
+
+  fs::path dir_;
+  const DatasetOptions& options_;
+  std::size_t samples_per_window_ = 0;
+  int feature_size_ = 0;
+  std::vector<std::string> joint_names_;
+  std::optional<NpyStreamWriter> windows_, audio_, words_;
+  std::vector<double> sum_, sum_squares_;
+  std::size_t training_frames_ = 0;
+  std::map<std::string, int> ids_;
+  std::vector<std::string> vocabulary_;
+  json takes_ = json::array();
+  std::vector<int> window_take_, window_start_, window_words_;
+};
+
+// Moves the finished temporary directory onto `target`, replacing an old one only when asked.
+Status move_into_place(const fs::path& temp, const fs::path& target, bool overwrite) {
+  std::error_code ec;
+  fs::path old;
+  if (fs::exists(target, ec)) {
+    if (!overwrite) return Error{target.string(), 0, 0, "already exists (use --force to replace it)"};
+    old = target;
+    old += ".old-" + std::to_string(::getpid());
+    fs::rename(target, old, ec);
+    if (ec) return Error{target.string(), 0, 0, "cannot move the old dataset aside: " + ec.message()};
+  }
+  fs::rename(temp, target, ec);
+  if (ec) return Error{target.string(), 0, 0, "cannot rename the finished dataset into place: " + ec.message()};
+  if (!old.empty()) fs::remove_all(old, ec);
+  return {};
+}
+
+}  // namespace
+
+Expected<std::vector<TakeFiles>> find_takes(const std::string& dir) {
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) return Error{dir, 0, 0, "not a directory"};
+  std::vector<TakeFiles> takes;
+  std::map<std::string, std::string> speakers;
+  read_speakers(dir, speakers);
+  std::vector<fs::path> splits;
+  for (const auto& e : fs::directory_iterator(dir, ec))
+    if (e.is_directory() && fs::is_directory(e.path() / "bvh")) splits.push_back(e.path());
+  std::sort(splits.begin(), splits.end());
+  for (const fs::path& split : splits) {
+    read_speakers(split, speakers);
+    add_takes(split / "bvh", split / "tsv", split / "wav", split.filename().string(), speakers, takes);
+  }
+  if (splits.empty()) add_takes(dir, dir, dir, "trn", speakers, takes);
+  if (takes.empty())
+    return Error{dir, 0, 0, "no takes found: expected {trn,val}/bvh/NAME.bvh (with tsv/ and wav/ beside bvh/) or "
+                            "NAME.bvh, NAME.tsv and NAME.wav in one folder"};
+  return takes;
+}
+
+Expected<DatasetReport> build_dataset(const std::vector<TakeFiles>& takes, const std::string& out_dir,
+                                      const DatasetOptions& options,
+                                      const std::function<void(const TakeReport&)>& progress) {
+  const fs::path target = fs::absolute(out_dir);
+  std::error_code ec;
+  if (fs::exists(target, ec) && !options.overwrite)
+    return Error{out_dir, 0, 0, "already exists (use --force to replace it)"};
+  if (options.joints.joints.empty()) return Error{out_dir, 0, 0, "no joint subset given"};
+  fs::create_directories(target.parent_path(), ec);
+  std::string pattern = target.string() + ".tmp-XXXXXX";
+  if (!mkdtemp(pattern.data())) return Error{out_dir, 0, 0, std::string("cannot create a temporary directory beside it: ") + std::strerror(errno)};
+  TempDirectory temp{pattern};
+  fs::create_directory(temp.path / "skeletons", ec);
+
+  struct Task {
+    const TakeFiles* take;
+    bool mirrored;
+  };
+  std::vector<Task> tasks;
+  for (const TakeFiles& t : takes) {
+    tasks.push_back({&t, false});
+    if (options.mirror) tasks.push_back({&t, true});
+  }
+  bool has_trn = false;
+  for (const TakeFiles& t : takes) has_trn |= t.split == "trn";
+
+  DatasetReport report;
+  std::vector<std::pair<std::string, std::string>> skipped;
+  DatasetWriter writer(temp.path, options);
+  const unsigned threads = std::max(1u, options.threads > 0 ? options.threads : std::thread::hardware_concurrency());
+  for (std::size_t begin = 0; begin < tasks.size(); begin += threads) {
+    const std::size_t end = std::min(tasks.size(), begin + threads);
+    std::vector<std::optional<Expected<TakeData>>> results(end - begin);
+    std::vector<std::thread> pool;
+    for (std::size_t i = begin; i < end; ++i)
+      pool.emplace_back([&, i] { results[i - begin].emplace(process_take(*tasks[i].take, tasks[i].mirrored, options)); });
+    for (auto& t : pool) t.join();
+    for (std::size_t i = begin; i < end; ++i) {
+      Expected<TakeData>& result = *results[i - begin];
+      TakeReport take_report;
+      if (!result) {
+        take_report.name = tasks[i].mirrored ? tasks[i].take->name + "~mirror" : tasks[i].take->name;
+        take_report.split = tasks[i].take->split;
+        take_report.error = result.error().to_string();
+        if (options.strict) return result.error();
+        skipped.emplace_back(take_report.name, take_report.error);
+      } else {
+        if (Status s = writer.add(*result, !has_trn || result->report.split == "trn"); !s) return s.error();
+        take_report = result->report;
+        report.windows_kept += static_cast<std::size_t>(take_report.windows_kept);
+        report.windows_dropped += static_cast<std::size_t>(take_report.windows_dropped);
+        report.feature_size = result->feature_size;
+      }
+      report.takes.push_back(take_report);
+      if (progress) progress(take_report);
+    }
+  }
+  if (report.windows_kept == 0)
+    return Error{"", 0, 0, "no window was kept (" + std::to_string(report.windows_dropped) + " dropped, " +
+                                    std::to_string(skipped.size()) + " takes skipped): nothing to write"};
+  if (Status s = writer.finish(report, skipped); !s) return s.error();
+  if (Status s = move_into_place(temp.path, target, options.overwrite); !s) return s.error();
+  temp.path.clear();
+  return report;
+}
+
+Expected<CleanedTake> clean_take(const std::string& bvh_path, const std::string& transcript_path,
+                                 const DatasetOptions& options, std::vector<std::string>* warnings) {
+  BvhReadOptions read;
+  read.on_warning = [&](const Error& w) { if (warnings) warnings->push_back(w.to_string("warning")); };
+  Expected<Bvh> bvh = read_bvh(bvh_path, read);
+  if (!bvh) return bvh.error();
+  Expected<PoseSubset> subset = clean_poses(*bvh, bvh_path, options);
+  if (!subset) return subset.error();
+  CleanedTake out;
+  if (!transcript_path.empty()) {
+    Expected<Transcript> transcript = read_transcript(transcript_path, options.transcript);
+    if (!transcript) return transcript.error();
+    out.transcript = std::move(transcript).value();
+  }
+  out.bvh.set_frame_time(1.0 / options.windows.fps);
+  if (same_rate(*bvh, options.windows.fps)) {
+    out.bvh.frame_time = bvh->frame_time;
+    out.bvh.frame_time_text = bvh->frame_time_text;
+  }
+  out.bvh.frames = subset->poses.frames;
+  out.bvh.values = subset_channels(*subset, bvh->skeleton, bvh->frames > 0 ? bvh->frame(0) : nullptr);
+  out.bvh.skeleton = std::move(subset->skeleton);
+  out.windows = cut_windows(out.bvh.frames, out.transcript, options.windows);
+  return out;
+}
+
+std::vector<WindowSpan> window_spans(const std::vector<Window>& windows, int total_frames, int window_frames) {
+  std::vector<WindowSpan::Kind> state(static_cast<std::size_t>(std::max(total_frames, 0)), WindowSpan::Uncovered);
+  for (const Window& w : windows)
+    for (int f = w.start_frame; f < std::min(total_frames, w.start_frame + window_frames); ++f) {
+      auto& s = state[static_cast<std::size_t>(f)];
+      if (w.kept) s = WindowSpan::Kept;
+      else if (s == WindowSpan::Uncovered) s = WindowSpan::Dropped;
+    }
+  std::vector<WindowSpan> spans;
+  for (int f = 0; f < total_frames; ++f) {
+    const WindowSpan::Kind kind = state[static_cast<std::size_t>(f)];
+    if (spans.empty() || spans.back().kind != kind) spans.push_back({kind, f, f});
+    spans.back().end_frame = f + 1;
+  }
+  return spans;
+}
+
+}  // namespace bvhtok

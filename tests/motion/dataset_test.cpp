@@ -1,0 +1,220 @@
+// Building a dataset from a small GENEA-style folder assembled here, and reading it back.
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include "bvhtok/audio/audio.hpp"
+#include "bvhtok/motion/dataset.hpp"
+#include "bvhtok/motion/dataset_info.hpp"
+#include "bvhtok/motion/features.hpp"
+#include "bvhtok/motion/npy.hpp"
+#include "bvhtok/skeleton/bvh_writer.hpp"
+#include "test_support.hpp"
+
+using namespace bvhtok;
+namespace fs = std::filesystem;
+
+namespace {
+
+// A GENEA-skeleton take with SYNTHETIC motion (30 fps) and SYNTHETIC audio (a 220 Hz tone at 44.1 kHz).
+void write_take(const fs::path& split, const std::string& name, double seconds, const std::string& transcript_text,
+                unsigned seed) {
+  fs::create_directories(split / "bvh");
+  fs::create_directories(split / "tsv");
+  fs::create_directories(split / "wav");
+  Bvh bvh = test::genea_skeleton();
+  test::synthesise_smooth_motion(bvh, static_cast<int>(seconds * 30) + 1, 30.0, seed);
+  REQUIRE(write_bvh((split / "bvh" / (name + ".bvh")).string(), bvh).ok());
+  std::ofstream(split / "tsv" / (name + ".tsv")) << transcript_text;
+  Audio audio;
+  audio.sample_rate = 44100;
+  audio.samples.resize(static_cast<std::size_t>(seconds * 44100));
+  for (std::size_t i = 0; i < audio.samples.size(); ++i)
+    audio.samples[i] = 0.3f * static_cast<float>(std::sin(2 * 3.14159265358979 * 220.0 * static_cast<double>(i) / 44100.0));
+  REQUIRE(write_wav((split / "wav" / (name + ".wav")).string(), audio).ok());
+}
+
+std::string file_text(const std::string& path) {
+  std::string text;
+  REQUIRE(read_file(path, text).ok());
+  return text;
+}
+
+// Words of 0.3 s every 0.5 s from 0 to 9.8 s, then silence.
+std::string talk_then_silence() {
+  std::string tsv;
+  for (int k = 0; k < 20; ++k) tsv += std::to_string(0.5 * k) + "\t" + std::to_string(0.5 * k + 0.3) + "\tword" + std::to_string(k % 3) + "\n";
+  return tsv;
+}
+
+struct Folder {
+  test::TempDir dir;
+  fs::path root = dir.path / "genea";
+  Folder() {
+    write_take(root / "trn", "take_a", 63.6, file_text(test::shared_file("genea2023_tsv/trn_2023_v0_000_main-agent.tsv")), 1);
+    write_take(root / "trn", "take_b", 30.0, talk_then_silence(), 2);
+    write_take(root / "val", "take_c", 65.0, file_text(test::shared_file("genea2023_tsv/trn_2023_v0_095_main-agent.tsv")), 3);
+    // A broken take (malformed BVH) and one without its transcript.
+    fs::copy_file(std::string(BVHTOK_TEST_CORPUS) + "/reject/row_too_few.bvh", root / "trn" / "bvh" / "broken.bvh");
+    fs::copy_file(root / "trn" / "tsv" / "take_b.tsv", root / "trn" / "tsv" / "broken.tsv");
+    fs::copy_file(root / "trn" / "wav" / "take_b.wav", root / "trn" / "wav" / "broken.wav");
+    fs::copy_file(root / "trn" / "bvh" / "take_b.bvh", root / "trn" / "bvh" / "lonely.bvh");
+    std::ofstream(root / "trn" / "trn_metadata.csv") << "take_a,finger_incl,7\ntake_b,finger_excl,8\n";
+  }
+};
+
+DatasetOptions upper_options() {
+  DatasetOptions options;
+  options.joints = *joint_subset_preset("twh-upper");
+  options.threads = 2;
+  return options;
+}
+
+}  // namespace
+
+TEST_CASE("find_takes reads the GENEA layout, partners and speakers") {
+  Folder folder;
+  Expected<std::vector<TakeFiles>> takes = find_takes(folder.root.string());
+  REQUIRE(takes.ok());
+  REQUIRE(takes->size() == 5);
+  CHECK((*takes)[0].name == "broken");
+  CHECK((*takes)[1].name == "lonely");
+  CHECK((*takes)[1].transcript.empty());
+  CHECK((*takes)[2].name == "take_a");
+  CHECK((*takes)[2].speaker == "7");
+  CHECK((*takes)[4].split == "val");
+  CHECK_FALSE(find_takes((folder.root / "trn" / "tsv").string()).ok());  // no BVH there
+}
+
+TEST_CASE("build a dataset: windows, drops, skipped takes, statistics, and the files numpy reads") {
+  Folder folder;
+  const fs::path out = folder.dir.path / "dataset";
+  Expected<std::vector<TakeFiles>> takes = find_takes(folder.root.string());
+  REQUIRE(takes.ok());
+  std::vector<std::string> seen;
+  Expected<DatasetReport> report = build_dataset(*takes, out.string(), upper_options(),
+                                                 [&](const TakeReport& t) { seen.push_back(t.name); });
+  REQUIRE_MESSAGE(report.ok(), (report.ok() ? "" : report.error().to_string()));
+  CHECK(seen.size() == 5);
+  REQUIRE(report->takes.size() == 5);
+  CHECK_FALSE(report->takes[0].ok);
+  CHECK(report->takes[0].error.find("broken.bvh:20:") != std::string::npos);
+  CHECK_FALSE(report->takes[1].ok);
+  CHECK(report->takes[1].error.find("no transcript") != std::string::npos);
+  CHECK(report->feature_size == 18 * 6);
+  // take_b: 30 s at 20 fps = 601 frames -> 54 windows; words until 9.8 s -> 19 kept (computed by hand).
+  const TakeReport& b = report->takes[3];
+  CHECK(b.name == "take_b");
+  CHECK(b.frames == 601);
+  CHECK(b.windows_kept == 19);
+  CHECK(b.windows_dropped == 35);
+
+  Expected<DatasetSummary> summary = read_dataset_summary(out.string());
+  REQUIRE(summary.ok());
+  CHECK(summary->takes == 3);
+  CHECK(summary->skipped_takes == 2);
+  CHECK(summary->takes_per_split["trn"] == 2);
+  CHECK(summary->takes_per_split["val"] == 1);
+  CHECK(summary->takes_per_speaker["7"] == 1);
+  CHECK(summary->windows_kept == report->windows_kept);
+  CHECK(summary->joints.size() == 18);
+  CHECK(summary->mean.size() == 108);
+  int histogram_total = 0;
+  for (const auto& [words, n] : summary->words_per_window) {
+    CHECK(words >= 2);
+    histogram_total += n;
+  }
+  CHECK(static_cast<std::size_t>(histogram_total) == report->windows_kept);
+
+  Expected<NpyArray> windows = read_npy((out / "windows.npy").string());
+  REQUIRE(windows.ok());
+  CHECK(windows->shape == std::vector<std::size_t>{report->windows_kept, 64, 108});
+  // No temporary directory is left beside the dataset.
+  int entries = 0;
+  for ([[maybe_unused]] const auto& e : fs::directory_iterator(folder.dir.path)) ++entries;
+  CHECK(entries == 2);  // genea/ and dataset/
+
+  // numpy alone reads everything (Debian's python3-numpy).
+  const std::string script =
+      "import json, numpy as np; d = '" + out.string() + "'; i = json.load(open(d + '/index.json'));"
+      "w = np.load(d + '/windows.npy'); a = np.load(d + '/audio.npy'); t = np.load(d + '/word_ids.npy');"
+      "m = np.load(d + '/mean.npy'); s = np.load(d + '/std.npy'); v = json.load(open(d + '/vocab.json'));"
+      "print(w.shape, w.dtype, a.shape, a.dtype, t.shape, t.dtype, m.shape, s.shape, i['version'],"
+      " len(i['windows']['take']) == w.shape[0], int(t.max()) <= len(v['words']), int((t > 0).sum(axis=1).min()) > 0,"
+      " bool(np.allclose(m, w[[k for k, x in enumerate(i['windows']['take']) if i['takes'][x]['split'] == 'trn']]"
+      ".reshape(-1, 108).mean(axis=0), atol=1e-4)))";
+  FILE* pipe = popen(("/usr/bin/python3 -c \"" + script + "\"").c_str(), "r");
+  REQUIRE(pipe);
+  char line[512] = {0};
+  const bool got = std::fgets(line, sizeof line, pipe) != nullptr;
+  pclose(pipe);
+  REQUIRE(got);
+  const std::string n = std::to_string(report->windows_kept);
+  CHECK(std::string(line) == "(" + n + ", 64, 108) float32 (" + n + ", 51200) int16 (" + n +
+                                 ", 64) int32 (108,) (108,) 1 True True True True\n");
+}
+
+TEST_CASE("dataset round trip: a window's features decode to the cleaned take's frames") {
+  Folder folder;
+  const fs::path out = folder.dir.path / "dataset";
+  Expected<std::vector<TakeFiles>> takes = find_takes(folder.root.string());
+  REQUIRE(takes.ok());
+  REQUIRE(build_dataset(*takes, out.string(), upper_options()).ok());
+  Expected<NpyArray> windows = read_npy((out / "windows.npy").string());
+  REQUIRE(windows.ok());
+  Expected<Bvh> skeleton = read_bvh((out / "skeletons" / "take_a.bvh").string());
+  REQUIRE(skeleton.ok());
+  Expected<CleanedTake> cleaned = clean_take((folder.root / "trn" / "bvh" / "take_a.bvh").string(),
+                                             (folder.root / "trn" / "tsv" / "take_a.tsv").string(), upper_options());
+  REQUIRE(cleaned.ok());
+  // take_a's windows come first; pick its 5th kept window.
+  std::vector<const Window*> kept;
+  for (const Window& w : cleaned->windows)
+    if (w.kept) kept.push_back(&w);
+  REQUIRE(kept.size() > 5);
+  const std::size_t index = 5;
+  Features features;
+  features.frames = 64;
+  features.joints = 18;
+  features.rotations_6d.assign(windows->data.begin() + static_cast<std::ptrdiff_t>(index * 64 * 108),
+                               windows->data.begin() + static_cast<std::ptrdiff_t>((index + 1) * 64 * 108));
+  Expected<Bvh> decoded = bvh_from_features(skeleton->skeleton, features, 0.05);
+  REQUIRE(decoded.ok());
+  const LocalPoses a = local_poses_from_channels(*decoded);
+  const LocalPoses b = local_poses_from_channels(cleaned->bvh);
+  double worst = 0;
+  for (int f = 0; f < 64; ++f)
+    for (int n = 0; n < a.nodes; ++n)
+      worst = std::max(worst, a.rotations[a.at(f, n)].angularDistance(b.rotations[b.at(kept[index]->start_frame + f, n)]));
+  CHECK(worst < 1e-5);
+}
+
+TEST_CASE("dataset errors: strict mode, an existing output, nothing half-written") {
+  Folder folder;
+  const fs::path out = folder.dir.path / "dataset";
+  Expected<std::vector<TakeFiles>> takes = find_takes(folder.root.string());
+  REQUIRE(takes.ok());
+  DatasetOptions strict = upper_options();
+  strict.strict = true;
+  Expected<DatasetReport> failed = build_dataset(*takes, out.string(), strict);
+  REQUIRE_FALSE(failed.ok());
+  CHECK(failed.error().to_string().find("broken.bvh:20:") != std::string::npos);
+  int entries = 0;
+  for ([[maybe_unused]] const auto& e : fs::directory_iterator(folder.dir.path)) ++entries;
+  CHECK(entries == 1);  // only genea/: no dataset, no temporary directory
+  REQUIRE(build_dataset(*takes, out.string(), upper_options()).ok());
+  Expected<DatasetReport> again = build_dataset(*takes, out.string(), upper_options());
+  REQUIRE_FALSE(again.ok());
+  CHECK(again.error().message.find("already exists") != std::string::npos);
+  DatasetOptions force = upper_options();
+  force.overwrite = true;
+  force.mirror = true;
+  force.root = RootMode::Velocity;
+  Expected<DatasetReport> mirrored = build_dataset(*takes, out.string(), force);
+  REQUIRE(mirrored.ok());
+  CHECK(mirrored->feature_size == 18 * 6 + 4);
+  CHECK(mirrored->takes.size() == 10);
+  CHECK(mirrored->takes[5].name == "take_a~mirror");
+}
