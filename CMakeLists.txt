@@ -23,6 +23,7 @@ if(BVHTOK_SANITIZE)
 endif()
 
 include(GNUInstallDirs)
+include(cmake/BvhtokModule.cmake)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
 find_package(Threads REQUIRED)

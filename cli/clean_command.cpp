@@ -24,12 +24,7 @@ int run_clean(const CleanFlags& flags) {
   options.root = *parse_root_mode(flags.root);
   options.transcript.allow_space_separated = flags.tsv_spaces;
   if (!flags.joints.empty()) {
-    Expected<JointSubset> subset = resolve_joint_subset(flags.joints);
-    if (!subset) {
-      std::cerr << subset.error().to_string() << '\n';
-      return kExitUsage;
-    }
-    options.joints = *subset;
+    if (!value_or_report(resolve_joint_subset(flags.joints), options.joints)) return kExitUsage;
   }
   std::vector<std::string> warnings;
   Expected<CleanedTake> take = options.joints.joints.empty()

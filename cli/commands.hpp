@@ -4,6 +4,9 @@
 
 #include <CLI/CLI.hpp>
 #include <functional>
+#include <iostream>
+
+#include "bvhtok/skeleton/error.hpp"
 
 namespace bvhtok::cli {
 
@@ -16,6 +19,18 @@ enum ExitCode : int {
 };
 
 using Runner = std::function<int()>;
+
+/// Moves the value of `result` into `out`; or prints its error (file:line:column: error: ...) to
+/// stderr and returns false.
+template <class T>
+bool value_or_report(Expected<T>&& result, T& out) {
+  if (!result) {
+    std::cerr << result.error().to_string() << '\n';
+    return false;
+  }
+  out = std::move(result).value();
+  return true;
+}
 
 void add_info_command(CLI::App& app, Runner& run);
 void add_convert_command(CLI::App& app, Runner& run);

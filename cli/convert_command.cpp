@@ -76,12 +76,9 @@ int run_convert(const ConvertFlags& flags) {
     std::cerr << w.to_string("warning") << '\n';
   };
   if (!flags.joints.empty()) {
-    Expected<JointSubset> subset = resolve_joint_subset(flags.joints);
-    if (!subset) {
-      std::cerr << subset.error().to_string() << '\n';
-      return kExitUsage;
-    }
-    options.joints = *subset;
+    JointSubset subset;
+    if (!value_or_report(resolve_joint_subset(flags.joints), subset)) return kExitUsage;
+    options.joints = subset;
   }
 
   const bool directory = fs::is_directory(flags.input);

@@ -32,12 +32,7 @@ int run_build(const BuildFlags& flags) {
   options.audio_tolerance = flags.audio_tolerance;
   options.threads = flags.jobs;
   options.overwrite = flags.force;
-  Expected<JointSubset> subset = resolve_joint_subset(flags.joints);
-  if (!subset) {
-    std::cerr << subset.error().to_string() << '\n';
-    return kExitUsage;
-  }
-  options.joints = *subset;
+  if (!value_or_report(resolve_joint_subset(flags.joints), options.joints)) return kExitUsage;
   Expected<std::vector<TakeFiles>> takes = find_takes(flags.input);
   if (!takes) {
     std::cerr << takes.error().to_string() << '\n';

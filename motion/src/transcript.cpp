@@ -330,52 +330,122 @@ class JsonReader {
   std::unordered_map<const json::object_t*, ObjectPositions> objects_;
 };
 
+// Builds the document like nlohmann's own DOM parser (linear; its callback parser is quadratic in the
+// length of an array), noting where each object and each key's value start.
+class DomBuilder {
+ public:
+  DomBuilder(std::string_view text, const char* const& high_water,
+             std::unordered_map<const json::object_t*, ObjectPositions>& objects)
+      : text_(text), high_water_(high_water), objects_(objects) {}
+
+  json root;
+  bool failed = false;
+  std::size_t error_byte = 0;  // nlohmann's count of characters read, when failed
+  std::string error_text;
+
+  bool null() { return add(nullptr); }
+  bool boolean(bool v) { return add(v); }
+  bool number_integer(json::number_integer_t v) { return add(v); }
+  bool number_unsigned(json::number_unsigned_t v) { return add(v); }
+  bool number_float(json::number_float_t v, const json::string_t&) { return add(v); }
+  bool string(json::string_t& v) { return add(std::move(v)); }
+  bool binary(json::binary_t& v) { return add(json::binary(std::move(v))); }
+  bool start_object(std::size_t) {
+    json* object = place(json(json::value_t::object));
+    open_.push_back({here() == 0 ? 0 : here() - 1, {}});  // the lexer has just read '{'
+    stack_.push_back(object);
+    return true;
+  }
+  bool key(json::string_t& k) {
+    // The lexer has just read the key's closing quote; the value follows ':' and blanks.
+    std::size_t p = here();
+    while (p < text_.size() && (is_blank(text_[p]) || text_[p] == ':')) ++p;
+    open_.back().keys[k] = p;
+    key_target_ = &stack_.back()->get_ref<json::object_t&>()[k];
+    return true;
+  }
+  bool end_object() {
+    objects_[stack_.back()->get_ptr<const json::object_t*>()] = std::move(open_.back());
+    open_.pop_back();
+    stack_.pop_back();
+    return true;
+  }
+  bool start_array(std::size_t) {
+    stack_.push_back(place(json(json::value_t::array)));
+    return true;
+  }
+  bool end_array() {
+    stack_.pop_back();
+    return true;
+  }
+  bool parse_error(std::size_t byte, const std::string&, const json::exception& e) {
+    failed = true;
+    error_byte = byte;
+    error_text = e.what();
+    return false;
+  }
+
+ private:
+  std::size_t here() const { return static_cast<std::size_t>(high_water_ - text_.data()); }
+  template <class V>
+  bool add(V&& value) {
+    place(json(std::forward<V>(value)));
+    return true;
+  }
+  // Puts `value` where the parser is: the root, the next element of the innermost array, or the
+  // value of the key just read. Containers are moved by later insertions into their parent only
+  // after they are closed, so the pointer stays valid while the container is open.
+  json* place(json&& value) {
+    if (stack_.empty()) {
+      root = std::move(value);
+      return &root;
+    }
+    if (stack_.back()->is_array()) {
+      json::array_t& array = stack_.back()->get_ref<json::array_t&>();
+      array.push_back(std::move(value));
+      return &array.back();
+    }
+    *key_target_ = std::move(value);
+    return key_target_;
+  }
+
+  std::string_view text_;
+  const char* const& high_water_;
+  std::unordered_map<const json::object_t*, ObjectPositions>& objects_;
+  std::vector<json*> stack_;
+  std::vector<ObjectPositions> open_;  // objects being parsed, innermost last
+  json* key_target_ = nullptr;
+};
+
 Status JsonReader::parse_document(json& document) {
   const char* high_water = text_.data();
-  std::vector<ObjectPositions> open;  // objects being parsed, innermost last
-  const auto here = [&] { return static_cast<std::size_t>(high_water - text_.data()); };
-  json::parser_callback_t callback = [&](int, json::parse_event_t event, json& parsed) {
-    switch (event) {
-      case json::parse_event_t::object_start:
-        open.push_back({here() == 0 ? 0 : here() - 1, {}});  // the lexer has just read '{'
-        break;
-      case json::parse_event_t::key:
-        if (!open.empty() && parsed.is_string()) {
-          // The lexer has just read the key's closing quote; the value follows ':' and blanks.
-          std::size_t p = here();
-          while (p < text_.size() && (is_blank(text_[p]) || text_[p] == ':')) ++p;
-          open.back().keys[parsed.get<std::string>()] = p;
-        }
-        break;
-      case json::parse_event_t::object_end:
-        if (!open.empty()) {
-          if (parsed.is_object()) objects_[parsed.get_ptr<const json::object_t*>()] = std::move(open.back());
-          open.pop_back();
-        }
-        break;
-      default:
-        break;
-    }
-    return true;
+  DomBuilder builder(text_, high_water, objects_);
+  const auto strip = [](std::string what) {
+    // "[json.exception.parse_error.101] parse error at line 1, column 5: syntax error ..." -> "syntax error ..."
+    const std::size_t column = what.find(", column ");
+    const std::size_t colon = column == std::string::npos ? std::string::npos : what.find(": ", column);
+    if (colon != std::string::npos) return what.substr(colon + 2);
+    const std::size_t bracket = what.find("] ");
+    return bracket == std::string::npos ? what : what.substr(bracket + 2);
   };
   try {
-    document = json::parse(TrackingIterator(text_.data(), &high_water),
-                           TrackingIterator(text_.data() + text_.size(), &high_water), callback);
-  } catch (const json::parse_error& e) {
-    // e.byte counts from 1 and points at the character that was read last (one past the end at EOF).
-    std::string what = e.what();
-    const std::size_t column = what.find(", column ");
-    const std::size_t colon = column == std::string::npos ? what.find("] ") : what.find(": ", column);
-    if (colon != std::string::npos) what = what.substr(colon + 2);
-    const std::size_t pos = e.byte == 0 ? 0 : static_cast<std::size_t>(e.byte - 1);
-    return error_at(pos, "invalid JSON: " + what);
-  } catch (const json::exception& e) {
-    // For instance "number overflow parsing '1e999'" (out_of_range); the lexer stopped just after it.
-    std::string what = e.what();
-    const std::size_t bracket = what.find("] ");
-    if (bracket != std::string::npos) what = what.substr(bracket + 2);
-    return error_at(here() == 0 ? 0 : here() - 1, "invalid JSON: " + what);
+    json::sax_parse(TrackingIterator(text_.data(), &high_water),
+                    TrackingIterator(text_.data() + text_.size(), &high_water), &builder);
+  } catch (const json::exception& e) {  // not expected: the builder reports errors without throwing
+    const std::size_t read = static_cast<std::size_t>(high_water - text_.data());
+    return error_at(read == 0 ? 0 : read - 1, "invalid JSON: " + strip(e.what()));
   }
+  if (builder.failed) {
+    // The byte count starts at 1 and points at the character read last (one past the end at EOF).
+    std::size_t pos = builder.error_byte == 0 ? 0 : builder.error_byte - 1;
+    std::string message = strip(builder.error_text);
+    if (message.rfind("number overflow", 0) == 0) {  // reported after the lexer looked one past the number
+      pos = std::min(pos, text_.size());
+      while (pos > 0 && std::strchr("0123456789+-.eE", text_[pos - 1]) != nullptr && text_[pos - 1] != '\0') --pos;
+    }
+    return error_at(pos, "invalid JSON: " + message);
+  }
+  document = std::move(builder.root);
   return {};
 }
 

@@ -54,16 +54,7 @@ class Parser {
 
  private:
   // --- diagnostics ---
-  Error error_at(std::size_t pos, std::string message) const {
-    pos = std::min(pos, text_.size());
-    Error e;
-    e.file = file_;
-    e.line = 1 + static_cast<int>(std::count(text_.begin(), text_.begin() + static_cast<std::ptrdiff_t>(pos), '\n'));
-    const std::size_t line_start = pos == 0 ? std::string_view::npos : text_.rfind('\n', pos - 1);
-    e.column = static_cast<int>(pos - (line_start == std::string_view::npos ? 0 : line_start + 1)) + 1;
-    e.message = std::move(message);
-    return e;
-  }
+  Error error_at(std::size_t pos, std::string message) const { return error_at_offset(text_, pos, file_, std::move(message)); }
 
   // --- tokens of the hierarchy ---
   struct Token {

@@ -1,6 +1,19 @@
 #include "bvhtok/skeleton/error.hpp"
 
+#include <algorithm>
+
 namespace bvhtok {
+
+Error error_at_offset(std::string_view text, std::size_t offset, std::string file, std::string message) {
+  offset = std::min(offset, text.size());
+  Error e;
+  e.file = std::move(file);
+  e.line = 1 + static_cast<int>(std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(offset), '\n'));
+  const std::size_t line_start = offset == 0 ? std::string_view::npos : text.rfind('\n', offset - 1);
+  e.column = static_cast<int>(offset - (line_start == std::string_view::npos ? 0 : line_start + 1)) + 1;
+  e.message = std::move(message);
+  return e;
+}
 
 std::string Error::to_string(const char* severity) const {
   std::string out;

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <string>
+#include <string_view>
 #include <utility>
 #include <variant>
 
@@ -19,6 +20,9 @@ struct Error {
   /// `file:line:column: <severity>: message`, leaving out the parts that are not known.
   std::string to_string(const char* severity = "error") const;
 };
+
+/// An Error at byte `offset` of `text` (an input held in memory), with its 1-based line and column.
+Error error_at_offset(std::string_view text, std::size_t offset, std::string file, std::string message);
 
 /// Either a value of type T or an Error. Check with `ok()` (or `if (result)`) before `value()`.
 template <class T>
