@@ -10,13 +10,16 @@
 #       build, then run the harness(es) once on each FILE (a saved crash); default all
 #
 # Needs clang++ with libFuzzer (Debian: clang libclang-rt-dev; see scripts/install-deps.sh), Eigen,
-# yaml-cpp and (for the transcript harness) the header-only nlohmann-json3-dev. No CMake: each harness
-# is compiled in one clang++ call with -fsanitize=fuzzer,address,undefined (UB aborts too):
+# yaml-cpp and (for the transcript harness) the header-only nlohmann-json3-dev. No CMake: every source
+# is compiled with clang++ -fsanitize=fuzzer-no-link,address,undefined (UB aborts too), all CPUs at once,
+# and each harness linked with -fsanitize=fuzzer:
 #   bvh         tests/fuzz/fuzz_bvh_reader.cpp + skeleton/src/*.cpp
 #   transcript  tests/fuzz/fuzz_transcript_reader.cpp + motion/src/transcript.cpp + skeleton/src/*.cpp
 # Everything it writes goes to build-fuzz/:
+#   obj/              one object per source (rebuilt when the source or a header under skeleton/include
+#                     or motion/include is newer, or always with FUZZ_REBUILD=1)
 #   fuzz_bvh_reader, fuzz_transcript_reader
-#                     the harnesses (rebuilt when a source is newer, or always with FUZZ_REBUILD=1)
+#                     the harnesses (relinked when an object is newer)
 #   corpus/           bvh: created fresh each run from tests/fuzz/seeds/ and the small *.bvh files
 #                     (<= 4096 bytes) under data/ and tests/corpus/ (tests/corpus/fuzz-crashes/ excluded)
 #   corpus-transcript/
@@ -43,17 +46,13 @@ mkdir -p "$out"
 export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}"
 
 # --- per-harness settings ----------------------------------------------------------------------------
-# Sets: bin, harness, sources (array), includes (array), libs (array), watched (array), corpus, log,
-# prefix (artifact name prefix), seed_dirs (array), seed_find (find(1) name tests, array), dict.
+# Sets: bin, sources (array), corpus, log, prefix (artifact name prefix), seed_dirs (array),
+# seed_find (find(1) name tests, array), dict.
 configure() {
   case "$1" in
     bvh)
       bin="$out/fuzz_bvh_reader"
-      harness=tests/fuzz/fuzz_bvh_reader.cpp
-      sources=("$harness" skeleton/src/*.cpp)
-      includes=(-I skeleton/include -I /usr/include/eigen3)
-      libs=(-lyaml-cpp)
-      watched=("$harness" skeleton/src skeleton/include)
+      sources=(tests/fuzz/fuzz_bvh_reader.cpp skeleton/src/*.cpp)
       corpus="$out/corpus"
       log="$out/fuzz.log"
       prefix="$artifacts/"
@@ -63,12 +62,7 @@ configure() {
       ;;
     transcript)
       bin="$out/fuzz_transcript_reader"
-      harness=tests/fuzz/fuzz_transcript_reader.cpp
-      sources=("$harness" motion/src/transcript.cpp skeleton/src/*.cpp)
-      includes=(-I motion/include -I skeleton/include -I /usr/include/eigen3)
-      libs=(-lyaml-cpp)
-      watched=("$harness" motion/src/transcript.cpp motion/include/bvhtok/motion/transcript.hpp skeleton/src
-               skeleton/include)
+      sources=(tests/fuzz/fuzz_transcript_reader.cpp motion/src/transcript.cpp skeleton/src/*.cpp)
       corpus="$out/corpus-transcript"
       log="$out/fuzz-transcript.log"
       prefix="$artifacts/transcript-"
@@ -84,27 +78,81 @@ configure() {
 }
 
 # --- build -------------------------------------------------------------------------------------------
-build() {
-  configure "$1"
-  local needs_build=0
-  if [ "${FUZZ_REBUILD:-0}" = 1 ] || [ ! -x "$bin" ]; then
-    needs_build=1
-  elif [ -n "$(find "${watched[@]}" -newer "$bin" -print -quit)" ]; then
-    needs_build=1
+# Every source is compiled once into build-fuzz/obj/ (the skeleton sources are shared by both harnesses),
+# as many at a time as there are CPUs, then each harness is linked. An object is rebuilt when its source,
+# or a header it may include (skeleton/include for skeleton/src, also motion/include for the rest), is newer.
+objdir="$out/obj"
+compile_flags=(-std=c++17 -O1 -g -fno-omit-frame-pointer -fsanitize=fuzzer-no-link,address,undefined
+               -fno-sanitize-recover=undefined -I skeleton/include -I motion/include -I /usr/include/eigen3)
+link_flags=(-fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined)
+libs=(-lyaml-cpp)
+header_dirs=(skeleton/include motion/include)
+
+object_of() { printf '%s/%s.o' "$objdir" "$(printf '%s' "$1" | sed 's#/#__#g')"; }
+
+stale() {  # stale TARGET FILE...: TARGET is missing, or older than one of the files (or FUZZ_REBUILD=1)
+  local target="$1"
+  shift
+  [ "${FUZZ_REBUILD:-0}" = 1 ] || [ ! -e "$target" ] && return 0
+  [ -n "$(find "$@" -newer "$target" -print -quit 2>/dev/null)" ]
+}
+
+build_all() {
+  mkdir -p "$objdir"
+  local name src obj jobs failed=0 build_start build_end deps=()
+  local -A seen=()
+  local todo=()
+  for name in "$@"; do
+    configure "$name"
+    for src in "${sources[@]}"; do
+      [ -z "${seen[$src]:-}" ] || continue
+      seen[$src]=1
+      obj=$(object_of "$src")
+      # skeleton/ sources see only skeleton headers; the others may include any.
+      case "$src" in
+        skeleton/*) deps=(skeleton/include) ;;
+        *) deps=("${header_dirs[@]}") ;;
+      esac
+      if stale "$obj" "$src" "${deps[@]}"; then todo+=("$src"); fi
+    done
+  done
+  build_start=$(date +%s.%N)
+  if [ "${#todo[@]}" -gt 0 ]; then
+    jobs=$(nproc 2>/dev/null || echo 2)
+    echo "fuzz: compiling ${#todo[@]} source file(s), $jobs at a time"
+    local running=0
+    for src in "${todo[@]}"; do
+      obj=$(object_of "$src")
+      ( "$CXX" "${compile_flags[@]}" -c "$src" -o "$obj.tmp" && mv "$obj.tmp" "$obj" ) &
+      running=$((running + 1))
+      if [ "$running" -ge "$jobs" ]; then
+        wait -n || failed=1
+        running=$((running - 1))
+      fi
+    done
+    while [ "$running" -gt 0 ]; do
+      wait -n || failed=1
+      running=$((running - 1))
+    done
+    if [ "$failed" -ne 0 ]; then
+      echo "fuzz: compiling failed (see the compiler's messages above)" >&2
+      exit 1
+    fi
   fi
-  if [ "$needs_build" = 1 ]; then
-    echo "fuzz: building $bin"
-    local build_start build_end
-    build_start=$(date +%s.%N)
-    "$CXX" -std=c++17 -O1 -g -fno-omit-frame-pointer \
-      -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined \
-      "${includes[@]}" "${sources[@]}" "${libs[@]}" -o "$bin.tmp"
-    mv "$bin.tmp" "$bin"
-    build_end=$(date +%s.%N)
-    echo "fuzz: build took $(awk -v a="$build_start" -v b="$build_end" 'BEGIN { printf "%.1f", b - a }') s"
-  else
-    echo "fuzz: $bin is up to date (FUZZ_REBUILD=1 forces a build)"
-  fi
+  for name in "$@"; do
+    configure "$name"
+    local objects=()
+    for src in "${sources[@]}"; do objects+=("$(object_of "$src")"); done
+    if stale "$bin" "${objects[@]}"; then
+      echo "fuzz: linking $bin"
+      "$CXX" "${link_flags[@]}" "${objects[@]}" "${libs[@]}" -o "$bin.tmp"
+      mv "$bin.tmp" "$bin"
+    else
+      echo "fuzz: $bin is up to date (FUZZ_REBUILD=1 forces a build)"
+    fi
+  done
+  build_end=$(date +%s.%N)
+  echo "fuzz: build took $(awk -v a="$build_start" -v b="$build_end" 'BEGIN { printf "%.1f", b - a }') s"
 }
 
 # --- fuzz one harness ----------------------------------------------------------------------------------
@@ -174,7 +222,7 @@ if [ "${1:-}" = "--repro" ]; then
   [ "$#" -gt 0 ] || { echo "fuzz: --repro needs at least one input file" >&2; exit 2; }
   list=$(harnesses_for "$which")
   status=0
-  for name in $list; do build "$name"; done
+  build_all $list
   for name in $list; do
     configure "$name"
     echo "fuzz: replaying on $bin"
@@ -192,7 +240,7 @@ list=$(harnesses_for "${2:-all}")
 count=$(wc -w <<<"$list")
 share=$(( (seconds + count - 1) / count ))
 
-for name in $list; do build "$name"; done
+build_all $list
 for name in $list; do
   [ "$count" -gt 1 ] && echo "fuzz: == $name harness"
   fuzz "$name" "$share"

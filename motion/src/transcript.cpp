@@ -49,22 +49,10 @@ std::string format_seconds(double value) {
   return std::string(buffer, ptr);
 }
 
-// 1-based line and column of byte `pos` of `text`.
-Error error_at(std::string_view text, std::size_t pos, const std::string& file, std::string message) {
-  pos = std::min(pos, text.size());
-  Error e;
-  e.file = file;
-  e.line = 1 + static_cast<int>(std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(pos), '\n'));
-  const std::size_t line_start = pos == 0 ? std::string_view::npos : text.rfind('\n', pos - 1);
-  e.column = static_cast<int>(pos - (line_start == std::string_view::npos ? 0 : line_start + 1)) + 1;
-  e.message = std::move(message);
-  return e;
-}
-
 std::optional<Error> check_text(std::string_view text, const std::string& file) {
   if (const void* nul = std::memchr(text.data(), '\0', text.size()))
-    return error_at(text, static_cast<std::size_t>(static_cast<const char*>(nul) - text.data()), file,
-                    "not a text file (it contains a NUL byte); a transcript is plain text");
+    return error_at_offset(text, static_cast<std::size_t>(static_cast<const char*>(nul) - text.data()), file,
+                           "not a text file (it contains a NUL byte); a transcript is plain text");
   return std::nullopt;
 }
 
@@ -116,7 +104,7 @@ class TsvParser {
   };
 
   Error error_at(std::size_t pos, std::string message) const {
-    return bvhtok::error_at(text_, pos, file_, std::move(message));
+    return error_at_offset(text_, pos, file_, std::move(message));
   }
   Field field(std::size_t begin, std::size_t end) const {
     while (begin < end && text_[begin] == ' ') ++begin;
@@ -305,7 +293,7 @@ class JsonReader {
 
  private:
   Error error_at(std::size_t pos, std::string message) const {
-    return bvhtok::error_at(text_, pos, file_, std::move(message));
+    return error_at_offset(text_, pos, file_, std::move(message));
   }
   // Offset of `value`, an object in the parsed document; 0 if unknown.
   std::size_t pos_of(const json& value) const {

@@ -489,8 +489,9 @@ TEST_CASE("JSON rejections: syntax errors carry line and column") {
   CHECK(comma.column == 1);
 
   CHECK(json_error("").line == 1);
-  Error overflow = json_error("[1e999]");
+  Error overflow = json_error("[0, 1e999]");
   CHECK(overflow.line == 1);
+  CHECK(overflow.column == 5);  // the number
   CHECK(contains(overflow.message, "number overflow"));
 
   Error nul = json_error(std::string("[\n\0]", 4));
