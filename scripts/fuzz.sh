@@ -24,7 +24,7 @@
 #                     (<= 4096 bytes) under data/ and tests/corpus/ (tests/corpus/fuzz-crashes/ excluded)
 #   corpus-transcript/
 #                     transcript: created fresh each run from tests/fuzz/transcript_seeds/ and the small
-#                     *.tsv and *.json files (<= 4096 bytes) under data/, tests/corpus/ and ../shared/data/
+#                     *.tsv and *.json files (<= 4096 bytes) under data/ and tests/corpus/
 #   dictionaries      tests/fuzz/bvh.dict, tests/fuzz/transcript_seeds/transcript.dict (read, not written)
 #   artifacts/        crash-*, leak-*, timeout-*, oom-* inputs libFuzzer saves (transcript-crash-* and so
 #                     on for the transcript harness)
@@ -66,7 +66,7 @@ configure() {
       corpus="$out/corpus-transcript"
       log="$out/fuzz-transcript.log"
       prefix="$artifacts/transcript-"
-      seed_dirs=(tests/fuzz/transcript_seeds data tests/corpus ../shared/data)
+      seed_dirs=(tests/fuzz/transcript_seeds data tests/corpus)
       seed_find=(\( -name '*.tsv' -o -name '*.json' \))
       dict=tests/fuzz/transcript_seeds/transcript.dict  # beside the seeds, not one of them
       ;;
