@@ -77,7 +77,8 @@ Expected<std::vector<float>> read_mono(SNDFILE* file, const SF_INFO& info, const
   const std::size_t channels = static_cast<std::size_t>(info.channels);
   std::vector<float> interleaved(static_cast<std::size_t>(kReadChunkFrames) * channels);
   std::vector<float> mono;
-  mono.reserve(static_cast<std::size_t>(std::min<sf_count_t>(info.frames, sf_count_t{1} << 24)));
+  // The header was checked against 24 hours: reserving the announced length is safe and saves regrowing.
+  if (info.frames > 0 && info.frames <= max_frames(info.samplerate)) mono.reserve(static_cast<std::size_t>(info.frames));
   sf_count_t total = 0;
   while (total < info.frames) {
     const sf_count_t want = std::min(kReadChunkFrames, info.frames - total);
@@ -154,13 +155,27 @@ std::vector<float> resample_audio(const std::vector<float>& samples, int from_ra
   if (from_rate == to_rate) return samples;
   std::vector<float> out(resampled_length(samples.size(), from_rate, to_rate), 0.0f);
   if (samples.empty() || out.empty()) return out;
+  // Streamed through one soxr object in chunks straight into the sized output: soxr_oneshot grows an
+  // internal buffer step by step (thousands of mremap calls for ten minutes of audio).
   const soxr_io_spec_t io = soxr_io_spec(SOXR_FLOAT32_I, SOXR_FLOAT32_I);
   const soxr_quality_spec_t quality = soxr_quality_spec(SOXR_HQ, 0);
-  std::size_t done = 0;
-  const soxr_error_t error = soxr_oneshot(from_rate, to_rate, 1, samples.data(), samples.size(), nullptr,
-                                          out.data(), out.size(), &done, &io, &quality, nullptr);
-  if (error) throw std::runtime_error(std::string("resample_audio: libsoxr failed: ") + error);
-  // soxr fills the whole buffer in practice; should it stop short, the tail stays silent.
+  soxr_error_t error = nullptr;
+  std::unique_ptr<soxr, void (*)(soxr_t)> resampler(
+      soxr_create(from_rate, to_rate, 1, &error, &io, &quality, nullptr), &soxr_delete);
+  if (error || !resampler) throw std::runtime_error(std::string("resample_audio: libsoxr failed: ") + (error ? error : "?"));
+  constexpr std::size_t kChunk = 1 << 16;
+  std::size_t consumed = 0, written = 0;
+  while (written < out.size()) {
+    const bool input_left = consumed < samples.size();
+    const std::size_t feed = input_left ? std::min(kChunk, samples.size() - consumed) : 0;
+    std::size_t used = 0, produced = 0;
+    error = soxr_process(resampler.get(), input_left ? samples.data() + consumed : nullptr, feed, &used,
+                         out.data() + written, out.size() - written, &produced);
+    if (error) throw std::runtime_error(std::string("resample_audio: libsoxr failed: ") + error);
+    consumed += used;
+    written += produced;
+    if (!input_left && produced == 0) break;  // flushed; should soxr stop short, the tail stays silent
+  }
   return out;
 }
 

@@ -10,6 +10,8 @@
 #include <fstream>
 #include <map>
 #include <optional>
+#include <condition_variable>
+#include <mutex>
 #include <thread>
 
 #include "bvhtok/audio/audio.hpp"
@@ -81,10 +83,10 @@ void add_takes(const fs::path& bvh_dir, const fs::path& tsv_dir, const fs::path&
 struct TakeData {
   TakeReport report;
   int feature_size = 0;
-  std::vector<float> features;  // frames x P
+  LargeVector<float> features;  // frames x P
   std::vector<Window> windows;
   Transcript transcript;
-  std::vector<float> audio;     // options.audio_rate
+  LargeVector<std::int16_t> audio;  // options.audio_rate, 16-bit PCM (converted once, sliced per window)
   Bvh skeleton;                 // the cleaned skeleton, 0 frames
   std::vector<std::string> joint_names;
 };
@@ -102,11 +104,15 @@ Expected<PoseSubset> clean_poses(const Bvh& bvh, const std::string& path, const 
 }
 
 // frames x P features: 6D of every joint, then the root trajectory (velocity mode).
-std::vector<float> take_features(const PoseSubset& subset, RootMode mode, double fps, int& feature_size,
+LargeVector<float> take_features(const PoseSubset& subset, RootMode mode, double fps, int& feature_size,
                                  std::vector<std::string>& joint_names) {
-  LocalPoses poses = subset.poses;
+  std::optional<LocalPoses> heading_free;  // velocity mode changes the root's rotations: work on a copy
   std::vector<float> root;
-  if (mode == RootMode::Velocity) root = extract_root_velocity(poses, fps);
+  if (mode == RootMode::Velocity) {
+    heading_free = subset.poses;
+    root = extract_root_velocity(*heading_free, fps);
+  }
+  const LocalPoses& poses = heading_free ? *heading_free : subset.poses;
   std::vector<int> joints;
   for (int n = 0; n < subset.skeleton.size(); ++n)
     if (!subset.skeleton.node(n).end_site) {
@@ -115,7 +121,7 @@ std::vector<float> take_features(const PoseSubset& subset, RootMode mode, double
     }
   const int extra = root_feature_count(mode);
   feature_size = static_cast<int>(joints.size()) * 6 + extra;
-  std::vector<float> out(static_cast<std::size_t>(poses.frames) * static_cast<std::size_t>(feature_size));
+  LargeVector<float> out(static_cast<std::size_t>(poses.frames) * static_cast<std::size_t>(feature_size));
   float* dst = out.data();
   for (int f = 0; f < poses.frames; ++f) {
     for (int n : joints) {
@@ -153,7 +159,10 @@ Expected<TakeData> process_take(const TakeFiles& take, bool mirrored, const Data
   data.transcript = std::move(transcript).value();
   Expected<Audio> audio = read_audio_at(take.audio, options.audio_rate);
   if (!audio) return audio.error();
-  data.audio = std::move(audio->samples);
+  data.audio.resize(audio->samples.size());
+  std::transform(audio->samples.begin(), audio->samples.end(), data.audio.begin(), [](float v) {
+    return static_cast<std::int16_t>(std::lround(std::clamp(std::isnan(v) ? 0.0f : v, -1.0f, 1.0f) * 32767.0f));
+  });
 
   const int frames = subset->poses.frames;
   data.report.frames = frames;
@@ -265,12 +274,11 @@ class DatasetWriter {
     training_frames_ += frames;
   }
 
-  void audio_slice(const std::vector<float>& audio, const Window& w, std::vector<std::int16_t>& pcm) const {
+  void audio_slice(const LargeVector<std::int16_t>& audio, const Window& w, std::vector<std::int16_t>& pcm) const {
     const long long first = std::llround(w.start_time * options_.audio_rate);
     for (std::size_t i = 0; i < pcm.size(); ++i) {
       const long long s = first + static_cast<long long>(i);
-      const float v = s >= 0 && s < static_cast<long long>(audio.size()) ? audio[static_cast<std::size_t>(s)] : 0.0f;
-      pcm[i] = static_cast<std::int16_t>(std::lround(std::clamp(v, -1.0f, 1.0f) * 32767.0f));
+      pcm[i] = s >= 0 && s < static_cast<long long>(audio.size()) ? audio[static_cast<std::size_t>(s)] : 0;
     }
   }
 
@@ -323,6 +331,61 @@ class DatasetWriter {
   std::vector<std::string> vocabulary_;
   json takes_ = json::array();
   std::vector<int> window_take_, window_start_, window_words_;
+};
+
+// Cleans takes on `threads` workers while the caller writes finished ones in order: at most
+// `threads` takes are cleaned or waiting ahead of the one being written, so memory stays bounded.
+class TakePipeline {
+ public:
+  using Job = std::function<Expected<TakeData>(std::size_t)>;
+  TakePipeline(std::size_t count, unsigned threads, Job job) : slots_(count), ahead_(threads), job_(std::move(job)) {
+    for (unsigned t = 0; t < std::min<std::size_t>(threads, count); ++t) workers_.emplace_back([this] { work(); });
+  }
+  ~TakePipeline() {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      stop_ = true;
+    }
+    changed_.notify_all();
+    for (auto& w : workers_) w.join();
+  }
+  /// Waits for take `i` (taken in order 0, 1, 2, ...) and hands it over.
+  Expected<TakeData> take(std::size_t i) {
+    std::unique_lock<std::mutex> lock(mutex_);
+    changed_.wait(lock, [&] { return slots_[i].has_value(); });
+    Expected<TakeData> result = std::move(*slots_[i]);
+    slots_[i].reset();
+    taken_ = i + 1;
+    lock.unlock();
+    changed_.notify_all();
+    return result;
+  }
+
+ private:
+  void work() {
+    for (;;) {
+      std::size_t i;
+      {
+        std::unique_lock<std::mutex> lock(mutex_);
+        changed_.wait(lock, [&] { return stop_ || next_ >= slots_.size() || next_ < taken_ + ahead_; });
+        if (stop_ || next_ >= slots_.size()) return;
+        i = next_++;
+      }
+      Expected<TakeData> result = job_(i);
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        slots_[i].emplace(std::move(result));
+      }
+      changed_.notify_all();
+    }
+  }
+  std::vector<std::optional<Expected<TakeData>>> slots_;
+  std::size_t ahead_, next_ = 0, taken_ = 0;
+  Job job_;
+  bool stop_ = false;
+  std::mutex mutex_;
+  std::condition_variable changed_;
+  std::vector<std::thread> workers_;
 };
 
 // Moves the finished temporary directory onto `target`, replacing an old one only when asked.
@@ -395,32 +458,27 @@ Expected<DatasetReport> build_dataset(const std::vector<TakeFiles>& takes, const
   std::vector<std::pair<std::string, std::string>> skipped;
   DatasetWriter writer(temp.path, options);
   const unsigned threads = std::max(1u, options.threads > 0 ? options.threads : std::thread::hardware_concurrency());
-  for (std::size_t begin = 0; begin < tasks.size(); begin += threads) {
-    const std::size_t end = std::min(tasks.size(), begin + threads);
-    std::vector<std::optional<Expected<TakeData>>> results(end - begin);
-    std::vector<std::thread> pool;
-    for (std::size_t i = begin; i < end; ++i)
-      pool.emplace_back([&, i] { results[i - begin].emplace(process_take(*tasks[i].take, tasks[i].mirrored, options)); });
-    for (auto& t : pool) t.join();
-    for (std::size_t i = begin; i < end; ++i) {
-      Expected<TakeData>& result = *results[i - begin];
-      TakeReport take_report;
-      if (!result) {
-        take_report.name = tasks[i].mirrored ? tasks[i].take->name + "~mirror" : tasks[i].take->name;
-        take_report.split = tasks[i].take->split;
-        take_report.error = result.error().to_string();
-        if (options.strict) return result.error();
-        skipped.emplace_back(take_report.name, take_report.error);
-      } else {
-        if (Status s = writer.add(*result, !has_trn || result->report.split == "trn"); !s) return s.error();
-        take_report = result->report;
-        report.windows_kept += static_cast<std::size_t>(take_report.windows_kept);
-        report.windows_dropped += static_cast<std::size_t>(take_report.windows_dropped);
-        report.feature_size = result->feature_size;
-      }
-      report.takes.push_back(take_report);
-      if (progress) progress(take_report);
+  TakePipeline pipeline(tasks.size(), threads, [&](std::size_t i) {
+    return process_take(*tasks[i].take, tasks[i].mirrored, options);
+  });
+  for (std::size_t i = 0; i < tasks.size(); ++i) {
+    Expected<TakeData> result = pipeline.take(i);  // cleaned by the workers, written here in take order
+    TakeReport take_report;
+    if (!result) {
+      take_report.name = tasks[i].mirrored ? tasks[i].take->name + "~mirror" : tasks[i].take->name;
+      take_report.split = tasks[i].take->split;
+      take_report.error = result.error().to_string();
+      if (options.strict) return result.error();
+      skipped.emplace_back(take_report.name, take_report.error);
+    } else {
+      if (Status s = writer.add(*result, !has_trn || result->report.split == "trn"); !s) return s.error();
+      take_report = result->report;
+      report.windows_kept += static_cast<std::size_t>(take_report.windows_kept);
+      report.windows_dropped += static_cast<std::size_t>(take_report.windows_dropped);
+      report.feature_size = result->feature_size;
     }
+    report.takes.push_back(take_report);
+    if (progress) progress(take_report);
   }
   if (report.windows_kept == 0)
     return Error{"", 0, 0, "no window was kept (" + std::to_string(report.windows_dropped) + " dropped, " +
