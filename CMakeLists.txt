@@ -32,6 +32,7 @@ find_package(nlohmann_json 3 REQUIRED)
 add_subdirectory(skeleton)
 add_subdirectory(audio)
 add_subdirectory(motion)
+add_subdirectory(plugins)
 add_subdirectory(cli)
 
 if(BVHTOK_BUILD_TESTS)

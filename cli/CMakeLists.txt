@@ -8,7 +8,8 @@ add_executable(bvhtok
   subsets_command.cpp
   clean_command.cpp
   dataset_command.cpp
+  plugins_command.cpp
   progress.cpp
 )
-target_link_libraries(bvhtok PRIVATE bvhtok::motion bvhtok::skeleton CLI11::CLI11 Threads::Threads)
+target_link_libraries(bvhtok PRIVATE bvhtok::plugins bvhtok::motion bvhtok::skeleton CLI11::CLI11 Threads::Threads)
 install(TARGETS bvhtok EXPORT bvhtokTargets RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -5,6 +5,8 @@
 #include <CLI/CLI.hpp>
 #include <functional>
 #include <iostream>
+#include <string>
+#include <vector>
 
 #include "bvhtok/skeleton/error.hpp"
 
@@ -38,5 +40,9 @@ void add_features_command(CLI::App& app, Runner& run);
 void add_subsets_command(CLI::App& app, Runner& run);
 void add_dataset_command(CLI::App& app, Runner& run);
 void add_clean_command(CLI::App& app, Runner& run);
+void add_plugins_command(CLI::App& app, Runner& run);
+
+/// Loads the plugins of BVHTOK_PLUGIN_PATH and `plugins`; prints the error and returns non-zero on failure.
+int load_requested_plugins(const std::vector<std::string>& plugins);
 
 }  // namespace bvhtok::cli

@@ -50,3 +50,19 @@ add_test(NAME install_package
   COMMAND ${CMAKE_COMMAND} -E env CONSUMER_CXX_FLAGS=${_consumer_flags}
           bash ${CMAKE_CURRENT_SOURCE_DIR}/install/check_install.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR}
           ${PROJECT_SOURCE_DIR}/data/takes/trn/bvh/demo_000.bvh)
+
+# Plugins: the example codec built in-tree as a module, a wrong-version plugin, a foreign library.
+add_library(test_kmeans_plugin MODULE ${PROJECT_SOURCE_DIR}/plugins/examples/kmeans_codec/kmeans_codec.cpp)
+add_library(test_wrong_version_plugin MODULE plugins/wrong_version_plugin.cpp)
+add_library(test_not_a_plugin MODULE plugins/not_a_plugin.cpp)
+foreach(plugin test_kmeans_plugin test_wrong_version_plugin)
+  target_link_libraries(${plugin} PRIVATE bvhtok::plugins)
+  set_target_properties(${plugin} PROPERTIES CXX_VISIBILITY_PRESET hidden)
+endforeach()
+bvhtok_test(plugins_tests plugins/registry_test.cpp)
+target_link_libraries(plugins_tests PRIVATE bvhtok::plugins)
+target_compile_definitions(plugins_tests PRIVATE
+  BVHTOK_KMEANS_PLUGIN="$<TARGET_FILE:test_kmeans_plugin>"
+  BVHTOK_WRONG_VERSION_PLUGIN="$<TARGET_FILE:test_wrong_version_plugin>"
+  BVHTOK_NOT_A_PLUGIN="$<TARGET_FILE:test_not_a_plugin>")
+add_dependencies(plugins_tests test_kmeans_plugin test_wrong_version_plugin test_not_a_plugin)

@@ -1,0 +1,45 @@
+// `bvhtok plugins [--plugin PATH]`: the codecs bvhtok can use and where each came from.
+#include <cstdio>
+#include <cstdlib>
+
+#include "bvhtok/plugins/registry.hpp"
+#include "commands.hpp"
+
+namespace bvhtok::cli {
+
+int load_requested_plugins(const std::vector<std::string>& plugins) {
+  Registry& registry = Registry::instance();
+  if (const char* path = std::getenv("BVHTOK_PLUGIN_PATH"))
+    if (Status s = registry.load_plugin_directories(path); !s) {
+      std::cerr << s.error().to_string() << '\n';
+      return kExitInputError;
+    }
+  for (const std::string& plugin : plugins)
+    if (Status s = registry.load_plugin(plugin); !s) {
+      std::cerr << s.error().to_string() << '\n';
+      return kExitInputError;
+    }
+  return kExitOk;
+}
+
+void add_plugins_command(CLI::App& app, Runner& run) {
+  auto plugins = std::make_shared<std::vector<std::string>>();
+  CLI::App* cmd = app.add_subcommand("plugins", "List the codecs bvhtok knows: built in, or loaded from plugin libraries.");
+  cmd->footer("Plugins are shared libraries exporting bvhtok_plugin_interface_version and bvhtok_register_plugin\n"
+              "(see plugins/examples/kmeans_codec/README.md). They are loaded from --plugin and from every *.so in\n"
+              "the ':'-separated directories of BVHTOK_PLUGIN_PATH. Interface version: " +
+              std::to_string(kPluginInterfaceVersion) + ".\n\nExample:\n  bvhtok plugins --plugin ./libbvhtok_kmeans_codec.so");
+  cmd->add_option("--plugin", *plugins, "A plugin library to load (repeatable)")->check(CLI::ExistingFile);
+  cmd->callback([&run, plugins] {
+    run = [plugins] {
+      if (int code = load_requested_plugins(*plugins); code != kExitOk) return code;
+      const auto& codecs = Registry::instance().codecs();
+      std::printf("interface version %d; %zu codec(s)\n", kPluginInterfaceVersion, codecs.size());
+      for (const CodecEntry& c : codecs)
+        std::printf("  %-12s %s\n  %-12s from %s\n", c.name.c_str(), c.description.c_str(), "", c.origin.c_str());
+      return static_cast<int>(kExitOk);
+    };
+  });
+}
+
+}  // namespace bvhtok::cli

@@ -1,0 +1,73 @@
+// The codec plugin interface: a motion tokenizer that turns windows of features into codebook
+// indices and back (the VQ-VAE of the seed paper is one; FSQ another; plugins add more).
+//
+// Shapes: windows are float32 (N, T, P) — N windows of T frames of P features, normalised with the
+// dataset's mean and std; indices are int32 (N, tokens_per_window()), each in [0, codebook_size()).
+// A codec is created from its YAML config by a factory registered under its name (registry.hpp).
+#pragma once
+
+#include <functional>
+#include <iosfwd>
+#include <memory>
+#include <string>
+
+#include "bvhtok/plugins/tensor.hpp"
+#include "bvhtok/skeleton/error.hpp"
+
+namespace bvhtok {
+
+/// Version of this interface (codec.hpp, tensor.hpp, registry.hpp). A plugin built against another
+/// version is refused at load time, naming both versions. Bump on any change to these headers.
+constexpr int kPluginInterfaceVersion = 1;
+
+/// Training data handed to a codec: normalised windows, split into training and validation sets.
+struct CodecTrainingData {
+  TensorView train;       ///< float32 (N, T, P)
+  TensorView validation;  ///< float32 (M, T, P); M may be 0
+};
+
+struct CodecTrainOptions {
+  long steps = 1000;         ///< optimisation steps
+  unsigned seed = 0;         ///< for reproducible runs
+  unsigned threads = 1;
+};
+
+/// What a codec reports while it trains (a progress line is drawn from it).
+struct CodecTrainProgress {
+  long step = 0, steps = 0;
+  double loss = 0, reconstruction = 0;  ///< training loss and its reconstruction part
+  double perplexity = 0;                ///< exp(entropy) of code usage
+  int codes_used = 0;                   ///< distinct codes used in the step's batch
+  int resets = 0;                       ///< dead codes reset in the step
+};
+
+class Codec {
+ public:
+  virtual ~Codec() = default;
+  /// The registered name ("vqvae", "fsq", ...).
+  virtual std::string name() const = 0;
+  /// The configuration in YAML, complete (every default written out).
+  virtual std::string config_yaml() const = 0;
+  /// T and P of the windows it takes.
+  virtual int window_frames() const = 0;
+  virtual int feature_size() const = 0;
+  virtual int tokens_per_window() const = 0;
+  virtual int codebook_size() const = 0;
+
+  virtual Status train(const CodecTrainingData& data, const CodecTrainOptions& options,
+                       const std::function<void(const CodecTrainProgress&)>& progress) = 0;
+  /// float32 (N, T, P) -> int32 (N, tokens_per_window()).
+  virtual Expected<Tensor> encode(const TensorView& windows) const = 0;
+  /// int32 (N, tokens_per_window()) -> float32 (N, T, P).
+  virtual Expected<Tensor> decode(const TensorView& indices) const = 0;
+
+  /// The learned state (weights), written after the config by the model file (data-spec/model.md).
+  virtual Status save(std::ostream& out) const = 0;
+  virtual Status load(std::istream& in) = 0;
+};
+
+/// Creates a codec from its YAML config (empty: all defaults) for windows of T frames x P features.
+using CodecFactory =
+    std::function<Expected<std::unique_ptr<Codec>>(const std::string& config_yaml, int window_frames, int feature_size)>;
+
+}  // namespace bvhtok

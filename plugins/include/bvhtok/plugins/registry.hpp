@@ -1,0 +1,64 @@
+// The registry of codecs (and, later, priors) by name: built-in ones register at start-up, external
+// ones are shared libraries loaded at run time.
+//
+// A plugin library exports two C functions (use BVHTOK_PLUGIN below):
+//   int  bvhtok_plugin_interface_version(void);          // returns kPluginInterfaceVersion
+//   void bvhtok_register_plugin(bvhtok::PluginRegistrar*); // registers its codecs
+// It must be built with the same compiler family and C++ standard library as bvhtok (the interface
+// passes C++ objects), against the installed package: find_package(bvhtok), bvhtok::plugins.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "bvhtok/plugins/codec.hpp"
+
+namespace bvhtok {
+
+/// What a plugin registers.
+struct CodecEntry {
+  std::string name;         ///< unique; how --codec NAME finds it
+  std::string description;  ///< one line for `bvhtok plugins`
+  CodecFactory create;
+  std::string origin;       ///< "built-in" or the library's path (filled in by the registry)
+};
+
+/// The registration handle a plugin's bvhtok_register_plugin receives.
+class PluginRegistrar {
+ public:
+  virtual ~PluginRegistrar() = default;
+  virtual void add_codec(CodecEntry entry) = 0;
+};
+
+class Registry : public PluginRegistrar {
+ public:
+  /// The process-wide registry, with the built-in codecs already registered.
+  static Registry& instance();
+
+  void add_codec(CodecEntry entry) override;
+  const std::vector<CodecEntry>& codecs() const { return codecs_; }
+  /// The codec registered under `name`, or nullptr.
+  const CodecEntry* find_codec(const std::string& name) const;
+
+  /// dlopen()s `path` and registers what it exports. Errors name the path: not loadable (dlerror),
+  /// no bvhtok entry points, another interface version ("built for interface version 2; this
+  /// bvhtok has version 1"), or a codec name that is already registered.
+  Status load_plugin(const std::string& path);
+  /// Loads every *.so in each directory of `path_list` (':'-separated, like BVHTOK_PLUGIN_PATH).
+  Status load_plugin_directories(const std::string& path_list);
+
+ private:
+  Registry() = default;
+  std::vector<CodecEntry> codecs_;
+  std::string loading_;  // origin of the entries being registered
+};
+
+}  // namespace bvhtok
+
+/// Defines a plugin's two entry points; the body registers its codecs through `registrar`.
+///   BVHTOK_PLUGIN(registrar) { registrar->add_codec({"mycodec", "what it does", &create_my_codec, ""}); }
+#define BVHTOK_PLUGIN(registrar)                                                                     \
+  extern "C" __attribute__((visibility("default"))) int bvhtok_plugin_interface_version() {        \
+    return ::bvhtok::kPluginInterfaceVersion;                                                       \
+  }                                                                                                 \
+  extern "C" __attribute__((visibility("default"))) void bvhtok_register_plugin(::bvhtok::PluginRegistrar* registrar)

@@ -1,0 +1,75 @@
+#include "bvhtok/plugins/registry.hpp"
+
+#include <dlfcn.h>
+
+#include <algorithm>
+#include <filesystem>
+
+namespace bvhtok {
+
+Registry& Registry::instance() {
+  static Registry registry;  // built-in codecs register here once they exist (codec/, prior/)
+  return registry;
+}
+
+void Registry::add_codec(CodecEntry entry) {
+  entry.origin = loading_.empty() ? "built-in" : loading_;
+  codecs_.push_back(std::move(entry));
+}
+
+const CodecEntry* Registry::find_codec(const std::string& name) const {
+  for (const CodecEntry& c : codecs_)
+    if (c.name == name) return &c;
+  return nullptr;
+}
+
+Status Registry::load_plugin(const std::string& path) {
+  void* library = ::dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
+  if (!library) return Error{path, 0, 0, std::string("cannot load plugin: ") + ::dlerror()};
+  using VersionFn = int (*)();
+  using RegisterFn = void (*)(PluginRegistrar*);
+  auto version = reinterpret_cast<VersionFn>(::dlsym(library, "bvhtok_plugin_interface_version"));
+  auto register_plugin = reinterpret_cast<RegisterFn>(::dlsym(library, "bvhtok_register_plugin"));
+  if (!version || !register_plugin) {
+    ::dlclose(library);
+    return Error{path, 0, 0, "not a bvhtok plugin: it exports no bvhtok_plugin_interface_version / "
+                             "bvhtok_register_plugin (see BVHTOK_PLUGIN in bvhtok/plugins/registry.hpp)"};
+  }
+  if (const int v = version(); v != kPluginInterfaceVersion) {
+    ::dlclose(library);
+    return Error{path, 0, 0, "plugin built for interface version " + std::to_string(v) + "; this bvhtok has version " +
+                                 std::to_string(kPluginInterfaceVersion) + ": rebuild it against this bvhtok"};
+  }
+  // Register into a scratch list first, so a name clash leaves the registry unchanged.
+  Registry scratch;
+  scratch.loading_ = path;
+  register_plugin(&scratch);
+  for (const CodecEntry& c : scratch.codecs_)
+    if (find_codec(c.name)) {
+      ::dlclose(library);
+      return Error{path, 0, 0, "plugin registers codec '" + c.name + "', which " + find_codec(c.name)->origin +
+                                   " already provides"};
+    }
+  for (CodecEntry& c : scratch.codecs_) codecs_.push_back(std::move(c));
+  return {};  // the library stays loaded for the life of the process: its code backs the entries
+}
+
+Status Registry::load_plugin_directories(const std::string& path_list) {
+  std::size_t start = 0;
+  while (start <= path_list.size()) {
+    const std::size_t colon = std::min(path_list.find(':', start), path_list.size());
+    const std::string dir = path_list.substr(start, colon - start);
+    start = colon + 1;
+    std::error_code ec;
+    if (dir.empty() || !std::filesystem::is_directory(dir, ec)) continue;
+    std::vector<std::string> libraries;
+    for (const auto& e : std::filesystem::directory_iterator(dir, ec))
+      if (e.is_regular_file() && e.path().extension() == ".so") libraries.push_back(e.path().string());
+    std::sort(libraries.begin(), libraries.end());
+    for (const std::string& library : libraries)
+      if (Status s = load_plugin(library); !s) return s;
+  }
+  return {};
+}
+
+}  // namespace bvhtok

@@ -1,0 +1,2 @@
+// A shared library without bvhtok's entry points.
+extern "C" int some_function() { return 42; }
