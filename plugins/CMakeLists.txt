@@ -3,5 +3,7 @@
 bvhtok_module(plugins
   src/tensor.cpp
   src/registry.cpp
+  src/model_file.cpp
 )
-target_link_libraries(bvhtok_plugins PUBLIC bvhtok::skeleton PRIVATE ${CMAKE_DL_LIBS})
+find_package(ZLIB REQUIRED)
+target_link_libraries(bvhtok_plugins PUBLIC bvhtok::skeleton PRIVATE ${CMAKE_DL_LIBS} ZLIB::ZLIB nlohmann_json::nlohmann_json)

@@ -7,7 +7,7 @@ packages=(
   build-essential cmake pkg-config git
   libeigen3-dev libglm-dev libyaml-cpp-dev doctest-dev libcli11-dev
   libopenblas0-pthread
-  libsndfile1-dev libsoxr-dev nlohmann-json3-dev
+  libsndfile1-dev libsoxr-dev nlohmann-json3-dev zlib1g-dev
   clang libclang-rt-dev
   python3-numpy
 )
