@@ -9,6 +9,7 @@ add_executable(bvhtok
   clean_command.cpp
   dataset_command.cpp
   plugins_command.cpp
+  codec_command.cpp
   progress.cpp
 )
 target_link_libraries(bvhtok PRIVATE bvhtok::plugins bvhtok::motion bvhtok::skeleton CLI11::CLI11 Threads::Threads)

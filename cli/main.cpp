@@ -25,6 +25,7 @@ int main(int argc, char** argv) {
   add_clean_command(app, run);
   add_dataset_command(app, run);
   add_plugins_command(app, run);
+  add_codec_commands(app, run);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -11,5 +11,6 @@ bvhtok_module(motion
   src/mirror.cpp
   src/dataset.cpp
   src/dataset_info.cpp
+  src/dataset_reader.cpp
 )
 target_link_libraries(bvhtok_motion PUBLIC bvhtok::skeleton bvhtok::audio PRIVATE nlohmann_json::nlohmann_json)

@@ -4,6 +4,8 @@ bvhtok_module(plugins
   src/tensor.cpp
   src/registry.cpp
   src/model_file.cpp
+  src/codec_model.cpp
+  src/tokens.cpp
 )
 find_package(ZLIB REQUIRED)
-target_link_libraries(bvhtok_plugins PUBLIC bvhtok::skeleton PRIVATE ${CMAKE_DL_LIBS} ZLIB::ZLIB nlohmann_json::nlohmann_json)
+target_link_libraries(bvhtok_plugins PUBLIC bvhtok::motion bvhtok::skeleton PRIVATE ${CMAKE_DL_LIBS} ZLIB::ZLIB nlohmann_json::nlohmann_json)

@@ -59,10 +59,12 @@ foreach(plugin test_kmeans_plugin test_wrong_version_plugin)
   target_link_libraries(${plugin} PRIVATE bvhtok::plugins)
   set_target_properties(${plugin} PROPERTIES CXX_VISIBILITY_PRESET hidden)
 endforeach()
-bvhtok_test(plugins_tests plugins/registry_test.cpp plugins/model_file_test.cpp)
+bvhtok_test(plugins_tests plugins/registry_test.cpp plugins/model_file_test.cpp plugins/codec_pipeline_test.cpp)
 target_link_libraries(plugins_tests PRIVATE bvhtok::plugins)
 target_compile_definitions(plugins_tests PRIVATE
   BVHTOK_KMEANS_PLUGIN="$<TARGET_FILE:test_kmeans_plugin>"
   BVHTOK_WRONG_VERSION_PLUGIN="$<TARGET_FILE:test_wrong_version_plugin>"
   BVHTOK_NOT_A_PLUGIN="$<TARGET_FILE:test_not_a_plugin>")
 add_dependencies(plugins_tests test_kmeans_plugin test_wrong_version_plugin test_not_a_plugin)
+target_compile_definitions(cli_tests PRIVATE BVHTOK_KMEANS_PLUGIN="$<TARGET_FILE:test_kmeans_plugin>")
+add_dependencies(cli_tests test_kmeans_plugin)

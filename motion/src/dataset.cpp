@@ -515,6 +515,72 @@ Expected<CleanedTake> clean_take(const std::string& bvh_path, const std::string&
   return out;
 }
 
+Expected<CleanedFeatures> clean_features(const std::string& bvh_path, const DatasetOptions& options) {
+  Expected<Bvh> bvh = read_bvh(bvh_path);
+  if (!bvh) return bvh.error();
+  Expected<PoseSubset> subset = clean_poses(*bvh, bvh_path, options);
+  if (!subset) return subset.error();
+  CleanedFeatures out;
+  out.features = take_features(*subset, options.root, options.windows.fps, out.feature_size, out.joints);
+  out.frames = subset->poses.frames;
+  out.skeleton.skeleton = subset->skeleton;
+  out.skeleton.set_frame_time(1.0 / options.windows.fps);
+  return out;
+}
+
+Expected<DatasetOptions> dataset_options_from_json(const std::string& options_json) {
+  try {
+    const json o = json::parse(options_json);
+    DatasetOptions options;
+    options.windows.fps = o.at("fps").get<double>();
+    options.windows.frames = o.at("window").get<int>();
+    options.windows.step = o.at("step").get<int>();
+    options.windows.min_words = o.at("min_words").get<int>();
+    options.joints.name = o.at("joint_subset").get<std::string>();
+    options.joints.joints = o.at("joint_list").get<std::vector<std::string>>();
+    const std::optional<RootMode> root = parse_root_mode(o.at("root").get<std::string>());
+    if (!root) return Error{"", 0, 0, "unknown root mode in the dataset options"};
+    options.root = *root;
+    options.audio_rate = o.at("audio_rate").get<int>();
+    return options;
+  } catch (const json::exception& e) {
+    return Error{"", 0, 0, std::string("malformed dataset options: ") + e.what()};
+  }
+}
+
+Expected<Bvh> bvh_from_feature_matrix(const Skeleton& skeleton, const float* features, int frames, int feature_size,
+                                      RootMode mode, double fps) {
+  std::vector<int> joints;
+  for (int n = 0; n < skeleton.size(); ++n)
+    if (!skeleton.node(n).end_site) joints.push_back(n);
+  const int extra = root_feature_count(mode);
+  if (feature_size != static_cast<int>(joints.size()) * 6 + extra)
+    return Error{"", 0, 0, std::to_string(feature_size) + " features do not fit a skeleton of " +
+                               std::to_string(joints.size()) + " joints (6 each, + " + std::to_string(extra) + ")"};
+  LocalPoses poses(frames, skeleton.size());
+  std::vector<float> trajectory(static_cast<std::size_t>(frames) * 4, 0.0f);
+  for (int f = 0; f < frames; ++f) {
+    const float* row = features + static_cast<std::size_t>(f) * static_cast<std::size_t>(feature_size);
+    for (int n = 0; n < skeleton.size(); ++n) {
+      poses.rotations[poses.at(f, n)] = Eigen::Quaterniond::Identity();
+      poses.translations[poses.at(f, n)] = skeleton.node(n).offset;
+    }
+    for (std::size_t j = 0; j < joints.size(); ++j) {
+      Vector6d v;
+      for (int k = 0; k < 6; ++k) v[k] = row[j * 6 + static_cast<std::size_t>(k)];
+      poses.rotations[poses.at(f, joints[j])] = Eigen::Quaterniond(matrix_from_sixd(v));
+    }
+    for (int k = 0; k < extra; ++k) trajectory[static_cast<std::size_t>(f) * 4 + static_cast<std::size_t>(k)] = row[joints.size() * 6 + static_cast<std::size_t>(k)];
+  }
+  if (mode == RootMode::Velocity) integrate_root_velocity(poses, trajectory.data(), fps);
+  Bvh out;
+  out.skeleton = skeleton;
+  out.frames = frames;
+  out.set_frame_time(1.0 / fps);
+  out.values = channels_from_local_poses(skeleton, poses);
+  return out;
+}
+
 std::vector<WindowSpan> window_spans(const std::vector<Window>& windows, int total_frames, int window_frames) {
   std::vector<WindowSpan::Kind> state(static_cast<std::size_t>(std::max(total_frames, 0)), WindowSpan::Uncovered);
   for (const Window& w : windows)

@@ -216,3 +216,30 @@ TEST_CASE("dataset build and info on the demo takes; clean reports spans") {
   CHECK(cleaned->skeleton.joint_count() == 15);
   for (const char* cmd : {"dataset build --help", "dataset info --help", "clean --help"}) CHECK(run(cmd).code == 0);
 }
+
+TEST_CASE("codec train, tokenize and decode through a plugin; clear errors without it") {
+  test::TempDir dir;
+  const std::string takes = std::string(BVHTOK_REPO_DATA) + "/takes";
+  const std::string clip = takes + "/trn/bvh/demo_000.bvh";
+  const std::string plugin = std::string(" --plugin ") + BVHTOK_KMEANS_PLUGIN;
+  REQUIRE(run("dataset build " + takes + " -o " + dir.file("ds") + " --joints trinity-upper").code == 0);
+  const Run missing = run("codec train --dataset " + dir.file("ds") + " --codec kmeans -o " + dir.file("m.model"));
+  CHECK(missing.code == 1);
+  CHECK(contains(missing.output, "no codec named 'kmeans' is registered"));
+  const Run train = run("codec train --dataset " + dir.file("ds") + " --codec kmeans --steps 10 -o " + dir.file("m.model") + plugin);
+  REQUIRE_MESSAGE(train.code == 0, train.output);
+  CHECK(contains(train.output, "step 10/10"));
+  CHECK(contains(train.output, "codec kmeans, 16 tokens per window of 64 frames"));
+  const Run tokenize = run("tokenize " + clip + " --model " + dir.file("m.model") + " -o " + dir.file("t.tokens") + plugin);
+  REQUIRE_MESSAGE(tokenize.code == 0, tokenize.output);
+  CHECK(contains(tokenize.output, "15 windows x 16 tokens (200 frames at 20 fps)"));
+  const Run decode = run("decode " + dir.file("t.tokens") + " --model " + dir.file("m.model") + " -o " + dir.file("d.bvh") + plugin);
+  REQUIRE_MESSAGE(decode.code == 0, decode.output);
+  Expected<Bvh> decoded = read_bvh(dir.file("d.bvh"));
+  REQUIRE(decoded.ok());
+  CHECK(decoded->frames == 200);
+  const Run foreign = run("decode " + dir.file("t.tokens") + " --model " + clip + " -o " + dir.file("x.bvh") + plugin);
+  CHECK(foreign.code == 1);
+  CHECK(contains(foreign.output, "not a bvhtok model file"));
+  CHECK_FALSE(fs::exists(dir.file("x.bvh")));
+}

@@ -37,7 +37,8 @@ double mean_abs_difference(const Tensor& a, const Tensor& b) {
 
 TEST_CASE("the example kmeans plugin loads, and its codec trains, encodes, decodes, saves and loads") {
   Registry& registry = Registry::instance();
-  REQUIRE_MESSAGE(registry.load_plugin(BVHTOK_KMEANS_PLUGIN).ok(), BVHTOK_KMEANS_PLUGIN);
+  if (!registry.find_codec("kmeans"))  // another test case may have loaded it already
+    REQUIRE_MESSAGE(registry.load_plugin(BVHTOK_KMEANS_PLUGIN).ok(), BVHTOK_KMEANS_PLUGIN);
   const CodecEntry* entry = registry.find_codec("kmeans");
   REQUIRE(entry != nullptr);
   CHECK(entry->origin == BVHTOK_KMEANS_PLUGIN);

@@ -72,6 +72,25 @@ Expected<DatasetReport> build_dataset(const std::vector<TakeFiles>& takes, const
                                       const DatasetOptions& options,
                                       const std::function<void(const TakeReport&)>& progress = {});
 
+/// One take's motion cleaned as build_dataset cleans it, as the per-frame feature matrix.
+struct CleanedFeatures {
+  Bvh skeleton;                     ///< the cleaned skeleton (0 frames, the options' fps)
+  int frames = 0, feature_size = 0; ///< rows and columns of `features`
+  LargeVector<float> features;      ///< frames x P, not normalised
+  std::vector<std::string> joints;  ///< feature joint order
+};
+Expected<CleanedFeatures> clean_features(const std::string& bvh_path, const DatasetOptions& options);
+
+/// The DatasetOptions recorded in a dataset's index.json "options" (JSON text), for repeating its
+/// cleaning on new motion (tokenize).
+Expected<DatasetOptions> dataset_options_from_json(const std::string& options_json);
+
+/// A clip on `skeleton` from a feature matrix (frames x P, not normalised, in `skeleton`'s joint
+/// order, P = 6 J + root_feature_count(mode)): rotations by Gram-Schmidt; with `velocity`, the root
+/// path is integrated from its 4 trajectory features; otherwise the root stays at its OFFSET.
+Expected<Bvh> bvh_from_feature_matrix(const Skeleton& skeleton, const float* features, int frames, int feature_size,
+                                      RootMode mode, double fps);
+
 /// One take cleaned to BVH for people who only want clean motion: resampled, subset, root mode
 /// (velocity writes the same BVH as keep); with its windows, to report kept and dropped spans.
 struct CleanedTake {

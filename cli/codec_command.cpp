@@ -1,0 +1,164 @@
+// `bvhtok codec train`, `bvhtok tokenize`, `bvhtok decode`: codecs reached through the registry.
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+
+#include "bvhtok/plugins/codec_model.hpp"
+#include "bvhtok/plugins/registry.hpp"
+#include "bvhtok/plugins/tokens.hpp"
+#include "bvhtok/skeleton/bvh_writer.hpp"
+#include "commands.hpp"
+
+namespace bvhtok::cli {
+
+namespace {
+
+struct TrainFlags {
+  std::string dataset, codec, config, output;
+  std::vector<std::string> plugins;
+  long steps = 100;
+  unsigned seed = 0, threads = 1;
+};
+
+// "step 120/1000  loss 0.1230  recon 0.1200  perplexity 45.2  codes 60/64  resets 0  12.3 steps/s  ~71 s left"
+class TrainProgressLine {
+ public:
+  TrainProgressLine() : tty_(isatty(STDERR_FILENO) != 0) {}
+  void operator()(const CodecTrainProgress& p) {
+    const auto now = std::chrono::steady_clock::now();
+    const double elapsed = std::chrono::duration<double>(now - start_).count();
+    if (p.step != p.steps && tty_ && now - last_ < std::chrono::milliseconds(200)) return;
+    if (p.step != p.steps && !tty_ && p.step % 100 != 0) return;
+    last_ = now;
+    const double rate = elapsed > 0 ? p.step / elapsed : 0;
+    std::fprintf(stderr, "%sstep %ld/%ld  loss %.4f  recon %.4f  perplexity %.1f  codes used %d  resets %d  %.1f steps/s  ~%.0f s left%s%s",
+                 tty_ ? "\r" : "", p.step, p.steps, p.loss, p.reconstruction, p.perplexity, p.codes_used,
+                 p.resets, rate, rate > 0 ? (p.steps - p.step) / rate : 0.0, tty_ ? "\033[K" : "",
+                 (!tty_ || p.step == p.steps) ? "\n" : "");
+  }
+
+ private:
+  bool tty_;
+  std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now(), last_ = start_;
+};
+
+int run_train(const TrainFlags& flags) {
+  if (int code = load_requested_plugins(flags.plugins); code != kExitOk) return code;
+  CodecTrainRequest request{flags.dataset, flags.codec, "", {flags.steps, flags.seed, flags.threads}};
+  if (!flags.config.empty()) {
+    std::ifstream in(flags.config);
+    if (!in) {
+      std::cerr << flags.config << ": error: cannot open the config file\n";
+      return kExitInputError;
+    }
+    std::stringstream text;
+    text << in.rdbuf();
+    request.config_yaml = text.str();
+  }
+  TrainProgressLine progress;
+  ModelFile model;
+  if (!value_or_report(train_codec_model(request, [&](const CodecTrainProgress& p) { progress(p); }), model))
+    return kExitInputError;
+  if (Status s = write_model_file(flags.output, model); !s) {
+    std::cerr << s.error().to_string() << '\n';
+    return kExitOutputError;
+  }
+  std::printf("%s: codec %s, %d tokens per window of %d frames, codebook %d, %d features\n", flags.output.c_str(),
+              model.codec.c_str(), model.tokens_per_window, model.window_frames, model.codebook_size, model.feature_size);
+  return kExitOk;
+}
+
+struct ModelFlags {
+  std::string input, model, output;
+  std::vector<std::string> plugins;
+};
+
+// The model file and its codec, or the exit code after reporting why not.
+int open_model(const ModelFlags& flags, ModelFile& model, std::unique_ptr<Codec>& codec) {
+  if (int code = load_requested_plugins(flags.plugins); code != kExitOk) return code;
+  if (!value_or_report(read_model_file(flags.model), model)) return kExitInputError;
+  if (!value_or_report(codec_from_model(model, flags.model), codec)) return kExitInputError;
+  return kExitOk;
+}
+
+int run_tokenize(const ModelFlags& flags) {
+  ModelFile model;
+  std::unique_ptr<Codec> codec;
+  if (int code = open_model(flags, model, codec); code != kExitOk) return code;
+  TokenFile tokens;
+  if (!value_or_report(tokenize_bvh(flags.input, model, *codec), tokens)) return kExitInputError;
+  if (Status s = write_token_file(flags.output, tokens); !s) {
+    std::cerr << s.error().to_string() << '\n';
+    return kExitOutputError;
+  }
+  std::printf("%s: %zu windows x %d tokens (%d frames at %g fps)\n", flags.output.c_str(), tokens.start_frames.size(),
+              tokens.tokens_per_window, tokens.frames, tokens.fps);
+  return kExitOk;
+}
+
+int run_decode(const ModelFlags& flags) {
+  ModelFile model;
+  std::unique_ptr<Codec> codec;
+  if (int code = open_model(flags, model, codec); code != kExitOk) return code;
+  TokenFile tokens;
+  if (!value_or_report(read_token_file(flags.input), tokens)) return kExitInputError;
+  Bvh bvh;
+  if (!value_or_report(decode_tokens(tokens, model, *codec), bvh)) return kExitInputError;
+  if (Status s = write_bvh(flags.output, bvh); !s) {
+    std::cerr << s.error().to_string() << '\n';
+    return kExitOutputError;
+  }
+  std::printf("%s: %d frames at %g fps, %d joints\n", flags.output.c_str(), bvh.frames, tokens.fps, bvh.skeleton.joint_count());
+  return kExitOk;
+}
+
+void add_plugin_flag(CLI::App* cmd, std::vector<std::string>& plugins) {
+  cmd->add_option("--plugin", plugins, "A codec plugin library to load first (repeatable; also BVHTOK_PLUGIN_PATH)")
+      ->check(CLI::ExistingFile);
+}
+
+}  // namespace
+
+void add_codec_commands(CLI::App& app, Runner& run) {
+  CLI::App* codec = app.add_subcommand("codec", "Train motion tokenizers (codecs) on a dataset.");
+  codec->require_subcommand(1);
+  auto train = std::make_shared<TrainFlags>();
+  CLI::App* t = codec->add_subcommand("train", "Train a registered codec on a dataset and write a self-contained model file.");
+  t->footer("The codec is found by name in the registry (`bvhtok plugins`). The model file holds the codec's config and\n"
+            "state, the dataset's statistics, skeleton and cleaning options (data-spec/model.md).\n\n"
+            "Example:\n  bvhtok codec train --dataset data/upper --codec kmeans --plugin ./libbvhtok_kmeans_codec.so -o upper.model");
+  t->add_option("--dataset", train->dataset, "Dataset directory (bvhtok dataset build)")->required()->check(CLI::ExistingDirectory);
+  t->add_option("--codec", train->codec, "Registered codec name")->required();
+  t->add_option("--config", train->config, "The codec's YAML config")->check(CLI::ExistingFile);
+  t->add_option("-o,--output", train->output, "Model file to write")->required();
+  t->add_option("--steps", train->steps, "Training steps (default 100)")->check(CLI::PositiveNumber);
+  t->add_option("--seed", train->seed, "Random seed (default 0)");
+  t->add_option("--threads", train->threads, "Threads the codec may use (default 1)")->check(CLI::PositiveNumber);
+  add_plugin_flag(t, train->plugins);
+  t->callback([&run, train] { run = [train] { return run_train(*train); }; });
+
+  auto tokenize = std::make_shared<ModelFlags>();
+  CLI::App* k = app.add_subcommand("tokenize", "Clean a BVH clip the way the model's dataset was cleaned, window it and "
+                                               "write its codebook indices (data-spec/tokens.md).");
+  k->footer("Example:\n  bvhtok tokenize take.bvh --model upper.model -o take.tokens");
+  k->add_option("input", tokenize->input, "BVH file")->required()->check(CLI::ExistingFile);
+  k->add_option("--model", tokenize->model, "Model file")->required()->check(CLI::ExistingFile);
+  k->add_option("-o,--output", tokenize->output, "Token file to write")->required();
+  add_plugin_flag(k, tokenize->plugins);
+  k->callback([&run, tokenize] { run = [tokenize] { return run_tokenize(*tokenize); }; });
+
+  auto decode = std::make_shared<ModelFlags>();
+  CLI::App* d = app.add_subcommand("decode", "Turn a token file back into a BVH clip with the model that made it "
+                                             "(overlapping windows blended).");
+  d->footer("Example:\n  bvhtok decode take.tokens --model upper.model -o take_decoded.bvh");
+  d->add_option("input", decode->input, "Token file")->required()->check(CLI::ExistingFile);
+  d->add_option("--model", decode->model, "Model file")->required()->check(CLI::ExistingFile);
+  d->add_option("-o,--output", decode->output, "BVH file to write")->required();
+  add_plugin_flag(d, decode->plugins);
+  d->callback([&run, decode] { run = [decode] { return run_decode(*decode); }; });
+}
+
+}  // namespace bvhtok::cli

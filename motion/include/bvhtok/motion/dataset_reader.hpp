@@ -1,0 +1,31 @@
+// Loading a dataset directory's windows for training and evaluation.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "bvhtok/skeleton/error.hpp"
+
+namespace bvhtok {
+
+/// Windows of a dataset, normalised with its statistics: (x - mean) / std, feature by feature.
+struct DatasetWindows {
+  int frames = 0, features = 0;        ///< T and P
+  std::vector<float> train;            ///< train_count x T x P
+  std::vector<float> validation;       ///< validation_count x T x P
+  std::size_t train_count = 0, validation_count = 0;
+  std::vector<float> mean, std;        ///< P each
+  std::string options;                 ///< index.json "options", as JSON text
+  std::vector<std::string> joints;     ///< feature joint order
+  std::string skeleton_bvh;            ///< BVH text of the first take's cleaned skeleton
+};
+
+/// Reads `dir` (data-spec/dataset.md). Validation windows are those of takes in split `val`; when
+/// there are none, every `holdout`-th window (counting from the last) is held out instead (0: none).
+Expected<DatasetWindows> load_dataset_windows(const std::string& dir, int holdout = 10);
+
+/// (x - mean) / std and its inverse, in place, over rows of mean.size() features.
+void normalise_features(std::vector<float>& values, const std::vector<float>& mean, const std::vector<float>& std);
+void denormalise_features(std::vector<float>& values, const std::vector<float>& mean, const std::vector<float>& std);
+
+}  // namespace bvhtok
