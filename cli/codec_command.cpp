@@ -6,9 +6,11 @@
 #include <fstream>
 #include <sstream>
 
+#include "bvhtok/plugins/codec_eval.hpp"
 #include "bvhtok/plugins/codec_model.hpp"
 #include "bvhtok/plugins/registry.hpp"
 #include "bvhtok/plugins/tokens.hpp"
+#include "bvhtok/skeleton/atomic_file.hpp"
 #include "bvhtok/skeleton/bvh_writer.hpp"
 #include "commands.hpp"
 
@@ -115,6 +117,31 @@ int run_decode(const ModelFlags& flags) {
   return kExitOk;
 }
 
+struct EvalFlags {
+  ModelFlags model;
+  std::string dataset, split = "val", json;
+};
+
+int run_eval(const EvalFlags& flags) {
+  ModelFile model;
+  std::unique_ptr<Codec> codec;
+  if (int code = open_model(flags.model, model, codec); code != kExitOk) return code;
+  CodecEvaluation e;
+  if (!value_or_report(evaluate_codec(model, *codec, flags.dataset, flags.split), e)) return kExitInputError;
+  std::printf("%s on %s (%s split): %zu windows\n", flags.model.model.c_str(), flags.dataset.c_str(), flags.split.c_str(), e.windows);
+  std::printf("%-24s %12s %12s\n", "joint", "angle (deg)", "position");
+  for (std::size_t j = 0; j < e.joints.size(); ++j)
+    std::printf("%-24s %12.3f %12.3f\n", e.joints[j].c_str(), e.angle_degrees[j], e.position_cm[j]);
+  std::printf("%-24s %12.3f %12.3f\n", "mean", e.mean_angle_degrees, e.mean_position_cm);
+  std::printf("codes used %d of %d, perplexity %.1f\n", e.codes_used, e.codebook_size, e.perplexity);
+  if (!flags.json.empty())
+    if (Status s = write_file_atomically(flags.json, evaluation_json(e)); !s) {
+      std::cerr << s.error().to_string() << '\n';
+      return kExitOutputError;
+    }
+  return kExitOk;
+}
+
 void add_plugin_flag(CLI::App* cmd, std::vector<std::string>& plugins) {
   cmd->add_option("--plugin", plugins, "A codec plugin library to load first (repeatable; also BVHTOK_PLUGIN_PATH)")
       ->check(CLI::ExistingFile);
@@ -139,6 +166,18 @@ void add_codec_commands(CLI::App& app, Runner& run) {
   t->add_option("--threads", train->threads, "Threads the codec may use (default 1)")->check(CLI::PositiveNumber);
   add_plugin_flag(t, train->plugins);
   t->callback([&run, train] { run = [train] { return run_train(*train); }; });
+
+  auto eval = std::make_shared<EvalFlags>();
+  CLI::App* e = codec->add_subcommand("eval", "Reconstruction error of a trained codec on a dataset: mean geodesic angle "
+                                              "per joint (degrees) and root-aligned FK position error (file units, cm for "
+                                              "GENEA), codes used and perplexity.");
+  e->footer("Example:\n  bvhtok codec eval --model upper.model --dataset data/upper --split val --json eval.json");
+  e->add_option("--model", eval->model.model, "Model file")->required()->check(CLI::ExistingFile);
+  e->add_option("--dataset", eval->dataset, "Dataset directory")->required()->check(CLI::ExistingDirectory);
+  e->add_option("--split", eval->split, "val (default), trn or all")->check(CLI::IsMember({"val", "trn", "all"}));
+  e->add_option("--json", eval->json, "Also write the report as JSON here");
+  add_plugin_flag(e, eval->model.plugins);
+  e->callback([&run, eval] { run = [eval] { return run_eval(*eval); }; });
 
   auto tokenize = std::make_shared<ModelFlags>();
   CLI::App* k = app.add_subcommand("tokenize", "Clean a BVH clip the way the model's dataset was cleaned, window it and "

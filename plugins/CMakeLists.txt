@@ -6,6 +6,7 @@ bvhtok_module(plugins
   src/model_file.cpp
   src/codec_model.cpp
   src/tokens.cpp
+  src/codec_eval.cpp
 )
 find_package(ZLIB REQUIRED)
 target_link_libraries(bvhtok_plugins PUBLIC bvhtok::motion bvhtok::skeleton PRIVATE ${CMAKE_DL_LIBS} ZLIB::ZLIB nlohmann_json::nlohmann_json)

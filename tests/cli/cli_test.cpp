@@ -238,6 +238,11 @@ TEST_CASE("codec train, tokenize and decode through a plugin; clear errors witho
   Expected<Bvh> decoded = read_bvh(dir.file("d.bvh"));
   REQUIRE(decoded.ok());
   CHECK(decoded->frames == 200);
+  const Run eval = run("codec eval --model " + dir.file("m.model") + " --dataset " + dir.file("ds") + " --json " +
+                       dir.file("eval.json") + plugin);
+  REQUIRE_MESSAGE(eval.code == 0, eval.output);
+  CHECK(contains(eval.output, "codes used"));
+  CHECK(fs::exists(dir.file("eval.json")));
   const Run foreign = run("decode " + dir.file("t.tokens") + " --model " + clip + " -o " + dir.file("x.bvh") + plugin);
   CHECK(foreign.code == 1);
   CHECK(contains(foreign.output, "not a bvhtok model file"));

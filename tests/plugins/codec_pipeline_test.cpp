@@ -3,6 +3,7 @@
 #include <doctest/doctest.h>
 
 #include "bvhtok/motion/dataset.hpp"
+#include "bvhtok/plugins/codec_eval.hpp"
 #include "bvhtok/plugins/codec_model.hpp"
 #include "bvhtok/plugins/registry.hpp"
 #include "bvhtok/plugins/tokens.hpp"
@@ -102,4 +103,24 @@ TEST_CASE("tokens of another model, malformed token files and unknown codecs are
   test::synthesise_smooth_motion(genea, 100, 10.0);
   REQUIRE(write_bvh(t.dir.file("genea.bvh"), genea).ok());
   CHECK_FALSE(tokenize_bvh(t.dir.file("genea.bvh"), t.model, *t.codec).ok());
+}
+
+TEST_CASE("codec eval: reconstruction errors, codes used and perplexity on the validation split") {
+  Trained t;
+  Expected<CodecEvaluation> e = evaluate_codec(t.model, *t.codec, t.dir.file("ds"), "val");
+  REQUIRE_MESSAGE(e.ok(), (e.ok() ? "" : e.error().to_string()));
+  CHECK(e->windows > 0);
+  CHECK(e->joints.size() == 15);
+  CHECK(e->mean_angle_degrees > 0.0);
+  CHECK(e->mean_angle_degrees < 20.0);
+  CHECK(e->position_cm[0] < 1e-9);  // the root is held at its OFFSET: root-aligned
+  CHECK(e->codes_used >= 1);
+  CHECK(e->codes_used <= 32);
+  CHECK(e->perplexity >= 1.0);
+  CHECK(e->perplexity <= e->codes_used + 1e-9);
+  Expected<CodecEvaluation> train = evaluate_codec(t.model, *t.codec, t.dir.file("ds"), "trn");
+  REQUIRE(train.ok());
+  CHECK(train->mean_angle_degrees <= e->mean_angle_degrees + 1.0);  // it was fitted on these
+  CHECK(evaluation_json(*e).find("\"mean_angle_degrees\"") != std::string::npos);
+  CHECK_FALSE(evaluate_codec(t.model, *t.codec, t.dir.file("ds"), "test").ok());
 }
