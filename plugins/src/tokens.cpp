@@ -52,6 +52,12 @@ Expected<TokenFile> read_token_file(const std::string& path) {
     t.start_frames = doc.at("start_frames").get<std::vector<int>>();
     const auto& windows = doc.at("tokens");
     if (windows.size() != t.start_frames.size()) return Error{path, 0, 0, "token rows and start frames differ in number"};
+    if (t.start_frames.empty() || t.window <= 0 || t.tokens_per_window <= 0 || !(t.fps > 0))
+      return Error{path, 0, 0, "no windows, or a window, token count or frame rate that is not positive"};
+    // The windows cover the clip up to its last frame: a frame count beyond that is corrupt (and would
+    // make decode allocate for frames nobody encoded).
+    if (t.frames != *std::max_element(t.start_frames.begin(), t.start_frames.end()) + t.window)
+      return Error{path, 0, 0, "'frames' (" + std::to_string(t.frames) + ") does not end where the last window ends"};
     for (std::size_t w = 0; w < windows.size(); ++w) {
       const auto row = windows.at(w).get<std::vector<std::int32_t>>();
       if (row.size() != static_cast<std::size_t>(t.tokens_per_window))

@@ -93,6 +93,10 @@ TEST_CASE("tokens of another model, malformed token files and unknown codecs are
   CHECK(decode_tokens(*tokens, other, *t.codec).error().message.find("another model") != std::string::npos);
   REQUIRE(write_file_atomically(t.dir.file("bad.tokens"), "{\"format\": \"bvhtok-tokens\", \"version\": 1}").ok());
   CHECK_FALSE(read_token_file(t.dir.file("bad.tokens")).ok());
+  TokenFile huge = *tokens;
+  huge.frames = 2000000000;  // hostile: decode must not allocate for it
+  REQUIRE(write_token_file(t.dir.file("huge.tokens"), huge).ok());
+  CHECK(read_token_file(t.dir.file("huge.tokens")).error().message.find("does not end where the last window ends") != std::string::npos);
   ModelFile unknown = t.model;
   unknown.codec = "no-such-codec";
   Expected<std::unique_ptr<Codec>> none = codec_from_model(unknown, "x.model");
