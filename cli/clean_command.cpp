@@ -35,10 +35,7 @@ int run_clean(const CleanFlags& flags) {
     std::cerr << take.error().to_string() << '\n';
     return kExitInputError;
   }
-  if (Status s = write_bvh(flags.output, take->bvh); !s) {
-    std::cerr << s.error().to_string() << '\n';
-    return kExitOutputError;
-  }
+  if (!ok_or_report(write_bvh(flags.output, take->bvh))) return kExitOutputError;
   const double duration = take->bvh.frames / flags.fps;
   int kept = 0;
   for (const Window& w : take->windows) kept += w.kept ? 1 : 0;

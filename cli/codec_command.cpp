@@ -64,10 +64,7 @@ int run_train(const TrainFlags& flags) {
   ModelFile model;
   if (!value_or_report(train_codec_model(request, [&](const CodecTrainProgress& p) { progress(p); }), model))
     return kExitInputError;
-  if (Status s = write_model_file(flags.output, model); !s) {
-    std::cerr << s.error().to_string() << '\n';
-    return kExitOutputError;
-  }
+  if (!ok_or_report(write_model_file(flags.output, model))) return kExitOutputError;
   std::printf("%s: codec %s, %d tokens per window of %d frames, codebook %d, %d features\n", flags.output.c_str(),
               model.codec.c_str(), model.tokens_per_window, model.window_frames, model.codebook_size, model.feature_size);
   return kExitOk;
@@ -92,10 +89,7 @@ int run_tokenize(const ModelFlags& flags) {
   if (int code = open_model(flags, model, codec); code != kExitOk) return code;
   TokenFile tokens;
   if (!value_or_report(tokenize_bvh(flags.input, model, *codec), tokens)) return kExitInputError;
-  if (Status s = write_token_file(flags.output, tokens); !s) {
-    std::cerr << s.error().to_string() << '\n';
-    return kExitOutputError;
-  }
+  if (!ok_or_report(write_token_file(flags.output, tokens))) return kExitOutputError;
   std::printf("%s: %zu windows x %d tokens (%d frames at %g fps)\n", flags.output.c_str(), tokens.start_frames.size(),
               tokens.tokens_per_window, tokens.frames, tokens.fps);
   return kExitOk;
@@ -109,10 +103,7 @@ int run_decode(const ModelFlags& flags) {
   if (!value_or_report(read_token_file(flags.input), tokens)) return kExitInputError;
   Bvh bvh;
   if (!value_or_report(decode_tokens(tokens, model, *codec), bvh)) return kExitInputError;
-  if (Status s = write_bvh(flags.output, bvh); !s) {
-    std::cerr << s.error().to_string() << '\n';
-    return kExitOutputError;
-  }
+  if (!ok_or_report(write_bvh(flags.output, bvh))) return kExitOutputError;
   std::printf("%s: %d frames at %g fps, %d joints\n", flags.output.c_str(), bvh.frames, tokens.fps, bvh.skeleton.joint_count());
   return kExitOk;
 }
@@ -135,10 +126,7 @@ int run_eval(const EvalFlags& flags) {
   std::printf("%-24s %12.3f %12.3f\n", "mean", e.mean_angle_degrees, e.mean_position_cm);
   std::printf("codes used %d of %d, perplexity %.1f\n", e.codes_used, e.codebook_size, e.perplexity);
   if (!flags.json.empty())
-    if (Status s = write_file_atomically(flags.json, evaluation_json(e)); !s) {
-      std::cerr << s.error().to_string() << '\n';
-      return kExitOutputError;
-    }
+    if (!ok_or_report(write_file_atomically(flags.json, evaluation_json(e)))) return kExitOutputError;
   return kExitOk;
 }
 

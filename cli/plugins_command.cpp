@@ -10,15 +10,9 @@ namespace bvhtok::cli {
 int load_requested_plugins(const std::vector<std::string>& plugins) {
   Registry& registry = Registry::instance();
   if (const char* path = std::getenv("BVHTOK_PLUGIN_PATH"))
-    if (Status s = registry.load_plugin_directories(path); !s) {
-      std::cerr << s.error().to_string() << '\n';
-      return kExitInputError;
-    }
+    if (!ok_or_report(registry.load_plugin_directories(path))) return kExitInputError;
   for (const std::string& plugin : plugins)
-    if (Status s = registry.load_plugin(plugin); !s) {
-      std::cerr << s.error().to_string() << '\n';
-      return kExitInputError;
-    }
+    if (!ok_or_report(registry.load_plugin(plugin))) return kExitInputError;
   return kExitOk;
 }
 
