@@ -15,6 +15,7 @@ option(BVHTOK_BUILD_TESTS "Build the doctest suites" ON)
 option(BVHTOK_BUILD_BENCH "Build the benchmarks in bench/" ON)
 option(BVHTOK_SANITIZE "Build everything with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(BVHTOK_FUZZ "Build the libFuzzer harnesses (needs clang)" OFF)
+option(BVHTOK_WITH_TORCH "Build the built-in torch codecs (codec/) as a plugin library" ON)
 
 add_compile_options(-Wall -Wextra)
 if(BVHTOK_SANITIZE)
@@ -23,6 +24,10 @@ if(BVHTOK_SANITIZE)
 endif()
 
 include(GNUInstallDirs)
+# The built-in plugin libraries (torch codecs and priors): beside the CLI in the build tree, under
+# libdir/bvhtok/plugins when installed. The registry looks in both, relative to the executable.
+set(BVHTOK_BUILTIN_PLUGIN_BUILD_DIR ${CMAKE_BINARY_DIR}/cli/plugins)
+set(BVHTOK_BUILTIN_PLUGIN_INSTALL_DIR ${CMAKE_INSTALL_LIBDIR}/bvhtok/plugins)
 include(cmake/BvhtokModule.cmake)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
@@ -34,6 +39,10 @@ add_subdirectory(audio)
 add_subdirectory(motion)
 add_subdirectory(plugins)
 add_subdirectory(cli)
+if(BVHTOK_WITH_TORCH)
+  find_package(Torch REQUIRED)  # libtorch (Debian's libtorch-dev): only codec/, prior/ and their tests link it
+  add_subdirectory(codec)
+endif()
 
 if(BVHTOK_BUILD_TESTS)
   enable_testing()

@@ -1,4 +1,5 @@
 # Benchmarks (BVHTOK_BUILD_BENCH). Not run by ctest: build and run by hand, in a Release build:
+#   cmake --build build --target bench_codec && ./build/bench/bench_codec    (needs python3-torch)
 #   cmake --build build --target bench_bvh && ./build/bench/bench_bvh
 #   cmake --build build --target bench_dataset && ./build/bench/bench_dataset
 add_library(bvhtok_bench_support STATIC bench_support.cpp)
@@ -10,3 +11,11 @@ target_link_libraries(bench_bvh PRIVATE bvhtok_bench_support bvhtok::motion bvht
 add_executable(bench_dataset bench_dataset.cpp)
 target_link_libraries(bench_dataset PRIVATE bvhtok_bench_support bvhtok::motion bvhtok::audio bvhtok::skeleton
                       Threads::Threads)
+
+# The torch codec against its PyTorch reference (bench/codec_reference.py, python3-torch):
+#   cmake --build build --target bench_codec && ./build/bench/bench_codec
+if(BVHTOK_WITH_TORCH)
+  add_executable(bench_codec bench_codec.cpp)
+  target_link_libraries(bench_codec PRIVATE bvhtok_bench_support bvhtok_codec_core torch)
+  target_compile_definitions(bench_codec PRIVATE BVHTOK_CODEC_REFERENCE="${CMAKE_CURRENT_SOURCE_DIR}/codec_reference.py")
+endif()

@@ -1,7 +1,9 @@
 // `bvhtok codec train`, `bvhtok tokenize`, `bvhtok decode`: codecs reached through the registry.
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
+#include <thread>
 #include <cstdio>
 #include <fstream>
 #include <sstream>
@@ -19,10 +21,10 @@ namespace bvhtok::cli {
 namespace {
 
 struct TrainFlags {
-  std::string dataset, codec, config, output;
+  std::string dataset, codec, config, output, resume;
   std::vector<std::string> plugins;
-  long steps = 100;
-  unsigned seed = 0, threads = 1;
+  long steps = 1000, checkpoint_every = 500;
+  unsigned seed = 0, threads = std::max(1u, std::thread::hardware_concurrency());
 };
 
 // "step 120/1000  loss 0.1230  recon 0.1200  perplexity 45.2  codes 60/64  resets 0  12.3 steps/s  ~71 s left"
@@ -35,21 +37,39 @@ class TrainProgressLine {
     if (p.step != p.steps && tty_ && now - last_ < std::chrono::milliseconds(200)) return;
     if (p.step != p.steps && !tty_ && p.step % 100 != 0) return;
     last_ = now;
-    const double rate = elapsed > 0 ? p.step / elapsed : 0;
-    std::fprintf(stderr, "%sstep %ld/%ld  loss %.4f  recon %.4f  perplexity %.1f  codes used %d  resets %d  %.1f steps/s  ~%.0f s left%s%s",
-                 tty_ ? "\r" : "", p.step, p.steps, p.loss, p.reconstruction, p.perplexity, p.codes_used,
+    if (first_step_ < 0) first_step_ = p.step - 1;  // a resumed run starts counting where it resumed
+    const double rate = elapsed > 0 ? (p.step - first_step_) / elapsed : 0;
+    if (p.validation_reconstruction >= 0) validation_ = p.validation_reconstruction;
+    char validation[48] = "";
+    if (validation_ >= 0) std::snprintf(validation, sizeof validation, "  val %.4f", validation_);
+    std::fprintf(stderr, "%sstep %ld/%ld  loss %.4f  recon %.4f%s  perplexity %.1f  codes used %d  resets %d  %.2f steps/s  ~%.0f s left%s%s",
+                 tty_ ? "\r" : "", p.step, p.steps, p.loss, p.reconstruction, validation, p.perplexity, p.codes_used,
                  p.resets, rate, rate > 0 ? (p.steps - p.step) / rate : 0.0, tty_ ? "\033[K" : "",
                  (!tty_ || p.step == p.steps) ? "\n" : "");
   }
 
  private:
   bool tty_;
+  long first_step_ = -1;
+  double validation_ = -1;
   std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now(), last_ = start_;
 };
 
 int run_train(const TrainFlags& flags) {
   if (int code = load_requested_plugins(flags.plugins); code != kExitOk) return code;
-  CodecTrainRequest request{flags.dataset, flags.codec, "", {flags.steps, flags.seed, flags.threads}};
+  CodecTrainRequest request;
+  request.dataset = flags.dataset;
+  request.codec = flags.codec;
+  request.options.steps = flags.steps;
+  request.options.seed = flags.seed;
+  request.options.threads = flags.threads;
+  request.options.checkpoint_every = flags.checkpoint_every;
+  request.checkpoint = flags.output + ".ckpt";
+  request.resume = flags.resume;
+  if (flags.codec.empty() && flags.resume.empty()) {
+    std::cerr << "error: --codec is required (unless --resume names a checkpoint)\n";
+    return kExitUsage;
+  }
   if (!flags.config.empty()) {
     std::ifstream in(flags.config);
     if (!in) {
@@ -65,14 +85,19 @@ int run_train(const TrainFlags& flags) {
   if (!value_or_report(train_codec_model(request, [&](const CodecTrainProgress& p) { progress(p); }), model))
     return kExitInputError;
   if (!ok_or_report(write_model_file(flags.output, model))) return kExitOutputError;
-  std::printf("%s: codec %s, %d tokens per window of %d frames, codebook %d, %d features\n", flags.output.c_str(),
-              model.codec.c_str(), model.tokens_per_window, model.window_frames, model.codebook_size, model.feature_size);
+  std::printf("%s: codec %s, %ld steps, %d tokens per window of %d frames, codebook %d, %d features\n",
+              flags.output.c_str(), model.codec.c_str(), model.trained_steps, model.tokens_per_window, model.window_frames,
+              model.codebook_size, model.feature_size);
+  if (flags.checkpoint_every > 0)
+    std::printf("%s: checkpoint of the finished run (continue it with --resume and a larger --steps)\n",
+                request.checkpoint.c_str());
   return kExitOk;
 }
 
 struct ModelFlags {
   std::string input, model, output;
   std::vector<std::string> plugins;
+  std::string template_bvh;  ///< decode: put the motion onto this file's full skeleton
 };
 
 // The model file and its codec, or the exit code after reporting why not.
@@ -102,7 +127,10 @@ int run_decode(const ModelFlags& flags) {
   TokenFile tokens;
   if (!value_or_report(read_token_file(flags.input), tokens)) return kExitInputError;
   Bvh bvh;
-  if (!value_or_report(decode_tokens(tokens, model, *codec), bvh)) return kExitInputError;
+  if (!value_or_report(flags.template_bvh.empty() ? decode_tokens(tokens, model, *codec)
+                                                   : decode_tokens_onto_template(tokens, model, *codec, flags.template_bvh),
+                       bvh))
+    return kExitInputError;
   if (!ok_or_report(write_bvh(flags.output, bvh))) return kExitOutputError;
   std::printf("%s: %d frames at %g fps, %d joints\n", flags.output.c_str(), bvh.frames, tokens.fps, bvh.skeleton.joint_count());
   return kExitOk;
@@ -142,16 +170,26 @@ void add_codec_commands(CLI::App& app, Runner& run) {
   codec->require_subcommand(1);
   auto train = std::make_shared<TrainFlags>();
   CLI::App* t = codec->add_subcommand("train", "Train a registered codec on a dataset and write a self-contained model file.");
-  t->footer("The codec is found by name in the registry (`bvhtok plugins`). The model file holds the codec's config and\n"
-            "state, the dataset's statistics, skeleton and cleaning options (data-spec/model.md).\n\n"
-            "Example:\n  bvhtok codec train --dataset data/upper --codec kmeans --plugin ./libbvhtok_kmeans_codec.so -o upper.model");
+  t->footer("The codec is found by name in the registry (`bvhtok plugins`): vqvae (the seed paper's VQ-VAE) and fsq are\n"
+            "built in; their YAML config is in data-spec/codec-config.md (every number has a default). The model file holds\n"
+            "the codec's config and state, the dataset's statistics, skeleton and cleaning options (data-spec/model.md).\n"
+            "Every --checkpoint-every steps, and at the end, a checkpoint OUTPUT.ckpt is written (atomically); if the run\n"
+            "stops, or to train longer, continue it with --resume OUTPUT.ckpt (same dataset; --steps is the total). One\n"
+            "thread and a fixed --seed give bit-identical models, resumed or not.\n\n"
+            "Examples:\n  bvhtok codec train --dataset data/upper --codec vqvae -o upper.model --steps 20000\n"
+            "  bvhtok codec train --dataset data/upper --codec fsq --config small.yaml -o upper_fsq.model\n"
+            "  bvhtok codec train --dataset data/upper --resume upper.model.ckpt -o upper.model --steps 20000\n"
+            "  bvhtok codec train --dataset data/upper --codec kmeans --plugin ./libbvhtok_kmeans_codec.so -o upper.model");
   t->add_option("--dataset", train->dataset, "Dataset directory (bvhtok dataset build)")->required()->check(CLI::ExistingDirectory);
-  t->add_option("--codec", train->codec, "Registered codec name")->required();
+  t->add_option("--codec", train->codec, "Registered codec name: vqvae, fsq or a plugin's");
   t->add_option("--config", train->config, "The codec's YAML config")->check(CLI::ExistingFile);
   t->add_option("-o,--output", train->output, "Model file to write")->required();
-  t->add_option("--steps", train->steps, "Training steps (default 100)")->check(CLI::PositiveNumber);
+  t->add_option("--steps", train->steps, "Total training steps (default 1000)")->check(CLI::PositiveNumber);
   t->add_option("--seed", train->seed, "Random seed (default 0)");
-  t->add_option("--threads", train->threads, "Threads the codec may use (default 1)")->check(CLI::PositiveNumber);
+  t->add_option("--threads", train->threads, "Compute threads (default: all cores)")->check(CLI::PositiveNumber);
+  t->add_option("--checkpoint-every", train->checkpoint_every, "Steps between checkpoints to OUTPUT.ckpt (default 500; 0: none)")
+      ->check(CLI::NonNegativeNumber);
+  t->add_option("--resume", train->resume, "Continue the run saved in this checkpoint")->check(CLI::ExistingFile);
   add_plugin_flag(t, train->plugins);
   t->callback([&run, train] { run = [train] { return run_train(*train); }; });
 
@@ -180,10 +218,16 @@ void add_codec_commands(CLI::App& app, Runner& run) {
   auto decode = std::make_shared<ModelFlags>();
   CLI::App* d = app.add_subcommand("decode", "Turn a token file back into a BVH clip with the model that made it "
                                              "(overlapping windows blended).");
-  d->footer("Example:\n  bvhtok decode take.tokens --model upper.model -o take_decoded.bvh");
+  d->footer("Examples:\n  bvhtok decode take.tokens --model upper.model -o take_decoded.bvh\n"
+            "  bvhtok decode take.tokens --model upper.model -o take_full.bvh --template take.bvh\n"
+            "    (every joint of take.bvh: the modelled ones decoded, the others as in take.bvh)");
   d->add_option("input", decode->input, "Token file")->required()->check(CLI::ExistingFile);
   d->add_option("--model", decode->model, "Model file")->required()->check(CLI::ExistingFile);
   d->add_option("-o,--output", decode->output, "BVH file to write")->required();
+  d->add_option("--template", decode->template_bvh,
+                "Write on this BVH's full skeleton (e.g. the original take): joints the model lacks take its "
+                "motion, folded joints are unfolded")
+      ->check(CLI::ExistingFile);
   add_plugin_flag(d, decode->plugins);
   d->callback([&run, decode] { run = [decode] { return run_decode(*decode); }; });
 }

@@ -1,10 +1,26 @@
 // bvhtok: co-speech gesture motion toolkit. See `bvhtok --help` and README.md.
+#include <unistd.h>
+
+#include <cstdlib>
 #include <iostream>
 
 #include "commands.hpp"
 
+namespace {
+// libgomp (pulled in by libsoxr, and used by libtorch) reads OMP_WAIT_POLICY once, when it is
+// loaded, which is before main. Its default spin-waiting made torch training 75x slower on a busy
+// 2-core machine, so bvhtok re-executes itself once with OMP_WAIT_POLICY=PASSIVE unless the user
+// chose a policy.
+void ensure_passive_openmp(char** argv) {
+  if (std::getenv("OMP_WAIT_POLICY")) return;
+  ::setenv("OMP_WAIT_POLICY", "PASSIVE", 1);
+  ::execv("/proc/self/exe", argv);  // returns only on failure: then run as we are
+}
+}  // namespace
+
 int main(int argc, char** argv) {
   using namespace bvhtok::cli;
+  ensure_passive_openmp(argv);
   CLI::App app{
       "bvhtok: clean speech-and-motion capture, turn it into features and tokens, and write BVH back.\n\n"
       "Examples:\n"

@@ -21,11 +21,14 @@ void add_plugins_command(CLI::App& app, Runner& run) {
   CLI::App* cmd = app.add_subcommand("plugins", "List the codecs bvhtok knows: built in, or loaded from plugin libraries.");
   cmd->footer("Plugins are shared libraries exporting bvhtok_plugin_interface_version and bvhtok_register_plugin\n"
               "(see plugins/examples/kmeans_codec/README.md). They are loaded from --plugin and from every *.so in\n"
-              "the ':'-separated directories of BVHTOK_PLUGIN_PATH. Interface version: " +
+              "the ':'-separated directories of BVHTOK_PLUGIN_PATH. The built-in torch codecs (vqvae, fsq) are plugin\n"
+              "libraries too, installed beside bvhtok and loaded only by the commands that need a model.\n"
+              "Interface version: " +
               std::to_string(kPluginInterfaceVersion) + ".\n\nExample:\n  bvhtok plugins --plugin ./libbvhtok_kmeans_codec.so");
   cmd->add_option("--plugin", *plugins, "A plugin library to load (repeatable)")->check(CLI::ExistingFile);
   cmd->callback([&run, plugins] {
     run = [plugins] {
+      if (!ok_or_report(Registry::instance().load_builtin_plugins())) return static_cast<int>(kExitInputError);
       if (int code = load_requested_plugins(*plugins); code != kExitOk) return code;
       const auto& codecs = Registry::instance().codecs();
       std::printf("interface version %d; %zu codec(s)\n", kPluginInterfaceVersion, codecs.size());

@@ -12,5 +12,6 @@ bvhtok_module(motion
   src/dataset.cpp
   src/dataset_info.cpp
   src/dataset_reader.cpp
+  src/clip_windows.cpp
 )
 target_link_libraries(bvhtok_motion PUBLIC bvhtok::skeleton bvhtok::audio PRIVATE nlohmann_json::nlohmann_json)

@@ -10,3 +10,7 @@ bvhtok_module(plugins
 )
 find_package(ZLIB REQUIRED)
 target_link_libraries(bvhtok_plugins PUBLIC bvhtok::motion bvhtok::skeleton PRIVATE ${CMAKE_DL_LIBS} ZLIB::ZLIB nlohmann_json::nlohmann_json)
+file(RELATIVE_PATH _plugin_dir_from_bindir ${CMAKE_INSTALL_FULL_BINDIR}
+     ${CMAKE_INSTALL_PREFIX}/${BVHTOK_BUILTIN_PLUGIN_INSTALL_DIR})
+set_source_files_properties(src/registry.cpp PROPERTIES
+  COMPILE_DEFINITIONS BVHTOK_PLUGIN_DIR_FROM_BINDIR="${_plugin_dir_from_bindir}")

@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Installs every Debian package bvhtok needs to build, test and fuzz. Idempotent: run it as often as you like.
+# Installs every Debian package bvhtok needs to build, test, fuzz and benchmark (libtorch-dev for the
+# built-in codecs; python3-torch only for bench_codec's PyTorch reference). Idempotent: run it as often as you like.
 # Usage: sudo scripts/install-deps.sh        (as root on Debian 12 "bookworm" or newer)
 set -euo pipefail
 
@@ -9,7 +10,8 @@ packages=(
   libopenblas0-pthread
   libsndfile1-dev libsoxr-dev nlohmann-json3-dev zlib1g-dev
   clang libclang-rt-dev
-  python3-numpy
+  libtorch-dev
+  python3-numpy python3-torch
 )
 
 missing=()

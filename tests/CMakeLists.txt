@@ -68,3 +68,12 @@ target_compile_definitions(plugins_tests PRIVATE
 add_dependencies(plugins_tests test_kmeans_plugin test_wrong_version_plugin test_not_a_plugin)
 target_compile_definitions(cli_tests PRIVATE BVHTOK_KMEANS_PLUGIN="$<TARGET_FILE:test_kmeans_plugin>")
 add_dependencies(cli_tests test_kmeans_plugin)
+
+# The built-in torch codecs, linked directly (the CLI loads them as a plugin library).
+if(BVHTOK_WITH_TORCH)
+  bvhtok_test(codec_tests codec/codec_test.cpp)
+  target_link_libraries(codec_tests PRIVATE bvhtok_codec_core bvhtok::plugins)
+  set_tests_properties(codec_tests PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
+  target_compile_definitions(cli_tests PRIVATE BVHTOK_WITH_TORCH)
+  add_dependencies(cli_tests bvhtok_codecs)
+endif()

@@ -21,6 +21,7 @@
 #include "bvhtok/skeleton/atomic_file.hpp"
 #include "bvhtok/skeleton/bvh_reader.hpp"
 #include "bvhtok/skeleton/bvh_writer.hpp"
+#include "bvhtok/skeleton/forward_kinematics.hpp"
 
 namespace bvhtok {
 
@@ -579,6 +580,55 @@ Expected<Bvh> bvh_from_feature_matrix(const Skeleton& skeleton, const float* fea
   out.set_frame_time(1.0 / fps);
   out.values = channels_from_local_poses(skeleton, poses);
   return out;
+}
+
+Expected<Bvh> unfold_onto_template(const Bvh& modelled, const Bvh& template_bvh, RootMode root,
+                                   const std::string& template_name) {
+  if (!(modelled.frame_time > 0)) return Error{"", 0, 0, "the clip to unfold has no positive frame time"};
+  // The template at the clip's frame times, frame for frame.
+  Bvh sampled;
+  if (template_bvh.frames == 0) {
+    sampled = template_bvh;
+    sampled.frames = 1;
+    sampled.values.assign(static_cast<std::size_t>(sampled.skeleton.channel_count()), 0.0);
+    for (const Joint& joint : sampled.skeleton.nodes())
+      for (std::size_t c = 0; c < joint.channels.size(); ++c)
+        if (!is_rotation(joint.channels[c])) sampled.values[static_cast<std::size_t>(joint.first_channel) + c] = joint.offset[axis_of(joint.channels[c])];
+  } else {
+    Expected<Bvh> resampled = resample_to_fps(template_bvh, modelled.nominal_fps());
+    if (!resampled) return Error{template_name, 0, 0, resampled.error().message};
+    sampled = std::move(resampled).value();
+  }
+  const std::size_t row = static_cast<std::size_t>(sampled.skeleton.channel_count());
+  const int available = sampled.frames;
+  sampled.values.resize(static_cast<std::size_t>(modelled.frames) * row);
+  for (int f = available; f < modelled.frames; ++f)  // hold the last frame
+    std::copy_n(sampled.values.data() + static_cast<std::size_t>(available - 1) * row, row,
+                sampled.values.data() + static_cast<std::size_t>(f) * row);
+  sampled.frames = modelled.frames;
+
+  UnfoldOptions options;
+  options.template_name = template_name;
+  options.relative_to_root_parent = root == RootMode::Fix;
+  options.root_position = root == RootMode::Velocity;
+  const int template_root = modelled.skeleton.size() > 0 ? sampled.skeleton.find(modelled.skeleton.node(0).name) : -1;
+  if (root == RootMode::Velocity && modelled.frames > 0 && template_root >= 0) {
+    // Frame 0 of both: the modelled root (a ROOT: local = world) and its node in the template.
+    const int nodes = sampled.skeleton.size();
+    std::vector<Eigen::Quaterniond> local_rotation(static_cast<std::size_t>(nodes)), world_rotation(local_rotation);
+    std::vector<Eigen::Vector3d> local_translation(static_cast<std::size_t>(nodes)), world_position(local_translation);
+    local_pose_from_row(sampled.skeleton, sampled.frame(0), local_rotation.data(), local_translation.data());
+    forward_kinematics_frame(sampled.skeleton.parents(), local_rotation.data(), local_translation.data(), world_rotation.data(),
+                             world_position.data());
+    std::vector<Eigen::Quaterniond> model_rotation(static_cast<std::size_t>(modelled.skeleton.size()));
+    std::vector<Eigen::Vector3d> model_translation(model_rotation.size());
+    local_pose_from_row(modelled.skeleton, modelled.frame(0), model_rotation.data(), model_translation.data());
+    const std::size_t t = static_cast<std::size_t>(template_root);
+    options.placement_rotation = axis_rotation_quaternion(1, heading_of(world_rotation[t]) - heading_of(model_rotation[0]));
+    options.placement_translation = world_position[t] - options.placement_rotation * model_translation[0];
+    options.placement_translation.y() = 0;
+  }
+  return unfold_joints(modelled, sampled, options);
 }
 
 std::vector<WindowSpan> window_spans(const std::vector<Window>& windows, int total_frames, int window_frames) {

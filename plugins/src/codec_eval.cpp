@@ -38,12 +38,19 @@ Expected<CodecEvaluation> evaluate_codec(const ModelFile& model, const Codec& co
   if (split == "val" || split == "all") windows = data->validation;
   if (split == "trn" || split == "all") windows.insert(windows.end(), data->train.begin(), data->train.end());
   if (split != "val" && split != "trn" && split != "all") return Error{"", 0, 0, "split must be val, trn or all"};
-  const std::size_t size = static_cast<std::size_t>(data->frames) * static_cast<std::size_t>(data->features);
+  if (windows.empty()) return Error{dataset, 0, 0, "no windows in split '" + split + "'"};
+  return evaluate_codec_on_windows(model, codec, std::move(windows));
+}
+
+Expected<CodecEvaluation> evaluate_codec_on_windows(const ModelFile& model, const Codec& codec, std::vector<float> windows) {
+  const std::size_t size = static_cast<std::size_t>(model.window_frames) * static_cast<std::size_t>(model.feature_size);
   CodecEvaluation out;
-  out.windows = windows.size() / size;
-  if (out.windows == 0) return Error{dataset, 0, 0, "no windows in split '" + split + "'"};
+  out.windows = size ? windows.size() / size : 0;
+  if (out.windows == 0 || out.windows * size != windows.size())
+    return Error{"", 0, 0, "evaluation needs whole windows of " + std::to_string(model.window_frames) + " x " +
+                               std::to_string(model.feature_size) + " values"};
   TensorView view;
-  view.shape = {static_cast<std::int64_t>(out.windows), data->frames, data->features};
+  view.shape = {static_cast<std::int64_t>(out.windows), model.window_frames, model.feature_size};
   view.data = windows.data();
   Expected<Tensor> tokens = codec.encode(view);
   if (!tokens) return tokens.error();
@@ -64,8 +71,8 @@ Expected<CodecEvaluation> evaluate_codec(const ModelFile& model, const Codec& co
   const std::vector<int> parents = s.parents();
   std::vector<Eigen::Quaterniond> qa(static_cast<std::size_t>(s.size())), qb(qa), wa(qa), wb(qa);
   std::vector<Eigen::Vector3d> ta(static_cast<std::size_t>(s.size())), tb(ta), pa(ta), pb(ta);
-  const std::size_t frames = out.windows * static_cast<std::size_t>(data->frames);
-  const std::size_t p = static_cast<std::size_t>(data->features);
+  const std::size_t frames = out.windows * static_cast<std::size_t>(model.window_frames);
+  const std::size_t p = static_cast<std::size_t>(model.feature_size);
   for (std::size_t f = 0; f < frames; ++f) {
     frame_poses(s, joints, &windows[f * p], qa, ta);
     frame_poses(s, joints, &decoded->f32[f * p], qb, tb);

@@ -81,7 +81,8 @@ Status write_model_file(const std::string& path, const ModelFile& model) {
       {"codec", model.codec},           {"codec_config", model.codec_config},
       {"window_frames", model.window_frames}, {"feature_size", model.feature_size},
       {"tokens_per_window", model.tokens_per_window}, {"codebook_size", model.codebook_size},
-      {"dataset_options", model.dataset_options}, {"joints", model.joints}};
+      {"dataset_options", model.dataset_options}, {"joints", model.joints},
+      {"trained_steps", model.trained_steps}};
   std::string out(kMagic, sizeof kMagic);
   put_u32(out, kModelFileVersion);
   const std::string header_text = header.dump();
@@ -91,6 +92,7 @@ Status write_model_file(const std::string& path, const ModelFile& model) {
   put_section(out, mean.data(), mean.size());
   put_section(out, std.data(), std.size());
   put_section(out, model.state.data(), model.state.size());
+  put_section(out, model.training_state.data(), model.training_state.size());
   put_u32(out, crc32_of(out, out.size()));
   return write_file_atomically(path, out);
 }
@@ -123,7 +125,9 @@ Expected<ModelFile> read_model_file(const std::string& path) {
   for (auto [out, what] : {std::pair<std::string*, const char*>{&header_text, "header"}, {&model.skeleton_bvh, "skeleton"},
                            {&mean, "mean"}, {&std, "std"}, {&model.state, "codec state"}})
     if (Status s = fields.section(*out, what); !s) return s.error();
-  if (fields.position() != bytes.size() - 4) return fail("corrupted: unexpected bytes after the codec state");
+  if (version >= 2)
+    if (Status s = fields.section(model.training_state, "training state"); !s) return s.error();
+  if (fields.position() != bytes.size() - 4) return fail("corrupted: unexpected bytes after the last section");
   try {
     const nlohmann::json header = nlohmann::json::parse(header_text);
     model.codec = header.at("codec").get<std::string>();
@@ -134,6 +138,7 @@ Expected<ModelFile> read_model_file(const std::string& path) {
     model.codebook_size = header.at("codebook_size").get<int>();
     model.dataset_options = header.at("dataset_options").get<std::string>();
     model.joints = header.at("joints").get<std::vector<std::string>>();
+    model.trained_steps = header.value("trained_steps", 0L);
   } catch (const nlohmann::json::exception& e) {
     return fail(std::string("malformed header: ") + e.what());
   }

@@ -3,12 +3,29 @@
 #include <dlfcn.h>
 
 #include <algorithm>
+#include <cstdlib>
 #include <filesystem>
+
+#ifndef BVHTOK_PLUGIN_DIR_FROM_BINDIR
+#define BVHTOK_PLUGIN_DIR_FROM_BINDIR "../lib/bvhtok/plugins"
+#endif
 
 namespace bvhtok {
 
+namespace {
+std::vector<std::string> default_builtin_directories() {
+  std::error_code ec;
+  const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (ec) return {};
+  const std::filesystem::path dir = exe.parent_path();
+  return {(dir / "plugins").string(), (dir / BVHTOK_PLUGIN_DIR_FROM_BINDIR).lexically_normal().string()};
+}
+}  // namespace
+
+Registry::Registry() : builtin_directories_(default_builtin_directories()) {}
+
 Registry& Registry::instance() {
-  static Registry registry;  // built-in codecs register here once they exist (codec/, prior/)
+  static Registry registry;
   return registry;
 }
 
@@ -17,10 +34,36 @@ void Registry::add_codec(CodecEntry entry) {
   codecs_.push_back(std::move(entry));
 }
 
-const CodecEntry* Registry::find_codec(const std::string& name) const {
+const CodecEntry* Registry::registered_codec(const std::string& name) const {
   for (const CodecEntry& c : codecs_)
     if (c.name == name) return &c;
   return nullptr;
+}
+
+const CodecEntry* Registry::find_codec(const std::string& name) {
+  if (const CodecEntry* c = registered_codec(name)) return c;
+  if (builtin_loaded_) return nullptr;
+  (void)load_builtin_plugins();
+  return registered_codec(name);
+}
+
+void Registry::set_builtin_plugin_directories(std::vector<std::string> directories) {
+  builtin_directories_ = std::move(directories);
+  builtin_loaded_ = false;
+}
+
+Status Registry::load_builtin_plugins() {
+  if (builtin_loaded_) return builtin_status_;
+  builtin_loaded_ = true;
+  ::setenv("OMP_WAIT_POLICY", "PASSIVE", 0);  // before libgomp is loaded: it reads this once
+  std::string list;
+  std::error_code ec;
+  for (const std::string& dir : builtin_directories_)
+    if (std::filesystem::is_directory(dir, ec)) list += (list.empty() ? "" : ":") + dir;
+  const std::size_t before = codecs_.size();
+  builtin_status_ = load_plugin_directories(list);
+  for (std::size_t i = before; i < codecs_.size(); ++i) codecs_[i].origin = "built-in: " + codecs_[i].origin;
+  return builtin_status_;
 }
 
 Status Registry::load_plugin(const std::string& path) {
@@ -45,10 +88,9 @@ Status Registry::load_plugin(const std::string& path) {
   scratch.loading_ = path;
   register_plugin(&scratch);
   for (const CodecEntry& c : scratch.codecs_)
-    if (find_codec(c.name)) {
+    if (const CodecEntry* existing = registered_codec(c.name)) {
       ::dlclose(library);
-      return Error{path, 0, 0, "plugin registers codec '" + c.name + "', which " + find_codec(c.name)->origin +
-                                   " already provides"};
+      return Error{path, 0, 0, "plugin registers codec '" + c.name + "', which " + existing->origin + " already provides"};
     }
   for (CodecEntry& c : scratch.codecs_) codecs_.push_back(std::move(c));
   return {};  // the library stays loaded for the life of the process: its code backs the entries

@@ -138,4 +138,15 @@ Expected<Bvh> decode_tokens(const TokenFile& tokens, const ModelFile& model, con
   return bvh_from_feature_matrix(skeleton->skeleton, blended.data(), tokens.frames, model.feature_size, options->root, tokens.fps);
 }
 
+Expected<Bvh> decode_tokens_onto_template(const TokenFile& tokens, const ModelFile& model, const Codec& codec,
+                                          const std::string& template_path) {
+  Expected<Bvh> template_bvh = read_bvh(template_path);
+  if (!template_bvh) return template_bvh.error();
+  Expected<DatasetOptions> options = dataset_options_from_json(model.dataset_options);
+  if (!options) return options.error();
+  Expected<Bvh> decoded = decode_tokens(tokens, model, codec);
+  if (!decoded) return decoded.error();
+  return unfold_onto_template(*decoded, *template_bvh, options->root, template_path);
+}
+
 }  // namespace bvhtok

@@ -3,9 +3,11 @@
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
+#include <cctype>
 #include <fstream>
 #include <set>
 
+#include "bvhtok/skeleton/forward_kinematics.hpp"
 #include "bvhtok/skeleton/pose.hpp"
 
 namespace bvhtok {
@@ -234,6 +236,154 @@ Expected<Bvh> select_joints(const Bvh& bvh, const JointSubset& subset, const std
   out.frame_time_text = bvh.frame_time_text;
   out.values = subset_channels(*selected, bvh.skeleton, bvh.frames > 0 ? bvh.frame(0) : nullptr);
   out.skeleton = std::move(selected->skeleton);
+  return out;
+}
+
+}  // namespace bvhtok
+
+namespace bvhtok {
+
+namespace {
+
+// Lower case, without a "namespace:" prefix (Mixamo's "mixamorig:Hips"): to recognise a joint that a
+// template spells differently.
+std::string loose_name(std::string_view name) {
+  const std::size_t colon = name.rfind(':');
+  if (colon != std::string_view::npos) name.remove_prefix(colon + 1);
+  std::string out(name);
+  for (char& c : out) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return out;
+}
+
+std::string join_names(const std::vector<std::string>& names) {
+  std::string list;
+  for (const auto& n : names) list += (list.empty() ? "'" : ", '") + n + "'";
+  return list;
+}
+
+}  // namespace
+
+Expected<Bvh> unfold_joints(const Bvh& modelled, const Bvh& full, const UnfoldOptions& options) {
+  const Skeleton& ms = modelled.skeleton;
+  const Skeleton& fs = full.skeleton;
+  auto fail = [&](std::string message) { return Error{options.template_name, 0, 0, std::move(message)}; };
+  if (ms.size() == 0 || ms.node(0).end_site) return fail("the modelled clip has no joints");
+
+  // Each modelled joint's node in the full skeleton, and back.
+  std::vector<int> full_of(static_cast<std::size_t>(ms.size()), -1), model_of(static_cast<std::size_t>(fs.size()), -1);
+  std::vector<std::string> missing, renamed;
+  for (int m = 0; m < ms.size(); ++m) {
+    const Joint& joint = ms.node(m);
+    if (joint.end_site) continue;
+    if (joint.parent < 0 && m != 0)
+      return fail("the modelled clip has several roots ('" + ms.node(0).name + "', '" + joint.name + "')");
+    const int n = fs.find(joint.name);
+    if (n >= 0) {
+      full_of[static_cast<std::size_t>(m)] = n;
+      model_of[static_cast<std::size_t>(n)] = m;
+      continue;
+    }
+    const std::string loose = loose_name(joint.name);
+    std::vector<std::string> alike;
+    for (const Joint& candidate : fs.nodes())
+      if (!candidate.end_site && loose_name(candidate.name) == loose) alike.push_back(candidate.name);
+    if (alike.empty()) missing.push_back(joint.name);
+    else renamed.push_back("'" + joint.name + "' (the template has " + join_names(alike) + ")");
+  }
+  if (!renamed.empty()) {
+    std::string list;
+    for (const auto& r : renamed) list += (list.empty() ? "" : ", ") + r;
+    return fail("the template names " + std::to_string(renamed.size()) + " of the model's joints differently: " + list +
+                "; joint names must match exactly");
+  }
+  if (!missing.empty())
+    return fail("the template lacks " + std::to_string(missing.size()) + " joint(s) of the model: " + join_names(missing));
+  for (int m = 1; m < ms.size(); ++m) {
+    const int n = full_of[static_cast<std::size_t>(m)];
+    if (n < 0) continue;
+    const int above = full_of[static_cast<std::size_t>(ms.node(m).parent)];
+    int p = fs.node(n).parent;
+    while (p >= 0 && p != above) p = fs.node(p).parent;
+    if (p < 0)
+      return fail("in the template, '" + fs.node(n).name + "' is not below '" + fs.node(above).name + "' as in the model");
+  }
+  if (full.frames != modelled.frames)
+    return fail("the template holds " + std::to_string(full.frames) + " frames for a clip of " +
+                std::to_string(modelled.frames) + " (sample it at the clip's frames first)");
+
+  Bvh out;
+  out.skeleton = fs;
+  out.frames = modelled.frames;
+  out.frame_time = modelled.frame_time;
+  out.frame_time_text = modelled.frame_time_text;
+  out.values = full.values;  // every joint the model lacks keeps these
+  if (out.frames == 0) return out;
+
+  const WorldPoses target = forward_kinematics(modelled);
+  const int root = full_of[0];
+  const int nodes = fs.size();
+  std::vector<Eigen::Quaterniond> template_rotation(static_cast<std::size_t>(nodes)), world_rotation(template_rotation);
+  std::vector<Eigen::Vector3d> template_translation(static_cast<std::size_t>(nodes)), world_position(template_translation);
+  // Previous frame's angles (radians, in write-order positions) of each modelled joint; frame 0: the template's.
+  std::vector<Eigen::Vector3d> near(static_cast<std::size_t>(nodes), Eigen::Vector3d::Zero());
+  for (int n = 0; n < nodes; ++n) {
+    const Joint& joint = fs.node(n);
+    const auto axes = euler_axes(write_order(joint));
+    for (std::size_t c = 0; c < joint.channels.size(); ++c)
+      for (int k = 0; k < 3; ++k)
+        if (is_rotation(joint.channels[c]) && axes[static_cast<std::size_t>(k)] == axis_of(joint.channels[c]))
+          near[static_cast<std::size_t>(n)][k] = degrees_to_radians(full.frame(0)[joint.first_channel + static_cast<int>(c)]);
+  }
+
+  for (int f = 0; f < out.frames; ++f) {
+    double* row = out.frame(f);
+    local_pose_from_row(fs, full.frame(f), template_rotation.data(), template_translation.data());
+    Eigen::Quaterniond place_rotation = options.placement_rotation;
+    Eigen::Vector3d place_translation = options.placement_translation;
+    for (int n = 0; n < nodes; ++n) {
+      const std::size_t s = static_cast<std::size_t>(n);
+      const int parent = fs.node(n).parent;
+      const Eigen::Quaterniond parent_rotation =
+          parent < 0 ? Eigen::Quaterniond::Identity() : world_rotation[static_cast<std::size_t>(parent)];
+      const Eigen::Vector3d parent_position = parent < 0 ? Eigen::Vector3d::Zero() : world_position[static_cast<std::size_t>(parent)];
+      const int m = model_of[s];
+      if (m < 0) {
+        world_rotation[s] = parent_rotation * template_rotation[s];
+        world_position[s] = parent_position + parent_rotation * template_translation[s];
+        continue;
+      }
+      if (n == root && options.relative_to_root_parent) {  // the root's parent moves as the template says
+        place_translation = parent_position + parent_rotation * place_translation;
+        place_rotation = parent_rotation * place_rotation;
+      }
+      const std::size_t t = target.at(f, m);
+      const Eigen::Quaterniond wanted_rotation = place_rotation * target.rotations[t];
+      const Eigen::Vector3d wanted_position = place_rotation * target.positions[t] + place_translation;
+      const Joint& joint = fs.node(n);
+      const EulerOrder order = write_order(joint);
+      const auto axes = euler_axes(order);
+      near[s] = euler_from_matrix((parent_rotation.conjugate() * wanted_rotation).toRotationMatrix(), order, near[s]);
+      const bool place = joint.has_position_channels() && (n != root || options.root_position);
+      const Eigen::Vector3d wanted_translation = parent_rotation.conjugate() * (wanted_position - parent_position);
+      Eigen::Quaterniond rotation = Eigen::Quaterniond::Identity();  // what the written channels say
+      Eigen::Vector3d translation = template_translation[s];
+      for (std::size_t c = 0; c < joint.channels.size(); ++c) {
+        double& value = row[joint.first_channel + static_cast<int>(c)];
+        const int axis = axis_of(joint.channels[c]);
+        if (is_rotation(joint.channels[c])) {
+          for (int k = 0; k < 3; ++k)
+            if (axes[static_cast<std::size_t>(k)] == axis) value = radians_to_degrees(near[s][k]);
+          rotation = rotation * axis_rotation_quaternion(axis, degrees_to_radians(value));
+        } else if (place) {
+          value = wanted_translation[axis];
+          translation[axis] = value;
+        }
+      }
+      world_rotation[s] = parent_rotation * rotation;
+      world_position[s] = parent_position + parent_rotation * translation;
+      if (n == root) place_translation += world_position[s] - wanted_position;  // follow the root where it could not go
+    }
+  }
   return out;
 }
 

@@ -3,12 +3,15 @@
 
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 
+#include "bvhtok/skeleton/atomic_file.hpp"
 #include "bvhtok/skeleton/bvh_reader.hpp"
 #include "bvhtok/skeleton/bvh_writer.hpp"
+#include "bvhtok/skeleton/forward_kinematics.hpp"
 #include "test_support.hpp"
 
 using namespace bvhtok;
@@ -229,7 +232,7 @@ TEST_CASE("codec train, tokenize and decode through a plugin; clear errors witho
   const Run train = run("codec train --dataset " + dir.file("ds") + " --codec kmeans --steps 10 -o " + dir.file("m.model") + plugin);
   REQUIRE_MESSAGE(train.code == 0, train.output);
   CHECK(contains(train.output, "step 10/10"));
-  CHECK(contains(train.output, "codec kmeans, 16 tokens per window of 64 frames"));
+  CHECK(contains(train.output, "codec kmeans, 10 steps, 16 tokens per window of 64 frames"));
   const Run tokenize = run("tokenize " + clip + " --model " + dir.file("m.model") + " -o " + dir.file("t.tokens") + plugin);
   REQUIRE_MESSAGE(tokenize.code == 0, tokenize.output);
   CHECK(contains(tokenize.output, "15 windows x 16 tokens (200 frames at 20 fps)"));
@@ -248,3 +251,146 @@ TEST_CASE("codec train, tokenize and decode through a plugin; clear errors witho
   CHECK(contains(foreign.output, "not a bvhtok model file"));
   CHECK_FALSE(fs::exists(dir.file("x.bvh")));
 }
+
+TEST_CASE("decode --template: the template's full skeleton, modelled joints decoded, the others the template's") {
+  test::TempDir dir;
+  const std::string takes = std::string(BVHTOK_REPO_DATA) + "/takes";
+  const std::string clip = takes + "/trn/bvh/demo_000.bvh";
+  const std::string plugin = std::string(" --plugin ") + BVHTOK_KMEANS_PLUGIN;
+  REQUIRE(run("dataset build " + takes + " -o " + dir.file("ds") + " --joints trinity-upper").code == 0);
+  const Run train = run("codec train --dataset " + dir.file("ds") + " --codec kmeans --steps 10 -o " + dir.file("m.model") + plugin);
+  REQUIRE_MESSAGE(train.code == 0, train.output);
+  REQUIRE(run("tokenize " + clip + " --model " + dir.file("m.model") + " -o " + dir.file("t.tokens") + plugin).code == 0);
+  const std::string decode = "decode " + dir.file("t.tokens") + " --model " + dir.file("m.model") + plugin + " -o ";
+  REQUIRE(run(decode + dir.file("d.bvh")).code == 0);
+  const Run unfolded = run(decode + dir.file("full.bvh") + " --template " + clip);
+  REQUIRE_MESSAGE(unfolded.code == 0, unfolded.output);
+  CHECK(contains(unfolded.output, "200 frames at 20 fps, 57 joints"));
+
+  Expected<Bvh> decoded = read_bvh(dir.file("d.bvh"));
+  Expected<Bvh> full = read_bvh(dir.file("full.bvh"));
+  Expected<Bvh> original = read_bvh(clip);
+  REQUIRE(decoded.ok());
+  REQUIRE(full.ok());
+  REQUIRE(original.ok());
+  CHECK(decoded->skeleton.joint_count() == 15);
+  REQUIRE(full->skeleton.size() == original->skeleton.size());
+  for (int n = 0; n < full->skeleton.size(); ++n) {
+    CHECK(full->skeleton.node(n).name == original->skeleton.node(n).name);
+    CHECK(full->skeleton.node(n).channels == original->skeleton.node(n).channels);
+    CHECK((full->skeleton.node(n).offset - original->skeleton.node(n).offset).norm() < 1e-9);
+  }
+  CHECK(full->frames == decoded->frames);
+  CHECK(full->frame_time_text == decoded->frame_time_text);
+  // Modelled joints: the decoded world rotations (within the written precision of both files).
+  const WorldPoses a = forward_kinematics(*decoded), b = forward_kinematics(*full);
+  double rotation = 0;
+  for (int n = 0; n < decoded->skeleton.size(); ++n) {
+    if (decoded->skeleton.node(n).end_site) continue;
+    const int m = full->skeleton.find(decoded->skeleton.node(n).name);
+    REQUIRE(m >= 0);
+    for (int f = 0; f < full->frames; ++f) rotation = std::max(rotation, a.rotations[a.at(f, n)].angularDistance(b.rotations[b.at(f, m)]));
+  }
+  CHECK(rotation < 1e-5);
+  // Other joints (fingers, Hips, feet): the template's values (it is at 20 fps already).
+  double other = 0;
+  for (const Joint& j : original->skeleton.nodes()) {
+    if (j.end_site || decoded->skeleton.find(j.name) >= 0) continue;
+    for (int f = 0; f < full->frames; ++f)
+      for (std::size_t c = 0; c < j.channels.size(); ++c) {
+        const int column = j.first_channel + static_cast<int>(c);
+        other = std::max(other, std::abs(full->frame(f)[column] - original->frame(f)[column]));
+      }
+  }
+  CHECK(other < 1e-6);
+
+  // A malformed template: file and line; a template of another skeleton: the missing joints and the file.
+  const std::string bad = std::string(BVHTOK_TEST_CORPUS) + "/reject/row_too_few.bvh";
+  const Run malformed = run(decode + dir.file("x.bvh") + " --template " + bad);
+  CHECK(malformed.code == 1);
+  CHECK(contains(malformed.output, bad + ":20:"));
+  const std::string genea = test::shared_file("genea2022_skeleton/genea2022_baseline_pipe_skeleton_0frames.bvh");
+  const Run foreign = run(decode + dir.file("x.bvh") + " --template " + genea);
+  CHECK(foreign.code == 1);
+  CHECK(contains(foreign.output, genea + ": error: the template lacks 15 joint(s) of the model: 'Spine', 'Spine1'"));
+  CHECK_FALSE(fs::exists(dir.file("x.bvh")));
+  CHECK(run(decode + dir.file("x.bvh") + " --template /nonexistent.bvh").code == 2);
+  const Run help = run("decode --help");
+  CHECK(help.code == 0);
+  CHECK(contains(help.output, "--template"));
+  CHECK(contains(help.output, "--template take.bvh"));
+}
+
+#ifdef BVHTOK_WITH_TORCH
+// Runs bvhtok with `env` prepended to the command line (e.g. "LD_DEBUG=libs").
+Run run_with(const std::string& env, const std::string& args) {
+  Run r;
+  FILE* pipe = popen((env + " " + BVHTOK_CLI + " " + args + " 2>&1").c_str(), "r");
+  REQUIRE(pipe != nullptr);
+  char buffer[4096];
+  std::size_t n;
+  while ((n = std::fread(buffer, 1, sizeof buffer, pipe)) > 0) r.output.append(buffer, n);
+  const int status = pclose(pipe);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+TEST_CASE("commands without a model never load libtorch; the built-in codecs load on demand") {
+  const std::string clip = std::string(BVHTOK_REPO_DATA) + "/takes/trn/bvh/demo_000.bvh";
+  const Run info = run_with("LD_DEBUG=libs", "info --summary " + clip);
+  REQUIRE(info.code == 0);
+  CHECK(!contains(info.output, "libtorch"));
+  const Run plugins = run_with("LD_DEBUG=libs", "plugins");
+  REQUIRE(plugins.code == 0);
+  CHECK(contains(plugins.output, "libtorch"));
+  const Run listed = run("plugins");
+  CHECK(contains(listed.output, "vqvae"));
+  CHECK(contains(listed.output, "fsq"));
+  CHECK(contains(listed.output, "built-in: "));
+}
+
+TEST_CASE("codec train --codec vqvae: checkpoints, --resume to the same model, tokenize, decode, eval") {
+  test::TempDir dir;
+  const std::string takes = std::string(BVHTOK_REPO_DATA) + "/takes";
+  const std::string clip = takes + "/trn/bvh/demo_000.bvh";
+  REQUIRE(run("dataset build " + takes + " -o " + dir.file("ds") + " --joints trinity-upper").code == 0);
+  REQUIRE(write_file_atomically(dir.file("tiny.yaml"), "network: {width: 32, code_dim: 16}\nvq: {codebook_size: 16}\n"
+                                                       "training: {batch_size: 8, warmup_steps: 0}\n").ok());
+  const std::string train = "codec train --dataset " + dir.file("ds") + " --codec vqvae --config " + dir.file("tiny.yaml") +
+                            " --threads 1 --seed 4 --checkpoint-every 10 ";
+  const Run straight = run(train + "--steps 20 -o " + dir.file("straight.model"));
+  REQUIRE_MESSAGE(straight.code == 0, straight.output);
+  CHECK(contains(straight.output, "codec vqvae, 20 steps, 16 tokens per window of 64 frames, codebook 16"));
+  CHECK(contains(straight.output, "step 20/20"));
+  // A run of 10 steps leaves its checkpoint; resuming it to 20 gives the same model, byte for byte.
+  const Run half = run(train + "--steps 10 -o " + dir.file("half.model"));
+  REQUIRE_MESSAGE(half.code == 0, half.output);
+  REQUIRE(std::filesystem::exists(dir.file("half.model.ckpt")));
+  const Run resumed = run("codec train --dataset " + dir.file("ds") + " --resume " + dir.file("half.model.ckpt") +
+                          " --threads 1 --steps 20 -o " + dir.file("resumed.model"));
+  REQUIRE_MESSAGE(resumed.code == 0, resumed.output);
+  std::string a, b;
+  REQUIRE(read_file(dir.file("straight.model"), a).ok());
+  REQUIRE(read_file(dir.file("resumed.model"), b).ok());
+  CHECK(a == b);
+  const Run finished = run("codec train --dataset " + dir.file("ds") + " --resume " + dir.file("straight.model") + " -o " +
+                           dir.file("x.model"));
+  CHECK(finished.code == 1);
+  CHECK(contains(finished.output, "holds no training state"));
+  const Run other = run("codec train --dataset " + dir.file("ds") + " --codec fsq --resume " + dir.file("half.model.ckpt") +
+                        " -o " + dir.file("x.model"));
+  CHECK(other.code == 1);
+  CHECK(contains(other.output, "not 'fsq'"));
+
+  const Run tokenize = run("tokenize " + clip + " --model " + dir.file("straight.model") + " -o " + dir.file("t.tokens"));
+  REQUIRE_MESSAGE(tokenize.code == 0, tokenize.output);
+  const Run decode = run("decode " + dir.file("t.tokens") + " --model " + dir.file("straight.model") + " -o " + dir.file("d.bvh"));
+  REQUIRE_MESSAGE(decode.code == 0, decode.output);
+  CHECK(read_bvh(dir.file("d.bvh")).ok());
+  const Run eval = run("codec eval --model " + dir.file("straight.model") + " --dataset " + dir.file("ds") + " --json " +
+                       dir.file("e.json"));
+  REQUIRE_MESSAGE(eval.code == 0, eval.output);
+  CHECK(contains(eval.output, "codes used"));
+  CHECK(std::filesystem::exists(dir.file("e.json")));
+}
+#endif

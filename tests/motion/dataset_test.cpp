@@ -4,13 +4,16 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <tuple>
 
 #include "bvhtok/audio/audio.hpp"
 #include "bvhtok/motion/dataset.hpp"
 #include "bvhtok/motion/dataset_info.hpp"
 #include "bvhtok/motion/features.hpp"
 #include "bvhtok/motion/npy.hpp"
+#include "bvhtok/motion/resample.hpp"
 #include "bvhtok/skeleton/bvh_writer.hpp"
+#include "bvhtok/skeleton/forward_kinematics.hpp"
 #include "test_support.hpp"
 
 using namespace bvhtok;
@@ -217,4 +220,148 @@ TEST_CASE("dataset errors: strict mode, an existing output, nothing half-written
   CHECK(mirrored->feature_size == 18 * 6 + 4);
   CHECK(mirrored->takes.size() == 10);
   CHECK(mirrored->takes[5].name == "take_a~mirror");
+}
+
+namespace {
+
+// Largest world rotation (radians) and position (file units) difference between `a` and `b` over the
+// joints of `joints` (found by name in both); positions relative to joint `relative_to` when given.
+std::pair<double, double> world_gap(const Bvh& a, const Bvh& b, const Skeleton& joints, const std::string& relative_to = "") {
+  REQUIRE(a.frames == b.frames);
+  const WorldPoses wa = forward_kinematics(a), wb = forward_kinematics(b);
+  const int ra = relative_to.empty() ? -1 : a.skeleton.find(relative_to), rb = relative_to.empty() ? -1 : b.skeleton.find(relative_to);
+  double rotation = 0, position = 0;
+  for (const Joint& j : joints.nodes()) {
+    if (j.end_site) continue;
+    const int na = a.skeleton.find(j.name), nb = b.skeleton.find(j.name);
+    REQUIRE(na >= 0);
+    REQUIRE(nb >= 0);
+    for (int f = 0; f < a.frames; ++f) {
+      rotation = std::max(rotation, wa.rotations[wa.at(f, na)].angularDistance(wb.rotations[wb.at(f, nb)]));
+      Eigen::Vector3d pa = wa.positions[wa.at(f, na)], pb = wb.positions[wb.at(f, nb)];
+      if (ra >= 0) pa -= wa.positions[wa.at(f, ra)];
+      if (rb >= 0) pb -= wb.positions[wb.at(f, rb)];
+      position = std::max(position, (pa - pb).norm());
+    }
+  }
+  return {rotation, position};
+}
+
+Bvh synthetic_genea(int frames, unsigned seed) {
+  Bvh bvh = test::genea_skeleton();
+  test::synthesise_smooth_motion(bvh, frames, 30.0, seed);  // SYNTHETIC motion, 30 fps
+  return bvh;
+}
+
+// `subset` on poses changed by `change` (called on the subset's poses), as channels.
+template <class Change>
+Bvh subset_clip(const Bvh& full, const std::string& preset, Change change) {
+  const LocalPoses source = local_poses_from_channels(full);
+  Expected<PoseSubset> subset = select_joint_poses(full.skeleton, source, *joint_subset_preset(preset));
+  REQUIRE(subset.ok());
+  change(*subset, source);
+  Bvh out;
+  out.skeleton = subset->skeleton;
+  out.frames = full.frames;
+  out.frame_time = full.frame_time;
+  out.frame_time_text = full.frame_time_text;
+  out.values = subset_channels(*subset, full.skeleton, full.frame(0));
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("unfold_onto_template: the template resampled to the clip's rate, its last frame held (keep)") {
+  const Bvh full = synthetic_genea(91, 21);  // 3 s at 30 fps: 61 frames at 20 fps
+  Expected<Bvh> other20 = resample_to_fps(synthetic_genea(181, 22), 20);  // 6 s: 121 frames
+  REQUIRE(other20.ok());
+  Expected<Bvh> modelled = select_joints(*other20, *joint_subset_preset("twh-upper"));
+  REQUIRE(modelled.ok());
+  Expected<Bvh> out = unfold_onto_template(*modelled, full, RootMode::Keep, "full.bvh");
+  REQUIRE_MESSAGE(out.ok(), (out.ok() ? "" : out.error().to_string()));
+  CHECK(out->frames == 121);
+  CHECK(out->frame_time == modelled->frame_time);
+  CHECK(out->skeleton.size() == full.skeleton.size());
+  CHECK(out->skeleton.channel_count() == full.skeleton.channel_count());
+
+  Expected<Bvh> full20 = resample_to_fps(full, 20);
+  REQUIRE(full20.ok());
+  REQUIRE(full20->frames == 61);
+  for (const Joint& j : full.skeleton.nodes()) {
+    if (j.end_site || modelled->skeleton.find(j.name) >= 0) continue;
+    for (int f = 0; f < out->frames; ++f)
+      for (std::size_t c = 0; c < j.channels.size(); ++c) {
+        const int column = j.first_channel + static_cast<int>(c);
+        REQUIRE(out->frame(f)[column] == full20->frame(std::min(f, 60))[column]);
+      }
+  }
+  // Rotations as decoded; positions as decoded relative to the root, which stays on the template's body.
+  const auto [rotation, position] = world_gap(*out, *modelled, modelled->skeleton, "b_spine0");
+  CHECK(rotation < 1e-6);
+  CHECK(position < 1e-5);
+  Bvh held = *full20;
+  held.frames = 121;
+  held.values.resize(static_cast<std::size_t>(121) * static_cast<std::size_t>(held.skeleton.channel_count()));
+  for (int f = 61; f < 121; ++f) std::copy_n(full20->frame(60), held.skeleton.channel_count(), held.frame(f));
+  Skeleton spine;
+  spine.add(modelled->skeleton.node(0));
+  CHECK(world_gap(*out, held, spine).second < 1e-9);  // b_spine0 at the template's place
+  CHECK(world_gap(*out, held, modelled->skeleton).first > 0.1);
+}
+
+TEST_CASE("unfold_onto_template: fix is relative to the root's template parent, velocity is re-placed") {
+  const Bvh full = synthetic_genea(60, 8);
+  // fix: b_spine0 keeps only its rotation relative to b_root and its frame-0 translation.
+  const Bvh fixed = subset_clip(full, "twh-upper", [](PoseSubset& s, const LocalPoses& source) { apply_root_mode(s, source, RootMode::Fix); });
+  Expected<Bvh> out = unfold_onto_template(fixed, full, RootMode::Fix, "full.bvh");
+  REQUIRE(out.ok());
+  auto [rotation, position] = world_gap(*out, full, fixed.skeleton);
+  CHECK(rotation < 1e-6);
+  CHECK(position < 1e-5);
+  Expected<Bvh> as_keep = unfold_onto_template(fixed, full, RootMode::Keep, "full.bvh");
+  REQUIRE(as_keep.ok());
+  CHECK(world_gap(*as_keep, full, fixed.skeleton).first > 0.05);  // the mode matters
+
+  // velocity: the decoded trajectory starts elsewhere with another heading (integrate_root_velocity starts
+  // at the origin, heading 0); here the root is turned by 0.8 rad about +Y and moved on the ground.
+  const Eigen::Quaterniond turn(Eigen::AngleAxisd(0.8, Eigen::Vector3d::UnitY()));
+  const Bvh moved = subset_clip(full, "twh-upper", [&](PoseSubset& s, const LocalPoses&) {
+    for (int f = 0; f < s.poses.frames; ++f) {
+      s.poses.rotations[s.poses.at(f, 0)] = turn * s.poses.rotations[s.poses.at(f, 0)];
+      s.poses.translations[s.poses.at(f, 0)] = turn * s.poses.translations[s.poses.at(f, 0)] + Eigen::Vector3d(40, 0, -25);
+    }
+  });
+  CHECK(world_gap(moved, full, moved.skeleton).first > 0.5);
+  out = unfold_onto_template(moved, full, RootMode::Velocity, "full.bvh");
+  REQUIRE(out.ok());
+  std::tie(rotation, position) = world_gap(*out, full, moved.skeleton);
+  CHECK(rotation < 1e-6);
+  CHECK(position < 1e-5);
+}
+
+TEST_CASE("unfold_onto_template: a 0-frame template gives the rest pose; errors name the template") {
+  const std::string skeleton_file = test::shared_file("genea2022_skeleton/genea2022_baseline_pipe_skeleton_0frames.bvh");
+  Expected<Bvh> rest = read_bvh(skeleton_file);
+  REQUIRE(rest.ok());
+  REQUIRE(rest->frames == 0);
+  Expected<Bvh> modelled = select_joints(synthetic_genea(40, 3), *joint_subset_preset("twh-upper"));
+  REQUIRE(modelled.ok());
+  Expected<Bvh> out = unfold_onto_template(*modelled, *rest, RootMode::Keep, skeleton_file);
+  REQUIRE(out.ok());
+  CHECK(out->frames == 40);
+  for (const Joint& j : rest->skeleton.nodes()) {
+    if (j.end_site || modelled->skeleton.find(j.name) >= 0) continue;
+    for (int f = 0; f < out->frames; ++f)
+      for (std::size_t c = 0; c < j.channels.size(); ++c)
+        REQUIRE(out->frame(f)[j.first_channel + static_cast<int>(c)] == (is_rotation(j.channels[c]) ? 0.0 : j.offset[axis_of(j.channels[c])]));
+  }
+  const auto [rotation, position] = world_gap(*out, *modelled, modelled->skeleton, "b_spine0");
+  CHECK(rotation < 1e-6);
+  CHECK(position < 1e-5);
+
+  const std::string trinity = test::shared_file("naogestures_trinity/rand_21.bvh");
+  Expected<Bvh> other = unfold_onto_template(*modelled, *read_bvh(trinity), RootMode::Velocity, trinity);
+  REQUIRE_FALSE(other.ok());
+  CHECK(other.error().file == trinity);
+  CHECK(other.error().message.find("lacks 18 joint(s) of the model: 'b_spine0'") != std::string::npos);
 }

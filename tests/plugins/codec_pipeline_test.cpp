@@ -28,7 +28,13 @@ struct Trained {
     DatasetOptions options;
     options.joints = *joint_subset_preset("trinity-upper");
     REQUIRE(build_dataset(*takes, dir.file("ds"), options).ok());
-    Expected<ModelFile> trained = train_codec_model({dir.file("ds"), "kmeans", "codebook_size: 32\n", {25, 3, 1}}, {});
+    CodecTrainRequest request;
+    request.dataset = dir.file("ds");
+    request.codec = "kmeans";
+    request.config_yaml = "codebook_size: 32\n";
+    request.options.steps = 25;
+    request.options.seed = 3;
+    Expected<ModelFile> trained = train_codec_model(request, {});
     REQUIRE_MESSAGE(trained.ok(), (trained.ok() ? "" : trained.error().to_string()));
     REQUIRE(write_model_file(dir.file("m.model"), *trained).ok());
     Expected<ModelFile> read = read_model_file(dir.file("m.model"));

@@ -55,7 +55,10 @@ TEST_CASE("the example kmeans plugin loads, and its codec trains, encodes, decod
   CHECK((*codec)->codebook_size() == 16);
   const Tensor train = synthetic_windows(200, 1);
   std::vector<double> errors;
-  Status trained = (*codec)->train({train.view(), Tensor::floats({0, 64, 12}).view()}, {20, 7, 1},
+  CodecTrainOptions options;
+  options.steps = 20;
+  options.seed = 7;
+  Status trained = (*codec)->train({train.view(), Tensor::floats({0, 64, 12}).view()}, options,
                                    [&](const CodecTrainProgress& p) { errors.push_back(p.reconstruction); });
   REQUIRE(trained.ok());
   REQUIRE(errors.size() == 20);

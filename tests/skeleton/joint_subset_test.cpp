@@ -1,6 +1,7 @@
 // Joint subsets keep every kept joint's world transform (checked by FK before and after).
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <fstream>
 
 #include "bvhtok/skeleton/bvh_reader.hpp"
@@ -174,4 +175,158 @@ TEST_CASE("YAML subset files: valid, and errors with line and column") {
   const std::string not_list = dir.file("not_list.yaml");
   std::ofstream(not_list) << "joints: b_head\n";
   CHECK_FALSE(load_joint_subset(not_list).ok());
+}
+
+namespace {
+
+// `bvh` with joint `from` renamed `to` (same hierarchy and values).
+Bvh rename_joint(const Bvh& bvh, const std::string& from, const std::string& to) {
+  Bvh out = bvh;
+  out.skeleton = Skeleton();
+  for (Joint j : bvh.skeleton.nodes()) {
+    if (j.name == from) j.name = to;
+    out.skeleton.add(j);
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("unfold_joints: a twh-upper clip of other motion back onto the full GENEA skeleton") {
+  const Bvh full = moving_genea(120);  // the template's motion
+  Bvh other = test::genea_skeleton();
+  test::synthesise_smooth_motion(other, 120, 35.0, 5);  // SYNTHETIC: the motion the model "decoded"
+  Expected<Bvh> modelled = select_joints(other, *joint_subset_preset("twh-upper"));
+  REQUIRE(modelled.ok());
+  UnfoldOptions options;
+  options.template_name = "full.bvh";
+  Expected<Bvh> out = unfold_joints(*modelled, full, options);
+  REQUIRE_MESSAGE(out.ok(), (out.ok() ? "" : out.error().to_string()));
+
+  // Exactly the template's hierarchy; the modelled clip's frames.
+  REQUIRE(out->skeleton.size() == full.skeleton.size());
+  for (int n = 0; n < full.skeleton.size(); ++n) {
+    const Joint& a = out->skeleton.node(n);
+    const Joint& b = full.skeleton.node(n);
+    CHECK(a.name == b.name);
+    CHECK(a.parent == b.parent);
+    CHECK(a.offset == b.offset);
+    CHECK(a.channels == b.channels);
+    CHECK(a.end_site == b.end_site);
+  }
+  CHECK(out->frames == modelled->frames);
+  CHECK(out->frame_time_text == modelled->frame_time_text);
+  CHECK(out->values.size() == full.values.size());
+
+  // Modelled joints: their modelled world transforms (every GENEA joint has position channels), although
+  // the folded in-between joints (p_r_scap, p_l_scap, p_navel) and the ancestors move as the template says.
+  const auto [position, rotation] = world_difference(*out, *modelled);
+  CHECK(rotation < 1e-6);
+  CHECK(position < 1e-5);
+  const auto [template_position, template_rotation] = world_difference(full, *modelled);
+  CHECK(template_rotation > 0.1);  // the template alone is far off: the check above can fail
+  CHECK(template_position > 1.0);
+
+  // Every other joint: the template's values, unchanged.
+  int others = 0;
+  for (const Joint& j : full.skeleton.nodes()) {
+    if (j.end_site || modelled->skeleton.find(j.name) >= 0) continue;
+    ++others;
+    for (int f = 0; f < full.frames; ++f)
+      for (std::size_t c = 0; c < j.channels.size(); ++c) {
+        const int column = j.first_channel + static_cast<int>(c);
+        REQUIRE(out->frame(f)[column] == full.frame(f)[column]);
+      }
+  }
+  CHECK(others == 83 - 18);
+  for (const char* folded : {"p_r_scap", "p_l_scap", "p_navel", "b_root", "body_world", "b_r_index1"})
+    CHECK(modelled->skeleton.find(folded) < 0);
+
+  // Continuous Euler angles on the modelled joints: no +/-180 or 360 degree flips (b_spine0, composed of two
+  // unrelated motions, passes near gimbal lock, where the angles legitimately move up to ~50 degrees a frame).
+  double largest_step = 0;
+  for (const Joint& j : out->skeleton.nodes()) {
+    if (j.end_site || modelled->skeleton.find(j.name) < 0) continue;
+    for (int f = 1; f < out->frames; ++f)
+      for (std::size_t c = 0; c < j.channels.size(); ++c)
+        if (is_rotation(j.channels[c])) {
+          const int column = j.first_channel + static_cast<int>(c);
+          largest_step = std::max(largest_step, std::abs(out->frame(f)[column] - out->frame(f - 1)[column]));
+        }
+  }
+  CHECK(largest_step < 90.0);
+
+  // Written and read back: within the written precision.
+  test::TempDir dir;
+  REQUIRE(write_bvh(dir.file("out.bvh"), *out).ok());
+  Expected<Bvh> back = read_bvh(dir.file("out.bvh"));
+  REQUIRE(back.ok());
+  const auto [written_position, written_rotation] = world_difference(*back, *modelled);
+  CHECK(written_rotation < 1e-5);
+  CHECK(written_position < 1e-4);
+}
+
+TEST_CASE("unfold_joints: the template's own subset comes back as the template, on Trinity motion") {
+  const Bvh full = *read_bvh(test::shared_file("naogestures_trinity/rand_21.bvh"));
+  Bvh reversed = full;  // other motion on the same skeleton: the clip played backwards
+  for (int f = 0; f < full.frames; ++f)
+    std::copy_n(full.frame(full.frames - 1 - f), full.skeleton.channel_count(), reversed.frame(f));
+  Expected<Bvh> modelled = select_joints(reversed, *joint_subset_preset("trinity-upper"));
+  REQUIRE(modelled.ok());
+  Expected<Bvh> out = unfold_joints(*modelled, full);
+  REQUIRE(out.ok());
+  const auto [position, rotation] = world_difference(*out, *modelled);
+  CHECK(rotation < 1e-6);
+  CHECK(position < 1e-5);  // Spine has no position channels: it sits where the template's Hips put it
+  CHECK(world_difference(full, *modelled).second > 0.05);
+  const int finger = full.skeleton.find("RightHandThumb1");
+  REQUIRE(finger >= 0);
+  const int column = full.skeleton.node(finger).first_channel;
+  for (int f = 0; f < full.frames; ++f) REQUIRE(out->frame(f)[column] == full.frame(f)[column]);
+  // The modelled clip of the template itself unfolds to the template's rotations.
+  Expected<Bvh> same = unfold_joints(*select_joints(full, *joint_subset_preset("trinity-upper")), full);
+  REQUIRE(same.ok());
+  CHECK(world_difference(*same, full).second < 1e-6);
+}
+
+TEST_CASE("unfold_joints errors: a missing or misspelt joint, another hierarchy, another frame count") {
+  const Bvh full = moving_genea(10);
+  Expected<Bvh> modelled = select_joints(full, *joint_subset_preset("twh-upper"));
+  REQUIRE(modelled.ok());
+  UnfoldOptions options;
+  options.template_name = "template.bvh";
+
+  const Bvh trinity = *read_bvh(test::shared_file("naogestures_trinity/rand_21.bvh"));
+  Expected<Bvh> missing = unfold_joints(*modelled, trinity, options);
+  REQUIRE_FALSE(missing.ok());
+  CHECK(missing.error().file == "template.bvh");
+  CHECK(missing.error().message.find("lacks 18 joint(s) of the model: 'b_spine0', 'b_spine1'") != std::string::npos);
+
+  Expected<Bvh> one_missing = unfold_joints(*modelled, rename_joint(full, "b_l_forearm", "b_l_elbow"), options);
+  REQUIRE_FALSE(one_missing.ok());
+  CHECK(one_missing.error().to_string() == "template.bvh: error: the template lacks 1 joint(s) of the model: 'b_l_forearm'");
+
+  Expected<Bvh> misspelt = unfold_joints(*modelled, rename_joint(full, "b_spine1", "B_Spine1"), options);
+  REQUIRE_FALSE(misspelt.ok());
+  CHECK(misspelt.error().message.find("'b_spine1' (the template has 'B_Spine1')") != std::string::npos);
+  Expected<Bvh> prefixed = unfold_joints(*modelled, rename_joint(full, "b_head", "rig:b_head"), options);
+  REQUIRE_FALSE(prefixed.ok());
+  CHECK(prefixed.error().message.find("'b_head' (the template has 'rig:b_head')") != std::string::npos);
+
+  Expected<Bvh> model = parse_bvh("HIERARCHY\nROOT A\n{\nOFFSET 0 0 0\nCHANNELS 3 Zrotation Xrotation Yrotation\nJOINT B\n{\n"
+                                  "OFFSET 0 1 0\nCHANNELS 3 Zrotation Xrotation Yrotation\nEnd Site\n{\nOFFSET 0 1 0\n}\n}\n}\n"
+                                  "MOTION\nFrames: 1\nFrame Time: 0.05\n0 0 0 0 0 0\n", "model.bvh");
+  Expected<Bvh> swapped = parse_bvh("HIERARCHY\nROOT B\n{\nOFFSET 0 0 0\nCHANNELS 3 Zrotation Xrotation Yrotation\nJOINT A\n{\n"
+                                    "OFFSET 0 1 0\nCHANNELS 3 Zrotation Xrotation Yrotation\nEnd Site\n{\nOFFSET 0 1 0\n}\n}\n}\n"
+                                    "MOTION\nFrames: 1\nFrame Time: 0.05\n0 0 0 0 0 0\n", "swapped.bvh");
+  REQUIRE(model.ok());
+  REQUIRE(swapped.ok());
+  Expected<Bvh> upside_down = unfold_joints(*model, *swapped, options);
+  REQUIRE_FALSE(upside_down.ok());
+  CHECK(upside_down.error().message == "in the template, 'B' is not below 'A' as in the model");
+  CHECK(unfold_joints(*model, *model).ok());
+
+  Expected<Bvh> frames = unfold_joints(*modelled, moving_genea(11), options);
+  REQUIRE_FALSE(frames.ok());
+  CHECK(frames.error().message.find("holds 11 frames for a clip of 10") != std::string::npos);
 }

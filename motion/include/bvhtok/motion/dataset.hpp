@@ -91,6 +91,25 @@ Expected<DatasetOptions> dataset_options_from_json(const std::string& options_js
 Expected<Bvh> bvh_from_feature_matrix(const Skeleton& skeleton, const float* features, int frames, int feature_size,
                                       RootMode mode, double fps);
 
+/// A clip on a cleaned skeleton (decoded from features made with root mode `root`) put back onto the
+/// full skeleton of `template_bvh` (the original take, another take of that skeleton, or a 0-frame
+/// skeleton file), for tools that expect every joint (the GENEA visualiser). The output has the
+/// template's hierarchy and `modelled`'s frames and frame time; unfold_joints (joint_subset.hpp) says
+/// what each joint gets. The joints the model lacks take the template's motion at the output frame
+/// times: resampled to the clip's rate (resample_to_fps: slerp), its last frame held once it ends; a
+/// template with 0 frames gives the rest pose (rotations 0, position channels at their OFFSET).
+/// The root mode says where the modelled clip lies in the template's world:
+///   keep      world rotations are the template's world; the decoded root position is only the model
+///             skeleton's OFFSET, so the modelled root keeps the template's translation;
+///   fix       rotations are relative to the template parent of the modelled root (as it moves in the
+///             template), and the root keeps the template's translation;
+///   velocity  the integrated trajectory (which starts at the origin, heading 0) is turned about +Y and
+///             moved on the ground plane so that at frame 0 the root has the template root's heading and
+///             ground position; the root follows it (through its position channels, where it has them).
+/// Errors name `template_name`.
+Expected<Bvh> unfold_onto_template(const Bvh& modelled, const Bvh& template_bvh, RootMode root,
+                                   const std::string& template_name = "");
+
 /// One take cleaned to BVH for people who only want clean motion: resampled, subset, root mode
 /// (velocity writes the same BVH as keep); with its windows, to report kept and dropped spans.
 struct CleanedTake {

@@ -18,7 +18,7 @@ namespace bvhtok {
 
 /// Version of this interface (codec.hpp, tensor.hpp, registry.hpp). A plugin built against another
 /// version is refused at load time, naming both versions. Bump on any change to these headers.
-constexpr int kPluginInterfaceVersion = 1;
+constexpr int kPluginInterfaceVersion = 2;
 
 /// Training data handed to a codec: normalised windows, split into training and validation sets.
 struct CodecTrainingData {
@@ -27,9 +27,13 @@ struct CodecTrainingData {
 };
 
 struct CodecTrainOptions {
-  long steps = 1000;         ///< optimisation steps
-  unsigned seed = 0;         ///< for reproducible runs
-  unsigned threads = 1;
+  long steps = 1000;         ///< total optimisation steps (a resumed run continues up to this count)
+  unsigned seed = 0;         ///< for reproducible runs (bit-identical on one thread)
+  unsigned threads = 1;      ///< compute threads the codec may use
+  long checkpoint_every = 0; ///< steps between calls of `checkpoint`; 0: never
+  /// Called by the codec after step `step` every `checkpoint_every` steps (the caller saves the
+  /// codec's state and training state then); an error stops training with that error.
+  std::function<Status(long step)> checkpoint;
 };
 
 /// What a codec reports while it trains (a progress line is drawn from it).
@@ -39,6 +43,9 @@ struct CodecTrainProgress {
   double perplexity = 0;                ///< exp(entropy) of code usage
   int codes_used = 0;                   ///< distinct codes used in the step's batch
   int resets = 0;                       ///< dead codes reset in the step
+  /// Reconstruction loss on the validation windows, measured now and then; negative when not
+  /// measured at this step (or there are no validation windows).
+  double validation_reconstruction = -1;
 };
 
 class Codec {
@@ -64,6 +71,18 @@ class Codec {
   /// The learned state (weights), written after the config by the model file (data-spec/model.md).
   virtual Status save(std::ostream& out) const = 0;
   virtual Status load(std::istream& in) = 0;
+
+  /// What a run needs beyond `save` to continue where it stopped (optimizer moments, step count,
+  /// random state). After load() and load_training_state(), train() continues from that step up
+  /// to options.steps. Codecs that cannot resume keep these defaults, which refuse.
+  virtual Status save_training_state(std::ostream&) const {
+    return Error{"", 0, 0, "codec '" + name() + "' cannot save a training checkpoint"};
+  }
+  virtual Status load_training_state(std::istream&) {
+    return Error{"", 0, 0, "codec '" + name() + "' cannot resume training from a checkpoint"};
+  }
+  /// Steps trained so far (0 for a fresh codec).
+  virtual long trained_steps() const { return 0; }
 };
 
 /// Creates a codec from its YAML config (empty: all defaults) for windows of T frames x P features.

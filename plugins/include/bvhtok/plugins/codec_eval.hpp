@@ -24,6 +24,10 @@ struct CodecEvaluation {
 Expected<CodecEvaluation> evaluate_codec(const ModelFile& model, const Codec& codec, const std::string& dataset,
                                          const std::string& split = "val");
 
+/// The same measurement on `windows`: whole windows of the model's T x P features, normalised with
+/// the model's mean and std (as load_dataset_windows gives them).
+Expected<CodecEvaluation> evaluate_codec_on_windows(const ModelFile& model, const Codec& codec, std::vector<float> windows);
+
 /// The evaluation as JSON text (the machine-readable report).
 std::string evaluation_json(const CodecEvaluation& evaluation);
 

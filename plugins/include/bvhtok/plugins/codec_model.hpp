@@ -13,12 +13,18 @@ namespace bvhtok {
 struct CodecTrainRequest {
   std::string dataset;       ///< dataset directory (data-spec/dataset.md)
   std::string codec;         ///< registered codec name
-  std::string config_yaml;   ///< the codec's config; empty for its defaults
-  CodecTrainOptions options;
+  std::string config_yaml;   ///< the codec's config; empty for its defaults (or the checkpoint's)
+  CodecTrainOptions options; ///< options.checkpoint is set by train_codec_model
+  std::string checkpoint;    ///< where checkpoints go (a model file with training state); empty: none
+  std::string resume;        ///< a checkpoint to continue from; empty: start afresh
 };
 
 /// Loads the dataset (normalised; validation = split `val`, or every 10th window), creates the codec
-/// through the registry, trains it, and returns the complete model file (not yet written).
+/// through the registry (or restores it from `request.resume`, which must come from the same codec,
+/// config and dataset layout), trains it up to options.steps, writing `request.checkpoint`
+/// atomically every options.checkpoint_every steps and at the end (so a finished run can be
+/// extended with more steps; codecs that cannot save a training state get none), and returns the complete model file (not yet
+/// written).
 Expected<ModelFile> train_codec_model(const CodecTrainRequest& request,
                                       const std::function<void(const CodecTrainProgress&)>& progress);
 

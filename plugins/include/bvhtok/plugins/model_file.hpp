@@ -14,7 +14,7 @@
 namespace bvhtok {
 
 /// Version of the model file layout written by write_model_file.
-constexpr std::uint32_t kModelFileVersion = 1;
+constexpr std::uint32_t kModelFileVersion = 2;  // 2 added the training state section
 
 struct ModelFile {
   std::string codec;              ///< registered codec name ("kmeans", "vqvae", ...)
@@ -28,6 +28,10 @@ struct ModelFile {
   std::string skeleton_bvh;       ///< the cleaned skeleton as BVH text (0 frames)
   std::vector<float> mean, std;   ///< per feature (P each)
   std::string state;              ///< the codec's learned state (Codec::save)
+  long trained_steps = 0;         ///< optimisation steps behind `state`
+  /// Empty for a finished model; in a checkpoint, what Codec::save_training_state wrote (enough
+  /// for `codec train --resume` to continue the run).
+  std::string training_state;
 };
 
 /// Writes `model` to `path` atomically (temporary file + rename).

@@ -20,7 +20,7 @@ struct CodecEntry {
   std::string name;         ///< unique; how --codec NAME finds it
   std::string description;  ///< one line for `bvhtok plugins`
   CodecFactory create;
-  std::string origin;       ///< "built-in" or the library's path (filled in by the registry)
+  std::string origin;       ///< "built-in" (or "built-in: PATH") or the library's path (filled in by the registry)
 };
 
 /// The registration handle a plugin's bvhtok_register_plugin receives.
@@ -37,8 +37,19 @@ class Registry : public PluginRegistrar {
 
   void add_codec(CodecEntry entry) override;
   const std::vector<CodecEntry>& codecs() const { return codecs_; }
-  /// The codec registered under `name`, or nullptr.
-  const CodecEntry* find_codec(const std::string& name) const;
+  /// The codec registered under `name`, or nullptr. A name not registered yet makes the registry
+  /// load the built-in plugin libraries first (load_builtin_plugins), so torch-based codecs are
+  /// loaded only by the commands that use them.
+  const CodecEntry* find_codec(const std::string& name);
+
+  /// The directories searched for built-in plugin libraries (the torch codecs and priors):
+  /// by default `<dir of the executable>/plugins` (the build tree) and
+  /// `<dir of the executable>/<relative path to libdir>/bvhtok/plugins` (the installed layout).
+  void set_builtin_plugin_directories(std::vector<std::string> directories);
+  /// Loads the built-in plugin libraries once (later calls return the first result). Sets
+  /// OMP_WAIT_POLICY=PASSIVE unless the environment already sets it: OpenMP spin-waiting makes
+  /// torch training many times slower on a busy machine.
+  Status load_builtin_plugins();
 
   /// dlopen()s `path` and registers what it exports. Errors name the path: not loadable (dlerror),
   /// no bvhtok entry points, another interface version ("built for interface version 2; this
@@ -48,9 +59,13 @@ class Registry : public PluginRegistrar {
   Status load_plugin_directories(const std::string& path_list);
 
  private:
-  Registry() = default;
+  Registry();
+  const CodecEntry* registered_codec(const std::string& name) const;  // no loading
   std::vector<CodecEntry> codecs_;
   std::string loading_;  // origin of the entries being registered
+  std::vector<std::string> builtin_directories_;
+  bool builtin_loaded_ = false;
+  Status builtin_status_;
 };
 
 }  // namespace bvhtok

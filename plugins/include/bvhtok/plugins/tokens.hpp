@@ -40,4 +40,12 @@ Expected<TokenFile> tokenize_bvh(const std::string& bvh_path, const ModelFile& m
 /// middle; 6D rotations re-orthonormalised) and writes the motion on the model's skeleton.
 Expected<Bvh> decode_tokens(const TokenFile& tokens, const ModelFile& model, const Codec& codec);
 
+/// decode_tokens, then the motion put onto the full skeleton of the BVH file at `template_path`
+/// (`bvhtok decode --template`): unfold_onto_template (motion/dataset.hpp) with the model's root mode.
+/// The output has every joint of the template, the decoded frames and frame time. Errors: those of
+/// decode_tokens, the template's read errors (file, line, column), and a template that lacks (or
+/// misspells) a joint of the model, naming the joint and the template file.
+Expected<Bvh> decode_tokens_onto_template(const TokenFile& tokens, const ModelFile& model, const Codec& codec,
+                                          const std::string& template_path);
+
 }  // namespace bvhtok

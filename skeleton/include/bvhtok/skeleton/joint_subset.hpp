@@ -62,4 +62,45 @@ LargeVector<double> subset_channels(const PoseSubset& subset, const Skeleton& so
 /// for a list that does not form one tree.
 Expected<Bvh> select_joints(const Bvh& bvh, const JointSubset& subset, const std::string& file_name = "");
 
+/// The way back from a subset: unfold_joints puts a clip on a subset skeleton (a "modelled" clip, e.g.
+/// decoded by a codec) onto the full skeleton it was cut from. How the modelled clip's frame relates
+/// to the full skeleton's world:
+struct UnfoldOptions {
+  /// false: the modelled clip's world is the full skeleton's world (root mode `keep`); true: it is, frame
+  /// by frame, the world frame of the full-skeleton parent of the modelled root, as the template moves
+  /// it (root mode `fix`, whose root rotation is relative to its original parent).
+  bool relative_to_root_parent = false;
+  /// A rigid placement applied to the modelled clip first (modelled world -> that frame): p -> R p + t.
+  Eigen::Quaterniond placement_rotation = Eigen::Quaterniond::Identity();
+  Eigen::Vector3d placement_translation = Eigen::Vector3d::Zero();
+  /// true: the modelled root goes to its modelled position, through its position channels in the full
+  /// skeleton. false: it keeps the full clip's translation and the modelled clip follows it (for
+  /// motion whose root position carries nothing, as decoded `keep` and `fix` features).
+  bool root_position = true;
+  /// Names the full clip (the template file) in errors.
+  std::string template_name;
+};
+
+/// `modelled` unfolded onto `full`, a clip of the full skeleton holding the values the joints the
+/// model lacks should take at the modelled clip's frames (the template sampled at those frames; same
+/// frame count). The result has exactly `full`'s hierarchy (names, offsets, channel orders, End Sites)
+/// and `modelled`'s frames and frame time. Per frame, in full-skeleton order:
+/// - a joint the modelled clip lacks keeps `full`'s channel values, unchanged: in-between joints folded
+///   into their kept child, ancestors of the modelled root, fingers, End Sites;
+/// - a modelled joint gets the local rotation that gives it its modelled world rotation (after the
+///   placement above): local = inverse(parent's world in the result) * world; written in its own
+///   channel order, the Euler solution nearest the previous frame's (frame 0: nearest `full`'s);
+/// - if it has position channels there, the local translation that puts it at its modelled world
+///   position (file units), as far as its position channels reach (the modelled root: only with
+///   `root_position`); otherwise `full`'s translation. After the root, the placement follows the
+///   root's actual position, so positions relative to the root are the modelled ones.
+/// So every modelled joint with three rotation channels in `full` has its modelled world rotation
+/// (to rounding, about 1e-12 rad in memory). A joint with fewer gets the angles of its axes only;
+/// its children are solved against what was written.
+/// Errors (naming options.template_name): `full` lacks a modelled joint (all missing names listed;
+/// one whose name differs only in case or a "namespace:" prefix is named with its template spelling),
+/// a modelled joint that is not below its modelled parent in `full`, several modelled roots, or frame
+/// counts that differ.
+Expected<Bvh> unfold_joints(const Bvh& modelled, const Bvh& full, const UnfoldOptions& options = {});
+
 }  // namespace bvhtok

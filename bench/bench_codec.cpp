@@ -1,0 +1,169 @@
+// bench_codec: the built-in vqvae codec at paper size against the same model in PyTorch
+// (bench/codec_reference.py, Debian's python3-torch), measured in the same run with the same threads:
+// training steps/s at batch 32 for W = 256 and 512, tokenize (encode) and decode windows/s, and the
+// fraction of the machine's matrix-multiply peak (measured here with torch::mm) that they reach.
+// Usage: bench_codec [--threads N] [--python /usr/bin/python3] [--steps 10] [--windows 1024]
+#include <torch/torch.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <thread>
+
+#include "bench_support.hpp"
+#include "bvhtok/codec/codecs.hpp"
+
+using namespace bench;
+
+namespace {
+
+struct Options {
+  int threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  std::string python = "/usr/bin/python3";
+  std::string reference = BVHTOK_CODEC_REFERENCE;
+  long steps = 10;
+  int windows = 1024;
+};
+
+constexpr int kFrames = 64, kFeatures = 108, kCodebook = 128, kBatch = 32;  // GENEA upper body, the paper's |V|
+
+// GFLOP of one window's forward pass (2 x multiply-adds of every convolution).
+double forward_gflop(int width) {
+  const double w = width, p = kFeatures, d = 128;
+  const double encoder = p * w * 3 * 64 + w * w * 4 * 32 + 3 * (w * w * 3 + w * w) * 32 + w * w * 4 * 16 +
+                         3 * (w * w * 3 + w * w) * 16 + w * d * 3 * 16;
+  const double decoder = d * w * 3 * 16 + 3 * (w * w * 3 + w * w) * 16 + w * w * 3 * 32 + 3 * (w * w * 3 + w * w) * 32 +
+                         w * w * 3 * 64 + w * w * 3 * 64 + w * p * 3 * 64;
+  return 2 * (encoder + decoder) / 1e9;
+}
+double encoder_share(int width) {  // encoder FLOPs / all
+  const double w = width, p = kFeatures, d = 128;
+  const double encoder = p * w * 3 * 64 + w * w * 4 * 32 + 3 * (w * w * 3 + w * w) * 32 + w * w * 4 * 16 +
+                         3 * (w * w * 3 + w * w) * 16 + w * d * 3 * 16;
+  return 2 * encoder / 1e9 / forward_gflop(width);
+}
+
+double matmul_peak_gflops() {
+  const torch::Tensor a = torch::randn({2048, 2048}), b = torch::randn({2048, 2048});
+  double best = 0;
+  for (int i = 0; i < 5; ++i) {
+    const double start = now_seconds();
+    const torch::Tensor c = torch::mm(a, b);
+    const double seconds = now_seconds() - start;
+    if (i > 0) best = std::max(best, 2.0 * 2048 * 2048 * 2048 / seconds / 1e9);
+  }
+  return best;
+}
+
+struct Rates {
+  double train = 0, encode = 0, decode = 0;
+};
+
+Rates measure_cpp(int width, const Options& o) {
+  const std::string yaml = "network: {width: " + std::to_string(width) + "}\nvq: {codebook_size: " +
+                           std::to_string(kCodebook) + "}\ntraining: {batch_size: " + std::to_string(kBatch) + "}\n";
+  bvhtok::Expected<std::unique_ptr<bvhtok::Codec>> made = bvhtok::codec::create_codec("vqvae", yaml, kFrames, kFeatures);
+  if (!made) die(made.error().to_string());
+  bvhtok::Codec& codec = **made;
+  const torch::Tensor data = torch::randn({512, kFrames, kFeatures});
+  bvhtok::TensorView train;
+  train.shape = {512, kFrames, kFeatures};
+  train.data = data.data_ptr<float>();
+  bvhtok::CodecTrainOptions options;
+  options.threads = static_cast<unsigned>(o.threads);
+  options.steps = 2;  // untimed warm-up steps, then the timed ones continue the same run
+  if (bvhtok::Status s = codec.train({train, {}}, options, {}); !s) die(s.error().to_string());
+  options.steps = 2 + o.steps;
+  const double start = now_seconds();
+  if (bvhtok::Status s = codec.train({train, {}}, options, {}); !s) die(s.error().to_string());
+  Rates r;
+  r.train = static_cast<double>(o.steps) / (now_seconds() - start);
+
+  const torch::Tensor windows = torch::randn({o.windows, kFrames, kFeatures});
+  bvhtok::TensorView view;
+  view.shape = {o.windows, kFrames, kFeatures};
+  view.data = windows.data_ptr<float>();
+  bvhtok::Expected<bvhtok::Tensor> tokens = codec.encode(view);  // warm-up
+  double t = now_seconds();
+  tokens = codec.encode(view);
+  r.encode = o.windows / (now_seconds() - t);
+  if (!tokens) die(tokens.error().to_string());
+  (void)codec.decode(tokens->view());
+  t = now_seconds();
+  bvhtok::Expected<bvhtok::Tensor> decoded = codec.decode(tokens->view());
+  r.decode = o.windows / (now_seconds() - t);
+  if (!decoded) die(decoded.error().to_string());
+  return r;
+}
+
+// A number from the reference's one-line JSON output ("key": value).
+double json_number(const std::string& json, const std::string& key) {
+  const std::size_t at = json.find("\"" + key + "\":");
+  if (at == std::string::npos) die("the PyTorch reference printed no " + key + ": " + json);
+  return std::strtod(json.c_str() + at + key.size() + 3, nullptr);
+}
+
+Rates measure_python(int width, const Options& o) {
+  const std::string command = "OMP_WAIT_POLICY=PASSIVE " + o.python + " " + o.reference + " --width " +
+                              std::to_string(width) + " --features " + std::to_string(kFeatures) + " --codebook " +
+                              std::to_string(kCodebook) + " --batch " + std::to_string(kBatch) + " --threads " +
+                              std::to_string(o.threads) + " --steps " + std::to_string(o.steps) + " --windows " +
+                              std::to_string(o.windows);
+  FILE* pipe = popen(command.c_str(), "r");
+  if (!pipe) die("cannot run " + command);
+  std::string out;
+  char buffer[4096];
+  std::size_t n;
+  while ((n = std::fread(buffer, 1, sizeof buffer, pipe)) > 0) out.append(buffer, n);
+  if (pclose(pipe) != 0) die("the PyTorch reference failed (is python3-torch installed?): " + command + "\n" + out);
+  return {json_number(out, "train_steps_per_s"), json_number(out, "encode_windows_per_s"), json_number(out, "decode_windows_per_s")};
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (!std::getenv("OMP_WAIT_POLICY")) {  // libgomp reads it at load time: re-run with it set
+    setenv("OMP_WAIT_POLICY", "PASSIVE", 1);
+    execv("/proc/self/exe", argv);
+  }
+  Options o;
+  for (int i = 1; i + 1 < argc; i += 2) {
+    const std::string flag = argv[i], value = argv[i + 1];
+    if (flag == "--threads") o.threads = std::atoi(value.c_str());
+    else if (flag == "--python") o.python = value;
+    else if (flag == "--steps") o.steps = std::atol(value.c_str());
+    else if (flag == "--windows") o.windows = std::atoi(value.c_str());
+    else die("unknown flag " + flag + " (--threads N, --python PATH, --steps N, --windows N)");
+  }
+  torch::set_num_threads(o.threads);
+  Report report;
+  report.fact("cpu", cpu_name());
+  report.fact("threads", std::to_string(o.threads));
+  report.fact("load_average_1min", format_number(load_average()));
+  report.fact("model", "vqvae, 64 frames x 108 features (18 joints), code dim 128, |V| 128, batch 32");
+  const double peak = matmul_peak_gflops();
+  report.add({"matmul_peak_gflops", "torch::mm 2048^2 float32 (the machine's matmul peak here)", peak, "GFLOP/s"});
+  for (int width : {256, 512}) {
+    const std::string w = std::to_string(width);
+    const Rates cpp = measure_cpp(width, o), python = measure_python(width, o);
+    const double gflop = forward_gflop(width);
+    report.add({"w" + w + "_forward_gflop", "W=" + w + ": forward GFLOP per window", gflop, "GFLOP"});
+    report.add({"w" + w + "_train_steps_s", "W=" + w + ": training steps/s, bvhtok", cpp.train, "steps/s"});
+    report.add({"w" + w + "_train_steps_s_python", "  the same in PyTorch", python.train, "steps/s"});
+    report.add({"w" + w + "_train_time_ratio", "  time per step, bvhtok / PyTorch", python.train / cpp.train, "x", Goal::AtMost, 1.0});
+    report.add({"w" + w + "_encode_windows_s", "W=" + w + ": tokenize (encode) windows/s, bvhtok", cpp.encode, "windows/s"});
+    report.add({"w" + w + "_encode_ratio", "  speed vs PyTorch (" + format_number(python.encode) + " windows/s)",
+                cpp.encode / python.encode, "x", Goal::AtLeast, 1.2});
+    report.add({"w" + w + "_decode_windows_s", "W=" + w + ": decode windows/s, bvhtok", cpp.decode, "windows/s"});
+    report.add({"w" + w + "_decode_ratio", "  speed vs PyTorch (" + format_number(python.decode) + " windows/s)",
+                cpp.decode / python.decode, "x", Goal::AtLeast, 1.2});
+    const double encode_gflops = cpp.encode * gflop * encoder_share(width);
+    const double decode_gflops = cpp.decode * gflop * (1 - encoder_share(width));
+    report.add({"w" + w + "_encode_peak_fraction", "  encode GFLOP/s / matmul peak", encode_gflops / peak, ""});
+    report.add({"w" + w + "_decode_peak_fraction", "  decode GFLOP/s / matmul peak", decode_gflops / peak, ""});
+  }
+  report.print();
+  return report.all_pass() ? 0 : 1;
+}

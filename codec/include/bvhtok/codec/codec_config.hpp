@@ -1,0 +1,76 @@
+// The configuration of the built-in torch codecs (`vqvae` and `fsq`): one struct holding every
+// number of the seed paper's tokenizer (section 4.2) and of T2M-GPT's training recipe as a named
+// default, overridden key by key from YAML (schema: data-spec/codec-config.md). No torch here.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "bvhtok/skeleton/error.hpp"
+
+namespace bvhtok::codec {
+
+/// The 1D convolution encoder and decoder (T2M-GPT topology): Conv1d(P->width, k3), ReLU, then per
+/// downsampling step a strided Conv1d(k4, stride 2) and `residual_depth` dilated residual blocks;
+/// finally Conv1d(width->code_dim, k3). The decoder mirrors it with nearest x2 upsampling.
+struct NetworkConfig {
+  int width = 256;            ///< channels W of the hidden convolutions (the paper scale is 512)
+  int code_dim = 128;         ///< d: dimension of each latent (the paper's 128)
+  int downsample_steps = 2;   ///< s = 2^steps frames per token: 64 frames -> 16 tokens
+  int residual_depth = 3;     ///< residual blocks per step
+  int dilation_growth = 3;    ///< dilations 1, 3, 9, ... within a step
+};
+
+/// The vector quantizer: a codebook updated by exponential moving averages, with dead-code reset.
+struct VectorQuantizerConfig {
+  int codebook_size = 0;         ///< |V|; 0: the paper's default, 128 up to 18 joints (upper body), else 1024
+  double ema_decay = 0.99;       ///< decay of the codebook's moving averages
+  double laplace_epsilon = 1e-5; ///< Laplace smoothing of the code counts
+  double commitment = 0.02;      ///< beta: weight of ||z - sg(q)||^2 (T2M-GPT, Jukebox)
+  std::string init = "data";     ///< "data": codebook from the first batch's encoder outputs; "random": N(0,1)
+  bool reset_dead_codes = true;  ///< replace rarely used codes by current encoder outputs (Jukebox)
+  /// A code is dead when its moving-average count per step falls below this fraction of the
+  /// expected count (batch x tokens / |V|): relative, so it means the same at any batch size.
+  double dead_fraction = 0.1;
+};
+
+/// Finite scalar quantization (Mentzer et al. 2023): project each latent to len(levels) numbers,
+/// bound them with tanh and round each to its number of levels. Codebook size = product of levels.
+struct FsqConfig {
+  std::vector<int> levels;  ///< empty: [8, 5, 5, 5] (1000 codes) above 18 joints, else [5, 5, 5] (125)
+};
+
+/// The optimisation (AdamW with linear warm-up, the loss of the paper).
+struct TrainingConfig {
+  int batch_size = 32;          ///< windows per step
+  double learning_rate = 2e-4;  ///< after warm-up
+  double beta1 = 0.9, beta2 = 0.99;
+  double weight_decay = 0.0;
+  long warmup_steps = 1000;     ///< linear warm-up, never longer than a tenth of the first run's steps (a resumed run keeps it)
+  double velocity_weight = 0.5; ///< weight of the L1 loss on frame differences (0: off)
+  long validate_every = 100;    ///< steps between validation measurements
+};
+
+/// Everything the built-in codecs are configured by. `quantizer` is "vq" (codec vqvae) or "fsq".
+struct CodecConfig {
+  std::string quantizer = "vq";
+  NetworkConfig network;
+  VectorQuantizerConfig vq;
+  FsqConfig fsq;
+  TrainingConfig training;
+
+  int tokens_per_window(int window_frames) const { return window_frames >> network.downsample_steps; }
+  /// |V| (vq) or the product of the FSQ levels.
+  int codebook_size() const;
+};
+
+/// Parses `yaml` (empty: all defaults) over the defaults for windows of `window_frames` x
+/// `feature_size` (which choose the preset-dependent defaults), and checks every value. Unknown keys
+/// are errors, naming the key and its line.
+Expected<CodecConfig> parse_codec_config(const std::string& yaml, const std::string& quantizer, int window_frames,
+                                         int feature_size);
+
+/// The complete config as YAML (every value written out); parse_codec_config reads it back.
+std::string codec_config_yaml(const CodecConfig& config);
+
+}  // namespace bvhtok::codec

@@ -1,0 +1,52 @@
+#include "networks.hpp"
+
+namespace bvhtok::codec {
+
+namespace {
+torch::nn::Conv1d conv(int in, int out, int kernel, int stride = 1, int padding = 0, int dilation = 1) {
+  return torch::nn::Conv1d(torch::nn::Conv1dOptions(in, out, kernel).stride(stride).padding(padding).dilation(dilation));
+}
+}  // namespace
+
+ResidualBlockImpl::ResidualBlockImpl(int width, int dilation)
+    : dilated(register_module("dilated", conv(width, width, 3, 1, dilation, dilation))),
+      mix(register_module("mix", conv(width, width, 1))) {}
+
+torch::Tensor ResidualBlockImpl::forward(const torch::Tensor& x) {
+  return x + mix(torch::relu(dilated(torch::relu(x))));
+}
+
+void append_residual_stack(torch::nn::Sequential& layers, int width, int depth, int growth) {
+  for (int i = depth - 1; i >= 0; --i) {
+    int dilation = 1;
+    for (int k = 0; k < i; ++k) dilation *= growth;
+    layers->push_back(ResidualBlock(width, dilation));
+  }
+}
+
+EncoderImpl::EncoderImpl(const NetworkConfig& c, int feature_size) {
+  layers->push_back(conv(feature_size, c.width, 3, 1, 1));
+  layers->push_back(torch::nn::ReLU());
+  for (int step = 0; step < c.downsample_steps; ++step) {
+    layers->push_back(conv(c.width, c.width, 4, 2, 1));
+    append_residual_stack(layers, c.width, c.residual_depth, c.dilation_growth);
+  }
+  layers->push_back(conv(c.width, c.code_dim, 3, 1, 1));
+  register_module("layers", layers);
+}
+
+DecoderImpl::DecoderImpl(const NetworkConfig& c, int feature_size) {
+  layers->push_back(conv(c.code_dim, c.width, 3, 1, 1));
+  layers->push_back(torch::nn::ReLU());
+  for (int step = 0; step < c.downsample_steps; ++step) {
+    append_residual_stack(layers, c.width, c.residual_depth, c.dilation_growth);
+    layers->push_back(torch::nn::Upsample(torch::nn::UpsampleOptions().scale_factor(std::vector<double>{2.0}).mode(torch::kNearest)));
+    layers->push_back(conv(c.width, c.width, 3, 1, 1));
+  }
+  layers->push_back(conv(c.width, c.width, 3, 1, 1));
+  layers->push_back(torch::nn::ReLU());
+  layers->push_back(conv(c.width, feature_size, 3, 1, 1));
+  register_module("layers", layers);
+}
+
+}  // namespace bvhtok::codec

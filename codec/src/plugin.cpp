@@ -1,0 +1,4 @@
+// The entry points of libbvhtok_codecs.so, the plugin library that holds the built-in torch codecs.
+#include "bvhtok/codec/codecs.hpp"
+
+BVHTOK_PLUGIN(registrar) { bvhtok::codec::register_codecs(*registrar); }

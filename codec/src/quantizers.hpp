@@ -1,0 +1,67 @@
+// The two quantizers behind the built-in codecs: the EMA vector quantizer of the seed paper (with
+// dead-code reset) and finite scalar quantization. Latents are (N, d, L): L tokens of dimension d.
+#pragma once
+
+#include <torch/torch.h>
+
+#include <random>
+
+#include "bvhtok/codec/codec_config.hpp"
+
+namespace bvhtok::codec {
+
+struct Quantized {
+  torch::Tensor latents;     ///< (N, d, L): the quantized latents, with a straight-through gradient to the input
+  torch::Tensor indices;     ///< (N, L) int64 code indices
+  torch::Tensor commitment;  ///< scalar ||z - sg(q)||^2 (0 for FSQ)
+  int resets = 0;            ///< dead codes replaced in this step
+};
+
+/// A quantizer: latents -> codes -> latents. `training` updates its state (EMA, resets) using `rng`.
+struct QuantizerImpl : torch::nn::Module {
+  virtual Quantized quantize(const torch::Tensor& z, bool training, std::mt19937_64& rng) = 0;
+  /// (N, d, L) -> (N, L) int64, no gradient, no update.
+  virtual torch::Tensor indices(const torch::Tensor& z) = 0;
+  /// (N, L) int64 in [0, codebook_size) -> (N, d, L).
+  virtual torch::Tensor dequantize(const torch::Tensor& indices) = 0;
+  virtual int codebook_size() const = 0;
+};
+
+/// Nearest-neighbour codebook of |V| x d, updated by exponential moving averages of the assigned
+/// latents (Laplace-smoothed counts), initialised from the first batch's latents, dead codes reset
+/// to random current latents.
+struct VectorQuantizerImpl : QuantizerImpl {
+  VectorQuantizerImpl(const VectorQuantizerConfig& config, int code_dim);
+  Quantized quantize(const torch::Tensor& z, bool training, std::mt19937_64& rng) override;
+  torch::Tensor indices(const torch::Tensor& z) override;
+  torch::Tensor dequantize(const torch::Tensor& indices) override;
+  int codebook_size() const override { return config_.codebook_size; }
+
+  torch::Tensor codebook, ema_count, ema_sum, initialised;  // buffers: saved with the module
+
+ private:
+  torch::Tensor nearest(const torch::Tensor& flat) const;  // (M, d) -> (M,) int64
+  void initialise(const torch::Tensor& flat, std::mt19937_64& rng);
+  void update(const torch::Tensor& flat, const torch::Tensor& codes);
+  int reset_dead(const torch::Tensor& flat, std::mt19937_64& rng);
+  VectorQuantizerConfig config_;
+};
+
+/// Finite scalar quantization: a 1x1 projection to len(levels) dimensions, tanh bounding, rounding
+/// to the levels (straight-through), the code = the mixed-radix number of the rounded values.
+struct ScalarQuantizerImpl : QuantizerImpl {
+  ScalarQuantizerImpl(const FsqConfig& config, int code_dim);
+  Quantized quantize(const torch::Tensor& z, bool training, std::mt19937_64& rng) override;
+  torch::Tensor indices(const torch::Tensor& z) override;
+  torch::Tensor dequantize(const torch::Tensor& indices) override;
+  int codebook_size() const override;
+
+  torch::nn::Conv1d project_in{nullptr}, project_out{nullptr};
+
+ private:
+  torch::Tensor rounded(const torch::Tensor& z);  // (N, n, L) levels in [-1, 1], straight-through
+  torch::Tensor levels_, half_width_, half_range_, offset_, shift_, basis_;  // (n,) each, float
+  FsqConfig config_;
+};
+
+}  // namespace bvhtok::codec

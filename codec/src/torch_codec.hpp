@@ -1,0 +1,68 @@
+// A Codec over libtorch: encoder -> quantize -> decoder (networks.hpp, quantizers.hpp), trained
+// with AdamW on the variance-normalised L1 reconstruction loss (+ velocity and commitment terms).
+#pragma once
+
+#include <torch/torch.h>
+
+#include <random>
+
+#include "bvhtok/codec/codec_config.hpp"
+#include "bvhtok/plugins/codec.hpp"
+#include "networks.hpp"
+#include "quantizers.hpp"
+
+namespace bvhtok::codec {
+
+/// The three parts of the tokenizer, saved and loaded together.
+struct TokenizerImpl : torch::nn::Module {
+  TokenizerImpl(const CodecConfig& config, int feature_size);
+  Encoder encoder{nullptr};
+  std::shared_ptr<QuantizerImpl> quantizer;
+  Decoder decoder{nullptr};
+};
+TORCH_MODULE(Tokenizer);
+
+class TorchCodec final : public Codec {
+ public:
+  TorchCodec(std::string name, CodecConfig config, int window_frames, int feature_size);
+
+  std::string name() const override { return name_; }
+  std::string config_yaml() const override { return codec_config_yaml(config_); }
+  int window_frames() const override { return window_frames_; }
+  int feature_size() const override { return feature_size_; }
+  int tokens_per_window() const override { return config_.tokens_per_window(window_frames_); }
+  int codebook_size() const override { return config_.codebook_size(); }
+
+  Status train(const CodecTrainingData& data, const CodecTrainOptions& options,
+               const std::function<void(const CodecTrainProgress&)>& progress) override;
+  Expected<Tensor> encode(const TensorView& windows) const override;
+  Expected<Tensor> decode(const TensorView& indices) const override;
+  Status save(std::ostream& out) const override;
+  Status load(std::istream& in) override;
+  Status save_training_state(std::ostream& out) const override;
+  Status load_training_state(std::istream& in) override;
+  long trained_steps() const override { return step_; }
+
+ private:
+  struct StepResult {
+    double loss, reconstruction;
+    torch::Tensor indices;
+    int resets;
+  };
+  void build(unsigned seed);
+  StepResult train_step(const torch::Tensor& batch, double variance);
+  double validation_loss(const TensorView& windows, double variance) const;
+  torch::Tensor sample_batch(const TensorView& windows);
+
+  std::string name_;
+  CodecConfig config_;
+  int window_frames_, feature_size_;
+  mutable Tokenizer net_{nullptr};  // forward passes are not const in libtorch
+  std::unique_ptr<torch::optim::AdamW> optimizer_;
+  long step_ = 0;
+  long warmup_ = 0;    // steps of linear warm-up, fixed when a run starts
+  bool fresh_ = true;  // weights not trained nor loaded yet: train() initialises them from its seed
+  std::mt19937_64 rng_;
+};
+
+}  // namespace bvhtok::codec

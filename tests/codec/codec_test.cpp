@@ -1,0 +1,311 @@
+// The built-in torch codecs (vqvae, fsq): config, the shared interface tests, reproducibility,
+// resume, overfitting real Trinity-skeleton clips, and codebook collapse.
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <cstring>
+#include <random>
+#include <set>
+#include <sstream>
+
+#include "bvhtok/codec/codec_config.hpp"
+#include "bvhtok/codec/codecs.hpp"
+#include "bvhtok/motion/clip_windows.hpp"
+#include "bvhtok/plugins/codec_eval.hpp"
+#include "test_support.hpp"
+
+using namespace bvhtok;
+
+namespace {
+
+const char* kTinyConfig =
+    "network: {width: 48, code_dim: 32}\n"
+    "vq: {codebook_size: 32}\n"
+    "fsq: {levels: [4, 4, 2]}\n"
+    "training: {batch_size: 16, learning_rate: 0.002, validate_every: 25}\n";
+
+// Windows of the three real Trinity-skeleton gesture clips, upper body at 20 fps, every 5th held out.
+const DatasetWindows& trinity_windows() {
+  static const DatasetWindows windows = [] {
+    DatasetOptions options;
+    options.joints = *joint_subset_preset("trinity-upper");
+    Expected<DatasetWindows> w = windows_from_clips({test::shared_file("naogestures_trinity/rand_21.bvh"),
+                                                     test::shared_file("naogestures_trinity/sampled_3_temp100_0k_2.bvh"),
+                                                     test::shared_file("gesticulator_demo/gen_motion.bvh")},
+                                                    options, 5);
+    REQUIRE_MESSAGE(w.ok(), (w.ok() ? "" : w.error().to_string()));
+    return std::move(w).value();
+  }();
+  return windows;
+}
+
+TensorView view_of(const std::vector<float>& values, std::size_t count, int frames, int features) {
+  TensorView v;
+  v.shape = {static_cast<std::int64_t>(count), frames, features};
+  v.data = values.data();
+  return v;
+}
+
+CodecTrainingData training_data(const DatasetWindows& w) {
+  return {view_of(w.train, w.train_count, w.frames, w.features), view_of(w.validation, w.validation_count, w.frames, w.features)};
+}
+
+std::unique_ptr<Codec> make(const std::string& name, const std::string& yaml, const DatasetWindows& w) {
+  Expected<std::unique_ptr<Codec>> codec = codec::create_codec(name, yaml, w.frames, w.features);
+  REQUIRE_MESSAGE(codec.ok(), (codec.ok() ? "" : codec.error().to_string()));
+  return std::move(codec).value();
+}
+
+CodecTrainOptions steps(long count, unsigned seed = 1) {
+  CodecTrainOptions options;
+  options.steps = count;
+  options.seed = seed;
+  options.threads = 1;
+  return options;
+}
+
+std::string saved(const Codec& codec) {
+  std::ostringstream out;
+  REQUIRE(codec.save(out).ok());
+  return out.str();
+}
+
+ModelFile model_for(const DatasetWindows& w, const Codec& codec) {
+  ModelFile m;
+  m.codec = codec.name();
+  m.window_frames = w.frames;
+  m.feature_size = w.features;
+  m.tokens_per_window = codec.tokens_per_window();
+  m.codebook_size = codec.codebook_size();
+  m.joints = w.joints;
+  m.skeleton_bvh = w.skeleton_bvh;
+  m.mean = w.mean;
+  m.std = w.std;
+  return m;
+}
+
+double perplexity(const Tensor& indices, int codebook) {
+  std::vector<double> counts(static_cast<std::size_t>(codebook), 0.0);
+  for (std::int32_t i : indices.i32) counts[static_cast<std::size_t>(i)] += 1;
+  double entropy = 0;
+  for (double c : counts)
+    if (c > 0) entropy -= c / static_cast<double>(indices.i32.size()) * std::log(c / static_cast<double>(indices.i32.size()));
+  return std::exp(entropy);
+}
+
+}  // namespace
+
+TEST_CASE("the codec config has the paper's numbers as defaults, per preset") {
+  Expected<codec::CodecConfig> upper = codec::parse_codec_config("", "vq", 64, 18 * 6);
+  REQUIRE(upper.ok());
+  CHECK(upper->vq.codebook_size == 128);
+  CHECK(upper->network.code_dim == 128);
+  CHECK(upper->vq.ema_decay == 0.99);
+  CHECK(upper->tokens_per_window(64) == 16);
+  Expected<codec::CodecConfig> full = codec::parse_codec_config("", "vq", 64, 24 * 6);
+  REQUIRE(full.ok());
+  CHECK(full->codebook_size() == 1024);
+  Expected<codec::CodecConfig> fsq = codec::parse_codec_config("", "fsq", 64, 24 * 6);
+  REQUIRE(fsq.ok());
+  CHECK(fsq->codebook_size() == 1000);  // [8, 5, 5, 5]
+  CHECK(codec::parse_codec_config("", "fsq", 64, 15 * 6)->codebook_size() == 125);
+}
+
+TEST_CASE("the codec config reads YAML overrides, writes itself back, and names bad keys and values") {
+  Expected<codec::CodecConfig> c = codec::parse_codec_config(
+      "network:\n  width: 64\nvq:\n  codebook_size: 256\n  dead_fraction: 0.2\ntraining: {learning_rate: 0.001}\n", "vq", 64, 90);
+  REQUIRE(c.ok());
+  CHECK(c->network.width == 64);
+  CHECK(c->vq.codebook_size == 256);
+  CHECK(c->vq.dead_fraction == 0.2);
+  CHECK(c->training.learning_rate == 0.001);
+  CHECK(c->training.batch_size == 32);
+  const std::string yaml = codec::codec_config_yaml(*c);
+  CHECK(yaml.find("learning_rate: 0.001\n") != std::string::npos);
+  Expected<codec::CodecConfig> back = codec::parse_codec_config(yaml, "vq", 64, 90);
+  REQUIRE(back.ok());
+  CHECK(codec::codec_config_yaml(*back) == yaml);
+
+  Expected<codec::CodecConfig> unknown = codec::parse_codec_config("network:\n  widht: 3\n", "vq", 64, 90);
+  REQUIRE(!unknown.ok());
+  CHECK(unknown.error().line == 2);
+  CHECK(unknown.error().message.find("network.widht") != std::string::npos);
+  CHECK(!codec::parse_codec_config("vq: {codebook_size: 1}\n", "vq", 64, 90).ok());
+  CHECK(!codec::parse_codec_config("network: {width: many}\n", "vq", 64, 90).ok());
+  CHECK(!codec::parse_codec_config("network: {downsample_steps: 3}\n", "vq", 20, 90).ok());  // 20 frames / 8
+  CHECK(!codec::parse_codec_config("quantizer: fsq\n", "vq", 64, 90).ok());
+  CHECK(!codec::parse_codec_config("[1, 2", "vq", 64, 90).ok());
+  CHECK(!codec::create_codec("vqvaex", "", 64, 90).ok());
+}
+
+TEST_CASE("vqvae and fsq pass the same interface tests") {
+  const DatasetWindows& w = trinity_windows();
+  REQUIRE(w.train_count > 40);
+  REQUIRE(w.validation_count > 10);
+  for (const std::string name : {"vqvae", "fsq"}) {
+    CAPTURE(name);
+    std::unique_ptr<Codec> codec = make(name, kTinyConfig, w);
+    CHECK(codec->name() == name);
+    CHECK(codec->window_frames() == 64);
+    CHECK(codec->feature_size() == 15 * 6);
+    CHECK(codec->tokens_per_window() == 16);
+    CHECK(codec->codebook_size() == 32);
+    std::vector<CodecTrainProgress> seen;
+    REQUIRE(codec->train(training_data(w), steps(30), [&](const CodecTrainProgress& p) { seen.push_back(p); }).ok());
+    REQUIRE(seen.size() == 30);
+    CHECK(seen.back().step == 30);
+    CHECK(seen.back().validation_reconstruction > 0);  // measured at the last step
+    CHECK(seen.back().codes_used >= 2);
+    CHECK(codec->trained_steps() == 30);
+
+    const TensorView windows = view_of(w.validation, w.validation_count, w.frames, w.features);
+    Expected<Tensor> tokens = codec->encode(windows);
+    REQUIRE(tokens.ok());
+    CHECK(tokens->shape == std::vector<std::int64_t>{static_cast<std::int64_t>(w.validation_count), 16});
+    for (std::int32_t t : tokens->i32) REQUIRE((t >= 0 && t < 32));
+    Expected<Tensor> decoded = codec->decode(tokens->view());
+    REQUIRE(decoded.ok());
+    CHECK(decoded->shape == std::vector<std::int64_t>{static_cast<std::int64_t>(w.validation_count), 64, 90});
+
+    // save -> load gives bit-identical outputs
+    std::unique_ptr<Codec> copy = make(name, codec->config_yaml(), w);
+    std::istringstream state(saved(*codec));
+    REQUIRE(copy->load(state).ok());
+    Expected<Tensor> tokens2 = copy->encode(windows);
+    Expected<Tensor> decoded2 = copy->decode(tokens->view());
+    REQUIRE((tokens2.ok() && decoded2.ok()));
+    CHECK(tokens2->i32 == tokens->i32);
+    CHECK(std::memcmp(decoded2->f32.data(), decoded->f32.data(), decoded->f32.size() * sizeof(float)) == 0);
+
+    // bad input is refused, never a crash
+    Tensor bad = tokens.value();
+    bad.i32[3] = 32;
+    CHECK(!codec->decode(bad.view()).ok());
+    CHECK(!codec->encode(view_of(w.validation, w.validation_count, 64, 89)).ok());
+    std::istringstream garbage("not a torch archive");
+    CHECK(!copy->load(garbage).ok());
+    std::unique_ptr<Codec> other_shape = make(name, "network: {width: 40}\n", w);
+    std::istringstream mismatched(saved(*codec));
+    CHECK(!other_shape->load(mismatched).ok());
+  }
+}
+
+TEST_CASE("training is bit-reproducible with a seed on one thread, and the seed matters") {
+  const DatasetWindows& w = trinity_windows();
+  for (const std::string name : {"vqvae", "fsq"}) {
+    CAPTURE(name);
+    std::unique_ptr<Codec> a = make(name, kTinyConfig, w), b = make(name, kTinyConfig, w), c = make(name, kTinyConfig, w);
+    REQUIRE(a->train(training_data(w), steps(12, 7), {}).ok());
+    REQUIRE(b->train(training_data(w), steps(12, 7), {}).ok());
+    REQUIRE(c->train(training_data(w), steps(12, 8), {}).ok());
+    CHECK(saved(*a) == saved(*b));
+    CHECK(saved(*a) != saved(*c));
+  }
+}
+
+TEST_CASE("a run resumed from a checkpoint ends bit-identical to an uninterrupted run") {
+  const DatasetWindows& w = trinity_windows();
+  for (const std::string name : {"vqvae", "fsq"}) {
+    CAPTURE(name);
+    std::unique_ptr<Codec> straight = make(name, kTinyConfig, w);
+    REQUIRE(straight->train(training_data(w), steps(20, 3), {}).ok());
+
+    std::unique_ptr<Codec> first = make(name, kTinyConfig, w);
+    std::string state, training;
+    CodecTrainOptions options = steps(20, 3);
+    options.checkpoint_every = 10;
+    options.checkpoint = [&](long step) -> Status {
+      CHECK(step == 10);
+      state = saved(*first);
+      std::ostringstream out;
+      if (Status s = first->save_training_state(out); !s) return s;
+      training = out.str();
+      return Error{"", 0, 0, "stop here"};  // a checkpoint error stops the run
+    };
+    const Status stopped = first->train(training_data(w), options, {});
+    REQUIRE(!stopped.ok());
+    CHECK(stopped.error().message.find("stop here") != std::string::npos);
+
+    std::unique_ptr<Codec> resumed = make(name, kTinyConfig, w);
+    std::istringstream state_in(state), training_in(training);
+    REQUIRE(resumed->load(state_in).ok());
+    REQUIRE(resumed->load_training_state(training_in).ok());
+    CHECK(resumed->trained_steps() == 10);
+    REQUIRE(resumed->train(training_data(w), steps(20, 99), {}).ok());  // the seed of a resumed run is the checkpoint's
+    CHECK(resumed->trained_steps() == 20);
+    CHECK(saved(*resumed) == saved(*straight));
+    std::istringstream garbage("nonsense");
+    CHECK(!resumed->load_training_state(garbage).ok());
+  }
+}
+
+TEST_CASE("vqvae overfits the real Trinity clips to a low error, and re-tokenizing its output mostly agrees") {
+  const DatasetWindows& w = trinity_windows();
+  std::unique_ptr<Codec> codec = make("vqvae", std::string(kTinyConfig) + "training: {learning_rate: 0.003, batch_size: 16}\n", w);
+  double first_loss = -1, last_loss = -1;
+  REQUIRE(codec->train(training_data(w), steps(600), [&](const CodecTrainProgress& p) {
+                 if (first_loss < 0) first_loss = p.reconstruction;
+                 last_loss = p.reconstruction;
+               }).ok());
+  CHECK(last_loss < 0.5 * first_loss);
+  Expected<CodecEvaluation> e = evaluate_codec_on_windows(model_for(w, *codec), *codec, w.train);
+  REQUIRE(e.ok());
+  MESSAGE("training windows after 600 steps: " << e->mean_angle_degrees << " deg, " << e->mean_position_cm
+                                               << " cm, codes used " << e->codes_used << ", perplexity " << e->perplexity);
+  CHECK(e->mean_angle_degrees < 5.5);  // measured 4.3 with 32 codes
+  CHECK(e->codes_used >= 16);
+
+  const TensorView windows = view_of(w.train, w.train_count, w.frames, w.features);
+  Expected<Tensor> tokens = codec->encode(windows);
+  REQUIRE(tokens.ok());
+  Expected<Tensor> decoded = codec->decode(tokens->view());
+  REQUIRE(decoded.ok());
+  Expected<Tensor> again = codec->encode(view_of(decoded->f32, w.train_count, w.frames, w.features));
+  REQUIRE(again.ok());
+  std::size_t same = 0;
+  for (std::size_t i = 0; i < tokens->i32.size(); ++i) same += tokens->i32[i] == again->i32[i];
+  MESSAGE("tokenize -> decode -> tokenize: " << same << " of " << tokens->i32.size() << " indices the same");
+  CHECK(same > tokens->i32.size() * 7 / 10);
+}
+
+TEST_CASE("EMA updates and dead-code reset keep perplexity up on data built to collapse a plain VQ") {
+  // SYNTHETIC: 48 distinct random patterns of 64 frames x 90 features, small deviations from one
+  // common window, each repeated with a little noise. Their latents lie close together, so a
+  // codebook drawn from N(0, 1) (plain VQ, no reset) sends them all to the few nearest codes and
+  // never moves the others; a codebook drawn from the latents covers them.
+  DatasetWindows w = trinity_windows();
+  std::mt19937 rng(5);
+  std::normal_distribution<float> normal(0, 1);
+  const std::size_t window_values = 64 * 90, patterns = 48;
+  std::vector<float> common_window(window_values), bank(patterns * window_values);
+  for (float& v : common_window) v = normal(rng);
+  for (std::size_t i = 0; i < bank.size(); ++i) bank[i] = common_window[i % window_values] + 0.1f * normal(rng);
+  w.train.assign(patterns * 8 * window_values, 0);
+  for (std::size_t i = 0; i < patterns * 8; ++i)
+    for (std::size_t k = 0; k < window_values; ++k) w.train[i * window_values + k] = bank[(i % patterns) * window_values + k] + 0.01f * normal(rng);
+  w.train_count = patterns * 8;
+  w.validation_count = 0;
+  w.validation.clear();
+  const std::string common = "network: {width: 48, code_dim: 32}\ntraining: {batch_size: 16, learning_rate: 0.002}\n";
+  std::unique_ptr<Codec> plain = make("vqvae", common + "vq: {codebook_size: 32, init: random, reset_dead_codes: false, ema_decay: 0.9}\n", w);
+  std::unique_ptr<Codec> ours = make("vqvae", common + "vq: {codebook_size: 32, ema_decay: 0.9}\n", w);
+  int resets = 0;
+  REQUIRE(plain->train(training_data(w), steps(150), {}).ok());
+  REQUIRE(ours->train(training_data(w), steps(150), [&](const CodecTrainProgress& p) { resets += p.resets; }).ok());
+  const TensorView all = view_of(w.train, w.train_count, 64, 90);
+  const double plain_perplexity = perplexity(*plain->encode(all), 32), our_perplexity = perplexity(*ours->encode(all), 32);
+  MESSAGE("perplexity over the data: plain VQ " << plain_perplexity << ", EMA + reset " << our_perplexity << " (" << resets
+                                                << " resets)");
+  CHECK(plain_perplexity < 4.0);
+  CHECK(our_perplexity > 12.0);
+  CHECK(resets > 0);
+}
+
+TEST_CASE("register_codecs registers vqvae and fsq by name") {
+  struct Collect : PluginRegistrar {
+    std::vector<std::string> names;
+    void add_codec(CodecEntry entry) override { names.push_back(entry.name); }
+  } collect;
+  codec::register_codecs(collect);
+  CHECK(collect.names == std::vector<std::string>{"vqvae", "fsq"});
+}
