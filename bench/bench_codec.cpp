@@ -5,6 +5,8 @@
 // Usage: bench_codec [--threads N] [--python /usr/bin/python3] [--steps 10] [--windows 1024]
 #include <torch/torch.h>
 
+#include <unistd.h>
+
 #include <cstdio>
 #include <cstdlib>
 #include <memory>
@@ -45,16 +47,46 @@ double encoder_share(int width) {  // encoder FLOPs / all
   return 2 * encoder / 1e9 / forward_gflop(width);
 }
 
-double matmul_peak_gflops() {
-  const torch::Tensor a = torch::randn({2048, 2048}), b = torch::randn({2048, 2048});
+// GFLOP/s of the faster of `run` (after one warm-up call) over four calls doing `gflop` each.
+template <class Run>
+double best_gflops(double gflop, Run&& run) {
+  run();
   double best = 0;
-  for (int i = 0; i < 5; ++i) {
+  for (int i = 0; i < 4; ++i) {
     const double start = now_seconds();
-    const torch::Tensor c = torch::mm(a, b);
-    const double seconds = now_seconds() - start;
-    if (i > 0) best = std::max(best, 2.0 * 2048 * 2048 * 2048 / seconds / 1e9);
+    run();
+    best = std::max(best, gflop / (now_seconds() - start));
   }
   return best;
+}
+
+// The machine's float32 matrix-multiply peak as libtorch reaches it: OpenBLAS sgemm (torch::mm,
+// 2048^3) and oneDNN's GEMM (a 1x1 convolution, 1024 -> 1024 channels over 64 x 256 positions).
+struct Peak {
+  double sgemm = 0, onednn = 0;
+  double best() const { return std::max(sgemm, onednn); }
+};
+Peak matmul_peak() {
+  torch::InferenceMode inference;
+  Peak p;
+  const torch::Tensor a = torch::randn({2048, 2048}), b = torch::randn({2048, 2048});
+  p.sgemm = best_gflops(2.0 * 2048 * 2048 * 2048 / 1e9, [&] { (void)torch::mm(a, b); });
+  const torch::Tensor x = torch::randn({128, 1024, 128}), w = torch::randn({1024, 1024, 1});
+  p.onednn = best_gflops(2.0 * 128 * 128 * 1024 * 1024 / 1e9, [&] { (void)torch::conv1d(x, w); });
+  return p;
+}
+
+// Windows/s of the fastest of three runs of `run` after a warm-up (the reference does the same).
+template <class Run>
+double best_rate(int windows, Run&& run) {
+  run();
+  double best = 1e300;
+  for (int i = 0; i < 3; ++i) {
+    const double start = now_seconds();
+    run();
+    best = std::min(best, now_seconds() - start);
+  }
+  return windows / best;
 }
 
 struct Rates {
@@ -85,16 +117,10 @@ Rates measure_cpp(int width, const Options& o) {
   bvhtok::TensorView view;
   view.shape = {o.windows, kFrames, kFeatures};
   view.data = windows.data_ptr<float>();
-  bvhtok::Expected<bvhtok::Tensor> tokens = codec.encode(view);  // warm-up
-  double t = now_seconds();
-  tokens = codec.encode(view);
-  r.encode = o.windows / (now_seconds() - t);
+  bvhtok::Expected<bvhtok::Tensor> tokens = codec.encode(view);
   if (!tokens) die(tokens.error().to_string());
-  (void)codec.decode(tokens->view());
-  t = now_seconds();
-  bvhtok::Expected<bvhtok::Tensor> decoded = codec.decode(tokens->view());
-  r.decode = o.windows / (now_seconds() - t);
-  if (!decoded) die(decoded.error().to_string());
+  r.encode = best_rate(o.windows, [&] { (void)codec.encode(view); });
+  r.decode = best_rate(o.windows, [&] { (void)codec.decode(tokens->view()); });
   return r;
 }
 
@@ -105,8 +131,9 @@ double json_number(const std::string& json, const std::string& key) {
   return std::strtod(json.c_str() + at + key.size() + 3, nullptr);
 }
 
-Rates measure_python(int width, const Options& o) {
-  const std::string command = "OMP_WAIT_POLICY=PASSIVE " + o.python + " " + o.reference + " --width " +
+// `environment`: extra variables for the reference (e.g. the allocator settings bvhtok uses).
+Rates measure_python(int width, const Options& o, const std::string& environment = "") {
+  const std::string command = environment + " OMP_WAIT_POLICY=PASSIVE " + o.python + " " + o.reference + " --width " +
                               std::to_string(width) + " --features " + std::to_string(kFeatures) + " --codebook " +
                               std::to_string(kCodebook) + " --batch " + std::to_string(kBatch) + " --threads " +
                               std::to_string(o.threads) + " --steps " + std::to_string(o.steps) + " --windows " +
@@ -143,27 +170,41 @@ int main(int argc, char** argv) {
   report.fact("threads", std::to_string(o.threads));
   report.fact("load_average_1min", format_number(load_average()));
   report.fact("model", "vqvae, 64 frames x 108 features (18 joints), code dim 128, |V| 128, batch 32");
-  const double peak = matmul_peak_gflops();
-  report.add({"matmul_peak_gflops", "torch::mm 2048^2 float32 (the machine's matmul peak here)", peak, "GFLOP/s"});
+  std::vector<std::pair<std::string, double>> achieved;  // (key, GFLOP/s), compared with the peak at the end
   for (int width : {256, 512}) {
     const std::string w = std::to_string(width);
     const Rates cpp = measure_cpp(width, o), python = measure_python(width, o);
+    // The reference again with glibc keeping freed memory in the heap, as bvhtok's codec does
+    // (torch_codec.cpp): how much of the difference that one setting explains.
+    const Rates tuned = measure_python(
+        width, o, "GLIBC_TUNABLES=glibc.malloc.mmap_threshold=1073741824:glibc.malloc.trim_threshold=1073741824");
     const double gflop = forward_gflop(width);
     report.add({"w" + w + "_forward_gflop", "W=" + w + ": forward GFLOP per window", gflop, "GFLOP"});
     report.add({"w" + w + "_train_steps_s", "W=" + w + ": training steps/s, bvhtok", cpp.train, "steps/s"});
     report.add({"w" + w + "_train_steps_s_python", "  the same in PyTorch", python.train, "steps/s"});
     report.add({"w" + w + "_train_time_ratio", "  time per step, bvhtok / PyTorch", python.train / cpp.train, "x", Goal::AtMost, 1.0});
+    report.add({"w" + w + "_train_time_ratio_heap", "  ... / PyTorch with bvhtok's malloc settings", tuned.train / cpp.train, "x"});
     report.add({"w" + w + "_encode_windows_s", "W=" + w + ": tokenize (encode) windows/s, bvhtok", cpp.encode, "windows/s"});
     report.add({"w" + w + "_encode_ratio", "  speed vs PyTorch (" + format_number(python.encode) + " windows/s)",
                 cpp.encode / python.encode, "x", Goal::AtLeast, 1.2});
+    report.add({"w" + w + "_encode_ratio_heap", "  ... vs PyTorch with bvhtok's malloc settings", cpp.encode / tuned.encode, "x"});
     report.add({"w" + w + "_decode_windows_s", "W=" + w + ": decode windows/s, bvhtok", cpp.decode, "windows/s"});
     report.add({"w" + w + "_decode_ratio", "  speed vs PyTorch (" + format_number(python.decode) + " windows/s)",
                 cpp.decode / python.decode, "x", Goal::AtLeast, 1.2});
+    report.add({"w" + w + "_decode_ratio_heap", "  ... vs PyTorch with bvhtok's malloc settings", cpp.decode / tuned.decode, "x"});
     const double encode_gflops = cpp.encode * gflop * encoder_share(width);
     const double decode_gflops = cpp.decode * gflop * (1 - encoder_share(width));
-    report.add({"w" + w + "_encode_peak_fraction", "  encode GFLOP/s / matmul peak", encode_gflops / peak, ""});
-    report.add({"w" + w + "_decode_peak_fraction", "  decode GFLOP/s / matmul peak", decode_gflops / peak, ""});
+    report.add({"w" + w + "_encode_gflops", "  encode compute rate", encode_gflops, "GFLOP/s"});
+    report.add({"w" + w + "_decode_gflops", "  decode compute rate", decode_gflops, "GFLOP/s"});
+    achieved.emplace_back("w" + w + "_encode", encode_gflops);
+    achieved.emplace_back("w" + w + "_decode", decode_gflops);
   }
+  // After the codec exists, so the peak runs with the same allocator settings (warm pages).
+  const Peak measured = matmul_peak();
+  report.add({"sgemm_gflops", "float32 GEMM peak, OpenBLAS (torch::mm 2048^3)", measured.sgemm, "GFLOP/s"});
+  report.add({"onednn_gemm_gflops", "float32 GEMM peak, oneDNN (1x1 conv, 1024 ch)", measured.onednn, "GFLOP/s"});
+  for (const auto& [key, gflops] : achieved)
+    report.add({key + "_peak_fraction", key + " rate / the better GEMM peak", gflops / measured.best(), ""});
   report.print();
   return report.all_pass() ? 0 : 1;
 }

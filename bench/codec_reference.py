@@ -158,14 +158,18 @@ def main():
             return torch.cat([model.decoder(model.quantizer.dequantize(codes[i:i + chunk])).permute(0, 2, 1)
                               for i in range(0, o.windows, chunk)])
 
-    codes = encode()  # warm-up
-    start = time.perf_counter()
+    def best_rate(run, repeats=3):  # windows/s of the fastest of `repeats` runs after a warm-up
+        run()
+        best = float("inf")
+        for _ in range(repeats):
+            start = time.perf_counter()
+            run()
+            best = min(best, time.perf_counter() - start)
+        return o.windows / best
+
     codes = encode()
-    encode_rate = o.windows / (time.perf_counter() - start)
-    decode(codes)
-    start = time.perf_counter()
-    decode(codes)
-    decode_rate = o.windows / (time.perf_counter() - start)
+    encode_rate = best_rate(encode)
+    decode_rate = best_rate(lambda: decode(codes))
     print(json.dumps({"train_steps_per_s": train_rate, "encode_windows_per_s": encode_rate,
                       "decode_windows_per_s": decode_rate, "threads": torch.get_num_threads(),
                       "torch": torch.__version__}))

@@ -34,12 +34,12 @@ class TrainProgressLine {
   void operator()(const CodecTrainProgress& p) {
     const auto now = std::chrono::steady_clock::now();
     const double elapsed = std::chrono::duration<double>(now - start_).count();
+    if (first_step_ < 0) first_step_ = p.step - 1;  // a resumed run starts counting where it resumed
+    if (p.validation_reconstruction >= 0) validation_ = p.validation_reconstruction;
     if (p.step != p.steps && tty_ && now - last_ < std::chrono::milliseconds(200)) return;
     if (p.step != p.steps && !tty_ && p.step % 100 != 0) return;
     last_ = now;
-    if (first_step_ < 0) first_step_ = p.step - 1;  // a resumed run starts counting where it resumed
     const double rate = elapsed > 0 ? (p.step - first_step_) / elapsed : 0;
-    if (p.validation_reconstruction >= 0) validation_ = p.validation_reconstruction;
     char validation[48] = "";
     if (validation_ >= 0) std::snprintf(validation, sizeof validation, "  val %.4f", validation_);
     std::fprintf(stderr, "%sstep %ld/%ld  loss %.4f  recon %.4f%s  perplexity %.1f  codes used %d  resets %d  %.2f steps/s  ~%.0f s left%s%s",

@@ -1,7 +1,10 @@
 #include "torch_codec.hpp"
 
+#include <malloc.h>
+
 #include <algorithm>
 #include <cmath>
+#include <mutex>
 #include <sstream>
 
 namespace bvhtok::codec {
@@ -35,6 +38,19 @@ Status check_windows(const TensorView& v, int frames, int features, const char* 
   return {};
 }
 
+// Every forward pass allocates activations of several MiB. glibc hands such blocks to mmap and
+// back to the kernel when freed, so each pass touches fresh pages, and on the VMs measured here a
+// first touch costs about 10 us a page: half the time of a forward pass. Keeping freed memory in
+// the heap (for this process, once) lets the passes reuse warm pages.
+void keep_freed_memory_in_heap() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    constexpr int kOneGiB = 1 << 30;
+    mallopt(M_MMAP_THRESHOLD, kOneGiB);
+    mallopt(M_TRIM_THRESHOLD, kOneGiB);
+  });
+}
+
 }  // namespace
 
 TokenizerImpl::TokenizerImpl(const CodecConfig& config, int feature_size) {
@@ -48,6 +64,7 @@ TokenizerImpl::TokenizerImpl(const CodecConfig& config, int feature_size) {
 
 TorchCodec::TorchCodec(std::string name, CodecConfig config, int window_frames, int feature_size)
     : name_(std::move(name)), config_(std::move(config)), window_frames_(window_frames), feature_size_(feature_size) {
+  keep_freed_memory_in_heap();
   build(0);
 }
 
