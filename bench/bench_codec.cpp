@@ -31,20 +31,15 @@ struct Options {
 
 constexpr int kFrames = 64, kFeatures = 108, kCodebook = 128, kBatch = 32;  // GENEA upper body, the paper's |V|
 
-// GFLOP of one window's forward pass (2 x multiply-adds of every convolution).
-double forward_gflop(int width) {
-  const double w = width, p = kFeatures, d = 128;
-  const double encoder = p * w * 3 * 64 + w * w * 4 * 32 + 3 * (w * w * 3 + w * w) * 32 + w * w * 4 * 16 +
-                         3 * (w * w * 3 + w * w) * 16 + w * d * 3 * 16;
-  const double decoder = d * w * 3 * 16 + 3 * (w * w * 3 + w * w) * 16 + w * w * 3 * 32 + 3 * (w * w * 3 + w * w) * 32 +
-                         w * w * 3 * 64 + w * w * 3 * 64 + w * p * 3 * 64;
-  return 2 * (encoder + decoder) / 1e9;
+// GFLOP of one window through the encoder and through the decoder (2 x the multiply-adds of every
+// convolution; the quantizer's few are left out).
+double encoder_gflop(int width) {
+  const double w = width, p = kFeatures, d = 128, residual = 3 * (w * w * 3 + w * w);
+  return 2 * (p * w * 3 * 64 + w * w * 4 * 32 + residual * 32 + w * w * 4 * 16 + residual * 16 + w * d * 3 * 16) / 1e9;
 }
-double encoder_share(int width) {  // encoder FLOPs / all
-  const double w = width, p = kFeatures, d = 128;
-  const double encoder = p * w * 3 * 64 + w * w * 4 * 32 + 3 * (w * w * 3 + w * w) * 32 + w * w * 4 * 16 +
-                         3 * (w * w * 3 + w * w) * 16 + w * d * 3 * 16;
-  return 2 * encoder / 1e9 / forward_gflop(width);
+double decoder_gflop(int width) {
+  const double w = width, p = kFeatures, d = 128, residual = 3 * (w * w * 3 + w * w);
+  return 2 * (d * w * 3 * 16 + residual * 16 + w * w * 3 * 32 + residual * 32 + w * w * 3 * 64 * 2 + w * p * 3 * 64) / 1e9;
 }
 
 // GFLOP/s of the faster of `run` (after one warm-up call) over four calls doing `gflop` each.
@@ -178,7 +173,7 @@ int main(int argc, char** argv) {
     // (torch_codec.cpp): how much of the difference that one setting explains.
     const Rates tuned = measure_python(
         width, o, "GLIBC_TUNABLES=glibc.malloc.mmap_threshold=1073741824:glibc.malloc.trim_threshold=1073741824");
-    const double gflop = forward_gflop(width);
+    const double gflop = encoder_gflop(width) + decoder_gflop(width);
     report.add({"w" + w + "_forward_gflop", "W=" + w + ": forward GFLOP per window", gflop, "GFLOP"});
     report.add({"w" + w + "_train_steps_s", "W=" + w + ": training steps/s, bvhtok", cpp.train, "steps/s"});
     report.add({"w" + w + "_train_steps_s_python", "  the same in PyTorch", python.train, "steps/s"});
@@ -192,8 +187,7 @@ int main(int argc, char** argv) {
     report.add({"w" + w + "_decode_ratio", "  speed vs PyTorch (" + format_number(python.decode) + " windows/s)",
                 cpp.decode / python.decode, "x", Goal::AtLeast, 1.2});
     report.add({"w" + w + "_decode_ratio_heap", "  ... vs PyTorch with bvhtok's malloc settings", cpp.decode / tuned.decode, "x"});
-    const double encode_gflops = cpp.encode * gflop * encoder_share(width);
-    const double decode_gflops = cpp.decode * gflop * (1 - encoder_share(width));
+    const double encode_gflops = cpp.encode * encoder_gflop(width), decode_gflops = cpp.decode * decoder_gflop(width);
     report.add({"w" + w + "_encode_gflops", "  encode compute rate", encode_gflops, "GFLOP/s"});
     report.add({"w" + w + "_decode_gflops", "  decode compute rate", decode_gflops, "GFLOP/s"});
     achieved.emplace_back("w" + w + "_encode", encode_gflops);

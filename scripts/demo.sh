@@ -27,6 +27,25 @@ $bvhtok dataset build data/takes -o out/demo/dataset --joints trinity-upper --fo
 echo
 $bvhtok dataset info out/demo/dataset
 echo
+echo "== bvhtok codec train: a small VQ-VAE (data/configs/demo-vqvae.yaml) on the sample dataset, about 30 s"
+$bvhtok codec train --dataset out/demo/dataset --codec vqvae --config data/configs/demo-vqvae.yaml \
+  --steps 1000 --seed 1 -o out/demo/demo.model
+echo
+echo "== bvhtok tokenize / decode: the training take to 16 indices per window and back to BVH"
+$bvhtok tokenize "$clip" --model out/demo/demo.model -o out/demo/demo_000.tokens
+$bvhtok decode out/demo/demo_000.tokens --model out/demo/demo.model -o out/demo/demo_000_decoded.bvh
+$bvhtok decode out/demo/demo_000.tokens --model out/demo/demo.model -o out/demo/demo_000_decoded_full.bvh \
+  --template "$clip"
+echo
+echo "== bvhtok codec eval: mean geodesic angle (degrees) and root-aligned FK position error (cm) over the 15 joints"
+echo "training take (demo_000):"
+$bvhtok codec eval --model out/demo/demo.model --dataset out/demo/dataset --split trn | grep -E "^(joint|mean|codes)"
+echo "held-out take (demo_001: other motion; a codec trained on one 10 s take cannot generalise to it):"
+$bvhtok codec eval --model out/demo/demo.model --dataset out/demo/dataset --split val --json out/demo/eval.json \
+  | grep -E "^(joint|mean|codes)"
+echo
 echo "Wrote: out/demo/demo_000_upper.bvh (BVH), out/demo/demo_000_upper.npy (frames x 15 x 6 float32),"
 echo "       out/demo/demo_000_upper.root.npy (frames x 3), out/demo/demo_000_30fps.bvh, out/demo/demo_000_clean.bvh,"
-echo "       out/demo/dataset/ (windows.npy, audio.npy, word_ids.npy, mean.npy, std.npy, vocab.json, index.json)"
+echo "       out/demo/dataset/ (windows.npy, audio.npy, word_ids.npy, mean.npy, std.npy, vocab.json, index.json),"
+echo "       out/demo/demo.model (+ .ckpt), out/demo/demo_000.tokens, out/demo/demo_000_decoded.bvh (15 joints),"
+echo "       out/demo/demo_000_decoded_full.bvh (the full 57-joint skeleton), out/demo/eval.json"

@@ -24,9 +24,10 @@ struct Run {
   std::string output;  // stdout and stderr together
 };
 
-Run run(const std::string& args) {
+// Runs bvhtok with `args`, with `env` prepended to the command line (e.g. "LD_DEBUG=libs").
+Run run_with(const std::string& env, const std::string& args) {
   Run r;
-  const std::string command = std::string(BVHTOK_CLI) + " " + args + " 2>&1";
+  const std::string command = env + " " + BVHTOK_CLI + " " + args + " 2>&1";
   FILE* pipe = popen(command.c_str(), "r");
   REQUIRE(pipe != nullptr);
   char buffer[4096];
@@ -36,6 +37,8 @@ Run run(const std::string& args) {
   r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   return r;
 }
+
+Run run(const std::string& args) { return run_with("", args); }
 
 bool contains(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
 
@@ -322,19 +325,6 @@ TEST_CASE("decode --template: the template's full skeleton, modelled joints deco
 }
 
 #ifdef BVHTOK_WITH_TORCH
-// Runs bvhtok with `env` prepended to the command line (e.g. "LD_DEBUG=libs").
-Run run_with(const std::string& env, const std::string& args) {
-  Run r;
-  FILE* pipe = popen((env + " " + BVHTOK_CLI + " " + args + " 2>&1").c_str(), "r");
-  REQUIRE(pipe != nullptr);
-  char buffer[4096];
-  std::size_t n;
-  while ((n = std::fread(buffer, 1, sizeof buffer, pipe)) > 0) r.output.append(buffer, n);
-  const int status = pclose(pipe);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
-
 TEST_CASE("commands without a model never load libtorch; the built-in codecs load on demand") {
   const std::string clip = std::string(BVHTOK_REPO_DATA) + "/takes/trn/bvh/demo_000.bvh";
   const Run info = run_with("LD_DEBUG=libs", "info --summary " + clip);
