@@ -2,6 +2,7 @@
 #   cmake --build build --target bench_codec && ./build/bench/bench_codec    (needs python3-torch)
 #   cmake --build build --target bench_bvh && ./build/bench/bench_bvh
 #   cmake --build build --target bench_dataset && ./build/bench/bench_dataset
+#   cmake --build build --target bench_render && ./build/bench/bench_render
 add_library(bvhtok_bench_support STATIC bench_support.cpp)
 target_link_libraries(bvhtok_bench_support PUBLIC bvhtok::skeleton)
 
@@ -11,6 +12,9 @@ target_link_libraries(bench_bvh PRIVATE bvhtok_bench_support bvhtok::motion bvht
 add_executable(bench_dataset bench_dataset.cpp)
 target_link_libraries(bench_dataset PRIVATE bvhtok_bench_support bvhtok::motion bvhtok::audio bvhtok::skeleton
                       Threads::Threads)
+
+add_executable(bench_render bench_render.cpp)
+target_link_libraries(bench_render PRIVATE bvhtok_bench_support bvhtok::preview bvhtok::skeleton)
 
 # The torch codec against its PyTorch reference (bench/codec_reference.py, python3-torch):
 #   cmake --build build --target bench_codec && ./build/bench/bench_codec

@@ -10,7 +10,8 @@ add_executable(bvhtok
   dataset_command.cpp
   plugins_command.cpp
   codec_command.cpp
+  render_command.cpp
   progress.cpp
 )
-target_link_libraries(bvhtok PRIVATE bvhtok::plugins bvhtok::motion bvhtok::skeleton CLI11::CLI11 Threads::Threads)
+target_link_libraries(bvhtok PRIVATE bvhtok::plugins bvhtok::preview bvhtok::motion bvhtok::skeleton CLI11::CLI11 Threads::Threads)
 install(TARGETS bvhtok EXPORT bvhtokTargets RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -82,7 +82,13 @@ int run_train(const TrainFlags& flags) {
   }
   TrainProgressLine progress;
   ModelFile model;
-  if (!value_or_report(train_codec_model(request, [&](const CodecTrainProgress& p) { progress(p); }), model))
+  Expected<ModelFile> trained = train_codec_model(request, [&](const CodecTrainProgress& p) { progress(p); });
+  if (!trained && trained.error().file == "codec config" && !flags.config.empty()) {
+    Error named = trained.error();  // the built-in codecs' config errors carry the line; name the file too
+    named.file = flags.config;
+    trained = named;
+  }
+  if (!value_or_report(std::move(trained), model))
     return kExitInputError;
   if (!ok_or_report(write_model_file(flags.output, model))) return kExitOutputError;
   std::printf("%s: codec %s, %ld steps, %d tokens per window of %d frames, codebook %d, %d features\n",

@@ -44,6 +44,13 @@ echo "held-out take (demo_001: other motion; a codec trained on one 10 s take ca
 $bvhtok codec eval --model out/demo/demo.model --dataset out/demo/dataset --split val --json out/demo/eval.json \
   | grep -E "^(joint|mean|codes)"
 echo
+echo "== bvhtok render: the original take and its reconstruction side by side, as stick figures"
+$bvhtok render "$clip" out/demo/demo_000_decoded_full.bvh -o out/demo/original_vs_decoded.png --poses 4
+$bvhtok render "$clip" out/demo/demo_000_decoded_full.bvh -o out/demo/original_vs_decoded.gif --size 240x240
+echo
+echo "Look at out/demo/original_vs_decoded.png (4 poses, original left, decoded right) and the animation"
+echo "out/demo/original_vs_decoded.gif."
+echo
 echo "Wrote: out/demo/demo_000_upper.bvh (BVH), out/demo/demo_000_upper.npy (frames x 15 x 6 float32),"
 echo "       out/demo/demo_000_upper.root.npy (frames x 3), out/demo/demo_000_30fps.bvh, out/demo/demo_000_clean.bvh,"
 echo "       out/demo/dataset/ (windows.npy, audio.npy, word_ids.npy, mean.npy, std.npy, vocab.json, index.json),"

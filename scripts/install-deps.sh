@@ -9,6 +9,7 @@ packages=(
   libeigen3-dev libglm-dev libyaml-cpp-dev doctest-dev libcli11-dev
   libopenblas0-pthread
   libsndfile1-dev libsoxr-dev nlohmann-json3-dev zlib1g-dev
+  libstb-dev libgif-dev
   clang libclang-rt-dev
   libtorch-dev
   python3-numpy python3-torch

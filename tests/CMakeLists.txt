@@ -7,7 +7,8 @@ set(BVHTOK_SHARED_DATA "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH "Folder
 
 add_library(bvhtok_test_main OBJECT test_main.cpp test_support.cpp)
 target_link_libraries(bvhtok_test_main PUBLIC doctest::doctest bvhtok::skeleton)
-target_compile_definitions(bvhtok_test_main PRIVATE BVHTOK_SHARED_DATA="${BVHTOK_SHARED_DATA}")
+target_compile_definitions(bvhtok_test_main PRIVATE BVHTOK_SHARED_DATA="${BVHTOK_SHARED_DATA}"
+  BVHTOK_CLI="$<TARGET_FILE:bvhtok>")
 
 function(bvhtok_test name)
   add_executable(${name} ${ARGN})
@@ -40,6 +41,10 @@ bvhtok_test(audio_tests
 bvhtok_test(cli_tests
   cli/cli_test.cpp)
 add_dependencies(cli_tests bvhtok)
+find_package(GIF REQUIRED)
+bvhtok_test(preview_tests preview/preview_test.cpp)
+target_link_libraries(preview_tests PRIVATE bvhtok::preview GIF::GIF)
+add_dependencies(preview_tests bvhtok)
 
 # cmake --install + find_package(bvhtok) from a project outside the repository.
 set(_consumer_flags "")

@@ -1,9 +1,25 @@
 #include "test_support.hpp"
 
+#include <sys/wait.h>
+
 #include <cmath>
+#include <cstdio>
 #include <random>
 
 namespace bvhtok::test {
+
+CliRun run_bvhtok(const std::string& env, const std::string& args) {
+  CliRun r;
+  const std::string command = env + " " + BVHTOK_CLI + " " + args + " 2>&1";
+  FILE* pipe = popen(command.c_str(), "r");
+  REQUIRE(pipe != nullptr);
+  char buffer[4096];
+  std::size_t n;
+  while ((n = std::fread(buffer, 1, sizeof buffer, pipe)) > 0) r.output.append(buffer, n);
+  const int status = pclose(pipe);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
 
 void synthesise_smooth_motion(Bvh& bvh, int frames, double amplitude_degrees, unsigned seed) {
   const Skeleton& s = bvh.skeleton;

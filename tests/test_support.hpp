@@ -24,6 +24,15 @@ inline Bvh genea_skeleton() {
   return std::move(bvh).value();
 }
 
+/// What one run of the bvhtok program printed (stdout and stderr together) and its exit code.
+struct CliRun {
+  int code = -1;
+  std::string output;
+};
+
+/// Runs `ENV bvhtok ARGS` through the shell (env: variable assignments such as "LD_DEBUG=libs", or "").
+CliRun run_bvhtok(const std::string& env, const std::string& args);
+
 /// A fresh, empty temporary directory, removed when the object goes away.
 struct TempDir {
   std::filesystem::path path;

@@ -19,25 +19,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-struct Run {
-  int code = -1;
-  std::string output;  // stdout and stderr together
-};
-
-// Runs bvhtok with `args`, with `env` prepended to the command line (e.g. "LD_DEBUG=libs").
-Run run_with(const std::string& env, const std::string& args) {
-  Run r;
-  const std::string command = env + " " + BVHTOK_CLI + " " + args + " 2>&1";
-  FILE* pipe = popen(command.c_str(), "r");
-  REQUIRE(pipe != nullptr);
-  char buffer[4096];
-  std::size_t n;
-  while ((n = std::fread(buffer, 1, sizeof buffer, pipe)) > 0) r.output.append(buffer, n);
-  const int status = pclose(pipe);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
-
+using Run = test::CliRun;
+Run run_with(const std::string& env, const std::string& args) { return test::run_bvhtok(env, args); }
 Run run(const std::string& args) { return run_with("", args); }
 
 bool contains(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
@@ -348,6 +331,12 @@ TEST_CASE("codec train --codec vqvae: checkpoints, --resume to the same model, t
                                                        "training: {batch_size: 8, warmup_steps: 0}\n").ok());
   const std::string train = "codec train --dataset " + dir.file("ds") + " --codec vqvae --config " + dir.file("tiny.yaml") +
                             " --threads 1 --seed 4 --checkpoint-every 10 ";
+  REQUIRE(write_file_atomically(dir.file("bad.yaml"), "network:\n  widht: 3\n").ok());
+  const Run bad = run("codec train --dataset " + dir.file("ds") + " --codec vqvae --config " + dir.file("bad.yaml") + " -o " +
+                      dir.file("bad.model"));
+  CHECK(bad.code == 1);
+  CHECK(contains(bad.output, dir.file("bad.yaml") + ":2:3: error: unknown key 'network.widht'"));
+  CHECK(!std::filesystem::exists(dir.file("bad.model")));
   const Run straight = run(train + "--steps 20 -o " + dir.file("straight.model"));
   REQUIRE_MESSAGE(straight.code == 0, straight.output);
   CHECK(contains(straight.output, "codec vqvae, 20 steps, 16 tokens per window of 64 frames, codebook 16"));

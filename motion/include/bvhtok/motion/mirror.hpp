@@ -16,6 +16,14 @@
 
 namespace bvhtok {
 
+/// Which side of the body a joint name says.
+enum class BodySide { Centre, Left, Right };
+
+/// The side by the left/right spellings mirroring pairs joints with: `_l_`/`_r_` anywhere,
+/// `Left`/`Right`, `left`/`right`, `l_`/`r_` as a prefix, `_L`/`_R` as a suffix (tried in that
+/// order); Centre when none applies.
+BodySide body_side_of_name(const std::string& name);
+
 /// For every node, its left/right partner (itself when unpaired; End Sites follow their parents).
 /// Error when no joint pair is found (the skeleton has no naming rule bvhtok knows).
 Expected<std::vector<int>> mirror_partners(const Skeleton& skeleton);

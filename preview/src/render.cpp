@@ -1,0 +1,315 @@
+#include "bvhtok/preview/render.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+
+#include "bvhtok/motion/mirror.hpp"
+
+namespace bvhtok::preview {
+
+namespace {
+
+// ---------------------------------------------------------------------------------------------
+// A 5x7 bitmap font (rows top to bottom, bit 4 = leftmost column). Lower-case letters other than
+// 's' are drawn with the capitals.
+
+struct Glyph {
+  char c;
+  std::array<std::uint8_t, 7> rows;
+};
+
+constexpr Glyph kFont[] = {
+    {'0', {0x0E, 0x11, 0x13, 0x15, 0x19, 0x11, 0x0E}}, {'1', {0x04, 0x0C, 0x04, 0x04, 0x04, 0x04, 0x0E}},
+    {'2', {0x0E, 0x11, 0x01, 0x02, 0x04, 0x08, 0x1F}}, {'3', {0x1F, 0x02, 0x04, 0x02, 0x01, 0x11, 0x0E}},
+    {'4', {0x02, 0x06, 0x0A, 0x12, 0x1F, 0x02, 0x02}}, {'5', {0x1F, 0x10, 0x1E, 0x01, 0x01, 0x11, 0x0E}},
+    {'6', {0x06, 0x08, 0x10, 0x1E, 0x11, 0x11, 0x0E}}, {'7', {0x1F, 0x01, 0x02, 0x04, 0x08, 0x08, 0x08}},
+    {'8', {0x0E, 0x11, 0x11, 0x0E, 0x11, 0x11, 0x0E}}, {'9', {0x0E, 0x11, 0x11, 0x0F, 0x01, 0x02, 0x0C}},
+    {'A', {0x0E, 0x11, 0x11, 0x1F, 0x11, 0x11, 0x11}}, {'B', {0x1E, 0x11, 0x11, 0x1E, 0x11, 0x11, 0x1E}},
+    {'C', {0x0E, 0x11, 0x10, 0x10, 0x10, 0x11, 0x0E}}, {'D', {0x1C, 0x12, 0x11, 0x11, 0x11, 0x12, 0x1C}},
+    {'E', {0x1F, 0x10, 0x10, 0x1E, 0x10, 0x10, 0x1F}}, {'F', {0x1F, 0x10, 0x10, 0x1E, 0x10, 0x10, 0x10}},
+    {'G', {0x0E, 0x11, 0x10, 0x17, 0x11, 0x11, 0x0F}}, {'H', {0x11, 0x11, 0x11, 0x1F, 0x11, 0x11, 0x11}},
+    {'I', {0x0E, 0x04, 0x04, 0x04, 0x04, 0x04, 0x0E}}, {'J', {0x07, 0x02, 0x02, 0x02, 0x02, 0x12, 0x0C}},
+    {'K', {0x11, 0x12, 0x14, 0x18, 0x14, 0x12, 0x11}}, {'L', {0x10, 0x10, 0x10, 0x10, 0x10, 0x10, 0x1F}},
+    {'M', {0x11, 0x1B, 0x15, 0x15, 0x11, 0x11, 0x11}}, {'N', {0x11, 0x11, 0x19, 0x15, 0x13, 0x11, 0x11}},
+    {'O', {0x0E, 0x11, 0x11, 0x11, 0x11, 0x11, 0x0E}}, {'P', {0x1E, 0x11, 0x11, 0x1E, 0x10, 0x10, 0x10}},
+    {'Q', {0x0E, 0x11, 0x11, 0x11, 0x15, 0x12, 0x0D}}, {'R', {0x1E, 0x11, 0x11, 0x1E, 0x14, 0x12, 0x11}},
+    {'S', {0x0F, 0x10, 0x10, 0x0E, 0x01, 0x01, 0x1E}}, {'T', {0x1F, 0x04, 0x04, 0x04, 0x04, 0x04, 0x04}},
+    {'U', {0x11, 0x11, 0x11, 0x11, 0x11, 0x11, 0x0E}}, {'V', {0x11, 0x11, 0x11, 0x11, 0x11, 0x0A, 0x04}},
+    {'W', {0x11, 0x11, 0x11, 0x15, 0x15, 0x15, 0x0A}}, {'X', {0x11, 0x11, 0x0A, 0x04, 0x0A, 0x11, 0x11}},
+    {'Y', {0x11, 0x11, 0x11, 0x0A, 0x04, 0x04, 0x04}}, {'Z', {0x1F, 0x01, 0x02, 0x04, 0x08, 0x10, 0x1F}},
+    {'s', {0x00, 0x00, 0x0E, 0x10, 0x0E, 0x01, 0x1E}}, {'.', {0x00, 0x00, 0x00, 0x00, 0x00, 0x0C, 0x0C}},
+    {'-', {0x00, 0x00, 0x00, 0x1F, 0x00, 0x00, 0x00}}, {'_', {0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x1F}},
+    {':', {0x00, 0x0C, 0x0C, 0x00, 0x0C, 0x0C, 0x00}}, {'/', {0x01, 0x02, 0x02, 0x04, 0x08, 0x08, 0x10}},
+    {'?', {0x0E, 0x11, 0x01, 0x02, 0x04, 0x00, 0x04}}, {' ', {0, 0, 0, 0, 0, 0, 0}},
+};
+
+const Glyph& glyph(char c) {
+  for (const Glyph& g : kFont)
+    if (g.c == c) return g;
+  if (c >= 'a' && c <= 'z') return glyph(static_cast<char>(c - 'a' + 'A'));
+  return glyph('?');
+}
+
+// Pixels of one character cell (5 columns + 1 space) at `scale`.
+int text_width(std::string_view text, int scale) { return static_cast<int>(text.size()) * 6 * scale - scale; }
+
+void draw_text(Image& image, int x, int y, std::string_view text, int scale, Rgb colour) {
+  for (char c : text) {
+    const Glyph& g = glyph(c);
+    for (int row = 0; row < 7; ++row)
+      for (int col = 0; col < 5; ++col)
+        if (g.rows[static_cast<std::size_t>(row)] & (0x10 >> col))
+          for (int dy = 0; dy < scale; ++dy)
+            for (int dx = 0; dx < scale; ++dx) image.set(x + col * scale + dx, y + row * scale + dy, colour);
+    x += 6 * scale;
+  }
+}
+
+// Text centred in [x, x + width), cut to fit.
+void draw_text_centred(Image& image, int x, int width, int y, std::string text, int scale, Rgb colour) {
+  const int fits = std::max(0, (width - 2 + scale) / (6 * scale));
+  if (static_cast<int>(text.size()) > fits) text = text.substr(0, static_cast<std::size_t>(std::max(0, fits)));
+  draw_text(image, x + (width - text_width(text, scale)) / 2, y, text, scale, colour);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Anti-aliased capsules (a segment of `radius` pixels; a dot when a == b), clipped to a rectangle.
+
+struct Rect {
+  int x0, y0, x1, y1;  // [x0, x1) x [y0, y1)
+};
+
+void draw_capsule(Image& image, const Rect& clip, Eigen::Vector2d a, Eigen::Vector2d b, double radius, Rgb colour) {
+  const double reach = radius + 1.0;
+  const int x0 = std::max(clip.x0, static_cast<int>(std::floor(std::min(a.x(), b.x()) - reach)));
+  const int x1 = std::min(clip.x1, static_cast<int>(std::ceil(std::max(a.x(), b.x()) + reach)));
+  const int y0 = std::max(clip.y0, static_cast<int>(std::floor(std::min(a.y(), b.y()) - reach)));
+  const int y1 = std::min(clip.y1, static_cast<int>(std::ceil(std::max(a.y(), b.y()) + reach)));
+  if (x0 >= x1 || y0 >= y1) return;
+  const Eigen::Vector2d ab = b - a;
+  const double length2 = ab.squaredNorm();
+  for (int y = y0; y < y1; ++y) {
+    for (int x = x0; x < x1; ++x) {
+      const Eigen::Vector2d p(x + 0.5, y + 0.5);
+      const double t = length2 > 0 ? std::clamp((p - a).dot(ab) / length2, 0.0, 1.0) : 0.0;
+      const double d = (p - (a + t * ab)).norm();
+      const double coverage = radius + 0.5 - d;
+      if (coverage > 0) image.blend(x, y, colour, std::min(coverage, 1.0));
+    }
+  }
+}
+
+Rgb side_colour(const Colours& c, Side side) { return side == Side::Left ? c.left : side == Side::Right ? c.right : c.centre; }
+
+// A "nice" grid step (1, 2 or 5 x 10^k) for about `cells` cells over `extent`.
+double grid_step(double extent, int cells) {
+  const double raw = std::max(extent, 1e-6) / cells;
+  const double decade = std::pow(10.0, std::floor(std::log10(raw)));
+  for (double m : {1.0, 2.0, 5.0})
+    if (m * decade >= raw) return m * decade;
+  return 10 * decade;
+}
+
+int text_scale(const RenderOptions& options) { return std::min(options.panel_width, options.panel_height) >= 240 ? 2 : 1; }
+
+}  // namespace
+
+Side side_of_name(std::string_view name) {
+  switch (body_side_of_name(std::string(name))) {
+    case BodySide::Left: return Side::Left;
+    case BodySide::Right: return Side::Right;
+    default: return Side::Centre;
+  }
+}
+
+const Colours& default_colours() {
+  static const Colours c;
+  return c;
+}
+
+Clip make_clip(const Bvh& bvh, std::string name) {
+  Clip clip;
+  clip.name = std::move(name);
+  clip.skeleton = bvh.skeleton;
+  clip.world = forward_kinematics(bvh);
+  clip.frame_time = bvh.frame_time;
+  clip.nominal_fps = bvh.frame_time > 0 ? bvh.nominal_fps() : 0;
+  const Skeleton& s = clip.skeleton;
+  clip.sides.resize(static_cast<std::size_t>(s.size()));
+  for (int n = 0; n < s.size(); ++n) {
+    const Joint& j = s.node(n);
+    clip.sides[static_cast<std::size_t>(n)] =
+        j.end_site && j.parent >= 0 ? clip.sides[static_cast<std::size_t>(j.parent)] : side_of_name(j.name);
+  }
+  return clip;
+}
+
+Scene make_scene(const std::vector<Clip>& clips, const RenderOptions& options) {
+  Scene scene;
+  const int scale = text_scale(options);
+  scene.label_height = 7 * scale + 4 * scale;
+  scene.caption_height = clips.size() > 1 ? 7 * scale + 4 * scale : 0;
+  const int draw_h = std::max(1, options.panel_height - scene.label_height - scene.caption_height);
+
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
+  for (const Clip& clip : clips)
+    for (std::size_t i = 0; i < clip.world.positions.size(); ++i) {
+      lo = lo.cwiseMin(clip.world.positions[i]);
+      hi = hi.cwiseMax(clip.world.positions[i]);
+    }
+  if (!(lo.x() <= hi.x())) lo.setConstant(-1), hi.setConstant(1);
+  scene.ground_y = lo.y();
+  std::vector<Eigen::Vector3d> corners;
+  for (int k = 0; k < 8; ++k)
+    corners.emplace_back(k & 1 ? hi.x() : lo.x(), k & 2 ? hi.y() : lo.y(), k & 4 ? hi.z() : lo.z());
+  scene.camera = frame_points(corners, options.angles, options.panel_width, draw_h);
+
+  // The empty panel: background, then the grid on y = ground over the clips' x/z extent (+15 %).
+  scene.background = Image(options.panel_width, options.panel_height, options.colours.background);
+  const Rect area{0, scene.caption_height, options.panel_width, scene.caption_height + draw_h};
+  const double extent = std::max(hi.x() - lo.x(), hi.z() - lo.z());
+  const double step = grid_step(extent * 1.3, 8);
+  const double gx0 = std::floor((lo.x() - 0.15 * extent) / step) * step, gx1 = std::ceil((hi.x() + 0.15 * extent) / step) * step;
+  const double gz0 = std::floor((lo.z() - 0.15 * extent) / step) * step, gz1 = std::ceil((hi.z() + 0.15 * extent) / step) * step;
+  const Eigen::Vector2d shift(0, scene.caption_height);
+  const auto line = [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+    draw_capsule(scene.background, area, scene.camera.project(a) + shift, scene.camera.project(b) + shift, 0.5,
+                 options.colours.grid);
+  };
+  for (double x = gx0; x <= gx1 + 1e-9 * step; x += step) line({x, scene.ground_y, gz0}, {x, scene.ground_y, gz1});
+  for (double z = gz0; z <= gz1 + 1e-9 * step; z += step) line({gx0, scene.ground_y, z}, {gx1, scene.ground_y, z});
+  return scene;
+}
+
+void draw_panel(Image& image, int x, int y, const Scene& scene, const Clip& clip, int frame,
+                const RenderOptions& options) {
+  image.paste(scene.background, x, y);
+  const int scale = text_scale(options);
+  const int draw_h = scene.camera.height;
+  const Rect area{std::max(0, x), std::max(0, y + scene.caption_height), std::min(image.width, x + options.panel_width),
+                  std::min(image.height, y + scene.caption_height + draw_h)};
+  const Eigen::Vector2d shift(x, y + scene.caption_height);
+  const Skeleton& s = clip.skeleton;
+  const double bone_radius = std::max(1.25, options.panel_width / 256.0);
+  const double dot_radius = bone_radius + 1.5;
+  if (frame >= 0 && frame < clip.world.frames) {
+    std::vector<Eigen::Vector2d> pixels(static_cast<std::size_t>(s.size()));
+    for (int n = 0; n < s.size(); ++n)
+      pixels[static_cast<std::size_t>(n)] = scene.camera.project(clip.world.positions[clip.world.at(frame, n)]) + shift;
+    // Centre bones first, so that limbs crossing the body stay visible.
+    for (int pass = 0; pass < 2; ++pass)
+      for (int n = 0; n < s.size(); ++n) {
+        const int p = s.node(n).parent;
+        const Side side = clip.sides[static_cast<std::size_t>(n)];
+        if (p < 0 || (pass == 0) != (side == Side::Centre)) continue;
+        draw_capsule(image, area, pixels[static_cast<std::size_t>(p)], pixels[static_cast<std::size_t>(n)], bone_radius,
+                     side_colour(options.colours, side));
+      }
+    for (int n = 0; n < s.size(); ++n) {
+      if (s.node(n).end_site) continue;
+      const Eigen::Vector2d& q = pixels[static_cast<std::size_t>(n)];
+      draw_capsule(image, area, q, q, dot_radius, side_colour(options.colours, clip.sides[static_cast<std::size_t>(n)]));
+    }
+  }
+  if (scene.caption_height > 0) {
+    std::string caption = clip.name;  // in capitals: the font's only lower-case letter is the label's 's'
+    for (char& ch : caption)
+      if (ch >= 'a' && ch <= 'z') ch = static_cast<char>(ch - 'a' + 'A');
+    draw_text_centred(image, x, options.panel_width, y + 2 * scale, caption, scale, options.colours.text);
+  }
+  char label[64];
+  std::snprintf(label, sizeof label, "frame %d  %.2f s", frame, frame * clip.frame_time);
+  draw_text_centred(image, x, options.panel_width, y + scene.caption_height + draw_h + 2 * scale, label, scale,
+                    options.colours.text);
+}
+
+std::vector<int> contact_frames(int frames, int count) {
+  std::vector<int> out;
+  const int n = std::min(frames, count);
+  if (n <= 0) return out;
+  if (n == 1) return {0};
+  for (int i = 0; i < n; ++i)
+    out.push_back(static_cast<int>(std::lround(static_cast<double>(i) * (frames - 1) / (n - 1))));
+  return out;
+}
+
+Image render_contact_sheet(const std::vector<Clip>& clips, const RenderOptions& options) {
+  if (clips.empty()) return {};
+  const Scene scene = make_scene(clips, options);
+  const int pw = options.panel_width, ph = options.panel_height;
+  if (clips.size() == 1) {
+    const std::vector<int> frames = contact_frames(clips[0].world.frames, options.poses);
+    const int n = std::max<int>(1, static_cast<int>(frames.size()));
+    const int cols = static_cast<int>(std::ceil(std::sqrt(static_cast<double>(n))));
+    const int rows = (n + cols - 1) / cols;
+    Image sheet(cols * pw, rows * ph, options.colours.background);
+    for (std::size_t i = 0; i < frames.size(); ++i)
+      draw_panel(sheet, static_cast<int>(i) % cols * pw, static_cast<int>(i) / cols * ph, scene, clips[0], frames[i],
+                 options);
+    return sheet;
+  }
+  std::size_t rows = 1;
+  std::vector<std::vector<int>> frames;
+  for (const Clip& clip : clips) {
+    frames.push_back(contact_frames(clip.world.frames, options.poses));
+    rows = std::max(rows, frames.back().size());
+  }
+  Image sheet(static_cast<int>(clips.size()) * pw, static_cast<int>(rows) * ph, options.colours.background);
+  for (std::size_t c = 0; c < clips.size(); ++c)
+    for (std::size_t r = 0; r < frames[c].size(); ++r)
+      draw_panel(sheet, static_cast<int>(c) * pw, static_cast<int>(r) * ph, scene, clips[c], frames[c][r], options);
+  return sheet;
+}
+
+Animation plan_animation(const std::vector<Clip>& clips, const RenderOptions& options) {
+  Animation plan;
+  if (clips.empty()) return plan;
+  plan.width = static_cast<int>(clips.size()) * options.panel_width;
+  plan.height = options.panel_height;
+  const int every = std::max(1, options.every);
+  const double dt = clips[0].frame_time > 0 ? clips[0].frame_time : 0.05;
+  double duration = 0;
+  for (const Clip& clip : clips) duration = std::max(duration, std::max(0, clip.world.frames - 1) * clip.frame_time);
+  const long count = std::max(1L, static_cast<long>(std::floor(duration / (every * dt) + 1e-6)) + 1);
+  for (long k = 0; k < count; ++k) {
+    const double t = static_cast<double>(k) * every * dt;
+    std::vector<int> row;
+    for (const Clip& clip : clips) {
+      const long f = clip.frame_time > 0 ? std::lround(t / clip.frame_time) : 0;
+      row.push_back(static_cast<int>(std::clamp<long>(f, 0, std::max(0, clip.world.frames - 1))));
+    }
+    plan.frames.push_back(std::move(row));
+    const long shown = std::lround(static_cast<double>(k) * every * dt * 100.0);
+    const long next = std::lround(static_cast<double>(k + 1) * every * dt * 100.0);
+    plan.delays_cs.push_back(static_cast<int>(std::max(1L, next - shown)));
+  }
+  return plan;
+}
+
+void draw_animation_frame(Image& image, const Scene& scene, const std::vector<Clip>& clips, const Animation& plan,
+                          int index, const RenderOptions& options) {
+  if (image.width != plan.width || image.height != plan.height)
+    image = Image(plan.width, plan.height, options.colours.background);
+  for (std::size_t c = 0; c < clips.size(); ++c)
+    draw_panel(image, static_cast<int>(c) * options.panel_width, 0, scene, clips[c],
+               plan.frames[static_cast<std::size_t>(index)][c], options);
+}
+
+Status write_animation(const std::string& path, const std::vector<Clip>& clips, const RenderOptions& options) {
+  if (clips.empty()) return Error{path, 0, 0, "nothing to render"};
+  const Scene scene = make_scene(clips, options);
+  const Animation plan = plan_animation(clips, options);
+  return write_gif(
+      path, plan.width, plan.height, static_cast<int>(plan.frames.size()),
+      [&](int i, Image& frame) { draw_animation_frame(frame, scene, clips, plan, i, options); }, plan.delays_cs);
+}
+
+Status write_contact_sheet(const std::string& path, const std::vector<Clip>& clips, const RenderOptions& options) {
+  if (clips.empty()) return Error{path, 0, 0, "nothing to render"};
+  return write_png(path, render_contact_sheet(clips, options));
+}
+
+}  // namespace bvhtok::preview
