@@ -3,6 +3,7 @@
 #   cmake --build build --target bench_bvh && ./build/bench/bench_bvh
 #   cmake --build build --target bench_dataset && ./build/bench/bench_dataset
 #   cmake --build build --target bench_render && ./build/bench/bench_render
+#   cmake --build build --target bench_metrics && ./build/bench/bench_metrics
 add_library(bvhtok_bench_support STATIC bench_support.cpp)
 target_link_libraries(bvhtok_bench_support PUBLIC bvhtok::skeleton)
 
@@ -15,6 +16,9 @@ target_link_libraries(bench_dataset PRIVATE bvhtok_bench_support bvhtok::motion 
 
 add_executable(bench_render bench_render.cpp)
 target_link_libraries(bench_render PRIVATE bvhtok_bench_support bvhtok::preview bvhtok::skeleton)
+
+add_executable(bench_metrics bench_metrics.cpp)
+target_link_libraries(bench_metrics PRIVATE bvhtok_bench_support bvhtok::metrics bvhtok::skeleton)
 
 # The torch codec against its PyTorch reference (bench/codec_reference.py, python3-torch):
 #   cmake --build build --target bench_codec && ./build/bench/bench_codec

@@ -11,7 +11,8 @@ add_executable(bvhtok
   plugins_command.cpp
   codec_command.cpp
   render_command.cpp
+  eval_command.cpp
   progress.cpp
 )
-target_link_libraries(bvhtok PRIVATE bvhtok::plugins bvhtok::preview bvhtok::motion bvhtok::skeleton CLI11::CLI11 Threads::Threads)
+target_link_libraries(bvhtok PRIVATE bvhtok::plugins bvhtok::preview bvhtok::metrics nlohmann_json::nlohmann_json bvhtok::motion bvhtok::skeleton CLI11::CLI11 Threads::Threads)
 install(TARGETS bvhtok EXPORT bvhtokTargets RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

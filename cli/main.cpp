@@ -28,7 +28,8 @@ int main(int argc, char** argv) {
       "  bvhtok convert take.bvh -o take_upper.bvh --fps 20 --joints twh-upper --features take_upper.npy\n"
       "  bvhtok convert takes/ -o cleaned/ --fps 20 --joints twh-full --features features/\n"
       "  bvhtok dataset build genea2022/ -o datasets/upper --joints twh-upper\n"
-      "  bvhtok render take.bvh -o take.png\n\n"
+      "  bvhtok render take.bvh -o take.png\n"
+      "  bvhtok eval take.bvh --audio take.wav --json eval.json\n\n"
       "Exit codes: 0 success, 1 invalid or missing input (the message names file:line),\n"
       "            2 bad command line, 3 an output could not be written.",
       "bvhtok"};
@@ -44,6 +45,7 @@ int main(int argc, char** argv) {
   add_plugins_command(app, run);
   add_codec_commands(app, run);
   add_render_command(app, run);
+  add_eval_command(app, run);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -28,11 +28,18 @@ struct EncoderImpl : torch::nn::Module {
 TORCH_MODULE(Encoder);
 
 /// Latents (N, code_dim, T / 2^downsample_steps) -> window of features (N, P, T).
+/// In eval mode each "nearest x2 upsample, then Conv1d(k3)" runs as its polyphase equivalent (two
+/// k2 convolutions at the low rate, interleaved): the same result with a third fewer multiply-adds.
 struct DecoderImpl : torch::nn::Module {
   DecoderImpl(const NetworkConfig& config, int feature_size);
-  torch::Tensor forward(const torch::Tensor& z) { return layers->forward(z); }
+  torch::Tensor forward(const torch::Tensor& z);
+  /// The plain layer-by-layer pass (what training uses), for comparison.
+  torch::Tensor forward_plain(const torch::Tensor& z) { return layers->forward(z); }
   torch::nn::Sequential layers;
 };
+
+/// conv(upsample_nearest_x2(x)) for a k3, stride 1, padding 1 convolution, computed at x's rate.
+torch::Tensor upsample_then_conv(const torch::Tensor& x, const torch::nn::Conv1dImpl& conv);
 TORCH_MODULE(Decoder);
 
 }  // namespace bvhtok::codec

@@ -1,5 +1,9 @@
 // The built-in torch codecs (vqvae, fsq): config, the shared interface tests, reproducibility,
 // resume, overfitting real Trinity-skeleton clips, and codebook collapse.
+// libtorch defines a CHECK macro of its own: include it first and let doctest define CHECK last.
+#include <torch/torch.h>
+#undef CHECK
+
 #include <doctest/doctest.h>
 
 #include <cmath>
@@ -9,6 +13,7 @@
 #include <sstream>
 
 #include "bvhtok/codec/codec_config.hpp"
+#include "networks.hpp"  // codec/src: the decoder is tested directly
 #include "bvhtok/codec/codecs.hpp"
 #include "bvhtok/motion/clip_windows.hpp"
 #include "bvhtok/plugins/codec_eval.hpp"
@@ -299,6 +304,22 @@ TEST_CASE("EMA updates and dead-code reset keep perplexity up on data built to c
   CHECK(plain_perplexity < 4.0);
   CHECK(our_perplexity > 12.0);
   CHECK(resets > 0);
+}
+
+TEST_CASE("the decoder's polyphase upsampling gives the plain upsample-then-convolve result") {
+  torch::manual_seed(3);
+  codec::NetworkConfig config;
+  config.width = 24;
+  config.code_dim = 8;
+  codec::Decoder decoder(config, 90);
+  decoder->eval();
+  const torch::Tensor z = torch::randn({5, 8, 16});
+  torch::NoGradGuard no_grad;
+  const torch::Tensor fast = decoder->forward(z), plain = decoder->forward_plain(z);
+  REQUIRE(fast.sizes() == plain.sizes());
+  CHECK(fast.sizes()[2] == 64);
+  CHECK((fast - plain).abs().max().item<double>() < 1e-5);
+  CHECK(plain.abs().max().item<double>() > 1e-3);  // not trivially zero
 }
 
 TEST_CASE("register_codecs registers vqvae and fsq by name") {

@@ -1,0 +1,179 @@
+// `bvhtok eval IN.bvh [IN2.bvh ...] [--reference REF.bvh ...] [--audio IN.wav] [--seam-every N]
+// [--json OUT.json]`: objective gesture metrics of BVH clips (data-spec/metrics.md). Not to be
+// confused with `bvhtok codec eval` (reconstruction error of a codec model).
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <memory>
+#include <nlohmann/json.hpp>
+
+#include "bvhtok/audio/audio.hpp"
+#include "bvhtok/metrics/beats.hpp"
+#include "bvhtok/metrics/metrics.hpp"
+#include "bvhtok/skeleton/atomic_file.hpp"
+#include "bvhtok/skeleton/bvh_reader.hpp"
+#include "commands.hpp"
+
+namespace bvhtok::cli {
+
+namespace {
+
+struct EvalCommandOptions {
+  std::vector<std::string> inputs;
+  std::vector<std::string> references;
+  std::string audio;
+  int seam_every = 0;
+  std::string json;
+  int bins = 50;
+  double velocity_max = metrics::default_velocity_bins().max;
+  double acceleration_max = metrics::default_acceleration_bins().max;
+};
+
+// Reads a BVH clip and its joint positions; prints the error (file:line:column) on failure.
+bool load_clip(const std::string& path, metrics::JointPositions& out) {
+  BvhReadOptions read;
+  read.on_warning = [](const Error& e) { std::cerr << e.to_string("warning") << '\n'; };
+  Bvh bvh;
+  if (!value_or_report(read_bvh(path, read), bvh)) return false;
+  if (bvh.frames < 4) {
+    std::cerr << Error{path, 0, 0, "the clip has " + std::to_string(bvh.frames) + " frames; the metrics need at least 4"}.to_string() << '\n';
+    return false;
+  }
+  out = metrics::joint_positions(bvh);
+  return true;
+}
+
+std::string number(double v) {
+  if (std::isnan(v)) return "-";
+  char buffer[32];
+  std::snprintf(buffer, sizeof buffer, "%.4g", v);
+  return buffer;
+}
+
+nlohmann::ordered_json per_joint(const metrics::JointPositions& clip, const std::vector<double>& values) {
+  nlohmann::ordered_json out = nlohmann::ordered_json::object();
+  for (std::size_t j = 0; j < values.size(); ++j) out[clip.names[j]] = values[j];
+  return out;
+}
+
+int run_eval(const EvalCommandOptions& o) {
+  std::vector<metrics::JointPositions> clips(o.inputs.size());
+  for (std::size_t i = 0; i < o.inputs.size(); ++i)
+    if (!load_clip(o.inputs[i], clips[i])) return kExitInputError;
+  const metrics::HistogramOptions velocity_bins{o.bins, o.velocity_max};
+  const metrics::HistogramOptions acceleration_bins{o.bins, o.acceleration_max};
+  metrics::Histogram reference_velocity(velocity_bins), reference_acceleration(acceleration_bins);
+  for (const std::string& path : o.references) {
+    metrics::JointPositions clip;
+    if (!load_clip(path, clip)) return kExitInputError;
+    metrics::accumulate(reference_velocity, clip, 1);
+    metrics::accumulate(reference_acceleration, clip, 2);
+  }
+  std::vector<double> onsets;
+  if (!o.audio.empty()) {
+    Audio audio;
+    if (!value_or_report(read_audio_at(o.audio), audio)) return kExitInputError;
+    onsets = metrics::audio_onsets(audio);
+  }
+  for (std::size_t i = 1; i < clips.size(); ++i)
+    if (clips[i].joints != clips[0].joints) {
+      std::cerr << Error{o.inputs[i], 0, 0, "has " + std::to_string(clips[i].joints) + " joints but " + o.inputs[0] + " has " +
+                                            std::to_string(clips[0].joints) + ": diversity needs clips of one skeleton"}.to_string()
+                << '\n';
+      return kExitInputError;
+    }
+
+  const bool with_reference = !o.references.empty(), with_audio = !o.audio.empty(), with_seams = o.seam_every > 0;
+  nlohmann::ordered_json report;
+  report["units"] = {{"position", "file units (cm for GENEA)"}, {"jerk", "units/s^3"}, {"acceleration", "units/s^2"},
+                     {"diversity", "units"}};
+  report["options"] = {{"bins", o.bins}, {"velocity_max", o.velocity_max}, {"acceleration_max", o.acceleration_max},
+                       {"seam_every", o.seam_every}};
+  report["references"] = o.references;
+  if (with_audio) report["audio"] = {{"file", o.audio}, {"onsets", onsets.size()}};
+  std::printf("%-32s %7s %12s %12s", "file", "frames", "jerk", "accel");
+  if (with_reference) std::printf(" %9s %9s", "vel_H", "acc_H");
+  if (with_seams) std::printf(" %9s", "seam");
+  if (with_audio) std::printf(" %9s", "beat");
+  std::printf("\n");
+  nlohmann::ordered_json inputs = nlohmann::ordered_json::array();
+  for (std::size_t i = 0; i < clips.size(); ++i) {
+    const metrics::JointPositions& clip = clips[i];
+    const metrics::DerivativeStats j = metrics::jerk(clip), a = metrics::acceleration(clip);
+    nlohmann::ordered_json entry = {{"file", o.inputs[i]}, {"frames", clip.frames}, {"fps", clip.fps}, {"joints", clip.joints},
+                            {"jerk", j.mean}, {"acceleration", a.mean}, {"jerk_per_joint", per_joint(clip, j.per_joint)},
+                            {"acceleration_per_joint", per_joint(clip, a.per_joint)}};
+    std::printf("%-32s %7d %12s %12s", o.inputs[i].c_str(), clip.frames, number(j.mean).c_str(), number(a.mean).c_str());
+    if (with_reference) {
+      metrics::Histogram v(velocity_bins), acc(acceleration_bins);
+      metrics::accumulate(v, clip, 1);
+      metrics::accumulate(acc, clip, 2);
+      const double hv = metrics::hellinger_distance(v.counts, reference_velocity.counts);
+      const double ha = metrics::hellinger_distance(acc.counts, reference_acceleration.counts);
+      entry["velocity_hellinger"] = hv;
+      entry["acceleration_hellinger"] = ha;
+      std::printf(" %9s %9s", number(hv).c_str(), number(ha).c_str());
+    }
+    if (with_seams) {
+      const metrics::SeamRatio s = metrics::seam_jerk_ratio(clip, o.seam_every);
+      entry["seam_jerk_ratio"] = s.ratio;
+      entry["seam_jerk"] = s.seam;
+      entry["non_seam_jerk"] = s.elsewhere;
+      std::printf(" %9s", number(s.ratio).c_str());
+    }
+    if (with_audio) {
+      const std::vector<int> beats = metrics::motion_beats(clip);
+      const double score = metrics::beat_alignment(beats, clip.fps, onsets);
+      entry["beat_alignment"] = score;
+      entry["motion_beats"] = beats.size();
+      std::printf(" %9s", number(score).c_str());
+    }
+    std::printf("\n");
+    inputs.push_back(std::move(entry));
+  }
+  report["inputs"] = std::move(inputs);
+  if (clips.size() > 1) {
+    std::vector<const metrics::JointPositions*> pointers;
+    for (const auto& c : clips) pointers.push_back(&c);
+    const double d = metrics::diversity(pointers);
+    report["diversity"] = d;
+    std::printf("diversity (mean pairwise joint distance): %s units\n", number(d).c_str());
+  }
+  if (!o.json.empty()) {
+    if (!ok_or_report(write_file_atomically(o.json, report.dump(2) + "\n"))) return kExitOutputError;
+    std::printf("wrote %s\n", o.json.c_str());
+  }
+  return kExitOk;
+}
+
+}  // namespace
+
+void add_eval_command(CLI::App& app, Runner& run) {
+  auto options = std::make_shared<EvalCommandOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "eval", "Objective gesture metrics of BVH clips: jerk, acceleration, Hellinger distances of speed histograms against "
+              "reference motion, seam jerk ratio, beat alignment with speech onsets, diversity. (For a codec's "
+              "reconstruction error see `bvhtok codec eval`.)");
+  cmd->footer(
+      "Examples:\n"
+      "  bvhtok eval take.bvh                                        # jerk and acceleration\n"
+      "  bvhtok eval gen.bvh --reference real1.bvh real2.bvh         # Hellinger distances vs pooled reference\n"
+      "  bvhtok eval gen.bvh --audio speech.wav --seam-every 54      # beat alignment and seam jerk ratio\n"
+      "  bvhtok eval s1.bvh s2.bvh s3.bvh --json eval.json           # several samples: diversity too\n"
+      "Definitions and units: data-spec/metrics.md.");
+  cmd->add_option("inputs", options->inputs, "BVH clips to evaluate")->required();
+  cmd->add_option("--reference", options->references, "Reference BVH clips (pooled) for the histogram distances");
+  cmd->add_option("--audio", options->audio, "Speech audio (WAV) for beat alignment");
+  cmd->add_option("--seam-every", options->seam_every, "Seam spacing in frames for the seam jerk ratio (e.g. 10 or 54)")
+      ->check(CLI::Range(1, 1000000));
+  cmd->add_option("--json", options->json, "Also write the report as JSON here (atomically)");
+  cmd->add_option("--bins", options->bins, "Histogram bins (default 50)")->check(CLI::Range(1, 100000));
+  cmd->add_option("--velocity-max", options->velocity_max, "Upper edge of the speed histogram, units/s (default 500)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--acceleration-max", options->acceleration_max,
+                  "Upper edge of the acceleration histogram, units/s^2 (default 10000)")
+      ->check(CLI::PositiveNumber);
+  cmd->callback([&run, options] { run = [options] { return run_eval(*options); }; });
+}
+
+}  // namespace bvhtok::cli

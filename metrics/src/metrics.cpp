@@ -1,0 +1,182 @@
+// Jerk, acceleration, speed histograms, Hellinger distance, seam jerk ratio, diversity.
+#include "bvhtok/metrics/metrics.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+#include "bvhtok/skeleton/forward_kinematics.hpp"
+
+namespace bvhtok::metrics {
+
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+void check_order(int order) {
+  if (order < 1 || order > 3) throw std::invalid_argument("difference order must be 1, 2 or 3");
+}
+
+// Norm of the forward difference of order `order` of joint j at sample t, times scale.
+double difference_norm(const JointPositions& clip, int order, int t, int j, double scale) {
+  Eigen::Vector3d d;
+  switch (order) {
+    case 1: d = clip.at(t + 1, j) - clip.at(t, j); break;
+    case 2: d = clip.at(t + 2, j) - 2.0 * clip.at(t + 1, j) + clip.at(t, j); break;
+    default: d = clip.at(t + 3, j) - 3.0 * clip.at(t + 2, j) + 3.0 * clip.at(t + 1, j) - clip.at(t, j); break;
+  }
+  return d.norm() * scale;
+}
+
+// Mean over joints of the jerk norm of each sample t (frames - 3 samples, or none).
+std::vector<double> jerk_per_sample(const JointPositions& clip) {
+  const int samples = std::max(0, clip.frames - 3);
+  const double scale = clip.fps * clip.fps * clip.fps;
+  std::vector<double> out(static_cast<std::size_t>(samples), 0.0);
+  if (clip.joints == 0) return out;
+  for (int t = 0; t < samples; ++t) {
+    double sum = 0;
+    for (int j = 0; j < clip.joints; ++j) sum += difference_norm(clip, 3, t, j, scale);
+    out[static_cast<std::size_t>(t)] = sum / clip.joints;
+  }
+  return out;
+}
+
+}  // namespace
+
+JointPositions joint_positions(const Bvh& bvh) {
+  const WorldPoses world = forward_kinematics(bvh);
+  JointPositions out;
+  out.frames = bvh.frames;
+  out.fps = bvh.fps();
+  std::vector<int> kept;
+  for (int n = 0; n < bvh.skeleton.size(); ++n) {
+    if (bvh.skeleton.node(n).end_site) continue;
+    kept.push_back(n);
+    out.names.push_back(bvh.skeleton.node(n).name);
+  }
+  out.joints = static_cast<int>(kept.size());
+  out.positions.resize(static_cast<std::size_t>(out.frames) * out.joints);
+  for (int f = 0; f < out.frames; ++f)
+    for (int j = 0; j < out.joints; ++j)
+      out.positions[static_cast<std::size_t>(f) * out.joints + j] = world.positions[world.at(f, kept[j])];
+  return out;
+}
+
+DerivativeStats derivative_stats(const JointPositions& clip, int order) {
+  check_order(order);
+  DerivativeStats stats;
+  stats.per_joint.assign(static_cast<std::size_t>(clip.joints), 0.0);
+  stats.samples = std::max(0, clip.frames - order);
+  if (stats.samples == 0 || clip.joints == 0) {
+    stats.samples = 0;
+    return stats;
+  }
+  const double scale = std::pow(clip.fps, order);
+  for (int t = 0; t < stats.samples; ++t)
+    for (int j = 0; j < clip.joints; ++j) stats.per_joint[static_cast<std::size_t>(j)] += difference_norm(clip, order, t, j, scale);
+  double total = 0;
+  for (double& v : stats.per_joint) {
+    total += v;
+    v /= stats.samples;
+  }
+  stats.mean = total / (static_cast<double>(stats.samples) * clip.joints);
+  return stats;
+}
+
+DerivativeStats jerk(const JointPositions& clip) { return derivative_stats(clip, 3); }
+DerivativeStats acceleration(const JointPositions& clip) { return derivative_stats(clip, 2); }
+
+HistogramOptions default_velocity_bins() { return {50, 500.0}; }
+HistogramOptions default_acceleration_bins() { return {50, 10000.0}; }
+
+Histogram::Histogram(HistogramOptions options) : bins(options) {
+  if (options.bins < 1) throw std::invalid_argument("a histogram needs at least one bin");
+  if (!(options.max > 0)) throw std::invalid_argument("a histogram's upper edge must be > 0");
+  counts.assign(static_cast<std::size_t>(options.bins), 0.0);
+}
+
+std::vector<double> Histogram::probabilities() const {
+  double total = 0;
+  for (double c : counts) total += c;
+  std::vector<double> p(counts.size(), 0.0);
+  if (total > 0)
+    for (std::size_t i = 0; i < counts.size(); ++i) p[i] = counts[i] / total;
+  return p;
+}
+
+void accumulate(Histogram& histogram, const JointPositions& clip, int order) {
+  check_order(order);
+  const int samples = clip.frames - order;
+  if (samples <= 0) return;
+  const double scale = std::pow(clip.fps, order);
+  const double per_bin = histogram.bins.bins / histogram.bins.max;
+  const int last = histogram.bins.bins - 1;
+  for (int t = 0; t < samples; ++t)
+    for (int j = 0; j < clip.joints; ++j) {
+      const double v = difference_norm(clip, order, t, j, scale) * per_bin;
+      const int bin = v >= last ? last : static_cast<int>(v);  // NaN-free: norms are >= 0
+      histogram.counts[static_cast<std::size_t>(bin)] += 1.0;
+    }
+}
+
+double hellinger_distance(const std::vector<double>& p, const std::vector<double>& q) {
+  if (p.size() != q.size()) throw std::invalid_argument("Hellinger distance of histograms of different lengths");
+  double sp = 0, sq = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    sp += p[i];
+    sq += q[i];
+  }
+  if (!(sp > 0) || !(sq > 0)) return kNaN;
+  double bc = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) bc += std::sqrt((p[i] / sp) * (q[i] / sq));
+  const double d = 1.0 - bc;
+  return d <= 1e-12 ? 0.0 : std::sqrt(d);  // round-off of identical histograms: exactly 0
+}
+
+SeamRatio seam_jerk_ratio(const JointPositions& clip, int spacing) {
+  if (spacing < 1) throw std::invalid_argument("seam spacing must be >= 1 frame");
+  const std::vector<double> jerks = jerk_per_sample(clip);
+  SeamRatio out;
+  double seam_sum = 0, other_sum = 0;
+  for (int t = 0; t < static_cast<int>(jerks.size()); ++t) {
+    // Nearest seam candidates: s = k * spacing with s-4 <= t <= s, k >= 1, s < frames.
+    bool near = false;
+    for (int s = ((t + spacing - 1) / spacing) * spacing; s <= t + 4; s += spacing)
+      if (s >= spacing && s < clip.frames) near = true;
+    if (near) {
+      seam_sum += jerks[static_cast<std::size_t>(t)];
+      ++out.seam_samples;
+    } else {
+      other_sum += jerks[static_cast<std::size_t>(t)];
+      ++out.other_samples;
+    }
+  }
+  out.seam = out.seam_samples ? seam_sum / out.seam_samples : kNaN;
+  out.elsewhere = out.other_samples ? other_sum / out.other_samples : kNaN;
+  out.ratio = (out.seam_samples && out.other_samples && out.elsewhere > 0) ? out.seam / out.elsewhere : kNaN;
+  return out;
+}
+
+double diversity(const std::vector<const JointPositions*>& clips) {
+  if (clips.size() < 2) return kNaN;
+  double total = 0;
+  int pairs = 0;
+  for (std::size_t a = 0; a < clips.size(); ++a)
+    for (std::size_t b = a + 1; b < clips.size(); ++b) {
+      const JointPositions& x = *clips[a];
+      const JointPositions& y = *clips[b];
+      if (x.joints != y.joints) throw std::invalid_argument("diversity of clips with different joint counts");
+      const int frames = std::min(x.frames, y.frames);
+      double sum = 0;
+      for (int f = 0; f < frames; ++f)
+        for (int j = 0; j < x.joints; ++j) sum += (x.at(f, j) - y.at(f, j)).norm();
+      const double count = static_cast<double>(frames) * x.joints;
+      total += count > 0 ? sum / count : 0.0;
+      ++pairs;
+    }
+  return total / pairs;
+}
+
+}  // namespace bvhtok::metrics
