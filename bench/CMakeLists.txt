@@ -29,9 +29,8 @@ if(BVHTOK_WITH_TORCH)
 endif()
 
 # Held-out reconstruction quality after a fixed training time (default 600 s per codec):
-#   ./build/bench/bench_codec_quality [--seconds 600] [--codecs vqvae,fsq]
+#   ./build/bench/bench_codec_quality [--seconds 600] [--codecs vqvae,fsq] CLIP.bvh ...
 if(BVHTOK_WITH_TORCH)
   add_executable(bench_codec_quality bench_codec_quality.cpp)
   target_link_libraries(bench_codec_quality PRIVATE bvhtok_bench_support bvhtok_codec_core bvhtok::plugins bvhtok::motion)
-  target_compile_definitions(bench_codec_quality PRIVATE BVHTOK_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
 endif()

@@ -4,10 +4,12 @@
 // [5, 5, 5] = 125 codes; otherwise the default config, W = 256) trains for --seconds on all cores,
 // then the held-out windows are encoded and decoded: mean geodesic angle (degrees), root-aligned FK
 // position error (cm), codes used and perplexity.
-// Usage: bench_codec_quality [--seconds 600] [--codecs vqvae,fsq] [CLIP.bvh ...]
-//   (default clips: the three Trinity-skeleton clips of ../shared/data)
+// Usage: bench_codec_quality [--seconds 600] [--codecs vqvae,fsq] CLIP.bvh [CLIP.bvh ...]
+//   (the closing note's figures used the three Trinity-skeleton clips of the team's test data:
+//    rand_21.bvh, sampled_3_temp100_0k_2.bvh, gen_motion.bvh)
 #include <unistd.h>
 
+#include <cstdio>
 #include <cstdlib>
 #include <sstream>
 #include <thread>
@@ -46,10 +48,10 @@ int main(int argc, char** argv) {
       for (std::string c; std::getline(list, c, ',');) codecs.push_back(c);
     } else clips.push_back(a);
   }
-  if (clips.empty())
-    for (const char* c : {"naogestures_trinity/rand_21.bvh", "naogestures_trinity/sampled_3_temp100_0k_2.bvh",
-                          "gesticulator_demo/gen_motion.bvh"})
-      clips.push_back(std::string(BVHTOK_SHARED_DATA) + "/" + c);
+  if (clips.empty()) {
+    std::fprintf(stderr, "usage: bench_codec_quality [--seconds 600] [--codecs vqvae,fsq] CLIP.bvh [CLIP.bvh ...]\n");
+    return 2;
+  }
   bvhtok::DatasetOptions options;
   options.joints = *bvhtok::joint_subset_preset("trinity-upper");
   bvhtok::Expected<bvhtok::DatasetWindows> w = bvhtok::windows_from_clips(clips, options, 5);
