@@ -44,6 +44,7 @@ add_subdirectory(cli)
 if(BVHTOK_WITH_TORCH)
   find_package(Torch REQUIRED)  # libtorch (Debian's libtorch-dev): only codec/, prior/ and their tests link it
   add_subdirectory(codec)
+  add_subdirectory(prior)
 endif()
 
 if(BVHTOK_BUILD_TESTS)

@@ -10,6 +10,8 @@ add_executable(bvhtok
   dataset_command.cpp
   plugins_command.cpp
   codec_command.cpp
+  prior_command.cpp
+  generate_command.cpp
   render_command.cpp
   eval_command.cpp
   progress.cpp

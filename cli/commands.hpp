@@ -51,6 +51,8 @@ void add_plugins_command(CLI::App& app, Runner& run);
 void add_codec_commands(CLI::App& app, Runner& run);
 void add_render_command(CLI::App& app, Runner& run);
 void add_eval_command(CLI::App& app, Runner& run);
+void add_prior_commands(CLI::App& app, Runner& run);
+void add_generate_command(CLI::App& app, Runner& run);
 
 /// Loads the plugins of BVHTOK_PLUGIN_PATH and `plugins`; prints the error and returns non-zero on failure.
 int load_requested_plugins(const std::vector<std::string>& plugins);

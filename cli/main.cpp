@@ -44,6 +44,8 @@ int main(int argc, char** argv) {
   add_dataset_command(app, run);
   add_plugins_command(app, run);
   add_codec_commands(app, run);
+  add_prior_commands(app, run);
+  add_generate_command(app, run);
   add_render_command(app, run);
   add_eval_command(app, run);
   try {

@@ -1,4 +1,4 @@
-// `bvhtok plugins [--plugin PATH]`: the codecs bvhtok can use and where each came from.
+// `bvhtok plugins [--plugin PATH]`: the codecs and priors bvhtok can use and where each came from.
 #include <cstdio>
 #include <cstdlib>
 
@@ -18,11 +18,11 @@ int load_requested_plugins(const std::vector<std::string>& plugins) {
 
 void add_plugins_command(CLI::App& app, Runner& run) {
   auto plugins = std::make_shared<std::vector<std::string>>();
-  CLI::App* cmd = app.add_subcommand("plugins", "List the codecs bvhtok knows: built in, or loaded from plugin libraries.");
+  CLI::App* cmd = app.add_subcommand("plugins", "List the codecs and priors bvhtok knows: built in, or loaded from plugin libraries.");
   cmd->footer("Plugins are shared libraries exporting bvhtok_plugin_interface_version and bvhtok_register_plugin\n"
               "(see plugins/examples/kmeans_codec/README.md). They are loaded from --plugin and from every *.so in\n"
-              "the ':'-separated directories of BVHTOK_PLUGIN_PATH. The built-in torch codecs (vqvae, fsq) are plugin\n"
-              "libraries too, installed beside bvhtok and loaded only by the commands that need a model.\n"
+              "the ':'-separated directories of BVHTOK_PLUGIN_PATH. The built-in torch codecs (vqvae, fsq) and prior (gpt)\n"
+              "are plugin libraries too, installed beside bvhtok and loaded only by the commands that need a model.\n"
               "Interface version: " +
               std::to_string(kPluginInterfaceVersion) + ".\n\nExample:\n  bvhtok plugins --plugin ./libbvhtok_kmeans_codec.so");
   cmd->add_option("--plugin", *plugins, "A plugin library to load (repeatable)")->check(CLI::ExistingFile);
@@ -34,6 +34,10 @@ void add_plugins_command(CLI::App& app, Runner& run) {
       std::printf("interface version %d; %zu codec(s)\n", kPluginInterfaceVersion, codecs.size());
       for (const CodecEntry& c : codecs)
         std::printf("  %-12s %s\n  %-12s from %s\n", c.name.c_str(), c.description.c_str(), "", c.origin.c_str());
+      const auto& priors = Registry::instance().priors();
+      std::printf("%zu prior(s)\n", priors.size());
+      for (const PriorEntry& p : priors)
+        std::printf("  %-12s %s\n  %-12s from %s\n", p.name.c_str(), p.description.c_str(), "", p.origin.c_str());
       return static_cast<int>(kExitOk);
     };
   });

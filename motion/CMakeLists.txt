@@ -1,4 +1,4 @@
-# bvhtok::motion: resampling, features and .npy files, transcripts, windows, datasets.
+# bvhtok::motion: resampling, features and .npy files, transcripts, windows, datasets, word vectors.
 # Depends on bvhtok::skeleton and bvhtok::audio; never on torch.
 bvhtok_module(motion
   src/resample.cpp
@@ -13,5 +13,6 @@ bvhtok_module(motion
   src/dataset_info.cpp
   src/dataset_reader.cpp
   src/clip_windows.cpp
+  src/word_vectors.cpp
 )
 target_link_libraries(bvhtok_motion PUBLIC bvhtok::skeleton bvhtok::audio PRIVATE nlohmann_json::nlohmann_json)

@@ -35,7 +35,8 @@ bvhtok_test(motion_tests
   motion/window_test.cpp
   motion/root_test.cpp
   motion/mirror_test.cpp
-  motion/dataset_test.cpp)
+  motion/dataset_test.cpp
+  motion/word_vectors_test.cpp)
 bvhtok_test(audio_tests
   audio/audio_test.cpp)
 bvhtok_test(cli_tests

@@ -1,10 +1,9 @@
 #include "bvhtok/codec/codec_config.hpp"
 
-#include <yaml-cpp/yaml.h>
-
-#include <functional>
 #include <map>
 #include <sstream>
+
+#include "bvhtok/plugins/yaml_config.hpp"
 
 namespace bvhtok::codec {
 
@@ -12,42 +11,13 @@ namespace {
 
 constexpr int kUpperBodyJoints = 18;  // GENEA 2022's upper-body subset; more joints count as full body
 
-Error config_error(const YAML::Mark& mark, const std::string& message) {
-  return Error{"codec config", mark.line >= 0 ? mark.line + 1 : 0, mark.column >= 0 ? mark.column + 1 : 0, message};
-}
+const char* const kConfigName = "codec config";
 
-// A YAML section's keys, each read into one field.
-using FieldReader = std::function<void(const YAML::Node&)>;
-
-Status read_section(const YAML::Node& node, const std::string& section, const std::map<std::string, FieldReader>& fields) {
-  if (!node) return {};
-  if (!node.IsMap()) return config_error(node.Mark(), "'" + section + "' must be a mapping");
-  for (const auto& item : node) {
-    const std::string key = item.first.as<std::string>();
-    const auto field = fields.find(key);
-    if (field == fields.end()) {
-      std::string known;
-      for (const auto& f : fields) known += (known.empty() ? "" : ", ") + f.first;
-      return config_error(item.first.Mark(), "unknown key '" + section + "." + key + "' (known: " + known + ")");
-    }
-    try {
-      field->second(item.second);
-    } catch (const YAML::Exception&) {
-      return config_error(item.second.Mark(), "'" + section + "." + key + "' has a value of the wrong type");
-    }
-  }
-  return {};
-}
-
-template <class T>
-FieldReader into(T& field) {
-  return [&field](const YAML::Node& n) { field = n.as<T>(); };
-}
-
-Status check(bool ok, const std::string& what) {
-  if (ok) return {};
-  return Error{"codec config", 0, 0, what};
-}
+Error config_error(const YAML::Mark& mark, const std::string& message) { return config::error_at(kConfigName, mark, message); }
+Status check(bool ok, const std::string& what) { return config::check(kConfigName, ok, what); }
+using config::FieldReader;
+using config::into;
+using config::number;
 
 Status validate(const CodecConfig& c, int window_frames) {
   const NetworkConfig& n = c.network;
@@ -80,17 +50,6 @@ Status validate(const CodecConfig& c, int window_frames) {
   for (int level : c.fsq.levels)
     if (level < 2 || level > 256) return check(false, "fsq.levels must each be in [2, 256]");
   return {};
-}
-
-// The shortest decimal that reads back as the same double (2e-4, not 0.00020000000000000001).
-std::string number(double value) {
-  for (int precision = 6; precision <= 17; ++precision) {
-    std::ostringstream out;
-    out.precision(precision);
-    out << value;
-    if (std::stod(out.str()) == value) return out.str();
-  }
-  return std::to_string(value);
 }
 
 }  // namespace
@@ -139,7 +98,7 @@ Expected<CodecConfig> parse_codec_config(const std::string& yaml, const std::str
         const auto section = sections.find(key);
         if (section == sections.end())
           return config_error(item.first.Mark(), "unknown key '" + key + "' (known: quantizer, network, vq, fsq, training)");
-        if (Status s = read_section(item.second, key, section->second); !s) return s.error();
+        if (Status s = config::read_section(kConfigName, item.second, key, section->second); !s) return s.error();
       }
     }
   } catch (const YAML::Exception& e) {

@@ -18,6 +18,14 @@ void denormalise_features(std::vector<float>& values, const std::vector<float>& 
   for (std::size_t i = 0; i < values.size(); ++i) values[i] = values[i] * std[i % p] + mean[i % p];
 }
 
+void hold_out_when_no_validation(std::vector<bool>& is_validation, int holdout) {
+  for (bool v : is_validation)
+    if (v) return;
+  if (holdout <= 0) return;
+  for (std::size_t i = 0; i < is_validation.size(); ++i)
+    is_validation[i] = (is_validation.size() - 1 - i) % static_cast<std::size_t>(holdout) == 0;
+}
+
 Expected<DatasetWindows> load_dataset_windows(const std::string& dir, int holdout) {
   const std::string index_path = dir + "/index.json";
   std::string text;
@@ -53,10 +61,7 @@ Expected<DatasetWindows> load_dataset_windows(const std::string& dir, int holdou
   out.features = static_cast<int>(windows->shape[2]);
   out.mean = mean->data;
   out.std = std->data;
-  bool any_validation = false;
-  for (bool v : is_validation) any_validation |= v;
-  if (!any_validation && holdout > 0)
-    for (std::size_t i = 0; i < is_validation.size(); ++i) is_validation[i] = (is_validation.size() - 1 - i) % static_cast<std::size_t>(holdout) == 0;
+  hold_out_when_no_validation(is_validation, holdout);
   const std::size_t window_size = static_cast<std::size_t>(out.frames) * static_cast<std::size_t>(out.features);
   for (std::size_t i = 0; i < is_validation.size(); ++i) {
     std::vector<float>& target = is_validation[i] ? out.validation : out.train;

@@ -135,8 +135,20 @@ Status write_npy(const std::string& path, const std::vector<std::size_t>& shape,
   return write_file_atomically(path, out);
 }
 
-Expected<NpyArray> read_npy(const std::string& path) {
+namespace {
+
+// A .npy file's shape, dtype and data bytes, checked against each other.
+struct RawNpy {
+  std::vector<std::size_t> shape;
+  std::string descr;  // "<f4", ...
+  std::size_t count = 0, item = 0;
   std::string bytes;
+  std::size_t data_offset = 0;
+};
+
+Expected<RawNpy> read_raw_npy(const std::string& path) {
+  RawNpy raw;
+  std::string& bytes = raw.bytes;
   if (Status s = read_file(path, bytes); !s) return s.error();
   auto fail = [&](const std::string& why) { return Error{path, 0, 0, why}; };
   if (bytes.size() < 10 || bytes.compare(0, kMagicSize, kMagic, kMagicSize) != 0)
@@ -156,14 +168,14 @@ Expected<NpyArray> read_npy(const std::string& path) {
   if (bytes.size() < offset + header_len) return fail("truncated .npy header");
   const std::string_view header(bytes.data() + offset, header_len);
   const std::string_view descr = dict_value(header, "descr");
-  std::size_t item = 0;
-  if (descr == "'<f4'") item = 4;
-  else if (descr == "'<f8'") item = 8;
-  else return fail("unsupported dtype " + std::string(descr) + ": expected float32 ('<f4') or float64 ('<f8')");
+  if (descr == "'<f4'" || descr == "'<i4'") raw.item = 4;
+  else if (descr == "'<f8'") raw.item = 8;
+  else if (descr == "'<i2'") raw.item = 2;
+  else return fail("unsupported dtype " + std::string(descr) + ": expected '<f4', '<f8', '<i2' or '<i4'");
+  raw.descr = std::string(descr.substr(1, descr.size() - 2));
   if (dict_value(header, "fortran_order") != "False") return fail("Fortran-order arrays are not supported");
   std::string_view shape = dict_value(header, "shape");
   if (shape.size() < 2) return fail("no shape in the .npy header");
-  NpyArray array;
   std::size_t count = 1;
   for (std::size_t i = 1; i + 1 < shape.size();) {
     while (i + 1 < shape.size() && (shape[i] == ' ' || shape[i] == ',')) ++i;
@@ -177,24 +189,58 @@ Expected<NpyArray> read_npy(const std::string& path) {
     if (digits == 0) return fail("malformed shape " + std::string(shape));
     if (value != 0 && count > std::numeric_limits<std::size_t>::max() / value) return fail("shape too large");
     count *= value;
-    array.shape.push_back(value);
+    raw.shape.push_back(value);
   }
   const std::size_t body = bytes.size() - offset - header_len;
-  if (count > body / item || body != count * item)
+  if (count > body / raw.item || body != count * raw.item)
     return fail("data size " + std::to_string(body) + " bytes does not match shape " + std::string(shape) + " of " +
-                std::to_string(item) + "-byte values");
-  array.data.resize(count);
-  const char* p = bytes.data() + offset + header_len;
-  if (item == 4) {
-    std::memcpy(array.data.data(), p, count * 4);
+                std::to_string(raw.item) + "-byte values");
+  raw.count = count;
+  raw.data_offset = offset + header_len;
+  return raw;
+}
+
+template <class T>
+Expected<NpyIntArray<T>> read_npy_integers(const std::string& path, const char* descr) {
+  Expected<RawNpy> raw = read_raw_npy(path);
+  if (!raw) return raw.error();
+  if (raw->descr != descr)
+    return Error{path, 0, 0, "dtype '" + raw->descr + "': expected '" + descr + "'"};
+  NpyIntArray<T> array;
+  array.shape = raw->shape;
+  array.data.resize(raw->count);
+  std::memcpy(array.data.data(), raw->bytes.data() + raw->data_offset, raw->count * sizeof(T));
+  return array;
+}
+
+}  // namespace
+
+Expected<NpyArray> read_npy(const std::string& path) {
+  Expected<RawNpy> raw = read_raw_npy(path);
+  if (!raw) return raw.error();
+  if (raw->descr != "<f4" && raw->descr != "<f8")
+    return Error{path, 0, 0, "unsupported dtype '" + raw->descr + "': expected float32 ('<f4') or float64 ('<f8')"};
+  NpyArray array;
+  array.shape = raw->shape;
+  array.data.resize(raw->count);
+  const char* p = raw->bytes.data() + raw->data_offset;
+  if (raw->item == 4) {
+    std::memcpy(array.data.data(), p, raw->count * 4);
   } else {
-    for (std::size_t i = 0; i < count; ++i) {
+    for (std::size_t i = 0; i < raw->count; ++i) {
       double v;
       std::memcpy(&v, p + 8 * i, 8);
       array.data[i] = static_cast<float>(v);
     }
   }
   return array;
+}
+
+Expected<NpyIntArray<std::int16_t>> read_npy_int16(const std::string& path) {
+  return read_npy_integers<std::int16_t>(path, "<i2");
+}
+Expected<NpyIntArray<std::int32_t>> read_npy_int32(const std::string& path) {
+  return read_npy_integers<std::int32_t>(path, "<i4");
 }
 
 }  // namespace bvhtok

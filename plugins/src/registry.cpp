@@ -34,6 +34,24 @@ void Registry::add_codec(CodecEntry entry) {
   codecs_.push_back(std::move(entry));
 }
 
+void Registry::add_prior(PriorEntry entry) {
+  entry.origin = loading_.empty() ? "built-in" : loading_;
+  priors_.push_back(std::move(entry));
+}
+
+const PriorEntry* Registry::registered_prior(const std::string& name) const {
+  for (const PriorEntry& p : priors_)
+    if (p.name == name) return &p;
+  return nullptr;
+}
+
+const PriorEntry* Registry::find_prior(const std::string& name) {
+  if (const PriorEntry* p = registered_prior(name)) return p;
+  if (builtin_loaded_) return nullptr;
+  (void)load_builtin_plugins();
+  return registered_prior(name);
+}
+
 const CodecEntry* Registry::registered_codec(const std::string& name) const {
   for (const CodecEntry& c : codecs_)
     if (c.name == name) return &c;
@@ -60,9 +78,10 @@ Status Registry::load_builtin_plugins() {
   std::error_code ec;
   for (const std::string& dir : builtin_directories_)
     if (std::filesystem::is_directory(dir, ec)) list += (list.empty() ? "" : ":") + dir;
-  const std::size_t before = codecs_.size();
+  const std::size_t codecs_before = codecs_.size(), priors_before = priors_.size();
   builtin_status_ = load_plugin_directories(list);
-  for (std::size_t i = before; i < codecs_.size(); ++i) codecs_[i].origin = "built-in: " + codecs_[i].origin;
+  for (std::size_t i = codecs_before; i < codecs_.size(); ++i) codecs_[i].origin = "built-in: " + codecs_[i].origin;
+  for (std::size_t i = priors_before; i < priors_.size(); ++i) priors_[i].origin = "built-in: " + priors_[i].origin;
   return builtin_status_;
 }
 
@@ -92,7 +111,13 @@ Status Registry::load_plugin(const std::string& path) {
       ::dlclose(library);
       return Error{path, 0, 0, "plugin registers codec '" + c.name + "', which " + existing->origin + " already provides"};
     }
+  for (const PriorEntry& p : scratch.priors_)
+    if (const PriorEntry* existing = registered_prior(p.name)) {
+      ::dlclose(library);
+      return Error{path, 0, 0, "plugin registers prior '" + p.name + "', which " + existing->origin + " already provides"};
+    }
   for (CodecEntry& c : scratch.codecs_) codecs_.push_back(std::move(c));
+  for (PriorEntry& p : scratch.priors_) priors_.push_back(std::move(p));
   return {};  // the library stays loaded for the life of the process: its code backs the entries
 }
 

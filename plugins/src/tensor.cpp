@@ -11,7 +11,7 @@ std::int64_t TensorView::numel() const {
 std::string TensorView::describe() const {
   std::string out = "(";
   for (std::size_t i = 0; i < shape.size(); ++i) out += (i ? ", " : "") + std::to_string(shape[i]);
-  return out + (dtype == DType::Float32 ? ") float32" : ") int32");
+  return out + (dtype == DType::Float32 ? ") float32" : dtype == DType::Int32 ? ") int32" : ") int16");
 }
 
 Tensor Tensor::floats(std::vector<std::int64_t> shape) {

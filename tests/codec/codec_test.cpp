@@ -326,6 +326,7 @@ TEST_CASE("register_codecs registers vqvae and fsq by name") {
   struct Collect : PluginRegistrar {
     std::vector<std::string> names;
     void add_codec(CodecEntry entry) override { names.push_back(entry.name); }
+    void add_prior(PriorEntry entry) override { names.push_back(entry.name); }
   } collect;
   codec::register_codecs(collect);
   CHECK(collect.names == std::vector<std::string>{"vqvae", "fsq"});

@@ -24,6 +24,11 @@ struct DatasetWindows {
 /// there are none, every `holdout`-th window (counting from the last) is held out instead (0: none).
 Expected<DatasetWindows> load_dataset_windows(const std::string& dir, int holdout = 10);
 
+/// The validation rule of load_dataset_windows: `is_validation` (per window, true for split `val`)
+/// is left as it is when any window is marked; otherwise every `holdout`-th window counting from
+/// the last is marked (holdout <= 0: none).
+void hold_out_when_no_validation(std::vector<bool>& is_validation, int holdout);
+
 /// (x - mean) / std and its inverse, in place, over rows of mean.size() features.
 void normalise_features(std::vector<float>& values, const std::vector<float>& mean, const std::vector<float>& std);
 void denormalise_features(std::vector<float>& values, const std::vector<float>& mean, const std::vector<float>& std);

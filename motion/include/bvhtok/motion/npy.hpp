@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <cstdio>
 #include <string>
 #include <vector>
@@ -49,5 +50,17 @@ class NpyStreamWriter {
 /// Reads a '<f4' or '<f8' (converted to float) C-order array. Errors name the file and the problem
 /// (bad magic, unsupported dtype, Fortran order, size mismatch, truncation).
 Expected<NpyArray> read_npy(const std::string& path);
+
+/// An n-dimensional integer array in C order.
+template <class T>
+struct NpyIntArray {
+  std::vector<std::size_t> shape;
+  std::vector<T> data;  ///< product(shape) values
+};
+
+/// Reads a '<i2' (int16: dataset audio) or '<i4' (int32: word ids, tokens) C-order array; another
+/// dtype is an error naming the file and both dtypes, as are read_npy's errors.
+Expected<NpyIntArray<std::int16_t>> read_npy_int16(const std::string& path);
+Expected<NpyIntArray<std::int32_t>> read_npy_int32(const std::string& path);
 
 }  // namespace bvhtok

@@ -1,5 +1,5 @@
 // Plain arrays exchanged with codec and prior plugins, so that the plugin interface does not force
-// any tensor library on a plugin: a shape and float32 or int32 data in C (row-major) order.
+// any tensor library on a plugin: a shape and float32, int32 or int16 data in C (row-major) order.
 #pragma once
 
 #include <cstdint>
@@ -8,7 +8,8 @@
 
 namespace bvhtok {
 
-enum class DType : std::uint8_t { Float32, Int32 };
+/// Int16 is only used in views (dataset audio, value / 32767 in [-1, 1]).
+enum class DType : std::uint8_t { Float32, Int32, Int16 };
 
 /// A non-owning view of an n-dimensional array. `data` points at numel() values of `dtype`.
 struct TensorView {
@@ -19,6 +20,7 @@ struct TensorView {
   std::int64_t numel() const;
   const float* f32() const { return static_cast<const float*>(data); }
   const std::int32_t* i32() const { return static_cast<const std::int32_t*>(data); }
+  const std::int16_t* i16() const { return static_cast<const std::int16_t*>(data); }
   /// "(N, 64, 108) float32", for messages.
   std::string describe() const;
 };

@@ -1,0 +1,120 @@
+// The prior plugin interface: a model of which codec tokens go with which speech. Given a window's
+// condition (its audio and the words spoken in it) it samples the window's tokens one after the
+// other (the GPT prior of the seed paper is one; plugins add more).
+//
+// Shapes, for N windows of T frames: audio is float32 (N, S), S samples at the prior's audio rate
+// (16 kHz: 51200 for 64 frames at 20 fps), values in [-1, 1] (or int16, value / 32767, as datasets
+// store it); word ids are int32 (N, T), one per
+// frame (0: no word spoken, 1..V: the prior's vocabulary, V + 1: a word not in it); tokens are int32
+// (N, K) codec indices in [0, codebook_size). A prior is created from its YAML config by a factory
+// registered under its name (registry.hpp).
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <iosfwd>
+#include <memory>
+#include <string>
+
+#include "bvhtok/plugins/tensor.hpp"
+#include "bvhtok/skeleton/error.hpp"
+
+namespace bvhtok {
+
+/// The sizes a prior is built for (fixed by the codec and the dataset it is trained on).
+struct PriorShape {
+  int window_frames = 64;               ///< T
+  int tokens_per_window = 16;           ///< K
+  int codebook_size = 0;                ///< token values are in [0, codebook_size)
+  int audio_samples_per_window = 51200; ///< S
+  int vocabulary_size = 0;              ///< V: word ids 1..V are known words, V + 1 is "unknown word"
+  int word_vector_size = 0;             ///< dimension of the given word vectors; 0: embeddings are learned from scratch
+};
+
+/// What conditions a batch of windows (and, in training, the tokens that go with it).
+struct PriorWindows {
+  TensorView audio;     ///< float32 (N, S) in [-1, 1], or int16 (N, S) meaning value / 32767
+  TensorView word_ids;  ///< int32 (N, T)
+  TensorView tokens;    ///< int32 (N, K); only read by train() and evaluate()
+};
+
+struct PriorTrainingData {
+  PriorWindows train, validation;  ///< validation may have N = 0
+  /// Optional initial word embeddings: float32 (V + 2, word_vector_size), row k for word id k;
+  /// `word_vector_found` int32 (V + 2) says which rows hold a given vector (the others are learned).
+  TensorView word_vectors, word_vector_found;
+};
+
+struct PriorTrainOptions {
+  long steps = 2000;          ///< total optimisation steps (a resumed run continues up to this count)
+  unsigned seed = 0;          ///< for reproducible runs (bit-identical on one thread)
+  unsigned threads = 1;       ///< compute threads the prior may use
+  long checkpoint_every = 0;  ///< steps between calls of `checkpoint`; 0: never
+  /// Called after step `step` every `checkpoint_every` steps; an error stops training with it.
+  std::function<Status(long step)> checkpoint;
+};
+
+/// What a prior reports while it trains.
+struct PriorTrainProgress {
+  long step = 0, steps = 0;
+  double loss = 0;                  ///< training loss (mean negative log-likelihood per token, nats)
+  /// On the validation windows, measured now and then; negative when not measured at this step.
+  double validation_nll = -1;       ///< nats per token
+  double validation_accuracy = -1;  ///< fraction of tokens whose most likely prediction is right
+};
+
+/// How tokens are sampled.
+struct PriorSampleOptions {
+  int top_k = 10;            ///< sample among the k most likely tokens (1: always the most likely)
+  double temperature = 1.0;  ///< logits are divided by it before the softmax; > 0
+  std::uint64_t seed = 0;    ///< the same seed, condition and options give the same tokens
+  /// Optional int32 (N, M), M < K: the first M tokens of each window are these (not sampled); the
+  /// rest are sampled after them (how a window continues the previous one).
+  TensorView given;
+  bool keep_logits = false;  ///< also return the logits every token was drawn from
+};
+
+struct PriorSample {
+  Tensor tokens;  ///< int32 (N, K)
+  Tensor logits;  ///< float32 (N, K, codebook_size) before temperature and top-k; empty unless keep_logits
+};
+
+/// Negative log-likelihood and accuracy of a prior on windows with known tokens.
+struct PriorScore {
+  double nll = 0;       ///< mean over tokens, nats
+  double accuracy = 0;  ///< fraction of tokens that are the most likely prediction
+};
+
+class Prior {
+ public:
+  virtual ~Prior() = default;
+  /// The registered name ("gpt", ...).
+  virtual std::string name() const = 0;
+  /// The configuration in YAML, complete (every default written out).
+  virtual std::string config_yaml() const = 0;
+  virtual PriorShape shape() const = 0;
+
+  virtual Status train(const PriorTrainingData& data, const PriorTrainOptions& options,
+                       const std::function<void(const PriorTrainProgress&)>& progress) = 0;
+  /// The tokens of each window, drawn autoregressively (condition.tokens is not read).
+  virtual Expected<PriorSample> sample(const PriorWindows& condition, const PriorSampleOptions& options) const = 0;
+  virtual Expected<PriorScore> evaluate(const PriorWindows& windows) const = 0;
+
+  /// The learned state (weights), written by the prior file (data-spec/prior.md).
+  virtual Status save(std::ostream& out) const = 0;
+  virtual Status load(std::istream& in) = 0;
+  /// What a run needs beyond `save` to continue where it stopped; the defaults refuse.
+  virtual Status save_training_state(std::ostream&) const {
+    return Error{"", 0, 0, "prior '" + name() + "' cannot save a training checkpoint"};
+  }
+  virtual Status load_training_state(std::istream&) {
+    return Error{"", 0, 0, "prior '" + name() + "' cannot resume training from a checkpoint"};
+  }
+  /// Steps trained so far (0 for a fresh prior).
+  virtual long trained_steps() const { return 0; }
+};
+
+/// Creates a prior from its YAML config (empty: all defaults) for the given shape.
+using PriorFactory = std::function<Expected<std::unique_ptr<Prior>>(const std::string& config_yaml, const PriorShape& shape)>;
+
+}  // namespace bvhtok

@@ -1,0 +1,298 @@
+#include "bvhtok/plugins/prior_model.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <sstream>
+
+#include "bvhtok/motion/dataset_reader.hpp"
+#include "bvhtok/motion/npy.hpp"
+#include "bvhtok/motion/word_vectors.hpp"
+#include "bvhtok/plugins/codec_model.hpp"
+#include "bvhtok/plugins/registry.hpp"
+#include "bvhtok/skeleton/bvh_reader.hpp"
+#include "section_file.hpp"
+
+namespace bvhtok {
+
+namespace {
+
+// A dataset's windows as the prior sees them: tokens, audio and word ids, split.
+struct PriorDataset {
+  std::vector<std::string> vocabulary;
+  double fps = 20;
+  int frames = 0, tokens = 0, samples = 0, audio_rate = 16000;
+  struct Split {
+    std::size_t count = 0;
+    std::vector<std::int32_t> tokens, word_ids;
+    std::vector<std::int16_t> audio;
+  } train, validation;
+};
+
+Error unknown_prior(const std::string& name, const std::string& file) {
+  std::string known;
+  for (const PriorEntry& p : Registry::instance().priors()) known += (known.empty() ? "" : ", ") + p.name;
+  return Error{file, 0, 0, "no prior named '" + name + "' is registered (known: " + (known.empty() ? "none" : known) +
+                               "); load its plugin with --plugin or BVHTOK_PLUGIN_PATH"};
+}
+
+template <class T>
+void append_rows(std::vector<T>& out, const std::vector<T>& all, std::size_t row, std::size_t row_size) {
+  out.insert(out.end(), all.begin() + static_cast<std::ptrdiff_t>(row * row_size),
+             all.begin() + static_cast<std::ptrdiff_t>((row + 1) * row_size));
+}
+
+// The codec's tokens for every window of the dataset, from the cache when it has them.
+Expected<std::vector<std::int32_t>> dataset_tokens(const std::string& dataset, const ModelFile& model, const Codec& codec,
+                                                   const FileFingerprint& codec_file, const std::string& cache_dir,
+                                                   const std::function<void(const std::string&)>& note) {
+  const std::string windows_path = dataset + "/windows.npy";
+  Expected<FileFingerprint> windows_file = fingerprint_file(windows_path);
+  if (!windows_file) return windows_file.error();
+  char name[64];
+  std::snprintf(name, sizeof name, "tokens-%08x-%08x.npy", static_cast<unsigned>(codec_file.crc32),
+                static_cast<unsigned>(windows_file->crc32));
+  const std::string cache = (cache_dir.empty() ? dataset + "/cache" : cache_dir) + "/" + name;
+  std::error_code ec;
+  if (std::filesystem::exists(cache, ec)) {
+    Expected<NpyIntArray<std::int32_t>> cached = read_npy_int32(cache);
+    if (cached && cached->shape.size() == 2 && cached->shape[1] == static_cast<std::size_t>(codec.tokens_per_window())) {
+      note("tokens from the cache " + cache);
+      return cached->data;
+    }
+    note("ignoring the unreadable token cache " + cache);
+  }
+  Expected<NpyArray> windows = read_npy(windows_path);
+  if (!windows) return windows.error();
+  if (windows->shape.size() != 3 || windows->shape[1] != static_cast<std::size_t>(model.window_frames) ||
+      windows->shape[2] != static_cast<std::size_t>(model.feature_size))
+    return Error{windows_path, 0, 0, "windows of " + std::to_string(windows->shape.size() == 3 ? windows->shape[1] : 0) +
+                                         " frames x " + std::to_string(windows->shape.size() == 3 ? windows->shape[2] : 0) +
+                                         " features, but the codec takes " + std::to_string(model.window_frames) + " x " +
+                                         std::to_string(model.feature_size)};
+  normalise_features(windows->data, model.mean, model.std);
+  TensorView view;
+  view.shape = {static_cast<std::int64_t>(windows->shape[0]), model.window_frames, model.feature_size};
+  view.data = windows->data.data();
+  note("tokenizing " + std::to_string(windows->shape[0]) + " windows with the codec");
+  Expected<Tensor> tokens = codec.encode(view);
+  if (!tokens) return tokens.error();
+  std::filesystem::create_directories(std::filesystem::path(cache).parent_path(), ec);
+  NpyStreamWriter writer(cache, "<i4", {static_cast<std::size_t>(codec.tokens_per_window())});
+  Status written = writer.append(tokens->i32.data(), windows->shape[0]);
+  if (written) written = writer.finish();
+  note(written ? "cached the tokens in " + cache : "could not cache the tokens: " + written.error().to_string());
+  return tokens->i32;
+}
+
+Expected<PriorDataset> load_prior_dataset(const std::string& dir, const ModelFile& model, const Codec& codec,
+                                          const FileFingerprint& codec_file, const std::string& cache_dir,
+                                          const std::function<void(const std::string&)>& note) {
+  const std::string index_path = dir + "/index.json";
+  std::string text;
+  if (Status s = read_file(index_path, text); !s) return s.error();
+  PriorDataset out;
+  std::vector<bool> is_validation;
+  try {
+    const nlohmann::json index = nlohmann::json::parse(text);
+    if (index.value("format", "") != "bvhtok-dataset") return Error{index_path, 0, 0, "not a bvhtok dataset index"};
+    const auto& takes = index.at("takes");
+    for (int take : index.at("windows").at("take"))
+      is_validation.push_back(takes.at(static_cast<std::size_t>(take)).at("split").get<std::string>() == "val");
+    out.fps = index.at("options").at("fps").get<double>();
+    out.audio_rate = index.at("options").at("audio_rate").get<int>();
+    if (index.at("features").at("joints").get<std::vector<std::string>>() != model.joints)
+      return Error{index_path, 0, 0, "the dataset's joints differ from those of the codec model"};
+    std::string vocab_text;
+    if (Status s = read_file(dir + "/vocab.json", vocab_text); !s) return s.error();
+    out.vocabulary = nlohmann::json::parse(vocab_text).at("words").get<std::vector<std::string>>();
+  } catch (const nlohmann::json::exception& e) {
+    return Error{index_path, 0, 0, std::string("malformed index or vocabulary: ") + e.what()};
+  }
+  hold_out_when_no_validation(is_validation, 10);
+  Expected<NpyIntArray<std::int16_t>> audio = read_npy_int16(dir + "/audio.npy");
+  if (!audio) return audio.error();
+  Expected<NpyIntArray<std::int32_t>> words = read_npy_int32(dir + "/word_ids.npy");
+  if (!words) return words.error();
+  const std::size_t n = is_validation.size();
+  if (audio->shape.size() != 2 || audio->shape[0] != n || words->shape.size() != 2 || words->shape[0] != n ||
+      words->shape[1] != static_cast<std::size_t>(model.window_frames))
+    return Error{dir, 0, 0, "audio.npy, word_ids.npy and index.json disagree on the number of windows or frames"};
+  for (std::int32_t id : words->data)
+    if (id < 0 || id > static_cast<std::int32_t>(out.vocabulary.size()))
+      return Error{dir + "/word_ids.npy", 0, 0, "a word id outside the vocabulary of vocab.json"};
+  Expected<std::vector<std::int32_t>> tokens = dataset_tokens(dir, model, codec, codec_file, cache_dir, note);
+  if (!tokens) return tokens.error();
+  if (tokens->size() != n * static_cast<std::size_t>(codec.tokens_per_window()))
+    return Error{dir, 0, 0, "the tokenized windows do not match index.json"};
+  out.frames = model.window_frames;
+  out.tokens = codec.tokens_per_window();
+  out.samples = static_cast<int>(audio->shape[1]);
+  for (std::size_t i = 0; i < n; ++i) {
+    PriorDataset::Split& split = is_validation[i] ? out.validation : out.train;
+    append_rows(split.tokens, *tokens, i, static_cast<std::size_t>(out.tokens));
+    append_rows(split.word_ids, words->data, i, static_cast<std::size_t>(out.frames));
+    append_rows(split.audio, audio->data, i, static_cast<std::size_t>(out.samples));
+    ++split.count;
+  }
+  return out;
+}
+
+PriorWindows windows_of(const PriorDataset::Split& split, const PriorDataset& d) {
+  const auto n = static_cast<std::int64_t>(split.count);
+  PriorWindows w;
+  w.audio.dtype = DType::Int16;
+  w.audio.shape = {n, d.samples};
+  w.audio.data = split.audio.data();
+  w.word_ids.dtype = DType::Int32;
+  w.word_ids.shape = {n, d.frames};
+  w.word_ids.data = split.word_ids.data();
+  w.tokens.dtype = DType::Int32;
+  w.tokens.shape = {n, d.tokens};
+  w.tokens.data = split.tokens.data();
+  return w;
+}
+
+// The rows of the embedding table a .vec file gives: (V + 2) x dim, found flags per row.
+struct InitialEmbeddings {
+  std::vector<float> values;
+  std::vector<std::int32_t> found;
+  int dimension = 0;
+};
+
+Expected<InitialEmbeddings> initial_embeddings(const std::string& path, const std::vector<std::string>& vocabulary,
+                                               const std::function<void(const std::string&)>& note) {
+  Expected<WordVectors> vectors = read_word_vectors(path, vocabulary);
+  if (!vectors) return vectors.error();
+  InitialEmbeddings e;
+  e.dimension = vectors->dimension;
+  const std::size_t rows = vocabulary.size() + 2, dim = static_cast<std::size_t>(e.dimension);
+  e.values.assign(rows * dim, 0.0f);
+  e.found.assign(rows, 0);
+  for (std::size_t k = 0; k < vocabulary.size(); ++k) {
+    e.found[k + 1] = vectors->found[k];
+    std::copy_n(vectors->values.begin() + static_cast<std::ptrdiff_t>(k * dim), dim,
+                e.values.begin() + static_cast<std::ptrdiff_t>((k + 1) * dim));
+  }
+  note("word vectors: " + std::to_string(vectors->found_count) + " of the " + std::to_string(vocabulary.size()) +
+       " dataset words found in " + path + " (" + std::to_string(e.dimension) + "-d); the others are learned");
+  return e;
+}
+
+Status store_state(const Prior& prior, PriorFile& file, bool with_training_state, long steps) {
+  std::ostringstream state;
+  if (Status s = prior.save(state); !s) return s;
+  file.state = state.str();
+  file.trained_steps = prior.trained_steps() > 0 ? prior.trained_steps() : steps;
+  file.training_state.clear();
+  if (!with_training_state) return {};
+  std::ostringstream training;
+  if (Status s = prior.save_training_state(training); !s) return s;
+  file.training_state = training.str();
+  return {};
+}
+
+Expected<std::unique_ptr<Prior>> resume_prior(const PriorTrainRequest& request, const PriorFile& expected) {
+  Expected<PriorFile> checkpoint = read_prior_file(request.resume);
+  if (!checkpoint) return checkpoint.error();
+  auto refuse = [&](const std::string& why) { return Error{request.resume, 0, 0, "cannot resume: " + why}; };
+  if (checkpoint->training_state.empty()) return refuse("it holds no training state (a finished prior, not a checkpoint)");
+  if (checkpoint->prior != request.prior) return refuse("it is a checkpoint of prior '" + checkpoint->prior + "'");
+  if (!request.config_yaml.empty() && request.config_yaml != checkpoint->prior_config)
+    return refuse("--config differs from the checkpoint's config (leave it out to continue with the checkpoint's)");
+  if (!(checkpoint->codec_file == expected.codec_file)) return refuse("it was trained with another codec model");
+  if (checkpoint->vocabulary != expected.vocabulary || checkpoint->shape.audio_samples_per_window != expected.shape.audio_samples_per_window)
+    return refuse("the dataset's vocabulary or audio differ from those it was trained on");
+  Expected<std::unique_ptr<Prior>> prior = prior_from_file(*checkpoint, request.resume);
+  if (!prior) return prior;
+  std::istringstream training(checkpoint->training_state);
+  if (Status s = (*prior)->load_training_state(training); !s) return refuse(s.error().message);
+  return prior;
+}
+
+}  // namespace
+
+Expected<PriorFile> train_prior_model(const PriorTrainRequest& request,
+                                      const std::function<void(const PriorTrainProgress&)>& progress,
+                                      const std::function<void(const std::string&)>& note_callback) {
+  auto note = [&](const std::string& line) {
+    if (note_callback) note_callback(line);
+  };
+  Expected<ModelFile> model = read_model_file(request.codec_model);
+  if (!model) return model.error();
+  Expected<FileFingerprint> codec_file = fingerprint_file(request.codec_model);
+  if (!codec_file) return codec_file.error();
+  Expected<std::unique_ptr<Codec>> codec = codec_from_model(*model, request.codec_model);
+  if (!codec) return codec.error();
+  Expected<PriorDataset> data = load_prior_dataset(request.dataset, *model, **codec, *codec_file, request.cache_dir, note);
+  if (!data) return data.error();
+  if (data->train.count == 0) return Error{request.dataset, 0, 0, "the dataset has no training windows"};
+
+  PriorFile file;
+  file.prior = request.prior;
+  file.fps = data->fps;
+  file.audio_rate = data->audio_rate;
+  file.vocabulary = data->vocabulary;
+  file.codec = model->codec;
+  file.codec_path = request.codec_model;
+  file.codec_file = *codec_file;
+  PriorShape& shape = file.shape;
+  shape.window_frames = data->frames;
+  shape.tokens_per_window = data->tokens;
+  shape.codebook_size = (*codec)->codebook_size();
+  shape.audio_samples_per_window = data->samples;
+  shape.vocabulary_size = static_cast<int>(data->vocabulary.size());
+
+  PriorTrainingData training{windows_of(data->train, *data), windows_of(data->validation, *data), {}, {}};
+  InitialEmbeddings embeddings;
+  if (!request.word_vectors.empty()) {
+    Expected<InitialEmbeddings> e = initial_embeddings(request.word_vectors, data->vocabulary, note);
+    if (!e) return e.error();
+    embeddings = std::move(*e);
+    shape.word_vector_size = embeddings.dimension;
+    const auto rows = static_cast<std::int64_t>(embeddings.found.size());
+    training.word_vectors = {DType::Float32, {rows, embeddings.dimension}, embeddings.values.data()};
+    training.word_vector_found = {DType::Int32, {rows}, embeddings.found.data()};
+  }
+
+  Expected<std::unique_ptr<Prior>> prior = Error{};
+  if (!request.resume.empty()) {
+    if (!request.word_vectors.empty()) note("--word-vectors is ignored when resuming: the checkpoint has the embeddings");
+    prior = resume_prior(request, file);
+  } else {
+    const PriorEntry* entry = Registry::instance().find_prior(request.prior);
+    if (!entry) return unknown_prior(request.prior, "");
+    prior = entry->create(request.config_yaml, shape);
+  }
+  if (!prior) return prior.error();
+  file.prior_config = (*prior)->config_yaml();
+  file.shape = (*prior)->shape();
+
+  PriorTrainOptions options = request.options;
+  std::ostringstream probe;
+  if (!request.checkpoint.empty() && options.checkpoint_every > 0 && (*prior)->save_training_state(probe).ok())
+    options.checkpoint = [&](long step) -> Status {
+      PriorFile checkpoint = file;
+      if (Status s = store_state(**prior, checkpoint, true, step); !s) return s;
+      return write_prior_file(request.checkpoint, checkpoint);
+    };
+  else
+    options.checkpoint_every = 0;
+  if (Status s = (*prior)->train(training, options, progress); !s) return s.error();
+  if (options.checkpoint)
+    if (Status s = options.checkpoint(options.steps); !s) return s.error();
+  if (Status s = store_state(**prior, file, false, options.steps); !s) return s.error();
+  return file;
+}
+
+Expected<std::unique_ptr<Prior>> prior_from_file(const PriorFile& file, const std::string& path) {
+  const PriorEntry* entry = Registry::instance().find_prior(file.prior);
+  if (!entry) return unknown_prior(file.prior, path);
+  Expected<std::unique_ptr<Prior>> prior = entry->create(file.prior_config, file.shape);
+  if (!prior) return Error{path, 0, 0, prior.error().message};
+  std::istringstream state(file.state);
+  if (Status s = (*prior)->load(state); !s) return Error{path, 0, 0, "cannot load the prior state: " + s.error().message};
+  return prior;
+}
+
+}  // namespace bvhtok

@@ -1,0 +1,129 @@
+#include "networks.hpp"
+
+#include <cmath>
+#include <limits>
+
+namespace bvhtok::prior {
+
+AudioEncoderImpl::AudioEncoderImpl(const AudioEncoderConfig& c) {
+  int in = 1;
+  for (std::size_t i = 0; i < c.channels.size(); ++i) {
+    layers->push_back(torch::nn::Conv1d(
+        torch::nn::Conv1dOptions(in, c.channels[i], c.kernel).stride(c.strides[i]).padding(c.kernel / 2)));
+    layers->push_back(torch::nn::LeakyReLU(torch::nn::LeakyReLUOptions().negative_slope(c.leaky_slope)));
+    in = c.channels[i];
+  }
+  output_dim = in;
+  register_module("layers", layers);
+}
+
+torch::Tensor AudioEncoderImpl::forward(const torch::Tensor& audio) {
+  return layers->forward(audio.unsqueeze(1)).transpose(1, 2);  // (N, T, d1)
+}
+
+TextEncoderImpl::TextEncoderImpl(const TextEncoderConfig& c, int word_ids) : dilations(c.dilations) {
+  embedding = register_module("embedding", torch::nn::Embedding(torch::nn::EmbeddingOptions(word_ids, c.embedding_dim).padding_idx(0)));
+  int in = c.embedding_dim;
+  for (int d : c.dilations) {
+    convolutions->push_back(torch::nn::Conv1d(torch::nn::Conv1dOptions(in, c.channels, c.kernel).dilation(d)));
+    in = c.channels;
+  }
+  register_module("convolutions", convolutions);
+  output = register_module("output", torch::nn::Linear(in, c.output_dim));
+}
+
+torch::Tensor TextEncoderImpl::forward(const torch::Tensor& word_ids) {
+  torch::Tensor x = embedding(word_ids).transpose(1, 2);  // (N, E, T)
+  for (std::size_t i = 0; i < convolutions->size(); ++i) {
+    auto& conv = *convolutions[i]->as<torch::nn::Conv1dImpl>();
+    const std::int64_t reach = (conv.options.kernel_size()->front() - 1) * dilations[i];  // frames the kernel spans beyond one
+    x = torch::relu(conv.forward(torch::constant_pad_nd(x, {reach / 2, reach - reach / 2})));  // same length, centred
+  }
+  return output(x.transpose(1, 2));
+}
+
+ConditionEncoderImpl::ConditionEncoderImpl(const PriorConfig& c, int word_ids)
+    : frames_per_condition(c.transformer.frames_per_condition) {
+  audio = register_module("audio", AudioEncoder(c.audio));
+  text = register_module("text", TextEncoder(c.text, word_ids));
+  pool = register_module("pool", torch::nn::Linear((audio->output_dim + c.text.output_dim) * frames_per_condition, c.transformer.width));
+}
+
+torch::Tensor ConditionEncoderImpl::forward(const torch::Tensor& waveform, const torch::Tensor& word_ids) {
+  const torch::Tensor frames = torch::cat({audio(waveform), text(word_ids)}, 2);  // (N, T, d1 + d2)
+  const std::int64_t n = frames.size(0), t = frames.size(1);
+  return pool(frames.reshape({n, t / frames_per_condition, -1}));
+}
+
+SelfAttentionImpl::SelfAttentionImpl(int width, int heads_, double dropout) : heads(heads_) {
+  qkv = register_module("qkv", torch::nn::Linear(width, 3 * width));
+  projection = register_module("projection", torch::nn::Linear(width, width));
+  attention_dropout = register_module("attention_dropout", torch::nn::Dropout(dropout));
+  output_dropout = register_module("output_dropout", torch::nn::Dropout(dropout));
+}
+
+torch::Tensor SelfAttentionImpl::forward(const torch::Tensor& x, const torch::Tensor& mask) {
+  const std::int64_t n = x.size(0), length = x.size(1), width = x.size(2), head = width / heads;
+  const torch::Tensor qkv_heads = qkv(x).view({n, length, 3, heads, head}).permute({2, 0, 3, 1, 4});  // (3, N, h, L, dh)
+  const torch::Tensor q = qkv_heads[0], k = qkv_heads[1], v = qkv_heads[2];
+  torch::Tensor scores = torch::matmul(q, k.transpose(-2, -1)) * (1.0 / std::sqrt(static_cast<double>(head))) + mask;
+  const torch::Tensor weights = attention_dropout(torch::softmax(scores, -1));
+  const torch::Tensor y = torch::matmul(weights, v).transpose(1, 2).reshape({n, length, width});
+  return output_dropout(projection(y));
+}
+
+BlockImpl::BlockImpl(const TransformerConfig& c) {
+  attention_norm = register_module("attention_norm", torch::nn::LayerNorm(torch::nn::LayerNormOptions({c.width})));
+  attention = register_module("attention", SelfAttention(c.width, c.heads, c.dropout));
+  mlp_norm = register_module("mlp_norm", torch::nn::LayerNorm(torch::nn::LayerNormOptions({c.width})));
+  expand = register_module("expand", torch::nn::Linear(c.width, c.mlp_ratio * c.width));
+  contract = register_module("contract", torch::nn::Linear(c.mlp_ratio * c.width, c.width));
+  dropout = register_module("dropout", torch::nn::Dropout(c.dropout));
+}
+
+torch::Tensor BlockImpl::forward(const torch::Tensor& x, const torch::Tensor& mask) {
+  const torch::Tensor h = x + attention(attention_norm(x), mask);
+  return h + dropout(contract(torch::gelu(expand(mlp_norm(h)))));
+}
+
+GptImpl::GptImpl(const TransformerConfig& c, int condition_length_, int tokens, int codebook_size_)
+    : condition_length(condition_length_), codebook_size(codebook_size_) {
+  token_embedding = register_module("token_embedding", torch::nn::Embedding(codebook_size + 1, c.width));
+  position_embedding = register_module("position_embedding", torch::nn::Embedding(condition_length + tokens, c.width));
+  dropout = register_module("dropout", torch::nn::Dropout(c.dropout));
+  for (int i = 0; i < c.layers; ++i) blocks->push_back(Block(c));
+  register_module("blocks", blocks);
+  final_norm = register_module("final_norm", torch::nn::LayerNorm(torch::nn::LayerNormOptions({c.width})));
+  head = register_module("head", torch::nn::Linear(torch::nn::LinearOptions(c.width, codebook_size).bias(false)));
+  // GPT-2's initialisation: N(0, 0.02) weights, zero biases.
+  torch::NoGradGuard no_grad;
+  for (auto& p : named_parameters()) {
+    if (p.key().find("norm") != std::string::npos) continue;
+    if (p.key().find("bias") != std::string::npos) p.value().zero_();
+    else p.value().normal_(0.0, 0.02);
+  }
+}
+
+torch::Tensor GptImpl::mask(std::int64_t length) const {
+  // Position i may attend j when j is in the prefix or j <= i.
+  const torch::Tensor i = torch::arange(length).unsqueeze(1), j = torch::arange(length).unsqueeze(0);
+  const torch::Tensor allowed = (j < condition_length).logical_or(j <= i);
+  return torch::zeros({length, length}).masked_fill(allowed.logical_not(), -std::numeric_limits<float>::infinity());
+}
+
+torch::Tensor GptImpl::forward(const torch::Tensor& condition, const torch::Tensor& inputs) {
+  const std::int64_t n = inputs.size(1), length = condition_length + n;
+  torch::Tensor x = torch::cat({condition, token_embedding(inputs)}, 1) + position_embedding->weight.slice(0, 0, length);
+  x = dropout(x);
+  const torch::Tensor attention_mask = mask(length);
+  for (const auto& block : *blocks) x = block->as<BlockImpl>()->forward(x, attention_mask);
+  return head(final_norm(x.slice(1, condition_length, length)));
+}
+
+GptPriorNetImpl::GptPriorNetImpl(const PriorConfig& c, const PriorShape& shape) {
+  condition = register_module("condition", ConditionEncoder(c, shape.vocabulary_size + 2));
+  gpt = register_module("gpt", Gpt(c.transformer, shape.window_frames / c.transformer.frames_per_condition,
+                                   shape.tokens_per_window, shape.codebook_size));
+}
+
+}  // namespace bvhtok::prior

@@ -1,0 +1,92 @@
+// The networks of the GPT prior (prior_config.hpp has the numbers): the audio and text condition
+// encoders (after Trimodal) and the GPT-2 decoder over codec tokens. Shapes are (batch, ...).
+#pragma once
+
+#include <torch/torch.h>
+
+#include "bvhtok/prior/prior_config.hpp"
+
+namespace bvhtok::prior {
+
+/// Raw waveform (N, S) in [-1, 1] -> per-frame features (N, T, d1), T = S / product(strides).
+struct AudioEncoderImpl : torch::nn::Module {
+  explicit AudioEncoderImpl(const AudioEncoderConfig& config);
+  torch::Tensor forward(const torch::Tensor& audio);
+  torch::nn::Sequential layers;
+  int output_dim = 0;
+};
+TORCH_MODULE(AudioEncoder);
+
+/// Word ids per frame (N, T) (0: none, the embedding's row 0 stays zero) -> (N, T, d2): embedding,
+/// a temporal convolution network (ReLU after each dilated conv), a linear layer.
+struct TextEncoderImpl : torch::nn::Module {
+  TextEncoderImpl(const TextEncoderConfig& config, int word_ids);
+  torch::Tensor forward(const torch::Tensor& word_ids);
+  torch::nn::Embedding embedding{nullptr};
+  torch::nn::ModuleList convolutions;
+  torch::nn::Linear output{nullptr};
+  std::vector<int> dilations;
+};
+TORCH_MODULE(TextEncoder);
+
+/// Audio and text of a window -> the condition prefix (N, C, width): the per-frame features
+/// concatenated (the paper's f_c, T x (d1 + d2)), every `frames_per_condition` frames pooled by a
+/// linear layer into one vector.
+struct ConditionEncoderImpl : torch::nn::Module {
+  ConditionEncoderImpl(const PriorConfig& config, int word_ids);
+  torch::Tensor forward(const torch::Tensor& audio, const torch::Tensor& word_ids);
+  AudioEncoder audio{nullptr};
+  TextEncoder text{nullptr};
+  torch::nn::Linear pool{nullptr};
+  int frames_per_condition = 1;
+};
+TORCH_MODULE(ConditionEncoder);
+
+/// softmax(Q K^T / sqrt(d_head) + mask) V over `heads` heads, written out (libtorch 1.13 has no
+/// fused attention). `mask` is additive: 0 where attending is allowed, -inf elsewhere.
+struct SelfAttentionImpl : torch::nn::Module {
+  SelfAttentionImpl(int width, int heads, double dropout);
+  torch::Tensor forward(const torch::Tensor& x, const torch::Tensor& mask);
+  torch::nn::Linear qkv{nullptr}, projection{nullptr};
+  torch::nn::Dropout attention_dropout{nullptr}, output_dropout{nullptr};
+  int heads;
+};
+TORCH_MODULE(SelfAttention);
+
+/// A pre-LayerNorm GPT-2 block: x + attention(ln(x)), then x + mlp(ln(x)).
+struct BlockImpl : torch::nn::Module {
+  explicit BlockImpl(const TransformerConfig& config);
+  torch::Tensor forward(const torch::Tensor& x, const torch::Tensor& mask);
+  torch::nn::LayerNorm attention_norm{nullptr}, mlp_norm{nullptr};
+  SelfAttention attention{nullptr};
+  torch::nn::Linear expand{nullptr}, contract{nullptr};
+  torch::nn::Dropout dropout{nullptr};
+};
+TORCH_MODULE(Block);
+
+/// The decoder: [condition prefix (C vectors), BOS, t_0, ..., t_{n-2}] -> logits (N, n, |V|) of
+/// t_0 .. t_{n-1}. Token id |V| is BOS.
+struct GptImpl : torch::nn::Module {
+  GptImpl(const TransformerConfig& config, int condition_length, int tokens, int codebook_size);
+  /// `condition` (N, C, width); `inputs` (N, n) long, BOS first, n <= tokens.
+  torch::Tensor forward(const torch::Tensor& condition, const torch::Tensor& inputs);
+  /// The additive mask for C + n positions.
+  torch::Tensor mask(std::int64_t length) const;
+  torch::nn::Embedding token_embedding{nullptr}, position_embedding{nullptr};
+  torch::nn::Dropout dropout{nullptr};
+  torch::nn::ModuleList blocks;
+  torch::nn::LayerNorm final_norm{nullptr};
+  torch::nn::Linear head{nullptr};
+  int condition_length, codebook_size;
+};
+TORCH_MODULE(Gpt);
+
+/// Both halves, saved and loaded together.
+struct GptPriorNetImpl : torch::nn::Module {
+  GptPriorNetImpl(const PriorConfig& config, const PriorShape& shape);
+  ConditionEncoder condition{nullptr};
+  Gpt gpt{nullptr};
+};
+TORCH_MODULE(GptPriorNet);
+
+}  // namespace bvhtok::prior

@@ -1,0 +1,21 @@
+#include "bvhtok/prior/priors.hpp"
+
+#include "torch_prior.hpp"
+
+namespace bvhtok::prior {
+
+Expected<std::unique_ptr<Prior>> create_prior(const std::string& name, const std::string& config_yaml, const PriorShape& shape) {
+  if (name != "gpt") return Error{"", 0, 0, "no built-in prior named '" + name + "'"};
+  if (shape.codebook_size < 2 || shape.tokens_per_window < 1 || shape.window_frames < 1 || shape.vocabulary_size < 0)
+    return Error{"", 0, 0, "invalid prior shape"};
+  Expected<PriorConfig> config = parse_prior_config(config_yaml, shape);
+  if (!config) return config.error();
+  return std::unique_ptr<Prior>(std::make_unique<TorchPrior>(name, std::move(*config), shape));
+}
+
+void register_priors(PluginRegistrar& registrar) {
+  registrar.add_prior({"gpt", "GPT-2 over codec tokens, conditioned on audio and text encoders (libtorch)",
+                       [](const std::string& yaml, const PriorShape& shape) { return create_prior("gpt", yaml, shape); }, ""});
+}
+
+}  // namespace bvhtok::prior

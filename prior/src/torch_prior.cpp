@@ -1,0 +1,324 @@
+#include "torch_prior.hpp"
+
+#include <ATen/CPUGeneratorImpl.h>
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+namespace bvhtok::prior {
+
+namespace {
+
+constexpr std::int64_t kInferenceBatch = 256;
+constexpr std::int64_t kValidationWindows = 2048;
+
+template <class F>
+auto guarded(const char* what, F&& body) -> decltype(body()) {
+  try {
+    return body();
+  } catch (const c10::Error& e) {
+    return Error{"", 0, 0, std::string(what) + ": " + e.what_without_backtrace()};
+  } catch (const std::exception& e) {
+    return Error{"", 0, 0, std::string(what) + ": " + e.what()};
+  }
+}
+
+Status check_view(const TensorView& v, std::vector<DType> dtypes, std::int64_t columns, const char* what) {
+  const bool dtype_ok = std::find(dtypes.begin(), dtypes.end(), v.dtype) != dtypes.end();
+  if (!dtype_ok || v.shape.size() != 2 || v.shape[1] != columns || (v.numel() > 0 && !v.data))
+    return Error{"", 0, 0, std::string(what) + ": expected (N, " + std::to_string(columns) + "), got " + v.describe()};
+  return {};
+}
+
+Status check_windows(const PriorWindows& w, const PriorShape& s, bool with_tokens, const char* what) {
+  if (Status st = check_view(w.audio, {DType::Float32, DType::Int16}, s.audio_samples_per_window, "audio"); !st)
+    return Error{"", 0, 0, std::string(what) + ": " + st.error().message};
+  if (Status st = check_view(w.word_ids, {DType::Int32}, s.window_frames, "word ids"); !st)
+    return Error{"", 0, 0, std::string(what) + ": " + st.error().message};
+  if (w.word_ids.shape[0] != w.audio.shape[0])
+    return Error{"", 0, 0, std::string(what) + ": audio and word ids have different window counts"};
+  const std::int32_t* ids = w.word_ids.i32();
+  for (std::int64_t i = 0; i < w.word_ids.numel(); ++i)
+    if (ids[i] < 0 || ids[i] > s.vocabulary_size + 1)
+      return Error{"", 0, 0, std::string(what) + ": word id " + std::to_string(ids[i]) + " outside [0, " +
+                                 std::to_string(s.vocabulary_size + 1) + "]"};
+  if (!with_tokens) return {};
+  if (Status st = check_view(w.tokens, {DType::Int32}, s.tokens_per_window, "tokens"); !st)
+    return Error{"", 0, 0, std::string(what) + ": " + st.error().message};
+  if (w.tokens.shape[0] != w.audio.shape[0]) return Error{"", 0, 0, std::string(what) + ": tokens and audio have different window counts"};
+  const std::int32_t* t = w.tokens.i32();
+  for (std::int64_t i = 0; i < w.tokens.numel(); ++i)
+    if (t[i] < 0 || t[i] >= s.codebook_size)
+      return Error{"", 0, 0, std::string(what) + ": token " + std::to_string(t[i]) + " outside the codebook of " +
+                                 std::to_string(s.codebook_size)};
+  return {};
+}
+
+// Rows `index` of a 2-D view as a tensor of `type` (int16 audio scaled to [-1, 1]).
+torch::Tensor gather_rows(const TensorView& v, const torch::Tensor& index) {
+  const torch::ScalarType type = v.dtype == DType::Float32 ? torch::kFloat : v.dtype == DType::Int32 ? torch::kInt : torch::kShort;
+  const torch::Tensor all = torch::from_blob(const_cast<void*>(v.data), {v.shape[0], v.shape[1]}, type);
+  return all.index_select(0, index);
+}
+
+torch::Tensor audio_rows(const TensorView& v, const torch::Tensor& index) {
+  const torch::Tensor rows = gather_rows(v, index);
+  return v.dtype == DType::Int16 ? rows.to(torch::kFloat) / 32767.0 : rows;
+}
+
+// [BOS, t_0, ..., t_{K-2}]: the decoder's inputs for targets t.
+torch::Tensor shifted_inputs(const torch::Tensor& tokens, std::int64_t bos) {
+  return torch::cat({torch::full({tokens.size(0), 1}, bos, torch::kLong), tokens.slice(1, 0, tokens.size(1) - 1)}, 1);
+}
+
+}  // namespace
+
+TorchPrior::TorchPrior(std::string name, PriorConfig config, PriorShape shape)
+    : name_(std::move(name)), config_(std::move(config)), shape_(shape) {
+  build(0);
+}
+
+void TorchPrior::build(unsigned seed) {
+  torch::manual_seed(seed);
+  rng_.seed(seed);
+  net_ = GptPriorNet(config_, shape_);
+  const PriorTrainingConfig& t = config_.training;
+  optimizer_ = std::make_unique<torch::optim::AdamW>(
+      net_->parameters(), torch::optim::AdamWOptions(t.learning_rate).betas({t.beta1, t.beta2}).weight_decay(t.weight_decay));
+  step_ = 0;
+  net_->eval();
+}
+
+void TorchPrior::load_word_vectors(const PriorTrainingData& data) {
+  if (shape_.word_vector_size <= 0 || data.word_vectors.numel() == 0) return;
+  torch::NoGradGuard no_grad;
+  const torch::Tensor vectors = torch::from_blob(const_cast<void*>(data.word_vectors.data), {data.word_vectors.shape[0], data.word_vectors.shape[1]}, torch::kFloat);
+  const torch::Tensor found = torch::from_blob(const_cast<void*>(data.word_vector_found.data), {data.word_vector_found.shape[0]}, torch::kInt).to(torch::kBool);
+  torch::Tensor& table = net_->condition->text->embedding->weight;
+  table.index_copy_(0, found.nonzero().squeeze(1), vectors.index({found}));
+}
+
+TorchPrior::Batch TorchPrior::rows(const PriorWindows& w, std::int64_t start, std::int64_t end) const {
+  const torch::Tensor index = torch::arange(start, end, torch::kLong);
+  Batch b;
+  b.audio = audio_rows(w.audio, index);
+  b.word_ids = gather_rows(w.word_ids, index).to(torch::kLong);
+  if (w.tokens.data) b.tokens = gather_rows(w.tokens, index).to(torch::kLong);
+  return b;
+}
+
+TorchPrior::Batch TorchPrior::sample_batch(const PriorWindows& w) {
+  std::uniform_int_distribution<std::int64_t> pick(0, w.audio.shape[0] - 1);
+  std::vector<std::int64_t> chosen(static_cast<std::size_t>(config_.training.batch_size));
+  for (auto& r : chosen) r = pick(rng_);
+  const torch::Tensor index = torch::tensor(chosen, torch::kLong);
+  return {audio_rows(w.audio, index), gather_rows(w.word_ids, index).to(torch::kLong), gather_rows(w.tokens, index).to(torch::kLong)};
+}
+
+torch::Tensor TorchPrior::logits(const Batch& b) const {
+  return net_->gpt(net_->condition(b.audio, b.word_ids), shifted_inputs(b.tokens, shape_.codebook_size));
+}
+
+double TorchPrior::train_step(const Batch& b) {
+  const PriorTrainingConfig& t = config_.training;
+  const double lr = t.learning_rate * (warmup_ > 0 ? std::min(1.0, static_cast<double>(step_ + 1) / warmup_) : 1.0);
+  for (auto& group : optimizer_->param_groups()) static_cast<torch::optim::AdamWOptions&>(group.options()).lr(lr);
+  torch::Tensor inputs = shifted_inputs(b.tokens, shape_.codebook_size);
+  if (t.token_corruption > 0) {
+    // Corrupt input tokens (never BOS, never the targets) with codes drawn from the run's own generator.
+    std::bernoulli_distribution corrupt(t.token_corruption);
+    std::uniform_int_distribution<std::int64_t> code(0, shape_.codebook_size - 1);
+    auto* in = inputs.data_ptr<std::int64_t>();
+    for (std::int64_t i = 0; i < inputs.numel(); ++i)
+      if (i % inputs.size(1) != 0 && corrupt(rng_)) in[i] = code(rng_);
+  }
+  const torch::Tensor out = net_->gpt(net_->condition(b.audio, b.word_ids), inputs);
+  const torch::Tensor loss = torch::nn::functional::cross_entropy(out.reshape({-1, shape_.codebook_size}), b.tokens.reshape({-1}));
+  optimizer_->zero_grad();
+  loss.backward();
+  if (t.gradient_clip > 0) torch::nn::utils::clip_grad_norm_(net_->parameters(), t.gradient_clip);
+  optimizer_->step();
+  ++step_;
+  return loss.item<double>();
+}
+
+Status TorchPrior::train(const PriorTrainingData& data, const PriorTrainOptions& options,
+                         const std::function<void(const PriorTrainProgress&)>& progress) {
+  if (Status s = check_windows(data.train, shape_, true, "training windows"); !s) return s;
+  if (data.train.audio.shape[0] == 0) return Error{"", 0, 0, "no training windows"};
+  const bool validate = data.validation.audio.shape.size() == 2 && data.validation.audio.shape[0] > 0;
+  if (validate)
+    if (Status s = check_windows(data.validation, shape_, true, "validation windows"); !s) return s;
+  return guarded("training the prior", [&]() -> Status {
+    torch::set_num_threads(static_cast<int>(std::max(1u, options.threads)));
+    if (fresh_) {
+      build(options.seed);
+      load_word_vectors(data);
+      warmup_ = std::min(config_.training.warmup_steps, options.steps / 10);
+    }
+    fresh_ = false;
+    net_->train();
+    while (step_ < options.steps) {
+      PriorTrainProgress p;
+      p.loss = train_step(sample_batch(data.train));
+      p.step = step_;
+      p.steps = options.steps;
+      if (validate && (step_ % config_.training.validate_every == 0 || step_ == options.steps)) {
+        net_->eval();
+        Expected<PriorScore> score = evaluate(data.validation);
+        net_->train();
+        if (!score) return score.error();
+        p.validation_nll = score->nll;
+        p.validation_accuracy = score->accuracy;
+      }
+      if (progress) progress(p);
+      if (options.checkpoint && options.checkpoint_every > 0 && step_ % options.checkpoint_every == 0 && step_ < options.steps)
+        if (Status s = options.checkpoint(step_); !s) return s;
+    }
+    net_->eval();
+    return {};
+  });
+}
+
+Expected<PriorScore> TorchPrior::evaluate(const PriorWindows& windows) const {
+  if (Status s = check_windows(windows, shape_, true, "evaluate"); !s) return s.error();
+  return guarded("evaluating the prior", [&]() -> Expected<PriorScore> {
+    torch::InferenceMode inference;
+    const bool was_training = net_->is_training();
+    net_->eval();
+    const std::int64_t n = std::min<std::int64_t>(windows.audio.shape[0], kValidationWindows);
+    double nll = 0, correct = 0;
+    for (std::int64_t start = 0; start < n; start += kInferenceBatch) {
+      const Batch b = rows(windows, start, std::min(n, start + kInferenceBatch));
+      const torch::Tensor out = logits(b).reshape({-1, shape_.codebook_size});
+      const torch::Tensor targets = b.tokens.reshape({-1});
+      nll += torch::nn::functional::cross_entropy(out, targets, torch::nn::functional::CrossEntropyFuncOptions().reduction(torch::kSum)).item<double>();
+      correct += out.argmax(1).eq(targets).sum().item<double>();
+    }
+    if (was_training) net_->train();
+    const double count = std::max<double>(1.0, static_cast<double>(n) * shape_.tokens_per_window);
+    return PriorScore{nll / count, correct / count};
+  });
+}
+
+Expected<PriorSample> TorchPrior::sample(const PriorWindows& condition, const PriorSampleOptions& o) const {
+  if (Status s = check_windows(condition, shape_, false, "sample"); !s) return s.error();
+  if (o.top_k < 1) return Error{"", 0, 0, "top-k must be at least 1"};
+  if (!(o.temperature > 0) || !std::isfinite(o.temperature)) return Error{"", 0, 0, "the temperature must be a positive number"};
+  const std::int64_t n = condition.audio.shape[0], k_tokens = shape_.tokens_per_window;
+  std::int64_t given = 0;
+  if (o.given.data) {
+    if (o.given.dtype != DType::Int32 || o.given.shape.size() != 2 || o.given.shape[0] != n || o.given.shape[1] >= k_tokens)
+      return Error{"", 0, 0, "given tokens: expected int32 (" + std::to_string(n) + ", M < " + std::to_string(k_tokens) + "), got " + o.given.describe()};
+    given = o.given.shape[1];
+    for (std::int64_t i = 0; i < o.given.numel(); ++i)
+      if (o.given.i32()[i] < 0 || o.given.i32()[i] >= shape_.codebook_size) return Error{"", 0, 0, "given tokens: a token outside the codebook"};
+  }
+  return guarded("sampling the prior", [&]() -> Expected<PriorSample> {
+    torch::InferenceMode inference;
+    net_->eval();
+    at::Generator generator = at::make_generator<at::CPUGeneratorImpl>(o.seed);
+    const int top_k = std::min(o.top_k, shape_.codebook_size);
+    PriorSample out;
+    out.tokens = Tensor::ints({n, k_tokens});
+    if (o.keep_logits) out.logits = Tensor::floats({n, k_tokens, shape_.codebook_size});
+    const std::int64_t v = shape_.codebook_size;
+    for (std::int64_t start = 0; start < n; start += kInferenceBatch) {
+      const std::int64_t end = std::min(n, start + kInferenceBatch), rows_n = end - start;
+      const Batch b = rows(condition, start, end);
+      const torch::Tensor prefix = net_->condition(b.audio, b.word_ids);
+      torch::Tensor tokens = torch::full({rows_n, 1}, v, torch::kLong);  // BOS
+      if (given > 0) {
+        const torch::Tensor forced = torch::from_blob(const_cast<void*>(o.given.data), {n, given}, torch::kInt).slice(0, start, end);
+        tokens = torch::cat({tokens, forced.to(torch::kLong)}, 1);
+      }
+      for (std::int64_t position = given; position < k_tokens; ++position) {
+        const torch::Tensor next_logits = net_->gpt(prefix, tokens).select(1, position).contiguous();  // (rows, V)
+        if (o.keep_logits)
+          for (std::int64_t r = 0; r < rows_n; ++r)
+            std::copy_n(next_logits[r].data_ptr<float>(), v, &out.logits.f32[static_cast<std::size_t>(((start + r) * k_tokens + position) * v)]);
+        const auto [values, indices] = torch::topk(next_logits / o.temperature, top_k, 1);
+        const torch::Tensor choice = torch::multinomial(torch::softmax(values, 1), 1, false, generator);
+        tokens = torch::cat({tokens, indices.gather(1, choice)}, 1);
+      }
+      const torch::Tensor result = tokens.slice(1, 1, k_tokens + 1).to(torch::kInt).contiguous();
+      std::copy_n(result.data_ptr<std::int32_t>(), rows_n * k_tokens, out.tokens.i32.data() + start * k_tokens);
+    }
+    return out;
+  });
+}
+
+Status TorchPrior::save(std::ostream& out) const {
+  return guarded("saving the prior state", [&]() -> Status {
+    torch::serialize::OutputArchive archive;
+    net_->save(archive);
+    archive.save_to(out);
+    return {};
+  });
+}
+
+namespace {
+std::vector<std::pair<std::string, std::vector<std::int64_t>>> layout(const torch::nn::Module& module) {
+  std::vector<std::pair<std::string, std::vector<std::int64_t>>> out;
+  for (const auto& p : module.named_parameters()) out.emplace_back(p.key(), p.value().sizes().vec());
+  return out;
+}
+}  // namespace
+
+Status TorchPrior::load(std::istream& in) {
+  const auto expected = layout(*net_);
+  Status status = guarded("the prior state is not a libtorch archive of this prior", [&]() -> Status {
+    torch::serialize::InputArchive archive;
+    archive.load_from(in);
+    net_->load(archive);
+    return {};
+  });
+  if (status && layout(*net_) != expected) status = Error{"", 0, 0, "the prior state was saved with another network shape than this config"};
+  if (!status) {
+    build(0);
+    return status;
+  }
+  net_->eval();
+  fresh_ = false;
+  return {};
+}
+
+Status TorchPrior::save_training_state(std::ostream& out) const {
+  return guarded("saving the training state", [&]() -> Status {
+    torch::serialize::OutputArchive archive, optimizer;
+    optimizer_->save(optimizer);
+    archive.write("optimizer", optimizer);
+    archive.write("step", torch::tensor(static_cast<std::int64_t>(step_)));
+    archive.write("warmup", torch::tensor(static_cast<std::int64_t>(warmup_)));
+    std::ostringstream rng;
+    rng << rng_;
+    const std::string text = rng.str();
+    archive.write("rng", torch::tensor(std::vector<std::uint8_t>(text.begin(), text.end())));
+    archive.save_to(out);
+    return {};
+  });
+}
+
+Status TorchPrior::load_training_state(std::istream& in) {
+  return guarded("the training state does not fit this prior", [&]() -> Status {
+    torch::serialize::InputArchive archive, optimizer;
+    archive.load_from(in);
+    archive.read("optimizer", optimizer);
+    optimizer_->load(optimizer);
+    torch::Tensor step, warmup, rng;
+    archive.read("step", step);
+    archive.read("warmup", warmup);
+    archive.read("rng", rng);
+    step_ = step.item<std::int64_t>();
+    warmup_ = warmup.item<std::int64_t>();
+    rng = rng.contiguous();
+    std::istringstream text(std::string(rng.data_ptr<std::uint8_t>(), rng.data_ptr<std::uint8_t>() + rng.numel()));
+    text >> rng_;
+    if (!text) return Error{"", 0, 0, "the random state in the checkpoint is malformed"};
+    fresh_ = false;
+    return {};
+  });
+}
+
+}  // namespace bvhtok::prior

@@ -1,0 +1,55 @@
+// A Prior over libtorch: the condition encoders and the GPT decoder (networks.hpp), trained with
+// AdamW on next-token cross-entropy, sampled token by token with top-k.
+#pragma once
+
+#include <torch/torch.h>
+
+#include <random>
+
+#include "bvhtok/plugins/prior.hpp"
+#include "bvhtok/prior/prior_config.hpp"
+#include "networks.hpp"
+
+namespace bvhtok::prior {
+
+class TorchPrior final : public Prior {
+ public:
+  TorchPrior(std::string name, PriorConfig config, PriorShape shape);
+
+  std::string name() const override { return name_; }
+  std::string config_yaml() const override { return prior_config_yaml(config_); }
+  PriorShape shape() const override { return shape_; }
+
+  Status train(const PriorTrainingData& data, const PriorTrainOptions& options,
+               const std::function<void(const PriorTrainProgress&)>& progress) override;
+  Expected<PriorSample> sample(const PriorWindows& condition, const PriorSampleOptions& options) const override;
+  Expected<PriorScore> evaluate(const PriorWindows& windows) const override;
+  Status save(std::ostream& out) const override;
+  Status load(std::istream& in) override;
+  Status save_training_state(std::ostream& out) const override;
+  Status load_training_state(std::istream& in) override;
+  long trained_steps() const override { return step_; }
+
+ private:
+  struct Batch {
+    torch::Tensor audio, word_ids, tokens;  // float (N, S), long (N, T), long (N, K)
+  };
+  void build(unsigned seed);
+  void load_word_vectors(const PriorTrainingData& data);
+  Batch sample_batch(const PriorWindows& windows);
+  double train_step(const Batch& batch);
+  /// Rows [start, end) of `windows` as tensors.
+  Batch rows(const PriorWindows& windows, std::int64_t start, std::int64_t end) const;
+  torch::Tensor logits(const Batch& batch) const;  // teacher-forced, (N, K, |V|)
+
+  std::string name_;
+  PriorConfig config_;
+  PriorShape shape_;
+  mutable GptPriorNet net_{nullptr};
+  std::unique_ptr<torch::optim::AdamW> optimizer_;
+  long step_ = 0, warmup_ = 0;
+  bool fresh_ = true;
+  std::mt19937_64 rng_;
+};
+
+}  // namespace bvhtok::prior
