@@ -4,6 +4,7 @@
 #   cmake --build build --target bench_dataset && ./build/bench/bench_dataset
 #   cmake --build build --target bench_render && ./build/bench/bench_render
 #   cmake --build build --target bench_metrics && ./build/bench/bench_metrics
+#   cmake --build build --target bench_prior && ./build/bench/bench_prior    (needs python3-torch)
 add_library(bvhtok_bench_support STATIC bench_support.cpp)
 target_link_libraries(bvhtok_bench_support PUBLIC bvhtok::skeleton)
 
@@ -33,4 +34,14 @@ endif()
 if(BVHTOK_WITH_TORCH)
   add_executable(bench_codec_quality bench_codec_quality.cpp)
   target_link_libraries(bench_codec_quality PRIVATE bvhtok_bench_support bvhtok_codec_core bvhtok::plugins bvhtok::motion)
+endif()
+
+# The torch GPT prior: training against its PyTorch reference (bench/prior_reference.py, python3-torch),
+# generation speed and streaming latency, and (with a trained --codec/--prior/--audio) the seam jerk ratio:
+#   cmake --build build --target bench_prior && ./build/bench/bench_prior [--codec M --prior P --audio WAV]
+if(BVHTOK_WITH_TORCH)
+  add_executable(bench_prior bench_prior.cpp)
+  target_link_libraries(bench_prior PRIVATE bvhtok_bench_support bvhtok_prior_core bvhtok_codec_core bvhtok::plugins
+                        bvhtok::metrics bvhtok::motion bvhtok::audio torch)
+  target_compile_definitions(bench_prior PRIVATE BVHTOK_PRIOR_REFERENCE="${CMAKE_CURRENT_SOURCE_DIR}/prior_reference.py")
 endif()

@@ -14,16 +14,18 @@ constexpr char kMagic[8] = {'B', 'V', 'H', 'T', 'O', 'K', 'P', 'R'};
 }  // namespace
 
 std::string FileFingerprint::describe() const {
-  char hex[9];
-  std::snprintf(hex, sizeof hex, "%08x", static_cast<unsigned>(crc32));
-  return std::string("crc32 ") + hex + ", " + std::to_string(bytes) + " bytes";
+  char hex[17];
+  std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(hash));
+  return std::string("fnv1a64 ") + hex + ", " + std::to_string(bytes) + " bytes";
 }
 
 Expected<FileFingerprint> fingerprint_file(const std::string& path) {
   std::string bytes;
   if (Status s = read_file(path, bytes); !s) return s.error();
   FileFingerprint f;
-  f.crc32 = detail::crc32_of(bytes);
+  std::uint64_t h = 0xcbf29ce484222325ULL;
+  for (unsigned char c : bytes) h = (h ^ c) * 0x100000001b3ULL;
+  f.hash = h;
   f.bytes = bytes.size();
   return f;
 }
@@ -43,7 +45,7 @@ Status write_prior_file(const std::string& path, const PriorFile& prior) {
       {"audio_rate", prior.audio_rate},
       {"codec", prior.codec},
       {"codec_path", prior.codec_path},
-      {"codec_crc32", prior.codec_file.crc32},
+      {"codec_fnv1a64", prior.codec_file.hash},
       {"codec_bytes", prior.codec_file.bytes},
       {"trained_steps", prior.trained_steps}};
   detail::SectionWriter out(kMagic, kPriorFileVersion);
@@ -78,7 +80,7 @@ Expected<PriorFile> read_prior_file(const std::string& path) {
     prior.audio_rate = h.at("audio_rate").get<int>();
     prior.codec = h.at("codec").get<std::string>();
     prior.codec_path = h.at("codec_path").get<std::string>();
-    prior.codec_file.crc32 = h.at("codec_crc32").get<std::uint32_t>();
+    prior.codec_file.hash = h.at("codec_fnv1a64").get<std::uint64_t>();
     prior.codec_file.bytes = h.at("codec_bytes").get<std::uint64_t>();
     prior.trained_steps = h.at("trained_steps").get<long>();
     prior.vocabulary = nlohmann::json::parse(vocabulary_text).get<std::vector<std::string>>();

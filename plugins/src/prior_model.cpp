@@ -50,8 +50,8 @@ Expected<std::vector<std::int32_t>> dataset_tokens(const std::string& dataset, c
   Expected<FileFingerprint> windows_file = fingerprint_file(windows_path);
   if (!windows_file) return windows_file.error();
   char name[64];
-  std::snprintf(name, sizeof name, "tokens-%08x-%08x.npy", static_cast<unsigned>(codec_file.crc32),
-                static_cast<unsigned>(windows_file->crc32));
+  std::snprintf(name, sizeof name, "tokens-%016llx-%016llx.npy", static_cast<unsigned long long>(codec_file.hash),
+                static_cast<unsigned long long>(windows_file->hash));
   const std::string cache = (cache_dir.empty() ? dataset + "/cache" : cache_dir) + "/" + name;
   std::error_code ec;
   if (std::filesystem::exists(cache, ec)) {

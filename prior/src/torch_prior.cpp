@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <mutex>
 #include <sstream>
 
 namespace bvhtok::prior {
@@ -70,6 +71,18 @@ torch::Tensor audio_rows(const TensorView& v, const torch::Tensor& index) {
 // [BOS, t_0, ..., t_{K-2}]: the decoder's inputs for targets t.
 torch::Tensor shifted_inputs(const torch::Tensor& tokens, std::int64_t bos) {
   return torch::cat({torch::full({tokens.size(0), 1}, bos, torch::kLong), tokens.slice(1, 0, tokens.size(1) - 1)}, 1);
+}
+
+// The state of torch's default CPU generator (dropout's randomness), for checkpoints.
+torch::Tensor torch_generator_state() {
+  at::Generator generator = at::detail::getDefaultCPUGenerator();
+  std::lock_guard<std::mutex> lock(generator.mutex());
+  return generator.get_state();
+}
+void set_torch_generator_state(const torch::Tensor& state) {
+  at::Generator generator = at::detail::getDefaultCPUGenerator();
+  std::lock_guard<std::mutex> lock(generator.mutex());
+  generator.set_state(state);
 }
 
 }  // namespace
@@ -295,6 +308,7 @@ Status TorchPrior::save_training_state(std::ostream& out) const {
     rng << rng_;
     const std::string text = rng.str();
     archive.write("rng", torch::tensor(std::vector<std::uint8_t>(text.begin(), text.end())));
+    archive.write("torch_rng", torch_generator_state());  // dropout draws from torch's default generator
     archive.save_to(out);
     return {};
   });
@@ -310,6 +324,9 @@ Status TorchPrior::load_training_state(std::istream& in) {
     archive.read("step", step);
     archive.read("warmup", warmup);
     archive.read("rng", rng);
+    torch::Tensor torch_rng;
+    archive.read("torch_rng", torch_rng);
+    set_torch_generator_state(torch_rng);
     step_ = step.item<std::int64_t>();
     warmup_ = warmup.item<std::int64_t>();
     rng = rng.contiguous();

@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "bvhtok/audio/audio.hpp"
 #include "bvhtok/skeleton/atomic_file.hpp"
 #include "bvhtok/skeleton/bvh_reader.hpp"
 #include "bvhtok/skeleton/bvh_writer.hpp"
@@ -371,5 +372,118 @@ TEST_CASE("codec train --codec vqvae: checkpoints, --resume to the same model, t
   REQUIRE_MESSAGE(eval.code == 0, eval.output);
   CHECK(contains(eval.output, "codes used"));
   CHECK(std::filesystem::exists(dir.file("e.json")));
+}
+TEST_CASE("prior train and generate: checkpoints and resume, takes as long as the speech, seeds, samples, streaming") {
+  test::TempDir dir;
+  const std::string takes = std::string(BVHTOK_REPO_DATA) + "/takes";
+  const std::string wav = takes + "/val/wav/demo_001.wav", tsv = takes + "/val/tsv/demo_001.tsv";
+  REQUIRE(run("dataset build " + takes + " -o " + dir.file("ds") + " --joints trinity-upper").code == 0);
+  REQUIRE(write_file_atomically(dir.file("codec.yaml"), "network: {width: 32, code_dim: 16}\nvq: {codebook_size: 16}\n"
+                                                        "training: {batch_size: 8, warmup_steps: 0}\n").ok());
+  const std::string codec = "codec train --dataset " + dir.file("ds") + " --codec vqvae --config " + dir.file("codec.yaml") +
+                            " --threads 1 --steps 10 --checkpoint-every 0 ";
+  REQUIRE(run(codec + "--seed 1 -o " + dir.file("a.model")).code == 0);
+  REQUIRE(run(codec + "--seed 2 -o " + dir.file("b.model")).code == 0);
+  REQUIRE(write_file_atomically(dir.file("prior.yaml"), "transformer: {layers: 1, heads: 2, width: 32}\n"
+                                                        "audio: {channels: [4, 4, 8, 8]}\n"
+                                                        "text: {embedding_dim: 8, channels: 8, output_dim: 8}\n"
+                                                        "training: {batch_size: 8, validate_every: 5, warmup_steps: 0}\n").ok());
+  const std::string train = "prior train --dataset " + dir.file("ds") + " --codec " + dir.file("a.model") + " --config " +
+                            dir.file("prior.yaml") + " --threads 1 --seed 3 --checkpoint-every 5 ";
+  const Run straight = run(train + "--steps 10 -o " + dir.file("straight.prior"));
+  REQUIRE_MESSAGE(straight.code == 0, straight.output);
+  CHECK(contains(straight.output, "step 10/10"));
+  CHECK(contains(straight.output, "val nll"));
+  CHECK(contains(straight.output, "prior gpt, 10 steps, 16 tokens per window over codebook 16"));
+  CHECK(contains(straight.output, "cached the tokens"));
+  const Run half = run(train + "--steps 5 -o " + dir.file("half.prior"));
+  REQUIRE_MESSAGE(half.code == 0, half.output);
+  CHECK(contains(half.output, "tokens from the cache"));
+  const Run resumed = run("prior train --dataset " + dir.file("ds") + " --codec " + dir.file("a.model") + " --resume " +
+                          dir.file("half.prior.ckpt") + " --threads 1 --steps 10 -o " + dir.file("resumed.prior"));
+  REQUIRE_MESSAGE(resumed.code == 0, resumed.output);
+  std::string a, b;
+  REQUIRE(read_file(dir.file("straight.prior"), a).ok());
+  REQUIRE(read_file(dir.file("resumed.prior"), b).ok());
+  CHECK(a == b);
+  REQUIRE(write_file_atomically(dir.file("bad.yaml"), "transformer:\n  heads: 3\n").ok());
+  const Run bad = run("prior train --dataset " + dir.file("ds") + " --codec " + dir.file("a.model") + " --config " +
+                      dir.file("bad.yaml") + " -o " + dir.file("bad.prior"));
+  CHECK(bad.code == 1);
+  CHECK(contains(bad.output, "multiple of transformer.heads"));
+  CHECK(!fs::exists(dir.file("bad.prior")));
+
+  const std::string generate = "generate --codec " + dir.file("a.model") + " --prior " + dir.file("straight.prior") +
+                               " --audio " + wav + " ";
+  const Run one = run(generate + "--transcript " + tsv + " --seed 5 -o " + dir.file("g.bvh"));
+  REQUIRE_MESSAGE(one.code == 0, one.output);
+  CHECK(contains(one.output, "x real time"));
+  Expected<Audio> audio = read_audio(wav);
+  REQUIRE(audio.ok());
+  Expected<Bvh> take = read_bvh(dir.file("g.bvh"));
+  REQUIRE(take.ok());
+  CHECK(std::abs(take->frames - audio->duration() * 20) <= 1.0);
+  const Run same = run(generate + "--transcript " + tsv + " --seed 5 -o " + dir.file("g2.bvh"));
+  REQUIRE(same.code == 0);
+  std::string x, y, z;
+  REQUIRE(read_file(dir.file("g.bvh"), x).ok());
+  REQUIRE(read_file(dir.file("g2.bvh"), y).ok());
+  CHECK(x == y);
+  REQUIRE(run(generate + "--transcript " + tsv + " --seed 6 -o " + dir.file("g3.bvh")).code == 0);
+  REQUIRE(read_file(dir.file("g3.bvh"), z).ok());
+  CHECK(x != z);
+  REQUIRE(run(generate + "--top-k 1 --seed 1 -o " + dir.file("k1a.bvh")).code == 0);
+  REQUIRE(run(generate + "--top-k 1 --seed 2 -o " + dir.file("k1b.bvh")).code == 0);
+  REQUIRE(read_file(dir.file("k1a.bvh"), x).ok());
+  REQUIRE(read_file(dir.file("k1b.bvh"), y).ok());
+  CHECK(x == y);
+  const Run samples = run(generate + "--samples 2 --stitch paper -o " + dir.file("s.bvh"));
+  REQUIRE_MESSAGE(samples.code == 0, samples.output);
+  CHECK(contains(samples.output, "no transcript: the gestures are conditioned on the audio alone"));
+  REQUIRE(read_file(dir.file("s_1.bvh"), x).ok());
+  REQUIRE(read_file(dir.file("s_2.bvh"), y).ok());
+  CHECK(x != y);
+  const Run full = run(generate + "-o " + dir.file("full.bvh") + " --template " + takes + "/trn/bvh/demo_000.bvh");
+  REQUIRE_MESSAGE(full.code == 0, full.output);
+  Expected<Bvh> template_bvh = read_bvh(takes + "/trn/bvh/demo_000.bvh"), on_full = read_bvh(dir.file("full.bvh"));
+  REQUIRE(on_full.ok());
+  CHECK(on_full->skeleton.joint_count() == template_bvh->skeleton.joint_count());
+
+  // Streaming writes a valid BVH of the same length to stdout and reports the latency on stderr.
+  // (stdout into the file, stderr through cat into the captured output)
+  const Run streamed = run(generate + "--transcript " + tsv + " --seed 5 --stream 2>&1 > " + dir.file("stream.bvh") + " | cat");
+  CHECK_MESSAGE(contains(streamed.output, "latency per window"), streamed.output);
+  Expected<Bvh> stream_take = read_bvh(dir.file("stream.bvh"));
+  REQUIRE_MESSAGE(stream_take.ok(), (stream_take.ok() ? "" : stream_take.error().to_string()));
+  CHECK(stream_take->frames == take->frames);
+
+  // A prior is refused with any codec but its own, and nothing is written.
+  const Run wrong = run("generate --codec " + dir.file("b.model") + " --prior " + dir.file("straight.prior") + " --audio " +
+                        wav + " -o " + dir.file("w.bvh"));
+  CHECK(wrong.code == 1);
+  CHECK(contains(wrong.output, "this prior was trained with the codec model"));
+  CHECK(!fs::exists(dir.file("w.bvh")));
+  // A transcript running past the audio, an empty transcript, a silent WAV: clear notes, still a take.
+  REQUIRE(write_file_atomically(dir.file("long.tsv"), "0.5\t0.9\thello\n30.0\t30.5\tlate\n").ok());
+  const Run late = run(generate + "--transcript " + dir.file("long.tsv") + " -o " + dir.file("late.bvh"));
+  REQUIRE_MESSAGE(late.code == 0, late.output);
+  CHECK(contains(late.output, "word(s) after the audio's end are ignored"));
+  REQUIRE(write_file_atomically(dir.file("empty.tsv"), "").ok());
+  const Run empty = run(generate + "--transcript " + dir.file("empty.tsv") + " -o " + dir.file("empty.bvh"));
+  REQUIRE_MESSAGE(empty.code == 0, empty.output);
+  CHECK(contains(empty.output, "the transcript has no words"));
+  Audio silence;
+  silence.sample_rate = 16000;
+  silence.samples.assign(16000 * 2, 0.0f);
+  REQUIRE(write_wav(dir.file("silence.wav"), silence).ok());
+  const Run quiet = run("generate --codec " + dir.file("a.model") + " --prior " + dir.file("straight.prior") + " --audio " +
+                        dir.file("silence.wav") + " -o " + dir.file("quiet.bvh"));
+  REQUIRE_MESSAGE(quiet.code == 0, quiet.output);
+  CHECK(contains(quiet.output, "the audio is silent"));
+  Expected<Bvh> quiet_take = read_bvh(dir.file("quiet.bvh"));
+  REQUIRE(quiet_take.ok());
+  CHECK(quiet_take->frames == 40);
+  for (const char* help : {"prior train --help", "generate --help"}) CHECK(run(help).code == 0);
+  CHECK(contains(run("generate --help").output, "--stitch"));
 }
 #endif

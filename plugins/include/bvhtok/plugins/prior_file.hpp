@@ -16,12 +16,14 @@ namespace bvhtok {
 /// Version of the prior file layout written by write_prior_file.
 constexpr std::uint32_t kPriorFileVersion = 1;
 
-/// Identifies a file by content: CRC-32 and size of all its bytes.
+/// Identifies a file by content: a 64-bit FNV-1a hash and the size of all its bytes. (Not CRC-32:
+/// model files end with the CRC-32 of what precedes it, and the CRC-32 of such a file is the same
+/// constant for every file.)
 struct FileFingerprint {
-  std::uint32_t crc32 = 0;
+  std::uint64_t hash = 0;
   std::uint64_t bytes = 0;
-  bool operator==(const FileFingerprint& o) const { return crc32 == o.crc32 && bytes == o.bytes; }
-  /// "crc32 1a2b3c4d, 123456 bytes".
+  bool operator==(const FileFingerprint& o) const { return hash == o.hash && bytes == o.bytes; }
+  /// "fnv1a64 0123456789abcdef, 123456 bytes".
   std::string describe() const;
 };
 

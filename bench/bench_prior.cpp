@@ -1,0 +1,530 @@
+// bench_prior: the built-in GPT prior (`gpt`, its default config), measured in one run:
+//  1. training steps/s at batch 32 against the same model and step in PyTorch (bench/prior_reference.py,
+//     Debian's python3-torch) with the same threads: time per step, bvhtok / PyTorch, must be <= 1;
+//  2. generation speed with the default vqvae codec (width 256, 64 frames x 108 features, the GENEA 2022
+//     upper body): generate_gestures on 60 s of synthetic speech, blend and paper stitching, as seconds
+//     of gesture per second of compute (>= 50x), and the latency per window of a GestureStream fed
+//     100 ms chunks. The models are untrained (speed does not depend on the weights);
+//  3. with --codec, --prior and --audio (a trained pair, e.g. from `bvhtok prior train`): the seam jerk
+//     ratio of generated takes (mean jerk near the window seams / mean jerk elsewhere), paper and blend.
+// Usage: bench_prior [--threads N] [--python /usr/bin/python3] [--steps 20] [--seconds 60]
+//                    [--codec MODEL --prior PRIOR --audio WAV [--transcript TSV] [--takes 8]]
+#include <ATen/Parallel.h>
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <memory>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <utility>
+#include <vector>
+
+#include "bench_support.hpp"
+#include "bvhtok/audio/audio.hpp"
+#include "bvhtok/codec/codecs.hpp"
+#include "bvhtok/metrics/metrics.hpp"
+#include "bvhtok/motion/transcript.hpp"
+#include "bvhtok/plugins/generate.hpp"
+#include "bvhtok/plugins/model_file.hpp"
+#include "bvhtok/plugins/prior_file.hpp"
+#include "bvhtok/prior/priors.hpp"
+#include "bvhtok/skeleton/bvh_reader.hpp"
+#include "bvhtok/skeleton/bvh_writer.hpp"
+#include "bvhtok/skeleton/joint_subset.hpp"
+#include "bvhtok/skeleton/pose.hpp"
+
+using namespace bench;
+
+namespace {
+
+struct Options {
+  int threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  std::string python = "/usr/bin/python3";
+  std::string reference = BVHTOK_PRIOR_REFERENCE;
+  long steps = 20;
+  double seconds = 60;  // of synthetic speech for the generation speed
+  std::string codec, prior, audio, transcript;  // part 3
+  int takes = 8;                                // generated per stitch mode for the seam ratio
+};
+
+// The sizes of part 1: windows of 64 frames (3.2 s at 20 fps), 16 tokens of |V| = 128, 16 kHz audio.
+constexpr int kFrames = 64, kTokens = 16, kCodebook = 128, kSamples = 51200, kVocabulary = 1000, kBatch = 32;
+constexpr int kWindows = 256;  // random training windows the batches are drawn from (the reference has as many)
+constexpr int kFeatures = 108;  // GENEA 2022 upper body: 18 joints x 6D rotations (twh-upper, root kept)
+constexpr int kAudioRate = 16000;
+constexpr double kFps = 20;
+
+template <class T>
+T value_or_die(bvhtok::Expected<T> e) {
+  if (!e) die(e.error().to_string());
+  return std::move(e).value();
+}
+void ok_or_die(const bvhtok::Status& s) {
+  if (!s) die(s.error().to_string());
+}
+
+bvhtok::PriorShape part_one_shape() {
+  bvhtok::PriorShape shape;
+  shape.window_frames = kFrames;
+  shape.tokens_per_window = kTokens;
+  shape.codebook_size = kCodebook;
+  shape.audio_samples_per_window = kSamples;
+  shape.vocabulary_size = kVocabulary;
+  return shape;
+}
+
+// ---------------------------------------------------------------------------------------------
+// 1. Training
+
+// Seconds per step of the default prior: 2 untimed warm-up steps, then `steps` timed ones of the same run.
+double cpp_seconds_per_step(const Options& o) {
+  const bvhtok::PriorShape shape = part_one_shape();
+  std::unique_ptr<bvhtok::Prior> prior = value_or_die(bvhtok::prior::create_prior("gpt", "", shape));
+  Rng rng(1);
+  std::vector<float> audio(static_cast<std::size_t>(kWindows) * kSamples);
+  for (float& x : audio) x = static_cast<float>(rng.uniform(-1, 1));
+  std::vector<std::int32_t> words(static_cast<std::size_t>(kWindows) * kFrames), tokens(static_cast<std::size_t>(kWindows) * kTokens);
+  for (std::int32_t& w : words) w = static_cast<std::int32_t>(rng.next() % (kVocabulary + 2));
+  for (std::int32_t& t : tokens) t = static_cast<std::int32_t>(rng.next() % kCodebook);
+  bvhtok::PriorTrainingData data;
+  data.train.audio = {bvhtok::DType::Float32, {kWindows, kSamples}, audio.data()};
+  data.train.word_ids = {bvhtok::DType::Int32, {kWindows, kFrames}, words.data()};
+  data.train.tokens = {bvhtok::DType::Int32, {kWindows, kTokens}, tokens.data()};
+  bvhtok::PriorTrainOptions options;
+  options.threads = static_cast<unsigned>(o.threads);
+  options.steps = 2;  // untimed warm-up steps (a tenth of 2 steps: no learning-rate warm-up), then the timed ones
+  ok_or_die(prior->train(data, options, {}));
+  options.steps = 2 + o.steps;
+  const double start = now_seconds();
+  ok_or_die(prior->train(data, options, {}));
+  return (now_seconds() - start) / static_cast<double>(o.steps);
+}
+
+// A number from the reference's one-line JSON output ("key": value).
+double json_number(const std::string& json, const std::string& key) {
+  const std::size_t at = json.find("\"" + key + "\":");
+  if (at == std::string::npos) die("the PyTorch reference printed no " + key + ": " + json);
+  return std::strtod(json.c_str() + at + key.size() + 3, nullptr);
+}
+
+double python_seconds_per_step(const Options& o) {
+  const std::string command = "OMP_WAIT_POLICY=PASSIVE " + o.python + " " + o.reference + " --batch " + std::to_string(kBatch) +
+                              " --frames " + std::to_string(kFrames) + " --tokens " + std::to_string(kTokens) + " --codebook " +
+                              std::to_string(kCodebook) + " --samples " + std::to_string(kSamples) + " --vocabulary " +
+                              std::to_string(kVocabulary) + " --windows " + std::to_string(kWindows) + " --threads " +
+                              std::to_string(o.threads) + " --steps " + std::to_string(o.steps);
+  FILE* pipe = popen(command.c_str(), "r");
+  if (!pipe) die("cannot run " + command);
+  std::string out;
+  char buffer[4096];
+  std::size_t n;
+  while ((n = std::fread(buffer, 1, sizeof buffer, pipe)) > 0) out.append(buffer, n);
+  if (pclose(pipe) != 0) die("the PyTorch reference failed (is python3-torch installed?): " + command + "\n" + out);
+  return json_number(out, "seconds_per_step");
+}
+
+// ---------------------------------------------------------------------------------------------
+// 2. Generation speed
+
+// An untrained codec and prior that belong together, with the model and prior files generation reads.
+struct SyntheticModels {
+  bvhtok::ModelFile codec_model;
+  std::unique_ptr<bvhtok::Codec> codec;
+  bvhtok::PriorFile prior_file;
+  std::unique_ptr<bvhtok::Prior> prior;
+  bvhtok::GestureModels models() const { return {&codec_model, codec.get(), &prior_file, prior.get()}; }
+};
+
+// The GENEA 2022 skeleton (bench_support's synthesised one) cut to the twh-upper joints, as a 0-frame BVH.
+std::string twh_upper_skeleton(std::vector<std::string>& joints) {
+  Rng rng(7);
+  const bvhtok::Bvh full = value_or_die(bvhtok::parse_bvh(synthetic_hierarchy(rng) + "Frames: 0\nFrame Time: 0.05\n", "hierarchy"));
+  const std::optional<bvhtok::JointSubset> subset = bvhtok::joint_subset_preset("twh-upper");
+  if (!subset) die("internal: no twh-upper preset");
+  const bvhtok::PoseSubset cut =
+      value_or_die(bvhtok::select_joint_poses(full.skeleton, bvhtok::LocalPoses(0, full.skeleton.size()), *subset, "hierarchy"));
+  bvhtok::Bvh out;
+  out.skeleton = cut.skeleton;
+  out.frames = 0;
+  out.set_frame_time(1.0 / kFps);
+  joints.clear();
+  for (const bvhtok::Joint& j : out.skeleton.nodes())
+    if (!j.end_site) joints.push_back(j.name);
+  return bvhtok::format_bvh(out);
+}
+
+SyntheticModels synthetic_models() {
+  SyntheticModels m;
+  m.codec = value_or_die(bvhtok::codec::create_codec("vqvae", "", kFrames, kFeatures));
+  bvhtok::ModelFile& f = m.codec_model;
+  f.codec = "vqvae";
+  f.codec_config = m.codec->config_yaml();
+  f.window_frames = kFrames;
+  f.feature_size = kFeatures;
+  f.tokens_per_window = m.codec->tokens_per_window();
+  f.codebook_size = m.codec->codebook_size();
+  f.skeleton_bvh = twh_upper_skeleton(f.joints);
+  if (static_cast<int>(f.joints.size()) * 6 != kFeatures) die("internal: twh-upper has " + std::to_string(f.joints.size()) + " joints");
+  std::string list;
+  for (const std::string& j : f.joints) list += (list.empty() ? "\"" : ",\"") + j + "\"";
+  f.dataset_options = "{\"audio_rate\":" + std::to_string(kAudioRate) + ",\"fps\":20.0,\"joint_list\":[" + list +
+                      "],\"joint_subset\":\"twh-upper\",\"min_words\":2,\"mirror\":false,\"root\":\"keep\",\"step\":10,"
+                      "\"tsv_spaces\":false,\"window\":" + std::to_string(kFrames) + "}";
+  f.mean.assign(kFeatures, 0.0f);
+  f.std.assign(kFeatures, 1.0f);
+
+  bvhtok::PriorShape shape;
+  shape.window_frames = kFrames;
+  shape.tokens_per_window = f.tokens_per_window;
+  shape.codebook_size = f.codebook_size;
+  shape.audio_samples_per_window = kSamples;
+  shape.vocabulary_size = kVocabulary;
+  m.prior = value_or_die(bvhtok::prior::create_prior("gpt", "", shape));
+  bvhtok::PriorFile& p = m.prior_file;
+  p.prior = "gpt";
+  p.prior_config = m.prior->config_yaml();
+  p.shape = shape;
+  p.fps = kFps;
+  p.audio_rate = kAudioRate;
+  for (int k = 1; k <= kVocabulary; ++k) p.vocabulary.push_back("word" + std::to_string(k));
+  p.codec = "vqvae";
+  return m;
+}
+
+// Speech-like noise: bursts of 80-300 ms (syllables) with raised-cosine envelopes, pauses between
+// phrases, and a transcript with one vocabulary word every burst or two.
+void synthetic_speech(double seconds, bvhtok::Audio& audio, bvhtok::Transcript& transcript) {
+  Rng rng(3);
+  audio.sample_rate = kAudioRate;
+  audio.samples.assign(static_cast<std::size_t>(seconds * kAudioRate), 0.0f);
+  transcript.tokens.clear();
+  double t = 0.2;
+  int in_phrase = 0;
+  while (t < seconds - 0.4) {
+    const double length = rng.uniform(0.08, 0.3);
+    const auto first = static_cast<std::size_t>(t * kAudioRate), count = static_cast<std::size_t>(length * kAudioRate);
+    const double loudness = rng.uniform(0.1, 0.6);
+    for (std::size_t i = 0; i < count && first + i < audio.samples.size(); ++i) {
+      const double envelope = 0.5 - 0.5 * std::cos(2 * M_PI * static_cast<double>(i) / static_cast<double>(count));
+      audio.samples[first + i] = static_cast<float>(loudness * envelope * rng.uniform(-1, 1));
+    }
+    if (rng.uniform() < 0.7) {
+      bvhtok::TimedToken word;
+      word.start = t;
+      word.end = t + length;
+      word.word = word.raw = "word" + std::to_string(1 + rng.next() % kVocabulary);
+      word.is_word = true;
+      transcript.tokens.push_back(word);
+    }
+    t += length + rng.uniform(0.02, 0.12);
+    if (++in_phrase > 8 && rng.uniform() < 0.2) {  // a pause between phrases
+      t += rng.uniform(0.3, 0.8);
+      in_phrase = 0;
+    }
+  }
+}
+
+struct Generation {
+  double best_seconds = 0;  // the fastest of the timed runs
+  std::size_t windows = 0;
+};
+
+// generate_gestures for `audio`: one untimed warm-up run, then the fastest of `runs`.
+Generation time_generation(const bvhtok::GestureModels& models, const bvhtok::Audio& audio, const bvhtok::Transcript& transcript,
+                           bvhtok::StitchMode stitch, int runs) {
+  bvhtok::GenerateOptions options;
+  options.stitch = stitch;
+  options.samples = 1;
+  Generation g;
+  g.best_seconds = 1e300;
+  for (int r = 0; r <= runs; ++r) {
+    options.seed = static_cast<std::uint64_t>(r);
+    const double start = now_seconds();
+    const bvhtok::GeneratedGestures out = value_or_die(bvhtok::generate_gestures(models, audio, &transcript, options));
+    const double seconds = now_seconds() - start;
+    if (r > 0) g.best_seconds = std::min(g.best_seconds, seconds);
+    g.windows = out.window_seconds.size();
+  }
+  return g;
+}
+
+// A GestureStream (blend) fed `audio` in 100 ms chunks: the compute seconds of every window.
+std::vector<double> stream_latencies(const bvhtok::GestureModels& models, const bvhtok::Audio& audio,
+                                     const bvhtok::Transcript& transcript) {
+  bvhtok::GenerateOptions options;
+  long frames = 0;
+  std::unique_ptr<bvhtok::GestureStream> stream = value_or_die(bvhtok::GestureStream::create(
+      models, &transcript, options, [&](int, int, const float*, int n) -> bvhtok::Status {
+        frames += n;
+        return {};
+      }));
+  const std::size_t chunk = kAudioRate / 10;
+  for (std::size_t at = 0; at < audio.samples.size(); at += chunk)
+    ok_or_die(stream->push_audio(audio.samples.data() + at, std::min(chunk, audio.samples.size() - at)));
+  ok_or_die(stream->finish());
+  if (frames != std::lround(audio.duration() * kFps)) die("internal: the stream emitted " + std::to_string(frames) + " frames");
+  return stream->window_seconds();
+}
+
+// ---------------------------------------------------------------------------------------------
+// 3. Seam quality
+
+// m[t], t = 0 .. frames - 4: the mean over joints of |p[t+3] - 3 p[t+2] + 3 p[t+1] - p[t]| fps^3,
+// the jerk sample of data-spec/metrics.md (checked against metrics::seam_jerk_ratio below).
+std::vector<double> jerk_samples(const bvhtok::metrics::JointPositions& clip) {
+  std::vector<double> out(static_cast<std::size_t>(std::max(0, clip.frames - 3)), 0.0);
+  const double scale = clip.fps * clip.fps * clip.fps;
+  for (std::size_t t = 0; t < out.size(); ++t) {
+    const int f = static_cast<int>(t);
+    double sum = 0;
+    for (int j = 0; j < clip.joints; ++j)
+      sum += (clip.at(f + 3, j) - 3 * clip.at(f + 2, j) + 3 * clip.at(f + 1, j) - clip.at(f, j)).norm() * scale;
+    out[t] = clip.joints > 0 ? sum / clip.joints : 0.0;
+  }
+  return out;
+}
+
+// Jerk sums near seams and elsewhere, pooled over takes. A seam is a span of frames [first, last]
+// where two windows meet (one frame for the paper's cut, the cross-faded frames for blend); jerk
+// sample t is near it when first - 4 <= t <= last, metrics::seam_jerk_ratio's rule (s-4 <= t <= s)
+// stretched over the span.
+struct SeamJerk {
+  double seam = 0, other = 0;
+  long seam_samples = 0, other_samples = 0;
+  void add(const std::vector<double>& jerk, const std::vector<std::pair<int, int>>& spans) {
+    for (std::size_t t = 0; t < jerk.size(); ++t) {
+      const int i = static_cast<int>(t);
+      const bool near = std::any_of(spans.begin(), spans.end(), [&](const std::pair<int, int>& s) { return s.first - 4 <= i && i <= s.second; });
+      (near ? seam : other) += jerk[t];
+      ++(near ? seam_samples : other_samples);
+    }
+  }
+  double seam_mean() const { return seam_samples ? seam / static_cast<double>(seam_samples) : NAN; }
+  double other_mean() const { return other_samples ? other / static_cast<double>(other_samples) : NAN; }
+  double ratio() const { return seam_mean() / other_mean(); }
+};
+
+// Where the windows of generate.cpp (GestureStream::generate_window) meet in a take of `frames`
+// frames, for windows of `window` frames and an overlap of `overlap` frames (hop = window - overlap):
+//  paper: window w >= 1 starts at w hop and its first `overlap` frames are dropped, so it is cut in
+//         before frame w hop + overlap (= window + (w - 1) hop): the span [s, s];
+//  blend: window w >= 1 starts at w hop; frames [w hop, w hop + overlap) cross-fade the previous
+//         window's tail into its head, the raised cosine's ends being where the curvature jumps.
+std::vector<std::pair<int, int>> seam_spans(bvhtok::StitchMode stitch, int frames, int window, int overlap) {
+  const int hop = window - overlap;
+  std::vector<std::pair<int, int>> spans;
+  for (int w = 1;; ++w) {
+    const int s = stitch == bvhtok::StitchMode::Paper ? w * hop + overlap : w * hop;
+    if (s >= frames) break;
+    spans.emplace_back(s, stitch == bvhtok::StitchMode::Paper ? s : std::min(frames - 1, s + overlap));
+  }
+  return spans;
+}
+
+// The clip from frame `first` on.
+bvhtok::metrics::JointPositions from_frame(const bvhtok::metrics::JointPositions& clip, int first) {
+  bvhtok::metrics::JointPositions out = clip;
+  out.frames = clip.frames - first;
+  out.positions.assign(clip.positions.begin() + static_cast<std::ptrdiff_t>(first) * clip.joints, clip.positions.end());
+  return out;
+}
+
+struct SeamResult {
+  SeamJerk spans;        // the seam spans above
+  SeamJerk blend_start;  // blend only: one-frame seams at the start of each cross-fade (w hop)
+  double library_ratio = NAN, own_ratio = NAN;  // paper, first take: metrics::seam_jerk_ratio and SeamJerk on the same clip
+  int frames = 0, seams = 0, takes = 0;
+  double seconds = 0;
+};
+
+SeamResult seam_quality(const bvhtok::GestureModels& models, const bvhtok::Audio& audio, const bvhtok::Transcript* transcript,
+                        bvhtok::StitchMode stitch, int takes) {
+  bvhtok::GenerateOptions options;
+  options.stitch = stitch;
+  options.samples = takes;
+  options.seed = 1;
+  const int window = models.codec_model->window_frames;
+  const int overlap = stitch == bvhtok::StitchMode::Paper ? options.paper_overlap
+                                                          : options.blend_tokens * (window / models.codec->tokens_per_window());
+  const double start = now_seconds();
+  const bvhtok::GeneratedGestures g = value_or_die(bvhtok::generate_gestures(models, audio, transcript, options));
+  SeamResult r;
+  r.seconds = now_seconds() - start;
+  r.takes = static_cast<int>(g.takes.size());
+  for (std::size_t k = 0; k < g.takes.size(); ++k) {
+    const bvhtok::metrics::JointPositions clip = bvhtok::metrics::joint_positions(g.takes[k]);
+    const std::vector<double> jerk = jerk_samples(clip);
+    const std::vector<std::pair<int, int>> spans = seam_spans(stitch, clip.frames, window, overlap);
+    r.spans.add(jerk, spans);
+    if (std::getenv("BP_DEBUG")) {  // TEMPORARY
+      const int hop = window - overlap;
+      static std::vector<double> sum; static std::vector<int> cnt;
+      if (k == 0) { sum.assign(hop, 0); cnt.assign(hop, 0); }
+      for (std::size_t t = 0; t < jerk.size(); ++t) { if ((int)t < hop) continue; sum[t % hop] += jerk[t]; cnt[t % hop]++; }
+      if (k + 1 == g.takes.size()) { std::fprintf(stderr, "phase profile (%s):\n", stitch == bvhtok::StitchMode::Paper ? "paper" : "blend");
+        for (int i = 0; i < hop; ++i) std::fprintf(stderr, "  %2d %8.1f\n", i, sum[i] / cnt[i]); }
+    }
+    r.frames = clip.frames;
+    r.seams = static_cast<int>(spans.size());
+    if (stitch == bvhtok::StitchMode::Blend) {
+      std::vector<std::pair<int, int>> starts;
+      for (const auto& s : spans) starts.emplace_back(s.first, s.first);
+      r.blend_start.add(jerk, starts);
+    } else if (k == 0 && clip.frames > overlap + 4) {
+      // The paper's seams are the library's, k x hop, in the clip from frame `overlap` on.
+      const bvhtok::metrics::JointPositions cut = from_frame(clip, overlap);
+      r.library_ratio = bvhtok::metrics::seam_jerk_ratio(cut, window - overlap).ratio;
+      SeamJerk own;
+      std::vector<std::pair<int, int>> cut_spans;
+      for (const auto& s : spans) cut_spans.emplace_back(s.first - overlap, s.second - overlap);
+      own.add(jerk_samples(cut), cut_spans);
+      r.own_ratio = own.ratio();
+      if (!(std::fabs(r.own_ratio - r.library_ratio) <= 1e-9 * std::fabs(r.library_ratio)))
+        die("internal: the seam jerk ratio here (" + std::to_string(r.own_ratio) + ") is not metrics::seam_jerk_ratio's (" +
+            std::to_string(r.library_ratio) + ")");
+    }
+  }
+  return r;
+}
+
+struct TrainedModels {
+  bvhtok::ModelFile codec_model;
+  std::unique_ptr<bvhtok::Codec> codec;
+  bvhtok::PriorFile prior_file;
+  std::unique_ptr<bvhtok::Prior> prior;
+  bvhtok::GestureModels models() const { return {&codec_model, codec.get(), &prior_file, prior.get()}; }
+};
+
+TrainedModels load_models(const Options& o) {
+  TrainedModels m;
+  m.codec_model = value_or_die(bvhtok::read_model_file(o.codec));
+  m.prior_file = value_or_die(bvhtok::read_prior_file(o.prior));
+  ok_or_die(bvhtok::check_prior_codec(m.prior_file, o.prior, o.codec));
+  m.codec = value_or_die(bvhtok::codec::create_codec(m.codec_model.codec, m.codec_model.codec_config, m.codec_model.window_frames,
+                                                     m.codec_model.feature_size));
+  std::istringstream codec_state(m.codec_model.state);
+  ok_or_die(m.codec->load(codec_state));
+  m.prior = value_or_die(bvhtok::prior::create_prior(m.prior_file.prior, m.prior_file.prior_config, m.prior_file.shape));
+  std::istringstream prior_state(m.prior_file.state);
+  ok_or_die(m.prior->load(prior_state));
+  return m;
+}
+
+int run(int argc, char** argv) {
+  Options o;
+  for (int i = 1; i < argc; i += 2) {
+    const std::string flag = argv[i];
+    if (i + 1 >= argc) die("flag " + flag + " needs a value");
+    const std::string value = argv[i + 1];
+    if (flag == "--threads") o.threads = std::atoi(value.c_str());
+    else if (flag == "--python") o.python = value;
+    else if (flag == "--steps") o.steps = std::atol(value.c_str());
+    else if (flag == "--seconds") o.seconds = std::atof(value.c_str());
+    else if (flag == "--codec") o.codec = value;
+    else if (flag == "--prior") o.prior = value;
+    else if (flag == "--audio") o.audio = value;
+    else if (flag == "--transcript") o.transcript = value;
+    else if (flag == "--takes") o.takes = std::atoi(value.c_str());
+    else
+      die("unknown flag " + flag +
+          " (--threads N, --python PATH, --steps N, --seconds S, --codec MODEL, --prior PRIOR, --audio WAV, --transcript TSV, --takes N)");
+  }
+  if (o.threads < 1 || o.steps < 1 || !(o.seconds >= 4) || o.takes < 1) die("--threads, --steps, --takes >= 1 and --seconds >= 4");
+  at::set_num_threads(o.threads);  // for sampling and decoding (training sets it too)
+  Report report;
+  report.fact("cpu", cpu_name());
+  report.fact("threads", std::to_string(o.threads));
+  report.fact("load_average_1min", format_number(load_average()));
+  report.fact("prior", "gpt defaults: 4 layers x 8 heads, width 256, condition 16 x 256, 16 tokens of |V| 128, vocabulary 1000");
+
+  // 1. Training: bvhtok first (before any codec exists in this process: no malloc settings of its own).
+  std::fprintf(stderr, "training: %ld steps in bvhtok, then in PyTorch ...\n", o.steps);
+  const double cpp = cpp_seconds_per_step(o);
+  const double python = python_seconds_per_step(o);
+  report.add({"train_steps_s", "training steps/s at batch 32, bvhtok", 1 / cpp, "steps/s"});
+  report.add({"train_steps_s_python", "  the same in PyTorch", 1 / python, "steps/s"});
+  report.add({"train_time_ratio", "  time per step, bvhtok / PyTorch", cpp / python, "x", Goal::AtMost, 1.0});
+
+  // 2. Generation speed with untrained models.
+  std::fprintf(stderr, "generation: %.0f s of synthetic speech ...\n", o.seconds);
+  const SyntheticModels synthetic = synthetic_models();
+  bvhtok::Audio audio;
+  bvhtok::Transcript transcript;
+  synthetic_speech(o.seconds, audio, transcript);
+  report.fact("codec", "vqvae defaults (width 256), 64 frames x 108 features (twh-upper), |V| " +
+                           std::to_string(synthetic.codec->codebook_size()) + ", untrained");
+  report.fact("speech", format_number(o.seconds) + " s synthetic noise bursts, " + std::to_string(transcript.word_count()) +
+                            " words; 1 take, top-k 10");
+  const Generation blend = time_generation(synthetic.models(), audio, transcript, bvhtok::StitchMode::Blend, 3);
+  const Generation paper = time_generation(synthetic.models(), audio, transcript, bvhtok::StitchMode::Paper, 3);
+  report.add({"generate_rtf_blend", "generation, blend: gesture s per compute s", o.seconds / blend.best_seconds, "x", Goal::AtLeast, 50});
+  report.add({"generate_window_ms_blend", "  compute per window (" + std::to_string(blend.windows) + " windows)",
+              1e3 * blend.best_seconds / static_cast<double>(blend.windows), "ms"});
+  report.add({"generate_rtf_paper", "generation, paper: gesture s per compute s", o.seconds / paper.best_seconds, "x", Goal::AtLeast, 50});
+  report.add({"generate_window_ms_paper", "  compute per window (" + std::to_string(paper.windows) + " windows)",
+              1e3 * paper.best_seconds / static_cast<double>(paper.windows), "ms"});
+  const std::vector<double> latency = stream_latencies(synthetic.models(), audio, transcript);
+  double sum = 0, worst = 0;
+  for (double s : latency) {
+    sum += s;
+    worst = std::max(worst, s);
+  }
+  report.add({"stream_latency_mean_ms", "stream (100 ms chunks): latency/window, mean", 1e3 * sum / static_cast<double>(latency.size()), "ms"});
+  report.add({"stream_latency_max_ms", "  max (a window adds 2.4 s of motion)", 1e3 * worst, "ms"});
+
+  // 3. Seam quality with a trained pair.
+  if (o.codec.empty() || o.prior.empty() || o.audio.empty()) {
+    const char* message = "skipped (needs --codec MODEL --prior PRIOR --audio WAV [--transcript TSV]: a trained pair)";
+    std::fprintf(stderr, "seam quality: %s\n", message);
+    report.fact("seam_quality", message);
+  } else {
+    std::fprintf(stderr, "seam quality: %d takes of %s per stitch mode ...\n", o.takes, o.audio.c_str());
+    const TrainedModels trained = load_models(o);
+    const bvhtok::Audio speech = value_or_die(bvhtok::read_audio_at(o.audio, trained.prior_file.audio_rate));
+    bvhtok::Transcript words;
+    if (!o.transcript.empty()) words = value_or_die(bvhtok::read_transcript(o.transcript));
+    const bvhtok::Transcript* text = o.transcript.empty() ? nullptr : &words;
+    const SeamResult p = seam_quality(trained.models(), speech, text, bvhtok::StitchMode::Paper, o.takes);
+    const SeamResult b = seam_quality(trained.models(), speech, text, bvhtok::StitchMode::Blend, o.takes);
+    report.fact("seam_models", o.codec + " (" + trained.codec_model.codec + ", " + std::to_string(trained.codec_model.trained_steps) +
+                                   " steps), " + o.prior + " (" + trained.prior_file.prior + ", " +
+                                   std::to_string(trained.prior_file.trained_steps) + " steps)");
+    report.fact("seam_speech", o.audio + (o.transcript.empty() ? "" : " + " + o.transcript) + ", " + format_number(speech.duration()) +
+                                   " s: " + std::to_string(p.takes) + " takes of " + std::to_string(p.frames) + " frames per mode, " +
+                                   std::to_string(p.seams) + " paper / " + std::to_string(b.seams) + " blend seams each");
+    report.fact("seam_paper_library_check", "take 1: metrics::seam_jerk_ratio " + format_number(p.library_ratio) + " = " +
+                                                format_number(p.own_ratio) + " here");
+    report.add({"seam_jerk_ratio_paper", "seam jerk ratio, paper (cut at w*54+10)", p.spans.ratio(), "x"});
+    report.add({"seam_jerk_paper", "  jerk near seams", p.spans.seam_mean(), "units/s3"});
+    report.add({"non_seam_jerk_paper", "  ... elsewhere", p.spans.other_mean(), "units/s3"});
+    report.add({"seam_jerk_ratio_blend", "seam jerk ratio, blend (fade [w*48, +16))", b.spans.ratio(), "x", Goal::AtMost, 1.2});
+    report.add({"seam_jerk_blend", "  jerk near seams", b.spans.seam_mean(), "units/s3"});
+    report.add({"non_seam_jerk_blend", "  ... elsewhere", b.spans.other_mean(), "units/s3"});
+    report.add({"seam_jerk_ratio_blend_start", "  ratio at the fades' first frames only", b.blend_start.ratio(), "x"});
+    report.add({"generate_rtf_trained_blend", "trained pair, blend: gesture s per compute s",
+                speech.duration() * b.takes / b.seconds, "x"});
+  }
+  report.print();
+  return report.all_pass() ? 0 : 1;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (!std::getenv("OMP_WAIT_POLICY")) {  // libgomp reads it at load time: re-run with it set
+    setenv("OMP_WAIT_POLICY", "PASSIVE", 1);
+    execv("/proc/self/exe", argv);
+  }
+  try {
+    return run(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "bench_prior: error: %s\n", e.what());
+    return 2;
+  }
+}
