@@ -82,8 +82,9 @@ bvhtok::PriorShape part_one_shape() {
 // ---------------------------------------------------------------------------------------------
 // 1. Training
 
-// Seconds per step of the default prior: 2 untimed warm-up steps, then `steps` timed ones of the same run.
-double cpp_seconds_per_step(const Options& o) {
+// Seconds and minor page faults per step of the default prior: 2 untimed warm-up steps, then
+// `steps` timed ones of the same run.
+Timing cpp_step(const Options& o) {
   const bvhtok::PriorShape shape = part_one_shape();
   std::unique_ptr<bvhtok::Prior> prior = value_or_die(bvhtok::prior::create_prior("gpt", "", shape));
   Rng rng(1);
@@ -101,9 +102,11 @@ double cpp_seconds_per_step(const Options& o) {
   options.steps = 2;  // untimed warm-up steps (a tenth of 2 steps: no learning-rate warm-up), then the timed ones
   ok_or_die(prior->train(data, options, {}));
   options.steps = 2 + o.steps;
+  const long faults = minor_faults();
   const double start = now_seconds();
   ok_or_die(prior->train(data, options, {}));
-  return (now_seconds() - start) / static_cast<double>(o.steps);
+  const double seconds = now_seconds() - start;
+  return {seconds / static_cast<double>(o.steps), (minor_faults() - faults) / o.steps};
 }
 
 // A number from the reference's one-line JSON output ("key": value).
@@ -113,8 +116,9 @@ double json_number(const std::string& json, const std::string& key) {
   return std::strtod(json.c_str() + at + key.size() + 3, nullptr);
 }
 
-double python_seconds_per_step(const Options& o) {
-  const std::string command = "OMP_WAIT_POLICY=PASSIVE " + o.python + " " + o.reference + " --batch " + std::to_string(kBatch) +
+// `environment`: extra variables for the reference (e.g. glibc malloc settings).
+Timing python_step(const Options& o, const std::string& environment = "") {
+  const std::string command = environment + " OMP_WAIT_POLICY=PASSIVE " + o.python + " " + o.reference + " --batch " + std::to_string(kBatch) +
                               " --frames " + std::to_string(kFrames) + " --tokens " + std::to_string(kTokens) + " --codebook " +
                               std::to_string(kCodebook) + " --samples " + std::to_string(kSamples) + " --vocabulary " +
                               std::to_string(kVocabulary) + " --windows " + std::to_string(kWindows) + " --threads " +
@@ -126,7 +130,7 @@ double python_seconds_per_step(const Options& o) {
   std::size_t n;
   while ((n = std::fread(buffer, 1, sizeof buffer, pipe)) > 0) out.append(buffer, n);
   if (pclose(pipe) != 0) die("the PyTorch reference failed (is python3-torch installed?): " + command + "\n" + out);
-  return json_number(out, "seconds_per_step");
+  return {json_number(out, "seconds_per_step"), std::lround(json_number(out, "minor_faults_per_step"))};
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -252,6 +256,41 @@ Generation time_generation(const bvhtok::GestureModels& models, const bvhtok::Au
     g.windows = out.window_seconds.size();
   }
   return g;
+}
+
+// Where a window's time goes: the prior's sampling (16 tokens, or 12 after 4 given as blend does)
+// and the codec's decoding of one window, each the fastest of 10 after a warm-up.
+struct WindowParts {
+  double sample16 = 0, sample12 = 0, decode = 0;
+};
+template <class Run>
+double fastest(Run&& run) {
+  run();
+  double best = 1e300;
+  for (int i = 0; i < 10; ++i) {
+    const double start = now_seconds();
+    run();
+    best = std::min(best, now_seconds() - start);
+  }
+  return best;
+}
+WindowParts window_parts(const SyntheticModels& m) {
+  Rng rng(5);
+  std::vector<float> audio(kSamples);
+  for (float& x : audio) x = static_cast<float>(0.3 * rng.uniform(-1, 1));
+  std::vector<std::int32_t> words(kFrames, 0), given(4, 0);
+  for (std::int32_t& w : words) w = static_cast<std::int32_t>(rng.next() % (kVocabulary + 2));
+  bvhtok::PriorWindows condition;
+  condition.audio = {bvhtok::DType::Float32, {1, kSamples}, audio.data()};
+  condition.word_ids = {bvhtok::DType::Int32, {1, kFrames}, words.data()};
+  bvhtok::PriorSampleOptions all, after;
+  after.given = {bvhtok::DType::Int32, {1, 4}, given.data()};
+  WindowParts p;
+  bvhtok::Tensor tokens;
+  p.sample16 = fastest([&] { tokens = value_or_die(m.prior->sample(condition, all)).tokens; });
+  p.sample12 = fastest([&] { (void)value_or_die(m.prior->sample(condition, after)); });
+  p.decode = fastest([&] { (void)value_or_die(m.codec->decode(tokens.view())); });
+  return p;
 }
 
 // A GestureStream (blend) fed `audio` in 100 ms chunks: the compute seconds of every window.
@@ -445,11 +484,16 @@ int run(int argc, char** argv) {
 
   // 1. Training: bvhtok first (before any codec exists in this process: no malloc settings of its own).
   std::fprintf(stderr, "training: %ld steps in bvhtok, then in PyTorch ...\n", o.steps);
-  const double cpp = cpp_seconds_per_step(o);
-  const double python = python_seconds_per_step(o);
-  report.add({"train_steps_s", "training steps/s at batch 32, bvhtok", 1 / cpp, "steps/s"});
-  report.add({"train_steps_s_python", "  the same in PyTorch", 1 / python, "steps/s"});
-  report.add({"train_time_ratio", "  time per step, bvhtok / PyTorch", cpp / python, "x", Goal::AtMost, 1.0});
+  const Timing cpp = cpp_step(o);
+  const Timing python = python_step(o);
+  // The reference again with glibc keeping freed memory in the heap (what bvhtok's codec sets for its
+  // process, torch_codec.cpp): how much of the difference is page faults on fresh activations.
+  const Timing heap = python_step(o, "GLIBC_TUNABLES=glibc.malloc.mmap_threshold=1073741824:glibc.malloc.trim_threshold=1073741824");
+  report.add({"train_steps_s", "training steps/s at batch 32, bvhtok", 1 / cpp.seconds, "steps/s"}, &cpp);
+  report.add({"train_steps_s_python", "  the same in PyTorch", 1 / python.seconds, "steps/s"}, &python);
+  report.add({"train_time_ratio", "  time per step, bvhtok / PyTorch", cpp.seconds / python.seconds, "x", Goal::AtMost, 1.0});
+  report.add({"train_steps_s_python_heap", "  PyTorch, freed memory kept in the heap", 1 / heap.seconds, "steps/s"}, &heap);
+  report.add({"train_time_ratio_heap", "  time per step, bvhtok / that", cpp.seconds / heap.seconds, "x"});
 
   // 2. Generation speed with untrained models.
   std::fprintf(stderr, "generation: %.0f s of synthetic speech ...\n", o.seconds);
@@ -469,6 +513,11 @@ int run(int argc, char** argv) {
   report.add({"generate_rtf_paper", "generation, paper: gesture s per compute s", o.seconds / paper.best_seconds, "x", Goal::AtLeast, 50});
   report.add({"generate_window_ms_paper", "  compute per window (" + std::to_string(paper.windows) + " windows)",
               1e3 * paper.best_seconds / static_cast<double>(paper.windows), "ms"});
+  const WindowParts parts = window_parts(synthetic);
+  report.add({"sample_window_ms", "  one window: prior samples 16 tokens", 1e3 * parts.sample16, "ms"});
+  report.add({"sample_window_given_ms", "  one window: 12 tokens after 4 given (blend)", 1e3 * parts.sample12, "ms"});
+  report.add({"sample_token_ms", "  => per sampled token (a GPT pass), about", 1e3 * (parts.sample16 - parts.sample12) / 4, "ms"});
+  report.add({"decode_window_ms", "  one window: codec decodes it", 1e3 * parts.decode, "ms"});
   const std::vector<double> latency = stream_latencies(synthetic.models(), audio, transcript);
   double sum = 0, worst = 0;
   for (double s : latency) {

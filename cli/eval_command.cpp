@@ -23,6 +23,7 @@ struct EvalCommandOptions {
   std::vector<std::string> references;
   std::string audio;
   int seam_every = 0;
+  int seam_first = 0;  ///< 0: the first seam is at seam_every
   std::string json;
   int bins = 50;
   double velocity_max = metrics::default_velocity_bins().max;
@@ -88,7 +89,7 @@ int run_eval(const EvalCommandOptions& o) {
   report["units"] = {{"position", "file units (cm for GENEA)"}, {"jerk", "units/s^3"}, {"acceleration", "units/s^2"},
                      {"diversity", "units"}};
   report["options"] = {{"bins", o.bins}, {"velocity_max", o.velocity_max}, {"acceleration_max", o.acceleration_max},
-                       {"seam_every", o.seam_every}};
+                       {"seam_every", o.seam_every}, {"seam_first", o.seam_first > 0 ? o.seam_first : o.seam_every}};
   report["references"] = o.references;
   if (with_audio) report["audio"] = {{"file", o.audio}, {"onsets", onsets.size()}};
   std::printf("%-32s %7s %12s %12s", "file", "frames", "jerk", "accel");
@@ -115,7 +116,7 @@ int run_eval(const EvalCommandOptions& o) {
       std::printf(" %9s %9s", number(hv).c_str(), number(ha).c_str());
     }
     if (with_seams) {
-      const metrics::SeamRatio s = metrics::seam_jerk_ratio(clip, o.seam_every);
+      const metrics::SeamRatio s = metrics::seam_jerk_ratio(clip, o.seam_every, o.seam_first);
       entry["seam_jerk_ratio"] = s.ratio;
       entry["seam_jerk"] = s.seam;
       entry["non_seam_jerk"] = s.elsewhere;
@@ -159,11 +160,14 @@ void add_eval_command(CLI::App& app, Runner& run) {
       "  bvhtok eval take.bvh                                        # jerk and acceleration\n"
       "  bvhtok eval gen.bvh --reference real1.bvh real2.bvh         # Hellinger distances vs pooled reference\n"
       "  bvhtok eval gen.bvh --audio speech.wav --seam-every 54      # beat alignment and seam jerk ratio\n"
+      "  bvhtok eval gen.bvh --seam-every 54 --seam-first 64         # seams of bvhtok generate --stitch paper\n"
       "  bvhtok eval s1.bvh s2.bvh s3.bvh --json eval.json           # several samples: diversity too\n"
       "Definitions and units: data-spec/metrics.md.");
   cmd->add_option("inputs", options->inputs, "BVH clips to evaluate")->required();
   cmd->add_option("--reference", options->references, "Reference BVH clips (pooled) for the histogram distances");
   cmd->add_option("--audio", options->audio, "Speech audio (WAV) for beat alignment");
+  cmd->add_option("--seam-first", options->seam_first, "Frame of the first seam (default: the spacing)")
+      ->check(CLI::Range(1, 1000000));
   cmd->add_option("--seam-every", options->seam_every, "Seam spacing in frames for the seam jerk ratio (e.g. 10 or 54)")
       ->check(CLI::Range(1, 1000000));
   cmd->add_option("--json", options->json, "Also write the report as JSON here (atomically)");

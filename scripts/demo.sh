@@ -48,11 +48,36 @@ echo "== bvhtok render: the original take and its reconstruction side by side, a
 $bvhtok render "$clip" out/demo/demo_000_decoded_full.bvh -o out/demo/original_vs_decoded.png --poses 4
 $bvhtok render "$clip" out/demo/demo_000_decoded_full.bvh -o out/demo/original_vs_decoded.gif --size 240x240
 echo
-echo "Look at out/demo/original_vs_decoded.png (4 poses, original left, decoded right) and the animation"
-echo "out/demo/original_vs_decoded.gif."
+echo "== bvhtok prior train: a small GPT prior (data/configs/demo-prior.yaml) over the codec's tokens, about a minute"
+$bvhtok prior train --dataset out/demo/dataset --codec out/demo/demo.model --config data/configs/demo-prior.yaml \
+  --steps 400 --seed 1 -o out/demo/demo.prior
+echo
+echo "== bvhtok generate: gestures for the held-out speech (data/takes/val: espeak-ng audio and its transcript)"
+speech=data/takes/val/wav/demo_001.wav
+words=data/takes/val/tsv/demo_001.tsv
+$bvhtok generate --codec out/demo/demo.model --prior out/demo/demo.prior --audio $speech --transcript $words \
+  --samples 2 --seed 1 -o out/demo/generated.bvh
+$bvhtok generate --codec out/demo/demo.model --prior out/demo/demo.prior --audio $speech --transcript $words \
+  --seed 1 --stitch paper -o out/demo/generated_paper.bvh
+$bvhtok generate --codec out/demo/demo.model --prior out/demo/demo.prior --audio $speech --transcript $words \
+  --seed 1 -o out/demo/generated_full.bvh --template "$clip"
+echo
+echo "== bvhtok eval: jerk around the window seams / elsewhere (paper stitching jumps, blend does not)"
+echo "paper (seams every 54 frames from 64):"
+$bvhtok eval out/demo/generated_paper.bvh --seam-every 54 --seam-first 64 | tail -1
+echo "blend (cross-fades start every 48 frames from 48):"
+$bvhtok eval out/demo/generated_1.bvh --seam-every 48 --seam-first 48 | tail -1
+echo
+echo "== bvhtok render: the two generated takes for the same speech, side by side"
+$bvhtok render out/demo/generated_1.bvh out/demo/generated_2.bvh -o out/demo/generated.gif --size 240x240
+echo
+echo "Look at out/demo/original_vs_decoded.png (4 poses, original left, decoded right), the animation"
+echo "out/demo/original_vs_decoded.gif, and out/demo/generated.gif (gestures generated from speech alone)."
 echo
 echo "Wrote: out/demo/demo_000_upper.bvh (BVH), out/demo/demo_000_upper.npy (frames x 15 x 6 float32),"
 echo "       out/demo/demo_000_upper.root.npy (frames x 3), out/demo/demo_000_30fps.bvh, out/demo/demo_000_clean.bvh,"
 echo "       out/demo/dataset/ (windows.npy, audio.npy, word_ids.npy, mean.npy, std.npy, vocab.json, index.json),"
 echo "       out/demo/demo.model (+ .ckpt), out/demo/demo_000.tokens, out/demo/demo_000_decoded.bvh (15 joints),"
-echo "       out/demo/demo_000_decoded_full.bvh (the full 57-joint skeleton), out/demo/eval.json"
+echo "       out/demo/demo_000_decoded_full.bvh (the full 57-joint skeleton), out/demo/eval.json,"
+echo "       out/demo/demo.prior (+ .ckpt), out/demo/generated_1.bvh and _2.bvh (two takes for the same speech),"
+echo "       out/demo/generated_paper.bvh, out/demo/generated_full.bvh (full skeleton), out/demo/generated.gif"

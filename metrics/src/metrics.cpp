@@ -135,21 +135,20 @@ double hellinger_distance(const std::vector<double>& p, const std::vector<double
   return d <= 1e-12 ? 0.0 : std::sqrt(d);  // round-off of identical histograms: exactly 0
 }
 
-SeamRatio seam_jerk_ratio(const JointPositions& clip, int spacing) {
-  if (spacing < 1) throw std::invalid_argument("seam spacing must be >= 1 frame");
+SeamRatio seam_jerk_ratio_at(const JointPositions& clip, const std::vector<int>& seams) {
   const std::vector<double> jerks = jerk_per_sample(clip);
+  std::vector<char> near(jerks.size(), 0);
+  for (int s : seams)
+    if (s > 0 && s < clip.frames)
+      for (int t = std::max(0, s - 4); t <= s && t < static_cast<int>(jerks.size()); ++t) near[static_cast<std::size_t>(t)] = 1;
   SeamRatio out;
   double seam_sum = 0, other_sum = 0;
-  for (int t = 0; t < static_cast<int>(jerks.size()); ++t) {
-    // Nearest seam candidates: s = k * spacing with s-4 <= t <= s, k >= 1, s < frames.
-    bool near = false;
-    for (int s = ((t + spacing - 1) / spacing) * spacing; s <= t + 4; s += spacing)
-      if (s >= spacing && s < clip.frames) near = true;
-    if (near) {
-      seam_sum += jerks[static_cast<std::size_t>(t)];
+  for (std::size_t t = 0; t < jerks.size(); ++t) {
+    if (near[t]) {
+      seam_sum += jerks[t];
       ++out.seam_samples;
     } else {
-      other_sum += jerks[static_cast<std::size_t>(t)];
+      other_sum += jerks[t];
       ++out.other_samples;
     }
   }
@@ -157,6 +156,14 @@ SeamRatio seam_jerk_ratio(const JointPositions& clip, int spacing) {
   out.elsewhere = out.other_samples ? other_sum / out.other_samples : kNaN;
   out.ratio = (out.seam_samples && out.other_samples && out.elsewhere > 0) ? out.seam / out.elsewhere : kNaN;
   return out;
+}
+
+SeamRatio seam_jerk_ratio(const JointPositions& clip, int spacing, int first) {
+  if (spacing < 1) throw std::invalid_argument("seam spacing must be >= 1 frame");
+  if (first < 0) throw std::invalid_argument("the first seam must be at frame >= 0");
+  std::vector<int> seams;
+  for (long s = first == 0 ? spacing : first; s < clip.frames; s += spacing) seams.push_back(static_cast<int>(s));
+  return seam_jerk_ratio_at(clip, seams);
 }
 
 double diversity(const std::vector<const JointPositions*>& clips) {

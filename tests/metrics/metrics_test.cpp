@@ -125,6 +125,16 @@ TEST_CASE("seam jerk ratio: a step at every seam is > 1, smooth motion about 1")
   CHECK(s.seam_samples == 10);  // 6..10 and 16..20
   CHECK(s.other_samples == 11);
   CHECK_THROWS_AS(seam_jerk_ratio(short_clip, 0), std::invalid_argument);
+  // A first seam elsewhere (bvhtok generate --stitch paper: 64, 118, ...): only the jumps there count.
+  const JointPositions offset_steps = make_clip(400, 2, fps, [&](int f, int j) -> Eigen::Vector3d {
+    return base.at(f, j) + Eigen::Vector3d(f >= 64 ? 0.5 * (1 + (f - 64) / 54) : 0.0, 0, 0);
+  });
+  CHECK(seam_jerk_ratio(offset_steps, 54, 64).ratio > 2.0);
+  CHECK(seam_jerk_ratio(offset_steps, 54).ratio < seam_jerk_ratio(offset_steps, 54, 64).ratio);
+  const SeamRatio at = seam_jerk_ratio_at(short_clip, {20, 10, 99, 0});
+  CHECK(at.seam_samples == s.seam_samples);
+  CHECK(at.ratio == doctest::Approx(s.ratio));
+  CHECK_THROWS_AS(seam_jerk_ratio(short_clip, 10, -1), std::invalid_argument);
 }
 
 TEST_CASE("diversity: identical clips 0, shifted clips the shift") {

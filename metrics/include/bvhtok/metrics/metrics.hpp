@@ -81,10 +81,14 @@ struct SeamRatio {
   int other_samples = 0; ///< number of the other jerk samples
 };
 
-/// Seams lie before frames s = k * spacing (k >= 1, s < frames), i.e. between frames s-1 and s. The
-/// jerk sample t (frames t..t+3, centre t + 1.5) is near a seam when |t + 2 - s| <= 2, i.e.
-/// s-4 <= t <= s, for some seam s. Throws std::invalid_argument when spacing < 1.
-SeamRatio seam_jerk_ratio(const JointPositions& clip, int spacing);
+/// Seams lie before frames s = first + k * spacing (k >= 0, 0 < s < frames; first = 0 means first =
+/// spacing), i.e. between frames s-1 and s. The jerk sample t (frames t..t+3, centre t + 1.5) is near
+/// a seam when |t + 2 - s| <= 2, i.e. s-4 <= t <= s, for some seam s. Throws std::invalid_argument
+/// when spacing < 1 or first < 0.
+SeamRatio seam_jerk_ratio(const JointPositions& clip, int spacing, int first = 0);
+
+/// The same for seams before the given frames (any order; those outside (0, frames) are ignored).
+SeamRatio seam_jerk_ratio_at(const JointPositions& clip, const std::vector<int>& seams);
 
 /// Mean over all pairs of clips of the mean over frames and joints of the Euclidean distance between
 /// corresponding joint positions, each pair trimmed to its shorter clip; units. NaN for fewer than
