@@ -43,6 +43,9 @@ add_subdirectory(plugins)
 add_subdirectory(cli)
 if(BVHTOK_WITH_TORCH)
   find_package(Torch REQUIRED)  # libtorch (Debian's libtorch-dev): only codec/, prior/ and their tests link it
+  # What the torch plugins share (header-only): torch errors as Errors, state layout checks, training-state archives.
+  add_library(bvhtok_torch_support INTERFACE)
+  target_include_directories(bvhtok_torch_support INTERFACE ${PROJECT_SOURCE_DIR}/torch_support/include)
   add_subdirectory(codec)
   add_subdirectory(prior)
 endif()

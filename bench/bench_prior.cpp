@@ -1,6 +1,7 @@
 // bench_prior: the built-in GPT prior (`gpt`, its default config), measured in one run:
 //  1. training steps/s at batch 32 against the same model and step in PyTorch (bench/prior_reference.py,
-//     Debian's python3-torch) with the same threads: time per step, bvhtok / PyTorch, must be <= 1;
+//     Debian's python3-torch) with the same threads: time per step, bvhtok / PyTorch, must be <= 1 (and,
+//     for information, both again with glibc keeping freed memory in the heap, as bvhtok's codec sets it);
 //  2. generation speed with the default vqvae codec (width 256, 64 frames x 108 features, the GENEA 2022
 //     upper body): generate_gestures on 60 s of synthetic speech, blend and paper stitching, as seconds
 //     of gesture per second of compute (>= 50x), and the latency per window of a GestureStream fed
@@ -11,6 +12,8 @@
 //                    [--codec MODEL --prior PRIOR --audio WAV [--transcript TSV] [--takes 8]]
 #include <ATen/Parallel.h>
 
+#include <malloc.h>
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -79,12 +82,24 @@ bvhtok::PriorShape part_one_shape() {
   return shape;
 }
 
+// User + system CPU seconds of this process so far (all threads): less disturbed than wall time by
+// other processes on a shared machine.
+double cpu_seconds() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) + 1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
+
 // ---------------------------------------------------------------------------------------------
 // 1. Training
 
-// Seconds and minor page faults per step of the default prior: 2 untimed warm-up steps, then
-// `steps` timed ones of the same run.
-Timing cpp_step(const Options& o) {
+// Per training step: wall seconds, CPU seconds and minor page faults.
+struct StepTiming : Timing {
+  double cpu = 0;
+};
+
+// The default prior's steps: 2 untimed warm-up steps, then `steps` timed ones of the same run.
+StepTiming cpp_step(const Options& o) {
   const bvhtok::PriorShape shape = part_one_shape();
   std::unique_ptr<bvhtok::Prior> prior = value_or_die(bvhtok::prior::create_prior("gpt", "", shape));
   Rng rng(1);
@@ -103,10 +118,13 @@ Timing cpp_step(const Options& o) {
   ok_or_die(prior->train(data, options, {}));
   options.steps = 2 + o.steps;
   const long faults = minor_faults();
-  const double start = now_seconds();
+  const double start = now_seconds(), cpu = cpu_seconds();
   ok_or_die(prior->train(data, options, {}));
-  const double seconds = now_seconds() - start;
-  return {seconds / static_cast<double>(o.steps), (minor_faults() - faults) / o.steps};
+  StepTiming t;
+  t.seconds = (now_seconds() - start) / static_cast<double>(o.steps);
+  t.cpu = (cpu_seconds() - cpu) / static_cast<double>(o.steps);
+  t.faults = (minor_faults() - faults) / o.steps;
+  return t;
 }
 
 // A number from the reference's one-line JSON output ("key": value).
@@ -117,7 +135,7 @@ double json_number(const std::string& json, const std::string& key) {
 }
 
 // `environment`: extra variables for the reference (e.g. glibc malloc settings).
-Timing python_step(const Options& o, const std::string& environment = "") {
+StepTiming python_step(const Options& o, const std::string& environment = "") {
   const std::string command = environment + " OMP_WAIT_POLICY=PASSIVE " + o.python + " " + o.reference + " --batch " + std::to_string(kBatch) +
                               " --frames " + std::to_string(kFrames) + " --tokens " + std::to_string(kTokens) + " --codebook " +
                               std::to_string(kCodebook) + " --samples " + std::to_string(kSamples) + " --vocabulary " +
@@ -130,7 +148,11 @@ Timing python_step(const Options& o, const std::string& environment = "") {
   std::size_t n;
   while ((n = std::fread(buffer, 1, sizeof buffer, pipe)) > 0) out.append(buffer, n);
   if (pclose(pipe) != 0) die("the PyTorch reference failed (is python3-torch installed?): " + command + "\n" + out);
-  return {json_number(out, "seconds_per_step"), std::lround(json_number(out, "minor_faults_per_step"))};
+  StepTiming t;
+  t.seconds = json_number(out, "seconds_per_step");
+  t.cpu = json_number(out, "cpu_seconds_per_step");
+  t.faults = std::lround(json_number(out, "minor_faults_per_step"));
+  return t;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -236,6 +258,7 @@ void synthetic_speech(double seconds, bvhtok::Audio& audio, bvhtok::Transcript& 
 
 struct Generation {
   double best_seconds = 0;  // the fastest of the timed runs
+  double best_cpu = 0;      // the least CPU time of the timed runs
   std::size_t windows = 0;
 };
 
@@ -246,22 +269,26 @@ Generation time_generation(const bvhtok::GestureModels& models, const bvhtok::Au
   options.stitch = stitch;
   options.samples = 1;
   Generation g;
-  g.best_seconds = 1e300;
+  g.best_seconds = g.best_cpu = 1e300;
   for (int r = 0; r <= runs; ++r) {
     options.seed = static_cast<std::uint64_t>(r);
-    const double start = now_seconds();
+    const double start = now_seconds(), cpu = cpu_seconds();
     const bvhtok::GeneratedGestures out = value_or_die(bvhtok::generate_gestures(models, audio, &transcript, options));
     const double seconds = now_seconds() - start;
-    if (r > 0) g.best_seconds = std::min(g.best_seconds, seconds);
+    if (r > 0) {
+      g.best_seconds = std::min(g.best_seconds, seconds);
+      g.best_cpu = std::min(g.best_cpu, cpu_seconds() - cpu);
+    }
     g.windows = out.window_seconds.size();
   }
   return g;
 }
 
-// Where a window's time goes: the prior's sampling (16 tokens, or 12 after 4 given as blend does)
-// and the codec's decoding of one window, each the fastest of 10 after a warm-up.
+// Where a window's time goes: the prior's sampling (16 tokens, 12 after 4 given as blend does, 8
+// after 8 given: the difference is the cost of a token) and the codec's decoding of one window, each
+// the fastest of 10 after a warm-up.
 struct WindowParts {
-  double sample16 = 0, sample12 = 0, decode = 0;
+  double sample16 = 0, sample12 = 0, sample8 = 0, decode = 0;
 };
 template <class Run>
 double fastest(Run&& run) {
@@ -278,24 +305,27 @@ WindowParts window_parts(const SyntheticModels& m) {
   Rng rng(5);
   std::vector<float> audio(kSamples);
   for (float& x : audio) x = static_cast<float>(0.3 * rng.uniform(-1, 1));
-  std::vector<std::int32_t> words(kFrames, 0), given(4, 0);
+  std::vector<std::int32_t> words(kFrames, 0), given(8, 0);
   for (std::int32_t& w : words) w = static_cast<std::int32_t>(rng.next() % (kVocabulary + 2));
   bvhtok::PriorWindows condition;
   condition.audio = {bvhtok::DType::Float32, {1, kSamples}, audio.data()};
   condition.word_ids = {bvhtok::DType::Int32, {1, kFrames}, words.data()};
-  bvhtok::PriorSampleOptions all, after;
-  after.given = {bvhtok::DType::Int32, {1, 4}, given.data()};
+  bvhtok::PriorSampleOptions all, after4, after8;
+  after4.given = {bvhtok::DType::Int32, {1, 4}, given.data()};
+  after8.given = {bvhtok::DType::Int32, {1, 8}, given.data()};
   WindowParts p;
   bvhtok::Tensor tokens;
   p.sample16 = fastest([&] { tokens = value_or_die(m.prior->sample(condition, all)).tokens; });
-  p.sample12 = fastest([&] { (void)value_or_die(m.prior->sample(condition, after)); });
+  p.sample12 = fastest([&] { (void)value_or_die(m.prior->sample(condition, after4)); });
+  p.sample8 = fastest([&] { (void)value_or_die(m.prior->sample(condition, after8)); });
   p.decode = fastest([&] { (void)value_or_die(m.codec->decode(tokens.view())); });
   return p;
 }
 
-// A GestureStream (blend) fed `audio` in 100 ms chunks: the compute seconds of every window.
+// A GestureStream (blend) fed `audio` in 100 ms chunks: the compute seconds of every window, and
+// the seconds of motion a window adds.
 std::vector<double> stream_latencies(const bvhtok::GestureModels& models, const bvhtok::Audio& audio,
-                                     const bvhtok::Transcript& transcript) {
+                                     const bvhtok::Transcript& transcript, double& window_step_seconds) {
   bvhtok::GenerateOptions options;
   long frames = 0;
   std::unique_ptr<bvhtok::GestureStream> stream = value_or_die(bvhtok::GestureStream::create(
@@ -308,77 +338,57 @@ std::vector<double> stream_latencies(const bvhtok::GestureModels& models, const 
     ok_or_die(stream->push_audio(audio.samples.data() + at, std::min(chunk, audio.samples.size() - at)));
   ok_or_die(stream->finish());
   if (frames != std::lround(audio.duration() * kFps)) die("internal: the stream emitted " + std::to_string(frames) + " frames");
+  window_step_seconds = stream->frames_per_window_step() / models.prior_file->fps;
   return stream->window_seconds();
 }
 
 // ---------------------------------------------------------------------------------------------
 // 3. Seam quality
 
-// m[t], t = 0 .. frames - 4: the mean over joints of |p[t+3] - 3 p[t+2] + 3 p[t+1] - p[t]| fps^3,
-// the jerk sample of data-spec/metrics.md (checked against metrics::seam_jerk_ratio below).
-std::vector<double> jerk_samples(const bvhtok::metrics::JointPositions& clip) {
-  std::vector<double> out(static_cast<std::size_t>(std::max(0, clip.frames - 3)), 0.0);
-  const double scale = clip.fps * clip.fps * clip.fps;
-  for (std::size_t t = 0; t < out.size(); ++t) {
-    const int f = static_cast<int>(t);
-    double sum = 0;
-    for (int j = 0; j < clip.joints; ++j)
-      sum += (clip.at(f + 3, j) - 3 * clip.at(f + 2, j) + 3 * clip.at(f + 1, j) - clip.at(f, j)).norm() * scale;
-    out[t] = clip.joints > 0 ? sum / clip.joints : 0.0;
-  }
-  return out;
-}
-
-// Jerk sums near seams and elsewhere, pooled over takes. A seam is a span of frames [first, last]
-// where two windows meet (one frame for the paper's cut, the cross-faded frames for blend); jerk
-// sample t is near it when first - 4 <= t <= last, metrics::seam_jerk_ratio's rule (s-4 <= t <= s)
-// stretched over the span.
+// Jerk near seams and elsewhere (metrics::seam_jerk_ratio_at, data-spec/metrics.md: jerk sample t,
+// frames t..t+3, is near a seam before frame s when s-4 <= t <= s), pooled over takes.
 struct SeamJerk {
   double seam = 0, other = 0;
   long seam_samples = 0, other_samples = 0;
-  void add(const std::vector<double>& jerk, const std::vector<std::pair<int, int>>& spans) {
-    for (std::size_t t = 0; t < jerk.size(); ++t) {
-      const int i = static_cast<int>(t);
-      const bool near = std::any_of(spans.begin(), spans.end(), [&](const std::pair<int, int>& s) { return s.first - 4 <= i && i <= s.second; });
-      (near ? seam : other) += jerk[t];
-      ++(near ? seam_samples : other_samples);
-    }
+  void add(const bvhtok::metrics::JointPositions& clip, const std::vector<int>& seams) {
+    const bvhtok::metrics::SeamRatio r = bvhtok::metrics::seam_jerk_ratio_at(clip, seams);
+    if (r.seam_samples > 0) seam += r.seam * r.seam_samples;
+    if (r.other_samples > 0) other += r.elsewhere * r.other_samples;
+    seam_samples += r.seam_samples;
+    other_samples += r.other_samples;
   }
   double seam_mean() const { return seam_samples ? seam / static_cast<double>(seam_samples) : NAN; }
   double other_mean() const { return other_samples ? other / static_cast<double>(other_samples) : NAN; }
   double ratio() const { return seam_mean() / other_mean(); }
 };
 
-// Where the windows of generate.cpp (GestureStream::generate_window) meet in a take of `frames`
-// frames, for windows of `window` frames and an overlap of `overlap` frames (hop = window - overlap):
-//  paper: window w >= 1 starts at w hop and its first `overlap` frames are dropped, so it is cut in
-//         before frame w hop + overlap (= window + (w - 1) hop): the span [s, s];
-//  blend: window w >= 1 starts at w hop; frames [w hop, w hop + overlap) cross-fade the previous
-//         window's tail into its head, the raised cosine's ends being where the curvature jumps.
-std::vector<std::pair<int, int>> seam_spans(bvhtok::StitchMode stitch, int frames, int window, int overlap) {
+// Where the windows of generate.cpp (GestureStream::generate_window) meet, for windows of `window`
+// frames overlapping by `overlap` (hop = window - overlap), as seams "before frame s":
+//  paper: window w >= 1 starts at w hop and its first `overlap` frames are dropped: it is cut in
+//         before frame w hop + overlap (= window + (w - 1) hop);
+//  blend: window w >= 1 starts at w hop, and frames [w hop, w hop + overlap) cross-fade the previous
+//         window's tail into its head. `part` 0: every frame of the fade and the one after it (the
+//         samples from 4 before the fade to its end are near); 1: only its first frame (w hop);
+//         2: only the frame after it (w hop + overlap), the two ends of the raised cosine.
+std::vector<int> seams(bvhtok::StitchMode stitch, int frames, int window, int overlap, int part = 0) {
   const int hop = window - overlap;
-  std::vector<std::pair<int, int>> spans;
-  for (int w = 1;; ++w) {
-    const int s = stitch == bvhtok::StitchMode::Paper ? w * hop + overlap : w * hop;
-    if (s >= frames) break;
-    spans.emplace_back(s, stitch == bvhtok::StitchMode::Paper ? s : std::min(frames - 1, s + overlap));
+  std::vector<int> out;
+  for (int w = 1; w * hop < frames; ++w) {
+    if (stitch == bvhtok::StitchMode::Paper) {
+      if (w * hop + overlap < frames) out.push_back(w * hop + overlap);
+      continue;
+    }
+    for (int i = part == 2 ? overlap : 0; i <= (part == 1 ? 0 : overlap); ++i)
+      if (w * hop + i < frames) out.push_back(w * hop + i);
   }
-  return spans;
-}
-
-// The clip from frame `first` on.
-bvhtok::metrics::JointPositions from_frame(const bvhtok::metrics::JointPositions& clip, int first) {
-  bvhtok::metrics::JointPositions out = clip;
-  out.frames = clip.frames - first;
-  out.positions.assign(clip.positions.begin() + static_cast<std::ptrdiff_t>(first) * clip.joints, clip.positions.end());
   return out;
 }
 
 struct SeamResult {
-  SeamJerk spans;        // the seam spans above
-  SeamJerk blend_start;  // blend only: one-frame seams at the start of each cross-fade (w hop)
-  double library_ratio = NAN, own_ratio = NAN;  // paper, first take: metrics::seam_jerk_ratio and SeamJerk on the same clip
-  int frames = 0, seams = 0, takes = 0;
+  SeamJerk all;          // paper: the cuts; blend: the whole fades
+  SeamJerk blend_start;  // blend: the first frame of each fade
+  SeamJerk blend_end;    // blend: the frame after each fade
+  int frames = 0, seams = 0, takes = 0, hop = 0, overlap = 0;
   double seconds = 0;
 };
 
@@ -395,38 +405,17 @@ SeamResult seam_quality(const bvhtok::GestureModels& models, const bvhtok::Audio
   const bvhtok::GeneratedGestures g = value_or_die(bvhtok::generate_gestures(models, audio, transcript, options));
   SeamResult r;
   r.seconds = now_seconds() - start;
+  r.hop = window - overlap;
+  r.overlap = overlap;
   r.takes = static_cast<int>(g.takes.size());
-  for (std::size_t k = 0; k < g.takes.size(); ++k) {
-    const bvhtok::metrics::JointPositions clip = bvhtok::metrics::joint_positions(g.takes[k]);
-    const std::vector<double> jerk = jerk_samples(clip);
-    const std::vector<std::pair<int, int>> spans = seam_spans(stitch, clip.frames, window, overlap);
-    r.spans.add(jerk, spans);
-    if (std::getenv("BP_DEBUG")) {  // TEMPORARY
-      const int hop = window - overlap;
-      static std::vector<double> sum; static std::vector<int> cnt;
-      if (k == 0) { sum.assign(hop, 0); cnt.assign(hop, 0); }
-      for (std::size_t t = 0; t < jerk.size(); ++t) { if ((int)t < hop) continue; sum[t % hop] += jerk[t]; cnt[t % hop]++; }
-      if (k + 1 == g.takes.size()) { std::fprintf(stderr, "phase profile (%s):\n", stitch == bvhtok::StitchMode::Paper ? "paper" : "blend");
-        for (int i = 0; i < hop; ++i) std::fprintf(stderr, "  %2d %8.1f\n", i, sum[i] / cnt[i]); }
-    }
+  for (const bvhtok::Bvh& take : g.takes) {
+    const bvhtok::metrics::JointPositions clip = bvhtok::metrics::joint_positions(take);
     r.frames = clip.frames;
-    r.seams = static_cast<int>(spans.size());
+    r.seams = static_cast<int>(seams(stitch, clip.frames, window, overlap, 1).size());
+    r.all.add(clip, seams(stitch, clip.frames, window, overlap));
     if (stitch == bvhtok::StitchMode::Blend) {
-      std::vector<std::pair<int, int>> starts;
-      for (const auto& s : spans) starts.emplace_back(s.first, s.first);
-      r.blend_start.add(jerk, starts);
-    } else if (k == 0 && clip.frames > overlap + 4) {
-      // The paper's seams are the library's, k x hop, in the clip from frame `overlap` on.
-      const bvhtok::metrics::JointPositions cut = from_frame(clip, overlap);
-      r.library_ratio = bvhtok::metrics::seam_jerk_ratio(cut, window - overlap).ratio;
-      SeamJerk own;
-      std::vector<std::pair<int, int>> cut_spans;
-      for (const auto& s : spans) cut_spans.emplace_back(s.first - overlap, s.second - overlap);
-      own.add(jerk_samples(cut), cut_spans);
-      r.own_ratio = own.ratio();
-      if (!(std::fabs(r.own_ratio - r.library_ratio) <= 1e-9 * std::fabs(r.library_ratio)))
-        die("internal: the seam jerk ratio here (" + std::to_string(r.own_ratio) + ") is not metrics::seam_jerk_ratio's (" +
-            std::to_string(r.library_ratio) + ")");
+      r.blend_start.add(clip, seams(stitch, clip.frames, window, overlap, 1));
+      r.blend_end.add(clip, seams(stitch, clip.frames, window, overlap, 2));
     }
   }
   return r;
@@ -482,18 +471,26 @@ int run(int argc, char** argv) {
   report.fact("load_average_1min", format_number(load_average()));
   report.fact("prior", "gpt defaults: 4 layers x 8 heads, width 256, condition 16 x 256, 16 tokens of |V| 128, vocabulary 1000");
 
-  // 1. Training: bvhtok first (before any codec exists in this process: no malloc settings of its own).
+  // 1. Training: bvhtok first (before any codec exists in this process: glibc's default malloc, as
+  // the reference has), then the reference, then both with freed memory kept in the heap.
   std::fprintf(stderr, "training: %ld steps in bvhtok, then in PyTorch ...\n", o.steps);
-  const Timing cpp = cpp_step(o);
-  const Timing python = python_step(o);
+  const StepTiming cpp = cpp_step(o);
+  const StepTiming python = python_step(o);
   // The reference again with glibc keeping freed memory in the heap (what bvhtok's codec sets for its
   // process, torch_codec.cpp): how much of the difference is page faults on fresh activations.
-  const Timing heap = python_step(o, "GLIBC_TUNABLES=glibc.malloc.mmap_threshold=1073741824:glibc.malloc.trim_threshold=1073741824");
+  const StepTiming heap = python_step(o, "GLIBC_TUNABLES=glibc.malloc.mmap_threshold=1073741824:glibc.malloc.trim_threshold=1073741824");
+  // bvhtok with the same settings, as `bvhtok prior train` runs (its codec sets them before the prior trains).
+  mallopt(M_MMAP_THRESHOLD, 1 << 30);
+  mallopt(M_TRIM_THRESHOLD, 1 << 30);
+  const StepTiming cpp_heap = cpp_step(o);
   report.add({"train_steps_s", "training steps/s at batch 32, bvhtok", 1 / cpp.seconds, "steps/s"}, &cpp);
   report.add({"train_steps_s_python", "  the same in PyTorch", 1 / python.seconds, "steps/s"}, &python);
   report.add({"train_time_ratio", "  time per step, bvhtok / PyTorch", cpp.seconds / python.seconds, "x", Goal::AtMost, 1.0});
+  report.add({"train_cpu_ratio", "  CPU time per step, bvhtok / PyTorch", cpp.cpu / python.cpu, "x"});
   report.add({"train_steps_s_python_heap", "  PyTorch, freed memory kept in the heap", 1 / heap.seconds, "steps/s"}, &heap);
-  report.add({"train_time_ratio_heap", "  time per step, bvhtok / that", cpp.seconds / heap.seconds, "x"});
+  report.add({"train_steps_s_heap", "  bvhtok, freed memory kept in the heap", 1 / cpp_heap.seconds, "steps/s"}, &cpp_heap);
+  report.add({"train_time_ratio_heap", "  time per step, both so: bvhtok / PyTorch", cpp_heap.seconds / heap.seconds, "x"});
+  report.add({"train_cpu_ratio_heap", "  CPU time per step, both so", cpp_heap.cpu / heap.cpu, "x"});
 
   // 2. Generation speed with untrained models.
   std::fprintf(stderr, "generation: %.0f s of synthetic speech ...\n", o.seconds);
@@ -508,24 +505,28 @@ int run(int argc, char** argv) {
   const Generation blend = time_generation(synthetic.models(), audio, transcript, bvhtok::StitchMode::Blend, 3);
   const Generation paper = time_generation(synthetic.models(), audio, transcript, bvhtok::StitchMode::Paper, 3);
   report.add({"generate_rtf_blend", "generation, blend: gesture s per compute s", o.seconds / blend.best_seconds, "x", Goal::AtLeast, 50});
+  report.add({"generate_rtf_blend_cpu", "  the same per CPU second (all threads)", o.seconds / blend.best_cpu, "x"});
   report.add({"generate_window_ms_blend", "  compute per window (" + std::to_string(blend.windows) + " windows)",
               1e3 * blend.best_seconds / static_cast<double>(blend.windows), "ms"});
   report.add({"generate_rtf_paper", "generation, paper: gesture s per compute s", o.seconds / paper.best_seconds, "x", Goal::AtLeast, 50});
+  report.add({"generate_rtf_paper_cpu", "  the same per CPU second (all threads)", o.seconds / paper.best_cpu, "x"});
   report.add({"generate_window_ms_paper", "  compute per window (" + std::to_string(paper.windows) + " windows)",
               1e3 * paper.best_seconds / static_cast<double>(paper.windows), "ms"});
+  report.fact("generation_threads", std::to_string(at::get_num_threads()) + " (torch's setting after generate_gestures, the library's choice)");
   const WindowParts parts = window_parts(synthetic);
   report.add({"sample_window_ms", "  one window: prior samples 16 tokens", 1e3 * parts.sample16, "ms"});
   report.add({"sample_window_given_ms", "  one window: 12 tokens after 4 given (blend)", 1e3 * parts.sample12, "ms"});
-  report.add({"sample_token_ms", "  => per sampled token (a GPT pass), about", 1e3 * (parts.sample16 - parts.sample12) / 4, "ms"});
+  report.add({"sample_token_ms", "  per sampled token (16 vs 8 after 8 given)", 1e3 * (parts.sample16 - parts.sample8) / 8, "ms"});
   report.add({"decode_window_ms", "  one window: codec decodes it", 1e3 * parts.decode, "ms"});
-  const std::vector<double> latency = stream_latencies(synthetic.models(), audio, transcript);
+  double window_step = 0;
+  const std::vector<double> latency = stream_latencies(synthetic.models(), audio, transcript, window_step);
   double sum = 0, worst = 0;
   for (double s : latency) {
     sum += s;
     worst = std::max(worst, s);
   }
   report.add({"stream_latency_mean_ms", "stream (100 ms chunks): latency/window, mean", 1e3 * sum / static_cast<double>(latency.size()), "ms"});
-  report.add({"stream_latency_max_ms", "  max (a window adds 2.4 s of motion)", 1e3 * worst, "ms"});
+  report.add({"stream_latency_max_ms", "  max (a window adds " + format_number(window_step) + " s of motion)", 1e3 * worst, "ms"});
 
   // 3. Seam quality with a trained pair.
   if (o.codec.empty() || o.prior.empty() || o.audio.empty()) {
@@ -547,16 +548,15 @@ int run(int argc, char** argv) {
     report.fact("seam_speech", o.audio + (o.transcript.empty() ? "" : " + " + o.transcript) + ", " + format_number(speech.duration()) +
                                    " s: " + std::to_string(p.takes) + " takes of " + std::to_string(p.frames) + " frames per mode, " +
                                    std::to_string(p.seams) + " paper / " + std::to_string(b.seams) + " blend seams each");
-    report.fact("seam_paper_library_check", "take 1: metrics::seam_jerk_ratio " + format_number(p.library_ratio) + " = " +
-                                                format_number(p.own_ratio) + " here");
-    report.add({"seam_jerk_ratio_paper", "seam jerk ratio, paper (cut at w*54+10)", p.spans.ratio(), "x"});
-    report.add({"seam_jerk_paper", "  jerk near seams", p.spans.seam_mean(), "units/s3"});
-    report.add({"non_seam_jerk_paper", "  ... elsewhere", p.spans.other_mean(), "units/s3"});
-    report.add({"seam_jerk_ratio_blend", "seam jerk ratio, blend (fade [w*48, +16))", b.spans.ratio(), "x", Goal::AtMost, 1.2});
-    report.add({"seam_jerk_blend", "  jerk near seams", b.spans.seam_mean(), "units/s3"});
-    report.add({"non_seam_jerk_blend", "  ... elsewhere", b.spans.other_mean(), "units/s3"});
+    report.add({"seam_jerk_ratio_paper", "seam jerk ratio, paper (cut at w*" + std::to_string(p.hop) + "+" + std::to_string(p.overlap) + ")", p.all.ratio(), "x"});
+    report.add({"seam_jerk_paper", "  jerk near seams", p.all.seam_mean(), "units/s3"});
+    report.add({"non_seam_jerk_paper", "  ... elsewhere", p.all.other_mean(), "units/s3"});
+    report.add({"seam_jerk_ratio_blend", "seam jerk ratio, blend (fades [w*" + std::to_string(b.hop) + ", +" + std::to_string(b.overlap) + "])", b.all.ratio(), "x", Goal::AtMost, 1.2});
+    report.add({"seam_jerk_blend", "  jerk near seams", b.all.seam_mean(), "units/s3"});
+    report.add({"non_seam_jerk_blend", "  ... elsewhere", b.all.other_mean(), "units/s3"});
     report.add({"seam_jerk_ratio_blend_start", "  ratio at the fades' first frames only", b.blend_start.ratio(), "x"});
-    report.add({"generate_rtf_trained_blend", "trained pair, blend: gesture s per compute s",
+    report.add({"seam_jerk_ratio_blend_end", "  ratio after the fades' last frames only", b.blend_end.ratio(), "x"});
+    report.add({"generate_rtf_trained_blend", "trained pair, blend, " + std::to_string(b.takes) + " takes at once: RTF",
                 speech.duration() * b.takes / b.seconds, "x"});
   }
   report.print();

@@ -7,7 +7,8 @@ decoder over codec tokens) and the same training step as TorchPrior::train_step 
 a batch of random windows, inputs [BOS, t0 .. t(K-2)] with 10 % of the non-BOS inputs replaced by random
 codes, next-token cross-entropy, AdamW (lr 3e-4, betas (0.9, 0.95), weight decay 0.01), gradient norm
 clipped to 1. Written the way a PyTorch user would write it. Prints one JSON object:
-  {"train_steps_per_s": ..., "seconds_per_step": ..., "minor_faults_per_step": ..., "steps": N, "threads": N, "torch": "..."}
+  {"train_steps_per_s": ..., "seconds_per_step": ..., "cpu_seconds_per_step": ..., "minor_faults_per_step": ...,
+   "steps": N, "threads": N, "torch": "..."}
 Usage: prior_reference.py --threads 2 --steps 20 [--batch 32 --codebook 128 --vocabulary 1000]
 """
 import argparse
@@ -189,15 +190,16 @@ def main():
     model.train()
     for _ in range(2):
         step()
-    faults = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+    before = resource.getrusage(resource.RUSAGE_SELF)
     start = time.perf_counter()
     for _ in range(o.steps):
         step()
     seconds = time.perf_counter() - start
-    faults = resource.getrusage(resource.RUSAGE_SELF).ru_minflt - faults
+    after = resource.getrusage(resource.RUSAGE_SELF)
+    cpu = after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime
     print(json.dumps({"train_steps_per_s": o.steps / seconds, "seconds_per_step": seconds / o.steps,
-                      "minor_faults_per_step": faults / o.steps, "steps": o.steps, "threads": torch.get_num_threads(),
-                      "torch": torch.__version__}))
+                      "cpu_seconds_per_step": cpu / o.steps, "minor_faults_per_step": (after.ru_minflt - before.ru_minflt) / o.steps,
+                      "steps": o.steps, "threads": torch.get_num_threads(), "torch": torch.__version__}))
 
 
 if __name__ == "__main__":

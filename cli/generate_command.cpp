@@ -200,6 +200,9 @@ void add_generate_command(CLI::App& app, Runner& run) {
   g->add_option("--temperature", flags->options.temperature, "Divide the logits by this before sampling (default 1)")
       ->check(CLI::PositiveNumber);
   g->add_option("--seed", flags->options.seed, "Random seed (default 0)");
+  g->add_option("--threads", flags->options.threads, "Compute threads (default 1: sampling is many small steps, which one "
+                                                    "thread runs fastest; more help with many --samples)")
+      ->check(CLI::PositiveNumber);
   g->add_option("--stitch", flags->stitch, "blend (default) or paper")->check(CLI::IsMember({"blend", "paper"}));
   g->add_flag("--stream", flags->stream, "Write the BVH to stdout window by window; report the latency per window");
   g->add_option("--plugin", flags->plugins, "A plugin library to load first (repeatable; also BVHTOK_PLUGIN_PATH)")

@@ -10,7 +10,7 @@ add_library(bvhtok_codec_core STATIC
   src/codecs.cpp
 )
 target_include_directories(bvhtok_codec_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(bvhtok_codec_core PUBLIC bvhtok::plugins PRIVATE torch yaml-cpp)
+target_link_libraries(bvhtok_codec_core PUBLIC bvhtok::plugins PRIVATE torch bvhtok_torch_support yaml-cpp)
 target_precompile_headers(bvhtok_codec_core PRIVATE <torch/torch.h>)
 set_source_files_properties(src/codec_config.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
 

@@ -8,7 +8,7 @@ add_library(bvhtok_prior_core STATIC
   src/priors.cpp
 )
 target_include_directories(bvhtok_prior_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(bvhtok_prior_core PUBLIC bvhtok::plugins PRIVATE torch)
+target_link_libraries(bvhtok_prior_core PUBLIC bvhtok::plugins PRIVATE torch bvhtok_torch_support)
 target_precompile_headers(bvhtok_prior_core PRIVATE <torch/torch.h>)
 set_source_files_properties(src/prior_config.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
 

@@ -1,10 +1,9 @@
 #include "torch_codec.hpp"
 
-#include <malloc.h>
+#include "bvhtok/torch_support/torch_support.hpp"
 
 #include <algorithm>
 #include <cmath>
-#include <mutex>
 #include <sstream>
 
 namespace bvhtok::codec {
@@ -14,17 +13,7 @@ namespace {
 constexpr std::int64_t kInferenceBatch = 256;  // windows per forward pass in encode/decode/validation
 constexpr std::int64_t kValidationWindows = 2048;
 
-// Runs `body`, turning a torch exception into an Error.
-template <class F>
-auto guarded(const char* what, F&& body) -> decltype(body()) {
-  try {
-    return body();
-  } catch (const c10::Error& e) {
-    return Error{"", 0, 0, std::string(what) + ": " + e.what_without_backtrace()};
-  } catch (const std::exception& e) {
-    return Error{"", 0, 0, std::string(what) + ": " + e.what()};
-  }
-}
+using torch_support::guarded;
 
 // Windows (N, T, P) as a tensor sharing the caller's memory.
 torch::Tensor window_tensor(const TensorView& v) {
@@ -36,19 +25,6 @@ Status check_windows(const TensorView& v, int frames, int features, const char* 
     return Error{"", 0, 0, std::string(what) + ": expected float32 (N, " + std::to_string(frames) + ", " +
                                std::to_string(features) + "), got " + v.describe()};
   return {};
-}
-
-// Every forward pass allocates activations of several MiB. glibc hands such blocks to mmap and
-// back to the kernel when freed, so each pass touches fresh pages, and on the VMs measured here a
-// first touch costs about 10 us a page: half the time of a forward pass. Keeping freed memory in
-// the heap (for this process, once) lets the passes reuse warm pages.
-void keep_freed_memory_in_heap() {
-  static std::once_flag once;
-  std::call_once(once, [] {
-    constexpr int kOneGiB = 1 << 30;
-    mallopt(M_MMAP_THRESHOLD, kOneGiB);
-    mallopt(M_TRIM_THRESHOLD, kOneGiB);
-  });
 }
 
 }  // namespace
@@ -64,7 +40,7 @@ TokenizerImpl::TokenizerImpl(const CodecConfig& config, int feature_size) {
 
 TorchCodec::TorchCodec(std::string name, CodecConfig config, int window_frames, int feature_size)
     : name_(std::move(name)), config_(std::move(config)), window_frames_(window_frames), feature_size_(feature_size) {
-  keep_freed_memory_in_heap();
+  torch_support::keep_freed_memory_in_heap();
   build(0);
 }
 
@@ -209,38 +185,13 @@ Expected<Tensor> TorchCodec::decode(const TensorView& indices) const {
 }
 
 Status TorchCodec::save(std::ostream& out) const {
-  return guarded("saving the codec state", [&]() -> Status {
-    torch::serialize::OutputArchive archive;
-    net_->save(archive);
-    archive.save_to(out);
-    return {};
-  });
+  return torch_support::save_module(out, *net_, "saving the codec state");
 }
-
-namespace {
-// Name and shape of every parameter and buffer: libtorch's Module::load replaces tensors whatever
-// their shape, so a state from another config is caught by comparing these.
-std::vector<std::pair<std::string, std::vector<std::int64_t>>> layout(const torch::nn::Module& module) {
-  std::vector<std::pair<std::string, std::vector<std::int64_t>>> out;
-  for (const auto& p : module.named_parameters()) out.emplace_back(p.key(), p.value().sizes().vec());
-  for (const auto& b : module.named_buffers()) out.emplace_back(b.key(), b.value().sizes().vec());
-  return out;
-}
-}  // namespace
 
 Status TorchCodec::load(std::istream& in) {
-  const auto expected = layout(*net_);
-  Status status = guarded("the codec state is not a libtorch archive of this codec", [&]() -> Status {
-    torch::serialize::InputArchive archive;
-    archive.load_from(in);
-    net_->load(archive);
-    return {};
-  });
-  if (status && layout(*net_) != expected)
-    status = Error{"", 0, 0, "the codec state was saved with another network or codebook shape than this config"};
-  if (!status) {
+  if (Status s = torch_support::load_module(in, *net_, "codec"); !s) {
     build(0);  // never keep a half-loaded network
-    return status;
+    return s;
   }
   net_->eval();
   fresh_ = false;
@@ -248,42 +199,16 @@ Status TorchCodec::load(std::istream& in) {
 }
 
 Status TorchCodec::save_training_state(std::ostream& out) const {
-  return guarded("saving the training state", [&]() -> Status {
-    torch::serialize::OutputArchive archive;
-    torch::serialize::OutputArchive optimizer;
-    optimizer_->save(optimizer);
-    archive.write("optimizer", optimizer);
-    archive.write("step", torch::tensor(static_cast<std::int64_t>(step_)));
-    archive.write("warmup", torch::tensor(static_cast<std::int64_t>(warmup_)));
-    std::ostringstream rng;
-    rng << rng_;
-    const std::string text = rng.str();
-    archive.write("rng", torch::tensor(std::vector<std::uint8_t>(text.begin(), text.end())));
-    archive.save_to(out);
-    return {};
-  });
+  return torch_support::save_training_state(out, *optimizer_, step_, warmup_, rng_, false);
 }
 
 Status TorchCodec::load_training_state(std::istream& in) {
-  return guarded("the training state does not fit this codec", [&]() -> Status {
-    torch::serialize::InputArchive archive;
-    archive.load_from(in);
-    torch::serialize::InputArchive optimizer;
-    archive.read("optimizer", optimizer);
-    optimizer_->load(optimizer);
-    torch::Tensor step, warmup, rng;
-    archive.read("step", step);
-    archive.read("warmup", warmup);
-    archive.read("rng", rng);
-    step_ = step.item<std::int64_t>();
-    warmup_ = warmup.item<std::int64_t>();
-    rng = rng.contiguous();
-    std::istringstream text(std::string(rng.data_ptr<std::uint8_t>(), rng.data_ptr<std::uint8_t>() + rng.numel()));
-    text >> rng_;
-    if (!text) return Error{"", 0, 0, "the random state in the checkpoint is malformed"};
-    fresh_ = false;
-    return {};
-  });
+  torch_support::RunState run{0, 0, &rng_, false};
+  if (Status s = torch_support::load_training_state(in, *optimizer_, run, "codec"); !s) return s;
+  step_ = run.step;
+  warmup_ = run.warmup;
+  fresh_ = false;
+  return {};
 }
 
 }  // namespace bvhtok::codec

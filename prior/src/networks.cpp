@@ -62,11 +62,21 @@ SelfAttentionImpl::SelfAttentionImpl(int width, int heads_, double dropout) : he
   output_dropout = register_module("output_dropout", torch::nn::Dropout(dropout));
 }
 
-torch::Tensor SelfAttentionImpl::forward(const torch::Tensor& x, const torch::Tensor& mask) {
+torch::Tensor SelfAttentionImpl::forward(const torch::Tensor& x, const torch::Tensor& mask, torch::Tensor* keys,
+                                         torch::Tensor* values) {
   const std::int64_t n = x.size(0), length = x.size(1), width = x.size(2), head = width / heads;
   const torch::Tensor qkv_heads = qkv(x).view({n, length, 3, heads, head}).permute({2, 0, 3, 1, 4});  // (3, N, h, L, dh)
-  const torch::Tensor q = qkv_heads[0], k = qkv_heads[1], v = qkv_heads[2];
-  torch::Tensor scores = torch::matmul(q, k.transpose(-2, -1)) * (1.0 / std::sqrt(static_cast<double>(head))) + mask;
+  torch::Tensor q = qkv_heads[0], k = qkv_heads[1], v = qkv_heads[2];
+  if (keys && values) {
+    if (keys->defined()) {
+      k = torch::cat({*keys, k}, 2);
+      v = torch::cat({*values, v}, 2);
+    }
+    *keys = k;
+    *values = v;
+  }
+  torch::Tensor scores = torch::matmul(q, k.transpose(-2, -1)) * (1.0 / std::sqrt(static_cast<double>(head)));
+  if (mask.defined()) scores = scores + mask;
   const torch::Tensor weights = attention_dropout(torch::softmax(scores, -1));
   const torch::Tensor y = torch::matmul(weights, v).transpose(1, 2).reshape({n, length, width});
   return output_dropout(projection(y));
@@ -81,8 +91,9 @@ BlockImpl::BlockImpl(const TransformerConfig& c) {
   dropout = register_module("dropout", torch::nn::Dropout(c.dropout));
 }
 
-torch::Tensor BlockImpl::forward(const torch::Tensor& x, const torch::Tensor& mask) {
-  const torch::Tensor h = x + attention(attention_norm(x), mask);
+torch::Tensor BlockImpl::forward(const torch::Tensor& x, const torch::Tensor& mask, torch::Tensor* keys,
+                                 torch::Tensor* values) {
+  const torch::Tensor h = x + attention(attention_norm(x), mask, keys, values);
   return h + dropout(contract(torch::gelu(expand(mlp_norm(h)))));
 }
 
@@ -112,12 +123,34 @@ torch::Tensor GptImpl::mask(std::int64_t length) const {
 }
 
 torch::Tensor GptImpl::forward(const torch::Tensor& condition, const torch::Tensor& inputs) {
+  return run(condition, inputs, nullptr);
+}
+
+torch::Tensor GptImpl::start(const torch::Tensor& condition, const torch::Tensor& inputs, KeyValueCache& cache) {
+  return run(condition, inputs, &cache);
+}
+
+torch::Tensor GptImpl::run(const torch::Tensor& condition, const torch::Tensor& inputs, KeyValueCache* cache) {
   const std::int64_t n = inputs.size(1), length = condition_length + n;
   torch::Tensor x = torch::cat({condition, token_embedding(inputs)}, 1) + position_embedding->weight.slice(0, 0, length);
   x = dropout(x);
   const torch::Tensor attention_mask = mask(length);
-  for (const auto& block : *blocks) x = block->as<BlockImpl>()->forward(x, attention_mask);
+  if (cache) {
+    cache->keys.assign(blocks->size(), torch::Tensor());
+    cache->values.assign(blocks->size(), torch::Tensor());
+  }
+  for (std::size_t i = 0; i < blocks->size(); ++i)
+    x = blocks[i]->as<BlockImpl>()->forward(x, attention_mask, cache ? &cache->keys[i] : nullptr,
+                                           cache ? &cache->values[i] : nullptr);
   return head(final_norm(x.slice(1, condition_length, length)));
+}
+
+torch::Tensor GptImpl::step(const torch::Tensor& token, std::int64_t index, KeyValueCache& cache) {
+  // The newest position sees every earlier one: no mask.
+  torch::Tensor x = token_embedding(token) + position_embedding->weight.slice(0, condition_length + index, condition_length + index + 1);
+  for (std::size_t i = 0; i < blocks->size(); ++i)
+    x = blocks[i]->as<BlockImpl>()->forward(x, torch::Tensor(), &cache.keys[i], &cache.values[i]);
+  return head(final_norm(x)).select(1, 0);
 }
 
 GptPriorNetImpl::GptPriorNetImpl(const PriorConfig& c, const PriorShape& shape) {

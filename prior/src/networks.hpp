@@ -42,11 +42,20 @@ struct ConditionEncoderImpl : torch::nn::Module {
 };
 TORCH_MODULE(ConditionEncoder);
 
+/// The keys and values of the positions seen so far, per layer (N, heads, L, d_head): sampling
+/// computes each new position once instead of re-running the whole sequence.
+struct KeyValueCache {
+  std::vector<torch::Tensor> keys, values;
+};
+
 /// softmax(Q K^T / sqrt(d_head) + mask) V over `heads` heads, written out (libtorch 1.13 has no
-/// fused attention). `mask` is additive: 0 where attending is allowed, -inf elsewhere.
+/// fused attention). `mask` is additive: 0 where attending is allowed, -inf elsewhere; undefined:
+/// every position is seen. With `keys` and `values` (a layer's cache), x's positions attend to the
+/// cached ones too, and are appended to them.
 struct SelfAttentionImpl : torch::nn::Module {
   SelfAttentionImpl(int width, int heads, double dropout);
-  torch::Tensor forward(const torch::Tensor& x, const torch::Tensor& mask);
+  torch::Tensor forward(const torch::Tensor& x, const torch::Tensor& mask, torch::Tensor* keys = nullptr,
+                        torch::Tensor* values = nullptr);
   torch::nn::Linear qkv{nullptr}, projection{nullptr};
   torch::nn::Dropout attention_dropout{nullptr}, output_dropout{nullptr};
   int heads;
@@ -56,7 +65,8 @@ TORCH_MODULE(SelfAttention);
 /// A pre-LayerNorm GPT-2 block: x + attention(ln(x)), then x + mlp(ln(x)).
 struct BlockImpl : torch::nn::Module {
   explicit BlockImpl(const TransformerConfig& config);
-  torch::Tensor forward(const torch::Tensor& x, const torch::Tensor& mask);
+  torch::Tensor forward(const torch::Tensor& x, const torch::Tensor& mask, torch::Tensor* keys = nullptr,
+                        torch::Tensor* values = nullptr);
   torch::nn::LayerNorm attention_norm{nullptr}, mlp_norm{nullptr};
   SelfAttention attention{nullptr};
   torch::nn::Linear expand{nullptr}, contract{nullptr};
@@ -70,6 +80,11 @@ struct GptImpl : torch::nn::Module {
   GptImpl(const TransformerConfig& config, int condition_length, int tokens, int codebook_size);
   /// `condition` (N, C, width); `inputs` (N, n) long, BOS first, n <= tokens.
   torch::Tensor forward(const torch::Tensor& condition, const torch::Tensor& inputs);
+  /// forward(), also filling `cache` with every layer's keys and values (for step()).
+  torch::Tensor start(const torch::Tensor& condition, const torch::Tensor& inputs, KeyValueCache& cache);
+  /// The logits (N, |V|) after one more input token (N, 1) at token index `index` (BOS is index 0),
+  /// attending to the cached positions; extends `cache`. Equal to forward() on the whole sequence.
+  torch::Tensor step(const torch::Tensor& token, std::int64_t index, KeyValueCache& cache);
   /// The additive mask for C + n positions.
   torch::Tensor mask(std::int64_t length) const;
   torch::nn::Embedding token_embedding{nullptr}, position_embedding{nullptr};
@@ -78,6 +93,9 @@ struct GptImpl : torch::nn::Module {
   torch::nn::LayerNorm final_norm{nullptr};
   torch::nn::Linear head{nullptr};
   int condition_length, codebook_size;
+
+ private:
+  torch::Tensor run(const torch::Tensor& condition, const torch::Tensor& inputs, KeyValueCache* cache);
 };
 TORCH_MODULE(Gpt);
 

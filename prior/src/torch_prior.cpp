@@ -1,29 +1,21 @@
 #include "torch_prior.hpp"
 
+#include "bvhtok/torch_support/torch_support.hpp"
+
 #include <ATen/CPUGeneratorImpl.h>
 
 #include <algorithm>
 #include <cmath>
-#include <mutex>
 #include <sstream>
 
 namespace bvhtok::prior {
+
+using torch_support::guarded;
 
 namespace {
 
 constexpr std::int64_t kInferenceBatch = 256;
 constexpr std::int64_t kValidationWindows = 2048;
-
-template <class F>
-auto guarded(const char* what, F&& body) -> decltype(body()) {
-  try {
-    return body();
-  } catch (const c10::Error& e) {
-    return Error{"", 0, 0, std::string(what) + ": " + e.what_without_backtrace()};
-  } catch (const std::exception& e) {
-    return Error{"", 0, 0, std::string(what) + ": " + e.what()};
-  }
-}
 
 Status check_view(const TensorView& v, std::vector<DType> dtypes, std::int64_t columns, const char* what) {
   const bool dtype_ok = std::find(dtypes.begin(), dtypes.end(), v.dtype) != dtypes.end();
@@ -73,22 +65,11 @@ torch::Tensor shifted_inputs(const torch::Tensor& tokens, std::int64_t bos) {
   return torch::cat({torch::full({tokens.size(0), 1}, bos, torch::kLong), tokens.slice(1, 0, tokens.size(1) - 1)}, 1);
 }
 
-// The state of torch's default CPU generator (dropout's randomness), for checkpoints.
-torch::Tensor torch_generator_state() {
-  at::Generator generator = at::detail::getDefaultCPUGenerator();
-  std::lock_guard<std::mutex> lock(generator.mutex());
-  return generator.get_state();
-}
-void set_torch_generator_state(const torch::Tensor& state) {
-  at::Generator generator = at::detail::getDefaultCPUGenerator();
-  std::lock_guard<std::mutex> lock(generator.mutex());
-  generator.set_state(state);
-}
-
 }  // namespace
 
 TorchPrior::TorchPrior(std::string name, PriorConfig config, PriorShape shape)
     : name_(std::move(name)), config_(std::move(config)), shape_(shape) {
+  torch_support::keep_freed_memory_in_heap();
   build(0);
 }
 
@@ -231,6 +212,7 @@ Expected<PriorSample> TorchPrior::sample(const PriorWindows& condition, const Pr
   return guarded("sampling the prior", [&]() -> Expected<PriorSample> {
     torch::InferenceMode inference;
     net_->eval();
+    if (o.threads > 0) torch::set_num_threads(o.threads);
     at::Generator generator = at::make_generator<at::CPUGeneratorImpl>(o.seed);
     const int top_k = std::min(o.top_k, shape_.codebook_size);
     PriorSample out;
@@ -246,14 +228,18 @@ Expected<PriorSample> TorchPrior::sample(const PriorWindows& condition, const Pr
         const torch::Tensor forced = torch::from_blob(const_cast<void*>(o.given.data), {n, given}, torch::kInt).slice(0, start, end);
         tokens = torch::cat({tokens, forced.to(torch::kLong)}, 1);
       }
+      KeyValueCache cache;
+      torch::Tensor next_logits = net_->gpt->start(prefix, tokens, cache).select(1, given);  // (rows, V)
       for (std::int64_t position = given; position < k_tokens; ++position) {
-        const torch::Tensor next_logits = net_->gpt(prefix, tokens).select(1, position).contiguous();  // (rows, V)
+        next_logits = next_logits.contiguous();
         if (o.keep_logits)
           for (std::int64_t r = 0; r < rows_n; ++r)
             std::copy_n(next_logits[r].data_ptr<float>(), v, &out.logits.f32[static_cast<std::size_t>(((start + r) * k_tokens + position) * v)]);
         const auto [values, indices] = torch::topk(next_logits / o.temperature, top_k, 1);
         const torch::Tensor choice = torch::multinomial(torch::softmax(values, 1), 1, false, generator);
-        tokens = torch::cat({tokens, indices.gather(1, choice)}, 1);
+        const torch::Tensor token = indices.gather(1, choice);  // (rows, 1)
+        tokens = torch::cat({tokens, token}, 1);
+        if (position + 1 < k_tokens) next_logits = net_->gpt->step(token, position + 1, cache);
       }
       const torch::Tensor result = tokens.slice(1, 1, k_tokens + 1).to(torch::kInt).contiguous();
       std::copy_n(result.data_ptr<std::int32_t>(), rows_n * k_tokens, out.tokens.i32.data() + start * k_tokens);
@@ -263,79 +249,31 @@ Expected<PriorSample> TorchPrior::sample(const PriorWindows& condition, const Pr
 }
 
 Status TorchPrior::save(std::ostream& out) const {
-  return guarded("saving the prior state", [&]() -> Status {
-    torch::serialize::OutputArchive archive;
-    net_->save(archive);
-    archive.save_to(out);
-    return {};
-  });
+  return torch_support::save_module(out, *net_, "saving the prior state");
 }
-
-namespace {
-std::vector<std::pair<std::string, std::vector<std::int64_t>>> layout(const torch::nn::Module& module) {
-  std::vector<std::pair<std::string, std::vector<std::int64_t>>> out;
-  for (const auto& p : module.named_parameters()) out.emplace_back(p.key(), p.value().sizes().vec());
-  return out;
-}
-}  // namespace
 
 Status TorchPrior::load(std::istream& in) {
-  const auto expected = layout(*net_);
-  Status status = guarded("the prior state is not a libtorch archive of this prior", [&]() -> Status {
-    torch::serialize::InputArchive archive;
-    archive.load_from(in);
-    net_->load(archive);
-    return {};
-  });
-  if (status && layout(*net_) != expected) status = Error{"", 0, 0, "the prior state was saved with another network shape than this config"};
-  if (!status) {
+  if (Status s = torch_support::load_module(in, *net_, "prior"); !s) {
     build(0);
-    return status;
+    return s;
   }
   net_->eval();
   fresh_ = false;
   return {};
 }
 
+// Dropout draws from torch's default generator: checkpoints keep its state too.
 Status TorchPrior::save_training_state(std::ostream& out) const {
-  return guarded("saving the training state", [&]() -> Status {
-    torch::serialize::OutputArchive archive, optimizer;
-    optimizer_->save(optimizer);
-    archive.write("optimizer", optimizer);
-    archive.write("step", torch::tensor(static_cast<std::int64_t>(step_)));
-    archive.write("warmup", torch::tensor(static_cast<std::int64_t>(warmup_)));
-    std::ostringstream rng;
-    rng << rng_;
-    const std::string text = rng.str();
-    archive.write("rng", torch::tensor(std::vector<std::uint8_t>(text.begin(), text.end())));
-    archive.write("torch_rng", torch_generator_state());  // dropout draws from torch's default generator
-    archive.save_to(out);
-    return {};
-  });
+  return torch_support::save_training_state(out, *optimizer_, step_, warmup_, rng_, true);
 }
 
 Status TorchPrior::load_training_state(std::istream& in) {
-  return guarded("the training state does not fit this prior", [&]() -> Status {
-    torch::serialize::InputArchive archive, optimizer;
-    archive.load_from(in);
-    archive.read("optimizer", optimizer);
-    optimizer_->load(optimizer);
-    torch::Tensor step, warmup, rng;
-    archive.read("step", step);
-    archive.read("warmup", warmup);
-    archive.read("rng", rng);
-    torch::Tensor torch_rng;
-    archive.read("torch_rng", torch_rng);
-    set_torch_generator_state(torch_rng);
-    step_ = step.item<std::int64_t>();
-    warmup_ = warmup.item<std::int64_t>();
-    rng = rng.contiguous();
-    std::istringstream text(std::string(rng.data_ptr<std::uint8_t>(), rng.data_ptr<std::uint8_t>() + rng.numel()));
-    text >> rng_;
-    if (!text) return Error{"", 0, 0, "the random state in the checkpoint is malformed"};
-    fresh_ = false;
-    return {};
-  });
+  torch_support::RunState run{0, 0, &rng_, true};
+  if (Status s = torch_support::load_training_state(in, *optimizer_, run, "prior"); !s) return s;
+  step_ = run.step;
+  warmup_ = run.warmup;
+  fresh_ = false;
+  return {};
 }
 
 }  // namespace bvhtok::prior

@@ -406,6 +406,19 @@ TEST_CASE("prior train and generate: checkpoints and resume, takes as long as th
   REQUIRE(read_file(dir.file("straight.prior"), a).ok());
   REQUIRE(read_file(dir.file("resumed.prior"), b).ok());
   CHECK(a == b);
+  // Word vectors from a .vec file: their dimension replaces the embedding's; words not in it are learned.
+  REQUIRE(write_file_atomically(dir.file("words.vec"), "3 4\nwhen 0.1 0.2 0.3 0.4\nExplain 1 2 3 4\nunused 0 0 0 1\n").ok());
+  const Run vectors = run(train + "--steps 2 --word-vectors " + dir.file("words.vec") + " -o " + dir.file("vec.prior"));
+  REQUIRE_MESSAGE(vectors.code == 0, vectors.output);
+  CHECK(contains(vectors.output, "word vectors: 2 of the"));
+  CHECK(contains(vectors.output, "(4-d); the others are learned"));
+  std::string vec_prior;
+  REQUIRE(read_file(dir.file("vec.prior"), vec_prior).ok());
+  CHECK(contains(vec_prior, "embedding_dim: 4"));
+  REQUIRE(write_file_atomically(dir.file("broken.vec"), "when 0.1 0.2\nexplain 1\n").ok());
+  const Run broken = run(train + "--steps 2 --word-vectors " + dir.file("broken.vec") + " -o " + dir.file("x.prior"));
+  CHECK(broken.code == 1);
+  CHECK(contains(broken.output, dir.file("broken.vec") + ":2:"));
   REQUIRE(write_file_atomically(dir.file("bad.yaml"), "transformer:\n  heads: 3\n").ok());
   const Run bad = run("prior train --dataset " + dir.file("ds") + " --codec " + dir.file("a.model") + " --config " +
                       dir.file("bad.yaml") + " -o " + dir.file("bad.prior"));

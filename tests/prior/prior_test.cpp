@@ -18,6 +18,7 @@
 #include "bvhtok/plugins/prior_file.hpp"
 #include "bvhtok/prior/prior_config.hpp"
 #include "bvhtok/prior/priors.hpp"
+#include "networks.hpp"  // prior/src: the key-value cache is checked against the full pass
 #include "bvhtok/skeleton/atomic_file.hpp"
 #include "bvhtok/skeleton/bvh_writer.hpp"
 #include "test_support.hpp"
@@ -111,6 +112,29 @@ TEST_CASE("prior config: defaults, overrides, errors with lines, the audio strid
   PriorShape vectors;
   vectors.word_vector_size = 300;
   CHECK(prior::parse_prior_config("", vectors)->text.embedding_dim == 300);
+}
+
+TEST_CASE("the key-value cache of sampling gives the logits of the full masked pass") {
+  torch::manual_seed(1);
+  Expected<prior::PriorConfig> config = prior::parse_prior_config(kTinyConfig, tiny_shape());
+  REQUIRE(config.ok());
+  prior::GptPriorNet net(*config, tiny_shape());
+  net->eval();
+  torch::InferenceMode inference;
+  const torch::Tensor condition = torch::randn({3, 4, 64});  // 16 frames / 4 per condition vector, width 64
+  const torch::Tensor inputs = torch::randint(0, 33, {3, 4}, torch::kLong);
+  const torch::Tensor full = net->gpt(condition, inputs);  // (3, 4, 32)
+  prior::KeyValueCache cache;
+  const torch::Tensor first = net->gpt->start(condition, inputs.slice(1, 0, 1), cache);
+  CHECK(torch::allclose(first.select(1, 0), full.select(1, 0), 1e-5, 1e-5));
+  for (std::int64_t j = 1; j < 4; ++j) {
+    const torch::Tensor next = net->gpt->step(inputs.slice(1, j, j + 1), j, cache);
+    CHECK(torch::allclose(next, full.select(1, j), 1e-4, 1e-5));
+  }
+  // The mask: changing a later token never changes an earlier position's logits.
+  torch::Tensor changed = inputs.clone();
+  changed.select(1, 3).fill_(5);
+  CHECK(torch::allclose(net->gpt(condition, changed).slice(1, 0, 3), full.slice(1, 0, 3), 1e-5, 1e-6));
 }
 
 TEST_CASE("the prior overfits a tiny dataset: validation NLL below 0.3 nats within 150 steps") {

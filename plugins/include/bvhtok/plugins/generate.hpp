@@ -27,8 +27,9 @@ enum class StitchMode {
   /// frames are discarded, with no blending (velocity and acceleration jump at every seam).
   Paper,
   /// Each window's first `blend_tokens` tokens are the previous window's last ones (the prior
-  /// continues the motion rather than starting afresh) and the frames they span are cross-faded
-  /// with a raised-cosine ramp.
+  /// continues the motion rather than starting afresh) and the frames they span are cross-faded:
+  /// the first quarter stays the previous window's (the new window's edge is decoded with the least
+  /// context), then a smootherstep ramp (zero velocity and curvature at both ends) hands over.
   Blend,
 };
 
@@ -40,6 +41,7 @@ struct GenerateOptions {
   double temperature = 1.0;
   std::uint64_t seed = 0;     ///< the same seed and inputs give the same takes
   int samples = 1;            ///< takes generated at once for the same speech
+  unsigned threads = 1;       ///< compute threads (PriorSampleOptions::threads): one is fastest for a few takes
 };
 
 /// A codec and a prior that belong together (check_gesture_models).

@@ -72,6 +72,9 @@ struct PriorSampleOptions {
   /// rest are sampled after them (how a window continues the previous one).
   TensorView given;
   bool keep_logits = false;  ///< also return the logits every token was drawn from
+  /// Compute threads (0: leave the library's setting). Sampling is many small steps, which one
+  /// thread runs fastest; with torch this setting is process-wide (the codec's decoding uses it too).
+  unsigned threads = 0;
 };
 
 struct PriorSample {
