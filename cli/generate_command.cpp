@@ -178,9 +178,9 @@ void add_generate_command(CLI::App& app, Runner& run) {
             "sampled one by one from the prior's top-k most likely (k = 10, the paper's), decoded, and the windows are\n"
             "stitched into one clip as long as the audio. --stitch paper is the seed paper's method (10-frame overlap,\n"
             "the next window's overlapping frames dropped: jerky seams); blend (default) starts each window with the\n"
-            "previous window's last 4 tokens and cross-fades the 16 frames they span. --samples N writes N different\n"
-            "takes for the same speech (OUT_1.bvh, ...): one speech has many valid gestures. Without --transcript the\n"
-            "gestures follow the audio alone. The same --seed and inputs give the same takes.\n"
+            "previous window's last 6 tokens (--blend-tokens) and cross-fades the 24 frames they span. --samples N\n"
+            "writes N different takes for the same speech (OUT_1.bvh, ...): one speech has many valid gestures.\n"
+            "Without --transcript the gestures follow the audio alone. The same --seed and inputs give the same takes.\n"
             "--stream writes the BVH to stdout as windows are made (audio fed in 100 ms chunks, as from a microphone)\n"
             "and reports the latency per window.\n\n"
             "Examples:\n  bvhtok generate --codec upper.model --prior upper.prior --audio talk.wav --transcript talk.tsv -o talk.bvh\n"
@@ -204,6 +204,9 @@ void add_generate_command(CLI::App& app, Runner& run) {
                                                     "thread runs fastest; more help with many --samples)")
       ->check(CLI::PositiveNumber);
   g->add_option("--stitch", flags->stitch, "blend (default) or paper")->check(CLI::IsMember({"blend", "paper"}));
+  g->add_option("--blend-tokens", flags->options.blend_tokens,
+                "blend: tokens carried into the next window; the frames they span are cross-faded (default 6)")
+      ->check(CLI::Range(1, 1024));
   g->add_flag("--stream", flags->stream, "Write the BVH to stdout window by window; report the latency per window");
   g->add_option("--plugin", flags->plugins, "A plugin library to load first (repeatable; also BVHTOK_PLUGIN_PATH)")
       ->check(CLI::ExistingFile);

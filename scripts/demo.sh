@@ -65,8 +65,8 @@ echo
 echo "== bvhtok eval: jerk around the window seams / elsewhere (paper stitching jumps, blend does not)"
 echo "paper (seams every 54 frames from 64):"
 $bvhtok eval out/demo/generated_paper.bvh --seam-every 54 --seam-first 64 | tail -1
-echo "blend (cross-fades start every 48 frames from 48):"
-$bvhtok eval out/demo/generated_1.bvh --seam-every 48 --seam-first 48 | tail -1
+echo "blend (24-frame cross-fades start every 40 frames from 40):"
+$bvhtok eval out/demo/generated_1.bvh --seam-every 40 --seam-first 40 | tail -1
 echo
 echo "== bvhtok render: the two generated takes for the same speech, side by side"
 $bvhtok render out/demo/generated_1.bvh out/demo/generated_2.bvh -o out/demo/generated.gif --size 240x240

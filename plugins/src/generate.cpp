@@ -23,13 +23,12 @@ std::uint64_t mix(std::uint64_t x) {
   return x ^ (x >> 31);
 }
 
-// Weight of the new window at frame i of the overlap: 0 for its first `skip` frames (the new
-// window's edge, decoded with the least context), then smootherstep 6u^5 - 15u^4 + 10u^3 over the
-// rest, whose first and second derivatives vanish at both ends (a raised cosine's curvature jumps
-// where it starts, which shows as jerk).
-double blend_weight(int i, int skip, int n) {
-  if (i < skip) return 0.0;
-  const double u = (i - skip + 0.5) / (n - skip);
+// Weight of the new window at frame i of an overlap of n frames: smootherstep 6u^5 - 15u^4 + 10u^3,
+// whose first and second derivatives vanish at both ends (a raised cosine's curvature jumps where
+// it starts, which shows as jerk). The jerk a fade adds is about the windows' difference times the
+// ramp's third derivative, ~60 / n^3: hence the default overlap of 24 frames.
+double blend_weight(int i, int n) {
+  const double u = (i + 0.5) / n;
   return u * u * u * (u * (6 * u - 15) + 10);
 }
 
@@ -161,7 +160,7 @@ Status GestureStream::generate_window(bool pad_with_silence) {
     if (w > 0) {  // cross-fade the held tail of the previous window into this one's head
       out.resize(static_cast<std::size_t>(overlap_) * p);
       for (int f = 0; f < overlap_; ++f) {
-        const double a = blend_weight(f, overlap_ / 4, overlap_);
+        const double a = blend_weight(f, overlap_);
         for (std::size_t c = 0; c < p; ++c) {
           const std::size_t i = static_cast<std::size_t>(f) * p + c;
           out[i] = static_cast<float>((1 - a) * held[i] + a * window[i]);

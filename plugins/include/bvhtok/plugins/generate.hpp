@@ -27,16 +27,18 @@ enum class StitchMode {
   /// frames are discarded, with no blending (velocity and acceleration jump at every seam).
   Paper,
   /// Each window's first `blend_tokens` tokens are the previous window's last ones (the prior
-  /// continues the motion rather than starting afresh) and the frames they span are cross-faded:
-  /// the first quarter stays the previous window's (the new window's edge is decoded with the least
-  /// context), then a smootherstep ramp (zero velocity and curvature at both ends) hands over.
+  /// continues the motion rather than starting afresh) and the frames they span are cross-faded
+  /// with a smootherstep ramp (zero velocity and curvature at both ends).
   Blend,
 };
 
 struct GenerateOptions {
   StitchMode stitch = StitchMode::Blend;
   int paper_overlap = 10;     ///< frames (Paper)
-  int blend_tokens = 4;       ///< tokens carried over and frames blended = blend_tokens x frames per token (Blend)
+  /// Tokens carried over (Blend); the frames they span (24 at 4 frames a token) are cross-faded.
+  /// Fewer make seams jerkier (the measured seam jerk ratio was 1.1 to 1.4 with 4), more make
+  /// generation slower (each window adds T - 4 blend_tokens frames).
+  int blend_tokens = 6;
   int top_k = 10;             ///< the paper's k
   double temperature = 1.0;
   std::uint64_t seed = 0;     ///< the same seed and inputs give the same takes
