@@ -50,6 +50,7 @@ void add_clean_command(CLI::App& app, Runner& run);
 void add_plugins_command(CLI::App& app, Runner& run);
 void add_codec_commands(CLI::App& app, Runner& run);
 void add_render_command(CLI::App& app, Runner& run);
+void add_view_command(CLI::App& app, Runner& run);
 void add_eval_command(CLI::App& app, Runner& run);
 void add_prior_commands(CLI::App& app, Runner& run);
 void add_generate_command(CLI::App& app, Runner& run);

@@ -47,6 +47,7 @@ int main(int argc, char** argv) {
   add_prior_commands(app, run);
   add_generate_command(app, run);
   add_render_command(app, run);
+  add_view_command(app, run);
   add_eval_command(app, run);
   try {
     app.parse(argc, argv);

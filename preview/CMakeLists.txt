@@ -8,7 +8,8 @@ bvhtok_module(preview
   src/camera.cpp
   src/image.cpp
   src/render.cpp
+  src/html_player.cpp
 )
 target_include_directories(bvhtok_preview PRIVATE ${BVHTOK_STB_INCLUDE_DIR})
 target_link_libraries(bvhtok_preview PUBLIC bvhtok::motion bvhtok::skeleton
-                      PRIVATE $<BUILD_INTERFACE:glm::glm> GIF::GIF)
+                      PRIVATE $<BUILD_INTERFACE:glm::glm> GIF::GIF nlohmann_json::nlohmann_json)

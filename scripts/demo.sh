@@ -70,9 +70,11 @@ $bvhtok eval out/demo/generated_1.bvh --seam-every 40 --seam-first 40 | tail -1
 echo
 echo "== bvhtok render: the two generated takes for the same speech, side by side"
 $bvhtok render out/demo/generated_1.bvh out/demo/generated_2.bvh -o out/demo/generated.gif --size 240x240
+$bvhtok view out/demo/generated_1.bvh out/demo/generated_2.bvh -o out/demo/generated.html
 echo
 echo "Look at out/demo/original_vs_decoded.png (4 poses, original left, decoded right), the animation"
-echo "out/demo/original_vs_decoded.gif, and out/demo/generated.gif (gestures generated from speech alone)."
+echo "out/demo/original_vs_decoded.gif, and out/demo/generated.gif (gestures generated from speech alone; open"
+echo "out/demo/generated.html in a browser to play them with an orbit camera)."
 echo
 echo "Wrote: out/demo/demo_000_upper.bvh (BVH), out/demo/demo_000_upper.npy (frames x 15 x 6 float32),"
 echo "       out/demo/demo_000_upper.root.npy (frames x 3), out/demo/demo_000_30fps.bvh, out/demo/demo_000_clean.bvh,"
@@ -80,4 +82,5 @@ echo "       out/demo/dataset/ (windows.npy, audio.npy, word_ids.npy, mean.npy, 
 echo "       out/demo/demo.model (+ .ckpt), out/demo/demo_000.tokens, out/demo/demo_000_decoded.bvh (15 joints),"
 echo "       out/demo/demo_000_decoded_full.bvh (the full 57-joint skeleton), out/demo/eval.json,"
 echo "       out/demo/demo.prior (+ .ckpt), out/demo/generated_1.bvh and _2.bvh (two takes for the same speech),"
-echo "       out/demo/generated_paper.bvh, out/demo/generated_full.bvh (full skeleton), out/demo/generated.gif"
+echo "       out/demo/generated_paper.bvh, out/demo/generated_full.bvh (full skeleton), out/demo/generated.gif,"
+echo "       out/demo/generated.html"

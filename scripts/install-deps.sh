@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Installs every Debian package bvhtok needs to build, test, fuzz and benchmark (libtorch-dev for the
-# built-in codecs; python3-torch only for bench_codec's PyTorch reference). Idempotent: run it as often as you like.
+# built-in codecs and prior; python3-torch only for the benches' PyTorch references; chromium for the
+# test that plays `bvhtok view`'s HTML player headless). Idempotent: run it as often as you like.
 # Usage: sudo scripts/install-deps.sh        (as root on Debian 12 "bookworm" or newer)
 set -euo pipefail
 
@@ -13,6 +14,7 @@ packages=(
   clang libclang-rt-dev
   libtorch-dev
   python3-numpy python3-torch
+  chromium
 )
 
 missing=()
