@@ -41,6 +41,12 @@ bool value_or_report(Expected<T>&& result, T& out) {
   return true;
 }
 
+/// The file name of `path` without its directories ("a/b/take.bvh" -> "take.bvh"), for captions.
+inline std::string base_name(const std::string& path) {
+  const std::size_t slash = path.rfind('/');
+  return slash == std::string::npos ? path : path.substr(slash + 1);
+}
+
 void add_info_command(CLI::App& app, Runner& run);
 void add_convert_command(CLI::App& app, Runner& run);
 void add_features_command(CLI::App& app, Runner& run);

@@ -12,6 +12,7 @@
 #include "bvhtok/metrics/metrics.hpp"
 #include "bvhtok/skeleton/atomic_file.hpp"
 #include "bvhtok/skeleton/bvh_reader.hpp"
+#include "bvhtok/preview/plot.hpp"
 #include "commands.hpp"
 
 namespace bvhtok::cli {
@@ -25,6 +26,7 @@ struct EvalCommandOptions {
   int seam_every = 0;
   int seam_first = 0;  ///< 0: the first seam is at seam_every
   std::string json;
+  std::string plot;  ///< PNG of the histograms and per-joint jerk
   int bins = 50;
   double velocity_max = metrics::default_velocity_bins().max;
   double acceleration_max = metrics::default_acceleration_bins().max;
@@ -98,6 +100,14 @@ int run_eval(const EvalCommandOptions& o) {
   if (with_audio) std::printf(" %9s", "beat");
   std::printf("\n");
   nlohmann::ordered_json inputs = nlohmann::ordered_json::array();
+  preview::Chart speed_chart, acceleration_chart, jerk_chart;
+  speed_chart.title = "JOINT SPEED (UNITS/S)";
+  speed_chart.x_max = o.velocity_max;
+  acceleration_chart.title = "JOINT ACCELERATION (UNITS/S^2)";
+  acceleration_chart.x_max = o.acceleration_max;
+  jerk_chart.kind = preview::Chart::Kind::Bars;
+  jerk_chart.title = "MEAN JERK PER JOINT (UNITS/S^3)";
+  jerk_chart.categories = clips[0].names;
   for (std::size_t i = 0; i < clips.size(); ++i) {
     const metrics::JointPositions& clip = clips[i];
     const metrics::DerivativeStats j = metrics::jerk(clip), a = metrics::acceleration(clip);
@@ -105,10 +115,14 @@ int run_eval(const EvalCommandOptions& o) {
                             {"jerk", j.mean}, {"acceleration", a.mean}, {"jerk_per_joint", per_joint(clip, j.per_joint)},
                             {"acceleration_per_joint", per_joint(clip, a.per_joint)}};
     std::printf("%-32s %7d %12s %12s", o.inputs[i].c_str(), clip.frames, number(j.mean).c_str(), number(a.mean).c_str());
+    metrics::Histogram v(velocity_bins), acc(acceleration_bins);
+    metrics::accumulate(v, clip, 1);
+    metrics::accumulate(acc, clip, 2);
+    const std::string name = base_name(o.inputs[i]);
+    speed_chart.series.push_back({name, v.counts});
+    acceleration_chart.series.push_back({name, acc.counts});
+    jerk_chart.series.push_back({name, j.per_joint});
     if (with_reference) {
-      metrics::Histogram v(velocity_bins), acc(acceleration_bins);
-      metrics::accumulate(v, clip, 1);
-      metrics::accumulate(acc, clip, 2);
       const double hv = metrics::hellinger_distance(v.counts, reference_velocity.counts);
       const double ha = metrics::hellinger_distance(acc.counts, reference_acceleration.counts);
       entry["velocity_hellinger"] = hv;
@@ -144,6 +158,15 @@ int run_eval(const EvalCommandOptions& o) {
     if (!ok_or_report(write_file_atomically(o.json, report.dump(2) + "\n"))) return kExitOutputError;
     std::printf("wrote %s\n", o.json.c_str());
   }
+  if (!o.plot.empty()) {
+    if (with_reference) {
+      speed_chart.series.push_back({"reference", reference_velocity.counts});
+      acceleration_chart.series.push_back({"reference", reference_acceleration.counts});
+    }
+    const preview::Image picture = preview::plot_charts({speed_chart, acceleration_chart, jerk_chart});
+    if (!ok_or_report(preview::write_png(o.plot, picture))) return kExitOutputError;
+    std::printf("wrote %s\n", o.plot.c_str());
+  }
   return kExitOk;
 }
 
@@ -162,6 +185,7 @@ void add_eval_command(CLI::App& app, Runner& run) {
       "  bvhtok eval gen.bvh --audio speech.wav --seam-every 54      # beat alignment and seam jerk ratio\n"
       "  bvhtok eval gen.bvh --seam-every 54 --seam-first 64         # seams of bvhtok generate --stitch paper\n"
       "  bvhtok eval s1.bvh s2.bvh s3.bvh --json eval.json           # several samples: diversity too\n"
+      "  bvhtok eval gen.bvh --reference real.bvh --plot eval.png    # histograms and per-joint jerk as a picture\n"
       "Definitions and units: data-spec/metrics.md.");
   cmd->add_option("inputs", options->inputs, "BVH clips to evaluate")->required();
   cmd->add_option("--reference", options->references, "Reference BVH clips (pooled) for the histogram distances");
@@ -171,6 +195,8 @@ void add_eval_command(CLI::App& app, Runner& run) {
   cmd->add_option("--seam-every", options->seam_every, "Seam spacing in frames for the seam jerk ratio (e.g. 10 or 54)")
       ->check(CLI::Range(1, 1000000));
   cmd->add_option("--json", options->json, "Also write the report as JSON here (atomically)");
+  cmd->add_option("--plot", options->plot, "Also draw the speed and acceleration histograms (inputs and the pooled "
+                                           "reference) and the per-joint jerk bars to this PNG");
   cmd->add_option("--bins", options->bins, "Histogram bins (default 50)")->check(CLI::Range(1, 100000));
   cmd->add_option("--velocity-max", options->velocity_max, "Upper edge of the speed histogram, units/s (default 500)")
       ->check(CLI::PositiveNumber);

@@ -27,11 +27,6 @@ bool ends_with(const std::string& s, const std::string& suffix) {
   return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
 }
 
-std::string base_name(const std::string& path) {
-  const std::size_t slash = path.rfind('/');
-  return slash == std::string::npos ? path : path.substr(slash + 1);
-}
-
 // The clips of `inputs`, or the exit code after reporting why not.
 int load_clips(const std::vector<std::string>& inputs, std::vector<preview::Clip>& clips) {
   for (const std::string& input : inputs) {

@@ -9,6 +9,8 @@ bvhtok_module(preview
   src/image.cpp
   src/render.cpp
   src/html_player.cpp
+  src/text.cpp
+  src/plot.cpp
 )
 target_include_directories(bvhtok_preview PRIVATE ${BVHTOK_STB_INCLUDE_DIR})
 target_link_libraries(bvhtok_preview PUBLIC bvhtok::motion bvhtok::skeleton

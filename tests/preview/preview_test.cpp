@@ -23,6 +23,7 @@
 #endif
 
 #include "bvhtok/preview/html_player.hpp"
+#include "bvhtok/preview/plot.hpp"
 #include "bvhtok/preview/render.hpp"
 #include "bvhtok/skeleton/bvh_reader.hpp"
 #include "test_support.hpp"
@@ -376,4 +377,60 @@ TEST_CASE("bvhtok view plays in headless Chromium: the script runs and the figur
   CHECK(left > 50);
   CHECK(right > 50);
   CHECK(centre > 50);
+}
+
+TEST_CASE("plot_charts: histogram lines and bars at the heights their values give, one colour per series") {
+  Chart bars;
+  bars.kind = Chart::Kind::Bars;
+  bars.title = "BARS";
+  bars.categories = {"a", "b"};
+  bars.series = {{"one", {1.0, 0.5}}};
+  Chart histogram;
+  histogram.title = "HISTOGRAM";
+  histogram.x_max = 10;
+  histogram.series = {{"one", {0, 1, 0, 0}}, {"two", {0, 0, 0, 3}}};
+  const Image image = plot_charts({histogram, bars}, 400, 200);
+  CHECK(image.width == 400);
+  CHECK(image.height == 400);
+  auto count = [&](Rgb c, int y0, int y1) {
+    int n = 0;
+    for (int y = y0; y < y1; ++y)
+      for (int x = 0; x < image.width; ++x) n += image.at(x, y) == c;
+    return n;
+  };
+  CHECK(count(series_colour(0), 0, 200) > 50);   // the first histogram's step line
+  CHECK(count(series_colour(1), 0, 200) > 50);   // the second's
+  CHECK(count(series_colour(1), 200, 400) == 0); // the bars have one series
+  // Bar heights: the first category's bar is twice the second's (the plot area is y 234..304).
+  auto column_height = [&](int x) {
+    int n = 0;
+    for (int y = 200; y < 400; ++y) n += image.at(x, y) == series_colour(0);
+    return n;
+  };
+  const int first = column_height(70 + 1 + 20), second = column_height(70 + (400 - 70 - 20) / 2 + 1 + 20);
+  CHECK(first > 0);
+  CHECK(std::abs(first - 2 * second) <= 2);
+}
+
+TEST_CASE("bvhtok eval --plot writes the histograms and per-joint jerk as a PNG") {
+  const test::TempDir dir;
+  const std::string clip = test::shared_file("naogestures_trinity/rand_21.bvh");
+  const std::string other = test::shared_file("naogestures_trinity/sampled_3_temp100_0k_2.bvh");
+  const Run eval = run_cli("eval " + clip + " --reference " + other + " --plot " + dir.file("e.png"));
+  REQUIRE_MESSAGE(eval.code == 0, eval.output);
+  int w = 0, h = 0, n = 0;
+  unsigned char* data = stbi_load(dir.file("e.png").c_str(), &w, &h, &n, 3);
+  REQUIRE(data != nullptr);
+  int input = 0, reference = 0;
+  for (int i = 0; i < w * h; ++i) {
+    const Rgb p{data[3 * i], data[3 * i + 1], data[3 * i + 2]};
+    input += p == series_colour(0);
+    reference += p == series_colour(1);
+  }
+  stbi_image_free(data);
+  CHECK(w == 960);
+  CHECK(h == 3 * 280);
+  CHECK(input > 500);
+  CHECK(reference > 100);
+  CHECK(run_cli("eval " + clip + " --plot " + dir.file("no/dir/e.png")).code == 3);
 }
