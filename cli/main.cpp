@@ -22,14 +22,19 @@ int main(int argc, char** argv) {
   using namespace bvhtok::cli;
   ensure_passive_openmp(argv);
   CLI::App app{
-      "bvhtok: clean speech-and-motion capture, turn it into features and tokens, and write BVH back.\n\n"
+      "bvhtok: clean speech-and-motion capture, turn it into features and tokens, train the two models of the\n"
+      "DeepMotion GENEA 2022 entry (a VQ-VAE tokenizer and a GPT prior), and get gestures for speech back as BVH.\n\n"
       "Examples:\n"
       "  bvhtok info take.bvh\n"
       "  bvhtok convert take.bvh -o take_upper.bvh --fps 20 --joints twh-upper --features take_upper.npy\n"
       "  bvhtok convert takes/ -o cleaned/ --fps 20 --joints twh-full --features features/\n"
       "  bvhtok dataset build genea2022/ -o datasets/upper --joints twh-upper\n"
+      "  bvhtok codec train --dataset datasets/upper --codec vqvae -o upper.model\n"
+      "  bvhtok prior train --dataset datasets/upper --codec upper.model -o upper.prior\n"
+      "  bvhtok generate --codec upper.model --prior upper.prior --audio talk.wav --transcript talk.tsv -o talk.bvh\n"
       "  bvhtok render take.bvh -o take.png\n"
-      "  bvhtok eval take.bvh --audio take.wav --json eval.json\n\n"
+      "  bvhtok view talk.bvh -o talk.html\n"
+      "  bvhtok eval take.bvh --audio take.wav --json eval.json --plot eval.png\n\n"
       "Exit codes: 0 success, 1 invalid or missing input (the message names file:line),\n"
       "            2 bad command line, 3 an output could not be written.",
       "bvhtok"};

@@ -44,9 +44,11 @@ void write_synthetic_genea(const std::string& path, int frames) {
 TEST_CASE("--help teaches every command, and a bad command line exits 2") {
   const Run help = run("--help");
   CHECK(help.code == 0);
-  for (const char* part : {"info", "convert", "from-features", "subsets", "clean", "dataset", "Exit codes"})
+  for (const char* part : {"info", "convert", "from-features", "subsets", "clean", "dataset", "codec", "tokenize", "decode",
+                           "prior", "generate", "render", "view", "eval", "plugins", "Exit codes"})
     CHECK(contains(help.output, part));
-  for (const char* cmd : {"info", "convert", "from-features", "subsets"}) {
+  for (const char* cmd : {"info", "convert", "from-features", "subsets", "codec train", "prior train", "generate", "render",
+                          "view", "eval", "tokenize", "decode"}) {
     const Run sub = run(std::string(cmd) + " --help");
     CAPTURE(cmd);
     CHECK(sub.code == 0);
