@@ -5,8 +5,6 @@
 #include <chrono>
 #include <thread>
 #include <cstdio>
-#include <fstream>
-#include <sstream>
 
 #include "bvhtok/plugins/codec_eval.hpp"
 #include "bvhtok/plugins/codec_model.hpp"
@@ -70,24 +68,11 @@ int run_train(const TrainFlags& flags) {
     std::cerr << "error: --codec is required (unless --resume names a checkpoint)\n";
     return kExitUsage;
   }
-  if (!flags.config.empty()) {
-    std::ifstream in(flags.config);
-    if (!in) {
-      std::cerr << flags.config << ": error: cannot open the config file\n";
-      return kExitInputError;
-    }
-    std::stringstream text;
-    text << in.rdbuf();
-    request.config_yaml = text.str();
-  }
+  if (!read_config_file(flags.config, request.config_yaml)) return kExitInputError;
   TrainProgressLine progress;
   ModelFile model;
   Expected<ModelFile> trained = train_codec_model(request, [&](const CodecTrainProgress& p) { progress(p); });
-  if (!trained && trained.error().file == "codec config" && !flags.config.empty()) {
-    Error named = trained.error();  // the built-in codecs' config errors carry the line; name the file too
-    named.file = flags.config;
-    trained = named;
-  }
+  name_config_file(trained, "codec config", flags.config);
   if (!value_or_report(std::move(trained), model))
     return kExitInputError;
   if (!ok_or_report(write_model_file(flags.output, model))) return kExitOutputError;

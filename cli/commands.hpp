@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "bvhtok/skeleton/bvh_reader.hpp"
 #include "bvhtok/skeleton/error.hpp"
 
 namespace bvhtok::cli {
@@ -45,6 +46,22 @@ bool value_or_report(Expected<T>&& result, T& out) {
 inline std::string base_name(const std::string& path) {
   const std::size_t slash = path.rfind('/');
   return slash == std::string::npos ? path : path.substr(slash + 1);
+}
+
+/// Reads a --config file into `yaml` (an empty path leaves it empty); prints the error and returns
+/// false when it cannot be read.
+inline bool read_config_file(const std::string& path, std::string& yaml) {
+  return path.empty() || ok_or_report(read_file(path, yaml));
+}
+
+/// A training result whose error came from the built-in config parser (`config_name`: "codec config",
+/// "prior config"; it knows line and column but not the file) names `config_path` instead.
+template <class T>
+void name_config_file(Expected<T>& result, const std::string& config_name, const std::string& config_path) {
+  if (result || result.error().file != config_name || config_path.empty()) return;
+  Error named = result.error();
+  named.file = config_path;
+  result = named;
 }
 
 void add_info_command(CLI::App& app, Runner& run);

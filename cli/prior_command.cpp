@@ -4,8 +4,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
-#include <fstream>
-#include <sstream>
 #include <thread>
 
 #include "bvhtok/plugins/prior_model.hpp"
@@ -66,25 +64,12 @@ int run_prior_train(const PriorTrainFlags& flags) {
   request.options.checkpoint_every = flags.checkpoint_every;
   request.checkpoint = flags.output + ".ckpt";
   request.resume = flags.resume;
-  if (!flags.config.empty()) {
-    std::ifstream in(flags.config);
-    if (!in) {
-      std::cerr << flags.config << ": error: cannot open the config file\n";
-      return kExitInputError;
-    }
-    std::stringstream text;
-    text << in.rdbuf();
-    request.config_yaml = text.str();
-  }
+  if (!read_config_file(flags.config, request.config_yaml)) return kExitInputError;
   PriorProgressLine progress;
   Expected<PriorFile> trained = train_prior_model(
       request, [&](const PriorTrainProgress& p) { progress(p); },
       [](const std::string& note) { std::fprintf(stderr, "note: %s\n", note.c_str()); });
-  if (!trained && trained.error().file == "prior config" && !flags.config.empty()) {
-    Error named = trained.error();
-    named.file = flags.config;
-    trained = named;
-  }
+  name_config_file(trained, "prior config", flags.config);
   PriorFile prior;
   if (!value_or_report(std::move(trained), prior)) return kExitInputError;
   if (!ok_or_report(write_prior_file(flags.output, prior))) return kExitOutputError;

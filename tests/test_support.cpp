@@ -9,8 +9,11 @@
 namespace bvhtok::test {
 
 CliRun run_bvhtok(const std::string& env, const std::string& args) {
+  return run_shell(env + " " + BVHTOK_CLI + " " + args + " 2>&1");
+}
+
+CliRun run_shell(const std::string& command) {
   CliRun r;
-  const std::string command = env + " " + BVHTOK_CLI + " " + args + " 2>&1";
   FILE* pipe = popen(command.c_str(), "r");
   REQUIRE(pipe != nullptr);
   char buffer[4096];

@@ -32,6 +32,8 @@ struct CliRun {
 
 /// Runs `ENV bvhtok ARGS` through the shell (env: variable assignments such as "LD_DEBUG=libs", or "").
 CliRun run_bvhtok(const std::string& env, const std::string& args);
+/// Runs `command` with /bin/sh; its exit status and standard output.
+CliRun run_shell(const std::string& command);
 
 /// A fresh, empty temporary directory, removed when the object goes away.
 struct TempDir {

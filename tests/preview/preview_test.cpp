@@ -286,22 +286,6 @@ TEST_CASE("bvhtok render: outputs, and exit codes 1 (file:line), 2 and 3 (nothin
   CHECK(fs::is_empty(dir.file("out")));
 }
 
-namespace {
-
-// Runs a shell command, returning its exit status and stdout.
-test::CliRun shell(const std::string& command) {
-  test::CliRun r;
-  FILE* pipe = popen(command.c_str(), "r");
-  REQUIRE(pipe != nullptr);
-  char buffer[4096];
-  std::size_t n;
-  while ((n = std::fread(buffer, 1, sizeof buffer, pipe)) > 0) r.output.append(buffer, n);
-  const int status = pclose(pipe);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
-
-}  // namespace
 
 TEST_CASE("bvhtok view: one self-contained HTML file holding every frame, names escaped, errors as for render") {
   const test::TempDir dir;
@@ -343,18 +327,18 @@ TEST_CASE("bvhtok view plays in headless Chromium: the script runs and the figur
   const test::TempDir dir;
   const std::string clip = test::shared_file("naogestures_trinity/rand_21.bvh");
   REQUIRE(run_cli("view " + clip + " " + clip + " -o " + dir.file("p.html")).code == 0);
-  const test::CliRun which = shell("command -v chromium");
+  const test::CliRun which = test::run_shell("command -v chromium");
   REQUIRE_MESSAGE(which.code == 0, "chromium is not installed: run scripts/install-deps.sh (Debian's chromium package)");
   const std::string chromium = "timeout 120 chromium --headless --no-sandbox --disable-gpu --no-first-run "
                                "--disable-dev-shm-usage --user-data-dir=" + dir.file("profile") + " ";
   Expected<Bvh> bvh = read_bvh(clip);
   REQUIRE(bvh.ok());
-  const test::CliRun dom = shell(chromium + "--dump-dom file://" + dir.file("p.html") + " 2>/dev/null");
+  const test::CliRun dom = test::run_shell(chromium + "--dump-dom file://" + dir.file("p.html") + " 2>/dev/null");
   REQUIRE(dom.code == 0);
   CHECK_MESSAGE(contains(dom.output, "data-ready=\"clips=2 frames=" + std::to_string(bvh->frames) + "\""),
                 dom.output.substr(0, 300));
   CHECK(contains(dom.output, " / " + std::to_string(bvh->frames - 1) + "  "));  // the time label, while it plays
-  const test::CliRun shot = shell(chromium + "--window-size=960,720 --screenshot=" + dir.file("shot.png") + " file://" +
+  const test::CliRun shot = test::run_shell(chromium + "--window-size=960,720 --screenshot=" + dir.file("shot.png") + " file://" +
                                   dir.file("p.html") + " 2>/dev/null");
   REQUIRE(shot.code == 0);
   int w = 0, h = 0, n = 0;
