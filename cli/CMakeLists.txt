@@ -14,6 +14,7 @@ add_executable(bvhtok
   generate_command.cpp
   render_command.cpp
   eval_command.cpp
+  fgd_command.cpp
   progress.cpp
 )
 target_link_libraries(bvhtok PRIVATE bvhtok::plugins bvhtok::preview bvhtok::metrics nlohmann_json::nlohmann_json bvhtok::motion bvhtok::skeleton CLI11::CLI11 Threads::Threads)

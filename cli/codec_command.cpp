@@ -1,8 +1,5 @@
 // `bvhtok codec train`, `bvhtok tokenize`, `bvhtok decode`: codecs reached through the registry.
-#include <unistd.h>
-
 #include <algorithm>
-#include <chrono>
 #include <thread>
 #include <cstdio>
 
@@ -13,6 +10,7 @@
 #include "bvhtok/skeleton/atomic_file.hpp"
 #include "bvhtok/skeleton/bvh_writer.hpp"
 #include "commands.hpp"
+#include "progress.hpp"
 
 namespace bvhtok::cli {
 
@@ -26,31 +24,22 @@ struct TrainFlags {
 };
 
 // "step 120/1000  loss 0.1230  recon 0.1200  perplexity 45.2  codes 60/64  resets 0  12.3 steps/s  ~71 s left"
-class TrainProgressLine {
+// "step 120/2000  loss 0.4100  recon 0.3900  val 0.4500  perplexity 98.0  codes used 120  resets 3  8.10 steps/s  ~232 s left"
+class TrainProgress {
  public:
-  TrainProgressLine() : tty_(isatty(STDERR_FILENO) != 0) {}
   void operator()(const CodecTrainProgress& p) {
-    const auto now = std::chrono::steady_clock::now();
-    const double elapsed = std::chrono::duration<double>(now - start_).count();
-    if (first_step_ < 0) first_step_ = p.step - 1;  // a resumed run starts counting where it resumed
     if (p.validation_reconstruction >= 0) validation_ = p.validation_reconstruction;
-    if (p.step != p.steps && tty_ && now - last_ < std::chrono::milliseconds(200)) return;
-    if (p.step != p.steps && !tty_ && p.step % 100 != 0) return;
-    last_ = now;
-    const double rate = elapsed > 0 ? (p.step - first_step_) / elapsed : 0;
-    char validation[48] = "";
+    if (!line_.due(p.step, p.steps)) return;
+    char details[256], validation[48] = "";
     if (validation_ >= 0) std::snprintf(validation, sizeof validation, "  val %.4f", validation_);
-    std::fprintf(stderr, "%sstep %ld/%ld  loss %.4f  recon %.4f%s  perplexity %.1f  codes used %d  resets %d  %.2f steps/s  ~%.0f s left%s%s",
-                 tty_ ? "\r" : "", p.step, p.steps, p.loss, p.reconstruction, validation, p.perplexity, p.codes_used,
-                 p.resets, rate, rate > 0 ? (p.steps - p.step) / rate : 0.0, tty_ ? "\033[K" : "",
-                 (!tty_ || p.step == p.steps) ? "\n" : "");
+    std::snprintf(details, sizeof details, "loss %.4f  recon %.4f%s  perplexity %.1f  codes used %d  resets %d", p.loss,
+                  p.reconstruction, validation, p.perplexity, p.codes_used, p.resets);
+    line_.draw(p.step, p.steps, details);
   }
 
  private:
-  bool tty_;
-  long first_step_ = -1;
+  TrainingProgressLine line_;
   double validation_ = -1;
-  std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now(), last_ = start_;
 };
 
 int run_train(const TrainFlags& flags) {
@@ -69,7 +58,7 @@ int run_train(const TrainFlags& flags) {
     return kExitUsage;
   }
   if (!read_config_file(flags.config, request.config_yaml)) return kExitInputError;
-  TrainProgressLine progress;
+  TrainProgress progress;
   ModelFile model;
   Expected<ModelFile> trained = train_codec_model(request, [&](const CodecTrainProgress& p) { progress(p); });
   name_config_file(trained, "codec config", flags.config);

@@ -75,6 +75,8 @@ void add_codec_commands(CLI::App& app, Runner& run);
 void add_render_command(CLI::App& app, Runner& run);
 void add_view_command(CLI::App& app, Runner& run);
 void add_eval_command(CLI::App& app, Runner& run);
+/// `eval train-fgd`, a subcommand of `eval` (fgd_command.cpp).
+void add_fgd_train_command(CLI::App& eval, Runner& run);
 void add_prior_commands(CLI::App& app, Runner& run);
 void add_generate_command(CLI::App& app, Runner& run);
 

@@ -1,15 +1,19 @@
 // `bvhtok eval IN.bvh [IN2.bvh ...] [--reference REF.bvh ...] [--audio IN.wav] [--seam-every N]
-// [--json OUT.json]`: objective gesture metrics of BVH clips (data-spec/metrics.md). Not to be
-// confused with `bvhtok codec eval` (reconstruction error of a codec model).
+// [--fgd MODEL] [--json OUT.json]`: objective gesture metrics of BVH clips (data-spec/metrics.md).
+// Not to be confused with `bvhtok codec eval` (reconstruction error of a codec model). The FGD
+// extractor is reached through the registry, so only --fgd loads the torch plugins.
 #include <cmath>
 #include <cstdio>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <nlohmann/json.hpp>
 
 #include "bvhtok/audio/audio.hpp"
 #include "bvhtok/metrics/beats.hpp"
+#include "bvhtok/metrics/frechet.hpp"
 #include "bvhtok/metrics/metrics.hpp"
+#include "bvhtok/plugins/fgd_model.hpp"
 #include "bvhtok/skeleton/atomic_file.hpp"
 #include "bvhtok/skeleton/bvh_reader.hpp"
 #include "bvhtok/preview/plot.hpp"
@@ -27,16 +31,17 @@ struct EvalCommandOptions {
   int seam_first = 0;  ///< 0: the first seam is at seam_every
   std::string json;
   std::string plot;  ///< PNG of the histograms and per-joint jerk
+  std::string fgd;   ///< FGD model file (bvhtok eval train-fgd)
+  std::vector<std::string> plugins;
   int bins = 50;
   double velocity_max = metrics::default_velocity_bins().max;
   double acceleration_max = metrics::default_acceleration_bins().max;
 };
 
 // Reads a BVH clip and its joint positions; prints the error (file:line:column) on failure.
-bool load_clip(const std::string& path, metrics::JointPositions& out) {
+bool load_clip(const std::string& path, Bvh& bvh, metrics::JointPositions& out) {
   BvhReadOptions read;
   read.on_warning = [](const Error& e) { std::cerr << e.to_string("warning") << '\n'; };
-  Bvh bvh;
   if (!value_or_report(read_bvh(path, read), bvh)) return false;
   if (bvh.frames < 4) {
     std::cerr << Error{path, 0, 0, "the clip has " + std::to_string(bvh.frames) + " frames; the metrics need at least 4"}.to_string() << '\n';
@@ -53,22 +58,80 @@ std::string number(double v) {
   return buffer;
 }
 
+// FGD features of clips, one matrix per chunk length of the model, rows of all clips stacked.
+struct FgdFeatures {
+  std::vector<Eigen::MatrixXd> by_length;
+  bool add(const FgdExtractor& extractor, const Bvh& bvh, const std::string& path) {
+    std::vector<Eigen::MatrixXd> features;
+    if (!value_or_report(extractor.features(bvh, path), features)) return false;
+    if (by_length.empty()) by_length.assign(features.size(), Eigen::MatrixXd(0, extractor.model().feature_size));
+    for (std::size_t i = 0; i < features.size(); ++i) {
+      Eigen::MatrixXd& all = by_length[i];
+      all.conservativeResize(all.rows() + features[i].rows(), Eigen::NoChange);
+      all.bottomRows(features[i].rows()) = features[i];
+    }
+    return true;
+  }
+};
+
+// The FGD of `features` against `reference` per chunk length; NaN where either has fewer than 2 chunks.
+std::vector<double> fgd_values(const FgdFeatures& features, const FgdFeatures& reference) {
+  std::vector<double> out;
+  for (std::size_t i = 0; i < features.by_length.size(); ++i) {
+    const Eigen::MatrixXd &a = features.by_length[i], &b = reference.by_length[i];
+    out.push_back(a.rows() < 2 || b.rows() < 2 ? std::nan("")
+                                               : metrics::frechet_distance(metrics::gaussian_stats(a), metrics::gaussian_stats(b)));
+  }
+  return out;
+}
+
+nlohmann::ordered_json by_chunk_length(const std::vector<int>& chunk_frames, const std::vector<double>& values) {
+  nlohmann::ordered_json out = nlohmann::ordered_json::object();
+  for (std::size_t i = 0; i < values.size(); ++i) out[std::to_string(chunk_frames[i])] = values[i];
+  return out;
+}
+
 nlohmann::ordered_json per_joint(const metrics::JointPositions& clip, const std::vector<double>& values) {
   nlohmann::ordered_json out = nlohmann::ordered_json::object();
   for (std::size_t j = 0; j < values.size(); ++j) out[clip.names[j]] = values[j];
   return out;
 }
 
-int run_eval(const EvalCommandOptions& o) {
+int run_eval(EvalCommandOptions o) {
+  for (std::vector<std::string>* files : {&o.inputs, &o.references})
+    if (!value_or_report(bvh_files_in(*files), *files)) return kExitInputError;
+  if (o.inputs.empty()) {
+    std::cerr << "bvhtok eval: give the BVH clips to evaluate (or a subcommand: train-fgd); see bvhtok eval --help\n";
+    return kExitUsage;
+  }
+  if (!o.fgd.empty() && o.references.empty()) {
+    std::cerr << "bvhtok eval: --fgd compares with reference motion: give it with --reference\n";
+    return kExitUsage;
+  }
+  std::optional<FgdExtractor> extractor;
+  if (!o.fgd.empty()) {
+    if (int code = load_requested_plugins(o.plugins); code != kExitOk) return code;
+    extractor.emplace();
+    if (!value_or_report(FgdExtractor::load(o.fgd), *extractor)) return kExitInputError;
+  }
+  const bool with_fgd = extractor.has_value();
   std::vector<metrics::JointPositions> clips(o.inputs.size());
-  for (std::size_t i = 0; i < o.inputs.size(); ++i)
-    if (!load_clip(o.inputs[i], clips[i])) return kExitInputError;
+  std::vector<FgdFeatures> input_features(o.inputs.size());
+  FgdFeatures pooled_features, reference_features;
+  for (std::size_t i = 0; i < o.inputs.size(); ++i) {
+    Bvh bvh;
+    if (!load_clip(o.inputs[i], bvh, clips[i])) return kExitInputError;
+    if (with_fgd && (!input_features[i].add(*extractor, bvh, o.inputs[i]) || !pooled_features.add(*extractor, bvh, o.inputs[i])))
+      return kExitInputError;
+  }
   const metrics::HistogramOptions velocity_bins{o.bins, o.velocity_max};
   const metrics::HistogramOptions acceleration_bins{o.bins, o.acceleration_max};
   metrics::Histogram reference_velocity(velocity_bins), reference_acceleration(acceleration_bins);
   for (const std::string& path : o.references) {
     metrics::JointPositions clip;
-    if (!load_clip(path, clip)) return kExitInputError;
+    Bvh bvh;
+    if (!load_clip(path, bvh, clip)) return kExitInputError;
+    if (with_fgd && !reference_features.add(*extractor, bvh, path)) return kExitInputError;
     metrics::accumulate(reference_velocity, clip, 1);
     metrics::accumulate(reference_acceleration, clip, 2);
   }
@@ -94,8 +157,23 @@ int run_eval(const EvalCommandOptions& o) {
                        {"seam_every", o.seam_every}, {"seam_first", o.seam_first > 0 ? o.seam_first : o.seam_every}};
   report["references"] = o.references;
   if (with_audio) report["audio"] = {{"file", o.audio}, {"onsets", onsets.size()}};
+  const std::vector<int> chunk_frames = with_fgd ? extractor->model().chunk_frames : std::vector<int>{};
+  if (with_fgd) {
+    nlohmann::ordered_json reference_chunks = nlohmann::ordered_json::object();
+    for (std::size_t i = 0; i < chunk_frames.size(); ++i) {
+      const long rows = static_cast<long>(reference_features.by_length[i].rows());
+      reference_chunks[std::to_string(chunk_frames[i])] = rows;
+      if (rows <= extractor->model().feature_size)
+        std::fprintf(stderr, "note: the reference has %ld chunks of %d frames for %d features: too few for a full-rank "
+                             "covariance, so that FGD is a rough estimate (use more reference motion)\n",
+                     rows, chunk_frames[i], extractor->model().feature_size);
+    }
+    report["fgd_model"] = {{"file", o.fgd}, {"embedder", extractor->model().embedder}, {"chunk_frames", chunk_frames},
+                           {"reference_chunks", reference_chunks}};
+  }
   std::printf("%-32s %7s %12s %12s", "file", "frames", "jerk", "accel");
   if (with_reference) std::printf(" %9s %9s", "vel_H", "acc_H");
+  for (int f : chunk_frames) std::printf(" %9s", ("fgd" + std::to_string(f)).c_str());
   if (with_seams) std::printf(" %9s", "seam");
   if (with_audio) std::printf(" %9s", "beat");
   std::printf("\n");
@@ -129,6 +207,11 @@ int run_eval(const EvalCommandOptions& o) {
       entry["acceleration_hellinger"] = ha;
       std::printf(" %9s %9s", number(hv).c_str(), number(ha).c_str());
     }
+    if (with_fgd) {
+      const std::vector<double> fgd = fgd_values(input_features[i], reference_features);
+      entry["fgd"] = by_chunk_length(chunk_frames, fgd);
+      for (double v : fgd) std::printf(" %9s", number(v).c_str());
+    }
     if (with_seams) {
       const metrics::SeamRatio s = metrics::seam_jerk_ratio(clip, o.seam_every, o.seam_first);
       entry["seam_jerk_ratio"] = s.ratio;
@@ -147,6 +230,13 @@ int run_eval(const EvalCommandOptions& o) {
     inputs.push_back(std::move(entry));
   }
   report["inputs"] = std::move(inputs);
+  if (with_fgd) {
+    const std::vector<double> fgd = fgd_values(pooled_features, reference_features);
+    report["fgd"] = by_chunk_length(chunk_frames, fgd);
+    std::printf("FGD (all inputs pooled, against the pooled reference):");
+    for (std::size_t i = 0; i < fgd.size(); ++i) std::printf(" %d frames %s%s", chunk_frames[i], number(fgd[i]).c_str(), i + 1 < fgd.size() ? "," : "");
+    std::printf("\n");
+  }
   if (clips.size() > 1) {
     std::vector<const metrics::JointPositions*> pointers;
     for (const auto& c : clips) pointers.push_back(&c);
@@ -186,9 +276,17 @@ void add_eval_command(CLI::App& app, Runner& run) {
       "  bvhtok eval gen.bvh --seam-every 54 --seam-first 64         # seams of bvhtok generate --stitch paper\n"
       "  bvhtok eval s1.bvh s2.bvh s3.bvh --json eval.json           # several samples: diversity too\n"
       "  bvhtok eval gen.bvh --reference real.bvh --plot eval.png    # histograms and per-joint jerk as a picture\n"
+      "  bvhtok eval train-fgd genea/trn/bvh --joints twh-upper -o upper.fgd   # train the FGD feature extractor\n"
+      "  bvhtok eval gen*.bvh --reference genea/val/bvh --fgd upper.fgd        # FGD per clip and pooled\n"
       "Definitions and units: data-spec/metrics.md.");
-  cmd->add_option("inputs", options->inputs, "BVH clips to evaluate")->required();
-  cmd->add_option("--reference", options->references, "Reference BVH clips (pooled) for the histogram distances");
+  cmd->add_option("inputs", options->inputs, "BVH clips to evaluate (or folders: every *.bvh in them)");
+  cmd->add_option("--reference", options->references,
+                  "Reference BVH clips or folders (pooled) for the histogram distances and FGD");
+  cmd->add_option("--fgd", options->fgd, "FGD model file (bvhtok eval train-fgd): also the Frechet Gesture Distance of "
+                                         "each input and of all inputs pooled against the reference, per chunk length")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--plugin", options->plugins, "A plugin library to load first, e.g. one with another embedder (repeatable)")
+      ->check(CLI::ExistingFile);
   cmd->add_option("--audio", options->audio, "Speech audio (WAV) for beat alignment");
   cmd->add_option("--seam-first", options->seam_first, "Frame of the first seam (default: the spacing)")
       ->check(CLI::Range(1, 1000000));
@@ -203,7 +301,11 @@ void add_eval_command(CLI::App& app, Runner& run) {
   cmd->add_option("--acceleration-max", options->acceleration_max,
                   "Upper edge of the acceleration histogram, units/s^2 (default 10000)")
       ->check(CLI::PositiveNumber);
-  cmd->callback([&run, options] { run = [options] { return run_eval(*options); }; });
+  add_fgd_train_command(*cmd, run);
+  cmd->callback([&run, options, cmd] {
+    if (cmd->got_subcommand("train-fgd")) return;
+    run = [options] { return run_eval(*options); };
+  });
 }
 
 }  // namespace bvhtok::cli

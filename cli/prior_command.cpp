@@ -1,13 +1,11 @@
 // `bvhtok prior train`: a prior over a frozen codec's tokens, reached through the registry.
-#include <unistd.h>
-
 #include <algorithm>
-#include <chrono>
 #include <cstdio>
 #include <thread>
 
 #include "bvhtok/plugins/prior_model.hpp"
 #include "commands.hpp"
+#include "progress.hpp"
 
 namespace bvhtok::cli {
 
@@ -20,34 +18,24 @@ struct PriorTrainFlags {
   unsigned seed = 0, threads = std::max(1u, std::thread::hardware_concurrency());
 };
 
-// "step 120/2000  loss 3.2100  val nll 3.4000  val acc 0.210  8.1 steps/s  ~232 s left"
+// "step 120/2000  loss 3.2100  val nll 3.4000  val top-1 0.210  8.10 steps/s  ~232 s left"
 class PriorProgressLine {
  public:
-  PriorProgressLine() : tty_(isatty(STDERR_FILENO) != 0) {}
-  void operator()(const PriorTrainProgress& p) {
-    const auto now = std::chrono::steady_clock::now();
-    const double elapsed = std::chrono::duration<double>(now - start_).count();
-    if (first_step_ < 0) first_step_ = p.step - 1;
+  void operator()(const bvhtok::PriorTrainProgress& p) {
     if (p.validation_nll >= 0) {
       nll_ = p.validation_nll;
       accuracy_ = p.validation_accuracy;
     }
-    if (p.step != p.steps && tty_ && now - last_ < std::chrono::milliseconds(200)) return;
-    if (p.step != p.steps && !tty_ && p.step % 100 != 0) return;
-    last_ = now;
-    const double rate = elapsed > 0 ? (p.step - first_step_) / elapsed : 0;
-    char validation[64] = "";
-    if (nll_ >= 0) std::snprintf(validation, sizeof validation, "  val nll %.4f  val top-1 %.3f", nll_, accuracy_);
-    std::fprintf(stderr, "%sstep %ld/%ld  loss %.4f%s  %.2f steps/s  ~%.0f s left%s%s", tty_ ? "\r" : "", p.step, p.steps,
-                 p.loss, validation, rate, rate > 0 ? (p.steps - p.step) / rate : 0.0, tty_ ? "\033[K" : "",
-                 (!tty_ || p.step == p.steps) ? "\n" : "");
+    if (!line_.due(p.step, p.steps)) return;
+    char details[128];
+    int n = std::snprintf(details, sizeof details, "loss %.4f", p.loss);
+    if (nll_ >= 0) std::snprintf(details + n, sizeof details - n, "  val nll %.4f  val top-1 %.3f", nll_, accuracy_);
+    line_.draw(p.step, p.steps, details);
   }
 
  private:
-  bool tty_;
-  long first_step_ = -1;
+  TrainingProgressLine line_;
   double nll_ = -1, accuracy_ = -1;
-  std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now(), last_ = start_;
 };
 
 int run_prior_train(const PriorTrainFlags& flags) {

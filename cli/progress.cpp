@@ -38,4 +38,24 @@ void ProgressLine::draw(bool final_line) {
   std::fflush(stderr);
 }
 
+TrainingProgressLine::TrainingProgressLine()
+    : tty_(isatty(STDERR_FILENO) != 0), start_(std::chrono::steady_clock::now()), last_(start_) {}
+
+bool TrainingProgressLine::due(long step, long steps) {
+  if (first_step_ < 0) first_step_ = step - 1;
+  if (step == steps) return true;
+  if (!tty_) return step % 100 == 0;
+  return std::chrono::steady_clock::now() - last_ >= std::chrono::milliseconds(200);
+}
+
+void TrainingProgressLine::draw(long step, long steps, const std::string& details) {
+  const auto now = std::chrono::steady_clock::now();
+  last_ = now;
+  const double elapsed = std::chrono::duration<double>(now - start_).count();
+  const double rate = elapsed > 0 ? (step - first_step_) / elapsed : 0;
+  std::fprintf(stderr, "%sstep %ld/%ld  %s  %.2f steps/s  ~%.0f s left%s%s", tty_ ? "\r" : "", step, steps, details.c_str(),
+               rate, rate > 0 ? (steps - step) / rate : 0.0, tty_ ? "\033[K" : "", (!tty_ || step == steps) ? "\n" : "");
+  std::fflush(stderr);
+}
+
 }  // namespace bvhtok::cli

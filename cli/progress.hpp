@@ -26,4 +26,22 @@ class ProgressLine {
   std::mutex mutex_;
 };
 
+/// The progress line of a training run: "step 120/2000  <details>  8.10 steps/s  ~232 s left".
+/// On a terminal it is redrawn in place at most 5 times a second; otherwise one line every 100
+/// steps. The last step always prints, and ends the line.
+class TrainingProgressLine {
+ public:
+  TrainingProgressLine();
+  /// Whether step `step` of `steps` is shown; the first call also fixes where the run started
+  /// (a resumed run counts its rate from there).
+  bool due(long step, long steps);
+  /// Prints step `step` of `steps` with `details` (call only when due() said so).
+  void draw(long step, long steps, const std::string& details);
+
+ private:
+  bool tty_;
+  long first_step_ = -1;
+  std::chrono::steady_clock::time_point start_, last_;
+};
+
 }  // namespace bvhtok::cli

@@ -1,4 +1,4 @@
-# codec/: the built-in torch codecs (vqvae, fsq). bvhtok_codec_core is the code (tests link it);
+# codec/: the built-in torch codecs (vqvae, fsq) and the FGD feature extractor (fgd-conv). bvhtok_codec_core is the code (tests link it);
 # bvhtok_codecs is the plugin library the CLI loads on demand, so commands without a model never
 # load libtorch. Only this folder and prior/ include <torch/torch.h>.
 
@@ -8,6 +8,7 @@ add_library(bvhtok_codec_core STATIC
   src/quantizers.cpp
   src/torch_codec.cpp
   src/codecs.cpp
+  src/fgd_embedder.cpp
 )
 target_include_directories(bvhtok_codec_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(bvhtok_codec_core PUBLIC bvhtok::plugins PRIVATE torch bvhtok_torch_support yaml-cpp)

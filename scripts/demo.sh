@@ -68,6 +68,12 @@ $bvhtok eval out/demo/generated_paper.bvh --seam-every 54 --seam-first 64 | tail
 echo "blend (24-frame cross-fades start every 40 frames from 40):"
 $bvhtok eval out/demo/generated_1.bvh --seam-every 40 --seam-first 40 | tail -1
 echo
+echo "== bvhtok eval train-fgd, eval --fgd: Frechet Gesture Distance of the generated takes against the real motion"
+echo "(an extractor trained on the two shipped takes only: a demonstration, not a benchmark)"
+$bvhtok eval train-fgd data/takes --joints trinity-upper --chunks 30 --steps 300 -o out/demo/demo.fgd 2>&1 | tail -1
+$bvhtok eval out/demo/generated_1.bvh out/demo/generated_2.bvh out/demo/demo_000_decoded.bvh --reference data/takes \
+  --fgd out/demo/demo.fgd --json out/demo/fgd.json 2>/dev/null | grep -E "^(file|out/|FGD)"
+echo
 echo "== bvhtok render: the two generated takes for the same speech, side by side"
 $bvhtok render out/demo/generated_1.bvh out/demo/generated_2.bvh -o out/demo/generated.gif --size 240x240
 $bvhtok view out/demo/generated_1.bvh out/demo/generated_2.bvh -o out/demo/generated.html
@@ -83,4 +89,4 @@ echo "       out/demo/demo.model (+ .ckpt), out/demo/demo_000.tokens, out/demo/d
 echo "       out/demo/demo_000_decoded_full.bvh (the full 57-joint skeleton), out/demo/eval.json,"
 echo "       out/demo/demo.prior (+ .ckpt), out/demo/generated_1.bvh and _2.bvh (two takes for the same speech),"
 echo "       out/demo/generated_paper.bvh, out/demo/generated_full.bvh (full skeleton), out/demo/generated.gif,"
-echo "       out/demo/generated.html"
+echo "       out/demo/generated.html, out/demo/demo.fgd (FGD extractor), out/demo/fgd.json"

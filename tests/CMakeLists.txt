@@ -41,12 +41,13 @@ bvhtok_test(audio_tests
   audio/audio_test.cpp)
 bvhtok_test(cli_tests
   cli/cli_test.cpp)
+target_link_libraries(cli_tests PRIVATE nlohmann_json::nlohmann_json)
 add_dependencies(cli_tests bvhtok)
 find_package(GIF REQUIRED)
 bvhtok_test(preview_tests preview/preview_test.cpp)
 target_link_libraries(preview_tests PRIVATE bvhtok::preview GIF::GIF)
 add_dependencies(preview_tests bvhtok)
-bvhtok_test(metrics_tests metrics/metrics_test.cpp)
+bvhtok_test(metrics_tests metrics/metrics_test.cpp metrics/frechet_test.cpp)
 target_link_libraries(metrics_tests PRIVATE bvhtok::metrics nlohmann_json::nlohmann_json)
 add_dependencies(metrics_tests bvhtok)
 
@@ -80,7 +81,7 @@ add_dependencies(cli_tests test_kmeans_plugin)
 
 # The built-in torch codecs, linked directly (the CLI loads them as a plugin library).
 if(BVHTOK_WITH_TORCH)
-  bvhtok_test(codec_tests codec/codec_test.cpp)
+  bvhtok_test(codec_tests codec/codec_test.cpp codec/fgd_test.cpp)
   target_link_libraries(codec_tests PRIVATE bvhtok_codec_core bvhtok::plugins torch)
   target_include_directories(codec_tests PRIVATE ${PROJECT_SOURCE_DIR}/codec/src)
   set_tests_properties(codec_tests PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")

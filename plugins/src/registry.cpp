@@ -29,6 +29,36 @@ Registry& Registry::instance() {
   return registry;
 }
 
+namespace {
+template <class Entry>
+const Entry* named(const std::vector<Entry>& entries, const std::string& name) {
+  for (const Entry& e : entries)
+    if (e.name == name) return &e;
+  return nullptr;
+}
+
+// An error naming `kind` and the plugin at `path` when an entry of `scratch` takes a registered name.
+template <class Entry>
+Status check_new_names(const std::vector<Entry>& scratch, const std::vector<Entry>& existing, const char* kind,
+                       const std::string& path) {
+  for (const Entry& e : scratch)
+    if (const Entry* taken = named(existing, e.name))
+      return Error{path, 0, 0, std::string("plugin registers ") + kind + " '" + e.name + "', which " + taken->origin +
+                                   " already provides"};
+  return {};
+}
+
+template <class Entry>
+void append(std::vector<Entry>& from, std::vector<Entry>& into) {
+  for (Entry& e : from) into.push_back(std::move(e));
+}
+
+template <class Entry>
+void mark_builtin(std::vector<Entry>& entries, std::size_t from) {
+  for (std::size_t i = from; i < entries.size(); ++i) entries[i].origin = "built-in: " + entries[i].origin;
+}
+}  // namespace
+
 void Registry::add_codec(CodecEntry entry) {
   entry.origin = loading_.empty() ? "built-in" : loading_;
   codecs_.push_back(std::move(entry));
@@ -39,31 +69,22 @@ void Registry::add_prior(PriorEntry entry) {
   priors_.push_back(std::move(entry));
 }
 
-const PriorEntry* Registry::registered_prior(const std::string& name) const {
-  for (const PriorEntry& p : priors_)
-    if (p.name == name) return &p;
-  return nullptr;
+void Registry::add_embedder(EmbedderEntry entry) {
+  entry.origin = loading_.empty() ? "built-in" : loading_;
+  embedders_.push_back(std::move(entry));
 }
 
-const PriorEntry* Registry::find_prior(const std::string& name) {
-  if (const PriorEntry* p = registered_prior(name)) return p;
+template <class Entry>
+const Entry* Registry::find_loading_builtins(const std::vector<Entry>& entries, const std::string& name) {
+  if (const Entry* e = named(entries, name)) return e;
   if (builtin_loaded_) return nullptr;
   (void)load_builtin_plugins();
-  return registered_prior(name);
+  return named(entries, name);
 }
 
-const CodecEntry* Registry::registered_codec(const std::string& name) const {
-  for (const CodecEntry& c : codecs_)
-    if (c.name == name) return &c;
-  return nullptr;
-}
-
-const CodecEntry* Registry::find_codec(const std::string& name) {
-  if (const CodecEntry* c = registered_codec(name)) return c;
-  if (builtin_loaded_) return nullptr;
-  (void)load_builtin_plugins();
-  return registered_codec(name);
-}
+const CodecEntry* Registry::find_codec(const std::string& name) { return find_loading_builtins(codecs_, name); }
+const PriorEntry* Registry::find_prior(const std::string& name) { return find_loading_builtins(priors_, name); }
+const EmbedderEntry* Registry::find_embedder(const std::string& name) { return find_loading_builtins(embedders_, name); }
 
 void Registry::set_builtin_plugin_directories(std::vector<std::string> directories) {
   builtin_directories_ = std::move(directories);
@@ -78,10 +99,11 @@ Status Registry::load_builtin_plugins() {
   std::error_code ec;
   for (const std::string& dir : builtin_directories_)
     if (std::filesystem::is_directory(dir, ec)) list += (list.empty() ? "" : ":") + dir;
-  const std::size_t codecs_before = codecs_.size(), priors_before = priors_.size();
+  const std::size_t codecs = codecs_.size(), priors = priors_.size(), embedders = embedders_.size();
   builtin_status_ = load_plugin_directories(list);
-  for (std::size_t i = codecs_before; i < codecs_.size(); ++i) codecs_[i].origin = "built-in: " + codecs_[i].origin;
-  for (std::size_t i = priors_before; i < priors_.size(); ++i) priors_[i].origin = "built-in: " + priors_[i].origin;
+  mark_builtin(codecs_, codecs);
+  mark_builtin(priors_, priors);
+  mark_builtin(embedders_, embedders);
   return builtin_status_;
 }
 
@@ -106,18 +128,16 @@ Status Registry::load_plugin(const std::string& path) {
   Registry scratch;
   scratch.loading_ = path;
   register_plugin(&scratch);
-  for (const CodecEntry& c : scratch.codecs_)
-    if (const CodecEntry* existing = registered_codec(c.name)) {
+  for (const Status& s : {check_new_names(scratch.codecs_, codecs_, "codec", path),
+                          check_new_names(scratch.priors_, priors_, "prior", path),
+                          check_new_names(scratch.embedders_, embedders_, "embedder", path)})
+    if (!s) {
       ::dlclose(library);
-      return Error{path, 0, 0, "plugin registers codec '" + c.name + "', which " + existing->origin + " already provides"};
+      return s;
     }
-  for (const PriorEntry& p : scratch.priors_)
-    if (const PriorEntry* existing = registered_prior(p.name)) {
-      ::dlclose(library);
-      return Error{path, 0, 0, "plugin registers prior '" + p.name + "', which " + existing->origin + " already provides"};
-    }
-  for (CodecEntry& c : scratch.codecs_) codecs_.push_back(std::move(c));
-  for (PriorEntry& p : scratch.priors_) priors_.push_back(std::move(p));
+  append(scratch.codecs_, codecs_);
+  append(scratch.priors_, priors_);
+  append(scratch.embedders_, embedders_);
   return {};  // the library stays loaded for the life of the process: its code backs the entries
 }
 

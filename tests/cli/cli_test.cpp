@@ -8,6 +8,8 @@
 #include <filesystem>
 #include <fstream>
 
+#include <nlohmann/json.hpp>
+
 #include "bvhtok/audio/audio.hpp"
 #include "bvhtok/skeleton/atomic_file.hpp"
 #include "bvhtok/skeleton/bvh_reader.hpp"
@@ -48,7 +50,7 @@ TEST_CASE("--help teaches every command, and a bad command line exits 2") {
                            "prior", "generate", "render", "view", "eval", "plugins", "Exit codes"})
     CHECK(contains(help.output, part));
   for (const char* cmd : {"info", "convert", "from-features", "subsets", "codec train", "prior train", "generate", "render",
-                          "view", "eval", "tokenize", "decode"}) {
+                          "view", "eval", "eval train-fgd", "tokenize", "decode"}) {
     const Run sub = run(std::string(cmd) + " --help");
     CAPTURE(cmd);
     CHECK(sub.code == 0);
@@ -323,6 +325,45 @@ TEST_CASE("commands without a model never load libtorch; the built-in codecs loa
   CHECK(contains(listed.output, "vqvae"));
   CHECK(contains(listed.output, "fsq"));
   CHECK(contains(listed.output, "built-in: "));
+  CHECK(contains(listed.output, "fgd-conv"));
+}
+
+TEST_CASE("eval train-fgd and eval --fgd: FGD 0 against itself, > 0 against other motion; torch only with --fgd") {
+  test::TempDir dir;
+  const std::string takes = std::string(BVHTOK_REPO_DATA) + "/takes";
+  const std::string a = takes + "/trn/bvh/demo_000.bvh", b = takes + "/val/bvh/demo_001.bvh";
+  REQUIRE(write_file_atomically(dir.file("fgd.yaml"), "network: {width: 16, feature_size: 8}\ntraining: {batch_size: 16}\n").ok());
+  const Run trained = run("eval train-fgd " + takes + " --joints trinity-upper --chunks 30,60 --steps 40 --threads 1 --config " +
+                          dir.file("fgd.yaml") + " -o " + dir.file("m.fgd"));
+  REQUIRE_MESSAGE(trained.code == 0, trained.output);
+  CHECK(contains(trained.output, "read 2 clip(s)"));
+  CHECK(contains(trained.output, "step 40/40"));
+  CHECK(contains(trained.output, "chunks of 30, 60 frames, 8 features"));
+
+  const Run evaluated = run("eval " + a + " " + b + " --reference " + a + " --fgd " + dir.file("m.fgd") + " --json " + dir.file("e.json"));
+  REQUIRE_MESSAGE(evaluated.code == 0, evaluated.output);
+  CHECK(contains(evaluated.output, "fgd30"));
+  CHECK(contains(evaluated.output, "FGD (all inputs pooled"));
+  std::string text;
+  REQUIRE(read_file(dir.file("e.json"), text).ok());
+  const nlohmann::json report = nlohmann::json::parse(text);
+  CHECK(report["inputs"][0]["fgd"]["30"].get<double>() < 1e-6);
+  CHECK(report["inputs"][1]["fgd"]["30"].get<double>() > 0.01);
+  CHECK(report["inputs"][1]["fgd"]["60"].get<double>() > 0.01);
+  CHECK(report["fgd_model"]["reference_chunks"]["30"].get<int>() == 12);  // 200 frames at 20 fps: starts 0, 15, .., 165
+
+  const Run without = run_with("LD_DEBUG=libs", "eval " + a);
+  CHECK(without.code == 0);
+  CHECK(!contains(without.output, "libtorch"));
+  CHECK(run("eval " + a + " --fgd " + dir.file("m.fgd")).code == 2);  // no reference
+  REQUIRE(write_file_atomically(dir.file("broken.fgd"), "BVHTOKFG").ok());
+  const Run broken = run("eval " + a + " --reference " + a + " --fgd " + dir.file("broken.fgd"));
+  CHECK(broken.code == 1);
+  CHECK(contains(broken.output, "broken.fgd"));
+  const Run genea = run("eval train-fgd " + takes + " --joints twh-upper --steps 1 -o " + dir.file("x.fgd"));
+  CHECK(genea.code == 1);
+  CHECK(contains(genea.output, "lacks the joint(s)"));
+  CHECK(!std::filesystem::exists(dir.file("x.fgd")));
 }
 
 TEST_CASE("codec train --codec vqvae: checkpoints, --resume to the same model, tokenize, decode, eval") {

@@ -322,12 +322,14 @@ TEST_CASE("the decoder's polyphase upsampling gives the plain upsample-then-conv
   CHECK(plain.abs().max().item<double>() > 1e-3);  // not trivially zero
 }
 
-TEST_CASE("register_codecs registers vqvae and fsq by name") {
+TEST_CASE("register_codecs registers vqvae and fsq by name, register_embedders fgd-conv") {
   struct Collect : PluginRegistrar {
     std::vector<std::string> names;
-    void add_codec(CodecEntry entry) override { names.push_back(entry.name); }
-    void add_prior(PriorEntry entry) override { names.push_back(entry.name); }
+    void add_codec(CodecEntry entry) override { names.push_back("codec " + entry.name); }
+    void add_prior(PriorEntry entry) override { names.push_back("prior " + entry.name); }
+    void add_embedder(EmbedderEntry entry) override { names.push_back("embedder " + entry.name); }
   } collect;
   codec::register_codecs(collect);
-  CHECK(collect.names == std::vector<std::string>{"vqvae", "fsq"});
+  codec::register_embedders(collect);
+  CHECK(collect.names == std::vector<std::string>{"codec vqvae", "codec fsq", "embedder fgd-conv"});
 }

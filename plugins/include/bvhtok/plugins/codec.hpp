@@ -16,9 +16,9 @@
 
 namespace bvhtok {
 
-/// Version of this interface (codec.hpp, prior.hpp, tensor.hpp, registry.hpp). A plugin built against
+/// Version of this interface (codec.hpp, prior.hpp, embedder.hpp, tensor.hpp, registry.hpp). A plugin built against
 /// another version is refused at load time, naming both versions. Bump on any change to these headers.
-constexpr int kPluginInterfaceVersion = 3;  // 3 added priors
+constexpr int kPluginInterfaceVersion = 4;  // 3 added priors, 4 motion embedders
 
 /// Training data handed to a codec: normalised windows, split into training and validation sets.
 struct CodecTrainingData {
