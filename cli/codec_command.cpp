@@ -10,6 +10,7 @@
 #include "bvhtok/skeleton/atomic_file.hpp"
 #include "bvhtok/skeleton/bvh_writer.hpp"
 #include "commands.hpp"
+#include "launch.hpp"
 #include "progress.hpp"
 
 namespace bvhtok::cli {
@@ -21,30 +22,39 @@ struct TrainFlags {
   std::vector<std::string> plugins;
   long steps = 1000, checkpoint_every = 500;
   unsigned seed = 0, threads = std::max(1u, std::thread::hardware_concurrency());
+  LaunchFlags launch;
 };
 
 // "step 120/1000  loss 0.1230  recon 0.1200  perplexity 45.2  codes 60/64  resets 0  12.3 steps/s  ~71 s left"
-// "step 120/2000  loss 0.4100  recon 0.3900  val 0.4500  perplexity 98.0  codes used 120  resets 3  8.10 steps/s  ~232 s left"
+// "step 120/2000  loss 0.4100  recon 0.3900  val 0.4500  perplexity 98.0  codes used 120  resets 3 (total)  8.10 steps/s  ~232 s left"
 class TrainProgress {
  public:
   void operator()(const CodecTrainProgress& p) {
     if (p.validation_reconstruction >= 0) validation_ = p.validation_reconstruction;
+    resets_ += p.resets;
     if (!line_.due(p.step, p.steps)) return;
     char details[256], validation[48] = "";
     if (validation_ >= 0) std::snprintf(validation, sizeof validation, "  val %.4f", validation_);
-    std::snprintf(details, sizeof details, "loss %.4f  recon %.4f%s  perplexity %.1f  codes used %d  resets %d", p.loss,
-                  p.reconstruction, validation, p.perplexity, p.codes_used, p.resets);
+    int n = std::snprintf(details, sizeof details, "loss %.4f  recon %.4f%s  perplexity %.1f  codes used %d  resets %ld (total)",
+                          p.loss, p.reconstruction, validation, p.perplexity, p.codes_used, resets_);
+    if (p.communication_seconds > 0 && n > 0 && n < static_cast<int>(sizeof details))
+      std::snprintf(details + n, sizeof details - n, "  all-reduce %.1f s", p.communication_seconds);
     line_.draw(p.step, p.steps, details);
   }
 
  private:
   TrainingProgressLine line_;
   double validation_ = -1;
+  long resets_ = 0;  // dead codes reset since this run started
 };
 
 int run_train(const TrainFlags& flags) {
+  if (std::optional<int> job = spawn_local_ranks(flags.launch)) return *job;
+  const std::optional<DistributedOptions> rank = this_rank(flags.launch);
+  if (!rank) return kExitUsage;
   if (int code = load_requested_plugins(flags.plugins); code != kExitOk) return code;
   CodecTrainRequest request;
+  request.options.distributed = *rank;
   request.dataset = flags.dataset;
   request.codec = flags.codec;
   request.options.steps = flags.steps;
@@ -60,10 +70,15 @@ int run_train(const TrainFlags& flags) {
   if (!read_config_file(flags.config, request.config_yaml)) return kExitInputError;
   TrainProgress progress;
   ModelFile model;
-  Expected<ModelFile> trained = train_codec_model(request, [&](const CodecTrainProgress& p) { progress(p); });
+  Expected<ModelFile> trained = train_codec_model(request, [&](const CodecTrainProgress& p) {
+    if (rank->rank == 0) progress(p);
+  });
   name_config_file(trained, "codec config", flags.config);
-  if (!value_or_report(std::move(trained), model))
+  if (!value_or_report(std::move(trained), model)) {
+    if (rank->distributed()) std::cerr << "rank " << rank->rank << " of " << rank->world_size << " stopped\n";
     return kExitInputError;
+  }
+  if (rank->rank != 0) return kExitOk;  // rank 0 writes the model
   if (!ok_or_report(write_model_file(flags.output, model))) return kExitOutputError;
   std::printf("%s: codec %s, %ld steps, %d tokens per window of %d frames, codebook %d, %d features\n",
               flags.output.c_str(), model.codec.c_str(), model.trained_steps, model.tokens_per_window, model.window_frames,
@@ -155,8 +170,12 @@ void add_codec_commands(CLI::App& app, Runner& run) {
             "the codec's config and state, the dataset's statistics, skeleton and cleaning options (data-spec/model.md).\n"
             "Every --checkpoint-every steps, and at the end, a checkpoint OUTPUT.ckpt is written (atomically); if the run\n"
             "stops, or to train longer, continue it with --resume OUTPUT.ckpt (same dataset; --steps is the total). One\n"
-            "thread and a fixed --seed give bit-identical models, resumed or not.\n\n"
+            "thread and a fixed --seed give bit-identical models, resumed or not.\n"
+            "Data-parallel (vqvae, fsq): --nproc N starts N ranks here; on several machines start the same command on\n"
+            "each with WORLD_SIZE, RANK, MASTER_ADDR, MASTER_PORT set (data-spec/distributed.md). Each rank reads its\n"
+            "shard of the windows, gradients and codebook statistics are summed, rank 0 writes; training.batch_size is the whole batch.\n\n"
             "Examples:\n  bvhtok codec train --dataset data/upper --codec vqvae -o upper.model --steps 20000\n"
+            "  bvhtok codec train --dataset data/upper --codec vqvae -o upper.model --nproc 2 --threads 1\n"
             "  bvhtok codec train --dataset data/upper --codec fsq --config small.yaml -o upper_fsq.model\n"
             "  bvhtok codec train --dataset data/upper --resume upper.model.ckpt -o upper.model --steps 20000\n"
             "  bvhtok codec train --dataset data/upper --codec kmeans --plugin ./libbvhtok_kmeans_codec.so -o upper.model");
@@ -169,7 +188,9 @@ void add_codec_commands(CLI::App& app, Runner& run) {
   t->add_option("--threads", train->threads, "Compute threads (default: all cores)")->check(CLI::PositiveNumber);
   t->add_option("--checkpoint-every", train->checkpoint_every, "Steps between checkpoints to OUTPUT.ckpt (default 500; 0: none)")
       ->check(CLI::NonNegativeNumber);
-  t->add_option("--resume", train->resume, "Continue the run saved in this checkpoint")->check(CLI::ExistingFile);
+  t->add_option("--resume", train->resume, "Continue the run saved in this checkpoint (with any number of ranks)")
+      ->check(CLI::ExistingFile);
+  add_launch_options(t, train->launch);
   add_plugin_flag(t, train->plugins);
   t->callback([&run, train] { run = [train] { return run_train(*train); }; });
 

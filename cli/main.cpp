@@ -5,6 +5,7 @@
 #include <iostream>
 
 #include "commands.hpp"
+#include "launch.hpp"
 
 namespace {
 // libgomp (pulled in by libsoxr, and used by libtorch) reads OMP_WAIT_POLICY once, when it is
@@ -21,6 +22,7 @@ void ensure_passive_openmp(char** argv) {
 int main(int argc, char** argv) {
   using namespace bvhtok::cli;
   ensure_passive_openmp(argv);
+  set_command_line(argc, argv);
   CLI::App app{
       "bvhtok: clean speech-and-motion capture, turn it into features and tokens, train the two models of the\n"
       "DeepMotion GENEA 2022 entry (a VQ-VAE tokenizer and a GPT prior), and get gestures for speech back as BVH.\n\n"

@@ -13,6 +13,7 @@ bvhtok_module(plugins
   src/tokens.cpp
   src/codec_eval.cpp
   src/fgd_model.cpp
+  src/distributed.cpp
 )
 find_package(ZLIB REQUIRED)
 target_link_libraries(bvhtok_plugins PUBLIC bvhtok::metrics bvhtok::motion bvhtok::skeleton yaml-cpp PRIVATE ${CMAKE_DL_LIBS} ZLIB::ZLIB nlohmann_json::nlohmann_json)

@@ -12,7 +12,7 @@ packages=(
   libsndfile1-dev libsoxr-dev nlohmann-json3-dev zlib1g-dev
   libstb-dev libgif-dev
   clang libclang-rt-dev
-  libtorch-dev
+  libtorch-dev libgloo-dev
   python3-numpy python3-torch
   chromium
 )

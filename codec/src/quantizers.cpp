@@ -40,11 +40,12 @@ void VectorQuantizerImpl::initialise(const torch::Tensor& flat, std::mt19937_64&
   initialised.fill_(1);
 }
 
-void VectorQuantizerImpl::update(const torch::Tensor& flat, const torch::Tensor& codes) {
+void VectorQuantizerImpl::update(const torch::Tensor& flat, const torch::Tensor& codes, const BatchContext& batch) {
   const double decay = config_.ema_decay, epsilon = config_.laplace_epsilon;
   const std::int64_t k = config_.codebook_size;
   const torch::Tensor counts = torch::bincount(codes, {}, k).to(torch::kFloat);
   const torch::Tensor sums = torch::zeros_like(ema_sum).index_add_(0, codes, flat);
+  if (batch.sum) batch.sum({counts, sums});  // the whole batch's assignments
   ema_count.mul_(decay).add_(counts, 1 - decay);
   ema_sum.mul_(decay).add_(sums, 1 - decay);
   const torch::Tensor total = ema_count.sum();
@@ -64,21 +65,24 @@ int VectorQuantizerImpl::reset_dead(const torch::Tensor& flat, std::mt19937_64& 
   return static_cast<int>(count);
 }
 
-Quantized VectorQuantizerImpl::quantize(const torch::Tensor& z, bool training, std::mt19937_64& rng) {
+Quantized VectorQuantizerImpl::quantize(const torch::Tensor& z, bool training, std::mt19937_64& rng,
+                                        const BatchContext& batch) {
   const torch::Tensor flat = flatten_latents(z);
+  const torch::Tensor all = batch.all_latents.defined() ? batch.all_latents : flat.detach();
   Quantized out;
   {
     torch::NoGradGuard no_grad;
     const torch::Tensor detached = flat.detach();
-    if (training && initialised.item<float>() == 0) initialise(detached, rng);
+    if (training && initialised.item<float>() == 0) initialise(all, rng);
     out.indices = nearest(detached);
     if (training) {
-      update(detached, out.indices);
-      if (config_.reset_dead_codes) out.resets = reset_dead(detached, rng);
+      update(detached, out.indices, batch);
+      if (config_.reset_dead_codes) out.resets = reset_dead(all, rng);
     }
   }
   const torch::Tensor chosen = codebook.index_select(0, out.indices);
-  out.commitment = torch::mse_loss(flat, chosen.detach());
+  // The mean over the whole batch of ||z - sg(q)||^2 per latent value (this rank's part of it).
+  out.commitment = (flat - chosen.detach()).pow(2).sum() / static_cast<double>(all.numel());
   const torch::Tensor straight_through = flat + (chosen - flat).detach();
   out.latents = unflatten_latents(straight_through, z);
   out.indices = out.indices.reshape({z.size(0), z.size(2)});
@@ -128,7 +132,7 @@ torch::Tensor ScalarQuantizerImpl::rounded(const torch::Tensor& z) {
   return straight_through / half_width_;
 }
 
-Quantized ScalarQuantizerImpl::quantize(const torch::Tensor& z, bool, std::mt19937_64&) {
+Quantized ScalarQuantizerImpl::quantize(const torch::Tensor& z, bool, std::mt19937_64&, const BatchContext&) {
   const torch::Tensor levels = rounded(project_in(z));
   Quantized out;
   out.latents = project_out(levels);

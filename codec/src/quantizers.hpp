@@ -4,7 +4,9 @@
 
 #include <torch/torch.h>
 
+#include <functional>
 #include <random>
+#include <vector>
 
 #include "bvhtok/codec/codec_config.hpp"
 
@@ -17,9 +19,20 @@ struct Quantized {
   int resets = 0;            ///< dead codes replaced in this step
 };
 
-/// A quantizer: latents -> codes -> latents. `training` updates its state (EMA, resets) using `rng`.
+/// What a training step's quantizer knows of the whole batch. In data-parallel training each rank
+/// quantizes its part of the batch, and the codebook must change the same way on every rank.
+struct BatchContext {
+  /// (rows, d): the detached latents of the whole batch (every rank's), in batch order, the same on
+  /// every rank; on one process, the latents being quantized.
+  torch::Tensor all_latents;
+  /// Replaces each tensor by its sum over the ranks (nothing on one process).
+  std::function<void(const std::vector<torch::Tensor>&)> sum;
+};
+
+/// A quantizer: latents -> codes -> latents. `training` updates its state (EMA, resets) using `rng`
+/// and `batch`; losses are normalised by the whole batch's size, so the ranks' gradients add up.
 struct QuantizerImpl : torch::nn::Module {
-  virtual Quantized quantize(const torch::Tensor& z, bool training, std::mt19937_64& rng) = 0;
+  virtual Quantized quantize(const torch::Tensor& z, bool training, std::mt19937_64& rng, const BatchContext& batch) = 0;
   /// (N, d, L) -> (N, L) int64, no gradient, no update.
   virtual torch::Tensor indices(const torch::Tensor& z) = 0;
   /// (N, L) int64 in [0, codebook_size) -> (N, d, L).
@@ -32,7 +45,7 @@ struct QuantizerImpl : torch::nn::Module {
 /// to random current latents.
 struct VectorQuantizerImpl : QuantizerImpl {
   VectorQuantizerImpl(const VectorQuantizerConfig& config, int code_dim);
-  Quantized quantize(const torch::Tensor& z, bool training, std::mt19937_64& rng) override;
+  Quantized quantize(const torch::Tensor& z, bool training, std::mt19937_64& rng, const BatchContext& batch) override;
   torch::Tensor indices(const torch::Tensor& z) override;
   torch::Tensor dequantize(const torch::Tensor& indices) override;
   int codebook_size() const override { return config_.codebook_size; }
@@ -42,7 +55,7 @@ struct VectorQuantizerImpl : QuantizerImpl {
  private:
   torch::Tensor nearest(const torch::Tensor& flat) const;  // (M, d) -> (M,) int64
   void initialise(const torch::Tensor& flat, std::mt19937_64& rng);
-  void update(const torch::Tensor& flat, const torch::Tensor& codes);
+  void update(const torch::Tensor& flat, const torch::Tensor& codes, const BatchContext& batch);
   int reset_dead(const torch::Tensor& flat, std::mt19937_64& rng);
   VectorQuantizerConfig config_;
 };
@@ -51,7 +64,7 @@ struct VectorQuantizerImpl : QuantizerImpl {
 /// to the levels (straight-through), the code = the mixed-radix number of the rounded values.
 struct ScalarQuantizerImpl : QuantizerImpl {
   ScalarQuantizerImpl(const FsqConfig& config, int code_dim);
-  Quantized quantize(const torch::Tensor& z, bool training, std::mt19937_64& rng) override;
+  Quantized quantize(const torch::Tensor& z, bool training, std::mt19937_64& rng, const BatchContext& batch) override;
   torch::Tensor indices(const torch::Tensor& z) override;
   torch::Tensor dequantize(const torch::Tensor& indices) override;
   int codebook_size() const override;

@@ -1,5 +1,6 @@
 #include "torch_codec.hpp"
 
+#include "bvhtok/plugins/yaml_config.hpp"
 #include "bvhtok/torch_support/torch_support.hpp"
 
 #include <algorithm>
@@ -55,37 +56,70 @@ void TorchCodec::build(unsigned seed) {
   step_ = 0;
 }
 
-torch::Tensor TorchCodec::sample_batch(const TensorView& windows) {
-  std::uniform_int_distribution<std::int64_t> pick(0, windows.shape[0] - 1);
-  std::vector<std::int64_t> rows(static_cast<std::size_t>(config_.training.batch_size));
-  for (auto& r : rows) r = pick(rng_);
-  return window_tensor(windows).index_select(0, torch::tensor(rows, torch::kLong)).permute({0, 2, 1}).contiguous();
+TorchCodec::BatchPart TorchCodec::sample_batch(const TensorView& windows, std::int64_t total,
+                                               const torch_support::Collective& ranks) {
+  // Every rank draws the same window numbers of the whole set and takes those in its shard.
+  std::uniform_int_distribution<std::int64_t> pick(0, total - 1);
+  const int world = ranks.world_size();
+  std::vector<std::int64_t> rows, positions;
+  for (int b = 0; b < config_.training.batch_size; ++b) {
+    const std::int64_t t = pick(rng_);
+    if (t % world != ranks.rank()) continue;
+    rows.push_back(t / world);
+    positions.push_back(b);
+  }
+  const torch::Tensor x = window_tensor(windows).index_select(0, torch::tensor(rows, torch::kLong)).permute({0, 2, 1}).contiguous();
+  return {x, torch::tensor(positions, torch::kLong), config_.training.batch_size};
 }
 
-TorchCodec::StepResult TorchCodec::train_step(const torch::Tensor& x, double variance) {
+TorchCodec::StepResult TorchCodec::train_step(const BatchPart& batch, double variance, torch_support::Collective& ranks) {
   const TrainingConfig& t = config_.training;
   const double lr = t.learning_rate * (warmup_ > 0 ? std::min(1.0, static_cast<double>(step_ + 1) / warmup_) : 1.0);
   for (auto& group : optimizer_->param_groups()) static_cast<torch::optim::AdamWOptions&>(group.options()).lr(lr);
 
-  const torch::Tensor z = net_->encoder(x);
-  const Quantized q = net_->quantizer->quantize(z, true, rng_);
+  const torch::Tensor& x = batch.windows;
+  const torch::Tensor z = net_->encoder(x);  // (n, d, L)
+  BatchContext context;
+  if (ranks.distributed()) {
+    // The latents of the whole batch, in batch order, on every rank (for initialisation and resets).
+    torch::Tensor all = torch::zeros({batch.batch_size, z.size(2), z.size(1)});
+    all.index_copy_(0, batch.positions, z.detach().permute({0, 2, 1}));
+    ranks.sum(all);
+    context.all_latents = all.reshape({-1, z.size(1)});
+    context.sum = [&ranks](const std::vector<torch::Tensor>& tensors) { ranks.sum(tensors); };
+  }
+  const Quantized q = net_->quantizer->quantize(z, true, rng_, context);
   const torch::Tensor reconstruction = net_->decoder(q.latents);
-  const torch::Tensor recon_loss = (reconstruction - x).abs().mean() / variance;
+  // Means over the whole batch (this rank's share of them): the ranks' gradients add up to the batch's.
+  const double values = static_cast<double>(batch.batch_size) * window_frames_ * feature_size_;
+  const torch::Tensor recon_loss = (reconstruction - x).abs().sum() / values / variance;
   torch::Tensor loss = recon_loss + config_.vq.commitment * q.commitment;
   if (t.velocity_weight > 0) {
     const torch::Tensor velocity = reconstruction.diff(1, 2) - x.diff(1, 2);
-    loss = loss + t.velocity_weight * velocity.abs().mean() / variance;
+    const double differences = static_cast<double>(batch.batch_size) * (window_frames_ - 1) * feature_size_;
+    loss = loss + t.velocity_weight * velocity.abs().sum() / differences / variance;
   }
   optimizer_->zero_grad();
   loss.backward();
+  if (ranks.distributed()) {
+    std::vector<torch::Tensor> gradients;
+    for (torch::Tensor& p : net_->parameters()) {
+      if (!p.mutable_grad().defined()) p.mutable_grad() = torch::zeros_like(p);
+      gradients.push_back(p.mutable_grad());
+    }
+    ranks.sum(gradients);
+  }
   optimizer_->step();
   ++step_;
-  return {loss.item<double>(), recon_loss.item<double>(), q.indices, q.resets};
+  torch::Tensor counts = torch::bincount(q.indices.reshape({-1}), {}, codebook_size()).to(torch::kFloat);
+  torch::Tensor totals = torch::stack({loss.detach(), recon_loss.detach()});
+  ranks.sum(std::vector<torch::Tensor>{counts, totals});
+  return {totals[0].item<double>(), totals[1].item<double>(), counts, q.resets};
 }
 
-double TorchCodec::validation_loss(const TensorView& windows, double variance) const {
+double TorchCodec::validation_loss(const TensorView& windows, double variance, torch_support::Collective& ranks) const {
   torch::InferenceMode inference;
-  const std::int64_t n = std::min<std::int64_t>(windows.shape[0], kValidationWindows);
+  const std::int64_t n = std::min<std::int64_t>(windows.shape[0], kValidationWindows / ranks.world_size());
   const torch::Tensor all = window_tensor(windows);
   double sum = 0;
   for (std::int64_t start = 0; start < n; start += kInferenceBatch) {
@@ -94,51 +128,88 @@ double TorchCodec::validation_loss(const TensorView& windows, double variance) c
     const torch::Tensor reconstruction = net_->decoder(net_->quantizer->dequantize(net_->quantizer->indices(z)));
     sum += (reconstruction - x).abs().sum().item<double>();
   }
-  return sum / (static_cast<double>(n) * window_frames_ * feature_size_) / variance;
+  torch::Tensor totals = torch::tensor({sum, static_cast<double>(n)}, torch::kDouble);
+  ranks.sum(totals);
+  const double windows_seen = totals[1].item<double>();
+  return windows_seen > 0 ? totals[0].item<double>() / (windows_seen * window_frames_ * feature_size_) / variance : -1;
 }
+
+namespace {
+// The variance of every value of the training set (all ranks' shards).
+double training_variance(const torch::Tensor& windows, torch_support::Collective& ranks) {
+  const torch::Tensor values = windows.to(torch::kDouble);
+  torch::Tensor moments = torch::stack({values.sum(), values.pow(2).sum(), torch::tensor(static_cast<double>(values.numel()), torch::kDouble)});
+  ranks.sum(moments);
+  const double sum = moments[0].item<double>(), squares = moments[1].item<double>(), n = moments[2].item<double>();
+  return n > 1 ? (squares - sum * sum / n) / (n - 1) : 0;
+}
+
+std::vector<torch::Tensor> state_tensors(torch::nn::Module& module) {
+  std::vector<torch::Tensor> out;
+  for (const torch::Tensor& p : module.parameters()) out.push_back(p.detach());
+  for (const torch::Tensor& b : module.buffers()) out.push_back(b);
+  return out;
+}
+}  // namespace
 
 Status TorchCodec::train(const CodecTrainingData& data, const CodecTrainOptions& options,
                          const std::function<void(const CodecTrainProgress&)>& progress) {
   if (Status s = check_windows(data.train, window_frames_, feature_size_, "training windows"); !s) return s;
-  if (data.train.shape[0] == 0) return Error{"", 0, 0, "no training windows"};
-  const bool validate = data.validation.shape.size() == 3 && data.validation.shape[0] > 0;
+  const std::int64_t train_total = data.train_total >= 0 ? data.train_total : data.train.shape[0];
+  if (train_total == 0) return Error{"", 0, 0, "no training windows"};
+  const bool validate = data.validation.shape.size() == 3 &&
+                        (data.validation_total >= 0 ? data.validation_total : data.validation.shape[0]) > 0;
   if (validate)
     if (Status s = check_windows(data.validation, window_frames_, feature_size_, "validation windows"); !s) return s;
-  return guarded("training", [&]() -> Status {
+  const DistributedOptions& job = options.distributed;
+  const std::string what = !job.distributed() ? std::string("training")
+                                              : "training as rank " + std::to_string(job.rank) + " of " +
+                                                    std::to_string(job.world_size) + " (another rank stopped, or did not "
+                                                    "answer within the timeout of " + config::number(job.timeout_seconds) + " s)";
+  return guarded(what.c_str(), [&]() -> Status {
     torch::set_num_threads(static_cast<int>(std::max(1u, options.threads)));
+    torch_support::Collective ranks(job);
     if (fresh_) {
       build(options.seed);
       warmup_ = std::min(config_.training.warmup_steps, options.steps / 10);  // kept by checkpoints
     }
     fresh_ = false;
+    ranks.broadcast(state_tensors(*net_));  // every rank starts from rank 0's weights
     net_->train();
     // The variance of the (normalised) training data: the reconstruction loss is L1 / variance.
-    const double variance = std::max(1e-8, window_tensor(data.train).var().item<double>());
-    const std::int64_t k = codebook_size();
+    const double variance = std::max(1e-8, training_variance(window_tensor(data.train), ranks));
+    auto check_same_weights = [&]() -> Status {
+      if (ranks.same_everywhere(state_tensors(*net_))) return {};
+      return Error{"", 0, 0, "the ranks' weights or codebooks differ (rank " + std::to_string(ranks.rank()) +
+                                 "): a rank computed something else; was every rank started with the same options?"};
+    };
     while (step_ < options.steps) {
-      const StepResult r = train_step(sample_batch(data.train), variance);
+      const StepResult r = train_step(sample_batch(data.train, train_total, ranks), variance, ranks);
       CodecTrainProgress p;
       p.step = step_;
       p.steps = options.steps;
       p.loss = r.loss;
       p.reconstruction = r.reconstruction;
       p.resets = r.resets;
-      const torch::Tensor counts = torch::bincount(r.indices.reshape({-1}), {}, k).to(torch::kDouble);
+      const torch::Tensor counts = r.counts.to(torch::kDouble);
       const torch::Tensor probability = counts / counts.sum();
       p.perplexity = std::exp(-(probability * torch::log(probability.clamp_min(1e-12))).sum().item<double>());
       p.codes_used = static_cast<int>((counts > 0).sum().item<std::int64_t>());
       if (validate && (step_ % config_.training.validate_every == 0 || step_ == options.steps)) {
         net_->eval();
-        p.validation_reconstruction = validation_loss(data.validation, variance);
+        p.validation_reconstruction = validation_loss(data.validation, variance, ranks);
         net_->train();
       }
+      p.communication_seconds = ranks.seconds_communicating();
       if (progress) progress(p);
       if (options.checkpoint && options.checkpoint_every > 0 && step_ % options.checkpoint_every == 0 &&
-          step_ < options.steps)
+          step_ < options.steps) {
+        if (Status s = check_same_weights(); !s) return s;
         if (Status s = options.checkpoint(step_); !s) return s;
+      }
     }
     net_->eval();
-    return {};
+    return check_same_weights();
   });
 }
 

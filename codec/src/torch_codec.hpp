@@ -8,6 +8,7 @@
 
 #include "bvhtok/codec/codec_config.hpp"
 #include "bvhtok/plugins/codec.hpp"
+#include "bvhtok/torch_support/collective.hpp"
 #include "networks.hpp"
 #include "quantizers.hpp"
 
@@ -46,13 +47,18 @@ class TorchCodec final : public Codec {
  private:
   struct StepResult {
     double loss, reconstruction;
-    torch::Tensor indices;
+    torch::Tensor counts;  // (K) codes of the whole batch
     int resets;
   };
+  // This rank's part of a batch: its windows (n, P, T) and their positions in the whole batch.
+  struct BatchPart {
+    torch::Tensor windows, positions;
+    std::int64_t batch_size;
+  };
   void build(unsigned seed);
-  StepResult train_step(const torch::Tensor& batch, double variance);
-  double validation_loss(const TensorView& windows, double variance) const;
-  torch::Tensor sample_batch(const TensorView& windows);
+  StepResult train_step(const BatchPart& batch, double variance, torch_support::Collective& ranks);
+  double validation_loss(const TensorView& windows, double variance, torch_support::Collective& ranks) const;
+  BatchPart sample_batch(const TensorView& windows, std::int64_t total, const torch_support::Collective& ranks);
 
   std::string name_;
   CodecConfig config_;

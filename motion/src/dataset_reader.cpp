@@ -26,7 +26,9 @@ void hold_out_when_no_validation(std::vector<bool>& is_validation, int holdout) 
     is_validation[i] = (is_validation.size() - 1 - i) % static_cast<std::size_t>(holdout) == 0;
 }
 
-Expected<DatasetWindows> load_dataset_windows(const std::string& dir, int holdout) {
+Expected<DatasetWindows> load_dataset_windows(const std::string& dir, int holdout, DatasetShard shard) {
+  if (shard.count < 1 || shard.index < 0 || shard.index >= shard.count)
+    return Error{dir, 0, 0, "shard " + std::to_string(shard.index) + " of " + std::to_string(shard.count) + " does not exist"};
   const std::string index_path = dir + "/index.json";
   std::string text;
   if (Status s = read_file(index_path, text); !s) return s.error();
@@ -49,25 +51,39 @@ Expected<DatasetWindows> load_dataset_windows(const std::string& dir, int holdou
   } catch (const nlohmann::json::exception& e) {
     return Error{index_path, 0, 0, std::string("malformed index: ") + e.what()};
   }
-  Expected<NpyArray> windows = read_npy(dir + "/windows.npy");
+  hold_out_when_no_validation(is_validation, holdout);
+  // Which rows this shard keeps: the position of each window among those of its split.
+  std::vector<bool> keep(is_validation.size());
+  for (std::size_t i = 0; i < is_validation.size(); ++i) {
+    std::size_t& position = is_validation[i] ? out.validation_total : out.train_total;
+    keep[i] = position % static_cast<std::size_t>(shard.count) == static_cast<std::size_t>(shard.index);
+    ++position;
+  }
+  std::size_t rows = 0;
+  Expected<NpyArray> windows =
+      read_npy_rows(dir + "/windows.npy", [&](std::size_t row) { return row < keep.size() && keep[row]; }, &rows);
   Expected<NpyArray> mean = read_npy(dir + "/mean.npy");
   Expected<NpyArray> std = read_npy(dir + "/std.npy");
   for (const auto* a : {&windows, &mean, &std})
     if (!*a) return a->error();
-  if (windows->shape.size() != 3 || windows->shape[0] != is_validation.size() || mean->data.size() != windows->shape[2] ||
+  std::size_t kept = 0;
+  for (bool k : keep) kept += k;
+  if (windows->shape.size() != 3 || rows != keep.size() || windows->shape[0] != kept || mean->data.size() != windows->shape[2] ||
       std->data.size() != windows->shape[2])
     return Error{dir, 0, 0, "windows.npy, mean.npy, std.npy and index.json disagree on the number of windows or features"};
   out.frames = static_cast<int>(windows->shape[1]);
   out.features = static_cast<int>(windows->shape[2]);
   out.mean = mean->data;
   out.std = std->data;
-  hold_out_when_no_validation(is_validation, holdout);
   const std::size_t window_size = static_cast<std::size_t>(out.frames) * static_cast<std::size_t>(out.features);
+  std::size_t row = 0;
   for (std::size_t i = 0; i < is_validation.size(); ++i) {
+    if (!keep[i]) continue;
     std::vector<float>& target = is_validation[i] ? out.validation : out.train;
-    target.insert(target.end(), windows->data.begin() + static_cast<std::ptrdiff_t>(i * window_size),
-                  windows->data.begin() + static_cast<std::ptrdiff_t>((i + 1) * window_size));
+    target.insert(target.end(), windows->data.begin() + static_cast<std::ptrdiff_t>(row * window_size),
+                  windows->data.begin() + static_cast<std::ptrdiff_t>((row + 1) * window_size));
     (is_validation[i] ? out.validation_count : out.train_count)++;
+    ++row;
   }
   normalise_features(out.train, out.mean, out.std);
   normalise_features(out.validation, out.mean, out.std);

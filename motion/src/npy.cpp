@@ -1,6 +1,8 @@
 #include "bvhtok/motion/npy.hpp"
 
 #include <algorithm>
+#include <fstream>
+#include <functional>
 #include <cerrno>
 #include <cstdint>
 #include <cstring>
@@ -146,12 +148,11 @@ struct RawNpy {
   std::size_t data_offset = 0;
 };
 
-Expected<RawNpy> read_raw_npy(const std::string& path) {
-  RawNpy raw;
-  std::string& bytes = raw.bytes;
-  if (Status s = read_file(path, bytes); !s) return s.error();
-  auto fail = [&](const std::string& why) { return Error{path, 0, 0, why}; };
-  if (bytes.size() < 10 || bytes.compare(0, kMagicSize, kMagic, kMagicSize) != 0)
+// Parses the header at the start of `bytes` (at least the whole header) of a file of `file_size`
+// bytes: shape, dtype and where the data starts, checked against the file size.
+Status parse_npy_header(const std::string& path, std::string_view bytes, std::size_t file_size, RawNpy& raw) {
+  auto fail = [&](const std::string& why) -> Status { return Error{path, 0, 0, why}; };
+  if (bytes.size() < 10 || bytes.compare(0, kMagicSize, std::string_view(kMagic, kMagicSize)) != 0)
     return fail("not a .npy file (bad magic)");
   const int major = static_cast<unsigned char>(bytes[6]);
   std::size_t header_len = 0, offset = 0;
@@ -191,12 +192,19 @@ Expected<RawNpy> read_raw_npy(const std::string& path) {
     count *= value;
     raw.shape.push_back(value);
   }
-  const std::size_t body = bytes.size() - offset - header_len;
+  const std::size_t body = file_size - offset - header_len;
   if (count > body / raw.item || body != count * raw.item)
     return fail("data size " + std::to_string(body) + " bytes does not match shape " + std::string(shape) + " of " +
                 std::to_string(raw.item) + "-byte values");
   raw.count = count;
   raw.data_offset = offset + header_len;
+  return {};
+}
+
+Expected<RawNpy> read_raw_npy(const std::string& path) {
+  RawNpy raw;
+  if (Status s = read_file(path, raw.bytes); !s) return s.error();
+  if (Status s = parse_npy_header(path, raw.bytes, raw.bytes.size(), raw); !s) return s.error();
   return raw;
 }
 
@@ -241,6 +249,50 @@ Expected<NpyIntArray<std::int16_t>> read_npy_int16(const std::string& path) {
 }
 Expected<NpyIntArray<std::int32_t>> read_npy_int32(const std::string& path) {
   return read_npy_integers<std::int32_t>(path, "<i4");
+}
+
+Expected<NpyArray> read_npy_rows(const std::string& path, const std::function<bool(std::size_t row)>& keep,
+                                 std::size_t* total_rows) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return Error{path, 0, 0, "cannot open for reading"};
+  in.seekg(0, std::ios::end);
+  const std::size_t file_size = static_cast<std::size_t>(in.tellg());
+  in.seekg(0);
+  std::string prefix(std::min<std::size_t>(file_size, 12), '\0');
+  in.read(prefix.data(), static_cast<std::streamsize>(prefix.size()));
+  RawNpy raw;
+  if (prefix.size() >= 10 && prefix.compare(0, kMagicSize, std::string(kMagic, kMagicSize)) == 0) {
+    const int major = static_cast<unsigned char>(prefix[6]);
+    std::size_t header_len = static_cast<unsigned char>(prefix[8]) | (static_cast<std::size_t>(static_cast<unsigned char>(prefix[9])) << 8);
+    std::size_t offset = 10;
+    if ((major == 2 || major == 3) && prefix.size() >= 12) {
+      header_len = 0;
+      for (int i = 0; i < 4; ++i) header_len |= static_cast<std::size_t>(static_cast<unsigned char>(prefix[8 + i])) << (8 * i);
+      offset = 12;
+    }
+    const std::size_t want = std::min(file_size, offset + header_len);
+    prefix.resize(want);
+    in.seekg(0);
+    in.read(prefix.data(), static_cast<std::streamsize>(want));
+  }
+  if (Status s = parse_npy_header(path, prefix, file_size, raw); !s) return s.error();
+  if (raw.descr != "<f4") return Error{path, 0, 0, "dtype '" + raw.descr + "': expected float32 ('<f4')"};
+  if (raw.shape.empty()) return Error{path, 0, 0, "a 0-dimensional array has no rows"};
+  const std::size_t rows = raw.shape[0], row_values = rows > 0 ? raw.count / rows : 0;
+  if (total_rows) *total_rows = rows;
+  NpyArray array;
+  array.shape = raw.shape;
+  array.shape[0] = 0;
+  for (std::size_t r = 0; r < rows; ++r) {
+    if (!keep(r)) continue;
+    const std::size_t at = array.data.size();
+    array.data.resize(at + row_values);
+    in.seekg(static_cast<std::streamoff>(raw.data_offset + r * row_values * 4));
+    in.read(reinterpret_cast<char*>(array.data.data() + at), static_cast<std::streamsize>(row_values * 4));
+    if (!in) return Error{path, 0, 0, "read error at row " + std::to_string(r)};
+    ++array.shape[0];
+  }
+  return array;
 }
 
 }  // namespace bvhtok

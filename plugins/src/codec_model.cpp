@@ -83,9 +83,10 @@ Expected<std::unique_ptr<Codec>> resume_codec(const std::string& path, const Cod
 
 Expected<ModelFile> train_codec_model(const CodecTrainRequest& request,
                                       const std::function<void(const CodecTrainProgress&)>& progress) {
-  Expected<DatasetWindows> data = load_dataset_windows(request.dataset);
+  const DistributedOptions& ranks = request.options.distributed;
+  Expected<DatasetWindows> data = load_dataset_windows(request.dataset, 10, {ranks.rank, ranks.world_size});
   if (!data) return data.error();
-  if (data->train_count == 0) return Error{request.dataset, 0, 0, "the dataset has no training windows"};
+  if (data->train_total == 0) return Error{request.dataset, 0, 0, "the dataset has no training windows"};
   Expected<std::unique_ptr<Codec>> codec = Error{};
   std::string codec_name = request.codec;
   if (!request.resume.empty()) {
@@ -102,6 +103,7 @@ Expected<ModelFile> train_codec_model(const CodecTrainRequest& request,
   std::ostringstream probe;  // codecs that cannot checkpoint (the default) train without checkpoints
   if (!request.checkpoint.empty() && options.checkpoint_every > 0 && (*codec)->save_training_state(probe).ok())
     options.checkpoint = [&](long step) -> Status {
+      if (ranks.rank != 0) return {};  // the ranks hold the same weights: rank 0 writes them
       ModelFile checkpoint = model;
       if (Status s = store_state(**codec, checkpoint, true, step); !s) return s;
       return write_model_file(request.checkpoint, checkpoint);
@@ -109,7 +111,9 @@ Expected<ModelFile> train_codec_model(const CodecTrainRequest& request,
   else
     options.checkpoint_every = 0;
   const CodecTrainingData training{float_view(data->train, data->train_count, data->frames, data->features),
-                                   float_view(data->validation, data->validation_count, data->frames, data->features)};
+                                   float_view(data->validation, data->validation_count, data->frames, data->features),
+                                   static_cast<std::int64_t>(data->train_total),
+                                   static_cast<std::int64_t>(data->validation_total)};
   if (Status s = (*codec)->train(training, options, progress); !s) return s.error();
   if (options.checkpoint)  // the last checkpoint is the finished run, so --resume can extend it
     if (Status s = options.checkpoint(options.steps); !s) return s.error();

@@ -9,6 +9,7 @@
 #include "bvhtok/audio/audio.hpp"
 #include "bvhtok/motion/dataset.hpp"
 #include "bvhtok/motion/dataset_info.hpp"
+#include "bvhtok/motion/dataset_reader.hpp"
 #include "bvhtok/motion/features.hpp"
 #include "bvhtok/motion/npy.hpp"
 #include "bvhtok/motion/resample.hpp"
@@ -157,6 +158,44 @@ TEST_CASE("build a dataset: windows, drops, skipped takes, statistics, and the f
   const std::string n = std::to_string(report->windows_kept);
   CHECK(std::string(line) == "(" + n + ", 64, 108) float32 (" + n + ", 51200) int16 (" + n +
                                  ", 64) int32 (108,) (108,) 1 True True True True\n");
+}
+
+TEST_CASE("dataset shards: each part reads only its windows, the parts interleave to the whole") {
+  Folder folder;
+  const fs::path out = folder.dir.path / "dataset";
+  Expected<std::vector<TakeFiles>> takes = find_takes(folder.root.string());
+  REQUIRE(takes.ok());
+  REQUIRE(build_dataset(*takes, out.string(), upper_options(), {}).ok());
+  Expected<DatasetWindows> whole = load_dataset_windows(out.string());
+  REQUIRE(whole.ok());
+  REQUIRE(whole->train_count > 3);
+  CHECK(whole->train_total == whole->train_count);
+  const std::size_t window = static_cast<std::size_t>(whole->frames) * whole->features;
+  for (int count : {2, 3}) {
+    std::size_t train = 0, validation = 0;
+    for (int index = 0; index < count; ++index) {
+      Expected<DatasetWindows> part = load_dataset_windows(out.string(), 10, {index, count});
+      REQUIRE(part.ok());
+      CHECK(part->train_total == whole->train_count);
+      CHECK(part->validation_total == whole->validation_count);
+      train += part->train_count;
+      validation += part->validation_count;
+      // Row r of part `index` is window r * count + index of the whole.
+      for (std::size_t r = 0; r < part->train_count; ++r)
+        CHECK(std::equal(part->train.begin() + r * window, part->train.begin() + (r + 1) * window,
+                         whole->train.begin() + (r * count + index) * window));
+    }
+    CHECK(train == whole->train_count);
+    CHECK(validation == whole->validation_count);
+  }
+  CHECK_FALSE(load_dataset_windows(out.string(), 10, {2, 2}).ok());
+  // read_npy_rows keeps the rows asked for and reports the file's row count.
+  std::size_t rows = 0;
+  Expected<NpyArray> odd = read_npy_rows((out / "windows.npy").string(), [](std::size_t r) { return r % 2 == 1; }, &rows);
+  REQUIRE(odd.ok());
+  CHECK(rows == whole->train_count + whole->validation_count);
+  CHECK(odd->shape[0] == rows / 2);
+  CHECK_FALSE(read_npy_rows((out / "index.json").string(), [](std::size_t) { return true; }).ok());
 }
 
 TEST_CASE("dataset round trip: a window's features decode to the cleaned take's frames") {

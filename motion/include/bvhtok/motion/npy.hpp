@@ -5,6 +5,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <cstdio>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -50,6 +51,12 @@ class NpyStreamWriter {
 /// Reads a '<f4' or '<f8' (converted to float) C-order array. Errors name the file and the problem
 /// (bad magic, unsupported dtype, Fortran order, size mismatch, truncation).
 Expected<NpyArray> read_npy(const std::string& path);
+
+/// Reads only the rows (indices along the first axis) of a '<f4' array for which `keep(row)` is
+/// true, without reading the others (a rank's shard of a dataset): shape[0] is the number kept.
+/// The header is checked as by read_npy; `total_rows` (when given) receives the file's row count.
+Expected<NpyArray> read_npy_rows(const std::string& path, const std::function<bool(std::size_t row)>& keep,
+                                 std::size_t* total_rows = nullptr);
 
 /// An n-dimensional integer array in C order.
 template <class T>

@@ -11,6 +11,7 @@
 #include <memory>
 #include <string>
 
+#include "bvhtok/plugins/distributed.hpp"
 #include "bvhtok/plugins/tensor.hpp"
 #include "bvhtok/skeleton/error.hpp"
 
@@ -21,9 +22,14 @@ namespace bvhtok {
 constexpr int kPluginInterfaceVersion = 4;  // 3 added priors, 4 motion embedders
 
 /// Training data handed to a codec: normalised windows, split into training and validation sets.
+/// In a distributed run (options.distributed) each rank holds a shard: window t of the whole
+/// training set (t = 0 .. train_total - 1) is row t / world_size of rank t % world_size's `train`;
+/// the same for validation.
 struct CodecTrainingData {
   TensorView train;       ///< float32 (N, T, P)
   TensorView validation;  ///< float32 (M, T, P); M may be 0
+  std::int64_t train_total = -1;       ///< windows of the whole training set; -1: train.shape[0] (not sharded)
+  std::int64_t validation_total = -1;  ///< the same for validation
 };
 
 struct CodecTrainOptions {
@@ -34,6 +40,9 @@ struct CodecTrainOptions {
   /// Called by the codec after step `step` every `checkpoint_every` steps (the caller saves the
   /// codec's state and training state then); an error stops training with that error.
   std::function<Status(long step)> checkpoint;
+  /// Data-parallel training: every rank calls train() with its own shard of the windows (see
+  /// CodecTrainingData) and the same options; the ranks end with identical weights.
+  DistributedOptions distributed;
 };
 
 /// What a codec reports while it trains (a progress line is drawn from it).
@@ -43,6 +52,7 @@ struct CodecTrainProgress {
   double perplexity = 0;                ///< exp(entropy) of code usage
   int codes_used = 0;                   ///< distinct codes used in the step's batch
   int resets = 0;                       ///< dead codes reset in the step
+  double communication_seconds = 0;     ///< time spent exchanging with the other ranks so far (0 on one process)
   /// Reconstruction loss on the validation windows, measured now and then; negative when not
   /// measured at this step (or there are no validation windows).
   double validation_reconstruction = -1;

@@ -24,7 +24,8 @@ struct CodecTrainRequest {
 /// config and dataset layout), trains it up to options.steps, writing `request.checkpoint`
 /// atomically every options.checkpoint_every steps and at the end (so a finished run can be
 /// extended with more steps; codecs that cannot save a training state get none), and returns the complete model file (not yet
-/// written).
+/// written). With options.distributed each rank reads only its shard of the windows and only rank 0
+/// writes checkpoints; every rank returns the same model.
 Expected<ModelFile> train_codec_model(const CodecTrainRequest& request,
                                       const std::function<void(const CodecTrainProgress&)>& progress);
 

@@ -1,0 +1,105 @@
+// The collectives of data-parallel training over PyTorch's c10d with the Gloo backend: a TCP
+// rendezvous store on rank 0 (MASTER_ADDR:MASTER_PORT), a Gloo process group over it, and the
+// sums and broadcasts training needs. With world_size 1 nothing is connected and every
+// collective is the identity, so one code path trains on one process or many. Every wait is
+// bounded by the options' timeout: a peer that dies is noticed at once (its socket closes), one that
+// hangs after `timeout_seconds`; either way a collective throws, and training ends with an error.
+// Header-only; only the torch plugins include it.
+#pragma once
+
+#include <torch/csrc/distributed/c10d/ProcessGroupGloo.hpp>
+#include <torch/csrc/distributed/c10d/TCPStore.hpp>
+#include <torch/torch.h>
+
+#include <chrono>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "bvhtok/plugins/distributed.hpp"
+
+namespace bvhtok::torch_support {
+
+class Collective {
+ public:
+  /// Connects to the other ranks (rank 0 listens); throws c10::Error or std::exception when they
+  /// do not all arrive within the timeout.
+  explicit Collective(const DistributedOptions& options) : options_(options) {
+    if (!options.distributed()) return;
+    const auto timeout = std::chrono::milliseconds(static_cast<long>(options.timeout_seconds * 1000));
+    c10d::TCPStoreOptions store;
+    store.port = static_cast<std::uint16_t>(options.master_port);
+    store.isServer = options.rank == 0;
+    store.numWorkers = static_cast<std::size_t>(options.world_size);
+    store.waitWorkers = false;
+    store.timeout = timeout;
+    store_ = c10::make_intrusive<c10d::TCPStore>(options.master_address, store);
+    auto group = c10d::ProcessGroupGloo::Options::create(timeout);
+    group->devices.push_back(c10d::ProcessGroupGloo::createDefaultDevice());
+    group->threads = 1;
+    group_ = c10::make_intrusive<c10d::ProcessGroupGloo>(store_, options.rank, options.world_size, group);
+  }
+  int rank() const { return options_.rank; }
+  int world_size() const { return options_.world_size; }
+  bool distributed() const { return options_.distributed(); }
+
+  /// Replaces `tensor` (contiguous, on the CPU) by its sum over the ranks.
+  void sum(torch::Tensor& tensor) {
+    if (!distributed()) return;
+    const auto start = std::chrono::steady_clock::now();
+    std::vector<torch::Tensor> tensors{tensor};
+    group_->allreduce(tensors)->wait();
+    seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  }
+  /// Sums several tensors in one message (flattened into one buffer and back).
+  void sum(const std::vector<torch::Tensor>& tensors) {
+    if (!distributed() || tensors.empty()) return;
+    std::vector<torch::Tensor> flat;
+    for (const torch::Tensor& t : tensors) flat.push_back(t.reshape({-1}).to(torch::kFloat));
+    torch::Tensor buffer = torch::cat(flat);
+    sum(buffer);
+    std::int64_t at = 0;
+    for (const torch::Tensor& t : tensors) {
+      const std::int64_t n = t.numel();
+      t.copy_(buffer.slice(0, at, at + n).view_as(t));
+      at += n;
+    }
+  }
+  /// Replaces `tensor` on every rank by rank `root`'s.
+  void broadcast(torch::Tensor& tensor, int root = 0) {
+    if (!distributed()) return;
+    const auto start = std::chrono::steady_clock::now();
+    std::vector<torch::Tensor> tensors{tensor};
+    c10d::BroadcastOptions options;
+    options.rootRank = root;
+    group_->broadcast(tensors, options)->wait();
+    seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  }
+  /// Makes every rank hold rank 0's values of `tensors` (each contiguous).
+  void broadcast(const std::vector<torch::Tensor>& tensors) {
+    for (torch::Tensor t : tensors) broadcast(t);
+  }
+  /// Whether every rank holds exactly rank 0's values of `tensors` (the same answer on every rank).
+  bool same_everywhere(const std::vector<torch::Tensor>& tensors) {
+    if (!distributed()) return true;
+    double differs = 0;
+    for (const torch::Tensor& t : tensors) {
+      torch::Tensor theirs = t.detach().clone().contiguous();
+      broadcast(theirs);
+      if (!torch::equal(theirs, t.detach())) differs = 1;
+    }
+    torch::Tensor flag = torch::tensor({differs});
+    sum(flag);
+    return flag.item<double>() == 0;
+  }
+  /// Seconds spent in sum() and broadcast() so far (communication time, for benchmarks).
+  double seconds_communicating() const { return seconds_; }
+
+ private:
+  DistributedOptions options_;
+  c10::intrusive_ptr<c10d::Store> store_;
+  c10::intrusive_ptr<c10d::ProcessGroupGloo> group_;
+  double seconds_ = 0;
+};
+
+}  // namespace bvhtok::torch_support
