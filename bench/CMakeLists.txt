@@ -5,6 +5,7 @@
 #   cmake --build build --target bench_render && ./build/bench/bench_render
 #   cmake --build build --target bench_metrics && ./build/bench/bench_metrics
 #   cmake --build build --target bench_prior && ./build/bench/bench_prior    (needs python3-torch)
+#   cmake --build build --target bench_distributed                           (data-parallel, 1 and 2 ranks)
 add_library(bvhtok_bench_support STATIC bench_support.cpp)
 target_link_libraries(bvhtok_bench_support PUBLIC bvhtok::skeleton)
 
@@ -44,4 +45,12 @@ if(BVHTOK_WITH_TORCH)
   target_link_libraries(bench_prior PRIVATE bvhtok_bench_support bvhtok_prior_core bvhtok_codec_core bvhtok::plugins
                         bvhtok::metrics bvhtok::motion bvhtok::audio torch)
   target_compile_definitions(bench_prior PRIVATE BVHTOK_PRIOR_REFERENCE="${CMAKE_CURRENT_SOURCE_DIR}/prior_reference.py")
+endif()
+
+# Data-parallel training over c10d/Gloo, 1 and 2 local ranks (bench/bench_distributed.sh):
+#   cmake --build build --target bench_distributed
+if(BVHTOK_WITH_TORCH)
+  add_custom_target(bench_distributed
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/bench_distributed.sh $<TARGET_FILE:bvhtok> 60 256
+    DEPENDS bvhtok bvhtok_codecs USES_TERMINAL)
 endif()

@@ -1,6 +1,5 @@
 #include "torch_codec.hpp"
 
-#include "bvhtok/plugins/yaml_config.hpp"
 #include "bvhtok/torch_support/torch_support.hpp"
 
 #include <algorithm>
@@ -143,13 +142,6 @@ double training_variance(const torch::Tensor& windows, torch_support::Collective
   const double sum = moments[0].item<double>(), squares = moments[1].item<double>(), n = moments[2].item<double>();
   return n > 1 ? (squares - sum * sum / n) / (n - 1) : 0;
 }
-
-std::vector<torch::Tensor> state_tensors(torch::nn::Module& module) {
-  std::vector<torch::Tensor> out;
-  for (const torch::Tensor& p : module.parameters()) out.push_back(p.detach());
-  for (const torch::Tensor& b : module.buffers()) out.push_back(b);
-  return out;
-}
 }  // namespace
 
 Status TorchCodec::train(const CodecTrainingData& data, const CodecTrainOptions& options,
@@ -162,10 +154,7 @@ Status TorchCodec::train(const CodecTrainingData& data, const CodecTrainOptions&
   if (validate)
     if (Status s = check_windows(data.validation, window_frames_, feature_size_, "validation windows"); !s) return s;
   const DistributedOptions& job = options.distributed;
-  const std::string what = !job.distributed() ? std::string("training")
-                                              : "training as rank " + std::to_string(job.rank) + " of " +
-                                                    std::to_string(job.world_size) + " (another rank stopped, or did not "
-                                                    "answer within the timeout of " + config::number(job.timeout_seconds) + " s)";
+  const std::string what = torch_support::training_label("training", job);
   return guarded(what.c_str(), [&]() -> Status {
     torch::set_num_threads(static_cast<int>(std::max(1u, options.threads)));
     torch_support::Collective ranks(job);
@@ -174,15 +163,11 @@ Status TorchCodec::train(const CodecTrainingData& data, const CodecTrainOptions&
       warmup_ = std::min(config_.training.warmup_steps, options.steps / 10);  // kept by checkpoints
     }
     fresh_ = false;
-    ranks.broadcast(state_tensors(*net_));  // every rank starts from rank 0's weights
+    ranks.broadcast(torch_support::state_tensors(*net_));  // every rank starts from rank 0's weights
     net_->train();
     // The variance of the (normalised) training data: the reconstruction loss is L1 / variance.
     const double variance = std::max(1e-8, training_variance(window_tensor(data.train), ranks));
-    auto check_same_weights = [&]() -> Status {
-      if (ranks.same_everywhere(state_tensors(*net_))) return {};
-      return Error{"", 0, 0, "the ranks' weights or codebooks differ (rank " + std::to_string(ranks.rank()) +
-                                 "): a rank computed something else; was every rank started with the same options?"};
-    };
+    auto check_same_weights = [&] { return torch_support::check_same_everywhere(ranks, *net_, "codec (and codebook)"); };
     while (step_ < options.steps) {
       const StepResult r = train_step(sample_batch(data.train, train_total, ranks), variance, ranks);
       CodecTrainProgress p;

@@ -26,6 +26,19 @@ void hold_out_when_no_validation(std::vector<bool>& is_validation, int holdout) 
     is_validation[i] = (is_validation.size() - 1 - i) % static_cast<std::size_t>(holdout) == 0;
 }
 
+std::vector<bool> shard_rows(const std::vector<bool>& is_validation, DatasetShard shard, std::size_t& train_total,
+                             std::size_t& validation_total) {
+  // A window is kept when its position among the windows of its split falls to this shard.
+  std::vector<bool> keep(is_validation.size());
+  train_total = validation_total = 0;
+  for (std::size_t i = 0; i < is_validation.size(); ++i) {
+    std::size_t& position = is_validation[i] ? validation_total : train_total;
+    keep[i] = position % static_cast<std::size_t>(shard.count) == static_cast<std::size_t>(shard.index);
+    ++position;
+  }
+  return keep;
+}
+
 Expected<DatasetWindows> load_dataset_windows(const std::string& dir, int holdout, DatasetShard shard) {
   if (shard.count < 1 || shard.index < 0 || shard.index >= shard.count)
     return Error{dir, 0, 0, "shard " + std::to_string(shard.index) + " of " + std::to_string(shard.count) + " does not exist"};
@@ -52,13 +65,7 @@ Expected<DatasetWindows> load_dataset_windows(const std::string& dir, int holdou
     return Error{index_path, 0, 0, std::string("malformed index: ") + e.what()};
   }
   hold_out_when_no_validation(is_validation, holdout);
-  // Which rows this shard keeps: the position of each window among those of its split.
-  std::vector<bool> keep(is_validation.size());
-  for (std::size_t i = 0; i < is_validation.size(); ++i) {
-    std::size_t& position = is_validation[i] ? out.validation_total : out.train_total;
-    keep[i] = position % static_cast<std::size_t>(shard.count) == static_cast<std::size_t>(shard.index);
-    ++position;
-  }
+  const std::vector<bool> keep = shard_rows(is_validation, shard, out.train_total, out.validation_total);
   std::size_t rows = 0;
   Expected<NpyArray> windows =
       read_npy_rows(dir + "/windows.npy", [&](std::size_t row) { return row < keep.size() && keep[row]; }, &rows);

@@ -251,8 +251,17 @@ Expected<NpyIntArray<std::int32_t>> read_npy_int32(const std::string& path) {
   return read_npy_integers<std::int32_t>(path, "<i4");
 }
 
-Expected<NpyArray> read_npy_rows(const std::string& path, const std::function<bool(std::size_t row)>& keep,
-                                 std::size_t* total_rows) {
+namespace {
+// The rows `keep` selects of a C-order array of dtype `descr` (bytes, row after row), its shape with
+// shape[0] = rows kept, and the file's row count; only those rows are read.
+struct SelectedRows {
+  std::vector<std::size_t> shape;
+  std::vector<char> bytes;
+  std::size_t total_rows = 0;
+};
+
+Expected<SelectedRows> read_selected_rows(const std::string& path, const std::function<bool(std::size_t)>& keep,
+                                          const char* descr) {
   std::ifstream in(path, std::ios::binary);
   if (!in) return Error{path, 0, 0, "cannot open for reading"};
   in.seekg(0, std::ios::end);
@@ -260,12 +269,11 @@ Expected<NpyArray> read_npy_rows(const std::string& path, const std::function<bo
   in.seekg(0);
   std::string prefix(std::min<std::size_t>(file_size, 12), '\0');
   in.read(prefix.data(), static_cast<std::streamsize>(prefix.size()));
-  RawNpy raw;
-  if (prefix.size() >= 10 && prefix.compare(0, kMagicSize, std::string(kMagic, kMagicSize)) == 0) {
+  if (prefix.size() >= 12 && prefix.compare(0, kMagicSize, std::string(kMagic, kMagicSize)) == 0) {
     const int major = static_cast<unsigned char>(prefix[6]);
     std::size_t header_len = static_cast<unsigned char>(prefix[8]) | (static_cast<std::size_t>(static_cast<unsigned char>(prefix[9])) << 8);
     std::size_t offset = 10;
-    if ((major == 2 || major == 3) && prefix.size() >= 12) {
+    if (major == 2 || major == 3) {
       header_len = 0;
       for (int i = 0; i < 4; ++i) header_len |= static_cast<std::size_t>(static_cast<unsigned char>(prefix[8 + i])) << (8 * i);
       offset = 12;
@@ -275,24 +283,52 @@ Expected<NpyArray> read_npy_rows(const std::string& path, const std::function<bo
     in.seekg(0);
     in.read(prefix.data(), static_cast<std::streamsize>(want));
   }
+  RawNpy raw;
   if (Status s = parse_npy_header(path, prefix, file_size, raw); !s) return s.error();
-  if (raw.descr != "<f4") return Error{path, 0, 0, "dtype '" + raw.descr + "': expected float32 ('<f4')"};
+  if (raw.descr != descr) return Error{path, 0, 0, "dtype '" + raw.descr + "': expected '" + descr + "'"};
   if (raw.shape.empty()) return Error{path, 0, 0, "a 0-dimensional array has no rows"};
-  const std::size_t rows = raw.shape[0], row_values = rows > 0 ? raw.count / rows : 0;
-  if (total_rows) *total_rows = rows;
-  NpyArray array;
-  array.shape = raw.shape;
-  array.shape[0] = 0;
-  for (std::size_t r = 0; r < rows; ++r) {
+  SelectedRows out;
+  out.total_rows = raw.shape[0];
+  out.shape = raw.shape;
+  out.shape[0] = 0;
+  const std::size_t row_bytes = out.total_rows > 0 ? raw.count / out.total_rows * raw.item : 0;
+  for (std::size_t r = 0; r < out.total_rows; ++r) {
     if (!keep(r)) continue;
-    const std::size_t at = array.data.size();
-    array.data.resize(at + row_values);
-    in.seekg(static_cast<std::streamoff>(raw.data_offset + r * row_values * 4));
-    in.read(reinterpret_cast<char*>(array.data.data() + at), static_cast<std::streamsize>(row_values * 4));
+    const std::size_t at = out.bytes.size();
+    out.bytes.resize(at + row_bytes);
+    in.seekg(static_cast<std::streamoff>(raw.data_offset + r * row_bytes));
+    in.read(out.bytes.data() + at, static_cast<std::streamsize>(row_bytes));
     if (!in) return Error{path, 0, 0, "read error at row " + std::to_string(r)};
-    ++array.shape[0];
+    ++out.shape[0];
   }
+  return out;
+}
+
+template <class Array>
+Expected<Array> rows_as(Expected<SelectedRows> rows, std::size_t* total_rows) {
+  if (!rows) return rows.error();
+  if (total_rows) *total_rows = rows->total_rows;
+  Array array;
+  array.shape = rows->shape;
+  array.data.resize(rows->bytes.size() / sizeof(array.data[0]));
+  std::memcpy(array.data.data(), rows->bytes.data(), rows->bytes.size());
   return array;
+}
+}  // namespace
+
+Expected<NpyArray> read_npy_rows(const std::string& path, const std::function<bool(std::size_t row)>& keep,
+                                 std::size_t* total_rows) {
+  return rows_as<NpyArray>(read_selected_rows(path, keep, "<f4"), total_rows);
+}
+
+Expected<NpyIntArray<std::int16_t>> read_npy_int16_rows(const std::string& path, const std::function<bool(std::size_t row)>& keep,
+                                                        std::size_t* total_rows) {
+  return rows_as<NpyIntArray<std::int16_t>>(read_selected_rows(path, keep, "<i2"), total_rows);
+}
+
+Expected<NpyIntArray<std::int32_t>> read_npy_int32_rows(const std::string& path, const std::function<bool(std::size_t row)>& keep,
+                                                        std::size_t* total_rows) {
+  return rows_as<NpyIntArray<std::int32_t>>(read_selected_rows(path, keep, "<i4"), total_rows);
 }
 
 }  // namespace bvhtok

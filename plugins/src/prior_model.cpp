@@ -2,6 +2,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <filesystem>
 #include <sstream>
 
@@ -22,6 +23,7 @@ struct PriorDataset {
   std::vector<std::string> vocabulary;
   double fps = 20;
   int frames = 0, tokens = 0, samples = 0, audio_rate = 16000;
+  std::size_t train_total = 0, validation_total = 0;  // windows of the whole dataset (all shards)
   struct Split {
     std::size_t count = 0;
     std::vector<std::int32_t> tokens, word_ids;
@@ -42,34 +44,58 @@ void append_rows(std::vector<T>& out, const std::vector<T>& all, std::size_t row
              all.begin() + static_cast<std::ptrdiff_t>((row + 1) * row_size));
 }
 
-// The codec's tokens for every window of the dataset, from the cache when it has them.
+// The rows of `all` (row_size values each) that `keep` marks.
+template <class T>
+std::vector<T> kept_rows(const std::vector<T>& all, const std::vector<bool>& keep, std::size_t row_size) {
+  std::vector<T> out;
+  for (std::size_t i = 0; i < keep.size(); ++i)
+    if (keep[i]) append_rows(out, all, i, row_size);
+  return out;
+}
+
+// The codec's tokens for the windows `keep` marks (all, or a rank's shard), from the cache when it
+// has them. The cache holds every window's tokens; a shard tokenized by itself is cached on its own.
 Expected<std::vector<std::int32_t>> dataset_tokens(const std::string& dataset, const ModelFile& model, const Codec& codec,
                                                    const FileFingerprint& codec_file, const std::string& cache_dir,
+                                                   const std::vector<bool>& keep, DatasetShard shard,
                                                    const std::function<void(const std::string&)>& note) {
   const std::string windows_path = dataset + "/windows.npy";
   Expected<FileFingerprint> windows_file = fingerprint_file(windows_path);
   if (!windows_file) return windows_file.error();
-  char name[64];
-  std::snprintf(name, sizeof name, "tokens-%016llx-%016llx.npy", static_cast<unsigned long long>(codec_file.hash),
-                static_cast<unsigned long long>(windows_file->hash));
-  const std::string cache = (cache_dir.empty() ? dataset + "/cache" : cache_dir) + "/" + name;
+  const std::size_t k = static_cast<std::size_t>(codec.tokens_per_window());
+  auto cache_path = [&](bool of_shard) {
+    char name[96];
+    std::snprintf(name, sizeof name, "tokens-%016llx-%016llx", static_cast<unsigned long long>(codec_file.hash),
+                  static_cast<unsigned long long>(windows_file->hash));
+    std::string file = name;
+    if (of_shard) file += "-shard-" + std::to_string(shard.index) + "-of-" + std::to_string(shard.count);
+    return (cache_dir.empty() ? dataset + "/cache" : cache_dir) + "/" + file + ".npy";
+  };
   std::error_code ec;
-  if (std::filesystem::exists(cache, ec)) {
+  for (bool of_shard : {false, true}) {
+    if (of_shard && shard.count == 1) break;
+    const std::string cache = cache_path(of_shard);
+    if (!std::filesystem::exists(cache, ec)) continue;
     Expected<NpyIntArray<std::int32_t>> cached = read_npy_int32(cache);
-    if (cached && cached->shape.size() == 2 && cached->shape[1] == static_cast<std::size_t>(codec.tokens_per_window())) {
+    std::size_t expected_rows = 0;
+    for (bool kept : keep) expected_rows += of_shard ? kept : 1;
+    if (cached && cached->shape.size() == 2 && cached->shape[1] == k && cached->shape[0] == expected_rows) {
       note("tokens from the cache " + cache);
-      return cached->data;
+      return of_shard ? cached->data : kept_rows(cached->data, keep, k);
     }
     note("ignoring the unreadable token cache " + cache);
   }
-  Expected<NpyArray> windows = read_npy(windows_path);
+  std::size_t rows = 0;
+  Expected<NpyArray> windows =
+      read_npy_rows(windows_path, [&](std::size_t row) { return row < keep.size() && keep[row]; }, &rows);
   if (!windows) return windows.error();
-  if (windows->shape.size() != 3 || windows->shape[1] != static_cast<std::size_t>(model.window_frames) ||
+  if (windows->shape.size() != 3 || rows != keep.size() || windows->shape[1] != static_cast<std::size_t>(model.window_frames) ||
       windows->shape[2] != static_cast<std::size_t>(model.feature_size))
     return Error{windows_path, 0, 0, "windows of " + std::to_string(windows->shape.size() == 3 ? windows->shape[1] : 0) +
                                          " frames x " + std::to_string(windows->shape.size() == 3 ? windows->shape[2] : 0) +
-                                         " features, but the codec takes " + std::to_string(model.window_frames) + " x " +
-                                         std::to_string(model.feature_size)};
+                                         " features (" + std::to_string(rows) + " rows), but the codec takes " +
+                                         std::to_string(model.window_frames) + " x " + std::to_string(model.feature_size) +
+                                         " and index.json lists " + std::to_string(keep.size()) + " windows"};
   normalise_features(windows->data, model.mean, model.std);
   TensorView view;
   view.shape = {static_cast<std::int64_t>(windows->shape[0]), model.window_frames, model.feature_size};
@@ -77,8 +103,9 @@ Expected<std::vector<std::int32_t>> dataset_tokens(const std::string& dataset, c
   note("tokenizing " + std::to_string(windows->shape[0]) + " windows with the codec");
   Expected<Tensor> tokens = codec.encode(view);
   if (!tokens) return tokens.error();
+  const std::string cache = cache_path(shard.count > 1);
   std::filesystem::create_directories(std::filesystem::path(cache).parent_path(), ec);
-  NpyStreamWriter writer(cache, "<i4", {static_cast<std::size_t>(codec.tokens_per_window())});
+  NpyStreamWriter writer(cache, "<i4", {k});
   Status written = writer.append(tokens->i32.data(), windows->shape[0]);
   if (written) written = writer.finish();
   note(written ? "cached the tokens in " + cache : "could not cache the tokens: " + written.error().to_string());
@@ -86,7 +113,7 @@ Expected<std::vector<std::int32_t>> dataset_tokens(const std::string& dataset, c
 }
 
 Expected<PriorDataset> load_prior_dataset(const std::string& dir, const ModelFile& model, const Codec& codec,
-                                          const FileFingerprint& codec_file, const std::string& cache_dir,
+                                          const FileFingerprint& codec_file, const std::string& cache_dir, DatasetShard shard,
                                           const std::function<void(const std::string&)>& note) {
   const std::string index_path = dir + "/index.json";
   std::string text;
@@ -110,30 +137,36 @@ Expected<PriorDataset> load_prior_dataset(const std::string& dir, const ModelFil
     return Error{index_path, 0, 0, std::string("malformed index or vocabulary: ") + e.what()};
   }
   hold_out_when_no_validation(is_validation, 10);
-  Expected<NpyIntArray<std::int16_t>> audio = read_npy_int16(dir + "/audio.npy");
+  const std::vector<bool> keep = shard_rows(is_validation, shard, out.train_total, out.validation_total);
+  auto kept = [&](std::size_t row) { return row < keep.size() && keep[row]; };
+  std::size_t audio_rows = 0, word_rows = 0;
+  Expected<NpyIntArray<std::int16_t>> audio = read_npy_int16_rows(dir + "/audio.npy", kept, &audio_rows);
   if (!audio) return audio.error();
-  Expected<NpyIntArray<std::int32_t>> words = read_npy_int32(dir + "/word_ids.npy");
+  Expected<NpyIntArray<std::int32_t>> words = read_npy_int32_rows(dir + "/word_ids.npy", kept, &word_rows);
   if (!words) return words.error();
-  const std::size_t n = is_validation.size();
-  if (audio->shape.size() != 2 || audio->shape[0] != n || words->shape.size() != 2 || words->shape[0] != n ||
+  const std::size_t n = is_validation.size(), held = static_cast<std::size_t>(std::count(keep.begin(), keep.end(), true));
+  if (audio->shape.size() != 2 || audio_rows != n || words->shape.size() != 2 || word_rows != n ||
       words->shape[1] != static_cast<std::size_t>(model.window_frames))
     return Error{dir, 0, 0, "audio.npy, word_ids.npy and index.json disagree on the number of windows or frames"};
   for (std::int32_t id : words->data)
     if (id < 0 || id > static_cast<std::int32_t>(out.vocabulary.size()))
       return Error{dir + "/word_ids.npy", 0, 0, "a word id outside the vocabulary of vocab.json"};
-  Expected<std::vector<std::int32_t>> tokens = dataset_tokens(dir, model, codec, codec_file, cache_dir, note);
+  Expected<std::vector<std::int32_t>> tokens = dataset_tokens(dir, model, codec, codec_file, cache_dir, keep, shard, note);
   if (!tokens) return tokens.error();
-  if (tokens->size() != n * static_cast<std::size_t>(codec.tokens_per_window()))
+  if (tokens->size() != held * static_cast<std::size_t>(codec.tokens_per_window()))
     return Error{dir, 0, 0, "the tokenized windows do not match index.json"};
   out.frames = model.window_frames;
   out.tokens = codec.tokens_per_window();
   out.samples = static_cast<int>(audio->shape[1]);
+  std::size_t row = 0;
   for (std::size_t i = 0; i < n; ++i) {
+    if (!keep[i]) continue;
     PriorDataset::Split& split = is_validation[i] ? out.validation : out.train;
-    append_rows(split.tokens, *tokens, i, static_cast<std::size_t>(out.tokens));
-    append_rows(split.word_ids, words->data, i, static_cast<std::size_t>(out.frames));
-    append_rows(split.audio, audio->data, i, static_cast<std::size_t>(out.samples));
+    append_rows(split.tokens, *tokens, row, static_cast<std::size_t>(out.tokens));
+    append_rows(split.word_ids, words->data, row, static_cast<std::size_t>(out.frames));
+    append_rows(split.audio, audio->data, row, static_cast<std::size_t>(out.samples));
     ++split.count;
+    ++row;
   }
   return out;
 }
@@ -224,9 +257,11 @@ Expected<PriorFile> train_prior_model(const PriorTrainRequest& request,
   if (!codec_file) return codec_file.error();
   Expected<std::unique_ptr<Codec>> codec = codec_from_model(*model, request.codec_model);
   if (!codec) return codec.error();
-  Expected<PriorDataset> data = load_prior_dataset(request.dataset, *model, **codec, *codec_file, request.cache_dir, note);
+  const DistributedOptions& ranks = request.options.distributed;
+  Expected<PriorDataset> data = load_prior_dataset(request.dataset, *model, **codec, *codec_file, request.cache_dir,
+                                                   {ranks.rank, ranks.world_size}, note);
   if (!data) return data.error();
-  if (data->train.count == 0) return Error{request.dataset, 0, 0, "the dataset has no training windows"};
+  if (data->train_total == 0) return Error{request.dataset, 0, 0, "the dataset has no training windows"};
 
   PriorFile file;
   file.prior = request.prior;
@@ -243,7 +278,8 @@ Expected<PriorFile> train_prior_model(const PriorTrainRequest& request,
   shape.audio_samples_per_window = data->samples;
   shape.vocabulary_size = static_cast<int>(data->vocabulary.size());
 
-  PriorTrainingData training{windows_of(data->train, *data), windows_of(data->validation, *data), {}, {}};
+  PriorTrainingData training{windows_of(data->train, *data), windows_of(data->validation, *data), {}, {},
+                             static_cast<std::int64_t>(data->train_total), static_cast<std::int64_t>(data->validation_total)};
   InitialEmbeddings embeddings;
   if (!request.word_vectors.empty()) {
     Expected<InitialEmbeddings> e = initial_embeddings(request.word_vectors, data->vocabulary, note);
@@ -272,6 +308,7 @@ Expected<PriorFile> train_prior_model(const PriorTrainRequest& request,
   std::ostringstream probe;
   if (!request.checkpoint.empty() && options.checkpoint_every > 0 && (*prior)->save_training_state(probe).ok())
     options.checkpoint = [&](long step) -> Status {
+      if (ranks.rank != 0) return {};  // the ranks hold the same weights: rank 0 writes them
       PriorFile checkpoint = file;
       if (Status s = store_state(**prior, checkpoint, true, step); !s) return s;
       return write_prior_file(request.checkpoint, checkpoint);

@@ -102,97 +102,142 @@ TorchPrior::Batch TorchPrior::rows(const PriorWindows& w, std::int64_t start, st
   return b;
 }
 
-TorchPrior::Batch TorchPrior::sample_batch(const PriorWindows& w) {
-  std::uniform_int_distribution<std::int64_t> pick(0, w.audio.shape[0] - 1);
-  std::vector<std::int64_t> chosen(static_cast<std::size_t>(config_.training.batch_size));
-  for (auto& r : chosen) r = pick(rng_);
+TorchPrior::Batch TorchPrior::sample_batch(const PriorWindows& w, std::int64_t total, const torch_support::Collective& ranks) {
+  // Every rank draws the same window numbers of the whole set and takes those in its shard.
+  std::uniform_int_distribution<std::int64_t> pick(0, total - 1);
+  const int world = ranks.world_size();
+  std::vector<std::int64_t> chosen, positions;
+  for (int b = 0; b < config_.training.batch_size; ++b) {
+    const std::int64_t t = pick(rng_);
+    if (t % world != ranks.rank()) continue;
+    chosen.push_back(t / world);
+    positions.push_back(b);
+  }
   const torch::Tensor index = torch::tensor(chosen, torch::kLong);
-  return {audio_rows(w.audio, index), gather_rows(w.word_ids, index).to(torch::kLong), gather_rows(w.tokens, index).to(torch::kLong)};
+  return {audio_rows(w.audio, index), gather_rows(w.word_ids, index).to(torch::kLong), gather_rows(w.tokens, index).to(torch::kLong),
+          positions};
 }
 
 torch::Tensor TorchPrior::logits(const Batch& b) const {
   return net_->gpt(net_->condition(b.audio, b.word_ids), shifted_inputs(b.tokens, shape_.codebook_size));
 }
 
-double TorchPrior::train_step(const Batch& b) {
+double TorchPrior::train_step(const Batch& b, torch_support::Collective& ranks) {
   const PriorTrainingConfig& t = config_.training;
   const double lr = t.learning_rate * (warmup_ > 0 ? std::min(1.0, static_cast<double>(step_ + 1) / warmup_) : 1.0);
   for (auto& group : optimizer_->param_groups()) static_cast<torch::optim::AdamWOptions&>(group.options()).lr(lr);
   torch::Tensor inputs = shifted_inputs(b.tokens, shape_.codebook_size);
+  const std::int64_t k = shape_.tokens_per_window, batch = config_.training.batch_size;
   if (t.token_corruption > 0) {
-    // Corrupt input tokens (never BOS, never the targets) with codes drawn from the run's own generator.
+    // Corrupt input tokens (never BOS, never the targets) with codes drawn from the run's own
+    // generator, drawn for the whole batch so that every rank draws alike.
     std::bernoulli_distribution corrupt(t.token_corruption);
     std::uniform_int_distribution<std::int64_t> code(0, shape_.codebook_size - 1);
+    std::vector<std::int64_t> replacement(static_cast<std::size_t>(batch * k), -1);
+    for (std::int64_t i = 0; i < batch * k; ++i)
+      if (i % k != 0 && corrupt(rng_)) replacement[static_cast<std::size_t>(i)] = code(rng_);
     auto* in = inputs.data_ptr<std::int64_t>();
-    for (std::int64_t i = 0; i < inputs.numel(); ++i)
-      if (i % inputs.size(1) != 0 && corrupt(rng_)) in[i] = code(rng_);
+    for (std::size_t r = 0; r < b.positions.size(); ++r)
+      for (std::int64_t j = 0; j < k; ++j)
+        if (const std::int64_t c = replacement[static_cast<std::size_t>(b.positions[r] * k + j)]; c >= 0) in[r * k + j] = c;
   }
-  const torch::Tensor out = net_->gpt(net_->condition(b.audio, b.word_ids), inputs);
-  const torch::Tensor loss = torch::nn::functional::cross_entropy(out.reshape({-1, shape_.codebook_size}), b.tokens.reshape({-1}));
   optimizer_->zero_grad();
-  loss.backward();
+  torch::Tensor loss = torch::zeros({});
+  if (!b.positions.empty()) {  // a rank may hold none of a batch's windows: it adds nothing
+    const torch::Tensor out = net_->gpt(net_->condition(b.audio, b.word_ids), inputs);
+    // The mean over the whole batch's tokens (this rank's share of it): the ranks' gradients add up.
+    loss = torch::nn::functional::cross_entropy(out.reshape({-1, shape_.codebook_size}), b.tokens.reshape({-1}),
+                                                torch::nn::functional::CrossEntropyFuncOptions().reduction(torch::kSum)) /
+           static_cast<double>(batch * k);
+    loss.backward();
+  }
+  if (ranks.distributed()) {
+    std::vector<torch::Tensor> gradients;
+    for (torch::Tensor& p : net_->parameters()) {
+      if (!p.mutable_grad().defined()) p.mutable_grad() = torch::zeros_like(p);
+      gradients.push_back(p.mutable_grad());
+    }
+    ranks.sum(gradients);
+  }
   if (t.gradient_clip > 0) torch::nn::utils::clip_grad_norm_(net_->parameters(), t.gradient_clip);
   optimizer_->step();
   ++step_;
-  return loss.item<double>();
+  torch::Tensor total = loss.detach().reshape({1}).clone();
+  ranks.sum(total);
+  return total.item<double>();
 }
 
 Status TorchPrior::train(const PriorTrainingData& data, const PriorTrainOptions& options,
                          const std::function<void(const PriorTrainProgress&)>& progress) {
   if (Status s = check_windows(data.train, shape_, true, "training windows"); !s) return s;
-  if (data.train.audio.shape[0] == 0) return Error{"", 0, 0, "no training windows"};
-  const bool validate = data.validation.audio.shape.size() == 2 && data.validation.audio.shape[0] > 0;
+  if ((data.train_total >= 0 ? data.train_total : data.train.audio.shape[0]) == 0) return Error{"", 0, 0, "no training windows"};
+  const bool validate = data.validation.audio.shape.size() == 2 &&
+                        (data.validation_total >= 0 ? data.validation_total : data.validation.audio.shape[0]) > 0;
   if (validate)
     if (Status s = check_windows(data.validation, shape_, true, "validation windows"); !s) return s;
-  return guarded("training the prior", [&]() -> Status {
+  const std::string what = torch_support::training_label("training the prior", options.distributed);
+  const std::int64_t train_total = data.train_total >= 0 ? data.train_total : data.train.audio.shape[0];
+  return guarded(what.c_str(), [&]() -> Status {
     torch::set_num_threads(static_cast<int>(std::max(1u, options.threads)));
+    torch_support::Collective ranks(options.distributed);
     if (fresh_) {
       build(options.seed);
       load_word_vectors(data);
       warmup_ = std::min(config_.training.warmup_steps, options.steps / 10);
     }
     fresh_ = false;
+    ranks.broadcast(torch_support::state_tensors(*net_));  // every rank starts from rank 0's weights
     net_->train();
     while (step_ < options.steps) {
       PriorTrainProgress p;
-      p.loss = train_step(sample_batch(data.train));
+      p.loss = train_step(sample_batch(data.train, train_total, ranks), ranks);
       p.step = step_;
       p.steps = options.steps;
       if (validate && (step_ % config_.training.validate_every == 0 || step_ == options.steps)) {
         net_->eval();
-        Expected<PriorScore> score = evaluate(data.validation);
+        const std::array<double, 3> v = score_sums(data.validation, kValidationWindows / ranks.world_size());
+        torch::Tensor sums = torch::tensor({v[0], v[1], v[2]}, torch::kDouble);
         net_->train();
-        if (!score) return score.error();
-        p.validation_nll = score->nll;
-        p.validation_accuracy = score->accuracy;
+        ranks.sum(sums);
+        const double count = std::max(1.0, sums[2].item<double>());
+        p.validation_nll = sums[0].item<double>() / count;
+        p.validation_accuracy = sums[1].item<double>() / count;
       }
+      p.communication_seconds = ranks.seconds_communicating();
       if (progress) progress(p);
-      if (options.checkpoint && options.checkpoint_every > 0 && step_ % options.checkpoint_every == 0 && step_ < options.steps)
+      if (options.checkpoint && options.checkpoint_every > 0 && step_ % options.checkpoint_every == 0 && step_ < options.steps) {
+        if (Status s = torch_support::check_same_everywhere(ranks, *net_, "prior"); !s) return s;
         if (Status s = options.checkpoint(step_); !s) return s;
+      }
     }
     net_->eval();
-    return {};
+    return torch_support::check_same_everywhere(ranks, *net_, "prior");
   });
+}
+
+std::array<double, 3> TorchPrior::score_sums(const PriorWindows& windows, std::int64_t limit) const {
+  torch::InferenceMode inference;
+  const bool was_training = net_->is_training();
+  net_->eval();
+  const std::int64_t n = std::min<std::int64_t>(windows.audio.shape[0], limit);
+  double nll = 0, correct = 0;
+  for (std::int64_t start = 0; start < n; start += kInferenceBatch) {
+    const Batch b = rows(windows, start, std::min(n, start + kInferenceBatch));
+    const torch::Tensor out = logits(b).reshape({-1, shape_.codebook_size});
+    const torch::Tensor targets = b.tokens.reshape({-1});
+    nll += torch::nn::functional::cross_entropy(out, targets, torch::nn::functional::CrossEntropyFuncOptions().reduction(torch::kSum)).item<double>();
+    correct += out.argmax(1).eq(targets).sum().item<double>();
+  }
+  if (was_training) net_->train();
+  return {nll, correct, static_cast<double>(n) * shape_.tokens_per_window};
 }
 
 Expected<PriorScore> TorchPrior::evaluate(const PriorWindows& windows) const {
   if (Status s = check_windows(windows, shape_, true, "evaluate"); !s) return s.error();
   return guarded("evaluating the prior", [&]() -> Expected<PriorScore> {
-    torch::InferenceMode inference;
-    const bool was_training = net_->is_training();
-    net_->eval();
-    const std::int64_t n = std::min<std::int64_t>(windows.audio.shape[0], kValidationWindows);
-    double nll = 0, correct = 0;
-    for (std::int64_t start = 0; start < n; start += kInferenceBatch) {
-      const Batch b = rows(windows, start, std::min(n, start + kInferenceBatch));
-      const torch::Tensor out = logits(b).reshape({-1, shape_.codebook_size});
-      const torch::Tensor targets = b.tokens.reshape({-1});
-      nll += torch::nn::functional::cross_entropy(out, targets, torch::nn::functional::CrossEntropyFuncOptions().reduction(torch::kSum)).item<double>();
-      correct += out.argmax(1).eq(targets).sum().item<double>();
-    }
-    if (was_training) net_->train();
-    const double count = std::max<double>(1.0, static_cast<double>(n) * shape_.tokens_per_window);
-    return PriorScore{nll / count, correct / count};
+    const std::array<double, 3> sums = score_sums(windows, kValidationWindows);
+    const double count = std::max(1.0, sums[2]);
+    return PriorScore{sums[0] / count, sums[1] / count};
   });
 }
 

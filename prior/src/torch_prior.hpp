@@ -4,9 +4,12 @@
 
 #include <torch/torch.h>
 
+#include <array>
+
 #include <random>
 
 #include "bvhtok/plugins/prior.hpp"
+#include "bvhtok/torch_support/collective.hpp"
 #include "bvhtok/prior/prior_config.hpp"
 #include "networks.hpp"
 
@@ -33,11 +36,15 @@ class TorchPrior final : public Prior {
  private:
   struct Batch {
     torch::Tensor audio, word_ids, tokens;  // float (N, S), long (N, T), long (N, K)
+    std::vector<std::int64_t> positions;    // in training: each row's place in the whole batch
   };
   void build(unsigned seed);
   void load_word_vectors(const PriorTrainingData& data);
-  Batch sample_batch(const PriorWindows& windows);
-  double train_step(const Batch& batch);
+  /// This rank's rows of a batch drawn from the whole training set of `total` windows.
+  Batch sample_batch(const PriorWindows& windows, std::int64_t total, const torch_support::Collective& ranks);
+  double train_step(const Batch& batch, torch_support::Collective& ranks);
+  /// Summed NLL, correct predictions and tokens over (at most kValidationWindows of) `windows`.
+  std::array<double, 3> score_sums(const PriorWindows& windows, std::int64_t limit) const;
   /// Rows [start, end) of `windows` as tensors.
   Batch rows(const PriorWindows& windows, std::int64_t start, std::int64_t end) const;
   torch::Tensor logits(const Batch& batch) const;  // teacher-forced, (N, K, |V|)

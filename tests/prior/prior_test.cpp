@@ -425,3 +425,59 @@ TEST_CASE("generation notes: no transcript, no words, words after the audio, unk
   bad.blend_tokens = 3;  // more than half the window's 4 tokens
   CHECK(!check_gesture_models(m.models(), bad).ok());
 }
+
+namespace {
+// The parameters of a prior file's gpt state, by name.
+std::map<std::string, torch::Tensor> prior_weights(const std::string& path) {
+  Expected<PriorFile> file = read_prior_file(path);
+  REQUIRE_MESSAGE(file.ok(), (file ? "" : file.error().to_string()));
+  Expected<prior::PriorConfig> config = prior::parse_prior_config(file->prior_config, file->shape);
+  REQUIRE(config.ok());
+  prior::GptPriorNet net(*config, file->shape);
+  std::istringstream state(file->state);
+  torch::serialize::InputArchive archive;
+  archive.load_from(state);
+  net->load(archive);
+  std::map<std::string, torch::Tensor> out;
+  for (const auto& p : net->named_parameters()) out[p.key()] = p.value().detach().clone();
+  return out;
+}
+}  // namespace
+
+TEST_CASE("data-parallel prior training: 2 ranks train the weights of 1 rank; each rank tokenizes its shard") {
+  test::TempDir dir;
+  const std::string takes = std::string(BVHTOK_REPO_DATA) + "/takes";
+  REQUIRE(test::run_bvhtok("", "dataset build " + takes + " -o " + dir.file("ds") + " --joints trinity-upper").code == 0);
+  REQUIRE(write_file_atomically(dir.file("codec.yaml"), "network: {width: 32, code_dim: 16}\nvq: {codebook_size: 16}\n"
+                                                        "training: {batch_size: 8, warmup_steps: 0}\n").ok());
+  REQUIRE(test::run_bvhtok("", "codec train --dataset " + dir.file("ds") + " --codec vqvae --config " + dir.file("codec.yaml") +
+                                   " --threads 1 --steps 5 --checkpoint-every 0 -o " + dir.file("c.model")).code == 0);
+  // No dropout (its masks depend on which rank holds a window); token corruption stays on.
+  REQUIRE(write_file_atomically(dir.file("prior.yaml"), "transformer: {layers: 1, heads: 2, width: 32, dropout: 0}\n"
+                                                        "audio: {channels: [4, 4, 8, 8]}\n"
+                                                        "text: {embedding_dim: 8, channels: 8, output_dim: 8}\n"
+                                                        "training: {batch_size: 8, validate_every: 5, warmup_steps: 0}\n").ok());
+  const std::string train = "prior train --dataset " + dir.file("ds") + " --codec " + dir.file("c.model") + " --config " +
+                            dir.file("prior.yaml") + " --threads 1 --seed 3 --steps 15 --checkpoint-every 5 ";
+  const test::CliRun two = test::run_bvhtok("", train + "--nproc 2 --cache " + dir.file("shards") + " -o " + dir.file("two.prior"));
+  REQUIRE_MESSAGE(two.code == 0, two.output);
+  CHECK(two.output.find("all-reduce") != std::string::npos);
+  CHECK(std::filesystem::exists(dir.file("shards")));
+  int shard_caches = 0;
+  for (const auto& e : std::filesystem::directory_iterator(dir.file("shards")))
+    shard_caches += e.path().filename().string().find("-shard-") != std::string::npos;
+  CHECK(shard_caches == 2);
+  const test::CliRun one = test::run_bvhtok("", train + "-o " + dir.file("one.prior"));
+  REQUIRE_MESSAGE(one.code == 0, one.output);
+  const auto a = prior_weights(dir.file("one.prior")), b = prior_weights(dir.file("two.prior"));
+  REQUIRE(a.size() == b.size());
+  double largest = 0;
+  for (const auto& [name, tensor] : a) largest = std::max(largest, (tensor - b.at(name)).abs().max().item<double>());
+  CAPTURE(largest);
+  CHECK(largest < 1e-4);
+  // The 2-rank checkpoint continues on 1 rank.
+  const test::CliRun resumed = test::run_bvhtok("", "prior train --dataset " + dir.file("ds") + " --codec " + dir.file("c.model") +
+                                                        " --threads 1 --steps 20 --resume " + dir.file("two.prior.ckpt") +
+                                                        " -o " + dir.file("resumed.prior"));
+  CHECK_MESSAGE(resumed.code == 0, resumed.output);
+}

@@ -28,6 +28,11 @@ struct DatasetShard {
   int index = 0, count = 1;
 };
 
+/// Which windows (rows of the dataset's .npy files) belong to `shard`, given which are validation
+/// windows; also counts the training and validation windows of the whole dataset.
+std::vector<bool> shard_rows(const std::vector<bool>& is_validation, DatasetShard shard, std::size_t& train_total,
+                             std::size_t& validation_total);
+
 /// Reads `dir` (data-spec/dataset.md). Validation windows are those of takes in split `val`; when
 /// there are none, every `holdout`-th window (counting from the last) is held out instead (0: none).
 /// With a shard, only that shard's windows are read from windows.npy.

@@ -69,5 +69,10 @@ struct NpyIntArray {
 /// dtype is an error naming the file and both dtypes, as are read_npy's errors.
 Expected<NpyIntArray<std::int16_t>> read_npy_int16(const std::string& path);
 Expected<NpyIntArray<std::int32_t>> read_npy_int32(const std::string& path);
+/// read_npy_rows for '<i2' and '<i4' arrays.
+Expected<NpyIntArray<std::int16_t>> read_npy_int16_rows(const std::string& path, const std::function<bool(std::size_t row)>& keep,
+                                                        std::size_t* total_rows = nullptr);
+Expected<NpyIntArray<std::int32_t>> read_npy_int32_rows(const std::string& path, const std::function<bool(std::size_t row)>& keep,
+                                                        std::size_t* total_rows = nullptr);
 
 }  // namespace bvhtok

@@ -16,6 +16,7 @@
 #include <memory>
 #include <string>
 
+#include "bvhtok/plugins/distributed.hpp"
 #include "bvhtok/plugins/tensor.hpp"
 #include "bvhtok/skeleton/error.hpp"
 
@@ -38,11 +39,15 @@ struct PriorWindows {
   TensorView tokens;    ///< int32 (N, K); only read by train() and evaluate()
 };
 
+/// In a distributed run each rank holds a shard, as for codecs (CodecTrainingData): window t of the
+/// whole training set is row t / world_size of rank t % world_size's `train`; the same for validation.
 struct PriorTrainingData {
   PriorWindows train, validation;  ///< validation may have N = 0
   /// Optional initial word embeddings: float32 (V + 2, word_vector_size), row k for word id k;
   /// `word_vector_found` int32 (V + 2) says which rows hold a given vector (the others are learned).
   TensorView word_vectors, word_vector_found;
+  std::int64_t train_total = -1;       ///< windows of the whole training set; -1: not sharded
+  std::int64_t validation_total = -1;  ///< the same for validation
 };
 
 struct PriorTrainOptions {
@@ -52,6 +57,8 @@ struct PriorTrainOptions {
   long checkpoint_every = 0;  ///< steps between calls of `checkpoint`; 0: never
   /// Called after step `step` every `checkpoint_every` steps; an error stops training with it.
   std::function<Status(long step)> checkpoint;
+  /// Data-parallel training: every rank calls train() with its shard and the same options.
+  DistributedOptions distributed;
 };
 
 /// What a prior reports while it trains.
@@ -61,6 +68,7 @@ struct PriorTrainProgress {
   /// On the validation windows, measured now and then; negative when not measured at this step.
   double validation_nll = -1;       ///< nats per token
   double validation_accuracy = -1;  ///< fraction of tokens whose most likely prediction is right
+  double communication_seconds = 0; ///< time spent exchanging with the other ranks so far (0 on one process)
 };
 
 /// How tokens are sampled.

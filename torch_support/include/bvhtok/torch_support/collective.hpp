@@ -12,11 +12,13 @@
 #include <torch/torch.h>
 
 #include <chrono>
+#include <cstdio>
 #include <memory>
 #include <string>
 #include <vector>
 
 #include "bvhtok/plugins/distributed.hpp"
+#include "bvhtok/skeleton/error.hpp"
 
 namespace bvhtok::torch_support {
 
@@ -101,5 +103,31 @@ class Collective {
   c10::intrusive_ptr<c10d::ProcessGroupGloo> group_;
   double seconds_ = 0;
 };
+
+/// Every parameter (detached) and buffer of `module`: what must be the same on every rank.
+inline std::vector<torch::Tensor> state_tensors(torch::nn::Module& module) {
+  std::vector<torch::Tensor> out;
+  for (const torch::Tensor& p : module.parameters()) out.push_back(p.detach());
+  for (const torch::Tensor& b : module.buffers()) out.push_back(b);
+  return out;
+}
+
+/// An error unless every rank holds exactly rank 0's parameters and buffers of `module` (`what`
+/// names the model: "codec", "prior").
+inline Status check_same_everywhere(Collective& ranks, torch::nn::Module& module, const std::string& what) {
+  if (ranks.same_everywhere(state_tensors(module))) return {};
+  return Error{"", 0, 0, "the ranks' " + what + " weights differ (rank " + std::to_string(ranks.rank()) +
+                             "): a rank computed something else; was every rank started with the same options?"};
+}
+
+/// The label of a training run's errors: "training the prior", or in a job "training the prior as
+/// rank R of W (another rank stopped, or did not answer within the timeout of T s)".
+inline std::string training_label(const std::string& what, const DistributedOptions& job) {
+  if (!job.distributed()) return what;
+  char timeout[32];
+  std::snprintf(timeout, sizeof timeout, "%g", job.timeout_seconds);
+  return what + " as rank " + std::to_string(job.rank) + " of " + std::to_string(job.world_size) +
+         " (another rank stopped, or did not answer within the timeout of " + timeout + " s)";
+}
 
 }  // namespace bvhtok::torch_support
