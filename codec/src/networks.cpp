@@ -35,6 +35,49 @@ EncoderImpl::EncoderImpl(const NetworkConfig& c, int feature_size) {
   register_module("layers", layers);
 }
 
+namespace {
+std::int64_t option(const torch::ExpandingArray<1>& a) { return (*a)[0]; }
+}  // namespace
+
+torch::Tensor EncoderImpl::blocked_conv(const torch::Tensor& x, const torch::nn::Conv1dImpl& conv) {
+  const auto* padding = c10::get_if<torch::ExpandingArray<1>>(&conv.options.padding());
+  const std::vector<std::int64_t> pad{0, option(*padding)}, stride{1, option(conv.options.stride())},
+      dilation{1, option(conv.options.dilation())};
+  PackedWeight& packed = packed_[&conv];
+  if (!packed.weight.defined() || packed.version != conv.weight._version()) {
+    packed.weight = torch::mkldnn_reorder_conv2d_weight(conv.weight.detach().unsqueeze(2).contiguous().to_mkldnn(), pad,
+                                                        stride, dilation, 1);
+    packed.version = conv.weight._version();
+  }
+  const torch::Tensor bias = conv.bias.defined() ? conv.bias.detach() : torch::Tensor();
+  return torch::mkldnn_convolution(x, packed.weight, bias, pad, stride, dilation, 1);
+}
+
+torch::Tensor EncoderImpl::forward(const torch::Tensor& x) {
+  if (is_training() || torch::GradMode::is_enabled() || !at::hasMKLDNN() || x.scalar_type() != torch::kFloat)
+    return forward_plain(x);
+  // Every layer must be one the blocked pass knows (zero-padded convolutions, ReLU, residual blocks).
+  for (const auto& layer : *layers) {
+    const auto* conv = layer.ptr()->as<torch::nn::Conv1dImpl>();
+    const bool plain_conv = conv && c10::get_if<torch::ExpandingArray<1>>(&conv->options.padding()) &&
+                            c10::get_if<torch::enumtype::kZeros>(&conv->options.padding_mode()) &&
+                            conv->options.groups() == 1;
+    if (!plain_conv && !layer.ptr()->as<torch::nn::ReLUImpl>() && !layer.ptr()->as<ResidualBlockImpl>()) return forward_plain(x);
+  }
+  torch::Tensor h = x.contiguous().unsqueeze(2).to_mkldnn();  // (N, C, 1, T), blocked
+  for (const auto& layer : *layers) {
+    if (const auto* conv = layer.ptr()->as<torch::nn::Conv1dImpl>()) {
+      h = blocked_conv(h, *conv);
+    } else if (layer.ptr()->as<torch::nn::ReLUImpl>()) {
+      h = torch::relu(h);
+    } else {
+      const auto* block = layer.ptr()->as<ResidualBlockImpl>();
+      h = h + blocked_conv(torch::relu(blocked_conv(torch::relu(h), *block->dilated)), *block->mix);
+    }
+  }
+  return h.to_dense().squeeze(2);
+}
+
 DecoderImpl::DecoderImpl(const NetworkConfig& c, int feature_size) {
   layers->push_back(conv(c.code_dim, c.width, 3, 1, 1));
   layers->push_back(torch::nn::ReLU());

@@ -4,6 +4,8 @@
 
 #include <torch/torch.h>
 
+#include <map>
+
 #include "bvhtok/codec/codec_config.hpp"
 
 namespace bvhtok::codec {
@@ -20,10 +22,25 @@ TORCH_MODULE(ResidualBlock);
 void append_residual_stack(torch::nn::Sequential& layers, int width, int depth, int growth);
 
 /// Window of features (N, P, T) -> latents (N, code_dim, T / 2^downsample_steps).
+/// In eval mode without gradients (tokenizing) the pass keeps its activations in oneDNN's blocked
+/// layout from the first convolution to the last, with each convolution's weights reordered for
+/// oneDNN once (again after they change): the plain pass converts every activation to and from that
+/// layout and reorders every weight at every call, which cost about a third of the time. Same
+/// result (tested against forward_plain); the plain pass where oneDNN is missing.
 struct EncoderImpl : torch::nn::Module {
   EncoderImpl(const NetworkConfig& config, int feature_size);
-  torch::Tensor forward(const torch::Tensor& x) { return layers->forward(x); }
+  torch::Tensor forward(const torch::Tensor& x);
+  /// The plain layer-by-layer pass (what training uses), for comparison.
+  torch::Tensor forward_plain(const torch::Tensor& x) { return layers->forward(x); }
   torch::nn::Sequential layers;
+
+ private:
+  struct PackedWeight {
+    torch::Tensor weight;      // oneDNN-reordered (out, in, 1, k)
+    std::int64_t version = -1; // the conv weight's version it was made from
+  };
+  torch::Tensor blocked_conv(const torch::Tensor& x, const torch::nn::Conv1dImpl& conv);
+  std::map<const torch::nn::Conv1dImpl*, PackedWeight> packed_;
 };
 TORCH_MODULE(Encoder);
 

@@ -322,6 +322,34 @@ TEST_CASE("the decoder's polyphase upsampling gives the plain upsample-then-conv
   CHECK(plain.abs().max().item<double>() > 1e-3);  // not trivially zero
 }
 
+TEST_CASE("the encoder's blocked-layout inference pass gives the plain pass's result, also after the weights change") {
+  torch::manual_seed(4);
+  codec::NetworkConfig config;
+  config.width = 32;
+  config.code_dim = 8;
+  codec::Encoder encoder(config, 90);
+  encoder->eval();
+  const torch::Tensor x = torch::randn({5, 90, 64});
+  auto compare = [&] {
+    torch::InferenceMode inference;
+    const torch::Tensor fast = encoder->forward(x), plain = encoder->forward_plain(x);
+    REQUIRE(fast.sizes() == plain.sizes());
+    CHECK(fast.sizes()[2] == 16);
+    CHECK((fast - plain).abs().max().item<double>() < 1e-4);
+    CHECK(plain.abs().max().item<double>() > 1e-3);
+  };
+  compare();
+  {
+    torch::NoGradGuard no_grad;
+    for (auto& p : encoder->parameters()) p.mul_(1.5);  // the cached reordered weights must follow
+  }
+  compare();
+  // Training and gradient passes take the plain path (the blocked one has no backward).
+  encoder->train();
+  const torch::Tensor y = encoder->forward(x.clone().requires_grad_(true));
+  CHECK(y.requires_grad());
+}
+
 TEST_CASE("register_codecs registers vqvae and fsq by name, register_embedders fgd-conv") {
   struct Collect : PluginRegistrar {
     std::vector<std::string> names;
