@@ -224,6 +224,13 @@ TEST_CASE("codec train, tokenize and decode through a plugin; clear errors witho
   REQUIRE_MESSAGE(train.code == 0, train.output);
   CHECK(contains(train.output, "step 10/10"));
   CHECK(contains(train.output, "codec kmeans, 10 steps, 16 tokens per window of 64 frames"));
+  // A codec that cannot synchronise ranks refuses a data-parallel job; the launcher reports the failing rank.
+  const Run parallel = run("codec train --dataset " + dir.file("ds") + " --codec kmeans --steps 10 --nproc 2 -o " +
+                           dir.file("p.model") + plugin);
+  CHECK(parallel.code == 1);
+  CHECK(contains(parallel.output, "kmeans trains on one process only (started as rank"));
+  CHECK(contains(parallel.output, "exited with code 1"));
+  CHECK_FALSE(fs::exists(dir.file("p.model")));
   const Run tokenize = run("tokenize " + clip + " --model " + dir.file("m.model") + " -o " + dir.file("t.tokens") + plugin);
   REQUIRE_MESSAGE(tokenize.code == 0, tokenize.output);
   CHECK(contains(tokenize.output, "15 windows x 16 tokens (200 frames at 20 fps)"));

@@ -63,6 +63,10 @@ class KMeansCodec : public bvhtok::Codec {
   Status train(const bvhtok::CodecTrainingData& data, const bvhtok::CodecTrainOptions& options,
                const std::function<void(const bvhtok::CodecTrainProgress&)>& progress) override {
     if (Status s = check_windows(data.train); !s) return s;
+    // Each rank of a data-parallel job would hold only its shard: this codec does not synchronise, so it refuses.
+    if (options.distributed.distributed())
+      return Error{"", 0, 0, "kmeans trains on one process only (started as rank " + std::to_string(options.distributed.rank) +
+                                 " of " + std::to_string(options.distributed.world_size) + ")"};
     const std::vector<float> points = chunk_means(data.train);
     const std::size_t n = points.size() / static_cast<std::size_t>(features_);
     if (n == 0) return Error{"", 0, 0, "kmeans: no training windows"};
