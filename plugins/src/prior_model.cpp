@@ -3,6 +3,7 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <sstream>
 
@@ -225,6 +226,32 @@ Status store_state(const Prior& prior, PriorFile& file, bool with_training_state
   return {};
 }
 
+// Creates the requested prior for the shape the dataset's index.json promises (its vocabulary size
+// aside), to refuse a bad config early; the errors are the prior's.
+Status check_prior_config(const PriorTrainRequest& request, const ModelFile& model, const Codec& codec) {
+  const PriorEntry* entry = Registry::instance().find_prior(request.prior);
+  if (!entry) return unknown_prior(request.prior, "");
+  const std::string index_path = request.dataset + "/index.json";
+  std::string text;
+  if (Status s = read_file(index_path, text); !s) return s;
+  PriorShape shape;
+  try {
+    const nlohmann::json options = nlohmann::json::parse(text).at("options");
+    const double fps = options.at("fps").get<double>();
+    const int rate = options.at("audio_rate").get<int>();
+    if (!(fps > 0) || rate <= 0) return Error{index_path, 0, 0, "malformed index: fps and audio_rate must be positive"};
+    shape.audio_samples_per_window = static_cast<int>(std::lround(rate / fps * model.window_frames));
+  } catch (const nlohmann::json::exception& e) {
+    return Error{index_path, 0, 0, std::string("malformed index: ") + e.what()};
+  }
+  shape.window_frames = model.window_frames;
+  shape.tokens_per_window = codec.tokens_per_window();
+  shape.codebook_size = codec.codebook_size();
+  shape.vocabulary_size = 1;
+  Expected<std::unique_ptr<Prior>> prior = entry->create(request.config_yaml, shape);
+  return prior ? Status{} : Status{prior.error()};
+}
+
 Expected<std::unique_ptr<Prior>> resume_prior(const PriorTrainRequest& request, const PriorFile& expected) {
   Expected<PriorFile> checkpoint = read_prior_file(request.resume);
   if (!checkpoint) return checkpoint.error();
@@ -257,6 +284,10 @@ Expected<PriorFile> train_prior_model(const PriorTrainRequest& request,
   if (!codec_file) return codec_file.error();
   Expected<std::unique_ptr<Codec>> codec = codec_from_model(*model, request.codec_model);
   if (!codec) return codec.error();
+  // A config the prior refuses is reported before the dataset is read and tokenized (minutes on a
+  // large one): the prior is created once for the shape the dataset's index promises.
+  if (request.resume.empty())
+    if (Status s = check_prior_config(request, *model, **codec); !s) return s.error();
   const DistributedOptions& ranks = request.options.distributed;
   Expected<PriorDataset> data = load_prior_dataset(request.dataset, *model, **codec, *codec_file, request.cache_dir,
                                                    {ranks.rank, ranks.world_size}, note);

@@ -438,6 +438,15 @@ TEST_CASE("prior train and generate: checkpoints and resume, takes as long as th
                                                         "audio: {channels: [4, 4, 8, 8]}\n"
                                                         "text: {embedding_dim: 8, channels: 8, output_dim: 8}\n"
                                                         "training: {batch_size: 8, validate_every: 5, warmup_steps: 0}\n").ok());
+  // A bad config is refused before the dataset is read or tokenized, naming the file and line.
+  REQUIRE(write_file_atomically(dir.file("early.yaml"), "transformer:\n  layer: 2\n").ok());
+  const Run early = run("prior train --dataset " + dir.file("ds") + " --codec " + dir.file("a.model") + " --config " +
+                        dir.file("early.yaml") + " --threads 1 --steps 5 -o " + dir.file("early.prior"));
+  CHECK(early.code == 1);
+  CHECK(contains(early.output, "early.yaml:2"));
+  CHECK(contains(early.output, "transformer.layer"));
+  CHECK(!contains(early.output, "tokeniz"));
+  CHECK(!contains(early.output, "cache"));
   const std::string train = "prior train --dataset " + dir.file("ds") + " --codec " + dir.file("a.model") + " --config " +
                             dir.file("prior.yaml") + " --threads 1 --seed 3 --checkpoint-every 5 ";
   const Run straight = run(train + "--steps 10 -o " + dir.file("straight.prior"));
