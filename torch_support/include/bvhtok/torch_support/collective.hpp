@@ -53,15 +53,26 @@ class Collective {
     group_->allreduce(tensors)->wait();
     seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   }
-  /// Sums several tensors in one message (flattened into one buffer and back).
+  /// Sums several tensors in place: the float32 ones in one message (flattened into one buffer and
+  /// back), any other in a message of its own (so nothing loses precision).
   void sum(const std::vector<torch::Tensor>& tensors) {
     if (!distributed() || tensors.empty()) return;
-    std::vector<torch::Tensor> flat;
-    for (const torch::Tensor& t : tensors) flat.push_back(t.reshape({-1}).to(torch::kFloat));
+    std::vector<torch::Tensor> floats, flat;
+    for (const torch::Tensor& t : tensors) {
+      if (t.scalar_type() == torch::kFloat) {
+        floats.push_back(t);
+        flat.push_back(t.reshape({-1}));
+      } else {
+        torch::Tensor own = t.contiguous();
+        sum(own);
+        if (!own.is_same(t)) t.copy_(own);
+      }
+    }
+    if (floats.empty()) return;
     torch::Tensor buffer = torch::cat(flat);
     sum(buffer);
     std::int64_t at = 0;
-    for (const torch::Tensor& t : tensors) {
+    for (const torch::Tensor& t : floats) {
       const std::int64_t n = t.numel();
       t.copy_(buffer.slice(0, at, at + n).view_as(t));
       at += n;
