@@ -292,11 +292,13 @@ Expected<SelectedRows> read_selected_rows(const std::string& path, const std::fu
   out.shape = raw.shape;
   out.shape[0] = 0;
   const std::size_t row_bytes = out.total_rows > 0 ? raw.count / out.total_rows * raw.item : 0;
+  std::size_t position = static_cast<std::size_t>(-1);  // where the stream is; consecutive rows need no seek
   for (std::size_t r = 0; r < out.total_rows; ++r) {
     if (!keep(r)) continue;
-    const std::size_t at = out.bytes.size();
+    const std::size_t at = out.bytes.size(), offset = raw.data_offset + r * row_bytes;
     out.bytes.resize(at + row_bytes);
-    in.seekg(static_cast<std::streamoff>(raw.data_offset + r * row_bytes));
+    if (offset != position) in.seekg(static_cast<std::streamoff>(offset));
+    position = offset + row_bytes;
     in.read(out.bytes.data() + at, static_cast<std::streamsize>(row_bytes));
     if (!in) return Error{path, 0, 0, "read error at row " + std::to_string(r)};
     ++out.shape[0];

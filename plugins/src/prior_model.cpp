@@ -45,15 +45,6 @@ void append_rows(std::vector<T>& out, const std::vector<T>& all, std::size_t row
              all.begin() + static_cast<std::ptrdiff_t>((row + 1) * row_size));
 }
 
-// The rows of `all` (row_size values each) that `keep` marks.
-template <class T>
-std::vector<T> kept_rows(const std::vector<T>& all, const std::vector<bool>& keep, std::size_t row_size) {
-  std::vector<T> out;
-  for (std::size_t i = 0; i < keep.size(); ++i)
-    if (keep[i]) append_rows(out, all, i, row_size);
-  return out;
-}
-
 // The codec's tokens for the windows `keep` marks (all, or a rank's shard), from the cache when it
 // has them. The cache holds every window's tokens; a shard tokenized by itself is cached on its own.
 Expected<std::vector<std::int32_t>> dataset_tokens(const std::string& dataset, const ModelFile& model, const Codec& codec,
@@ -77,12 +68,16 @@ Expected<std::vector<std::int32_t>> dataset_tokens(const std::string& dataset, c
     if (of_shard && shard.count == 1) break;
     const std::string cache = cache_path(of_shard);
     if (!std::filesystem::exists(cache, ec)) continue;
-    Expected<NpyIntArray<std::int32_t>> cached = read_npy_int32(cache);
-    std::size_t expected_rows = 0;
+    // A shard's own cache is read whole; the cache of every window only for this shard's rows.
+    std::size_t rows = 0, expected_rows = 0;
     for (bool kept : keep) expected_rows += of_shard ? kept : 1;
-    if (cached && cached->shape.size() == 2 && cached->shape[1] == k && cached->shape[0] == expected_rows) {
+    Expected<NpyIntArray<std::int32_t>> cached =
+        of_shard || shard.count == 1 ? read_npy_int32(cache)
+                 : read_npy_int32_rows(cache, [&](std::size_t row) { return row < keep.size() && keep[row]; }, &rows);
+    if (cached && (of_shard || shard.count == 1)) rows = cached->shape.empty() ? 0 : cached->shape[0];
+    if (cached && cached->shape.size() == 2 && cached->shape[1] == k && rows == expected_rows) {
       note("tokens from the cache " + cache);
-      return of_shard ? cached->data : kept_rows(cached->data, keep, k);
+      return cached->data;
     }
     note("ignoring the unreadable token cache " + cache);
   }
