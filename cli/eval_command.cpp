@@ -61,15 +61,22 @@ std::string number(double v) {
 // FGD features of clips, one matrix per chunk length of the model, rows of all clips stacked.
 struct FgdFeatures {
   std::vector<Eigen::MatrixXd> by_length;
-  bool add(const FgdExtractor& extractor, const Bvh& bvh, const std::string& path) {
-    std::vector<Eigen::MatrixXd> features;
-    if (!value_or_report(extractor.features(bvh, path), features)) return false;
-    if (by_length.empty()) by_length.assign(features.size(), Eigen::MatrixXd(0, extractor.model().feature_size));
+  void append(const std::vector<Eigen::MatrixXd>& features) {
+    if (by_length.empty()) {
+      by_length = features;
+      return;
+    }
     for (std::size_t i = 0; i < features.size(); ++i) {
       Eigen::MatrixXd& all = by_length[i];
       all.conservativeResize(all.rows() + features[i].rows(), Eigen::NoChange);
       all.bottomRows(features[i].rows()) = features[i];
     }
+  }
+  /// Appends the features of `bvh` (read from `path`); prints the error and returns false on failure.
+  bool add(const FgdExtractor& extractor, const Bvh& bvh, const std::string& path) {
+    std::vector<Eigen::MatrixXd> features;
+    if (!value_or_report(extractor.features(bvh, path), features)) return false;
+    append(features);
     return true;
   }
 };
@@ -121,8 +128,10 @@ int run_eval(EvalCommandOptions o) {
   for (std::size_t i = 0; i < o.inputs.size(); ++i) {
     Bvh bvh;
     if (!load_clip(o.inputs[i], bvh, clips[i])) return kExitInputError;
-    if (with_fgd && (!input_features[i].add(*extractor, bvh, o.inputs[i]) || !pooled_features.add(*extractor, bvh, o.inputs[i])))
-      return kExitInputError;
+    if (with_fgd) {
+      if (!input_features[i].add(*extractor, bvh, o.inputs[i])) return kExitInputError;
+      pooled_features.append(input_features[i].by_length);  // each input's features are computed once
+    }
   }
   const metrics::HistogramOptions velocity_bins{o.bins, o.velocity_max};
   const metrics::HistogramOptions acceleration_bins{o.bins, o.acceleration_max};

@@ -57,18 +57,10 @@ void TorchCodec::build(unsigned seed) {
 
 TorchCodec::BatchPart TorchCodec::sample_batch(const TensorView& windows, std::int64_t total,
                                                const torch_support::Collective& ranks) {
-  // Every rank draws the same window numbers of the whole set and takes those in its shard.
-  std::uniform_int_distribution<std::int64_t> pick(0, total - 1);
-  const int world = ranks.world_size();
-  std::vector<std::int64_t> rows, positions;
-  for (int b = 0; b < config_.training.batch_size; ++b) {
-    const std::int64_t t = pick(rng_);
-    if (t % world != ranks.rank()) continue;
-    rows.push_back(t / world);
-    positions.push_back(b);
-  }
-  const torch::Tensor x = window_tensor(windows).index_select(0, torch::tensor(rows, torch::kLong)).permute({0, 2, 1}).contiguous();
-  return {x, torch::tensor(positions, torch::kLong), config_.training.batch_size};
+  const torch_support::BatchShare share = torch_support::draw_batch_share(rng_, total, config_.training.batch_size, ranks);
+  const torch::Tensor x =
+      window_tensor(windows).index_select(0, torch::tensor(share.rows, torch::kLong)).permute({0, 2, 1}).contiguous();
+  return {x, torch::tensor(share.positions, torch::kLong), config_.training.batch_size};
 }
 
 TorchCodec::StepResult TorchCodec::train_step(const BatchPart& batch, double variance, torch_support::Collective& ranks) {
@@ -100,14 +92,7 @@ TorchCodec::StepResult TorchCodec::train_step(const BatchPart& batch, double var
   }
   optimizer_->zero_grad();
   loss.backward();
-  if (ranks.distributed()) {
-    std::vector<torch::Tensor> gradients;
-    for (torch::Tensor& p : net_->parameters()) {
-      if (!p.mutable_grad().defined()) p.mutable_grad() = torch::zeros_like(p);
-      gradients.push_back(p.mutable_grad());
-    }
-    ranks.sum(gradients);
-  }
+  torch_support::sum_gradients(ranks, *net_);
   optimizer_->step();
   ++step_;
   torch::Tensor counts = torch::bincount(q.indices.reshape({-1}), {}, codebook_size()).to(torch::kFloat);

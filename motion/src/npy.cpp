@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <cstring>
 #include <limits>
+#include <utility>
 
 #include "bvhtok/skeleton/atomic_file.hpp"
 #include "bvhtok/skeleton/bvh_reader.hpp"
@@ -148,6 +149,16 @@ struct RawNpy {
   std::size_t data_offset = 0;
 };
 
+// Where the header text starts and how long it is, from the first 10 (format 1) or 12 bytes
+// (formats 2, 3) of a .npy file whose magic has been checked.
+std::pair<std::size_t, std::size_t> header_extent(std::string_view bytes) {
+  auto byte = [&](std::size_t i) { return static_cast<std::size_t>(static_cast<unsigned char>(bytes[i])); };
+  if (bytes[6] == 1) return {10, byte(8) | byte(9) << 8};
+  std::size_t length = 0;
+  for (std::size_t i = 0; i < 4; ++i) length |= byte(8 + i) << (8 * i);
+  return {12, length};
+}
+
 // Parses the header at the start of `bytes` (at least the whole header) of a file of `file_size`
 // bytes: shape, dtype and where the data starts, checked against the file size.
 Status parse_npy_header(const std::string& path, std::string_view bytes, std::size_t file_size, RawNpy& raw) {
@@ -155,17 +166,9 @@ Status parse_npy_header(const std::string& path, std::string_view bytes, std::si
   if (bytes.size() < 10 || bytes.compare(0, kMagicSize, std::string_view(kMagic, kMagicSize)) != 0)
     return fail("not a .npy file (bad magic)");
   const int major = static_cast<unsigned char>(bytes[6]);
-  std::size_t header_len = 0, offset = 0;
-  if (major == 1) {
-    header_len = static_cast<unsigned char>(bytes[8]) | (static_cast<std::size_t>(static_cast<unsigned char>(bytes[9])) << 8);
-    offset = 10;
-  } else if (major == 2 || major == 3) {
-    if (bytes.size() < 12) return fail("truncated .npy header");
-    for (int i = 0; i < 4; ++i) header_len |= static_cast<std::size_t>(static_cast<unsigned char>(bytes[8 + i])) << (8 * i);
-    offset = 12;
-  } else {
-    return fail("unsupported .npy format version " + std::to_string(major));
-  }
+  if (major != 1 && major != 2 && major != 3) return fail("unsupported .npy format version " + std::to_string(major));
+  if (major != 1 && bytes.size() < 12) return fail("truncated .npy header");
+  const auto [offset, header_len] = header_extent(bytes);
   if (bytes.size() < offset + header_len) return fail("truncated .npy header");
   const std::string_view header(bytes.data() + offset, header_len);
   const std::string_view descr = dict_value(header, "descr");
@@ -270,18 +273,10 @@ Expected<SelectedRows> read_selected_rows(const std::string& path, const std::fu
   std::string prefix(std::min<std::size_t>(file_size, 12), '\0');
   in.read(prefix.data(), static_cast<std::streamsize>(prefix.size()));
   if (prefix.size() >= 12 && prefix.compare(0, kMagicSize, std::string(kMagic, kMagicSize)) == 0) {
-    const int major = static_cast<unsigned char>(prefix[6]);
-    std::size_t header_len = static_cast<unsigned char>(prefix[8]) | (static_cast<std::size_t>(static_cast<unsigned char>(prefix[9])) << 8);
-    std::size_t offset = 10;
-    if (major == 2 || major == 3) {
-      header_len = 0;
-      for (int i = 0; i < 4; ++i) header_len |= static_cast<std::size_t>(static_cast<unsigned char>(prefix[8 + i])) << (8 * i);
-      offset = 12;
-    }
-    const std::size_t want = std::min(file_size, offset + header_len);
-    prefix.resize(want);
+    const auto [offset, header_len] = header_extent(prefix);  // then read the whole header
+    prefix.resize(std::min(file_size, offset + header_len));
     in.seekg(0);
-    in.read(prefix.data(), static_cast<std::streamsize>(want));
+    in.read(prefix.data(), static_cast<std::streamsize>(prefix.size()));
   }
   RawNpy raw;
   if (Status s = parse_npy_header(path, prefix, file_size, raw); !s) return s.error();

@@ -103,19 +103,10 @@ TorchPrior::Batch TorchPrior::rows(const PriorWindows& w, std::int64_t start, st
 }
 
 TorchPrior::Batch TorchPrior::sample_batch(const PriorWindows& w, std::int64_t total, const torch_support::Collective& ranks) {
-  // Every rank draws the same window numbers of the whole set and takes those in its shard.
-  std::uniform_int_distribution<std::int64_t> pick(0, total - 1);
-  const int world = ranks.world_size();
-  std::vector<std::int64_t> chosen, positions;
-  for (int b = 0; b < config_.training.batch_size; ++b) {
-    const std::int64_t t = pick(rng_);
-    if (t % world != ranks.rank()) continue;
-    chosen.push_back(t / world);
-    positions.push_back(b);
-  }
-  const torch::Tensor index = torch::tensor(chosen, torch::kLong);
+  torch_support::BatchShare share = torch_support::draw_batch_share(rng_, total, config_.training.batch_size, ranks);
+  const torch::Tensor index = torch::tensor(share.rows, torch::kLong);
   return {audio_rows(w.audio, index), gather_rows(w.word_ids, index).to(torch::kLong), gather_rows(w.tokens, index).to(torch::kLong),
-          positions};
+          std::move(share.positions)};
 }
 
 torch::Tensor TorchPrior::logits(const Batch& b) const {
@@ -151,14 +142,7 @@ double TorchPrior::train_step(const Batch& b, torch_support::Collective& ranks) 
            static_cast<double>(batch * k);
     loss.backward();
   }
-  if (ranks.distributed()) {
-    std::vector<torch::Tensor> gradients;
-    for (torch::Tensor& p : net_->parameters()) {
-      if (!p.mutable_grad().defined()) p.mutable_grad() = torch::zeros_like(p);
-      gradients.push_back(p.mutable_grad());
-    }
-    ranks.sum(gradients);
-  }
+  torch_support::sum_gradients(ranks, *net_);
   if (t.gradient_clip > 0) torch::nn::utils::clip_grad_norm_(net_->parameters(), t.gradient_clip);
   optimizer_->step();
   ++step_;

@@ -14,6 +14,7 @@
 #include <chrono>
 #include <cstdio>
 #include <memory>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -114,6 +115,40 @@ class Collective {
   c10::intrusive_ptr<c10d::ProcessGroupGloo> group_;
   double seconds_ = 0;
 };
+
+/// This rank's part of a batch drawn from the whole training set.
+struct BatchShare {
+  std::vector<std::int64_t> rows;       ///< rows of this rank's shard (window t of the whole set is row t / world_size)
+  std::vector<std::int64_t> positions;  ///< each row's place in the whole batch
+};
+
+/// Draws `batch_size` window numbers of the whole set of `total` from `rng` (every rank draws the
+/// same, so the batch is the one a single process would draw) and keeps those in this rank's shard
+/// (t % world_size == rank), in batch order.
+template <class Rng>
+BatchShare draw_batch_share(Rng& rng, std::int64_t total, int batch_size, const Collective& ranks) {
+  std::uniform_int_distribution<std::int64_t> pick(0, total - 1);
+  BatchShare share;
+  for (int b = 0; b < batch_size; ++b) {
+    const std::int64_t t = pick(rng);
+    if (t % ranks.world_size() != ranks.rank()) continue;
+    share.rows.push_back(t / ranks.world_size());
+    share.positions.push_back(b);
+  }
+  return share;
+}
+
+/// Sums the gradients of `module`'s parameters over the ranks (a parameter without one counts as
+/// zero), in one message. Nothing on one process.
+inline void sum_gradients(Collective& ranks, torch::nn::Module& module) {
+  if (!ranks.distributed()) return;
+  std::vector<torch::Tensor> gradients;
+  for (torch::Tensor& p : module.parameters()) {
+    if (!p.mutable_grad().defined()) p.mutable_grad() = torch::zeros_like(p);
+    gradients.push_back(p.mutable_grad());
+  }
+  ranks.sum(gradients);
+}
 
 /// Every parameter (detached) and buffer of `module`: what must be the same on every rank.
 inline std::vector<torch::Tensor> state_tensors(torch::nn::Module& module) {
