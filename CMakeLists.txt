@@ -43,6 +43,12 @@ add_subdirectory(plugins)
 add_subdirectory(cli)
 if(BVHTOK_WITH_TORCH)
   find_package(Torch REQUIRED)  # libtorch (Debian's libtorch-dev): only codec/, prior/ and their tests link it
+  # oneDNN (Debian's libdnnl-dev, the library libtorch itself runs on): the codec's inference pass.
+  find_path(DNNL_INCLUDE_DIR dnnl.hpp)
+  find_library(DNNL_LIBRARY dnnl)
+  if(NOT DNNL_INCLUDE_DIR OR NOT DNNL_LIBRARY)
+    message(FATAL_ERROR "oneDNN not found: install Debian's libdnnl-dev (scripts/install-deps.sh does)")
+  endif()
   # What the torch plugins share (header-only): torch errors as Errors, state layout checks, training-state archives.
   add_library(bvhtok_torch_support INTERFACE)
   target_include_directories(bvhtok_torch_support INTERFACE ${PROJECT_SOURCE_DIR}/torch_support/include)

@@ -27,6 +27,7 @@ target_link_libraries(bench_metrics PRIVATE bvhtok_bench_support bvhtok::metrics
 if(BVHTOK_WITH_TORCH)
   add_executable(bench_codec bench_codec.cpp)
   target_link_libraries(bench_codec PRIVATE bvhtok_bench_support bvhtok_codec_core torch)
+  target_include_directories(bench_codec PRIVATE ${PROJECT_SOURCE_DIR}/codec/src ${DNNL_INCLUDE_DIR})
   target_compile_definitions(bench_codec PRIVATE BVHTOK_CODEC_REFERENCE="${CMAKE_CURRENT_SOURCE_DIR}/codec_reference.py")
 endif()
 

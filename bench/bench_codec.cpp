@@ -2,7 +2,7 @@
 // (bench/codec_reference.py, Debian's python3-torch), measured in the same run with the same threads:
 // training steps/s at batch 32 for W = 256 and 512, tokenize (encode) and decode windows/s, and the
 // fraction of the machine's matrix-multiply peak (measured here with torch::mm) that they reach.
-// Usage: bench_codec [--threads N] [--python /usr/bin/python3] [--steps 10] [--windows 1024]
+// Usage: bench_codec [--threads N] [--python /usr/bin/python3] [--steps 10] [--windows 1024] [--repeats 7]
 #include <torch/torch.h>
 
 #include <unistd.h>
@@ -16,6 +16,7 @@
 
 #include "bench_support.hpp"
 #include "bvhtok/codec/codecs.hpp"
+#include "networks.hpp"
 
 using namespace bench;
 
@@ -27,6 +28,7 @@ struct Options {
   std::string reference = BVHTOK_CODEC_REFERENCE;
   long steps = 10;
   int windows = 1024;
+  int repeats = 7;  // timed runs of encode and decode (the fastest counts), here and in the reference
 };
 
 constexpr int kFrames = 64, kFeatures = 108, kCodebook = 128, kBatch = 32;  // GENEA upper body, the paper's |V|
@@ -71,12 +73,30 @@ Peak matmul_peak() {
   return p;
 }
 
-// Windows/s of the fastest of three runs of `run` after a warm-up (the reference does the same).
+// GFLOP per window that the compiled inference passes actually run (Winograd needs fewer
+// multiply-adds than the direct count above).
+struct Executed {
+  double encode = 0, decode = 0;
+};
+Executed executed_gflop(int width) {
+  bvhtok::codec::NetworkConfig config;
+  config.width = width;
+  bvhtok::codec::Encoder encoder(config, kFeatures);
+  bvhtok::codec::Decoder decoder(config, kFeatures);
+  encoder->eval();
+  decoder->eval();
+  if (!encoder->program() || !decoder->program()) die("the codec's inference passes did not compile");
+  return {2.0 * static_cast<double>(encoder->program()->multiply_adds(kFrames)) / 1e9,
+          2.0 * static_cast<double>(decoder->program()->multiply_adds(kFrames / 4)) / 1e9};
+}
+
+// Windows/s of the fastest of `repeats` runs of `run` after a warm-up (the reference does the same):
+// the fastest is the least disturbed by the rest of a shared machine.
 template <class Run>
-double best_rate(int windows, Run&& run) {
+double best_rate(int windows, int repeats, Run&& run) {
   run();
   double best = 1e300;
-  for (int i = 0; i < 3; ++i) {
+  for (int i = 0; i < repeats; ++i) {
     const double start = now_seconds();
     run();
     best = std::min(best, now_seconds() - start);
@@ -114,8 +134,8 @@ Rates measure_cpp(int width, const Options& o) {
   view.data = windows.data_ptr<float>();
   bvhtok::Expected<bvhtok::Tensor> tokens = codec.encode(view);
   if (!tokens) die(tokens.error().to_string());
-  r.encode = best_rate(o.windows, [&] { (void)codec.encode(view); });
-  r.decode = best_rate(o.windows, [&] { (void)codec.decode(tokens->view()); });
+  r.encode = best_rate(o.windows, o.repeats, [&] { (void)codec.encode(view); });
+  r.decode = best_rate(o.windows, o.repeats, [&] { (void)codec.decode(tokens->view()); });
   return r;
 }
 
@@ -132,7 +152,7 @@ Rates measure_python(int width, const Options& o, const std::string& environment
                               std::to_string(width) + " --features " + std::to_string(kFeatures) + " --codebook " +
                               std::to_string(kCodebook) + " --batch " + std::to_string(kBatch) + " --threads " +
                               std::to_string(o.threads) + " --steps " + std::to_string(o.steps) + " --windows " +
-                              std::to_string(o.windows);
+                              std::to_string(o.windows) + " --repeats " + std::to_string(o.repeats);
   FILE* pipe = popen(command.c_str(), "r");
   if (!pipe) die("cannot run " + command);
   std::string out;
@@ -146,8 +166,9 @@ Rates measure_python(int width, const Options& o, const std::string& environment
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (!std::getenv("OMP_WAIT_POLICY")) {  // libgomp reads it at load time: re-run with it set
+  if (!std::getenv("OMP_WAIT_POLICY")) {  // libgomp and OpenBLAS read these at load time: re-run with them set
     setenv("OMP_WAIT_POLICY", "PASSIVE", 1);
+    setenv("OPENBLAS_THREAD_TIMEOUT", "4", 0);  // as bvhtok's plugin loading sets it (registry.cpp)
     execv("/proc/self/exe", argv);
   }
   Options o;
@@ -157,7 +178,8 @@ int main(int argc, char** argv) {
     else if (flag == "--python") o.python = value;
     else if (flag == "--steps") o.steps = std::atol(value.c_str());
     else if (flag == "--windows") o.windows = std::atoi(value.c_str());
-    else die("unknown flag " + flag + " (--threads N, --python PATH, --steps N, --windows N)");
+    else if (flag == "--repeats") o.repeats = std::max(1, std::atoi(value.c_str()));
+    else die("unknown flag " + flag + " (--threads N, --python PATH, --steps N, --windows N, --repeats N)");
   }
   torch::set_num_threads(o.threads);
   Report report;
@@ -168,30 +190,39 @@ int main(int argc, char** argv) {
   std::vector<std::pair<std::string, double>> achieved;  // (key, GFLOP/s), compared with the peak at the end
   for (int width : {256, 512}) {
     const std::string w = std::to_string(width);
-    const Rates cpp = measure_cpp(width, o), python = measure_python(width, o);
+    // The reference as a user runs it: without the OpenBLAS setting this process has.
+    const Rates cpp = measure_cpp(width, o), python = measure_python(width, o, "env -u OPENBLAS_THREAD_TIMEOUT");
     // The reference again with glibc keeping freed memory in the heap, as bvhtok's codec does
-    // (torch_codec.cpp): how much of the difference that one setting explains.
+    // (torch_codec.cpp), and OpenBLAS's idle threads sleeping soon, as bvhtok sets it
+    // (registry.cpp): how much of the difference those settings explain.
     const Rates tuned = measure_python(
-        width, o, "GLIBC_TUNABLES=glibc.malloc.mmap_threshold=1073741824:glibc.malloc.trim_threshold=1073741824");
+        width, o,
+        "GLIBC_TUNABLES=glibc.malloc.mmap_threshold=1073741824:glibc.malloc.trim_threshold=1073741824 "
+        "OPENBLAS_THREAD_TIMEOUT=4");
     const double gflop = encoder_gflop(width) + decoder_gflop(width);
     report.add({"w" + w + "_forward_gflop", "W=" + w + ": forward GFLOP per window", gflop, "GFLOP"});
     report.add({"w" + w + "_train_steps_s", "W=" + w + ": training steps/s, bvhtok", cpp.train, "steps/s"});
     report.add({"w" + w + "_train_steps_s_python", "  the same in PyTorch", python.train, "steps/s"});
     report.add({"w" + w + "_train_time_ratio", "  time per step, bvhtok / PyTorch", python.train / cpp.train, "x", Goal::AtMost, 1.0});
-    report.add({"w" + w + "_train_time_ratio_heap", "  ... / PyTorch with bvhtok's malloc settings", tuned.train / cpp.train, "x"});
+    report.add({"w" + w + "_train_time_ratio_heap", "  ... / PyTorch with bvhtok's malloc+BLAS env", tuned.train / cpp.train, "x"});
     report.add({"w" + w + "_encode_windows_s", "W=" + w + ": tokenize (encode) windows/s, bvhtok", cpp.encode, "windows/s"});
     report.add({"w" + w + "_encode_ratio", "  speed vs PyTorch (" + format_number(python.encode) + " windows/s)",
                 cpp.encode / python.encode, "x", Goal::AtLeast, 1.2});
-    report.add({"w" + w + "_encode_ratio_heap", "  ... vs PyTorch with bvhtok's malloc settings", cpp.encode / tuned.encode, "x"});
+    report.add({"w" + w + "_encode_ratio_heap", "  ... vs PyTorch with bvhtok's malloc+BLAS env", cpp.encode / tuned.encode, "x"});
     report.add({"w" + w + "_decode_windows_s", "W=" + w + ": decode windows/s, bvhtok", cpp.decode, "windows/s"});
     report.add({"w" + w + "_decode_ratio", "  speed vs PyTorch (" + format_number(python.decode) + " windows/s)",
                 cpp.decode / python.decode, "x", Goal::AtLeast, 1.2});
-    report.add({"w" + w + "_decode_ratio_heap", "  ... vs PyTorch with bvhtok's malloc settings", cpp.decode / tuned.decode, "x"});
+    report.add({"w" + w + "_decode_ratio_heap", "  ... vs PyTorch with bvhtok's malloc+BLAS env", cpp.decode / tuned.decode, "x"});
     const double encode_gflops = cpp.encode * encoder_gflop(width), decode_gflops = cpp.decode * decoder_gflop(width);
-    report.add({"w" + w + "_encode_gflops", "  encode compute rate", encode_gflops, "GFLOP/s"});
-    report.add({"w" + w + "_decode_gflops", "  decode compute rate", decode_gflops, "GFLOP/s"});
+    report.add({"w" + w + "_encode_gflops", "  encode rate in direct-convolution GFLOP", encode_gflops, "GFLOP/s"});
+    report.add({"w" + w + "_decode_gflops", "  decode rate in direct-convolution GFLOP", decode_gflops, "GFLOP/s"});
+    const Executed executed = executed_gflop(width);
+    report.add({"w" + w + "_encode_executed_gflop", "  encode GFLOP run per window (Winograd)", executed.encode, "GFLOP"});
+    report.add({"w" + w + "_decode_executed_gflop", "  decode GFLOP run per window (Winograd)", executed.decode, "GFLOP"});
     achieved.emplace_back("w" + w + "_encode", encode_gflops);
     achieved.emplace_back("w" + w + "_decode", decode_gflops);
+    achieved.emplace_back("w" + w + "_encode_executed", cpp.encode * executed.encode);
+    achieved.emplace_back("w" + w + "_decode_executed", cpp.decode * executed.decode);
   }
   // After the codec exists, so the peak runs with the same allocator settings (warm pages).
   const Peak measured = matmul_peak();
@@ -199,6 +230,8 @@ int main(int argc, char** argv) {
   report.add({"onednn_gemm_gflops", "float32 GEMM peak, oneDNN (1x1 conv, 1024 ch)", measured.onednn, "GFLOP/s"});
   for (const auto& [key, gflops] : achieved)
     report.add({key + "_peak_fraction", key + " rate / the better GEMM peak", gflops / measured.best(), ""});
+  report.fact("rates", "direct-convolution rates count the multiply-adds of direct convolution, the executed ones "
+                       "those the Winograd passes run (fewer): the machine's actual arithmetic rate");
   report.print();
   return report.all_pass() ? 0 : 1;
 }

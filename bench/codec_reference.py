@@ -115,6 +115,7 @@ def main():
     a.add_argument("--windows", type=int, default=1024, help="windows for the encode/decode timing")
     a.add_argument("--steps", type=int, default=10, help="timed training steps (after 2 untimed)")
     a.add_argument("--threads", type=int, default=1)
+    a.add_argument("--repeats", type=int, default=7, help="timed encode/decode runs (the fastest counts)")
     a.add_argument("--seconds", type=float, default=10.0, help="at most this long per timing")
     o = a.parse_args()
     torch.set_num_threads(o.threads)
@@ -158,10 +159,10 @@ def main():
             return torch.cat([model.decoder(model.quantizer.dequantize(codes[i:i + chunk])).permute(0, 2, 1)
                               for i in range(0, o.windows, chunk)])
 
-    def best_rate(run, repeats=3):  # windows/s of the fastest of `repeats` runs after a warm-up
+    def best_rate(run):  # windows/s of the fastest of o.repeats runs after a warm-up
         run()
         best = float("inf")
-        for _ in range(repeats):
+        for _ in range(o.repeats):
             start = time.perf_counter()
             run()
             best = min(best, time.perf_counter() - start)

@@ -5,15 +5,18 @@
 add_library(bvhtok_codec_core STATIC
   src/codec_config.cpp
   src/networks.cpp
+  src/conv_program.cpp
+  src/winograd.cpp
   src/quantizers.cpp
   src/torch_codec.cpp
   src/codecs.cpp
   src/fgd_embedder.cpp
 )
 target_include_directories(bvhtok_codec_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(bvhtok_codec_core PUBLIC bvhtok::plugins PRIVATE torch bvhtok_torch_support yaml-cpp)
+target_link_libraries(bvhtok_codec_core PUBLIC bvhtok::plugins PRIVATE torch bvhtok_torch_support yaml-cpp ${DNNL_LIBRARY})
+target_include_directories(bvhtok_codec_core PRIVATE ${DNNL_INCLUDE_DIR})
 target_precompile_headers(bvhtok_codec_core PRIVATE <torch/torch.h>)
-set_source_files_properties(src/codec_config.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
+set_source_files_properties(src/codec_config.cpp src/winograd.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
 
 add_library(bvhtok_codecs MODULE src/plugin.cpp)
 target_link_libraries(bvhtok_codecs PRIVATE bvhtok_codec_core)

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Installs every Debian package bvhtok needs to build, test, fuzz and benchmark (libtorch-dev for the
-# built-in codecs and prior; python3-torch only for the benches' PyTorch references; chromium for the
-# test that plays `bvhtok view`'s HTML player headless). Idempotent: run it as often as you like.
+# built-in codecs and prior; libdnnl-dev for the codecs' inference pass on oneDNN; python3-torch only
+# for the benches' PyTorch references; chromium for the test that plays `bvhtok view`'s HTML player
+# headless). Idempotent: run it as often as you like.
 # Usage: sudo scripts/install-deps.sh        (as root on Debian 12 "bookworm" or newer)
 set -euo pipefail
 
@@ -12,7 +13,7 @@ packages=(
   libsndfile1-dev libsoxr-dev nlohmann-json3-dev zlib1g-dev
   libstb-dev libgif-dev
   clang libclang-rt-dev
-  libtorch-dev libgloo-dev
+  libtorch-dev libgloo-dev libdnnl-dev
   python3-numpy python3-torch
   chromium
 )

@@ -24,7 +24,7 @@ void append_residual_stack(torch::nn::Sequential& layers, int width, int depth, 
   }
 }
 
-EncoderImpl::EncoderImpl(const NetworkConfig& c, int feature_size) {
+EncoderImpl::EncoderImpl(const NetworkConfig& c, int feature_size) : compiled_(feature_size) {
   layers->push_back(conv(feature_size, c.width, 3, 1, 1));
   layers->push_back(torch::nn::ReLU());
   for (int step = 0; step < c.downsample_steps; ++step) {
@@ -35,50 +35,42 @@ EncoderImpl::EncoderImpl(const NetworkConfig& c, int feature_size) {
   register_module("layers", layers);
 }
 
+ConvProgram* CompiledLayers::get(const torch::nn::Sequential& layers) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (unsupported_) return nullptr;
+  if (!program_ || !program_->current(layers)) {
+    program_ = ConvProgram::compile(layers, input_channels_);
+    unsupported_ = !program_;
+  }
+  return program_.get();
+}
+
+torch::Tensor CompiledLayers::run(const torch::nn::Sequential& layers, const torch::Tensor& x) {
+  ConvProgram* program = get(layers);
+  if (!program) return {};
+  std::lock_guard<std::mutex> lock(mutex_);
+  try {
+    return program->run(x);
+  } catch (const std::exception&) {
+    return {};  // e.g. a primitive oneDNN lacks on this processor: the layers give the answer (or the error)
+  }
+}
+
 namespace {
-std::int64_t option(const torch::ExpandingArray<1>& a) { return (*a)[0]; }
+bool inference_pass(const torch::nn::Module& m, const torch::Tensor& x) {
+  return !m.is_training() && !torch::GradMode::is_enabled() && x.scalar_type() == torch::kFloat && x.dim() == 3;
+}
 }  // namespace
 
-torch::Tensor EncoderImpl::blocked_conv(const torch::Tensor& x, const torch::nn::Conv1dImpl& conv) {
-  const auto* padding = c10::get_if<torch::ExpandingArray<1>>(&conv.options.padding());
-  const std::vector<std::int64_t> pad{0, option(*padding)}, stride{1, option(conv.options.stride())},
-      dilation{1, option(conv.options.dilation())};
-  PackedWeight& packed = packed_[&conv];
-  if (!packed.weight.defined() || packed.version != conv.weight._version()) {
-    packed.weight = torch::mkldnn_reorder_conv2d_weight(conv.weight.detach().unsqueeze(2).contiguous().to_mkldnn(), pad,
-                                                        stride, dilation, 1);
-    packed.version = conv.weight._version();
-  }
-  const torch::Tensor bias = conv.bias.defined() ? conv.bias.detach() : torch::Tensor();
-  return torch::mkldnn_convolution(x, packed.weight, bias, pad, stride, dilation, 1);
-}
+ConvProgram* EncoderImpl::program() { return compiled_.get(layers); }
 
 torch::Tensor EncoderImpl::forward(const torch::Tensor& x) {
-  if (is_training() || torch::GradMode::is_enabled() || !at::hasMKLDNN() || x.scalar_type() != torch::kFloat)
-    return forward_plain(x);
-  // Every layer must be one the blocked pass knows (zero-padded convolutions, ReLU, residual blocks).
-  for (const auto& layer : *layers) {
-    const auto* conv = layer.ptr()->as<torch::nn::Conv1dImpl>();
-    const bool plain_conv = conv && c10::get_if<torch::ExpandingArray<1>>(&conv->options.padding()) &&
-                            c10::get_if<torch::enumtype::kZeros>(&conv->options.padding_mode()) &&
-                            conv->options.groups() == 1;
-    if (!plain_conv && !layer.ptr()->as<torch::nn::ReLUImpl>() && !layer.ptr()->as<ResidualBlockImpl>()) return forward_plain(x);
-  }
-  torch::Tensor h = x.contiguous().unsqueeze(2).to_mkldnn();  // (N, C, 1, T), blocked
-  for (const auto& layer : *layers) {
-    if (const auto* conv = layer.ptr()->as<torch::nn::Conv1dImpl>()) {
-      h = blocked_conv(h, *conv);
-    } else if (layer.ptr()->as<torch::nn::ReLUImpl>()) {
-      h = torch::relu(h);
-    } else {
-      const auto* block = layer.ptr()->as<ResidualBlockImpl>();
-      h = h + blocked_conv(torch::relu(blocked_conv(torch::relu(h), *block->dilated)), *block->mix);
-    }
-  }
-  return h.to_dense().squeeze(2);
+  if (inference_pass(*this, x))
+    if (torch::Tensor y = compiled_.run(layers, x); y.defined()) return y;
+  return forward_plain(x);
 }
 
-DecoderImpl::DecoderImpl(const NetworkConfig& c, int feature_size) {
+DecoderImpl::DecoderImpl(const NetworkConfig& c, int feature_size) : compiled_(c.code_dim) {
   layers->push_back(conv(c.code_dim, c.width, 3, 1, 1));
   layers->push_back(torch::nn::ReLU());
   for (int step = 0; step < c.downsample_steps; ++step) {
@@ -104,8 +96,16 @@ torch::Tensor upsample_then_conv(const torch::Tensor& x, const torch::nn::Conv1d
       .reshape({x.size(0), out, 2 * length});
 }
 
+ConvProgram* DecoderImpl::program() { return compiled_.get(layers); }
+
 torch::Tensor DecoderImpl::forward(const torch::Tensor& z) {
   if (is_training()) return forward_plain(z);
+  if (inference_pass(*this, z))
+    if (torch::Tensor y = compiled_.run(layers, z); y.defined()) return y;
+  return forward_polyphase(z);
+}
+
+torch::Tensor DecoderImpl::forward_polyphase(const torch::Tensor& z) {
   torch::Tensor x = z;
   auto layer = layers->begin();
   while (layer != layers->end()) {

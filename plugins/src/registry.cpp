@@ -95,6 +95,10 @@ Status Registry::load_builtin_plugins() {
   if (builtin_loaded_) return builtin_status_;
   builtin_loaded_ = true;
   ::setenv("OMP_WAIT_POLICY", "PASSIVE", 0);  // before libgomp is loaded: it reads this once
+  // OpenBLAS (libtorch's BLAS) reads this when it is loaded, with the plugins: its idle threads then
+  // sleep after 2^(4+4) cycles instead of spinning on sched_yield for about a second, taking a core
+  // from oneDNN's threads (tokenize was 15-20 % slower for it on 2 cores).
+  ::setenv("OPENBLAS_THREAD_TIMEOUT", "4", 0);
   std::string list;
   std::error_code ec;
   for (const std::string& dir : builtin_directories_)

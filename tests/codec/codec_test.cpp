@@ -306,7 +306,7 @@ TEST_CASE("EMA updates and dead-code reset keep perplexity up on data built to c
   CHECK(resets > 0);
 }
 
-TEST_CASE("the decoder's polyphase upsampling gives the plain upsample-then-convolve result") {
+TEST_CASE("the decoder's compiled pass and its polyphase upsampling give the plain upsample-then-convolve result") {
   torch::manual_seed(3);
   codec::NetworkConfig config;
   config.width = 24;
@@ -314,15 +314,20 @@ TEST_CASE("the decoder's polyphase upsampling gives the plain upsample-then-conv
   codec::Decoder decoder(config, 90);
   decoder->eval();
   const torch::Tensor z = torch::randn({5, 8, 16});
+  const torch::Tensor polyphase = decoder->forward(z);  // eval mode with gradients: the polyphase pass
+  CHECK(polyphase.requires_grad());
   torch::NoGradGuard no_grad;
-  const torch::Tensor fast = decoder->forward(z), plain = decoder->forward_plain(z);
-  REQUIRE(fast.sizes() == plain.sizes());
-  CHECK(fast.sizes()[2] == 64);
-  CHECK((fast - plain).abs().max().item<double>() < 1e-5);
+  const torch::Tensor compiled = decoder->forward(z), plain = decoder->forward_plain(z);
+  REQUIRE(decoder->program());
+  for (const torch::Tensor& fast : {polyphase, compiled}) {
+    REQUIRE(fast.sizes() == plain.sizes());
+    CHECK(fast.sizes()[2] == 64);
+    CHECK((fast - plain).abs().max().item<double>() < 1e-5);
+  }
   CHECK(plain.abs().max().item<double>() > 1e-3);  // not trivially zero
 }
 
-TEST_CASE("the encoder's blocked-layout inference pass gives the plain pass's result, also after the weights change") {
+TEST_CASE("the encoder's compiled inference pass gives the plain pass's result, also after the weights change") {
   torch::manual_seed(4);
   codec::NetworkConfig config;
   config.width = 32;
@@ -337,14 +342,16 @@ TEST_CASE("the encoder's blocked-layout inference pass gives the plain pass's re
     CHECK(fast.sizes()[2] == 16);
     CHECK((fast - plain).abs().max().item<double>() < 1e-4);
     CHECK(plain.abs().max().item<double>() > 1e-3);
+    REQUIRE(encoder->program());
+    CHECK(encoder->program()->winograd_convolutions() > 0);
   };
   compare();
   {
     torch::NoGradGuard no_grad;
-    for (auto& p : encoder->parameters()) p.mul_(1.5);  // the cached reordered weights must follow
+    for (auto& p : encoder->parameters()) p.mul_(1.5);  // the compiled program must follow
   }
   compare();
-  // Training and gradient passes take the plain path (the blocked one has no backward).
+  // Training and gradient passes take the plain path (the compiled one has no backward).
   encoder->train();
   const torch::Tensor y = encoder->forward(x.clone().requires_grad_(true));
   CHECK(y.requires_grad());

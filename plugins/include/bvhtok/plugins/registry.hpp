@@ -75,8 +75,9 @@ class Registry : public PluginRegistrar {
   /// `<dir of the executable>/<relative path to libdir>/bvhtok/plugins` (the installed layout).
   void set_builtin_plugin_directories(std::vector<std::string> directories);
   /// Loads the built-in plugin libraries once (later calls return the first result). Sets
-  /// OMP_WAIT_POLICY=PASSIVE unless the environment already sets it: OpenMP spin-waiting makes
-  /// torch training many times slower on a busy machine.
+  /// OMP_WAIT_POLICY=PASSIVE and OPENBLAS_THREAD_TIMEOUT=4 unless the environment already sets
+  /// them: OpenMP spin-waiting makes torch training many times slower on a busy machine, and
+  /// OpenBLAS's spinning idle threads slow oneDNN's convolutions.
   Status load_builtin_plugins();
 
   /// dlopen()s `path` and registers what it exports. Errors name the path: not loadable (dlerror),

@@ -1,0 +1,149 @@
+// The compiled inference pass of the codec's convolution stacks (conv_program.hpp, winograd.hpp)
+// against libtorch running the same layers.
+#include <doctest/doctest.h>
+#include <torch/torch.h>
+
+#include "conv_program.hpp"
+#include "networks.hpp"
+#include "winograd.hpp"
+
+using namespace bvhtok;
+using codec::ConvProgram;
+
+namespace {
+torch::nn::Conv1d conv(int in, int out, int kernel, int stride, int padding, int dilation) {
+  return torch::nn::Conv1d(torch::nn::Conv1dOptions(in, out, kernel).stride(stride).padding(padding).dilation(dilation));
+}
+
+// max |a - b| / max |b|: the error relative to the output's scale.
+double relative_error(const torch::Tensor& a, const torch::Tensor& b) {
+  REQUIRE(a.sizes() == b.sizes());
+  const double scale = b.abs().max().item<double>();
+  REQUIRE(scale > 1e-3);  // not trivially zero
+  return (a - b).abs().max().item<double>() / scale;
+}
+
+// Runs `layers` both ways on `x`; returns the program (for its counts).
+std::unique_ptr<ConvProgram> check_same(torch::nn::Sequential& layers, const torch::Tensor& x) {
+  torch::NoGradGuard no_grad;
+  std::unique_ptr<ConvProgram> program = ConvProgram::compile(layers, static_cast<int>(x.size(1)));
+  REQUIRE(program);
+  const torch::Tensor expected = layers->forward(x), got = program->run(x);
+  CHECK(relative_error(got, expected) < 2e-5);
+  return program;
+}
+}  // namespace
+
+TEST_CASE("tiling and the multiply-add counts that choose Winograd") {
+  const codec::winograd::Tiling t = codec::winograd::tiling(32, 9);
+  CHECK(t.tiles == 1);  // ceil(32 / 9) = 4 frames per phase: one tile
+  CHECK(t.columns(5) == 5 * 9);
+  CHECK(codec::winograd::winograd_products(t) == 54);
+  CHECK(codec::winograd::direct_products(32, 9) == 32 + 2 * 23);
+  CHECK(codec::winograd::tiling(16, 1).tiles == 4);
+  CHECK(codec::winograd::tiling(7, 1).tiles == 2);
+}
+
+TEST_CASE("a kernel-3 convolution through Winograd F(4,3) gives libtorch's result at every dilation, length and width") {
+  torch::manual_seed(11);
+  for (int dilation : {1, 3, 9})
+    for (std::int64_t length : {64, 32, 17, 7})
+      for (auto [in, out] : {std::pair{20, 37}, std::pair{32, 16}}) {
+        CAPTURE(dilation);
+        CAPTURE(length);
+        CAPTURE(in);
+        torch::nn::Sequential layers(conv(in, out, 3, 1, dilation, dilation), torch::nn::ReLU());
+        const auto program = check_same(layers, torch::randn({3, in, length}));
+        const bool winograd = 10 * codec::winograd::winograd_products(codec::winograd::tiling(length, dilation)) <=
+                              8 * codec::winograd::direct_products(length, dilation);
+        CHECK(program->winograd_convolutions() == (winograd ? 1 : 0));
+        CHECK(program->direct_convolutions() == (winograd ? 0 : 1));
+      }
+}
+
+TEST_CASE("the frame-halving convolution (kernel 4, stride 2) through Winograd F(3,2) gives libtorch's result") {
+  torch::manual_seed(15);
+  for (std::int64_t length : {64, 32, 17, 8, 3, 2})
+    for (auto [in, out] : {std::pair{20, 37}, std::pair{32, 16}}) {
+      CAPTURE(length);
+      CAPTURE(in);
+      torch::nn::Sequential layers(conv(in, out, 4, 2, 1, 1), torch::nn::ReLU());
+      const auto program = check_same(layers, torch::randn({3, in, length}));
+      CHECK(program->winograd_convolutions() == 1);
+    }
+  // The residual sum after it: a halving convolution accumulated into by a residual block's mix.
+  torch::nn::Sequential stage(conv(16, 32, 4, 2, 1, 1), codec::ResidualBlock(32, 3));
+  check_same(stage, torch::randn({5, 16, 64}));
+}
+
+TEST_CASE("upsampling folded into the next convolution, strided and pointwise convolutions, residual sums") {
+  torch::manual_seed(12);
+  torch::nn::Sequential upsample_then_conv(
+      torch::nn::Upsample(torch::nn::UpsampleOptions().scale_factor(std::vector<double>{2.0}).mode(torch::kNearest)),
+      conv(24, 40, 3, 1, 1, 1));
+  for (std::int64_t length : {16, 3, 1}) {  // at 1 and 3 frames the convolution runs directly on an upsampled copy
+    CAPTURE(length);
+    check_same(upsample_then_conv, torch::randn({4, 24, length}));
+  }
+  torch::nn::Sequential pointwise(conv(24, 32, 1, 1, 0, 1), torch::nn::ReLU(), conv(32, 16, 2, 2, 0, 1));
+  const auto program = check_same(pointwise, torch::randn({4, 24, 64}));
+  CHECK(program->direct_convolutions() == 2);
+  torch::nn::Sequential residual(conv(24, 32, 3, 1, 1, 1), codec::ResidualBlock(32, 3), codec::ResidualBlock(32, 1));
+  check_same(residual, torch::randn({4, 24, 32}));
+}
+
+TEST_CASE("the paper's encoder and decoder compiled: the same as their layers for batches across chunks") {
+  torch::manual_seed(13);
+  codec::NetworkConfig config;
+  config.width = 64;
+  config.code_dim = 32;
+  codec::Encoder encoder(config, 108);
+  codec::Decoder decoder(config, 108);
+  encoder->eval();
+  decoder->eval();
+  const std::int64_t chunk = ConvProgram::compile(encoder->layers, 108)->chunk_windows(64);
+  CHECK(chunk == 256);  // the largest activation, the input's 112 (padded) x 64 floats, is 28 KiB a window
+  CHECK(ConvProgram::compile(decoder->layers, 32)->chunk_windows(16) == 256);
+  config.width = 512;
+  CHECK(ConvProgram::compile(codec::Encoder(config, 108)->layers, 108)->chunk_windows(64) == 64);  // 128 KiB a window
+  for (std::int64_t n : {std::int64_t{1}, chunk + 1, 2 * chunk + 6}) {
+    CAPTURE(n);
+    const auto encoded = check_same(encoder->layers, torch::randn({n, 108, 64}));
+    CHECK(encoded->winograd_convolutions() > 0);
+    CHECK(encoded->direct_convolutions() > 0);
+    const auto decoded = check_same(decoder->layers, torch::randn({n, 32, 16}));
+    CHECK(decoded->winograd_convolutions() > 0);
+  }
+}
+
+TEST_CASE("what the program cannot run is refused at compile time; too short a window is an error") {
+  torch::nn::Sequential other(conv(8, 8, 3, 1, 1, 1), torch::nn::Tanh());
+  CHECK_FALSE(ConvProgram::compile(other, 8));
+  torch::nn::Sequential circular(torch::nn::Conv1d(torch::nn::Conv1dOptions(8, 8, 3).padding(1).padding_mode(torch::kCircular)));
+  CHECK_FALSE(ConvProgram::compile(circular, 8));
+  torch::nn::Sequential wrong_channels(conv(8, 8, 3, 1, 1, 1));
+  CHECK_FALSE(ConvProgram::compile(wrong_channels, 9));
+  torch::nn::Sequential trailing_upsample(
+      torch::nn::Upsample(torch::nn::UpsampleOptions().scale_factor(std::vector<double>{2.0}).mode(torch::kNearest)));
+  CHECK_FALSE(ConvProgram::compile(trailing_upsample, 8));
+  torch::nn::Sequential valid(conv(8, 8, 5, 1, 0, 1));
+  auto program = ConvProgram::compile(valid, 8);
+  REQUIRE(program);
+  CHECK_THROWS_WITH(program->run(torch::randn({1, 8, 3})), doctest::Contains("too short"));
+  CHECK_THROWS(program->run(torch::randn({1, 7, 8})));
+}
+
+TEST_CASE("a compiled program notices changed weights") {
+  torch::manual_seed(14);
+  torch::nn::Sequential layers(conv(8, 16, 3, 1, 1, 1), codec::ResidualBlock(16, 1));
+  auto program = ConvProgram::compile(layers, 8);
+  REQUIRE(program);
+  CHECK(program->current(layers));
+  {
+    torch::NoGradGuard no_grad;
+    layers->parameters()[0].mul_(2);
+  }
+  CHECK_FALSE(program->current(layers));
+  torch::nn::Sequential other(conv(8, 16, 3, 1, 1, 1), codec::ResidualBlock(16, 1));
+  CHECK_FALSE(ConvProgram::compile(other, 8)->current(layers));
+}
