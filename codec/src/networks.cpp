@@ -35,8 +35,7 @@ EncoderImpl::EncoderImpl(const NetworkConfig& c, int feature_size) : compiled_(f
   register_module("layers", layers);
 }
 
-ConvProgram* CompiledLayers::get(const torch::nn::Sequential& layers) {
-  std::lock_guard<std::mutex> lock(mutex_);
+ConvProgram* CompiledLayers::current(const torch::nn::Sequential& layers) {
   if (unsupported_) return nullptr;
   if (!program_ || !program_->current(layers)) {
     program_ = ConvProgram::compile(layers, input_channels_);
@@ -45,10 +44,15 @@ ConvProgram* CompiledLayers::get(const torch::nn::Sequential& layers) {
   return program_.get();
 }
 
-torch::Tensor CompiledLayers::run(const torch::nn::Sequential& layers, const torch::Tensor& x) {
-  ConvProgram* program = get(layers);
-  if (!program) return {};
+ConvProgram* CompiledLayers::get(const torch::nn::Sequential& layers) {
   std::lock_guard<std::mutex> lock(mutex_);
+  return current(layers);
+}
+
+torch::Tensor CompiledLayers::run(const torch::nn::Sequential& layers, const torch::Tensor& x) {
+  std::lock_guard<std::mutex> lock(mutex_);  // one caller at a time compiles and runs the program
+  ConvProgram* program = current(layers);
+  if (!program) return {};
   try {
     return program->run(x);
   } catch (const std::exception&) {

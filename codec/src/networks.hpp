@@ -23,6 +23,7 @@ class CompiledLayers {
   torch::Tensor run(const torch::nn::Sequential& layers, const torch::Tensor& x);
 
  private:
+  ConvProgram* current(const torch::nn::Sequential& layers);  // with mutex_ held
   int input_channels_;
   bool unsupported_ = false;
   std::unique_ptr<ConvProgram> program_;

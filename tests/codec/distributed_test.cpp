@@ -113,7 +113,7 @@ TEST_CASE("data-parallel codec training: a rank that dies or never connects stop
   CAPTURE(killed.output);
   CHECK(contains(killed.output, "exit=1"));
   CHECK(contains(killed.output, "training as rank 0 of 2 (another rank stopped"));
-  CHECK(seconds_since(start) < 3 + 5 + 5);
+  CHECK(seconds_since(start) < 3 + 5 + 12);  // slack for start-up on a busy machine; a hang would be minutes
   CHECK(!std::filesystem::exists(job.dir.file("k.model")));
 
   // Rank 0 of 2 alone: nobody connects.
@@ -122,7 +122,7 @@ TEST_CASE("data-parallel codec training: a rank that dies or never connects stop
                                                                                         job.dir.file("l.model"));
   CHECK(lonely.code != 0);
   CHECK(lonely.code != 2);
-  CHECK(seconds_since(lonely_start) < 2 * 2 + 5);
+  CHECK(seconds_since(lonely_start) < 2 * 2 + 12);
 
   // A bad environment is a usage error naming the variable; --nproc with WORLD_SIZE set is refused.
   const test::CliRun bad = test::run_bvhtok("WORLD_SIZE=2 RANK=5", job.train + "--steps 5 -o " + job.dir.file("b.model"));
