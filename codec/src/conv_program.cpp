@@ -67,6 +67,23 @@ struct ConvProgram::Convolution {
   }
 };
 
+namespace {
+/// The transformed problem of a Winograd scheme: tiles, products per tile, input channels per product.
+struct WinogradShape {
+  winograd::Tiling tiling;
+  int rows = 0, group_in = 0;
+  /// Floats of the transformed input and of the products for `windows` windows.
+  std::int64_t input_size(std::int64_t windows) const { return rows * group_in * tiling.columns(windows); }
+  std::int64_t product_size(std::int64_t windows, int out) const { return rows * out * tiling.columns(windows); }
+  /// Multiply-adds of the products for `windows` windows.
+  std::int64_t multiply_adds(std::int64_t windows, int out) const { return product_size(windows, out) * group_in; }
+};
+WinogradShape winograd_shape(const ConvProgram::Convolution& c, Scheme scheme, std::int64_t out_length) {
+  if (scheme == Scheme::Winograd43) return {winograd::tiling(out_length, c.dilation), kTileInputs, c.in_padded()};
+  return {winograd::halving::tiling(out_length), winograd::halving::kRows, 2 * c.in_padded()};
+}
+}  // namespace
+
 /// One step: a convolution (index into convolutions_), or dst = max(0, src).
 struct ConvProgram::Step {
   enum class Kind { Convolve, Relu } kind = Kind::Relu;
@@ -85,8 +102,7 @@ struct ConvProgram::Plan {
   };
   struct Executable {
     Scheme scheme = Scheme::Direct;
-    winograd::Tiling tiling;
-    int rows = 0, group_in = 0;  // Winograd: products per tile, input channels per product
+    WinogradShape shape;  // Winograd schemes
     dnnl::primitive primitive;
     dnnl::memory weights, bias, upsampled;
   };
@@ -192,20 +208,29 @@ bool ConvProgram::current(const torch::nn::Sequential& layers) const {
   return i == convolutions_.size();
 }
 
-int ConvProgram::winograd_convolutions() const {
+int ConvProgram::convolutions_run(bool winograd) const {
   int n = 0;
   for (const auto& [key, plan] : plans_)
     for (std::size_t s = 0; s < steps_.size(); ++s)
-      n += steps_[s].kind == Step::Kind::Convolve && plan->executables[s].scheme != Scheme::Direct;
+      n += steps_[s].kind == Step::Kind::Convolve && (plan->executables[s].scheme != Scheme::Direct) == winograd;
   return n;
 }
 
-int ConvProgram::direct_convolutions() const {
-  int n = 0;
-  for (const auto& [key, plan] : plans_)
-    for (std::size_t s = 0; s < steps_.size(); ++s)
-      n += steps_[s].kind == Step::Kind::Convolve && plan->executables[s].scheme == Scheme::Direct;
-  return n;
+std::vector<std::int64_t> ConvProgram::value_lengths(std::int64_t length) const {
+  std::vector<std::int64_t> lengths(value_count_, 0);
+  lengths[0] = length;
+  for (const Step& step : steps_) {
+    const std::int64_t source = lengths[step.src];
+    const bool relu = step.kind == Step::Kind::Relu;
+    const std::int64_t out = relu ? source : convolutions_[step.convolution].output_length(source);
+    if (!relu && convolutions_[step.convolution].accumulate && out != lengths[step.dst])
+      throw std::logic_error("convolution program: residual shapes differ");
+    lengths[step.dst] = out;
+    if (out < 1)
+      throw std::invalid_argument("convolution program: a window of " + std::to_string(length) +
+                                  " frames is too short for its layers");
+  }
+  return lengths;
 }
 
 namespace {
@@ -256,33 +281,23 @@ ConvProgram::Plan& ConvProgram::plan(std::int64_t windows, std::int64_t length) 
   plan->values[0].length = length;
   plan->executables.resize(steps_.size());
   // Shapes, and the last step that touches each value.
+  const std::vector<std::int64_t> lengths = value_lengths(length);
   std::vector<int> last_use(value_count_, -1);
   std::int64_t scratch_u = 0, scratch_m = 0;
   for (std::size_t s = 0; s < steps_.size(); ++s) {
     const Step& step = steps_[s];
-    const Plan::Value& src = plan->values[step.src];
     Plan::Value& dst = plan->values[step.dst];
+    dst.length = lengths[step.dst];
     if (step.kind == Step::Kind::Relu) {
-      dst.channels = src.channels;
-      dst.length = src.length;
+      dst.channels = plan->values[step.src].channels;
     } else {
       const Convolution& c = convolutions_[step.convolution];
-      const std::int64_t out_length = c.output_length(src.length);
-      if (out_length < 1) throw std::invalid_argument("convolution program: a window of " + std::to_string(length) +
-                                                      " frames is too short for its layers");
-      if (c.accumulate && (dst.channels != c.out_padded() || dst.length != out_length))
-        throw std::logic_error("convolution program: residual shapes differ");
+      if (c.accumulate && dst.channels != c.out_padded()) throw std::logic_error("convolution program: residual shapes differ");
       dst.channels = c.out_padded();
-      dst.length = out_length;
-      const Scheme scheme = c.scheme(src.length);
-      if (scheme == Scheme::Winograd43) {
-        const std::int64_t columns = winograd::tiling(out_length, c.dilation).columns(windows);
-        scratch_u = std::max(scratch_u, kTileInputs * c.in_padded() * columns);
-        scratch_m = std::max(scratch_m, kTileInputs * c.out_padded() * columns);
-      } else if (scheme == Scheme::Halving32) {
-        const std::int64_t columns = winograd::halving::tiling(out_length).columns(windows);
-        scratch_u = std::max(scratch_u, winograd::halving::kRows * 2 * c.in_padded() * columns);
-        scratch_m = std::max(scratch_m, winograd::halving::kRows * c.out_padded() * columns);
+      if (const Scheme scheme = c.scheme(lengths[step.src]); scheme != Scheme::Direct) {
+        const WinogradShape shape = winograd_shape(c, scheme, dst.length);
+        scratch_u = std::max(scratch_u, shape.input_size(windows));
+        scratch_m = std::max(scratch_m, shape.product_size(windows, c.out_padded()));
       }
     }
     last_use[step.src] = last_use[step.dst] = static_cast<int>(s);
@@ -330,24 +345,17 @@ ConvProgram::Plan& ConvProgram::plan(std::int64_t windows, std::int64_t length) 
     const int in = c.in_padded(), out = c.out_padded();
     e.scheme = c.scheme(src.length);
     if (e.scheme != Scheme::Direct) {
-      std::vector<float> transformed;
-      if (e.scheme == Scheme::Winograd43) {
-        e.tiling = winograd::tiling(dst.length, c.dilation);
-        e.rows = kTileInputs;
-        e.group_in = in;
-        transformed.resize(static_cast<std::size_t>(e.rows) * out * e.group_in);
+      e.shape = winograd_shape(c, e.scheme, dst.length);
+      std::vector<float> transformed(static_cast<std::size_t>(e.shape.rows) * out * e.shape.group_in);
+      if (e.scheme == Scheme::Winograd43)
         winograd::transform_weights(c.weight.data(), c.out, c.in, out, in, transformed.data());
-      } else {
-        e.tiling = winograd::halving::tiling(dst.length);
-        e.rows = winograd::halving::kRows;
-        e.group_in = 2 * in;
-        transformed.resize(static_cast<std::size_t>(e.rows) * out * e.group_in);
+      else
         winograd::halving::transform_weights(c.weight.data(), c.out, c.in, out, in, transformed.data());
-      }
-      const std::int64_t columns = e.tiling.columns(windows);
-      const Dims weight_dims{e.rows, out, e.group_in, 1};
-      const auto pd = convolution_desc(blocked(1, e.rows * e.group_in, columns), dnnl::memory::desc(weight_dims, kF32, Tag::any),
-                                       nullptr, blocked(1, e.rows * out, columns), 1, 1, 0, 0, false, false);
+      const std::int64_t columns = e.shape.tiling.columns(windows);
+      const Dims weight_dims{e.shape.rows, out, e.shape.group_in, 1};
+      const auto pd = convolution_desc(blocked(1, e.shape.rows * e.shape.group_in, columns),
+                                       dnnl::memory::desc(weight_dims, kF32, Tag::any), nullptr,
+                                       blocked(1, e.shape.rows * out, columns), 1, 1, 0, 0, false, false);
       e.primitive = dnnl::convolution_forward(pd);
       e.weights = reordered(dnnl::memory::desc(weight_dims, kF32, Tag::goiw), transformed, pd.weights_desc(), plan->stream);
       continue;
@@ -430,35 +438,27 @@ void upsample(const float* src, std::int64_t rows, std::int64_t length, float* d
 }  // namespace
 
 std::int64_t ConvProgram::chunk_windows(std::int64_t length) const {
-  // The largest value of one window: the chunk's largest activation is kChunkBytes.
-  std::int64_t largest = padded(input_channels_) * length, current = length;
+  // The largest value of one window, so that the chunk's largest activation is kChunkBytes.
+  const std::vector<std::int64_t> lengths = value_lengths(length);
+  std::int64_t largest = padded(input_channels_) * length;
   for (const Step& step : steps_)
-    if (step.kind == Step::Kind::Convolve) {
-      current = convolutions_[step.convolution].output_length(current);
-      largest = std::max(largest, convolutions_[step.convolution].out_padded() * std::max<std::int64_t>(current, 1));
-    }
+    if (step.kind == Step::Kind::Convolve)
+      largest = std::max(largest, convolutions_[step.convolution].out_padded() * lengths[step.dst]);
   const std::int64_t bytes = largest * static_cast<std::int64_t>(sizeof(float));
   return std::clamp<std::int64_t>(kChunkBytes / bytes, 8, 256);
 }
 
 std::int64_t ConvProgram::multiply_adds(std::int64_t length) const {
-  std::vector<std::int64_t> lengths(value_count_, 0);
-  lengths[0] = length;
+  const std::vector<std::int64_t> lengths = value_lengths(length);
   std::int64_t total = 0;
   for (const Step& step : steps_) {
-    const std::int64_t source = lengths[step.src];
-    if (step.kind == Step::Kind::Relu) {
-      lengths[step.dst] = source;
-      continue;
-    }
+    if (step.kind != Step::Kind::Convolve) continue;
     const Convolution& c = convolutions_[step.convolution];
-    const std::int64_t out_length = lengths[step.dst] = c.output_length(source);
-    const std::int64_t pairs = static_cast<std::int64_t>(c.in_padded()) * c.out_padded();
-    switch (c.scheme(source)) {
-      case Scheme::Winograd43: total += kTileInputs * pairs * winograd::tiling(out_length, c.dilation).columns(1); break;
-      case Scheme::Halving32: total += winograd::halving::kRows * 2 * pairs * winograd::halving::tiling(out_length).columns(1); break;
-      case Scheme::Direct: total += pairs * c.kernel * out_length; break;
-    }
+    const Scheme scheme = c.scheme(lengths[step.src]);
+    if (scheme == Scheme::Direct)
+      total += static_cast<std::int64_t>(c.in_padded()) * c.out_padded() * c.kernel * lengths[step.dst];
+    else
+      total += winograd_shape(c, scheme, lengths[step.dst]).multiply_adds(1, c.out_padded());
   }
   return total;
 }
@@ -487,7 +487,8 @@ void ConvProgram::run_steps(Plan& p) {
       continue;
     }
     const bool halving = e.scheme == Scheme::Halving32;
-    const std::int64_t columns = e.tiling.columns(n), in_blocks = c.in_padded() / kLanes,
+    const winograd::Tiling& tiling = e.shape.tiling;
+    const std::int64_t columns = tiling.columns(n), in_blocks = c.in_padded() / kLanes,
                        out_blocks = c.out_padded() / kLanes;
     float* u = static_cast<float*>(p.u.get_data_handle());
     float* m = static_cast<float*>(p.m.get_data_handle());
@@ -495,23 +496,23 @@ void ConvProgram::run_steps(Plan& p) {
       for (std::int64_t wb = begin; wb < end; ++wb)
         if (halving)
           winograd::halving::transform_input_block(src.data, wb / in_blocks, wb % in_blocks, in_blocks, src.length,
-                                                   e.tiling, columns, u);
+                                                   tiling, columns, u);
         else
           winograd::transform_input_block(src.data, wb / in_blocks, wb % in_blocks, in_blocks, src.length, c.upsample,
-                                          e.tiling, columns, u);
+                                          tiling, columns, u);
     });
-    dnnl::memory u_view(blocked(1, e.rows * e.group_in, columns), cpu_engine(), u);
-    dnnl::memory m_view(blocked(1, e.rows * c.out_padded(), columns), cpu_engine(), m);
+    dnnl::memory u_view(blocked(1, e.shape.rows * e.shape.group_in, columns), cpu_engine(), u);
+    dnnl::memory m_view(blocked(1, e.shape.rows * c.out_padded(), columns), cpu_engine(), m);
     e.primitive.execute(p.stream, {{DNNL_ARG_SRC, u_view}, {DNNL_ARG_WEIGHTS, e.weights}, {DNNL_ARG_DST, m_view}});
     p.stream.wait();
     const winograd::OutputOptions options{c.bias.data(), c.relu, c.accumulate};
     at::parallel_for(0, n * out_blocks, 1, [&](std::int64_t begin, std::int64_t end) {
       for (std::int64_t wb = begin; wb < end; ++wb)
         if (halving)
-          winograd::halving::transform_output_block(m, wb / out_blocks, wb % out_blocks, out_blocks, e.tiling, columns,
+          winograd::halving::transform_output_block(m, wb / out_blocks, wb % out_blocks, out_blocks, tiling, columns,
                                                     options, dst.data);
         else
-          winograd::transform_output_block(m, wb / out_blocks, wb % out_blocks, out_blocks, e.tiling, columns, options,
+          winograd::transform_output_block(m, wb / out_blocks, wb % out_blocks, out_blocks, tiling, columns, options,
                                            dst.data);
     });
   }

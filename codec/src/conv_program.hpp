@@ -31,8 +31,8 @@ class ConvProgram {
   torch::Tensor run(const torch::Tensor& x);
 
   /// How many convolutions run as Winograd F(4,3), and how many directly (for tests and benches).
-  int winograd_convolutions() const;
-  int direct_convolutions() const;
+  int winograd_convolutions() const { return convolutions_run(true); }
+  int direct_convolutions() const { return convolutions_run(false); }
 
   /// Multiply-adds the program runs per window of `length` frames (Winograd's products, the direct
   /// convolutions' taps over padded channels): compare with the layers' nominal count.
@@ -51,6 +51,9 @@ class ConvProgram {
   ConvProgram() = default;
   Plan& plan(std::int64_t windows, std::int64_t length);
   void run_steps(Plan& plan);
+  int convolutions_run(bool winograd) const;  // over the plans made so far
+  /// Frames of every value for input windows of `length` frames; throws when a layer gets none.
+  std::vector<std::int64_t> value_lengths(std::int64_t length) const;
 
   std::vector<Convolution> convolutions_;
   std::vector<Step> steps_;
