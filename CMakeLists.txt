@@ -29,17 +29,24 @@ include(GNUInstallDirs)
 set(BVHTOK_BUILTIN_PLUGIN_BUILD_DIR ${CMAKE_BINARY_DIR}/cli/plugins)
 set(BVHTOK_BUILTIN_PLUGIN_INSTALL_DIR ${CMAKE_INSTALL_LIBDIR}/bvhtok/plugins)
 include(cmake/BvhtokModule.cmake)
+# The layering of ARCHITECTURE.md: a module includes only headers of the modules below it; a violation fails the build.
+add_custom_target(check_layers ALL
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -P ${PROJECT_SOURCE_DIR}/cmake/check_layers.cmake
+  COMMENT "Checking that each module includes only the modules below it"
+  VERBATIM)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
 find_package(Threads REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 
+add_subdirectory(base)
 add_subdirectory(skeleton)
 add_subdirectory(audio)
 add_subdirectory(motion)
 add_subdirectory(preview)
 add_subdirectory(metrics)
 add_subdirectory(plugins)
+add_subdirectory(pipeline)
 add_subdirectory(cli)
 if(BVHTOK_WITH_TORCH)
   find_package(Torch REQUIRED)  # libtorch (Debian's libtorch-dev): only codec/, prior/ and their tests link it
@@ -49,9 +56,7 @@ if(BVHTOK_WITH_TORCH)
   if(NOT DNNL_INCLUDE_DIR OR NOT DNNL_LIBRARY)
     message(FATAL_ERROR "oneDNN not found: install Debian's libdnnl-dev (scripts/install-deps.sh does)")
   endif()
-  # What the torch plugins share (header-only): torch errors as Errors, state layout checks, training-state archives.
-  add_library(bvhtok_torch_support INTERFACE)
-  target_include_directories(bvhtok_torch_support INTERFACE ${PROJECT_SOURCE_DIR}/torch_support/include)
+  add_subdirectory(torch_support)
   add_subdirectory(codec)
   add_subdirectory(prior)
 endif()

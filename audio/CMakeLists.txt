@@ -1,9 +1,9 @@
 # bvhtok::audio: reading speech audio (libsndfile) and resampling it (libsoxr). Depends on
-# bvhtok::skeleton only for the Error type; never on torch.
+# bvhtok::base only (errors, files); never on torch.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(SNDFILE REQUIRED IMPORTED_TARGET sndfile)
 pkg_check_modules(SOXR REQUIRED IMPORTED_TARGET soxr)
 bvhtok_module(audio
   src/audio.cpp
 )
-target_link_libraries(bvhtok_audio PUBLIC bvhtok::skeleton PRIVATE PkgConfig::SNDFILE PkgConfig::SOXR)
+target_link_libraries(bvhtok_audio PUBLIC bvhtok::base PRIVATE PkgConfig::SNDFILE PkgConfig::SOXR)

@@ -35,7 +35,7 @@ endif()
 #   ./build/bench/bench_codec_quality [--seconds 600] [--codecs vqvae,fsq] CLIP.bvh ...
 if(BVHTOK_WITH_TORCH)
   add_executable(bench_codec_quality bench_codec_quality.cpp)
-  target_link_libraries(bench_codec_quality PRIVATE bvhtok_bench_support bvhtok_codec_core bvhtok::plugins bvhtok::motion)
+  target_link_libraries(bench_codec_quality PRIVATE bvhtok_bench_support bvhtok_codec_core bvhtok::pipeline bvhtok::motion)
 endif()
 
 # The torch GPT prior: training against its PyTorch reference (bench/prior_reference.py, python3-torch),
@@ -43,7 +43,7 @@ endif()
 #   cmake --build build --target bench_prior && ./build/bench/bench_prior [--codec M --prior P --audio WAV]
 if(BVHTOK_WITH_TORCH)
   add_executable(bench_prior bench_prior.cpp)
-  target_link_libraries(bench_prior PRIVATE bvhtok_bench_support bvhtok_prior_core bvhtok_codec_core bvhtok::plugins
+  target_link_libraries(bench_prior PRIVATE bvhtok_bench_support bvhtok_prior_core bvhtok_codec_core bvhtok::pipeline
                         bvhtok::metrics bvhtok::motion bvhtok::audio torch)
   target_compile_definitions(bench_prior PRIVATE BVHTOK_PRIOR_REFERENCE="${CMAKE_CURRENT_SOURCE_DIR}/prior_reference.py")
 endif()

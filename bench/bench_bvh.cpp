@@ -33,6 +33,7 @@
 #include <string_view>
 #include <vector>
 
+#include "bvhtok/base/files.hpp"
 #include "bvhtok/motion/convert.hpp"
 #include "bvhtok/skeleton/bvh_reader.hpp"
 #include "bvhtok/skeleton/bvh_writer.hpp"

@@ -118,7 +118,7 @@ Rates measure_cpp(int width, const Options& o) {
   bvhtok::TensorView train;
   train.shape = {512, kFrames, kFeatures};
   train.data = data.data_ptr<float>();
-  bvhtok::CodecTrainOptions options;
+  bvhtok::TrainOptions options;
   options.threads = static_cast<unsigned>(o.threads);
   options.steps = 2;  // untimed warm-up steps, then the timed ones continue the same run
   if (bvhtok::Status s = codec.train({train, {}}, options, {}); !s) die(s.error().to_string());

@@ -17,7 +17,7 @@
 #include "bench_support.hpp"
 #include "bvhtok/codec/codecs.hpp"
 #include "bvhtok/motion/clip_windows.hpp"
-#include "bvhtok/plugins/codec_eval.hpp"
+#include "bvhtok/pipeline/codec_eval.hpp"
 
 using namespace bench;
 
@@ -69,7 +69,7 @@ int main(int argc, char** argv) {
     bvhtok::Expected<std::unique_ptr<bvhtok::Codec>> made = bvhtok::codec::create_codec(name, yaml, w->frames, w->features);
     if (!made) die(made.error().to_string());
     bvhtok::Codec& codec = **made;
-    bvhtok::CodecTrainOptions train;
+    bvhtok::TrainOptions train;
     train.threads = threads;
     train.steps = 0;
     const double start = now_seconds();

@@ -33,9 +33,9 @@
 #include "bvhtok/codec/codecs.hpp"
 #include "bvhtok/metrics/metrics.hpp"
 #include "bvhtok/motion/transcript.hpp"
-#include "bvhtok/plugins/generate.hpp"
-#include "bvhtok/plugins/model_file.hpp"
-#include "bvhtok/plugins/prior_file.hpp"
+#include "bvhtok/pipeline/generate.hpp"
+#include "bvhtok/pipeline/model_file.hpp"
+#include "bvhtok/pipeline/prior_file.hpp"
 #include "bvhtok/prior/priors.hpp"
 #include "bvhtok/skeleton/bvh_reader.hpp"
 #include "bvhtok/skeleton/bvh_writer.hpp"
@@ -112,7 +112,7 @@ StepTiming cpp_step(const Options& o) {
   data.train.audio = {bvhtok::DType::Float32, {kWindows, kSamples}, audio.data()};
   data.train.word_ids = {bvhtok::DType::Int32, {kWindows, kFrames}, words.data()};
   data.train.tokens = {bvhtok::DType::Int32, {kWindows, kTokens}, tokens.data()};
-  bvhtok::PriorTrainOptions options;
+  bvhtok::TrainOptions options;
   options.threads = static_cast<unsigned>(o.threads);
   options.steps = 2;  // untimed warm-up steps (a tenth of 2 steps: no learning-rate warm-up), then the timed ones
   ok_or_die(prior->train(data, options, {}));

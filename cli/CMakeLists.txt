@@ -16,7 +16,8 @@ add_executable(bvhtok
   eval_command.cpp
   fgd_command.cpp
   progress.cpp
+  training_command.cpp
   launch.cpp
 )
-target_link_libraries(bvhtok PRIVATE bvhtok::plugins bvhtok::preview bvhtok::metrics nlohmann_json::nlohmann_json bvhtok::motion bvhtok::skeleton CLI11::CLI11 Threads::Threads)
+target_link_libraries(bvhtok PRIVATE bvhtok::pipeline bvhtok::plugins bvhtok::preview bvhtok::metrics nlohmann_json::nlohmann_json bvhtok::motion bvhtok::skeleton CLI11::CLI11 Threads::Threads)
 install(TARGETS bvhtok EXPORT bvhtokTargets RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

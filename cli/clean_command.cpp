@@ -23,12 +23,13 @@ int run_clean(const CleanFlags& flags) {
   options.windows = {flags.fps, flags.window, flags.step, flags.transcript.empty() ? 0 : flags.min_words};
   options.root = *parse_root_mode(flags.root);
   options.transcript.allow_space_separated = flags.tsv_spaces;
+  options.transcript.space_separated_remedy = "use --tsv-spaces to accept it";
   if (!flags.joints.empty()) {
     if (!value_or_report(resolve_joint_subset(flags.joints), options.joints)) return kExitUsage;
   }
   std::vector<std::string> warnings;
   Expected<CleanedTake> take = options.joints.joints.empty()
-                                   ? Expected<CleanedTake>(Error{flags.input, 0, 0, "no joint subset"})
+                                   ? Expected<CleanedTake>(file_error(flags.input, "no joint subset"))
                                    : clean_take(flags.input, flags.transcript, options, &warnings);
   for (const std::string& w : warnings) std::cerr << w << '\n';
   if (!take) {

@@ -1,28 +1,23 @@
 // `bvhtok codec train`, `bvhtok tokenize`, `bvhtok decode`: codecs reached through the registry.
-#include <algorithm>
-#include <thread>
 #include <cstdio>
 
-#include "bvhtok/plugins/codec_eval.hpp"
-#include "bvhtok/plugins/codec_model.hpp"
+#include "bvhtok/pipeline/codec_eval.hpp"
+#include "bvhtok/pipeline/codec_model.hpp"
 #include "bvhtok/plugins/registry.hpp"
-#include "bvhtok/plugins/tokens.hpp"
-#include "bvhtok/skeleton/atomic_file.hpp"
+#include "bvhtok/pipeline/tokens.hpp"
+#include "bvhtok/base/files.hpp"
 #include "bvhtok/skeleton/bvh_writer.hpp"
 #include "commands.hpp"
-#include "launch.hpp"
 #include "progress.hpp"
+#include "training_command.hpp"
 
 namespace bvhtok::cli {
 
 namespace {
 
 struct TrainFlags {
-  std::string dataset, codec, config, output, resume;
-  std::vector<std::string> plugins;
-  long steps = 1000, checkpoint_every = 500;
-  unsigned seed = 0, threads = std::max(1u, std::thread::hardware_concurrency());
-  LaunchFlags launch;
+  std::string dataset, codec;
+  TrainingFlags training;
 };
 
 // "step 120/1000  loss 0.1230  recon 0.1200  perplexity 45.2  codes 60/64  resets 0  12.3 steps/s  ~71 s left"
@@ -49,44 +44,31 @@ class TrainProgress {
 };
 
 int run_train(const TrainFlags& flags) {
-  if (std::optional<int> job = spawn_local_ranks(flags.launch)) return *job;
-  const std::optional<DistributedOptions> rank = this_rank(flags.launch);
-  if (!rank) return kExitUsage;
-  if (int code = load_requested_plugins(flags.plugins); code != kExitOk) return code;
-  CodecTrainRequest request;
-  request.options.distributed = *rank;
-  request.dataset = flags.dataset;
-  request.codec = flags.codec;
-  request.options.steps = flags.steps;
-  request.options.seed = flags.seed;
-  request.options.threads = flags.threads;
-  request.options.checkpoint_every = flags.checkpoint_every;
-  request.checkpoint = flags.output + ".ckpt";
-  request.resume = flags.resume;
-  if (flags.codec.empty() && flags.resume.empty()) {
+  if (flags.codec.empty() && flags.training.resume.empty()) {
     std::cerr << "error: --codec is required (unless --resume names a checkpoint)\n";
     return kExitUsage;
   }
-  if (!read_config_file(flags.config, request.config_yaml)) return kExitInputError;
   TrainProgress progress;
-  ModelFile model;
-  Expected<ModelFile> trained = train_codec_model(request, [&](const CodecTrainProgress& p) {
-    if (rank->rank == 0) progress(p);
-  });
-  name_config_file(trained, "codec config", flags.config);
-  if (!value_or_report(std::move(trained), model)) {
-    if (rank->distributed()) std::cerr << "rank " << rank->rank << " of " << rank->world_size << " stopped\n";
-    return kExitInputError;
-  }
-  if (rank->rank != 0) return kExitOk;  // rank 0 writes the model
-  if (!ok_or_report(write_model_file(flags.output, model))) return kExitOutputError;
-  std::printf("%s: codec %s, %ld steps, %d tokens per window of %d frames, codebook %d, %d features\n",
-              flags.output.c_str(), model.codec.c_str(), model.trained_steps, model.tokens_per_window, model.window_frames,
-              model.codebook_size, model.feature_size);
-  if (flags.checkpoint_every > 0)
-    std::printf("%s: checkpoint of the finished run (continue it with --resume and a larger --steps)\n",
-                request.checkpoint.c_str());
-  return kExitOk;
+  return run_training_command<ModelFile>(
+      flags.training, "codec config",
+      [&](const TrainOptions& options, const std::string& config_yaml, bool lead) {
+        CodecTrainRequest request;
+        request.dataset = flags.dataset;
+        request.codec = flags.codec;
+        request.config_yaml = config_yaml;
+        request.options = options;
+        request.checkpoint = flags.training.checkpoint();
+        request.resume = flags.training.resume;
+        return train_codec_model(request, [&](const CodecTrainProgress& p) {
+          if (lead) progress(p);
+        });
+      },
+      write_model_file,
+      [&](const ModelFile& model) {
+        std::printf("%s: codec %s, %ld steps, %d tokens per window of %d frames, codebook %d, %d features\n",
+                    flags.training.output.c_str(), model.codec.c_str(), model.trained_steps, model.tokens_per_window,
+                    model.window_frames, model.codebook_size, model.feature_size);
+      });
 }
 
 struct ModelFlags {
@@ -181,17 +163,7 @@ void add_codec_commands(CLI::App& app, Runner& run) {
             "  bvhtok codec train --dataset data/upper --codec kmeans --plugin ./libbvhtok_kmeans_codec.so -o upper.model");
   t->add_option("--dataset", train->dataset, "Dataset directory (bvhtok dataset build)")->required()->check(CLI::ExistingDirectory);
   t->add_option("--codec", train->codec, "Registered codec name: vqvae, fsq or a plugin's");
-  t->add_option("--config", train->config, "The codec's YAML config")->check(CLI::ExistingFile);
-  t->add_option("-o,--output", train->output, "Model file to write")->required();
-  t->add_option("--steps", train->steps, "Total training steps (default 1000)")->check(CLI::PositiveNumber);
-  t->add_option("--seed", train->seed, "Random seed (default 0)");
-  t->add_option("--threads", train->threads, "Compute threads (default: all cores)")->check(CLI::PositiveNumber);
-  t->add_option("--checkpoint-every", train->checkpoint_every, "Steps between checkpoints to OUTPUT.ckpt (default 500; 0: none)")
-      ->check(CLI::NonNegativeNumber);
-  t->add_option("--resume", train->resume, "Continue the run saved in this checkpoint (with any number of ranks)")
-      ->check(CLI::ExistingFile);
-  add_launch_options(t, train->launch);
-  add_plugin_flag(t, train->plugins);
+  add_training_flags(t, train->training, "Model file", "The codec's YAML config", 1000);
   t->callback([&run, train] { run = [train] { return run_train(*train); }; });
 
   auto eval = std::make_shared<EvalFlags>();

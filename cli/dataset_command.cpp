@@ -28,10 +28,12 @@ int run_build(const BuildFlags& flags) {
   options.mirror = flags.mirror;
   options.strict = flags.strict;
   options.transcript.allow_space_separated = flags.tsv_spaces;
+  options.transcript.space_separated_remedy = "use --tsv-spaces to accept it";
   options.audio_rate = flags.audio_rate;
   options.audio_tolerance = flags.audio_tolerance;
   options.threads = flags.jobs;
   options.overwrite = flags.force;
+  options.overwrite_remedy = "use --force to replace it";
   if (!value_or_report(resolve_joint_subset(flags.joints), options.joints)) return kExitUsage;
   Expected<std::vector<TakeFiles>> takes = find_takes(flags.input);
   if (!takes) {

@@ -4,7 +4,7 @@
 #include <cstdio>
 #include <thread>
 
-#include "bvhtok/plugins/fgd_model.hpp"
+#include "bvhtok/pipeline/fgd_model.hpp"
 #include "bvhtok/skeleton/joint_subset.hpp"
 #include "commands.hpp"
 #include "progress.hpp"

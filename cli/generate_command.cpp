@@ -7,9 +7,9 @@
 #include "bvhtok/audio/audio.hpp"
 #include "bvhtok/motion/dataset.hpp"
 #include "bvhtok/motion/transcript.hpp"
-#include "bvhtok/plugins/codec_model.hpp"
-#include "bvhtok/plugins/generate.hpp"
-#include "bvhtok/plugins/prior_model.hpp"
+#include "bvhtok/pipeline/codec_model.hpp"
+#include "bvhtok/pipeline/generate.hpp"
+#include "bvhtok/pipeline/prior_model.hpp"
 #include "bvhtok/skeleton/bvh_reader.hpp"
 #include "bvhtok/skeleton/bvh_writer.hpp"
 #include "commands.hpp"
@@ -30,14 +30,6 @@ std::string take_path(const std::string& output, int take, int takes) {
   if (takes == 1) return output;
   const std::filesystem::path p(output);
   return (p.parent_path() / (p.stem().string() + "_" + std::to_string(take + 1) + p.extension().string())).string();
-}
-
-// The motion lines of `clip` (what follows "Frame Time:" in its BVH text).
-std::string motion_lines(const Bvh& clip) {
-  const std::string text = format_bvh(clip);
-  const std::size_t at = text.find("Frame Time:");
-  const std::size_t line = at == std::string::npos ? std::string::npos : text.find('\n', at);
-  return line == std::string::npos ? std::string() : text.substr(line + 1);
 }
 
 void print_latency(const std::vector<double>& seconds, double window_step_seconds) {
@@ -105,16 +97,15 @@ int run_stream(const GenerateFlags& f, Loaded& l) {
     std::cerr << empty.error().to_string() << '\n';
     return kExitInputError;
   }
-  std::string header = format_bvh(*empty);
-  const std::size_t count = header.find("Frames: 0");
-  if (count != std::string::npos) header.replace(count, 9, "Frames: " + std::to_string(frames));
-  std::fputs(header.c_str(), stdout);
+  std::fputs(format_bvh_header(*empty, frames).c_str(), stdout);
   std::fflush(stdout);
   Expected<std::unique_ptr<GestureStream>> stream = GestureStream::create(
       l.models(), l.has_transcript ? &words : nullptr, f.options, [&](int, int, const float* rows, int n) -> Status {
         Expected<Bvh> clip = on_skeleton(rows, n);
         if (!clip) return clip.error();
-        std::fputs(motion_lines(*clip).c_str(), stdout);
+        std::string lines;
+        append_bvh_motion(lines, *clip);
+        std::fputs(lines.c_str(), stdout);
         std::fflush(stdout);
         return {};
       });

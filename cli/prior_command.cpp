@@ -1,23 +1,18 @@
 // `bvhtok prior train`: a prior over a frozen codec's tokens, reached through the registry.
-#include <algorithm>
 #include <cstdio>
-#include <thread>
 
-#include "bvhtok/plugins/prior_model.hpp"
+#include "bvhtok/pipeline/prior_model.hpp"
 #include "commands.hpp"
-#include "launch.hpp"
 #include "progress.hpp"
+#include "training_command.hpp"
 
 namespace bvhtok::cli {
 
 namespace {
 
 struct PriorTrainFlags {
-  std::string dataset, codec, prior = "gpt", config, output, resume, word_vectors, cache;
-  std::vector<std::string> plugins;
-  long steps = 2000, checkpoint_every = 500;
-  unsigned seed = 0, threads = std::max(1u, std::thread::hardware_concurrency());
-  LaunchFlags launch;
+  std::string dataset, codec, prior = "gpt", word_vectors, cache;
+  TrainingFlags training;
 };
 
 // "step 120/2000  loss 3.2100  val nll 3.4000  val top-1 0.210  8.10 steps/s  ~232 s left"
@@ -43,48 +38,36 @@ class PriorProgressLine {
 };
 
 int run_prior_train(const PriorTrainFlags& flags) {
-  if (std::optional<int> job = spawn_local_ranks(flags.launch)) return *job;
-  const std::optional<DistributedOptions> rank = this_rank(flags.launch);
-  if (!rank) return kExitUsage;
-  if (int code = load_requested_plugins(flags.plugins); code != kExitOk) return code;
-  PriorTrainRequest request;
-  request.options.distributed = *rank;
-  request.dataset = flags.dataset;
-  request.codec_model = flags.codec;
-  request.prior = flags.prior;
-  request.word_vectors = flags.word_vectors;
-  request.cache_dir = flags.cache;
-  request.options.steps = flags.steps;
-  request.options.seed = flags.seed;
-  request.options.threads = flags.threads;
-  request.options.checkpoint_every = flags.checkpoint_every;
-  request.checkpoint = flags.output + ".ckpt";
-  request.resume = flags.resume;
-  if (!read_config_file(flags.config, request.config_yaml)) return kExitInputError;
   PriorProgressLine progress;
-  const bool lead = rank->rank == 0;  // rank 0 prints and writes
-  Expected<PriorFile> trained = train_prior_model(
-      request,
-      [&](const PriorTrainProgress& p) {
-        if (lead) progress(p);
+  return run_training_command<PriorFile>(
+      flags.training, "prior config",
+      [&](const TrainOptions& options, const std::string& config_yaml, bool lead) {
+        PriorTrainRequest request;
+        request.dataset = flags.dataset;
+        request.codec_model = flags.codec;
+        request.prior = flags.prior;
+        request.word_vectors = flags.word_vectors;
+        request.cache_dir = flags.cache;
+        request.config_yaml = config_yaml;
+        request.options = options;
+        request.checkpoint = flags.training.checkpoint();
+        request.resume = flags.training.resume;
+        return train_prior_model(
+            request,
+            [&](const PriorTrainProgress& p) {
+              if (lead) progress(p);
+            },
+            [lead](const std::string& note) {
+              if (lead) std::fprintf(stderr, "note: %s\n", note.c_str());
+            });
       },
-      [lead](const std::string& note) {
-        if (lead) std::fprintf(stderr, "note: %s\n", note.c_str());
+      write_prior_file,
+      [&](const PriorFile& prior) {
+        std::printf("%s: prior %s, %ld steps, %d tokens per window over codebook %d, vocabulary %d words, for codec %s (%s)\n",
+                    flags.training.output.c_str(), prior.prior.c_str(), prior.trained_steps, prior.shape.tokens_per_window,
+                    prior.shape.codebook_size, prior.shape.vocabulary_size, prior.codec_path.c_str(),
+                    prior.codec_file.describe().c_str());
       });
-  name_config_file(trained, "prior config", flags.config);
-  PriorFile prior;
-  if (!value_or_report(std::move(trained), prior)) {
-    if (rank->distributed()) std::cerr << "rank " << rank->rank << " of " << rank->world_size << " stopped\n";
-    return kExitInputError;
-  }
-  if (!lead) return kExitOk;
-  if (!ok_or_report(write_prior_file(flags.output, prior))) return kExitOutputError;
-  std::printf("%s: prior %s, %ld steps, %d tokens per window over codebook %d, vocabulary %d words, for codec %s (%s)\n",
-              flags.output.c_str(), prior.prior.c_str(), prior.trained_steps, prior.shape.tokens_per_window,
-              prior.shape.codebook_size, prior.shape.vocabulary_size, prior.codec_path.c_str(), prior.codec_file.describe().c_str());
-  if (flags.checkpoint_every > 0)
-    std::printf("%s: checkpoint of the finished run (continue it with --resume and a larger --steps)\n", request.checkpoint.c_str());
-  return kExitOk;
 }
 
 }  // namespace
@@ -108,21 +91,10 @@ void add_prior_commands(CLI::App& app, Runner& run) {
       ->required()->check(CLI::ExistingDirectory);
   t->add_option("--codec", train->codec, "The trained codec model file (bvhtok codec train)")->required()->check(CLI::ExistingFile);
   t->add_option("--prior", train->prior, "Registered prior name (default gpt)");
-  t->add_option("--config", train->config, "The prior's YAML config")->check(CLI::ExistingFile);
   t->add_option("--word-vectors", train->word_vectors, "FastText/word2vec .vec text file initialising the word embeddings "
                                                       "(data-spec/word-vectors.md)")->check(CLI::ExistingFile);
   t->add_option("--cache", train->cache, "Directory for the tokenized dataset (default DATASET/cache)");
-  t->add_option("-o,--output", train->output, "Prior file to write")->required();
-  t->add_option("--steps", train->steps, "Total training steps (default 2000)")->check(CLI::PositiveNumber);
-  t->add_option("--seed", train->seed, "Random seed (default 0)");
-  t->add_option("--threads", train->threads, "Compute threads (default: all cores)")->check(CLI::PositiveNumber);
-  t->add_option("--checkpoint-every", train->checkpoint_every, "Steps between checkpoints to OUTPUT.ckpt (default 500; 0: none)")
-      ->check(CLI::NonNegativeNumber);
-  t->add_option("--resume", train->resume, "Continue the run saved in this checkpoint (with any number of ranks)")
-      ->check(CLI::ExistingFile);
-  add_launch_options(t, train->launch);
-  t->add_option("--plugin", train->plugins, "A plugin library to load first (repeatable; also BVHTOK_PLUGIN_PATH)")
-      ->check(CLI::ExistingFile);
+  add_training_flags(t, train->training, "Prior file", "The prior's YAML config", 2000);
   t->callback([&run, train] { run = [train] { return run_prior_train(*train); }; });
 }
 

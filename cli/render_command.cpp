@@ -35,7 +35,7 @@ int load_clips(const std::vector<std::string>& inputs, std::vector<preview::Clip
     Bvh bvh;
     if (!value_or_report(read_bvh(input, read), bvh)) return kExitInputError;
     if (bvh.frames == 0) {
-      std::cerr << Error{input, 0, 0, "the clip has no frames to draw"}.to_string() << '\n';
+      std::cerr << file_error(input, "the clip has no frames to draw").to_string() << '\n';
       return kExitInputError;
     }
     clips.push_back(preview::make_clip(bvh, base_name(input)));

@@ -5,8 +5,10 @@
 add_library(bvhtok_codec_core STATIC
   src/codec_config.cpp
   src/networks.cpp
-  src/conv_program.cpp
-  src/winograd.cpp
+  src/vqvae.cpp
+  src/inference/compiled_layers.cpp
+  src/inference/conv_program.cpp
+  src/inference/winograd.cpp
   src/quantizers.cpp
   src/torch_codec.cpp
   src/codecs.cpp
@@ -16,7 +18,7 @@ target_include_directories(bvhtok_codec_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/
 target_link_libraries(bvhtok_codec_core PUBLIC bvhtok::plugins PRIVATE torch bvhtok_torch_support yaml-cpp ${DNNL_LIBRARY})
 target_include_directories(bvhtok_codec_core PRIVATE ${DNNL_INCLUDE_DIR})
 target_precompile_headers(bvhtok_codec_core PRIVATE <torch/torch.h>)
-set_source_files_properties(src/codec_config.cpp src/winograd.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
+set_source_files_properties(src/codec_config.cpp src/inference/winograd.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
 
 add_library(bvhtok_codecs MODULE src/plugin.cpp)
 target_link_libraries(bvhtok_codecs PRIVATE bvhtok_codec_core)

@@ -3,6 +3,7 @@
 bvhtok_module(motion
   src/resample.cpp
   src/features.cpp
+  src/model_features.cpp
   src/npy.cpp
   src/convert.cpp
   src/transcript.cpp
@@ -10,9 +11,10 @@ bvhtok_module(motion
   src/root.cpp
   src/mirror.cpp
   src/dataset.cpp
+  src/dataset_index.cpp
   src/dataset_info.cpp
   src/dataset_reader.cpp
   src/clip_windows.cpp
   src/word_vectors.cpp
 )
-target_link_libraries(bvhtok_motion PUBLIC bvhtok::skeleton bvhtok::audio PRIVATE nlohmann_json::nlohmann_json)
+target_link_libraries(bvhtok_motion PUBLIC bvhtok::skeleton bvhtok::audio bvhtok::base PRIVATE nlohmann_json::nlohmann_json)

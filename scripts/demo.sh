@@ -3,7 +3,18 @@
 # Usage (as root on Debian 12): bash scripts/demo.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
-bash scripts/setup.sh > /dev/null
+echo "== set-up: installing Debian packages and building bvhtok (the first run takes about 10-15 minutes; later runs seconds)"
+# Condensed: install-deps' own lines, dpkg's "Setting up" and the build's progress; errors (stderr) pass unfiltered,
+# and on a failure the whole output is printed (e.g. a failed cmake configure, which build.sh prints on stdout).
+setup_log=$(mktemp)
+trap 'rm -f "$setup_log"' EXIT
+if ! bash scripts/setup.sh | tee "$setup_log" \
+    | { grep --line-buffered -E '^(install-deps|Setting up|\[ *[0-9]+%\] (Building|Linking))' || true; }; then
+  echo "set-up failed; its whole output:" >&2
+  cat "$setup_log" >&2
+  exit 1
+fi
+echo
 bvhtok=build/cli/bvhtok
 clip=data/takes/trn/bvh/demo_000.bvh
 mkdir -p out/demo

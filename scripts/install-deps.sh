@@ -29,6 +29,7 @@ fi
 SUDO=""
 [ "$(id -u)" -eq 0 ] || SUDO="sudo"
 export DEBIAN_FRONTEND=noninteractive
-echo "install-deps: installing ${missing[*]}"
+echo "install-deps: installing ${#missing[@]} of ${#packages[@]} packages (with their dependencies): ${missing[*]}"
 $SUDO apt-get -o DPkg::Lock::Timeout=300 update -qq
 $SUDO apt-get -o DPkg::Lock::Timeout=300 install -y -qq --no-install-recommends "${missing[@]}"
+echo "install-deps: done"

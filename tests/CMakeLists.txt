@@ -40,7 +40,8 @@ bvhtok_test(motion_tests
 bvhtok_test(audio_tests
   audio/audio_test.cpp)
 bvhtok_test(cli_tests
-  cli/cli_test.cpp)
+  cli/cli_test.cpp
+  cli/compat_test.cpp)
 target_link_libraries(cli_tests PRIVATE nlohmann_json::nlohmann_json)
 add_dependencies(cli_tests bvhtok)
 find_package(GIF REQUIRED)
@@ -69,13 +70,18 @@ foreach(plugin test_kmeans_plugin test_wrong_version_plugin)
   target_link_libraries(${plugin} PRIVATE bvhtok::plugins)
   set_target_properties(${plugin} PROPERTIES CXX_VISIBILITY_PRESET hidden)
 endforeach()
-bvhtok_test(plugins_tests plugins/registry_test.cpp plugins/model_file_test.cpp plugins/codec_pipeline_test.cpp)
+bvhtok_test(plugins_tests plugins/registry_test.cpp)
 target_link_libraries(plugins_tests PRIVATE bvhtok::plugins)
 target_compile_definitions(plugins_tests PRIVATE
   BVHTOK_KMEANS_PLUGIN="$<TARGET_FILE:test_kmeans_plugin>"
   BVHTOK_WRONG_VERSION_PLUGIN="$<TARGET_FILE:test_wrong_version_plugin>"
   BVHTOK_NOT_A_PLUGIN="$<TARGET_FILE:test_not_a_plugin>")
 add_dependencies(plugins_tests test_kmeans_plugin test_wrong_version_plugin test_not_a_plugin)
+# The pipeline over the registry: model files, training, tokenize/decode and evaluation with the example codec.
+bvhtok_test(pipeline_tests pipeline/model_file_test.cpp pipeline/codec_pipeline_test.cpp pipeline/gesture_eval_test.cpp)
+target_link_libraries(pipeline_tests PRIVATE bvhtok::pipeline nlohmann_json::nlohmann_json)
+target_compile_definitions(pipeline_tests PRIVATE BVHTOK_KMEANS_PLUGIN="$<TARGET_FILE:test_kmeans_plugin>")
+add_dependencies(pipeline_tests test_kmeans_plugin)
 target_compile_definitions(cli_tests PRIVATE BVHTOK_KMEANS_PLUGIN="$<TARGET_FILE:test_kmeans_plugin>")
 add_dependencies(cli_tests test_kmeans_plugin)
 
@@ -83,11 +89,11 @@ add_dependencies(cli_tests test_kmeans_plugin)
 if(BVHTOK_WITH_TORCH)
   bvhtok_test(codec_tests codec/codec_test.cpp codec/conv_program_test.cpp codec/fgd_test.cpp codec/distributed_test.cpp)
   add_dependencies(codec_tests bvhtok bvhtok_codecs)
-  target_link_libraries(codec_tests PRIVATE bvhtok_codec_core bvhtok::plugins torch bvhtok_torch_support)
+  target_link_libraries(codec_tests PRIVATE bvhtok_codec_core bvhtok::pipeline torch bvhtok_torch_support)
   target_include_directories(codec_tests PRIVATE ${PROJECT_SOURCE_DIR}/codec/src ${DNNL_INCLUDE_DIR})
   set_tests_properties(codec_tests PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE;OPENBLAS_THREAD_TIMEOUT=4")
   bvhtok_test(prior_tests prior/prior_test.cpp)
-  target_link_libraries(prior_tests PRIVATE bvhtok_prior_core bvhtok_codec_core bvhtok::plugins torch bvhtok_torch_support)
+  target_link_libraries(prior_tests PRIVATE bvhtok_prior_core bvhtok_codec_core bvhtok::pipeline torch bvhtok_torch_support)
   add_dependencies(prior_tests bvhtok bvhtok_codecs bvhtok_priors)
   target_include_directories(prior_tests PRIVATE ${PROJECT_SOURCE_DIR}/prior/src)
   set_tests_properties(prior_tests PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE;OPENBLAS_THREAD_TIMEOUT=4")
@@ -95,3 +101,6 @@ if(BVHTOK_WITH_TORCH)
   add_dependencies(cli_tests bvhtok_priors)
   add_dependencies(cli_tests bvhtok_codecs)
 endif()
+
+# The module layering check (cmake/check_layers.cmake) on small trees that break and keep it.
+add_test(NAME check_layers COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/check_layers_test.sh ${PROJECT_SOURCE_DIR})

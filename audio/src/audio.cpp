@@ -16,9 +16,10 @@
 #include <utility>
 #include <vector>
 
-#include "bvhtok/skeleton/atomic_file.hpp"
+#include "bvhtok/base/files.hpp"
 
 namespace bvhtok {
+inline namespace audio {
 
 namespace {
 
@@ -31,7 +32,7 @@ struct SndfileCloser {
 };
 using SndfilePtr = std::unique_ptr<SNDFILE, SndfileCloser>;
 
-Error audio_error(const std::string& path, std::string message) { return Error{path, 0, 0, std::move(message)}; }
+Error audio_error(const std::string& path, std::string message) { return file_error(path, std::move(message)); }
 
 // libsndfile's reason for the last failed sf_open, less its "System error : " prefix and final '.'.
 std::string sndfile_reason() {
@@ -203,4 +204,5 @@ Status write_wav(const std::string& path, const Audio& audio) {
   return write_file_atomically(path, bytes);
 }
 
+}  // namespace audio
 }  // namespace bvhtok

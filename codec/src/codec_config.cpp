@@ -3,7 +3,7 @@
 #include <map>
 #include <sstream>
 
-#include "bvhtok/plugins/yaml_config.hpp"
+#include "bvhtok/base/yaml_config.hpp"
 
 namespace bvhtok::codec {
 

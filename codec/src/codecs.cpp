@@ -7,15 +7,15 @@ namespace bvhtok::codec {
 Expected<std::unique_ptr<Codec>> create_codec(const std::string& name, const std::string& config_yaml, int window_frames,
                                               int feature_size) {
   const std::string quantizer = name == "vqvae" ? "vq" : name == "fsq" ? "fsq" : "";
-  if (quantizer.empty()) return Error{"", 0, 0, "no built-in torch codec named '" + name + "' (vqvae, fsq)"};
+  if (quantizer.empty()) return general_error("no built-in torch codec named '" + name + "' (vqvae, fsq)");
   if (window_frames < 1 || feature_size < 1)
-    return Error{"", 0, 0, "windows of " + std::to_string(window_frames) + " x " + std::to_string(feature_size) + " features"};
+    return general_error("windows of " + std::to_string(window_frames) + " x " + std::to_string(feature_size) + " features");
   Expected<CodecConfig> config = parse_codec_config(config_yaml, quantizer, window_frames, feature_size);
   if (!config) return config.error();
   try {
     return std::unique_ptr<Codec>(std::make_unique<TorchCodec>(name, std::move(*config), window_frames, feature_size));
   } catch (const std::exception& e) {
-    return Error{"", 0, 0, std::string("cannot build codec ") + name + ": " + e.what()};
+    return general_error(std::string("cannot build codec ") + name + ": " + e.what());
   }
 }
 

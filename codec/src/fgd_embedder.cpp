@@ -4,7 +4,7 @@
 #include <sstream>
 
 #include "bvhtok/codec/codecs.hpp"
-#include "bvhtok/plugins/yaml_config.hpp"
+#include "bvhtok/base/yaml_config.hpp"
 #include "bvhtok/torch_support/torch_support.hpp"
 
 namespace bvhtok::codec {
@@ -27,8 +27,8 @@ torch::Tensor chunk_batch(const TensorView& set, std::int64_t begin, std::int64_
 
 Status check_set(const TensorView& set, int channels, const char* what) {
   if (set.dtype != DType::Float32 || set.shape.size() != 3 || set.shape[2] != channels || set.shape[1] < 4)
-    return Error{"", 0, 0, std::string(what) + " must be float32 (N, T >= 4, " + std::to_string(channels) + "), not " +
-                               set.describe()};
+    return general_error(std::string(what) + " must be float32 (N, T >= 4, " + std::to_string(channels) + "), not " +
+                               set.describe());
   return {};
 }
 }  // namespace
@@ -109,12 +109,12 @@ double FgdEmbedder::validation_loss(const std::vector<TensorView>& sets) const {
   return count > 0 ? sum / static_cast<double>(count) : -1;
 }
 
-Status FgdEmbedder::train(const EmbedderTrainingData& data, const EmbedderTrainOptions& options,
+Status FgdEmbedder::train(const EmbedderTrainingData& data, const TrainOptions& options,
                           const std::function<void(const EmbedderTrainProgress&)>& progress) {
-  if (data.train.empty()) return Error{"", 0, 0, "fgd-conv: no training chunks"};
+  if (data.train.empty()) return general_error("fgd-conv: no training chunks");
   for (const TensorView& set : data.train) {
     if (Status s = check_set(set, channels_, "training chunks"); !s) return s;
-    if (set.shape[0] < 1) return Error{"", 0, 0, "fgd-conv: a set of training chunks is empty"};
+    if (set.shape[0] < 1) return general_error("fgd-conv: a set of training chunks is empty");
   }
   for (const TensorView& set : data.validation)
     if (Status s = check_set(set, channels_, "validation chunks"); !s) return s;
@@ -187,7 +187,7 @@ void register_embedders(PluginRegistrar& registrar) {
       {"fgd-conv", "FGD feature extractor: conv autoencoder over chunks of joint positions, 32 features (libtorch)",
        [](const std::string& yaml, int channels) -> Expected<std::unique_ptr<Embedder>> {
          if (channels < 3 || channels % 3 != 0)
-           return Error{"", 0, 0, "fgd-conv reads x, y, z of each joint: " + std::to_string(channels) + " channels"};
+           return general_error("fgd-conv reads x, y, z of each joint: " + std::to_string(channels) + " channels");
          Expected<FgdEmbedderConfig> config = parse_fgd_embedder_config(yaml);
          if (!config) return config.error();
          return torch_support::guarded("building fgd-conv", [&]() -> Expected<std::unique_ptr<Embedder>> {

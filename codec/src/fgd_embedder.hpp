@@ -57,7 +57,7 @@ class FgdEmbedder final : public Embedder {
   std::string config_yaml() const override { return fgd_embedder_config_yaml(config_); }
   int channels() const override { return channels_; }
   int feature_size() const override { return config_.network.feature_size; }
-  Status train(const EmbedderTrainingData& data, const EmbedderTrainOptions& options,
+  Status train(const EmbedderTrainingData& data, const TrainOptions& options,
                const std::function<void(const EmbedderTrainProgress&)>& progress) override;
   Expected<Tensor> embed(const TensorView& chunks) const override;
   Status save(std::ostream& out) const override;

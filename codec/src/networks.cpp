@@ -13,7 +13,7 @@ ResidualBlockImpl::ResidualBlockImpl(int width, int dilation)
       mix(register_module("mix", conv(width, width, 1))) {}
 
 torch::Tensor ResidualBlockImpl::forward(const torch::Tensor& x) {
-  return x + mix(torch::relu(dilated(torch::relu(x))));
+  return x + mix(torch::relu(dilated(torch::relu(x))));  // (N, W, L) -> (N, W, L)
 }
 
 void append_residual_stack(torch::nn::Sequential& layers, int width, int depth, int growth) {
@@ -35,43 +35,12 @@ EncoderImpl::EncoderImpl(const NetworkConfig& c, int feature_size) : compiled_(f
   register_module("layers", layers);
 }
 
-ConvProgram* CompiledLayers::current(const torch::nn::Sequential& layers) {
-  if (unsupported_) return nullptr;
-  if (!program_ || !program_->current(layers)) {
-    program_ = ConvProgram::compile(layers, input_channels_);
-    unsupported_ = !program_;
-  }
-  return program_.get();
-}
-
-ConvProgram* CompiledLayers::get(const torch::nn::Sequential& layers) {
-  std::lock_guard<std::mutex> lock(mutex_);
-  return current(layers);
-}
-
-torch::Tensor CompiledLayers::run(const torch::nn::Sequential& layers, const torch::Tensor& x) {
-  std::lock_guard<std::mutex> lock(mutex_);  // one caller at a time compiles and runs the program
-  ConvProgram* program = current(layers);
-  if (!program) return {};
-  try {
-    return program->run(x);
-  } catch (const std::exception&) {
-    return {};  // e.g. a primitive oneDNN lacks on this processor: the layers give the answer (or the error)
-  }
-}
-
-namespace {
-bool inference_pass(const torch::nn::Module& m, const torch::Tensor& x) {
-  return !m.is_training() && !torch::GradMode::is_enabled() && x.scalar_type() == torch::kFloat && x.dim() == 3;
-}
-}  // namespace
-
 ConvProgram* EncoderImpl::program() { return compiled_.get(layers); }
 
-torch::Tensor EncoderImpl::forward(const torch::Tensor& x) {
-  if (inference_pass(*this, x))
+torch::Tensor EncoderImpl::infer(const torch::Tensor& x) {
+  if (is_inference_pass(*this, x))
     if (torch::Tensor y = compiled_.run(layers, x); y.defined()) return y;
-  return forward_plain(x);
+  return forward(x);
 }
 
 DecoderImpl::DecoderImpl(const NetworkConfig& c, int feature_size) : compiled_(c.code_dim) {
@@ -88,45 +57,13 @@ DecoderImpl::DecoderImpl(const NetworkConfig& c, int feature_size) : compiled_(c
   register_module("layers", layers);
 }
 
-torch::Tensor upsample_then_conv(const torch::Tensor& x, const torch::nn::Conv1dImpl& conv) {
-  // With u = upsample(x): out[2t] = w0 x[t-1] + (w1 + w2) x[t], out[2t+1] = (w0 + w1) x[t] + w2 x[t+1].
-  const torch::Tensor& w = conv.weight;  // (out, in, 3)
-  const torch::Tensor w0 = w.select(2, 0), w1 = w.select(2, 1), w2 = w.select(2, 2);
-  const torch::Tensor even = torch::stack({w0, w1 + w2}, 2), odd = torch::stack({w0 + w1, w2}, 2);
-  const std::int64_t out = w.size(0), length = x.size(2);
-  const torch::Tensor bias = conv.bias.defined() ? torch::cat({conv.bias, conv.bias}) : torch::Tensor();
-  const torch::Tensor y = torch::conv1d(x, torch::cat({even, odd}, 0), bias, 1, 1);  // (N, 2 out, L + 1)
-  return torch::stack({y.slice(1, 0, out).slice(2, 0, length), y.slice(1, out, 2 * out).slice(2, 1, length + 1)}, 3)
-      .reshape({x.size(0), out, 2 * length});
-}
-
 ConvProgram* DecoderImpl::program() { return compiled_.get(layers); }
 
-torch::Tensor DecoderImpl::forward(const torch::Tensor& z) {
-  if (is_training()) return forward_plain(z);
-  if (inference_pass(*this, z))
+torch::Tensor DecoderImpl::infer(const torch::Tensor& z) {
+  if (is_training()) return forward(z);
+  if (is_inference_pass(*this, z))
     if (torch::Tensor y = compiled_.run(layers, z); y.defined()) return y;
-  return forward_polyphase(z);
-}
-
-torch::Tensor DecoderImpl::forward_polyphase(const torch::Tensor& z) {
-  torch::Tensor x = z;
-  auto layer = layers->begin();
-  while (layer != layers->end()) {
-    const auto next = std::next(layer);
-    const auto* conv = next != layers->end() ? next->ptr()->as<torch::nn::Conv1dImpl>() : nullptr;
-    const auto* padding = conv ? c10::get_if<torch::ExpandingArray<1>>(&conv->options.padding()) : nullptr;
-    if (layer->ptr()->as<torch::nn::UpsampleImpl>() && conv && padding && (**padding)[0] == 1 &&
-        (*conv->options.kernel_size())[0] == 3 && (*conv->options.stride())[0] == 1 &&
-        (*conv->options.dilation())[0] == 1) {
-      x = upsample_then_conv(x, *conv);
-      layer = std::next(next);
-      continue;
-    }
-    x = layer->forward(x);
-    layer = next;
-  }
-  return x;
+  return forward_polyphase(layers, z);
 }
 
 }  // namespace bvhtok::codec

@@ -1,6 +1,7 @@
 #include "torch_codec.hpp"
 
 #include "bvhtok/torch_support/torch_support.hpp"
+#include "bvhtok/torch_support/training_loop.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -22,21 +23,12 @@ torch::Tensor window_tensor(const TensorView& v) {
 
 Status check_windows(const TensorView& v, int frames, int features, const char* what) {
   if (v.dtype != DType::Float32 || v.shape.size() != 3 || v.shape[1] != frames || v.shape[2] != features)
-    return Error{"", 0, 0, std::string(what) + ": expected float32 (N, " + std::to_string(frames) + ", " +
-                               std::to_string(features) + "), got " + v.describe()};
+    return general_error(std::string(what) + ": expected float32 (N, " + std::to_string(frames) + ", " +
+                               std::to_string(features) + "), got " + v.describe());
   return {};
 }
 
 }  // namespace
-
-TokenizerImpl::TokenizerImpl(const CodecConfig& config, int feature_size) {
-  encoder = register_module("encoder", Encoder(config.network, feature_size));
-  if (config.quantizer == "vq")
-    quantizer = register_module("quantizer", std::make_shared<VectorQuantizerImpl>(config.vq, config.network.code_dim));
-  else
-    quantizer = register_module("quantizer", std::make_shared<ScalarQuantizerImpl>(config.fsq, config.network.code_dim));
-  decoder = register_module("decoder", Decoder(config.network, feature_size));
-}
 
 TorchCodec::TorchCodec(std::string name, CodecConfig config, int window_frames, int feature_size)
     : name_(std::move(name)), config_(std::move(config)), window_frames_(window_frames), feature_size_(feature_size) {
@@ -47,7 +39,7 @@ TorchCodec::TorchCodec(std::string name, CodecConfig config, int window_frames, 
 void TorchCodec::build(unsigned seed) {
   torch::manual_seed(seed);
   rng_.seed(seed);
-  net_ = Tokenizer(config_, feature_size_);
+  net_ = VqVae(config_, feature_size_);
   const TrainingConfig& t = config_.training;
   optimizer_ = std::make_unique<torch::optim::AdamW>(
       net_->parameters(),
@@ -68,37 +60,29 @@ TorchCodec::StepResult TorchCodec::train_step(const BatchPart& batch, double var
   const double lr = t.learning_rate * (warmup_ > 0 ? std::min(1.0, static_cast<double>(step_ + 1) / warmup_) : 1.0);
   for (auto& group : optimizer_->param_groups()) static_cast<torch::optim::AdamWOptions&>(group.options()).lr(lr);
 
-  const torch::Tensor& x = batch.windows;
-  const torch::Tensor z = net_->encoder(x);  // (n, d, L)
-  BatchContext context;
-  if (ranks.distributed()) {
-    // The latents of the whole batch, in batch order, on every rank (for initialisation and resets).
-    torch::Tensor all = torch::zeros({batch.batch_size, z.size(2), z.size(1)});
-    all.index_copy_(0, batch.positions, z.detach().permute({0, 2, 1}));
-    ranks.sum(all);
-    context.all_latents = all.reshape({-1, z.size(1)});
-    context.sum = [&ranks](const std::vector<torch::Tensor>& tensors) { ranks.sum(tensors); };
-  }
-  const Quantized q = net_->quantizer->quantize(z, true, rng_, context);
-  const torch::Tensor reconstruction = net_->decoder(q.latents);
-  // Means over the whole batch (this rank's share of them): the ranks' gradients add up to the batch's.
-  const double values = static_cast<double>(batch.batch_size) * window_frames_ * feature_size_;
-  const torch::Tensor recon_loss = (reconstruction - x).abs().sum() / values / variance;
-  torch::Tensor loss = recon_loss + config_.vq.commitment * q.commitment;
-  if (t.velocity_weight > 0) {
-    const torch::Tensor velocity = reconstruction.diff(1, 2) - x.diff(1, 2);
-    const double differences = static_cast<double>(batch.batch_size) * (window_frames_ - 1) * feature_size_;
-    loss = loss + t.velocity_weight * velocity.abs().sum() / differences / variance;
-  }
+  auto whole_batch = [&](const torch::Tensor& z) {  // z (n, d, L)
+    BatchContext context;
+    if (ranks.distributed()) {
+      // The latents of the whole batch, in batch order, on every rank (for initialisation and resets).
+      torch::Tensor all = torch::zeros({batch.batch_size, z.size(2), z.size(1)});
+      all.index_copy_(0, batch.positions, z.detach().permute({0, 2, 1}));
+      ranks.sum(all);
+      context.all_latents = all.reshape({-1, z.size(1)});
+      context.sum = [&ranks](const std::vector<torch::Tensor>& tensors) { ranks.sum(tensors); };
+    }
+    return context;
+  };
+  const VqVaeOutput out = net_->forward(batch.windows, {batch.batch_size, variance}, rng_, whole_batch);
+  const torch::Tensor& loss = out.loss;
   optimizer_->zero_grad();
   loss.backward();
   torch_support::sum_gradients(ranks, *net_);
   optimizer_->step();
   ++step_;
-  torch::Tensor counts = torch::bincount(q.indices.reshape({-1}), {}, codebook_size()).to(torch::kFloat);
-  torch::Tensor totals = torch::stack({loss.detach(), recon_loss.detach()});
+  torch::Tensor counts = torch::bincount(out.indices.reshape({-1}), {}, codebook_size()).to(torch::kFloat);
+  torch::Tensor totals = torch::stack({loss.detach(), out.reconstruction_loss.detach()});
   ranks.sum(std::vector<torch::Tensor>{counts, totals});
-  return {totals[0].item<double>(), totals[1].item<double>(), counts, q.resets};
+  return {totals[0].item<double>(), totals[1].item<double>(), counts, out.resets};
 }
 
 double TorchCodec::validation_loss(const TensorView& windows, double variance, torch_support::Collective& ranks) const {
@@ -108,8 +92,7 @@ double TorchCodec::validation_loss(const TensorView& windows, double variance, t
   double sum = 0;
   for (std::int64_t start = 0; start < n; start += kInferenceBatch) {
     const torch::Tensor x = all.slice(0, start, std::min(n, start + kInferenceBatch)).permute({0, 2, 1});
-    const torch::Tensor z = net_->encoder(x);
-    const torch::Tensor reconstruction = net_->decoder(net_->quantizer->dequantize(net_->quantizer->indices(z)));
+    const torch::Tensor reconstruction = net_->decode(net_->encode(x));  // (n, P, T)
     sum += (reconstruction - x).abs().sum().item<double>();
   }
   torch::Tensor totals = torch::tensor({sum, static_cast<double>(n)}, torch::kDouble);
@@ -129,58 +112,50 @@ double training_variance(const torch::Tensor& windows, torch_support::Collective
 }
 }  // namespace
 
-Status TorchCodec::train(const CodecTrainingData& data, const CodecTrainOptions& options,
+Status TorchCodec::train(const CodecTrainingData& data, const TrainOptions& options,
                          const std::function<void(const CodecTrainProgress&)>& progress) {
   if (Status s = check_windows(data.train, window_frames_, feature_size_, "training windows"); !s) return s;
   const std::int64_t train_total = data.train_total >= 0 ? data.train_total : data.train.shape[0];
-  if (train_total == 0) return Error{"", 0, 0, "no training windows"};
+  if (train_total == 0) return general_error("no training windows");
   const bool validate = data.validation.shape.size() == 3 &&
                         (data.validation_total >= 0 ? data.validation_total : data.validation.shape[0]) > 0;
   if (validate)
     if (Status s = check_windows(data.validation, window_frames_, feature_size_, "validation windows"); !s) return s;
-  const DistributedOptions& job = options.distributed;
-  const std::string what = torch_support::training_label("training", job);
-  return guarded(what.c_str(), [&]() -> Status {
-    torch::set_num_threads(static_cast<int>(std::max(1u, options.threads)));
-    torch_support::Collective ranks(job);
+  // The variance of the (normalised) training data, all ranks': the reconstruction loss is L1 / variance.
+  // Measured at the first step (a collective, so after the ranks have connected).
+  double variance = 0;
+  torch_support::TrainingHooks<CodecTrainProgress> hooks;
+  hooks.label = torch_support::training_label("training", options.distributed);
+  hooks.weights = "codec (and codebook)";
+  hooks.prepare = [&] {
     if (fresh_) {
       build(options.seed);
       warmup_ = std::min(config_.training.warmup_steps, options.steps / 10);  // kept by checkpoints
     }
     fresh_ = false;
-    ranks.broadcast(torch_support::state_tensors(*net_));  // every rank starts from rank 0's weights
-    net_->train();
-    // The variance of the (normalised) training data: the reconstruction loss is L1 / variance.
-    const double variance = std::max(1e-8, training_variance(window_tensor(data.train), ranks));
-    auto check_same_weights = [&] { return torch_support::check_same_everywhere(ranks, *net_, "codec (and codebook)"); };
-    while (step_ < options.steps) {
-      const StepResult r = train_step(sample_batch(data.train, train_total, ranks), variance, ranks);
-      CodecTrainProgress p;
-      p.step = step_;
-      p.steps = options.steps;
-      p.loss = r.loss;
-      p.reconstruction = r.reconstruction;
-      p.resets = r.resets;
-      const torch::Tensor counts = r.counts.to(torch::kDouble);
-      const torch::Tensor probability = counts / counts.sum();
-      p.perplexity = std::exp(-(probability * torch::log(probability.clamp_min(1e-12))).sum().item<double>());
-      p.codes_used = static_cast<int>((counts > 0).sum().item<std::int64_t>());
-      if (validate && (step_ % config_.training.validate_every == 0 || step_ == options.steps)) {
-        net_->eval();
-        p.validation_reconstruction = validation_loss(data.validation, variance, ranks);
-        net_->train();
-      }
-      p.communication_seconds = ranks.seconds_communicating();
-      if (progress) progress(p);
-      if (options.checkpoint && options.checkpoint_every > 0 && step_ % options.checkpoint_every == 0 &&
-          step_ < options.steps) {
-        if (Status s = check_same_weights(); !s) return s;
-        if (Status s = options.checkpoint(step_); !s) return s;
-      }
-    }
-    net_->eval();
-    return check_same_weights();
-  });
+  };
+  hooks.network = [&]() -> torch::nn::Module& { return *net_; };
+  hooks.steps_done = [&] { return step_; };
+  hooks.step = [&](torch_support::Collective& ranks) {
+    if (variance == 0) variance = std::max(1e-8, training_variance(window_tensor(data.train), ranks));
+    const StepResult r = train_step(sample_batch(data.train, train_total, ranks), variance, ranks);
+    CodecTrainProgress p;
+    p.loss = r.loss;
+    p.reconstruction = r.reconstruction;
+    p.resets = r.resets;
+    const torch::Tensor counts = r.counts.to(torch::kDouble);
+    const torch::Tensor probability = counts / counts.sum();
+    p.perplexity = std::exp(-(probability * torch::log(probability.clamp_min(1e-12))).sum().item<double>());
+    p.codes_used = static_cast<int>((counts > 0).sum().item<std::int64_t>());
+    return p;
+  };
+  hooks.validate_every = config_.training.validate_every;
+  if (validate)
+    hooks.validate = [&](CodecTrainProgress& p, torch_support::Collective& ranks) {
+      p.validation_reconstruction = validation_loss(data.validation, variance, ranks);
+    };
+  hooks.progress = progress;
+  return torch_support::run_training(options, hooks);
 }
 
 Expected<Tensor> TorchCodec::encode(const TensorView& windows) const {
@@ -193,7 +168,7 @@ Expected<Tensor> TorchCodec::encode(const TensorView& windows) const {
     for (std::int64_t start = 0; start < n; start += kInferenceBatch) {
       const std::int64_t end = std::min(n, start + kInferenceBatch);
       const torch::Tensor x = all.slice(0, start, end).permute({0, 2, 1});
-      const torch::Tensor codes = net_->quantizer->indices(net_->encoder(x)).to(torch::kInt).contiguous();
+      const torch::Tensor codes = net_->encode(x).to(torch::kInt).contiguous();  // (n, T / 4)
       std::copy_n(codes.data_ptr<std::int32_t>(), (end - start) * tokens, out.i32.data() + start * tokens);
     }
     return out;
@@ -203,12 +178,12 @@ Expected<Tensor> TorchCodec::encode(const TensorView& windows) const {
 Expected<Tensor> TorchCodec::decode(const TensorView& indices) const {
   const std::int64_t tokens = tokens_per_window();
   if (indices.dtype != DType::Int32 || indices.shape.size() != 2 || indices.shape[1] != tokens)
-    return Error{"", 0, 0, "decode: expected int32 (N, " + std::to_string(tokens) + "), got " + indices.describe()};
+    return general_error("decode: expected int32 (N, " + std::to_string(tokens) + "), got " + indices.describe());
   const std::int64_t n = indices.shape[0];
   for (std::int64_t i = 0; i < n * tokens; ++i)
     if (indices.i32()[i] < 0 || indices.i32()[i] >= codebook_size())
-      return Error{"", 0, 0, "decode: index " + std::to_string(indices.i32()[i]) + " is outside the codebook of " +
-                                 std::to_string(codebook_size())};
+      return general_error("decode: index " + std::to_string(indices.i32()[i]) + " is outside the codebook of " +
+                                 std::to_string(codebook_size()));
   return guarded("decode", [&]() -> Expected<Tensor> {
     torch::InferenceMode inference;
     Tensor out = Tensor::floats({n, window_frames_, feature_size_});
@@ -217,8 +192,7 @@ Expected<Tensor> TorchCodec::decode(const TensorView& indices) const {
     const std::int64_t window_values = static_cast<std::int64_t>(window_frames_) * feature_size_;
     for (std::int64_t start = 0; start < n; start += kInferenceBatch) {
       const std::int64_t end = std::min(n, start + kInferenceBatch);
-      const torch::Tensor motion =
-          net_->decoder(net_->quantizer->dequantize(all.slice(0, start, end))).permute({0, 2, 1}).contiguous();
+      const torch::Tensor motion = net_->decode(all.slice(0, start, end)).permute({0, 2, 1}).contiguous();  // (n, T, P)
       std::copy_n(motion.data_ptr<float>(), (end - start) * window_values, out.f32.data() + start * window_values);
     }
     return out;

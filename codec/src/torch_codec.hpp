@@ -1,5 +1,6 @@
-// A Codec over libtorch: encoder -> quantize -> decoder (networks.hpp, quantizers.hpp), trained
-// with AdamW on the variance-normalised L1 reconstruction loss (+ velocity and commitment terms).
+// A Codec over libtorch: the VQ-VAE of vqvae.hpp (encoder -> quantize -> decoder) behind the plugin
+// interface, trained with AdamW on the variance-normalised L1 reconstruction loss (+ velocity and
+// commitment terms) in the torch_support training loop.
 #pragma once
 
 #include <torch/torch.h>
@@ -9,19 +10,9 @@
 #include "bvhtok/codec/codec_config.hpp"
 #include "bvhtok/plugins/codec.hpp"
 #include "bvhtok/torch_support/collective.hpp"
-#include "networks.hpp"
-#include "quantizers.hpp"
+#include "vqvae.hpp"
 
 namespace bvhtok::codec {
-
-/// The three parts of the tokenizer, saved and loaded together.
-struct TokenizerImpl : torch::nn::Module {
-  TokenizerImpl(const CodecConfig& config, int feature_size);
-  Encoder encoder{nullptr};
-  std::shared_ptr<QuantizerImpl> quantizer;
-  Decoder decoder{nullptr};
-};
-TORCH_MODULE(Tokenizer);
 
 class TorchCodec final : public Codec {
  public:
@@ -34,7 +25,7 @@ class TorchCodec final : public Codec {
   int tokens_per_window() const override { return config_.tokens_per_window(window_frames_); }
   int codebook_size() const override { return config_.codebook_size(); }
 
-  Status train(const CodecTrainingData& data, const CodecTrainOptions& options,
+  Status train(const CodecTrainingData& data, const TrainOptions& options,
                const std::function<void(const CodecTrainProgress&)>& progress) override;
   Expected<Tensor> encode(const TensorView& windows) const override;
   Expected<Tensor> decode(const TensorView& indices) const override;
@@ -63,7 +54,7 @@ class TorchCodec final : public Codec {
   std::string name_;
   CodecConfig config_;
   int window_frames_, feature_size_;
-  mutable Tokenizer net_{nullptr};  // forward passes are not const in libtorch
+  mutable VqVae net_{nullptr};  // forward passes are not const in libtorch
   std::unique_ptr<torch::optim::AdamW> optimizer_;
   long step_ = 0;
   long warmup_ = 0;    // steps of linear warm-up, fixed when a run starts

@@ -5,6 +5,7 @@
 #include "bvhtok/skeleton/bvh_writer.hpp"
 
 namespace bvhtok {
+inline namespace motion {
 
 namespace {
 // Per-feature mean and std over rows of `p` values.
@@ -33,7 +34,7 @@ Expected<DatasetWindows> windows_from_clips(const std::vector<std::string>& bvh_
   DatasetWindows out;
   out.frames = options.windows.frames;
   const int step = options.windows.step;
-  if (out.frames < 1 || step < 1) return Error{"", 0, 0, "windows need a length and a step of at least one frame"};
+  if (out.frames < 1 || step < 1) return general_error("windows need a length and a step of at least one frame");
   std::size_t counted = 0;
   for (const std::string& path : bvh_paths) {
     Expected<CleanedFeatures> clip = clean_features(path, options);
@@ -43,7 +44,7 @@ Expected<DatasetWindows> windows_from_clips(const std::vector<std::string>& bvh_
       out.joints = clip->joints;
       out.skeleton_bvh = format_bvh(clip->skeleton);
     } else if (clip->joints != out.joints || clip->feature_size != out.features) {
-      return Error{path, 0, 0, "this clip's cleaned joints differ from those of " + bvh_paths.front()};
+      return file_error(path, "this clip's cleaned joints differ from those of " + bvh_paths.front());
     }
     const std::size_t window_values = static_cast<std::size_t>(out.frames) * static_cast<std::size_t>(out.features);
     for (int start = 0; start + out.frames <= clip->frames; start += step, ++counted) {
@@ -54,11 +55,12 @@ Expected<DatasetWindows> windows_from_clips(const std::vector<std::string>& bvh_
       ++(held_out ? out.validation_count : out.train_count);
     }
   }
-  if (out.train_count == 0) return Error{"", 0, 0, "the clips are too short for one training window"};
+  if (out.train_count == 0) return general_error("the clips are too short for one training window");
   statistics(out.train, static_cast<std::size_t>(out.features), out.mean, out.std);
   normalise_features(out.train, out.mean, out.std);
   normalise_features(out.validation, out.mean, out.std);
   return out;
 }
 
+}  // namespace motion
 }  // namespace bvhtok

@@ -5,6 +5,7 @@
 #include "bvhtok/skeleton/bvh_writer.hpp"
 
 namespace bvhtok {
+inline namespace motion {
 
 namespace {
 Error in_file(Error e, const std::string& file_name) {
@@ -56,4 +57,5 @@ Status convert_file(const std::string& input, const std::string& output_bvh, con
   return {};
 }
 
+}  // namespace motion
 }  // namespace bvhtok

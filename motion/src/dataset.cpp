@@ -16,14 +16,16 @@
 
 #include "bvhtok/audio/audio.hpp"
 #include "bvhtok/motion/mirror.hpp"
+#include "bvhtok/motion/model_features.hpp"
 #include "bvhtok/motion/npy.hpp"
 #include "bvhtok/motion/resample.hpp"
-#include "bvhtok/skeleton/atomic_file.hpp"
+#include "bvhtok/base/files.hpp"
 #include "bvhtok/skeleton/bvh_reader.hpp"
 #include "bvhtok/skeleton/bvh_writer.hpp"
 #include "bvhtok/skeleton/forward_kinematics.hpp"
 
 namespace bvhtok {
+inline namespace motion {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -92,46 +94,16 @@ struct TakeData {
   std::vector<std::string> joint_names;
 };
 
-Error fail_take(const TakeFiles& take, std::string message) { return Error{take.bvh, 0, 0, std::move(message)}; }
+Error fail_take(const TakeFiles& take, std::string message) { return file_error(take.bvh, std::move(message)); }
 
 // Resample, subset, root mode: the cleaned poses of a take.
 Expected<PoseSubset> clean_poses(const Bvh& bvh, const std::string& path, const DatasetOptions& options) {
   Expected<LocalPoses> poses = resample_to_poses(bvh, options.windows.fps);
-  if (!poses) return Error{path, 0, 0, poses.error().message};
+  if (!poses) return file_error(path, poses.error().message);
   Expected<PoseSubset> subset = select_joint_poses(bvh.skeleton, *poses, options.joints, path);
   if (!subset) return subset.error();
   apply_root_mode(*subset, *poses, options.root);
   return subset;
-}
-
-// frames x P features: 6D of every joint, then the root trajectory (velocity mode).
-LargeVector<float> take_features(const PoseSubset& subset, RootMode mode, double fps, int& feature_size,
-                                 std::vector<std::string>& joint_names) {
-  std::optional<LocalPoses> heading_free;  // velocity mode changes the root's rotations: work on a copy
-  std::vector<float> root;
-  if (mode == RootMode::Velocity) {
-    heading_free = subset.poses;
-    root = extract_root_velocity(*heading_free, fps);
-  }
-  const LocalPoses& poses = heading_free ? *heading_free : subset.poses;
-  std::vector<int> joints;
-  for (int n = 0; n < subset.skeleton.size(); ++n)
-    if (!subset.skeleton.node(n).end_site) {
-      joints.push_back(n);
-      joint_names.push_back(subset.skeleton.node(n).name);
-    }
-  const int extra = root_feature_count(mode);
-  feature_size = static_cast<int>(joints.size()) * 6 + extra;
-  LargeVector<float> out(static_cast<std::size_t>(poses.frames) * static_cast<std::size_t>(feature_size));
-  float* dst = out.data();
-  for (int f = 0; f < poses.frames; ++f) {
-    for (int n : joints) {
-      const Vector6d v = sixd_from_matrix(poses.rotations[poses.at(f, n)].toRotationMatrix());
-      for (int k = 0; k < 6; ++k) *dst++ = static_cast<float>(v[k]);
-    }
-    for (int k = 0; k < extra; ++k) *dst++ = root[static_cast<std::size_t>(f) * 4 + static_cast<std::size_t>(k)];
-  }
-  return out;
 }
 
 Expected<TakeData> process_take(const TakeFiles& take, bool mirrored, const DatasetOptions& options) {
@@ -152,7 +124,7 @@ Expected<TakeData> process_take(const TakeFiles& take, bool mirrored, const Data
   }
   Expected<PoseSubset> subset = clean_poses(*bvh, take.bvh, options);
   if (!subset) return subset.error();
-  data.features = take_features(*subset, options.root, options.windows.fps, data.feature_size, data.joint_names);
+  data.features = model_features(*subset, options.root, options.windows.fps, data.feature_size, data.joint_names);
   data.skeleton.skeleton = subset->skeleton;
   data.skeleton.set_frame_time(1.0 / options.windows.fps);
   Expected<Transcript> transcript = read_transcript(take.transcript, options.transcript);
@@ -177,7 +149,7 @@ Expected<TakeData> process_take(const TakeFiles& take, bool mirrored, const Data
                   "length, missing audio is silence", take.audio.c_str(), data.report.audio_seconds,
                   data.report.motion_seconds, mismatch);
     data.report.warnings.push_back(text);
-    if (options.strict) return Error{take.audio, 0, 0, text};
+    if (options.strict) return file_error(take.audio, text);
   }
   data.windows = cut_windows(frames, data.transcript, options.windows);
   for (const Window& w : data.windows) (w.kept ? data.report.windows_kept : data.report.windows_dropped)++;
@@ -213,8 +185,8 @@ class DatasetWriter {
       sum_squares_ = sum_;
     }
     if (take.feature_size != feature_size_)
-      return Error{take.report.name, 0, 0, "feature size " + std::to_string(take.feature_size) +
-                                                " differs from the dataset's " + std::to_string(feature_size_)};
+      return file_error(take.report.name, "feature size " + std::to_string(take.feature_size) +
+                                                " differs from the dataset's " + std::to_string(feature_size_));
     const std::string skeleton_file = "skeletons/" + take.report.name + ".bvh";
     if (Status s = write_bvh((dir_ / skeleton_file).string(), take.skeleton); !s) return s;
     json entry = {{"name", take.report.name}, {"split", take.report.split}, {"speaker", take.report.speaker},
@@ -390,18 +362,18 @@ class TakePipeline {
 };
 
 // Moves the finished temporary directory onto `target`, replacing an old one only when asked.
-Status move_into_place(const fs::path& temp, const fs::path& target, bool overwrite) {
+Status move_into_place(const fs::path& temp, const fs::path& target, bool overwrite, const std::string& remedy) {
   std::error_code ec;
   fs::path old;
   if (fs::exists(target, ec)) {
-    if (!overwrite) return Error{target.string(), 0, 0, "already exists (use --force to replace it)"};
+    if (!overwrite) return file_error(target.string(), "already exists (" + remedy + ")");
     old = target;
     old += ".old-" + std::to_string(::getpid());
     fs::rename(target, old, ec);
-    if (ec) return Error{target.string(), 0, 0, "cannot move the old dataset aside: " + ec.message()};
+    if (ec) return file_error(target.string(), "cannot move the old dataset aside: " + ec.message());
   }
   fs::rename(temp, target, ec);
-  if (ec) return Error{target.string(), 0, 0, "cannot rename the finished dataset into place: " + ec.message()};
+  if (ec) return file_error(target.string(), "cannot rename the finished dataset into place: " + ec.message());
   if (!old.empty()) fs::remove_all(old, ec);
   return {};
 }
@@ -410,7 +382,7 @@ Status move_into_place(const fs::path& temp, const fs::path& target, bool overwr
 
 Expected<std::vector<TakeFiles>> find_takes(const std::string& dir) {
   std::error_code ec;
-  if (!fs::is_directory(dir, ec)) return Error{dir, 0, 0, "not a directory"};
+  if (!fs::is_directory(dir, ec)) return file_error(dir, "not a directory");
   std::vector<TakeFiles> takes;
   std::map<std::string, std::string> speakers;
   read_speakers(dir, speakers);
@@ -424,8 +396,8 @@ Expected<std::vector<TakeFiles>> find_takes(const std::string& dir) {
   }
   if (splits.empty()) add_takes(dir, dir, dir, "trn", speakers, takes);
   if (takes.empty())
-    return Error{dir, 0, 0, "no takes found: expected {trn,val}/bvh/NAME.bvh (with tsv/ and wav/ beside bvh/) or "
-                            "NAME.bvh, NAME.tsv and NAME.wav in one folder"};
+    return file_error(dir, "no takes found: expected {trn,val}/bvh/NAME.bvh (with tsv/ and wav/ beside bvh/) or "
+                            "NAME.bvh, NAME.tsv and NAME.wav in one folder");
   return takes;
 }
 
@@ -435,11 +407,11 @@ Expected<DatasetReport> build_dataset(const std::vector<TakeFiles>& takes, const
   const fs::path target = fs::absolute(out_dir);
   std::error_code ec;
   if (fs::exists(target, ec) && !options.overwrite)
-    return Error{out_dir, 0, 0, "already exists (use --force to replace it)"};
-  if (options.joints.joints.empty()) return Error{out_dir, 0, 0, "no joint subset given"};
+    return file_error(out_dir, "already exists (" + options.overwrite_remedy + ")");
+  if (options.joints.joints.empty()) return file_error(out_dir, "no joint subset given");
   fs::create_directories(target.parent_path(), ec);
   std::string pattern = target.string() + ".tmp-XXXXXX";
-  if (!mkdtemp(pattern.data())) return Error{out_dir, 0, 0, std::string("cannot create a temporary directory beside it: ") + std::strerror(errno)};
+  if (!mkdtemp(pattern.data())) return file_error(out_dir, std::string("cannot create a temporary directory beside it: ") + std::strerror(errno));
   TempDirectory temp{pattern};
   fs::create_directory(temp.path / "skeletons", ec);
 
@@ -482,10 +454,10 @@ Expected<DatasetReport> build_dataset(const std::vector<TakeFiles>& takes, const
     if (progress) progress(take_report);
   }
   if (report.windows_kept == 0)
-    return Error{"", 0, 0, "no window was kept (" + std::to_string(report.windows_dropped) + " dropped, " +
-                                    std::to_string(skipped.size()) + " takes skipped): nothing to write"};
+    return general_error("no window was kept (" + std::to_string(report.windows_dropped) + " dropped, " +
+                                    std::to_string(skipped.size()) + " takes skipped): nothing to write");
   if (Status s = writer.finish(report, skipped); !s) return s.error();
-  if (Status s = move_into_place(temp.path, target, options.overwrite); !s) return s.error();
+  if (Status s = move_into_place(temp.path, target, options.overwrite, options.overwrite_remedy); !s) return s.error();
   temp.path.clear();
   return report;
 }
@@ -522,7 +494,7 @@ Expected<CleanedFeatures> clean_features(const std::string& bvh_path, const Data
   Expected<PoseSubset> subset = clean_poses(*bvh, bvh_path, options);
   if (!subset) return subset.error();
   CleanedFeatures out;
-  out.features = take_features(*subset, options.root, options.windows.fps, out.feature_size, out.joints);
+  out.features = model_features(*subset, options.root, options.windows.fps, out.feature_size, out.joints);
   out.frames = subset->poses.frames;
   out.skeleton.skeleton = subset->skeleton;
   out.skeleton.set_frame_time(1.0 / options.windows.fps);
@@ -540,51 +512,18 @@ Expected<DatasetOptions> dataset_options_from_json(const std::string& options_js
     options.joints.name = o.at("joint_subset").get<std::string>();
     options.joints.joints = o.at("joint_list").get<std::vector<std::string>>();
     const std::optional<RootMode> root = parse_root_mode(o.at("root").get<std::string>());
-    if (!root) return Error{"", 0, 0, "unknown root mode in the dataset options"};
+    if (!root) return general_error("unknown root mode in the dataset options");
     options.root = *root;
     options.audio_rate = o.at("audio_rate").get<int>();
     return options;
   } catch (const json::exception& e) {
-    return Error{"", 0, 0, std::string("malformed dataset options: ") + e.what()};
+    return general_error(std::string("malformed dataset options: ") + e.what());
   }
-}
-
-Expected<Bvh> bvh_from_feature_matrix(const Skeleton& skeleton, const float* features, int frames, int feature_size,
-                                      RootMode mode, double fps) {
-  std::vector<int> joints;
-  for (int n = 0; n < skeleton.size(); ++n)
-    if (!skeleton.node(n).end_site) joints.push_back(n);
-  const int extra = root_feature_count(mode);
-  if (feature_size != static_cast<int>(joints.size()) * 6 + extra)
-    return Error{"", 0, 0, std::to_string(feature_size) + " features do not fit a skeleton of " +
-                               std::to_string(joints.size()) + " joints (6 each, + " + std::to_string(extra) + ")"};
-  LocalPoses poses(frames, skeleton.size());
-  std::vector<float> trajectory(static_cast<std::size_t>(frames) * 4, 0.0f);
-  for (int f = 0; f < frames; ++f) {
-    const float* row = features + static_cast<std::size_t>(f) * static_cast<std::size_t>(feature_size);
-    for (int n = 0; n < skeleton.size(); ++n) {
-      poses.rotations[poses.at(f, n)] = Eigen::Quaterniond::Identity();
-      poses.translations[poses.at(f, n)] = skeleton.node(n).offset;
-    }
-    for (std::size_t j = 0; j < joints.size(); ++j) {
-      Vector6d v;
-      for (int k = 0; k < 6; ++k) v[k] = row[j * 6 + static_cast<std::size_t>(k)];
-      poses.rotations[poses.at(f, joints[j])] = Eigen::Quaterniond(matrix_from_sixd(v));
-    }
-    for (int k = 0; k < extra; ++k) trajectory[static_cast<std::size_t>(f) * 4 + static_cast<std::size_t>(k)] = row[joints.size() * 6 + static_cast<std::size_t>(k)];
-  }
-  if (mode == RootMode::Velocity) integrate_root_velocity(poses, trajectory.data(), fps);
-  Bvh out;
-  out.skeleton = skeleton;
-  out.frames = frames;
-  out.set_frame_time(1.0 / fps);
-  out.values = channels_from_local_poses(skeleton, poses);
-  return out;
 }
 
 Expected<Bvh> unfold_onto_template(const Bvh& modelled, const Bvh& template_bvh, RootMode root,
                                    const std::string& template_name) {
-  if (!(modelled.frame_time > 0)) return Error{"", 0, 0, "the clip to unfold has no positive frame time"};
+  if (!(modelled.frame_time > 0)) return general_error("the clip to unfold has no positive frame time");
   // The template at the clip's frame times, frame for frame.
   Bvh sampled;
   if (template_bvh.frames == 0) {
@@ -596,7 +535,7 @@ Expected<Bvh> unfold_onto_template(const Bvh& modelled, const Bvh& template_bvh,
         if (!is_rotation(joint.channels[c])) sampled.values[static_cast<std::size_t>(joint.first_channel) + c] = joint.offset[axis_of(joint.channels[c])];
   } else {
     Expected<Bvh> resampled = resample_to_fps(template_bvh, modelled.nominal_fps());
-    if (!resampled) return Error{template_name, 0, 0, resampled.error().message};
+    if (!resampled) return file_error(template_name, resampled.error().message);
     sampled = std::move(resampled).value();
   }
   const std::size_t row = static_cast<std::size_t>(sampled.skeleton.channel_count());
@@ -648,4 +587,5 @@ std::vector<WindowSpan> window_spans(const std::vector<Window>& windows, int tot
   return spans;
 }
 
+}  // namespace motion
 }  // namespace bvhtok

@@ -1,12 +1,15 @@
+#include "bvhtok/base/files.hpp"
 #include "bvhtok/motion/dataset_reader.hpp"
 
 #include <nlohmann/json.hpp>
 
 #include "bvhtok/motion/dataset.hpp"
+#include "bvhtok/motion/dataset_index.hpp"
 #include "bvhtok/motion/npy.hpp"
 #include "bvhtok/skeleton/bvh_reader.hpp"
 
 namespace bvhtok {
+inline namespace motion {
 
 void normalise_features(std::vector<float>& values, const std::vector<float>& mean, const std::vector<float>& std) {
   const std::size_t p = mean.size();
@@ -41,29 +44,15 @@ std::vector<bool> shard_rows(const std::vector<bool>& is_validation, DatasetShar
 
 Expected<DatasetWindows> load_dataset_windows(const std::string& dir, int holdout, DatasetShard shard) {
   if (shard.count < 1 || shard.index < 0 || shard.index >= shard.count)
-    return Error{dir, 0, 0, "shard " + std::to_string(shard.index) + " of " + std::to_string(shard.count) + " does not exist"};
-  const std::string index_path = dir + "/index.json";
-  std::string text;
-  if (Status s = read_file(index_path, text); !s) return s.error();
+    return file_error(dir, "shard " + std::to_string(shard.index) + " of " + std::to_string(shard.count) + " does not exist");
+  Expected<DatasetIndex> index = read_dataset_index(dir);
+  if (!index) return index.error();
   DatasetWindows out;
-  std::vector<bool> is_validation;
-  try {
-    const nlohmann::json index = nlohmann::json::parse(text);
-    if (index.value("format", "") != "bvhtok-dataset") return Error{index_path, 0, 0, "not a bvhtok dataset index"};
-    if (index.at("version").get<int>() > kDatasetFormatVersion)
-      return Error{index_path, 0, 0, "dataset format version " + std::to_string(index.at("version").get<int>()) +
-                                         " is newer than this bvhtok reads"};
-    out.options = index.at("options").dump();
-    out.joints = index.at("features").at("joints").get<std::vector<std::string>>();
-    const auto& takes = index.at("takes");
-    for (int take : index.at("windows").at("take"))
-      is_validation.push_back(takes.at(static_cast<std::size_t>(take)).at("split").get<std::string>() == "val");
-    if (!takes.empty()) {
-      if (Status s = read_file(dir + "/" + takes.at(0).at("skeleton").get<std::string>(), out.skeleton_bvh); !s) return s.error();
-    }
-  } catch (const nlohmann::json::exception& e) {
-    return Error{index_path, 0, 0, std::string("malformed index: ") + e.what()};
-  }
+  out.options = index->options;
+  out.joints = index->joints;
+  std::vector<bool> is_validation = index->validation_windows();
+  if (!index->takes.empty())
+    if (Status s = read_file(dir + "/" + index->takes.front().skeleton, out.skeleton_bvh); !s) return s.error();
   hold_out_when_no_validation(is_validation, holdout);
   const std::vector<bool> keep = shard_rows(is_validation, shard, out.train_total, out.validation_total);
   std::size_t rows = 0;
@@ -77,7 +66,7 @@ Expected<DatasetWindows> load_dataset_windows(const std::string& dir, int holdou
   for (bool k : keep) kept += k;
   if (windows->shape.size() != 3 || rows != keep.size() || windows->shape[0] != kept || mean->data.size() != windows->shape[2] ||
       std->data.size() != windows->shape[2])
-    return Error{dir, 0, 0, "windows.npy, mean.npy, std.npy and index.json disagree on the number of windows or features"};
+    return file_error(dir, "windows.npy, mean.npy, std.npy and index.json disagree on the number of windows or features");
   out.frames = static_cast<int>(windows->shape[1]);
   out.features = static_cast<int>(windows->shape[2]);
   out.mean = mean->data;
@@ -97,4 +86,5 @@ Expected<DatasetWindows> load_dataset_windows(const std::string& dir, int holdou
   return out;
 }
 
+}  // namespace motion
 }  // namespace bvhtok

@@ -4,6 +4,7 @@
 #include "bvhtok/skeleton/pose.hpp"
 
 namespace bvhtok {
+inline namespace motion {
 
 namespace {
 std::vector<int> joint_nodes(const Skeleton& skeleton) {
@@ -40,13 +41,13 @@ Features features_from_bvh(const Bvh& bvh, bool root_positions) {
 Expected<Bvh> bvh_from_features(const Skeleton& skeleton, const Features& features, double frame_time) {
   const std::vector<int> joints = joint_nodes(skeleton);
   if (static_cast<int>(joints.size()) != features.joints)
-    return Error{"", 0, 0, "the features have " + std::to_string(features.joints) + " joints but the skeleton has " +
-                               std::to_string(joints.size())};
+    return general_error("the features have " + std::to_string(features.joints) + " joints but the skeleton has " +
+                               std::to_string(joints.size()));
   if (features.rotations_6d.size() != static_cast<std::size_t>(features.frames) * features.joints * 6)
-    return Error{"", 0, 0, "feature array size does not match frames x joints x 6"};
+    return general_error("feature array size does not match frames x joints x 6");
   if (!features.root_positions.empty() && features.root_positions.size() != static_cast<std::size_t>(features.frames) * 3)
-    return Error{"", 0, 0, "root position array size does not match frames x 3"};
-  if (!(frame_time > 0)) return Error{"", 0, 0, "frame time must be greater than 0"};
+    return general_error("root position array size does not match frames x 3");
+  if (!(frame_time > 0)) return general_error("frame time must be greater than 0");
   LocalPoses poses(features.frames, skeleton.size());
   const float* src = features.rotations_6d.data();
   for (int f = 0; f < features.frames; ++f) {
@@ -85,4 +86,5 @@ Status write_features(const std::string& path, const Features& features) {
                    features.root_positions.data());
 }
 
+}  // namespace motion
 }  // namespace bvhtok

@@ -4,6 +4,7 @@
 #include <utility>
 
 namespace bvhtok {
+inline namespace motion {
 
 namespace {
 
@@ -86,8 +87,8 @@ Expected<std::vector<int>> mirror_partners(const Skeleton& skeleton) {
     }
   }
   if (pairs == 0)
-    return Error{"", 0, 0, "cannot mirror: no left/right joint pairs found (expected names like b_l_arm/b_r_arm "
-                           "or LeftArm/RightArm)"};
+    return general_error("cannot mirror: no left/right joint pairs found (expected names like b_l_arm/b_r_arm "
+                           "or LeftArm/RightArm)");
   return partner;
 }
 
@@ -111,13 +112,13 @@ Expected<Bvh> mirror_left_right(const Bvh& bvh) {
     const Joint& m = s.node((*partners)[static_cast<std::size_t>(n)]);
     if (j.channels.empty()) continue;
     if (m.channels.size() != j.channels.size())
-      return Error{"", 0, 0, "cannot mirror: '" + j.name + "' and '" + m.name + "' have different channels"};
+      return general_error("cannot mirror: '" + j.name + "' and '" + m.name + "' have different channels");
     for (std::size_t c = 0; c < j.channels.size(); ++c) {
       // The partner's value of the same channel (its list may be in another order).
       std::size_t mc = 0;
       while (mc < m.channels.size() && m.channels[mc] != j.channels[c]) ++mc;
       if (mc == m.channels.size())
-        return Error{"", 0, 0, "cannot mirror: '" + m.name + "' has no " + std::string(channel_name(j.channels[c]))};
+        return general_error("cannot mirror: '" + m.name + "' has no " + std::string(channel_name(j.channels[c])));
       const Channel ch = j.channels[c];
       const double sign = (ch == Channel::Xposition || ch == Channel::Yrotation || ch == Channel::Zrotation) ? -1.0 : 1.0;
       for (int f = 0; f < bvh.frames; ++f)
@@ -127,4 +128,5 @@ Expected<Bvh> mirror_left_right(const Bvh& bvh) {
   return out;
 }
 
+}  // namespace motion
 }  // namespace bvhtok

@@ -9,10 +9,11 @@
 #include <limits>
 #include <utility>
 
-#include "bvhtok/skeleton/atomic_file.hpp"
+#include "bvhtok/base/files.hpp"
 #include "bvhtok/skeleton/bvh_reader.hpp"
 
 namespace bvhtok {
+inline namespace motion {
 
 namespace {
 constexpr char kMagic[] = "\x93NUMPY";
@@ -81,20 +82,20 @@ Status NpyStreamWriter::open() {
   temp_ = (slash == std::string::npos ? std::string() : path_.substr(0, slash + 1)) + "." +
           path_.substr(slash == std::string::npos ? 0 : slash + 1) + ".partial";
   file_ = std::fopen(temp_.c_str(), "wb");
-  if (!file_) return Error{path_, 0, 0, std::string("cannot create: ") + std::strerror(errno)};
+  if (!file_) return file_error(path_, std::string("cannot create: ") + std::strerror(errno));
   const std::string header(kStreamHeaderSize, ' ');
   if (std::fwrite(header.data(), 1, header.size(), file_) != header.size())
-    return Error{path_, 0, 0, std::string("write failed: ") + std::strerror(errno)};
+    return file_error(path_, std::string("write failed: ") + std::strerror(errno));
   return {};
 }
 
 Status NpyStreamWriter::append(const void* data, std::size_t rows) {
-  if (failed_) return Error{path_, 0, 0, "write failed earlier"};
+  if (failed_) return file_error(path_, "write failed earlier");
   if (!file_)
     if (Status s = open(); !s) { failed_ = true; return s; }
   if (rows > 0 && std::fwrite(data, row_bytes_, rows, file_) != rows) {
     failed_ = true;
-    return Error{path_, 0, 0, std::string("write failed: ") + std::strerror(errno)};
+    return file_error(path_, std::string("write failed: ") + std::strerror(errno));
   }
   rows_ += rows;
   return {};
@@ -119,12 +120,12 @@ Status NpyStreamWriter::finish() {
   if (std::fclose(file_) != 0) {
     file_ = nullptr;
     std::remove(temp_.c_str());
-    return Error{path_, 0, 0, std::string("write failed: ") + std::strerror(errno)};
+    return file_error(path_, std::string("write failed: ") + std::strerror(errno));
   }
   file_ = nullptr;
   if (std::rename(temp_.c_str(), path_.c_str()) != 0) {
     std::remove(temp_.c_str());
-    return Error{path_, 0, 0, std::string("cannot rename into place: ") + std::strerror(errno)};
+    return file_error(path_, std::string("cannot rename into place: ") + std::strerror(errno));
   }
   return {};
 }
@@ -162,7 +163,7 @@ std::pair<std::size_t, std::size_t> header_extent(std::string_view bytes) {
 // Parses the header at the start of `bytes` (at least the whole header) of a file of `file_size`
 // bytes: shape, dtype and where the data starts, checked against the file size.
 Status parse_npy_header(const std::string& path, std::string_view bytes, std::size_t file_size, RawNpy& raw) {
-  auto fail = [&](const std::string& why) -> Status { return Error{path, 0, 0, why}; };
+  auto fail = [&](const std::string& why) -> Status { return file_error(path, why); };
   if (bytes.size() < 10 || bytes.compare(0, kMagicSize, std::string_view(kMagic, kMagicSize)) != 0)
     return fail("not a .npy file (bad magic)");
   const int major = static_cast<unsigned char>(bytes[6]);
@@ -216,7 +217,7 @@ Expected<NpyIntArray<T>> read_npy_integers(const std::string& path, const char* 
   Expected<RawNpy> raw = read_raw_npy(path);
   if (!raw) return raw.error();
   if (raw->descr != descr)
-    return Error{path, 0, 0, "dtype '" + raw->descr + "': expected '" + descr + "'"};
+    return file_error(path, "dtype '" + raw->descr + "': expected '" + descr + "'");
   NpyIntArray<T> array;
   array.shape = raw->shape;
   array.data.resize(raw->count);
@@ -230,7 +231,7 @@ Expected<NpyArray> read_npy(const std::string& path) {
   Expected<RawNpy> raw = read_raw_npy(path);
   if (!raw) return raw.error();
   if (raw->descr != "<f4" && raw->descr != "<f8")
-    return Error{path, 0, 0, "unsupported dtype '" + raw->descr + "': expected float32 ('<f4') or float64 ('<f8')"};
+    return file_error(path, "unsupported dtype '" + raw->descr + "': expected float32 ('<f4') or float64 ('<f8')");
   NpyArray array;
   array.shape = raw->shape;
   array.data.resize(raw->count);
@@ -266,7 +267,7 @@ struct SelectedRows {
 Expected<SelectedRows> read_selected_rows(const std::string& path, const std::function<bool(std::size_t)>& keep,
                                           const char* descr) {
   std::ifstream in(path, std::ios::binary);
-  if (!in) return Error{path, 0, 0, "cannot open for reading"};
+  if (!in) return file_error(path, "cannot open for reading");
   in.seekg(0, std::ios::end);
   const std::size_t file_size = static_cast<std::size_t>(in.tellg());
   in.seekg(0);
@@ -280,8 +281,8 @@ Expected<SelectedRows> read_selected_rows(const std::string& path, const std::fu
   }
   RawNpy raw;
   if (Status s = parse_npy_header(path, prefix, file_size, raw); !s) return s.error();
-  if (raw.descr != descr) return Error{path, 0, 0, "dtype '" + raw.descr + "': expected '" + descr + "'"};
-  if (raw.shape.empty()) return Error{path, 0, 0, "a 0-dimensional array has no rows"};
+  if (raw.descr != descr) return file_error(path, "dtype '" + raw.descr + "': expected '" + descr + "'");
+  if (raw.shape.empty()) return file_error(path, "a 0-dimensional array has no rows");
   SelectedRows out;
   out.total_rows = raw.shape[0];
   out.shape = raw.shape;
@@ -295,7 +296,7 @@ Expected<SelectedRows> read_selected_rows(const std::string& path, const std::fu
     if (offset != position) in.seekg(static_cast<std::streamoff>(offset));
     position = offset + row_bytes;
     in.read(out.bytes.data() + at, static_cast<std::streamsize>(row_bytes));
-    if (!in) return Error{path, 0, 0, "read error at row " + std::to_string(r)};
+    if (!in) return file_error(path, "read error at row " + std::to_string(r));
     ++out.shape[0];
   }
   return out;
@@ -328,4 +329,5 @@ Expected<NpyIntArray<std::int32_t>> read_npy_int32_rows(const std::string& path,
   return rows_as<NpyIntArray<std::int32_t>>(read_selected_rows(path, keep, "<i4"), total_rows);
 }
 
+}  // namespace motion
 }  // namespace bvhtok

@@ -6,6 +6,7 @@
 #include "bvhtok/skeleton/pose.hpp"
 
 namespace bvhtok {
+inline namespace motion {
 
 namespace {
 constexpr double kTimeEpsilon = 1e-9;  // in frames: guards floor() against 11999.9999999 for 12000
@@ -82,12 +83,12 @@ Expected<int> decimation_ratio(const Bvh& bvh, double fps) {
   const double ratio = source_fps / fps;
   const double rounded = std::round(ratio);
   if (rounded < 1 || std::abs(ratio - rounded) > 1e-6)
-    return Error{"", 0, 0, "decimation needs an integer ratio, but " + rate_text(source_fps) + " fps to " +
-                               rate_text(fps) + " fps is " + rate_text(ratio) + ": use interpolation instead"};
+    return general_error("decimation needs an integer ratio, but " + rate_text(source_fps) + " fps to " +
+                               rate_text(fps) + " fps is " + rate_text(ratio) + ": use interpolation instead");
   return static_cast<int>(rounded);
 }
 
-Error bad_rate(double fps) { return Error{"", 0, 0, "target frame rate must be a positive number, got " + rate_text(fps)}; }
+Error bad_rate(double fps) { return general_error("target frame rate must be a positive number, got " + rate_text(fps)); }
 }  // namespace
 
 Expected<LocalPoses> resample_to_poses(const Bvh& bvh, double fps, ResampleMethod method) {
@@ -122,4 +123,5 @@ Expected<Bvh> resample_to_fps(const Bvh& bvh, double fps, ResampleMethod method)
   return out;
 }
 
+}  // namespace motion
 }  // namespace bvhtok

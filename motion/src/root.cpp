@@ -5,6 +5,7 @@
 #include "bvhtok/skeleton/rotation.hpp"
 
 namespace bvhtok {
+inline namespace motion {
 
 namespace {
 double wrap_angle(double a) { return std::remainder(a, 2 * kPi); }
@@ -83,4 +84,5 @@ void integrate_root_velocity(LocalPoses& poses, const float* trajectory, double 
   }
 }
 
+}  // namespace motion
 }  // namespace bvhtok

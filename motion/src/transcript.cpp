@@ -1,6 +1,7 @@
 // Transcript readers: GENEA TSV, parsed line by line with std::from_chars, and speech-to-text JSON,
 // parsed by nlohmann::json. Line and column of a diagnostic are computed only when one is reported.
 // The formats, the word rule and every rejection are specified in data-spec/transcript.md.
+#include "bvhtok/base/files.hpp"
 #include "bvhtok/motion/transcript.hpp"
 
 #include <algorithm>
@@ -19,6 +20,7 @@
 #include "bvhtok/skeleton/bvh_reader.hpp"  // read_file
 
 namespace bvhtok {
+inline namespace motion {
 
 namespace {
 
@@ -186,8 +188,8 @@ Status TsvParser::parse_line(std::size_t begin, std::size_t end) {
       return error_at(end, std::move(message));
     }
     if (!options_.allow_space_separated)
-      return error_at(begin + separator,
-                      "fields are separated by spaces, not tabs (some tools write this); use --tsv-spaces to accept it");
+      return error_at(begin + separator, "fields are separated by spaces, not tabs (some tools write this); " +
+                                             options_.space_separated_remedy);
     start_field = {line.substr(a, a_end - a), begin + a};
     end_field = {line.substr(b, b_end - b), begin + b};
     text_begin = begin + b_end;
@@ -667,4 +669,5 @@ Expected<Transcript> read_transcript(const std::string& path, const TranscriptRe
   return read_transcript_tsv(path, options);
 }
 
+}  // namespace motion
 }  // namespace bvhtok

@@ -19,6 +19,7 @@
 #include <utility>
 
 namespace bvhtok {
+inline namespace motion {
 
 namespace {
 
@@ -135,10 +136,10 @@ class Reader {
 
   Expected<WordVectors> run() {
     std::unique_ptr<std::FILE, int (*)(std::FILE*)> file(std::fopen(path_.c_str(), "rb"), &std::fclose);
-    if (!file) return Error{path_, 0, 0, std::string("cannot open: ") + std::strerror(errno)};
+    if (!file) return file_error(path_, std::string("cannot open: ") + std::strerror(errno));
     struct stat info {};
     if (::fstat(fileno(file.get()), &info) == 0 && S_ISDIR(info.st_mode))
-      return Error{path_, 0, 0, "is a directory, not a file"};
+      return file_error(path_, "is a directory, not a file");
     index_vocabulary();
 
     LineReader lines(file.get());
@@ -156,9 +157,9 @@ class Reader {
     }
     if (out_.file_words == 0) {
       if (header_line_ > 0)
-        return Error{path_, 0, 0, "no word vectors: the file holds only its header (" + std::to_string(header_count_) +
-                                      " words of dimension " + std::to_string(dimension_) + " announced)"};
-      return Error{path_, 0, 0, "no word vectors: the file is empty or holds only blank lines"};
+        return file_error(path_, "no word vectors: the file holds only its header (" + std::to_string(header_count_) +
+                                      " words of dimension " + std::to_string(dimension_) + " announced)");
+      return file_error(path_, "no word vectors: the file is empty or holds only blank lines");
     }
     finish();
     return std::move(out_);
@@ -352,4 +353,5 @@ Expected<WordVectors> read_word_vectors(const std::string& path, const std::vect
   return Reader(path, vocabulary).run();
 }
 
+}  // namespace motion
 }  // namespace bvhtok

@@ -4,6 +4,7 @@
 #include <limits>
 
 namespace bvhtok {
+inline namespace plugins {
 
 namespace {
 // The integer in environment variable `name`, or `fallback` when it is unset or empty.
@@ -12,7 +13,7 @@ Expected<long> integer_variable(const char* name, long fallback) {
   if (!text || !*text) return fallback;
   char* end = nullptr;
   const long value = std::strtol(text, &end, 10);
-  if (*end != '\0') return Error{"", 0, 0, std::string("environment variable ") + name + "='" + text + "' is not an integer"};
+  if (*end != '\0') return general_error(std::string("environment variable ") + name + "='" + text + "' is not an integer");
   return value;
 }
 }  // namespace
@@ -24,10 +25,10 @@ Expected<DistributedOptions> distributed_options_from_environment() {
     if (!*v) return v->error();
   Expected<long> local = integer_variable("LOCAL_RANK", *rank);
   if (!local) return local.error();
-  if (*world < 1 || *world > 4096) return Error{"", 0, 0, "WORLD_SIZE=" + std::to_string(*world) + " must be in 1 .. 4096"};
+  if (*world < 1 || *world > 4096) return general_error("WORLD_SIZE=" + std::to_string(*world) + " must be in 1 .. 4096");
   if (*rank < 0 || *rank >= *world)
-    return Error{"", 0, 0, "RANK=" + std::to_string(*rank) + " must be in 0 .. WORLD_SIZE - 1 = " + std::to_string(*world - 1)};
-  if (*port < 1 || *port > 65535) return Error{"", 0, 0, "MASTER_PORT=" + std::to_string(*port) + " must be in 1 .. 65535"};
+    return general_error("RANK=" + std::to_string(*rank) + " must be in 0 .. WORLD_SIZE - 1 = " + std::to_string(*world - 1));
+  if (*port < 1 || *port > 65535) return general_error("MASTER_PORT=" + std::to_string(*port) + " must be in 1 .. 65535");
   o.world_size = static_cast<int>(*world);
   o.rank = static_cast<int>(*rank);
   o.local_rank = static_cast<int>(*local);
@@ -36,4 +37,5 @@ Expected<DistributedOptions> distributed_options_from_environment() {
   return o;
 }
 
+}  // namespace plugins
 }  // namespace bvhtok

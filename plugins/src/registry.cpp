@@ -11,6 +11,7 @@
 #endif
 
 namespace bvhtok {
+inline namespace plugins {
 
 namespace {
 std::vector<std::string> default_builtin_directories() {
@@ -43,8 +44,8 @@ Status check_new_names(const std::vector<Entry>& scratch, const std::vector<Entr
                        const std::string& path) {
   for (const Entry& e : scratch)
     if (const Entry* taken = named(existing, e.name))
-      return Error{path, 0, 0, std::string("plugin registers ") + kind + " '" + e.name + "', which " + taken->origin +
-                                   " already provides"};
+      return file_error(path, std::string("plugin registers ") + kind + " '" + e.name + "', which " + taken->origin +
+                                   " already provides");
   return {};
 }
 
@@ -113,20 +114,20 @@ Status Registry::load_builtin_plugins() {
 
 Status Registry::load_plugin(const std::string& path) {
   void* library = ::dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
-  if (!library) return Error{path, 0, 0, std::string("cannot load plugin: ") + ::dlerror()};
+  if (!library) return file_error(path, std::string("cannot load plugin: ") + ::dlerror());
   using VersionFn = int (*)();
   using RegisterFn = void (*)(PluginRegistrar*);
   auto version = reinterpret_cast<VersionFn>(::dlsym(library, "bvhtok_plugin_interface_version"));
   auto register_plugin = reinterpret_cast<RegisterFn>(::dlsym(library, "bvhtok_register_plugin"));
   if (!version || !register_plugin) {
     ::dlclose(library);
-    return Error{path, 0, 0, "not a bvhtok plugin: it exports no bvhtok_plugin_interface_version / "
-                             "bvhtok_register_plugin (see BVHTOK_PLUGIN in bvhtok/plugins/registry.hpp)"};
+    return file_error(path, "not a bvhtok plugin: it exports no bvhtok_plugin_interface_version / "
+                             "bvhtok_register_plugin (see BVHTOK_PLUGIN in bvhtok/plugins/registry.hpp)");
   }
   if (const int v = version(); v != kPluginInterfaceVersion) {
     ::dlclose(library);
-    return Error{path, 0, 0, "plugin built for interface version " + std::to_string(v) + "; this bvhtok has version " +
-                                 std::to_string(kPluginInterfaceVersion) + ": rebuild it against this bvhtok"};
+    return file_error(path, "plugin built for interface version " + std::to_string(v) + "; this bvhtok has version " +
+                                 std::to_string(kPluginInterfaceVersion) + ": rebuild it against this bvhtok");
   }
   // Register into a scratch list first, so a name clash leaves the registry unchanged.
   Registry scratch;
@@ -163,4 +164,5 @@ Status Registry::load_plugin_directories(const std::string& path_list) {
   return {};
 }
 
+}  // namespace plugins
 }  // namespace bvhtok

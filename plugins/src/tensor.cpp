@@ -1,6 +1,7 @@
 #include "bvhtok/plugins/tensor.hpp"
 
 namespace bvhtok {
+inline namespace plugins {
 
 std::int64_t TensorView::numel() const {
   std::int64_t n = 1;
@@ -38,4 +39,5 @@ TensorView Tensor::view() const {
   return v;
 }
 
+}  // namespace plugins
 }  // namespace bvhtok

@@ -4,7 +4,7 @@
 
 #include <cstring>
 
-#include "bvhtok/skeleton/atomic_file.hpp"
+#include "bvhtok/base/files.hpp"
 
 namespace bvhtok::preview {
 

@@ -7,7 +7,7 @@
 #include <cmath>
 
 #include "bvhtok/preview/render.hpp"
-#include "bvhtok/skeleton/atomic_file.hpp"
+#include "bvhtok/base/files.hpp"
 
 // stb_image_write's implementation lives here and nowhere else.
 #define STB_IMAGE_WRITE_IMPLEMENTATION
@@ -82,7 +82,7 @@ std::string encode_png(const Image& image) {
 
 Status write_png(const std::string& path, const Image& image) {
   const std::string content = encode_png(image);
-  if (content.empty()) return Error{path, 0, 0, "cannot encode the PNG image"};
+  if (content.empty()) return file_error(path, "cannot encode the PNG image");
   return write_file_atomically(path, content);
 }
 
@@ -145,16 +145,16 @@ int append_output(GifFileType* gif, const GifByteType* data, int size) {
 
 Error gif_error(const std::string& path, int code) {
   const char* text = GifErrorString(code);
-  return Error{path, 0, 0, std::string("cannot encode the GIF: ") + (text ? text : "unknown giflib error")};
+  return file_error(path, std::string("cannot encode the GIF: ") + (text ? text : "unknown giflib error"));
 }
 
 }  // namespace
 
 Status write_gif(const std::string& path, const std::vector<Image>& frames, const std::vector<int>& delays_cs) {
-  if (frames.empty()) return Error{path, 0, 0, "no frames to write"};
+  if (frames.empty()) return file_error(path, "no frames to write");
   const int w = frames[0].width, h = frames[0].height;
   for (const Image& f : frames)
-    if (f.width != w || f.height != h) return Error{path, 0, 0, "GIF frames differ in size"};
+    if (f.width != w || f.height != h) return file_error(path, "GIF frames differ in size");
   return write_gif(
       path, w, h, static_cast<int>(frames.size()),
       [&frames](int i, Image& into) { into = frames[static_cast<std::size_t>(i)]; }, delays_cs);
@@ -162,8 +162,8 @@ Status write_gif(const std::string& path, const std::vector<Image>& frames, cons
 
 Status write_gif(const std::string& path, int w, int h, int count,
                  const std::function<void(int index, Image& frame)>& draw, const std::vector<int>& delays_cs) {
-  if (count <= 0) return Error{path, 0, 0, "no frames to write"};
-  if (w <= 0 || h <= 0 || w > 65535 || h > 65535) return Error{path, 0, 0, "GIF size out of range"};
+  if (count <= 0) return file_error(path, "no frames to write");
+  if (w <= 0 || h <= 0 || w > 65535 || h > 65535) return file_error(path, "GIF size out of range");
   const Palette& pal = palette();
   std::string out;
   int code = 0;
@@ -185,7 +185,7 @@ Status write_gif(const std::string& path, int w, int h, int count,
     if (frame.width != w || frame.height != h) {
       GifFreeMapObject(map);
       EGifCloseFile(gif, &code);
-      return Error{path, 0, 0, "GIF frames differ in size"};
+      return file_error(path, "GIF frames differ in size");
     }
     const std::uint8_t* rgb = frame.pixels.data();
     for (std::size_t i = 0; i < indices.size(); ++i) indices[i] = pal.index(rgb + 3 * i);

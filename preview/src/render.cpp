@@ -237,7 +237,7 @@ void draw_animation_frame(Image& image, const Scene& scene, const std::vector<Cl
 }
 
 Status write_animation(const std::string& path, const std::vector<Clip>& clips, const RenderOptions& options) {
-  if (clips.empty()) return Error{path, 0, 0, "nothing to render"};
+  if (clips.empty()) return file_error(path, "nothing to render");
   const Scene scene = make_scene(clips, options);
   const Animation plan = plan_animation(clips, options);
   return write_gif(
@@ -246,7 +246,7 @@ Status write_animation(const std::string& path, const std::vector<Clip>& clips, 
 }
 
 Status write_contact_sheet(const std::string& path, const std::vector<Clip>& clips, const RenderOptions& options) {
-  if (clips.empty()) return Error{path, 0, 0, "nothing to render"};
+  if (clips.empty()) return file_error(path, "nothing to render");
   return write_png(path, render_contact_sheet(clips, options));
 }
 

@@ -39,7 +39,7 @@ torch::Tensor TextEncoderImpl::forward(const torch::Tensor& word_ids) {
     const std::int64_t reach = (conv.options.kernel_size()->front() - 1) * dilations[i];  // frames the kernel spans beyond one
     x = torch::relu(conv.forward(torch::constant_pad_nd(x, {reach / 2, reach - reach / 2})));  // same length, centred
   }
-  return output(x.transpose(1, 2));
+  return output(x.transpose(1, 2));  // (N, T, d2)
 }
 
 ConditionEncoderImpl::ConditionEncoderImpl(const PriorConfig& c, int word_ids)
@@ -52,7 +52,7 @@ ConditionEncoderImpl::ConditionEncoderImpl(const PriorConfig& c, int word_ids)
 torch::Tensor ConditionEncoderImpl::forward(const torch::Tensor& waveform, const torch::Tensor& word_ids) {
   const torch::Tensor frames = torch::cat({audio(waveform), text(word_ids)}, 2);  // (N, T, d1 + d2)
   const std::int64_t n = frames.size(0), t = frames.size(1);
-  return pool(frames.reshape({n, t / frames_per_condition, -1}));
+  return pool(frames.reshape({n, t / frames_per_condition, -1}));  // (N, C = T / frames_per_condition, width)
 }
 
 SelfAttentionImpl::SelfAttentionImpl(int width, int heads_, double dropout) : heads(heads_) {
@@ -66,20 +66,20 @@ torch::Tensor SelfAttentionImpl::forward(const torch::Tensor& x, const torch::Te
                                          torch::Tensor* values) {
   const std::int64_t n = x.size(0), length = x.size(1), width = x.size(2), head = width / heads;
   const torch::Tensor qkv_heads = qkv(x).view({n, length, 3, heads, head}).permute({2, 0, 3, 1, 4});  // (3, N, h, L, dh)
-  torch::Tensor q = qkv_heads[0], k = qkv_heads[1], v = qkv_heads[2];
+  torch::Tensor q = qkv_heads[0], k = qkv_heads[1], v = qkv_heads[2];  // (N, h, L, dh) each
   if (keys && values) {
     if (keys->defined()) {
-      k = torch::cat({*keys, k}, 2);
-      v = torch::cat({*values, v}, 2);
+      k = torch::cat({*keys, k}, 2);    // (N, h, cached + L, dh)
+      v = torch::cat({*values, v}, 2);  // (N, h, cached + L, dh)
     }
     *keys = k;
     *values = v;
   }
-  torch::Tensor scores = torch::matmul(q, k.transpose(-2, -1)) * (1.0 / std::sqrt(static_cast<double>(head)));
+  torch::Tensor scores = torch::matmul(q, k.transpose(-2, -1)) * (1.0 / std::sqrt(static_cast<double>(head)));  // (N, h, L, L')
   if (mask.defined()) scores = scores + mask;
-  const torch::Tensor weights = attention_dropout(torch::softmax(scores, -1));
-  const torch::Tensor y = torch::matmul(weights, v).transpose(1, 2).reshape({n, length, width});
-  return output_dropout(projection(y));
+  const torch::Tensor weights = attention_dropout(torch::softmax(scores, -1));                    // (N, h, L, L')
+  const torch::Tensor y = torch::matmul(weights, v).transpose(1, 2).reshape({n, length, width});  // (N, L, width)
+  return output_dropout(projection(y));                                                          // (N, L, width)
 }
 
 BlockImpl::BlockImpl(const TransformerConfig& c) {
@@ -93,8 +93,8 @@ BlockImpl::BlockImpl(const TransformerConfig& c) {
 
 torch::Tensor BlockImpl::forward(const torch::Tensor& x, const torch::Tensor& mask, torch::Tensor* keys,
                                  torch::Tensor* values) {
-  const torch::Tensor h = x + attention(attention_norm(x), mask, keys, values);
-  return h + dropout(contract(torch::gelu(expand(mlp_norm(h)))));
+  const torch::Tensor h = x + attention(attention_norm(x), mask, keys, values);  // (N, L, width)
+  return h + dropout(contract(torch::gelu(expand(mlp_norm(h)))));              // (N, L, width)
 }
 
 GptImpl::GptImpl(const TransformerConfig& c, int condition_length_, int tokens, int codebook_size_)
@@ -106,7 +106,8 @@ GptImpl::GptImpl(const TransformerConfig& c, int condition_length_, int tokens, 
   register_module("blocks", blocks);
   final_norm = register_module("final_norm", torch::nn::LayerNorm(torch::nn::LayerNormOptions({c.width})));
   head = register_module("head", torch::nn::Linear(torch::nn::LinearOptions(c.width, codebook_size).bias(false)));
-  // GPT-2's initialisation: N(0, 0.02) weights, zero biases.
+  // N(0, 0.02) weights and zero biases, as GPT-2 initialises, but without GPT-2's scaling of the
+  // residual projections by 1 / sqrt(2 layers): a plain N(0, 0.02) initialisation.
   torch::NoGradGuard no_grad;
   for (auto& p : named_parameters()) {
     if (p.key().find("norm") != std::string::npos) continue;
@@ -132,8 +133,8 @@ torch::Tensor GptImpl::start(const torch::Tensor& condition, const torch::Tensor
 
 torch::Tensor GptImpl::run(const torch::Tensor& condition, const torch::Tensor& inputs, KeyValueCache* cache) {
   const std::int64_t n = inputs.size(1), length = condition_length + n;
-  torch::Tensor x = torch::cat({condition, token_embedding(inputs)}, 1) + position_embedding->weight.slice(0, 0, length);
-  x = dropout(x);
+  torch::Tensor x = torch::cat({condition, token_embedding(inputs)}, 1) + position_embedding->weight.slice(0, 0, length);  // (N, C + n, width)
+  x = dropout(x);                                                                                                         // (N, C + n, width)
   const torch::Tensor attention_mask = mask(length);
   if (cache) {
     cache->keys.assign(blocks->size(), torch::Tensor());
@@ -142,21 +143,37 @@ torch::Tensor GptImpl::run(const torch::Tensor& condition, const torch::Tensor& 
   for (std::size_t i = 0; i < blocks->size(); ++i)
     x = blocks[i]->as<BlockImpl>()->forward(x, attention_mask, cache ? &cache->keys[i] : nullptr,
                                            cache ? &cache->values[i] : nullptr);
-  return head(final_norm(x.slice(1, condition_length, length)));
+  return head(final_norm(x.slice(1, condition_length, length)));  // (N, n, |V|): the token positions only
 }
 
 torch::Tensor GptImpl::step(const torch::Tensor& token, std::int64_t index, KeyValueCache& cache) {
   // The newest position sees every earlier one: no mask.
-  torch::Tensor x = token_embedding(token) + position_embedding->weight.slice(0, condition_length + index, condition_length + index + 1);
+  torch::Tensor x = token_embedding(token) + position_embedding->weight.slice(0, condition_length + index, condition_length + index + 1);  // (N, 1, width)
   for (std::size_t i = 0; i < blocks->size(); ++i)
     x = blocks[i]->as<BlockImpl>()->forward(x, torch::Tensor(), &cache.keys[i], &cache.values[i]);
-  return head(final_norm(x)).select(1, 0);
+  return head(final_norm(x)).select(1, 0);  // (N, |V|)
 }
 
-GptPriorNetImpl::GptPriorNetImpl(const PriorConfig& c, const PriorShape& shape) {
+GptPriorImpl::GptPriorImpl(const PriorConfig& c, const PriorShape& shape) : bos(shape.codebook_size) {
   condition = register_module("condition", ConditionEncoder(c, shape.vocabulary_size + 2));
   gpt = register_module("gpt", Gpt(c.transformer, shape.window_frames / c.transformer.frames_per_condition,
                                    shape.tokens_per_window, shape.codebook_size));
+}
+
+torch::Tensor shifted_inputs(const torch::Tensor& tokens, std::int64_t bos) {
+  return torch::cat({torch::full({tokens.size(0), 1}, bos, torch::kLong), tokens.slice(1, 0, tokens.size(1) - 1)}, 1);
+}
+
+GptPriorOutput GptPriorImpl::forward(const torch::Tensor& audio, const torch::Tensor& word_ids, const torch::Tensor& tokens,
+                                     const torch::Tensor& inputs, double tokens_counted) {
+  const torch::Tensor prefix = condition(audio, word_ids);                                     // (N, C, width)
+  const torch::Tensor logits = gpt(prefix, inputs.defined() ? inputs : shifted_inputs(tokens, bos));  // (N, K, |V|)
+  const double count = tokens_counted > 0 ? tokens_counted : static_cast<double>(tokens.numel());
+  const torch::Tensor loss =
+      torch::nn::functional::cross_entropy(logits.reshape({-1, logits.size(2)}), tokens.reshape({-1}),
+                                           torch::nn::functional::CrossEntropyFuncOptions().reduction(torch::kSum)) /
+      count;  // scalar
+  return {logits, loss};
 }
 
 }  // namespace bvhtok::prior

@@ -99,12 +99,30 @@ struct GptImpl : torch::nn::Module {
 };
 TORCH_MODULE(Gpt);
 
-/// Both halves, saved and loaded together.
-struct GptPriorNetImpl : torch::nn::Module {
-  GptPriorNetImpl(const PriorConfig& config, const PriorShape& shape);
+/// What one teacher-forced pass of the prior gives.
+struct GptPriorOutput {
+  torch::Tensor logits;  ///< (N, K, |V|): the predicted distribution of each token t_k
+  torch::Tensor loss;    ///< scalar: summed cross-entropy of the targets / `tokens_counted`, nats
+};
+
+/// The prior of the seed paper (S. Lu and A. Feng, "The DeepMotion entry to the GENEA Challenge
+/// 2022", ICMI '22, ACM, doi:10.1145/3536221.3558059, section 4.3): a window's audio and words make
+/// the condition prefix, and a GPT-2 decoder predicts the window's K codec tokens one after another.
+/// Both halves are saved and loaded together (their names are the archive's keys).
+struct GptPriorImpl : torch::nn::Module {
+  GptPriorImpl(const PriorConfig& config, const PriorShape& shape);
+  /// audio (N, S) float in [-1, 1], word_ids (N, T) long, tokens (N, K) long targets; `inputs` (N, K)
+  /// long, the decoder's inputs [BOS, t_0, ..., t_{K-2}] (corrupted in training), undefined: from
+  /// `tokens`; `tokens_counted` normalises the loss (the whole batch's tokens; 0: N K).
+  GptPriorOutput forward(const torch::Tensor& audio, const torch::Tensor& word_ids, const torch::Tensor& tokens,
+                         const torch::Tensor& inputs = {}, double tokens_counted = 0);
   ConditionEncoder condition{nullptr};
   Gpt gpt{nullptr};
+  std::int64_t bos = 0;  ///< the BOS token id: |V|
 };
-TORCH_MODULE(GptPriorNet);
+TORCH_MODULE(GptPrior);
+
+/// [BOS, t_0, ..., t_{K-2}]: the decoder's inputs for targets `tokens` (N, K) long.
+torch::Tensor shifted_inputs(const torch::Tensor& tokens, std::int64_t bos);
 
 }  // namespace bvhtok::prior

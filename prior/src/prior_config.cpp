@@ -2,7 +2,7 @@
 
 #include <sstream>
 
-#include "bvhtok/plugins/yaml_config.hpp"
+#include "bvhtok/base/yaml_config.hpp"
 
 namespace bvhtok::prior {
 

@@ -5,9 +5,9 @@
 namespace bvhtok::prior {
 
 Expected<std::unique_ptr<Prior>> create_prior(const std::string& name, const std::string& config_yaml, const PriorShape& shape) {
-  if (name != "gpt") return Error{"", 0, 0, "no built-in prior named '" + name + "'"};
+  if (name != "gpt") return general_error("no built-in prior named '" + name + "'");
   if (shape.codebook_size < 2 || shape.tokens_per_window < 1 || shape.window_frames < 1 || shape.vocabulary_size < 0)
-    return Error{"", 0, 0, "invalid prior shape"};
+    return general_error("invalid prior shape");
   Expected<PriorConfig> config = parse_prior_config(config_yaml, shape);
   if (!config) return config.error();
   return std::unique_ptr<Prior>(std::make_unique<TorchPrior>(name, std::move(*config), shape));

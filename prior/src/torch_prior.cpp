@@ -1,6 +1,7 @@
 #include "torch_prior.hpp"
 
 #include "bvhtok/torch_support/torch_support.hpp"
+#include "bvhtok/torch_support/training_loop.hpp"
 
 #include <ATen/CPUGeneratorImpl.h>
 
@@ -20,31 +21,31 @@ constexpr std::int64_t kValidationWindows = 2048;
 Status check_view(const TensorView& v, std::vector<DType> dtypes, std::int64_t columns, const char* what) {
   const bool dtype_ok = std::find(dtypes.begin(), dtypes.end(), v.dtype) != dtypes.end();
   if (!dtype_ok || v.shape.size() != 2 || v.shape[1] != columns || (v.numel() > 0 && !v.data))
-    return Error{"", 0, 0, std::string(what) + ": expected (N, " + std::to_string(columns) + "), got " + v.describe()};
+    return general_error(std::string(what) + ": expected (N, " + std::to_string(columns) + "), got " + v.describe());
   return {};
 }
 
 Status check_windows(const PriorWindows& w, const PriorShape& s, bool with_tokens, const char* what) {
   if (Status st = check_view(w.audio, {DType::Float32, DType::Int16}, s.audio_samples_per_window, "audio"); !st)
-    return Error{"", 0, 0, std::string(what) + ": " + st.error().message};
+    return general_error(std::string(what) + ": " + st.error().message);
   if (Status st = check_view(w.word_ids, {DType::Int32}, s.window_frames, "word ids"); !st)
-    return Error{"", 0, 0, std::string(what) + ": " + st.error().message};
+    return general_error(std::string(what) + ": " + st.error().message);
   if (w.word_ids.shape[0] != w.audio.shape[0])
-    return Error{"", 0, 0, std::string(what) + ": audio and word ids have different window counts"};
+    return general_error(std::string(what) + ": audio and word ids have different window counts");
   const std::int32_t* ids = w.word_ids.i32();
   for (std::int64_t i = 0; i < w.word_ids.numel(); ++i)
     if (ids[i] < 0 || ids[i] > s.vocabulary_size + 1)
-      return Error{"", 0, 0, std::string(what) + ": word id " + std::to_string(ids[i]) + " outside [0, " +
-                                 std::to_string(s.vocabulary_size + 1) + "]"};
+      return general_error(std::string(what) + ": word id " + std::to_string(ids[i]) + " outside [0, " +
+                                 std::to_string(s.vocabulary_size + 1) + "]");
   if (!with_tokens) return {};
   if (Status st = check_view(w.tokens, {DType::Int32}, s.tokens_per_window, "tokens"); !st)
-    return Error{"", 0, 0, std::string(what) + ": " + st.error().message};
-  if (w.tokens.shape[0] != w.audio.shape[0]) return Error{"", 0, 0, std::string(what) + ": tokens and audio have different window counts"};
+    return general_error(std::string(what) + ": " + st.error().message);
+  if (w.tokens.shape[0] != w.audio.shape[0]) return general_error(std::string(what) + ": tokens and audio have different window counts");
   const std::int32_t* t = w.tokens.i32();
   for (std::int64_t i = 0; i < w.tokens.numel(); ++i)
     if (t[i] < 0 || t[i] >= s.codebook_size)
-      return Error{"", 0, 0, std::string(what) + ": token " + std::to_string(t[i]) + " outside the codebook of " +
-                                 std::to_string(s.codebook_size)};
+      return general_error(std::string(what) + ": token " + std::to_string(t[i]) + " outside the codebook of " +
+                                 std::to_string(s.codebook_size));
   return {};
 }
 
@@ -60,11 +61,6 @@ torch::Tensor audio_rows(const TensorView& v, const torch::Tensor& index) {
   return v.dtype == DType::Int16 ? rows.to(torch::kFloat) / 32767.0 : rows;
 }
 
-// [BOS, t_0, ..., t_{K-2}]: the decoder's inputs for targets t.
-torch::Tensor shifted_inputs(const torch::Tensor& tokens, std::int64_t bos) {
-  return torch::cat({torch::full({tokens.size(0), 1}, bos, torch::kLong), tokens.slice(1, 0, tokens.size(1) - 1)}, 1);
-}
-
 }  // namespace
 
 TorchPrior::TorchPrior(std::string name, PriorConfig config, PriorShape shape)
@@ -76,7 +72,7 @@ TorchPrior::TorchPrior(std::string name, PriorConfig config, PriorShape shape)
 void TorchPrior::build(unsigned seed) {
   torch::manual_seed(seed);
   rng_.seed(seed);
-  net_ = GptPriorNet(config_, shape_);
+  net_ = GptPrior(config_, shape_);
   const PriorTrainingConfig& t = config_.training;
   optimizer_ = std::make_unique<torch::optim::AdamW>(
       net_->parameters(), torch::optim::AdamWOptions(t.learning_rate).betas({t.beta1, t.beta2}).weight_decay(t.weight_decay));
@@ -110,7 +106,7 @@ TorchPrior::Batch TorchPrior::sample_batch(const PriorWindows& w, std::int64_t t
 }
 
 torch::Tensor TorchPrior::logits(const Batch& b) const {
-  return net_->gpt(net_->condition(b.audio, b.word_ids), shifted_inputs(b.tokens, shape_.codebook_size));
+  return net_->forward(b.audio, b.word_ids, b.tokens).logits;  // (N, K, |V|)
 }
 
 double TorchPrior::train_step(const Batch& b, torch_support::Collective& ranks) {
@@ -135,11 +131,8 @@ double TorchPrior::train_step(const Batch& b, torch_support::Collective& ranks) 
   optimizer_->zero_grad();
   torch::Tensor loss = torch::zeros({});
   if (!b.positions.empty()) {  // a rank may hold none of a batch's windows: it adds nothing
-    const torch::Tensor out = net_->gpt(net_->condition(b.audio, b.word_ids), inputs);
     // The mean over the whole batch's tokens (this rank's share of it): the ranks' gradients add up.
-    loss = torch::nn::functional::cross_entropy(out.reshape({-1, shape_.codebook_size}), b.tokens.reshape({-1}),
-                                                torch::nn::functional::CrossEntropyFuncOptions().reduction(torch::kSum)) /
-           static_cast<double>(batch * k);
+    loss = net_->forward(b.audio, b.word_ids, b.tokens, inputs, static_cast<double>(batch * k)).loss;
     loss.backward();
   }
   torch_support::sum_gradients(ranks, *net_);
@@ -151,52 +144,45 @@ double TorchPrior::train_step(const Batch& b, torch_support::Collective& ranks) 
   return total.item<double>();
 }
 
-Status TorchPrior::train(const PriorTrainingData& data, const PriorTrainOptions& options,
+Status TorchPrior::train(const PriorTrainingData& data, const TrainOptions& options,
                          const std::function<void(const PriorTrainProgress&)>& progress) {
   if (Status s = check_windows(data.train, shape_, true, "training windows"); !s) return s;
-  if ((data.train_total >= 0 ? data.train_total : data.train.audio.shape[0]) == 0) return Error{"", 0, 0, "no training windows"};
+  if ((data.train_total >= 0 ? data.train_total : data.train.audio.shape[0]) == 0) return general_error("no training windows");
   const bool validate = data.validation.audio.shape.size() == 2 &&
                         (data.validation_total >= 0 ? data.validation_total : data.validation.audio.shape[0]) > 0;
   if (validate)
     if (Status s = check_windows(data.validation, shape_, true, "validation windows"); !s) return s;
-  const std::string what = torch_support::training_label("training the prior", options.distributed);
   const std::int64_t train_total = data.train_total >= 0 ? data.train_total : data.train.audio.shape[0];
-  return guarded(what.c_str(), [&]() -> Status {
-    torch::set_num_threads(static_cast<int>(std::max(1u, options.threads)));
-    torch_support::Collective ranks(options.distributed);
+  torch_support::TrainingHooks<PriorTrainProgress> hooks;
+  hooks.label = torch_support::training_label("training the prior", options.distributed);
+  hooks.weights = "prior";
+  hooks.prepare = [&] {
     if (fresh_) {
       build(options.seed);
       load_word_vectors(data);
       warmup_ = std::min(config_.training.warmup_steps, options.steps / 10);
     }
     fresh_ = false;
-    ranks.broadcast(torch_support::state_tensors(*net_));  // every rank starts from rank 0's weights
-    net_->train();
-    while (step_ < options.steps) {
-      PriorTrainProgress p;
-      p.loss = train_step(sample_batch(data.train, train_total, ranks), ranks);
-      p.step = step_;
-      p.steps = options.steps;
-      if (validate && (step_ % config_.training.validate_every == 0 || step_ == options.steps)) {
-        net_->eval();
-        const std::array<double, 3> v = score_sums(data.validation, kValidationWindows / ranks.world_size());
-        torch::Tensor sums = torch::tensor({v[0], v[1], v[2]}, torch::kDouble);
-        net_->train();
-        ranks.sum(sums);
-        const double count = std::max(1.0, sums[2].item<double>());
-        p.validation_nll = sums[0].item<double>() / count;
-        p.validation_accuracy = sums[1].item<double>() / count;
-      }
-      p.communication_seconds = ranks.seconds_communicating();
-      if (progress) progress(p);
-      if (options.checkpoint && options.checkpoint_every > 0 && step_ % options.checkpoint_every == 0 && step_ < options.steps) {
-        if (Status s = torch_support::check_same_everywhere(ranks, *net_, "prior"); !s) return s;
-        if (Status s = options.checkpoint(step_); !s) return s;
-      }
-    }
-    net_->eval();
-    return torch_support::check_same_everywhere(ranks, *net_, "prior");
-  });
+  };
+  hooks.network = [&]() -> torch::nn::Module& { return *net_; };
+  hooks.steps_done = [&] { return step_; };
+  hooks.step = [&](torch_support::Collective& ranks) {
+    PriorTrainProgress p;
+    p.loss = train_step(sample_batch(data.train, train_total, ranks), ranks);
+    return p;
+  };
+  hooks.validate_every = config_.training.validate_every;
+  if (validate)
+    hooks.validate = [&](PriorTrainProgress& p, torch_support::Collective& ranks) {
+      const std::array<double, 3> v = score_sums(data.validation, kValidationWindows / ranks.world_size());
+      torch::Tensor sums = torch::tensor({v[0], v[1], v[2]}, torch::kDouble);
+      ranks.sum(sums);
+      const double count = std::max(1.0, sums[2].item<double>());
+      p.validation_nll = sums[0].item<double>() / count;
+      p.validation_accuracy = sums[1].item<double>() / count;
+    };
+  hooks.progress = progress;
+  return torch_support::run_training(options, hooks);
 }
 
 std::array<double, 3> TorchPrior::score_sums(const PriorWindows& windows, std::int64_t limit) const {
@@ -227,16 +213,16 @@ Expected<PriorScore> TorchPrior::evaluate(const PriorWindows& windows) const {
 
 Expected<PriorSample> TorchPrior::sample(const PriorWindows& condition, const PriorSampleOptions& o) const {
   if (Status s = check_windows(condition, shape_, false, "sample"); !s) return s.error();
-  if (o.top_k < 1) return Error{"", 0, 0, "top-k must be at least 1"};
-  if (!(o.temperature > 0) || !std::isfinite(o.temperature)) return Error{"", 0, 0, "the temperature must be a positive number"};
+  if (o.top_k < 1) return general_error("top-k must be at least 1");
+  if (!(o.temperature > 0) || !std::isfinite(o.temperature)) return general_error("the temperature must be a positive number");
   const std::int64_t n = condition.audio.shape[0], k_tokens = shape_.tokens_per_window;
   std::int64_t given = 0;
   if (o.given.data) {
     if (o.given.dtype != DType::Int32 || o.given.shape.size() != 2 || o.given.shape[0] != n || o.given.shape[1] >= k_tokens)
-      return Error{"", 0, 0, "given tokens: expected int32 (" + std::to_string(n) + ", M < " + std::to_string(k_tokens) + "), got " + o.given.describe()};
+      return general_error("given tokens: expected int32 (" + std::to_string(n) + ", M < " + std::to_string(k_tokens) + "), got " + o.given.describe());
     given = o.given.shape[1];
     for (std::int64_t i = 0; i < o.given.numel(); ++i)
-      if (o.given.i32()[i] < 0 || o.given.i32()[i] >= shape_.codebook_size) return Error{"", 0, 0, "given tokens: a token outside the codebook"};
+      if (o.given.i32()[i] < 0 || o.given.i32()[i] >= shape_.codebook_size) return general_error("given tokens: a token outside the codebook");
   }
   return guarded("sampling the prior", [&]() -> Expected<PriorSample> {
     torch::InferenceMode inference;

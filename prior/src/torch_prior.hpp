@@ -1,5 +1,6 @@
-// A Prior over libtorch: the condition encoders and the GPT decoder (networks.hpp), trained with
-// AdamW on next-token cross-entropy, sampled token by token with top-k.
+// A Prior over libtorch: the GptPrior of networks.hpp (condition encoders and the GPT-2 decoder) behind
+// the plugin interface, trained with AdamW on next-token cross-entropy in the torch_support training
+// loop, sampled token by token with top-k.
 #pragma once
 
 #include <torch/torch.h>
@@ -23,7 +24,7 @@ class TorchPrior final : public Prior {
   std::string config_yaml() const override { return prior_config_yaml(config_); }
   PriorShape shape() const override { return shape_; }
 
-  Status train(const PriorTrainingData& data, const PriorTrainOptions& options,
+  Status train(const PriorTrainingData& data, const TrainOptions& options,
                const std::function<void(const PriorTrainProgress&)>& progress) override;
   Expected<PriorSample> sample(const PriorWindows& condition, const PriorSampleOptions& options) const override;
   Expected<PriorScore> evaluate(const PriorWindows& windows) const override;
@@ -52,7 +53,7 @@ class TorchPrior final : public Prior {
   std::string name_;
   PriorConfig config_;
   PriorShape shape_;
-  mutable GptPriorNet net_{nullptr};
+  mutable GptPrior net_{nullptr};
   std::unique_ptr<torch::optim::AdamW> optimizer_;
   long step_ = 0, warmup_ = 0;
   bool fresh_ = true;

@@ -1,6 +1,7 @@
 // The BVH reader: a hand-written tokenizer for the small HIERARCHY grammar, then one tight loop of
 // std::from_chars over the MOTION rows. Line and column of a diagnostic are computed only when one
 // is reported, so the hot loop tracks nothing but a pointer.
+#include "bvhtok/base/files.hpp"
 #include "bvhtok/skeleton/bvh_reader.hpp"
 
 #include <sys/stat.h>
@@ -16,6 +17,7 @@
 #include <unordered_map>
 
 namespace bvhtok {
+inline namespace skeleton {
 
 namespace {
 
@@ -350,22 +352,6 @@ Expected<Bvh> Parser::run() {
 
 }  // namespace
 
-Status read_file(const std::string& path, std::string& out) {
-  std::unique_ptr<FILE, int (*)(FILE*)> f(std::fopen(path.c_str(), "rb"), &std::fclose);
-  if (!f) return Error{path, 0, 0, std::string("cannot open: ") + std::strerror(errno)};
-  out.clear();
-  struct stat info {};
-  if (::fstat(fileno(f.get()), &info) == 0) {
-    if (S_ISDIR(info.st_mode)) return Error{path, 0, 0, "is a directory, not a file"};
-    if (S_ISREG(info.st_mode) && info.st_size > 0) out.reserve(static_cast<std::size_t>(info.st_size));
-  }
-  char buffer[1 << 16];
-  std::size_t n;
-  while ((n = std::fread(buffer, 1, sizeof buffer, f.get())) > 0) out.append(buffer, n);
-  if (std::ferror(f.get())) return Error{path, 0, 0, std::string("read failed: ") + std::strerror(errno)};
-  return {};
-}
-
 Expected<Bvh> parse_bvh(std::string_view text, const std::string& file_name, const BvhReadOptions& options) {
   return Parser(text, file_name, options).run();
 }
@@ -376,4 +362,5 @@ Expected<Bvh> read_bvh(const std::string& path, const BvhReadOptions& options) {
   return parse_bvh(text, path, options);
 }
 
+}  // namespace skeleton
 }  // namespace bvhtok

@@ -4,9 +4,10 @@
 #include <cmath>
 #include <cstdint>
 
-#include "bvhtok/skeleton/atomic_file.hpp"
+#include "bvhtok/base/files.hpp"
 
 namespace bvhtok {
+inline namespace skeleton {
 
 void append_fixed(std::string& out, double value, bool trim) {
   constexpr double scale = 1e6;  // 10^kBvhDecimals
@@ -85,19 +86,24 @@ void append_node(std::string& out, const Skeleton& skeleton, int index, int dept
 
 }  // namespace
 
-std::string format_bvh(const Bvh& bvh) {
+std::string format_bvh_header(const Bvh& bvh, int frames) {
   const Skeleton& skeleton = bvh.skeleton;
-  const int channels = skeleton.channel_count();
   std::string out;
-  out.reserve(4096 + static_cast<std::size_t>(bvh.frames) * static_cast<std::size_t>(channels) * 12);
+  out.reserve(4096);
   out += "HIERARCHY\n";
   for (int i = 0; i < skeleton.size(); ++i)
     if (skeleton.node(i).parent < 0) append_node(out, skeleton, i, 0);
   out += "MOTION\nFrames: ";
-  out += std::to_string(bvh.frames);
+  out += std::to_string(frames);
   out += "\nFrame Time: ";
   out += bvh.frame_time_text;
   out += '\n';
+  return out;
+}
+
+void append_bvh_motion(std::string& out, const Bvh& bvh) {
+  const int channels = bvh.skeleton.channel_count();
+  out.reserve(out.size() + static_cast<std::size_t>(bvh.frames) * static_cast<std::size_t>(channels) * 12);
   for (int f = 0; f < bvh.frames; ++f) {
     const double* row = bvh.frame(f);
     for (int c = 0; c < channels; ++c) {
@@ -106,9 +112,15 @@ std::string format_bvh(const Bvh& bvh) {
     }
     out += '\n';
   }
+}
+
+std::string format_bvh(const Bvh& bvh) {
+  std::string out = format_bvh_header(bvh, bvh.frames);
+  append_bvh_motion(out, bvh);
   return out;
 }
 
 Status write_bvh(const std::string& path, const Bvh& bvh) { return write_file_atomically(path, format_bvh(bvh)); }
 
+}  // namespace skeleton
 }  // namespace bvhtok

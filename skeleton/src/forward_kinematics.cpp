@@ -1,6 +1,7 @@
 #include "bvhtok/skeleton/forward_kinematics.hpp"
 
 namespace bvhtok {
+inline namespace skeleton {
 
 void forward_kinematics_frame(const std::vector<int>& parents, const Eigen::Quaterniond* local_rotations,
                               const Eigen::Vector3d* local_translations, Eigen::Quaterniond* world_rotations,
@@ -54,4 +55,5 @@ WorldPoses forward_kinematics(const Bvh& bvh) {
   return world;
 }
 
+}  // namespace skeleton
 }  // namespace bvhtok

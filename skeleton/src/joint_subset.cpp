@@ -11,6 +11,7 @@
 #include "bvhtok/skeleton/pose.hpp"
 
 namespace bvhtok {
+inline namespace skeleton {
 
 namespace {
 
@@ -61,7 +62,7 @@ std::vector<std::string> joint_subset_preset_names() { return {"twh-upper", "twh
 
 Expected<JointSubset> load_joint_subset(const std::string& path) {
   std::ifstream in(path);
-  if (!in) return Error{path, 0, 0, "cannot open the joint subset file"};
+  if (!in) return file_error(path, "cannot open the joint subset file");
   auto at = [&](const YAML::Mark& mark, std::string message) {
     return Error{path, mark.line + 1, mark.column + 1, std::move(message)};
   };
@@ -96,8 +97,8 @@ Expected<JointSubset> resolve_joint_subset(const std::string& preset_or_path) {
   if (std::ifstream(preset_or_path)) return load_joint_subset(preset_or_path);
   std::string names;
   for (const auto& n : joint_subset_preset_names()) names += (names.empty() ? "" : ", ") + n;
-  return Error{"", 0, 0,
-               "unknown joint subset '" + preset_or_path + "': not a preset (" + names + ") and no such YAML file"};
+  return general_error(
+               "unknown joint subset '" + preset_or_path + "': not a preset (" + names + ") and no such YAML file");
 }
 
 Expected<PoseSubset> select_joint_poses(const Skeleton& source, const LocalPoses& local, const JointSubset& subset,
@@ -109,7 +110,7 @@ Expected<PoseSubset> select_joint_poses(const Skeleton& source, const LocalPoses
   std::set<std::string> seen;
   for (const std::string& name : subset.joints) {
     if (!seen.insert(name).second)
-      return Error{file_name, 0, 0, "joint subset '" + subset.name + "' lists '" + name + "' twice"};
+      return file_error(file_name, "joint subset '" + subset.name + "' lists '" + name + "' twice");
     const int index = source.find(name);
     if (index < 0) missing.push_back(name);
     else plan.kept[static_cast<std::size_t>(index)] = true;
@@ -117,8 +118,8 @@ Expected<PoseSubset> select_joint_poses(const Skeleton& source, const LocalPoses
   if (!missing.empty()) {
     std::string list;
     for (const auto& m : missing) list += (list.empty() ? "" : ", ") + m;
-    return Error{file_name, 0, 0, "joint subset '" + subset.name + "' names " + std::to_string(missing.size()) +
-                                      " joint(s) this skeleton does not have: " + list};
+    return file_error(file_name, "joint subset '" + subset.name + "' names " + std::to_string(missing.size()) +
+                                      " joint(s) this skeleton does not have: " + list);
   }
   auto kept = [&](int n) { return plan.kept[static_cast<std::size_t>(n)]; };
   // In the subset: kept joints and the End Sites of kept joints.
@@ -133,9 +134,9 @@ Expected<PoseSubset> select_joint_poses(const Skeleton& source, const LocalPoses
       has_subset_child[static_cast<std::size_t>(plan.kept_ancestor[static_cast<std::size_t>(n)])] = true;
   }
   if (roots.size() > 1)
-    return Error{file_name, 0, 0, "joint subset '" + subset.name + "' does not form one tree: '" +
+    return file_error(file_name, "joint subset '" + subset.name + "' does not form one tree: '" +
                                       source.node(roots[0]).name + "' and '" + source.node(roots[1]).name +
-                                      "' have no common kept ancestor (add one, e.g. their parent)"};
+                                      "' have no common kept ancestor (add one, e.g. their parent)");
 
   // With no frames, the rest pose (identity rotations, OFFSETs) decides offsets and channels.
   const int frames = local.frames;
@@ -239,9 +240,11 @@ Expected<Bvh> select_joints(const Bvh& bvh, const JointSubset& subset, const std
   return out;
 }
 
+}  // namespace skeleton
 }  // namespace bvhtok
 
 namespace bvhtok {
+inline namespace skeleton {
 
 namespace {
 
@@ -266,7 +269,7 @@ std::string join_names(const std::vector<std::string>& names) {
 Expected<Bvh> unfold_joints(const Bvh& modelled, const Bvh& full, const UnfoldOptions& options) {
   const Skeleton& ms = modelled.skeleton;
   const Skeleton& fs = full.skeleton;
-  auto fail = [&](std::string message) { return Error{options.template_name, 0, 0, std::move(message)}; };
+  auto fail = [&](std::string message) { return file_error(options.template_name, std::move(message)); };
   if (ms.size() == 0 || ms.node(0).end_site) return fail("the modelled clip has no joints");
 
   // Each modelled joint's node in the full skeleton, and back.
@@ -387,4 +390,5 @@ Expected<Bvh> unfold_joints(const Bvh& modelled, const Bvh& full, const UnfoldOp
   return out;
 }
 
+}  // namespace skeleton
 }  // namespace bvhtok

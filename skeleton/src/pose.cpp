@@ -3,6 +3,7 @@
 #include <array>
 
 namespace bvhtok {
+inline namespace skeleton {
 
 LocalPoses::LocalPoses(int frames_, int nodes_)
     : frames(frames_),
@@ -112,4 +113,5 @@ LargeVector<double> channels_from_local_poses(const Skeleton& skeleton, const Lo
   return values;
 }
 
+}  // namespace skeleton
 }  // namespace bvhtok

@@ -3,6 +3,7 @@
 #include <cmath>
 
 namespace bvhtok {
+inline namespace skeleton {
 
 namespace {
 
@@ -138,4 +139,5 @@ Eigen::Matrix3d matrix_from_sixd(const Vector6d& sixd) {
   return out;
 }
 
+}  // namespace skeleton
 }  // namespace bvhtok

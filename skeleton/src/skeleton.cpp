@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 namespace bvhtok {
+inline namespace skeleton {
 
 namespace {
 constexpr std::array<std::string_view, 6> kChannelNames = {"Xposition", "Yposition", "Zposition",
@@ -88,4 +89,5 @@ void Bvh::set_frame_time(double seconds) {
   frame_time_text = text;
 }
 
+}  // namespace skeleton
 }  // namespace bvhtok

@@ -11,7 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "bvhtok/audio/audio.hpp"
-#include "bvhtok/skeleton/atomic_file.hpp"
+#include "bvhtok/base/files.hpp"
 #include "bvhtok/skeleton/bvh_reader.hpp"
 #include "bvhtok/skeleton/bvh_writer.hpp"
 #include "bvhtok/skeleton/forward_kinematics.hpp"
@@ -208,6 +208,15 @@ TEST_CASE("dataset build and info on the demo takes; clean reports spans") {
   Expected<Bvh> cleaned = read_bvh(dir.file("clean.bvh"));
   REQUIRE(cleaned.ok());
   CHECK(cleaned->skeleton.joint_count() == 15);
+  // A space-separated transcript: the CLI names its own flag, --tsv-spaces, which then reads it.
+  std::ofstream(dir.file("spaces.tsv")) << "0.5 1.0 hello\n1.2 1.8 there\n";
+  const Run spaces = run("clean " + takes + "/trn/bvh/demo_000.bvh --transcript " + dir.file("spaces.tsv") + " -o " +
+                         dir.file("spaces.bvh") + " --joints trinity-upper");
+  CHECK(spaces.code == 1);
+  CHECK(contains(spaces.output, "spaces.tsv:1:4: error: fields are separated by spaces, not tabs (some tools write this); "
+                                "use --tsv-spaces to accept it"));
+  CHECK(run("clean " + takes + "/trn/bvh/demo_000.bvh --transcript " + dir.file("spaces.tsv") + " -o " + dir.file("spaces.bvh") +
+            " --joints trinity-upper --tsv-spaces").code == 0);
   for (const char* cmd : {"dataset build --help", "dataset info --help", "clean --help"}) CHECK(run(cmd).code == 0);
 }
 

@@ -14,9 +14,10 @@
 
 #include "bvhtok/codec/codec_config.hpp"
 #include "networks.hpp"  // codec/src: the decoder is tested directly
+#include "vqvae.hpp"     // codec/src: the model read top-down
 #include "bvhtok/codec/codecs.hpp"
 #include "bvhtok/motion/clip_windows.hpp"
-#include "bvhtok/plugins/codec_eval.hpp"
+#include "bvhtok/pipeline/codec_eval.hpp"
 #include "test_support.hpp"
 
 using namespace bvhtok;
@@ -61,8 +62,8 @@ std::unique_ptr<Codec> make(const std::string& name, const std::string& yaml, co
   return std::move(codec).value();
 }
 
-CodecTrainOptions steps(long count, unsigned seed = 1) {
-  CodecTrainOptions options;
+TrainOptions steps(long count, unsigned seed = 1) {
+  TrainOptions options;
   options.steps = count;
   options.seed = seed;
   options.threads = 1;
@@ -217,7 +218,7 @@ TEST_CASE("a run resumed from a checkpoint ends bit-identical to an uninterrupte
 
     std::unique_ptr<Codec> first = make(name, kTinyConfig, w);
     std::string state, training;
-    CodecTrainOptions options = steps(20, 3);
+    TrainOptions options = steps(20, 3);
     options.checkpoint_every = 10;
     options.checkpoint = [&](long step) -> Status {
       CHECK(step == 10);
@@ -225,7 +226,7 @@ TEST_CASE("a run resumed from a checkpoint ends bit-identical to an uninterrupte
       std::ostringstream out;
       if (Status s = first->save_training_state(out); !s) return s;
       training = out.str();
-      return Error{"", 0, 0, "stop here"};  // a checkpoint error stops the run
+      return general_error("stop here");  // a checkpoint error stops the run
     };
     const Status stopped = first->train(training_data(w), options, {});
     REQUIRE(!stopped.ok());
@@ -314,10 +315,10 @@ TEST_CASE("the decoder's compiled pass and its polyphase upsampling give the pla
   codec::Decoder decoder(config, 90);
   decoder->eval();
   const torch::Tensor z = torch::randn({5, 8, 16});
-  const torch::Tensor polyphase = decoder->forward(z);  // eval mode with gradients: the polyphase pass
+  const torch::Tensor polyphase = decoder->infer(z);  // eval mode with gradients: the polyphase pass
   CHECK(polyphase.requires_grad());
   torch::NoGradGuard no_grad;
-  const torch::Tensor compiled = decoder->forward(z), plain = decoder->forward_plain(z);
+  const torch::Tensor compiled = decoder->infer(z), plain = decoder->forward(z);
   REQUIRE(decoder->program());
   for (const torch::Tensor& fast : {polyphase, compiled}) {
     REQUIRE(fast.sizes() == plain.sizes());
@@ -337,7 +338,7 @@ TEST_CASE("the encoder's compiled inference pass gives the plain pass's result, 
   const torch::Tensor x = torch::randn({5, 90, 64});
   auto compare = [&] {
     torch::InferenceMode inference;
-    const torch::Tensor fast = encoder->forward(x), plain = encoder->forward_plain(x);
+    const torch::Tensor fast = encoder->infer(x), plain = encoder->forward(x);
     REQUIRE(fast.sizes() == plain.sizes());
     CHECK(fast.sizes()[2] == 16);
     CHECK((fast - plain).abs().max().item<double>() < 1e-4);
@@ -353,7 +354,7 @@ TEST_CASE("the encoder's compiled inference pass gives the plain pass's result, 
   compare();
   // Training and gradient passes take the plain path (the compiled one has no backward).
   encoder->train();
-  const torch::Tensor y = encoder->forward(x.clone().requires_grad_(true));
+  const torch::Tensor y = encoder->infer(x.clone().requires_grad_(true));
   CHECK(y.requires_grad());
 }
 
@@ -367,4 +368,31 @@ TEST_CASE("register_codecs registers vqvae and fsq by name, register_embedders f
   codec::register_codecs(collect);
   codec::register_embedders(collect);
   CHECK(collect.names == std::vector<std::string>{"codec vqvae", "codec fsq", "embedder fgd-conv"});
+}
+
+TEST_CASE("VqVae::forward: encoder -> quantize -> decoder with the paper's shapes and its losses") {
+  torch::manual_seed(5);
+  Expected<codec::CodecConfig> config = codec::parse_codec_config("network:\n  width: 32\n  code_dim: 8\n", "vq", 64, 90);
+  REQUIRE(config.ok());
+  codec::VqVae net(*config, 90);
+  net->train();
+  const torch::Tensor x = torch::randn({6, 90, 64});  // (N, P, T)
+  std::mt19937_64 rng(1);
+  const codec::VqVaeOutput out =
+      net->forward(x, {12, 2.0}, rng, [](const torch::Tensor&) { return codec::BatchContext{}; });  // one process
+  CHECK(out.reconstruction.sizes() == x.sizes());
+  CHECK(out.indices.sizes() == torch::IntArrayRef({6, 16}));  // 64 frames -> 16 tokens
+  // The reconstruction loss is normalised by the whole batch (12 windows, not this part's 6) and the variance.
+  const double expected = (out.reconstruction - x).abs().sum().item<double>() / (12.0 * 64 * 90) / 2.0;
+  CHECK(out.reconstruction_loss.item<double>() == doctest::Approx(expected).epsilon(1e-5));
+  CHECK(out.loss.item<double>() >= out.reconstruction_loss.item<double>());
+  CHECK(out.loss.requires_grad());
+  // Inference: encode gives 16 indices a window, decode the decoder's features of their codes.
+  net->eval();
+  torch::InferenceMode inference;
+  const torch::Tensor indices = net->encode(x);
+  CHECK(indices.sizes() == torch::IntArrayRef({6, 16}));
+  const torch::Tensor decoded = net->decode(indices);
+  CHECK(decoded.sizes() == x.sizes());
+  CHECK((decoded - net->decoder->forward(net->quantizer->dequantize(indices))).abs().max().item<double>() < 1e-4);
 }

@@ -3,9 +3,9 @@
 #include <doctest/doctest.h>
 #include <torch/torch.h>
 
-#include "conv_program.hpp"
+#include "inference/conv_program.hpp"
 #include "networks.hpp"
-#include "winograd.hpp"
+#include "inference/winograd.hpp"
 
 using namespace bvhtok;
 using codec::ConvProgram;

@@ -11,8 +11,8 @@
 #include <sstream>
 
 #include "bvhtok/codec/codec_config.hpp"
-#include "bvhtok/plugins/model_file.hpp"
-#include "bvhtok/skeleton/atomic_file.hpp"
+#include "bvhtok/pipeline/model_file.hpp"
+#include "bvhtok/base/files.hpp"
 #include "test_support.hpp"
 #include "torch_codec.hpp"  // codec/src
 
@@ -28,7 +28,7 @@ std::map<std::string, torch::Tensor> weights(const std::string& path) {
   REQUIRE_MESSAGE(model.ok(), (model ? "" : model.error().to_string()));
   Expected<codec::CodecConfig> config = codec::parse_codec_config(model->codec_config, "vq", model->window_frames, model->feature_size);
   REQUIRE(config.ok());
-  codec::Tokenizer net(*config, model->feature_size);
+  codec::VqVae net(*config, model->feature_size);
   std::istringstream state(model->state);
   torch::serialize::InputArchive archive;
   archive.load_from(state);

@@ -14,7 +14,7 @@
 
 #include "bvhtok/codec/codecs.hpp"
 #include "bvhtok/metrics/frechet.hpp"
-#include "bvhtok/plugins/fgd_model.hpp"
+#include "bvhtok/pipeline/fgd_model.hpp"
 #include "bvhtok/skeleton/bvh_reader.hpp"
 #include "bvhtok/skeleton/joint_subset.hpp"
 #include "fgd_embedder.hpp"  // codec/src
@@ -101,7 +101,7 @@ TEST_CASE("fgd-conv learns to reconstruct chunks of real motion; features are re
   const TensorView validation{DType::Float32, {sets[1].count, 30, 45}, sets[1].values.data()};
   codec::FgdEmbedder embedder(*codec::parse_fgd_embedder_config(kTinyEmbedder), 45);
   std::vector<double> validation_losses;
-  EmbedderTrainOptions options;
+  TrainOptions options;
   options.steps = 200;
   options.threads = 1;
   REQUIRE(embedder.train({{train}, {validation}}, options, [&](const EmbedderTrainProgress& p) {

@@ -20,6 +20,12 @@ echo "$out"
 cmake -S "$source/plugins/examples/kmeans_codec" -B "$work/plugin" -DCMAKE_PREFIX_PATH="$work/prefix" \
   -DCMAKE_CXX_FLAGS="${CONSUMER_CXX_FLAGS:-}" > "$work/plugin-configure.log" || { cat "$work/plugin-configure.log"; exit 1; }
 cmake --build "$work/plugin" > "$work/plugin-build.log" || { cat "$work/plugin-build.log"; exit 1; }
+# A plugin links the plugin interface only: no pipeline, metrics, motion, audio, libsndfile or soxr.
+link_line=$(cat "$work/plugin/CMakeFiles/bvhtok_kmeans_codec.dir/link.txt")
+if echo "$link_line" | grep -qE 'pipeline|metrics|motion|audio|sndfile|soxr'; then
+  echo "the example plugin links more than the plugin interface: $link_line"; exit 1
+fi
+echo "$link_line" | grep -q 'libbvhtok_plugins' || { echo "the example plugin does not link bvhtok::plugins: $link_line"; exit 1; }
 listing=$("$work/prefix/bin/bvhtok" plugins --plugin "$work/plugin/libbvhtok_kmeans_codec.so")
 echo "$listing"
 echo "$listing" | grep -q "kmeans .*example plugin" || { echo "the example plugin was not listed"; exit 1; }

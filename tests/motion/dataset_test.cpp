@@ -6,8 +6,10 @@
 #include <fstream>
 #include <tuple>
 
+#include "bvhtok/base/files.hpp"
 #include "bvhtok/audio/audio.hpp"
 #include "bvhtok/motion/dataset.hpp"
+#include "bvhtok/motion/dataset_index.hpp"
 #include "bvhtok/motion/dataset_info.hpp"
 #include "bvhtok/motion/dataset_reader.hpp"
 #include "bvhtok/motion/features.hpp"
@@ -158,6 +160,66 @@ TEST_CASE("build a dataset: windows, drops, skipped takes, statistics, and the f
   const std::string n = std::to_string(report->windows_kept);
   CHECK(std::string(line) == "(" + n + ", 64, 108) float32 (" + n + ", 51200) int16 (" + n +
                                  ", 64) int32 (108,) (108,) 1 True True True True\n");
+}
+
+TEST_CASE("read_dataset_index: the one reader of index.json; a window of a missing take or a bad rate refused") {
+  Folder folder;
+  const fs::path out = folder.dir.path / "dataset";
+  Expected<std::vector<TakeFiles>> takes = find_takes(folder.root.string());
+  REQUIRE(takes.ok());
+  DatasetOptions options = upper_options();
+  Expected<DatasetReport> report = build_dataset(*takes, out.string(), options);
+  REQUIRE(report.ok());
+  Expected<DatasetIndex> index = read_dataset_index(out.string());
+  REQUIRE_MESSAGE(index.ok(), (index.ok() ? "" : index.error().to_string()));
+  CHECK(index->fps == options.windows.fps);
+  CHECK(index->window_frames == options.windows.frames);
+  CHECK(index->audio_rate == options.audio_rate);
+  CHECK(index->feature_size == 108);
+  CHECK(index->takes.size() == 3);
+  CHECK(index->skipped.size() == 2);
+  CHECK(index->window_take.size() == report->windows_kept);
+  CHECK(index->window_word_count.size() == report->windows_kept);
+  const std::vector<bool> validation = index->validation_windows();
+  std::size_t validation_count = 0;
+  for (std::size_t w = 0; w < validation.size(); ++w) {
+    CHECK(validation[w] == (index->takes[static_cast<std::size_t>(index->window_take[w])].split == "val"));
+    validation_count += validation[w];
+  }
+  CHECK(validation_count > 0);
+  CHECK(validation_count < validation.size());
+  // The windows loader and the summary read the same index.
+  Expected<DatasetWindows> windows = load_dataset_windows(out.string());
+  REQUIRE(windows.ok());
+  CHECK(windows->validation_total == validation_count);
+  CHECK(windows->options == index->options);
+
+  const std::string index_path = (out / "index.json").string();
+  const std::string original = file_text(index_path);
+  auto with_index = [&](const std::string& text) {
+    std::ofstream(index_path, std::ios::binary) << text;
+    return read_dataset_index(out.string());
+  };
+  std::string bad_take = original;
+  const std::size_t at = bad_take.find("\"take\": [");
+  REQUIRE(at != std::string::npos);
+  bad_take.insert(at + 9, "99,");
+  Expected<DatasetIndex> refused = with_index(bad_take);
+  REQUIRE_FALSE(refused.ok());
+  CHECK(refused.error().file == index_path);
+  CHECK(refused.error().message.find("take 99") != std::string::npos);
+  std::string bad_fps = original;
+  const std::size_t fps = bad_fps.find("\"fps\": ");
+  REQUIRE(fps != std::string::npos);
+  bad_fps.insert(fps + 7, "-");
+  refused = with_index(bad_fps);
+  REQUIRE_FALSE(refused.ok());
+  CHECK(refused.error().message.find("fps and window must be positive") != std::string::npos);
+  refused = with_index("{\"format\": \"bvhtok-dataset\", \"version\": 1}");
+  REQUIRE_FALSE(refused.ok());
+  CHECK(refused.error().message.find("malformed index") != std::string::npos);
+  CHECK_FALSE(read_dataset_summary(out.string()).ok());
+  CHECK_FALSE(load_dataset_windows(out.string()).ok());
 }
 
 TEST_CASE("dataset shards: each part reads only its windows, the parts interleave to the whole") {

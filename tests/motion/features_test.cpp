@@ -5,7 +5,7 @@
 
 #include "bvhtok/motion/features.hpp"
 #include "bvhtok/motion/npy.hpp"
-#include "bvhtok/skeleton/atomic_file.hpp"
+#include "bvhtok/base/files.hpp"
 #include "bvhtok/skeleton/forward_kinematics.hpp"
 #include "bvhtok/skeleton/joint_subset.hpp"
 #include "test_support.hpp"

@@ -206,7 +206,7 @@ TEST_CASE("TSV: space-separated DiffuseStyleGesture file: refused by default, re
   CHECK(refused.error().line == 1);
   CHECK(refused.error().column == 5);  // the space after "0.13"
   CHECK(refused.error().message ==
-        "fields are separated by spaces, not tabs (some tools write this); use --tsv-spaces to accept it");
+        "fields are separated by spaces, not tabs (some tools write this); allow space-separated fields to accept it");
 
   TranscriptReadOptions options;
   options.allow_space_separated = true;
@@ -327,7 +327,13 @@ TEST_CASE("TSV rejections: space-separated fields name the option") {
   Error e = tsv_error("0\t1\tok\n  1.5 2.25 hello\n");
   CHECK(e.line == 2);
   CHECK(e.column == 6);
-  CHECK(e.message == "fields are separated by spaces, not tabs (some tools write this); use --tsv-spaces to accept it");
+  CHECK(e.message == "fields are separated by spaces, not tabs (some tools write this); allow space-separated fields to accept it");
+  // The caller says how to accept them (the CLI names its flag); the library names no flag of its own.
+  TranscriptReadOptions cli;
+  cli.space_separated_remedy = "use --tsv-spaces to accept it";
+  Expected<Transcript> named = parse_transcript_tsv("0\t1\tok\n  1.5 2.25 hello\n", "t.tsv", cli);
+  REQUIRE_FALSE(named.ok());
+  CHECK(named.error().message == "fields are separated by spaces, not tabs (some tools write this); use --tsv-spaces to accept it");
   // Two numbers and nothing else still looks space-separated.
   CHECK(tsv_error("1 2").column == 2);
 }
@@ -616,7 +622,7 @@ TEST_CASE("read_transcript: .json in any case is JSON, anything else TSV; file e
   Expected<Transcript> spaces = read_transcript(dir.file("e.tsv"));
   REQUIRE_FALSE(spaces.ok());
   CHECK(spaces.error().to_string() == dir.file("e.tsv") + ":1:2: error: fields are separated by spaces, not tabs (some "
-                                      "tools write this); use --tsv-spaces to accept it");
+                                      "tools write this); allow space-separated fields to accept it");
   TranscriptReadOptions options;
   options.allow_space_separated = true;
   CHECK(read_transcript_tsv(dir.file("e.tsv"), options).ok());

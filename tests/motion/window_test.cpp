@@ -77,3 +77,28 @@ TEST_CASE("real GENEA transcript 009: windows inside its 10 s silences are dropp
   }
   CHECK(inside >= 2 * 5);  // each gap holds several whole windows
 }
+
+TEST_CASE("window_at is the rule of cut_windows at any start, zero-length tokens included") {
+  Transcript transcript;
+  transcript.tokens = {token(0.10, 0.50, "so"), token(0.60, 0.60, "uh"), token(0.60, 0.90, "the"),
+                       token(3.20, 3.20, "edge"), token(3.25, 3.60, "next"), token(5.00, 5.40, "thing")};
+  WindowOptions options;  // 20 fps, 64 frames, step 10, min 2 words
+  options.step = 1;
+  const std::vector<Window> windows = cut_windows(140, transcript, options);
+  REQUIRE(windows.size() == 140 - 64 + 1);
+  for (const Window& expected : windows) {
+    const Window w = window_at(expected.start_frame, transcript, options);
+    CHECK(w.start_time == expected.start_time);
+    CHECK(w.end_time == expected.end_time);
+    CHECK(w.tokens == expected.tokens);
+    CHECK(w.word_count == expected.word_count);
+    CHECK(w.kept == expected.kept);
+  }
+  // A zero-length token at the window's end time is outside it; at its start, inside.
+  CHECK(window_at(0, transcript, options).tokens == std::vector<int>{0, 1, 2});
+  CHECK(window_at(64, transcript, options).tokens == std::vector<int>{3, 4, 5});
+  // Beyond the transcript (as generation asks for the last windows): no tokens, not kept.
+  const Window late = window_at(1000, transcript, options);
+  CHECK(late.tokens.empty());
+  CHECK_FALSE(late.kept);
+}

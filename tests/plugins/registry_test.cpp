@@ -55,7 +55,7 @@ TEST_CASE("the example kmeans plugin loads, and its codec trains, encodes, decod
   CHECK((*codec)->codebook_size() == 16);
   const Tensor train = synthetic_windows(200, 1);
   std::vector<double> errors;
-  CodecTrainOptions options;
+  TrainOptions options;
   options.steps = 20;
   options.seed = 7;
   Status trained = (*codec)->train({train.view(), Tensor::floats({0, 64, 12}).view()}, options,

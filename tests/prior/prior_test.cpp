@@ -14,12 +14,12 @@
 
 #include "bvhtok/codec/codecs.hpp"
 #include "bvhtok/motion/dataset.hpp"
-#include "bvhtok/plugins/generate.hpp"
-#include "bvhtok/plugins/prior_file.hpp"
+#include "bvhtok/pipeline/generate.hpp"
+#include "bvhtok/pipeline/prior_file.hpp"
 #include "bvhtok/prior/prior_config.hpp"
 #include "bvhtok/prior/priors.hpp"
 #include "networks.hpp"  // prior/src: the key-value cache is checked against the full pass
-#include "bvhtok/skeleton/atomic_file.hpp"
+#include "bvhtok/base/files.hpp"
 #include "bvhtok/skeleton/bvh_writer.hpp"
 #include "test_support.hpp"
 
@@ -118,7 +118,7 @@ TEST_CASE("the key-value cache of sampling gives the logits of the full masked p
   torch::manual_seed(1);
   Expected<prior::PriorConfig> config = prior::parse_prior_config(kTinyConfig, tiny_shape());
   REQUIRE(config.ok());
-  prior::GptPriorNet net(*config, tiny_shape());
+  prior::GptPrior net(*config, tiny_shape());
   net->eval();
   torch::InferenceMode inference;
   const torch::Tensor condition = torch::randn({3, 4, 64});  // 16 frames / 4 per condition vector, width 64
@@ -141,7 +141,7 @@ TEST_CASE("the prior overfits a tiny dataset: validation NLL below 0.3 nats with
   const PriorShape shape = tiny_shape();
   auto prior = make_prior();
   const Windows data = make_windows(8, shape, 3);
-  PriorTrainOptions options;
+  TrainOptions options;
   options.steps = 150;
   options.seed = 2;
   options.threads = 1;
@@ -210,7 +210,7 @@ TEST_CASE("prior state: save and load give the same samples; a resumed run equal
   const PriorShape shape = tiny_shape();
   const Windows data = make_windows(8, shape, 4);
   const PriorTrainingData training{data.view(shape), {}, {}, {}};
-  PriorTrainOptions options;
+  TrainOptions options;
   options.seed = 3;
   options.threads = 1;
   options.steps = 12;
@@ -433,7 +433,7 @@ std::map<std::string, torch::Tensor> prior_weights(const std::string& path) {
   REQUIRE_MESSAGE(file.ok(), (file ? "" : file.error().to_string()));
   Expected<prior::PriorConfig> config = prior::parse_prior_config(file->prior_config, file->shape);
   REQUIRE(config.ok());
-  prior::GptPriorNet net(*config, file->shape);
+  prior::GptPrior net(*config, file->shape);
   std::istringstream state(file->state);
   torch::serialize::InputArchive archive;
   archive.load_from(state);
@@ -480,4 +480,28 @@ TEST_CASE("data-parallel prior training: 2 ranks train the weights of 1 rank; ea
                                                         " --threads 1 --steps 20 --resume " + dir.file("two.prior.ckpt") +
                                                         " -o " + dir.file("resumed.prior"));
   CHECK_MESSAGE(resumed.code == 0, resumed.output);
+}
+
+TEST_CASE("GptPrior::forward: condition encoders -> GPT-2 over [BOS, t_0 .. t_K-2], logits and the mean cross-entropy") {
+  torch::manual_seed(2);
+  const PriorShape shape = tiny_shape();
+  Expected<prior::PriorConfig> config = prior::parse_prior_config(kTinyConfig, shape);
+  REQUIRE(config.ok());
+  prior::GptPrior net(*config, shape);
+  net->eval();
+  torch::NoGradGuard no_grad;
+  const std::int64_t n = 3;
+  const torch::Tensor audio = torch::rand({n, shape.audio_samples_per_window}) * 2 - 1;
+  const torch::Tensor words = torch::randint(0, shape.vocabulary_size + 2, {n, shape.window_frames}, torch::kLong);
+  const torch::Tensor tokens = torch::randint(0, shape.codebook_size, {n, shape.tokens_per_window}, torch::kLong);
+  const prior::GptPriorOutput out = net->forward(audio, words, tokens);
+  CHECK(out.logits.sizes() == torch::IntArrayRef({n, shape.tokens_per_window, shape.codebook_size}));
+  // The decoder's inputs are the targets shifted right behind BOS (token id |V|).
+  const torch::Tensor by_hand = net->gpt(net->condition(audio, words), prior::shifted_inputs(tokens, shape.codebook_size));
+  CHECK(torch::allclose(out.logits, by_hand));
+  const double mean = torch::nn::functional::cross_entropy(by_hand.reshape({-1, shape.codebook_size}), tokens.reshape({-1})).item<double>();
+  CHECK(out.loss.item<double>() == doctest::Approx(mean).epsilon(1e-5));
+  // Normalised by another count (the whole batch of a data-parallel step): the same sum over that count.
+  CHECK(net->forward(audio, words, tokens, {}, 2.0 * out.logits.size(0) * out.logits.size(1)).loss.item<double>() ==
+        doctest::Approx(mean / 2).epsilon(1e-5));
 }

@@ -2,10 +2,11 @@
 // and output files appear whole or not at all.
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 
-#include "bvhtok/skeleton/atomic_file.hpp"
+#include "bvhtok/base/files.hpp"
 #include "bvhtok/skeleton/bvh_reader.hpp"
 #include "bvhtok/skeleton/bvh_writer.hpp"
 #include "test_support.hpp"
@@ -116,4 +117,25 @@ TEST_CASE("a changed frame rate gets a new frame time text") {
   bvh->set_frame_time(1.0 / 30);
   CHECK(bvh->frame_time_text == "0.0333333");
   CHECK(format_bvh(*bvh).find("\nFrame Time: 0.0333333\n") != std::string::npos);
+}
+
+TEST_CASE("a BVH written as a stream (header with the frame count, then motion in parts) is format_bvh's text") {
+  Bvh whole = test::genea_skeleton();
+  test::synthesise_smooth_motion(whole, 30, 40);
+  const int channels = whole.skeleton.channel_count();
+  std::string streamed = format_bvh_header(whole, whole.frames);
+  for (int first = 0; first < whole.frames; first += 7) {  // parts of 7, 7, 7, 7, 2 frames
+    Bvh part = whole;
+    part.frames = std::min(7, whole.frames - first);
+    part.values.assign(whole.values.begin() + static_cast<std::ptrdiff_t>(first) * channels,
+                       whole.values.begin() + static_cast<std::ptrdiff_t>(first + part.frames) * channels);
+    append_bvh_motion(streamed, part);
+  }
+  CHECK(streamed == format_bvh(whole));
+  const std::string header = format_bvh_header(whole, 1234);
+  CHECK(header.find("Frames: 1234\nFrame Time: " + whole.frame_time_text + "\n") != std::string::npos);
+  CHECK(header.back() == '\n');
+  Expected<Bvh> back = parse_bvh(streamed, "streamed");
+  REQUIRE(back.ok());
+  CHECK(back->frames == 30);
 }

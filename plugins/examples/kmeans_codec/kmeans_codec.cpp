@@ -17,6 +17,7 @@
 namespace {
 
 using bvhtok::Error;
+using bvhtok::general_error;
 using bvhtok::Expected;
 using bvhtok::Status;
 using bvhtok::Tensor;
@@ -36,12 +37,12 @@ Expected<KMeansConfig> parse_config(const std::string& yaml) {
     if (line.empty() || line[0] == '#') continue;
     char key[64] = {0};
     int value = 0;
-    if (std::sscanf(line.c_str(), " %63[a-z_]: %d", key, &value) != 2) return Error{"kmeans config", 0, 0, "expected 'key: number', got '" + line + "'"};
+    if (std::sscanf(line.c_str(), " %63[a-z_]: %d", key, &value) != 2) return bvhtok::file_error("kmeans config", "expected 'key: number', got '" + line + "'");
     if (std::string(key) == "codebook_size") config.codebook_size = value;
     else if (std::string(key) == "chunk") config.chunk = value;
-    else return Error{"kmeans config", 0, 0, std::string("unknown key '") + key + "': expected codebook_size or chunk"};
+    else return bvhtok::file_error("kmeans config", std::string("unknown key '") + key + "': expected codebook_size or chunk");
   }
-  if (config.codebook_size < 1 || config.chunk < 1) return Error{"kmeans config", 0, 0, "codebook_size and chunk must be >= 1"};
+  if (config.codebook_size < 1 || config.chunk < 1) return bvhtok::file_error("kmeans config", "codebook_size and chunk must be >= 1");
   return config;
 }
 
@@ -60,16 +61,16 @@ class KMeansCodec : public bvhtok::Codec {
   int tokens_per_window() const override { return frames_ / config_.chunk; }
   int codebook_size() const override { return config_.codebook_size; }
 
-  Status train(const bvhtok::CodecTrainingData& data, const bvhtok::CodecTrainOptions& options,
+  Status train(const bvhtok::CodecTrainingData& data, const bvhtok::TrainOptions& options,
                const std::function<void(const bvhtok::CodecTrainProgress&)>& progress) override {
     if (Status s = check_windows(data.train); !s) return s;
     // Each rank of a data-parallel job would hold only its shard: this codec does not synchronise, so it refuses.
     if (options.distributed.distributed())
-      return Error{"", 0, 0, "kmeans trains on one process only (started as rank " + std::to_string(options.distributed.rank) +
-                                 " of " + std::to_string(options.distributed.world_size) + ")"};
+      return general_error("kmeans trains on one process only (started as rank " + std::to_string(options.distributed.rank) +
+                                 " of " + std::to_string(options.distributed.world_size) + ")");
     const std::vector<float> points = chunk_means(data.train);
     const std::size_t n = points.size() / static_cast<std::size_t>(features_);
-    if (n == 0) return Error{"", 0, 0, "kmeans: no training windows"};
+    if (n == 0) return general_error("kmeans: no training windows");
     seed_codebook(points, n, options.seed);
     std::vector<int> assignment(n);
     for (long step = 1; step <= options.steps; ++step) {
@@ -100,7 +101,7 @@ class KMeansCodec : public bvhtok::Codec {
 
   Expected<Tensor> decode(const TensorView& indices) const override {
     if (indices.dtype != bvhtok::DType::Int32 || indices.shape.size() != 2 || indices.shape[1] != tokens_per_window())
-      return Error{"", 0, 0, "kmeans: expected int32 (N, " + std::to_string(tokens_per_window()) + ") indices, got " + indices.describe()};
+      return general_error("kmeans: expected int32 (N, " + std::to_string(tokens_per_window()) + ") indices, got " + indices.describe());
     const std::int64_t windows = indices.shape[0];
     Tensor out = Tensor::floats({windows, frames_, features_});
     const int tokens = tokens_per_window();
@@ -112,7 +113,7 @@ class KMeansCodec : public bvhtok::Codec {
         const double t = u - a;
         const std::int32_t ca = indices.i32()[w * tokens + a], cb = indices.i32()[w * tokens + b];
         if (ca < 0 || cb < 0 || ca >= config_.codebook_size || cb >= config_.codebook_size)
-          return Error{"", 0, 0, "kmeans: index out of range [0, " + std::to_string(config_.codebook_size) + ")"};
+          return general_error("kmeans: index out of range [0, " + std::to_string(config_.codebook_size) + ")");
         float* row = &out.f32[static_cast<std::size_t>((w * frames_ + f) * features_)];
         for (int p = 0; p < features_; ++p)
           row[p] = static_cast<float>((1 - t) * code(ca)[p] + t * code(cb)[p]);
@@ -122,11 +123,11 @@ class KMeansCodec : public bvhtok::Codec {
 
   Status save(std::ostream& out) const override {
     out.write(reinterpret_cast<const char*>(codebook_.data()), static_cast<std::streamsize>(codebook_.size() * sizeof(float)));
-    return out ? Status{} : Status{Error{"", 0, 0, "kmeans: write failed"}};
+    return out ? Status{} : Status{general_error("kmeans: write failed")};
   }
   Status load(std::istream& in) override {
     in.read(reinterpret_cast<char*>(codebook_.data()), static_cast<std::streamsize>(codebook_.size() * sizeof(float)));
-    return in ? Status{} : Status{Error{"", 0, 0, "kmeans: the saved codebook is truncated"}};
+    return in ? Status{} : Status{general_error("kmeans: the saved codebook is truncated")};
   }
 
  private:
@@ -134,8 +135,8 @@ class KMeansCodec : public bvhtok::Codec {
 
   Status check_windows(const TensorView& w) const {
     if (w.dtype != bvhtok::DType::Float32 || w.shape.size() != 3 || w.shape[1] != frames_ || w.shape[2] != features_)
-      return Error{"", 0, 0, "kmeans: expected float32 (N, " + std::to_string(frames_) + ", " + std::to_string(features_) +
-                                 ") windows, got " + w.describe()};
+      return general_error("kmeans: expected float32 (N, " + std::to_string(frames_) + ", " + std::to_string(features_) +
+                                 ") windows, got " + w.describe());
     return {};
   }
 
@@ -223,7 +224,7 @@ Expected<std::unique_ptr<bvhtok::Codec>> create(const std::string& yaml, int fra
   Expected<KMeansConfig> config = parse_config(yaml);
   if (!config) return config.error();
   if (frames % config->chunk != 0)
-    return Error{"", 0, 0, "kmeans: window of " + std::to_string(frames) + " frames is not a multiple of chunk " + std::to_string(config->chunk)};
+    return general_error("kmeans: window of " + std::to_string(frames) + " frames is not a multiple of chunk " + std::to_string(config->chunk));
   return std::unique_ptr<bvhtok::Codec>(new KMeansCodec(*config, frames, features));
 }
 

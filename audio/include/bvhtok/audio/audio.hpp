@@ -5,9 +5,10 @@
 #include <string>
 #include <vector>
 
-#include "bvhtok/skeleton/error.hpp"
+#include "bvhtok/base/error.hpp"
 
 namespace bvhtok {
+inline namespace audio {
 
 /// The sample rate the models use.
 constexpr int kModelSampleRate = 16000;
@@ -45,4 +46,5 @@ Expected<Audio> read_audio_at(const std::string& path, int rate = kModelSampleRa
 /// the I/O errors of write_file_atomically, each naming the path.
 Status write_wav(const std::string& path, const Audio& audio);
 
+}  // namespace audio
 }  // namespace bvhtok

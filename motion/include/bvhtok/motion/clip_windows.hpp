@@ -9,6 +9,7 @@
 #include "bvhtok/motion/dataset_reader.hpp"
 
 namespace bvhtok {
+inline namespace motion {
 
 /// Cleans each clip as build_dataset would (options.windows.fps, options.joints, options.root),
 /// cuts windows of options.windows.frames frames every options.windows.step frames, holds out every
@@ -18,4 +19,5 @@ namespace bvhtok {
 Expected<DatasetWindows> windows_from_clips(const std::vector<std::string>& bvh_paths, const DatasetOptions& options,
                                             int holdout = 5);
 
+}  // namespace motion
 }  // namespace bvhtok

@@ -13,6 +13,7 @@
 #include "bvhtok/skeleton/joint_subset.hpp"
 
 namespace bvhtok {
+inline namespace motion {
 
 struct ConvertOptions {
   std::optional<double> fps;                 ///< target frame rate; none keeps the clip's rate
@@ -31,4 +32,5 @@ Expected<Bvh> convert_clip(Bvh bvh, const ConvertOptions& options, const std::st
 Status convert_file(const std::string& input, const std::string& output_bvh, const std::string& output_features,
                     const ConvertOptions& options);
 
+}  // namespace motion
 }  // namespace bvhtok

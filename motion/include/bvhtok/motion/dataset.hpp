@@ -8,12 +8,14 @@
 #include <string>
 #include <vector>
 
+#include "bvhtok/motion/model_features.hpp"
 #include "bvhtok/motion/root.hpp"
 #include "bvhtok/motion/transcript.hpp"
 #include "bvhtok/motion/window.hpp"
 #include "bvhtok/skeleton/joint_subset.hpp"
 
 namespace bvhtok {
+inline namespace motion {
 
 /// Version of the dataset directory format written by build_dataset.
 constexpr int kDatasetFormatVersion = 1;
@@ -29,6 +31,7 @@ struct DatasetOptions {
   double audio_tolerance = 1.0;        ///< seconds of audio/motion length difference before a warning
   unsigned threads = 0;                ///< takes cleaned in parallel; 0 = one per core
   bool overwrite = false;              ///< replace an existing output directory
+  std::string overwrite_remedy = "set overwrite to replace it";  ///< said when the output exists (the CLI names its flag)
 };
 
 /// The files of one take.
@@ -85,12 +88,6 @@ Expected<CleanedFeatures> clean_features(const std::string& bvh_path, const Data
 /// cleaning on new motion (tokenize).
 Expected<DatasetOptions> dataset_options_from_json(const std::string& options_json);
 
-/// A clip on `skeleton` from a feature matrix (frames x P, not normalised, in `skeleton`'s joint
-/// order, P = 6 J + root_feature_count(mode)): rotations by Gram-Schmidt; with `velocity`, the root
-/// path is integrated from its 4 trajectory features; otherwise the root stays at its OFFSET.
-Expected<Bvh> bvh_from_feature_matrix(const Skeleton& skeleton, const float* features, int frames, int feature_size,
-                                      RootMode mode, double fps);
-
 /// A clip on a cleaned skeleton (decoded from features made with root mode `root`) put back onto the
 /// full skeleton of `template_bvh` (the original take, another take of that skeleton, or a 0-frame
 /// skeleton file), for tools that expect every joint (the GENEA visualiser). The output has the
@@ -128,4 +125,5 @@ struct WindowSpan {
 /// The clip's frames [0, total_frames) as runs of kept, dropped and uncovered frames.
 std::vector<WindowSpan> window_spans(const std::vector<Window>& windows, int total_frames, int window_frames);
 
+}  // namespace motion
 }  // namespace bvhtok

@@ -5,9 +5,10 @@
 #include <string>
 #include <vector>
 
-#include "bvhtok/skeleton/error.hpp"
+#include "bvhtok/base/error.hpp"
 
 namespace bvhtok {
+inline namespace motion {
 
 struct DatasetSummary {
   int version = 0;
@@ -29,4 +30,5 @@ struct DatasetSummary {
 /// format, a newer format version than this bvhtok reads.
 Expected<DatasetSummary> read_dataset_summary(const std::string& dir);
 
+}  // namespace motion
 }  // namespace bvhtok

@@ -4,9 +4,10 @@
 #include <string>
 #include <vector>
 
-#include "bvhtok/skeleton/error.hpp"
+#include "bvhtok/base/error.hpp"
 
 namespace bvhtok {
+inline namespace motion {
 
 /// Windows of a dataset, normalised with its statistics: (x - mean) / std, feature by feature.
 struct DatasetWindows {
@@ -47,4 +48,5 @@ void hold_out_when_no_validation(std::vector<bool>& is_validation, int holdout);
 void normalise_features(std::vector<float>& values, const std::vector<float>& mean, const std::vector<float>& std);
 void denormalise_features(std::vector<float>& values, const std::vector<float>& mean, const std::vector<float>& std);
 
+}  // namespace motion
 }  // namespace bvhtok

@@ -6,10 +6,11 @@
 #include <string>
 #include <vector>
 
-#include "bvhtok/skeleton/error.hpp"
+#include "bvhtok/base/error.hpp"
 #include "bvhtok/skeleton/skeleton.hpp"
 
 namespace bvhtok {
+inline namespace motion {
 
 /// Features of one clip. Joints are the skeleton's ROOT/JOINT nodes in skeleton (file) order; End
 /// Sites are left out.
@@ -36,4 +37,5 @@ Status write_features(const std::string& path, const Features& features);
 /// The path of the root-position file that belongs to the feature file `path`.
 std::string root_positions_path(const std::string& path);
 
+}  // namespace motion
 }  // namespace bvhtok

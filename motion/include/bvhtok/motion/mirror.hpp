@@ -11,10 +11,11 @@
 #include <string>
 #include <vector>
 
-#include "bvhtok/skeleton/error.hpp"
+#include "bvhtok/base/error.hpp"
 #include "bvhtok/skeleton/skeleton.hpp"
 
 namespace bvhtok {
+inline namespace motion {
 
 /// Which side of the body a joint name says.
 enum class BodySide { Centre, Left, Right };
@@ -31,4 +32,5 @@ Expected<std::vector<int>> mirror_partners(const Skeleton& skeleton);
 /// The mirrored clip (same hierarchy, names and channel layout).
 Expected<Bvh> mirror_left_right(const Bvh& bvh);
 
+}  // namespace motion
 }  // namespace bvhtok

@@ -9,9 +9,10 @@
 #include <string>
 #include <vector>
 
-#include "bvhtok/skeleton/error.hpp"
+#include "bvhtok/base/error.hpp"
 
 namespace bvhtok {
+inline namespace motion {
 
 /// An n-dimensional float32 array in C (row-major) order.
 struct NpyArray {
@@ -75,4 +76,5 @@ Expected<NpyIntArray<std::int16_t>> read_npy_int16_rows(const std::string& path,
 Expected<NpyIntArray<std::int32_t>> read_npy_int32_rows(const std::string& path, const std::function<bool(std::size_t row)>& keep,
                                                         std::size_t* total_rows = nullptr);
 
+}  // namespace motion
 }  // namespace bvhtok

@@ -8,11 +8,12 @@
 // result is written back in each joint's own Euler order, continuous from frame to frame.
 #pragma once
 
-#include "bvhtok/skeleton/error.hpp"
+#include "bvhtok/base/error.hpp"
 #include "bvhtok/skeleton/pose.hpp"
 #include "bvhtok/skeleton/skeleton.hpp"
 
 namespace bvhtok {
+inline namespace motion {
 
 enum class ResampleMethod {
   Interpolate,  ///< slerp / linear interpolation at the output times (any ratio)
@@ -33,4 +34,5 @@ Expected<LocalPoses> resample_to_poses(const Bvh& bvh, double fps, ResampleMetho
 /// time text kept). Errors for fps <= 0 and for Decimate with a non-integer ratio.
 Expected<Bvh> resample_to_fps(const Bvh& bvh, double fps, ResampleMethod method = ResampleMethod::Interpolate);
 
+}  // namespace motion
 }  // namespace bvhtok

@@ -18,6 +18,7 @@
 #include "bvhtok/skeleton/pose.hpp"
 
 namespace bvhtok {
+inline namespace motion {
 
 enum class RootMode { Keep, Fix, Velocity };
 
@@ -43,4 +44,5 @@ void integrate_root_velocity(LocalPoses& poses, const float* trajectory, double 
 /// Yaw (radians, about +Y) of the heading of a rotation: the angle of its +Z axis on the XZ plane.
 double heading_of(const Eigen::Quaterniond& rotation);
 
+}  // namespace motion
 }  // namespace bvhtok

@@ -11,9 +11,10 @@
 #include <string_view>
 #include <vector>
 
-#include "bvhtok/skeleton/error.hpp"
+#include "bvhtok/base/error.hpp"
 
 namespace bvhtok {
+inline namespace motion {
 
 /// One whitespace-separated token of a transcript line with its time span (seconds). A line with
 /// several tokens is spread evenly over its interval: token i of n gets
@@ -42,6 +43,8 @@ struct TranscriptReadOptions {
   /// them); the text is then everything after the second field. Off by default: such a file is
   /// refused with a message that says so.
   bool allow_space_separated = false;
+  /// How the refusal of space-separated fields says to accept them (the CLI names its flag here).
+  std::string space_separated_remedy = "allow space-separated fields to accept it";
 };
 
 /// Splits `text` into tokens and classifies each (see TimedToken); times are left at 0.
@@ -64,4 +67,5 @@ Expected<Transcript> read_transcript_json(const std::string& path);
 /// By extension: `.json` (any case) -> JSON, anything else -> TSV.
 Expected<Transcript> read_transcript(const std::string& path, const TranscriptReadOptions& options = {});
 
+}  // namespace motion
 }  // namespace bvhtok

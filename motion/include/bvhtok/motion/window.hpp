@@ -8,6 +8,7 @@
 #include "bvhtok/motion/transcript.hpp"
 
 namespace bvhtok {
+inline namespace motion {
 
 struct WindowOptions {
   double fps = 20;    ///< frame rate of the clip the windows are cut from
@@ -26,9 +27,14 @@ struct Window {
   bool kept = false;            ///< word_count >= min_words
 };
 
-/// Every window that fits in `total_frames` frames: starts 0, step, 2 step, ... while start + frames
-/// <= total_frames. A token overlaps a window when token.start < end_time and token.end > start_time
-/// (a zero-length token at t overlaps when start_time <= t < end_time).
+/// The window of `options.frames` frames that starts at frame `start_frame`, with the tokens of
+/// `transcript` (in time order) that overlap it: a token overlaps when token.start < end_time and
+/// token.end > start_time (a zero-length token at t overlaps when start_time <= t < end_time);
+/// `kept` applies `options.min_words`. The one window rule of datasets and of generation.
+Window window_at(int start_frame, const Transcript& transcript, const WindowOptions& options);
+
+/// Every window that fits in `total_frames` frames: window_at(0), window_at(step), window_at(2 step), ...
+/// while start + frames <= total_frames. Empty when frames, step or fps is not positive.
 std::vector<Window> cut_windows(int total_frames, const Transcript& transcript, const WindowOptions& options);
 
 /// The word id spoken at each of the window's frames (0: none). Frame f of the clip, at time f / fps,
@@ -39,6 +45,7 @@ template <class WordId>
 std::vector<int> frame_word_ids(const Window& window, const Transcript& transcript, const WindowOptions& options,
                                 WordId word_id);
 
+}  // namespace motion
 }  // namespace bvhtok
 
 #include "bvhtok/motion/window_impl.hpp"

@@ -5,6 +5,7 @@
 #include <cmath>
 
 namespace bvhtok {
+inline namespace motion {
 
 template <class WordId>
 std::vector<int> frame_word_ids(const Window& window, const Transcript& transcript, const WindowOptions& options,
@@ -22,4 +23,5 @@ std::vector<int> frame_word_ids(const Window& window, const Transcript& transcri
   return ids;
 }
 
+}  // namespace motion
 }  // namespace bvhtok

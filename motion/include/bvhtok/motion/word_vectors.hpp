@@ -14,9 +14,10 @@
 #include <string>
 #include <vector>
 
-#include "bvhtok/skeleton/error.hpp"
+#include "bvhtok/base/error.hpp"
 
 namespace bvhtok {
+inline namespace motion {
 
 /// Word vectors for a vocabulary, read from a .vec file.
 struct WordVectors {
@@ -38,4 +39,5 @@ inline constexpr std::size_t kMaxWordVectorLineBytes = std::size_t{16} << 20;
 /// Errors name `path` and the 1-based line (and column) of the problem; a file without vectors is one.
 Expected<WordVectors> read_word_vectors(const std::string& path, const std::vector<std::string>& vocabulary);
 
+}  // namespace motion
 }  // namespace bvhtok

@@ -11,15 +11,17 @@
 #include <memory>
 #include <string>
 
-#include "bvhtok/plugins/distributed.hpp"
 #include "bvhtok/plugins/tensor.hpp"
-#include "bvhtok/skeleton/error.hpp"
+#include "bvhtok/plugins/training.hpp"
+#include "bvhtok/base/error.hpp"
 
 namespace bvhtok {
+inline namespace plugins {
 
-/// Version of this interface (codec.hpp, prior.hpp, embedder.hpp, tensor.hpp, registry.hpp). A plugin built against
-/// another version is refused at load time, naming both versions. Bump on any change to these headers.
-constexpr int kPluginInterfaceVersion = 4;  // 3 added priors, 4 motion embedders
+/// Version of this interface (codec.hpp, prior.hpp, embedder.hpp, tensor.hpp, training.hpp, distributed.hpp,
+/// registry.hpp). A plugin built against another version is refused at load time, naming both versions. Bump
+/// on any change to these headers.
+constexpr int kPluginInterfaceVersion = 5;  // 3 added priors, 4 motion embedders, 5 one TrainOptions for all kinds
 
 /// Training data handed to a codec: normalised windows, split into training and validation sets.
 /// In a distributed run (options.distributed) each rank holds a shard: window t of the whole
@@ -30,19 +32,6 @@ struct CodecTrainingData {
   TensorView validation;  ///< float32 (M, T, P); M may be 0
   std::int64_t train_total = -1;       ///< windows of the whole training set; -1: train.shape[0] (not sharded)
   std::int64_t validation_total = -1;  ///< the same for validation
-};
-
-struct CodecTrainOptions {
-  long steps = 1000;         ///< total optimisation steps (a resumed run continues up to this count)
-  unsigned seed = 0;         ///< for reproducible runs (bit-identical on one thread)
-  unsigned threads = 1;      ///< compute threads the codec may use
-  long checkpoint_every = 0; ///< steps between calls of `checkpoint`; 0: never
-  /// Called by the codec after step `step` every `checkpoint_every` steps (the caller saves the
-  /// codec's state and training state then); an error stops training with that error.
-  std::function<Status(long step)> checkpoint;
-  /// Data-parallel training: every rank calls train() with its own shard of the windows (see
-  /// CodecTrainingData) and the same options; the ranks end with identical weights.
-  DistributedOptions distributed;
 };
 
 /// What a codec reports while it trains (a progress line is drawn from it).
@@ -71,7 +60,7 @@ class Codec {
   virtual int tokens_per_window() const = 0;
   virtual int codebook_size() const = 0;
 
-  virtual Status train(const CodecTrainingData& data, const CodecTrainOptions& options,
+  virtual Status train(const CodecTrainingData& data, const TrainOptions& options,
                        const std::function<void(const CodecTrainProgress&)>& progress) = 0;
   /// float32 (N, T, P) -> int32 (N, tokens_per_window()).
   virtual Expected<Tensor> encode(const TensorView& windows) const = 0;
@@ -86,10 +75,10 @@ class Codec {
   /// random state). After load() and load_training_state(), train() continues from that step up
   /// to options.steps. Codecs that cannot resume keep these defaults, which refuse.
   virtual Status save_training_state(std::ostream&) const {
-    return Error{"", 0, 0, "codec '" + name() + "' cannot save a training checkpoint"};
+    return general_error("codec '" + name() + "' cannot save a training checkpoint");
   }
   virtual Status load_training_state(std::istream&) {
-    return Error{"", 0, 0, "codec '" + name() + "' cannot resume training from a checkpoint"};
+    return general_error("codec '" + name() + "' cannot resume training from a checkpoint");
   }
   /// Steps trained so far (0 for a fresh codec).
   virtual long trained_steps() const { return 0; }
@@ -99,4 +88,5 @@ class Codec {
 using CodecFactory =
     std::function<Expected<std::unique_ptr<Codec>>(const std::string& config_yaml, int window_frames, int feature_size)>;
 
+}  // namespace plugins
 }  // namespace bvhtok

@@ -6,9 +6,10 @@
 
 #include <string>
 
-#include "bvhtok/skeleton/error.hpp"
+#include "bvhtok/base/error.hpp"
 
 namespace bvhtok {
+inline namespace plugins {
 
 struct DistributedOptions {
   int rank = 0;                          ///< this process, 0 .. world_size - 1 (rank 0 writes files and progress)
@@ -25,4 +26,5 @@ struct DistributedOptions {
 /// number, a rank outside 0 .. WORLD_SIZE - 1 or a port outside 1 .. 65535.
 Expected<DistributedOptions> distributed_options_from_environment();
 
+}  // namespace plugins
 }  // namespace bvhtok

@@ -15,20 +15,16 @@
 #include <vector>
 
 #include "bvhtok/plugins/tensor.hpp"
-#include "bvhtok/skeleton/error.hpp"
+#include "bvhtok/plugins/training.hpp"
+#include "bvhtok/base/error.hpp"
 
 namespace bvhtok {
+inline namespace plugins {
 
 /// Training chunks, one set per chunk length (all with the embedder's C channels).
 struct EmbedderTrainingData {
   std::vector<TensorView> train;       ///< float32 (N_i, T_i, C), N_i >= 1
   std::vector<TensorView> validation;  ///< the same lengths or empty; sets may have N = 0
-};
-
-struct EmbedderTrainOptions {
-  long steps = 3000;     ///< optimisation steps
-  unsigned seed = 0;     ///< for reproducible runs (bit-identical on one thread)
-  unsigned threads = 1;  ///< compute threads the embedder may use
 };
 
 /// What an embedder reports while it trains.
@@ -50,7 +46,7 @@ class Embedder {
   /// D, the length of a feature vector.
   virtual int feature_size() const = 0;
 
-  virtual Status train(const EmbedderTrainingData& data, const EmbedderTrainOptions& options,
+  virtual Status train(const EmbedderTrainingData& data, const TrainOptions& options,
                        const std::function<void(const EmbedderTrainProgress&)>& progress) = 0;
   /// The features of each chunk: float32 (N, D) for chunks float32 (N, T, C).
   virtual Expected<Tensor> embed(const TensorView& chunks) const = 0;
@@ -63,4 +59,5 @@ class Embedder {
 /// Creates an embedder from its YAML config (empty: all defaults) for C = `channels`.
 using EmbedderFactory = std::function<Expected<std::unique_ptr<Embedder>>(const std::string& config_yaml, int channels)>;
 
+}  // namespace plugins
 }  // namespace bvhtok

@@ -16,11 +16,12 @@
 #include <memory>
 #include <string>
 
-#include "bvhtok/plugins/distributed.hpp"
 #include "bvhtok/plugins/tensor.hpp"
-#include "bvhtok/skeleton/error.hpp"
+#include "bvhtok/plugins/training.hpp"
+#include "bvhtok/base/error.hpp"
 
 namespace bvhtok {
+inline namespace plugins {
 
 /// The sizes a prior is built for (fixed by the codec and the dataset it is trained on).
 struct PriorShape {
@@ -48,17 +49,6 @@ struct PriorTrainingData {
   TensorView word_vectors, word_vector_found;
   std::int64_t train_total = -1;       ///< windows of the whole training set; -1: not sharded
   std::int64_t validation_total = -1;  ///< the same for validation
-};
-
-struct PriorTrainOptions {
-  long steps = 2000;          ///< total optimisation steps (a resumed run continues up to this count)
-  unsigned seed = 0;          ///< for reproducible runs (bit-identical on one thread)
-  unsigned threads = 1;       ///< compute threads the prior may use
-  long checkpoint_every = 0;  ///< steps between calls of `checkpoint`; 0: never
-  /// Called after step `step` every `checkpoint_every` steps; an error stops training with it.
-  std::function<Status(long step)> checkpoint;
-  /// Data-parallel training: every rank calls train() with its shard and the same options.
-  DistributedOptions distributed;
 };
 
 /// What a prior reports while it trains.
@@ -105,7 +95,7 @@ class Prior {
   virtual std::string config_yaml() const = 0;
   virtual PriorShape shape() const = 0;
 
-  virtual Status train(const PriorTrainingData& data, const PriorTrainOptions& options,
+  virtual Status train(const PriorTrainingData& data, const TrainOptions& options,
                        const std::function<void(const PriorTrainProgress&)>& progress) = 0;
   /// The tokens of each window, drawn autoregressively (condition.tokens is not read).
   virtual Expected<PriorSample> sample(const PriorWindows& condition, const PriorSampleOptions& options) const = 0;
@@ -116,10 +106,10 @@ class Prior {
   virtual Status load(std::istream& in) = 0;
   /// What a run needs beyond `save` to continue where it stopped; the defaults refuse.
   virtual Status save_training_state(std::ostream&) const {
-    return Error{"", 0, 0, "prior '" + name() + "' cannot save a training checkpoint"};
+    return general_error("prior '" + name() + "' cannot save a training checkpoint");
   }
   virtual Status load_training_state(std::istream&) {
-    return Error{"", 0, 0, "prior '" + name() + "' cannot resume training from a checkpoint"};
+    return general_error("prior '" + name() + "' cannot resume training from a checkpoint");
   }
   /// Steps trained so far (0 for a fresh prior).
   virtual long trained_steps() const { return 0; }
@@ -128,4 +118,5 @@ class Prior {
 /// Creates a prior from its YAML config (empty: all defaults) for the given shape.
 using PriorFactory = std::function<Expected<std::unique_ptr<Prior>>(const std::string& config_yaml, const PriorShape& shape)>;
 
+}  // namespace plugins
 }  // namespace bvhtok

@@ -16,6 +16,7 @@
 #include "bvhtok/plugins/prior.hpp"
 
 namespace bvhtok {
+inline namespace plugins {
 
 /// What a plugin registers.
 struct CodecEntry {
@@ -100,6 +101,7 @@ class Registry : public PluginRegistrar {
   Status builtin_status_;
 };
 
+}  // namespace plugins
 }  // namespace bvhtok
 
 /// Defines a plugin's two entry points; the body registers its codecs, priors and embedders through `registrar`.

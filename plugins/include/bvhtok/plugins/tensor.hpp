@@ -7,6 +7,7 @@
 #include <vector>
 
 namespace bvhtok {
+inline namespace plugins {
 
 /// Int16 is only used in views (dataset audio, value / 32767 in [-1, 1]).
 enum class DType : std::uint8_t { Float32, Int32, Int16 };
@@ -37,4 +38,5 @@ struct Tensor {
   TensorView view() const;
 };
 
+}  // namespace plugins
 }  // namespace bvhtok

@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "bvhtok/plugins/prior.hpp"
-#include "bvhtok/skeleton/error.hpp"
+#include "bvhtok/base/error.hpp"
 
 namespace bvhtok::prior {
 

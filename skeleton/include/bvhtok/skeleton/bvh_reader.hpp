@@ -10,10 +10,11 @@
 #include <string>
 #include <string_view>
 
-#include "bvhtok/skeleton/error.hpp"
+#include "bvhtok/base/error.hpp"
 #include "bvhtok/skeleton/skeleton.hpp"
 
 namespace bvhtok {
+inline namespace skeleton {
 
 struct BvhReadOptions {
   /// When the `Frames:` count disagrees with the number of data rows: false (default) keeps the rows
@@ -31,7 +32,5 @@ Expected<Bvh> read_bvh(const std::string& path, const BvhReadOptions& options = 
 /// Parses BVH text held in memory; `file_name` is used in diagnostics only.
 Expected<Bvh> parse_bvh(std::string_view text, const std::string& file_name, const BvhReadOptions& options = {});
 
-/// Reads a whole file into `out`; the error names the file and the reason (errno text).
-Status read_file(const std::string& path, std::string& out);
-
+}  // namespace skeleton
 }  // namespace bvhtok

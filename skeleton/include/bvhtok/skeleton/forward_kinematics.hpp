@@ -13,6 +13,7 @@
 #include "bvhtok/skeleton/pose.hpp"
 
 namespace bvhtok {
+inline namespace skeleton {
 
 /// frames x nodes world transforms, frame-major, same indexing as LocalPoses.
 struct WorldPoses {
@@ -37,4 +38,5 @@ void forward_kinematics(const std::vector<int>& parents, const LocalPoses& poses
 /// LocalPoses is built).
 WorldPoses forward_kinematics(const Bvh& bvh);
 
+}  // namespace skeleton
 }  // namespace bvhtok

@@ -17,11 +17,12 @@
 #include <string_view>
 #include <vector>
 
-#include "bvhtok/skeleton/error.hpp"
+#include "bvhtok/base/error.hpp"
 #include "bvhtok/skeleton/pose.hpp"
 #include "bvhtok/skeleton/skeleton.hpp"
 
 namespace bvhtok {
+inline namespace skeleton {
 
 /// A named list of joint names.
 struct JointSubset {
@@ -103,4 +104,5 @@ struct UnfoldOptions {
 /// counts that differ.
 Expected<Bvh> unfold_joints(const Bvh& modelled, const Bvh& full, const UnfoldOptions& options = {});
 
+}  // namespace skeleton
 }  // namespace bvhtok

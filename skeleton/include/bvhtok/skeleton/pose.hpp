@@ -15,6 +15,7 @@
 #include "bvhtok/skeleton/skeleton.hpp"
 
 namespace bvhtok {
+inline namespace skeleton {
 
 /// frames x nodes local transforms, frame-major.
 struct LocalPoses {
@@ -51,4 +52,5 @@ EulerOrder write_order(const Joint& joint);
 LargeVector<double> channels_from_local_poses(const Skeleton& skeleton, const LocalPoses& poses,
                                               const double* first_row_hint = nullptr);
 
+}  // namespace skeleton
 }  // namespace bvhtok

@@ -14,6 +14,7 @@
 #include <string_view>
 
 namespace bvhtok {
+inline namespace skeleton {
 
 using Vector6d = Eigen::Matrix<double, 6, 1>;
 
@@ -60,4 +61,5 @@ constexpr double kPi = 3.14159265358979323846;
 constexpr double degrees_to_radians(double degrees) { return degrees * (kPi / 180.0); }
 constexpr double radians_to_degrees(double radians) { return radians * (180.0 / kPi); }
 
+}  // namespace skeleton
 }  // namespace bvhtok

@@ -9,9 +9,10 @@
 #include <string_view>
 #include <vector>
 
-#include "bvhtok/skeleton/large_buffer.hpp"
+#include "bvhtok/base/large_buffer.hpp"
 
 namespace bvhtok {
+inline namespace skeleton {
 
 /// One of the six BVH channel names. Positions are in file units (centimetres for GENEA), rotations
 /// in degrees.
@@ -89,4 +90,5 @@ struct Bvh {
   void set_frame_time(double seconds);
 };
 
+}  // namespace skeleton
 }  // namespace bvhtok

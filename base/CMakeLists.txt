@@ -1,0 +1,10 @@
+# bvhtok::base: what every other module stands on: errors with their file, line and column (Error, Expected,
+# Status), reading whole files and writing them atomically, large arrays on huge pages, YAML config helpers.
+# Depends on yaml-cpp only.
+bvhtok_module(base
+  src/error.cpp
+  src/files.cpp
+  src/large_buffer.cpp
+  src/yaml_config.cpp
+)
+target_link_libraries(bvhtok_base PUBLIC yaml-cpp)

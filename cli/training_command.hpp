@@ -1,0 +1,70 @@
+// What `codec train` and `prior train` share: their flags (--config, -o, --steps, --seed, --threads,
+// --checkpoint-every, --resume, --nproc, --dist-timeout, --plugin) and the steps around the training
+// itself (start the local ranks, find this rank, load plugins, read the config; rank 0 writes the result).
+#pragma once
+
+#include <algorithm>
+#include <cstdio>
+#include <functional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "bvhtok/plugins/training.hpp"
+#include "commands.hpp"
+#include "launch.hpp"
+
+namespace bvhtok::cli {
+
+/// The flags of a training command.
+struct TrainingFlags {
+  std::string config, output, resume;
+  std::vector<std::string> plugins;
+  long steps = 1000, checkpoint_every = 500;
+  unsigned seed = 0, threads = std::max(1u, std::thread::hardware_concurrency());
+  LaunchFlags launch;
+  std::string checkpoint() const { return output + ".ckpt"; }
+};
+
+/// Adds the shared flags to `command`: `what` names its output ("Model file", "Prior file"),
+/// `config_help` the --config flag, `steps` is the default of --steps.
+void add_training_flags(CLI::App* command, TrainingFlags& flags, const std::string& what, const std::string& config_help,
+                        long steps);
+
+/// Runs a training command: `train(options, config_yaml, lead)` trains (lead: this process is rank 0, which
+/// prints), `write(path, file)` writes the result and `summary(file)` prints it, on rank 0 only. Errors of
+/// the config (named `config_kind` by the plugin) are reported against the --config file.
+template <class File>
+int run_training_command(const TrainingFlags& flags, const std::string& config_kind,
+                         const std::function<Expected<File>(const TrainOptions&, const std::string&, bool)>& train,
+                         const std::function<Status(const std::string&, const File&)>& write,
+                         const std::function<void(const File&)>& summary) {
+  if (std::optional<int> job = spawn_local_ranks(flags.launch)) return *job;
+  const std::optional<DistributedOptions> rank = this_rank(flags.launch);
+  if (!rank) return kExitUsage;
+  if (int code = load_requested_plugins(flags.plugins); code != kExitOk) return code;
+  std::string config_yaml;
+  if (!read_config_file(flags.config, config_yaml)) return kExitInputError;
+  TrainOptions options;
+  options.distributed = *rank;
+  options.steps = flags.steps;
+  options.seed = flags.seed;
+  options.threads = flags.threads;
+  options.checkpoint_every = flags.checkpoint_every;
+  const bool lead = rank->rank == 0;
+  Expected<File> trained = train(options, config_yaml, lead);
+  name_config_file(trained, config_kind, flags.config);
+  File file;
+  if (!value_or_report(std::move(trained), file)) {
+    if (rank->distributed()) std::cerr << "rank " << rank->rank << " of " << rank->world_size << " stopped\n";
+    return kExitInputError;
+  }
+  if (!lead) return kExitOk;  // rank 0 writes
+  if (!ok_or_report(write(flags.output, file))) return kExitOutputError;
+  summary(file);
+  if (flags.checkpoint_every > 0)
+    std::printf("%s: checkpoint of the finished run (continue it with --resume and a larger --steps)\n", flags.checkpoint().c_str());
+  return kExitOk;
+}
+
+}  // namespace bvhtok::cli

@@ -1,0 +1,66 @@
+#include "inference/compiled_layers.hpp"
+
+namespace bvhtok::codec {
+
+bool is_inference_pass(const torch::nn::Module& module, const torch::Tensor& x) {
+  return !module.is_training() && !torch::GradMode::is_enabled() && x.scalar_type() == torch::kFloat && x.dim() == 3;
+}
+
+ConvProgram* CompiledLayers::current(const torch::nn::Sequential& layers) {
+  if (unsupported_) return nullptr;
+  if (!program_ || !program_->current(layers)) {
+    program_ = ConvProgram::compile(layers, input_channels_);
+    unsupported_ = !program_;
+  }
+  return program_.get();
+}
+
+ConvProgram* CompiledLayers::get(const torch::nn::Sequential& layers) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return current(layers);
+}
+
+torch::Tensor CompiledLayers::run(const torch::nn::Sequential& layers, const torch::Tensor& x) {
+  std::lock_guard<std::mutex> lock(mutex_);  // one caller at a time compiles and runs the program
+  ConvProgram* program = current(layers);
+  if (!program) return {};
+  try {
+    return program->run(x);
+  } catch (const std::exception&) {
+    return {};  // e.g. a primitive oneDNN lacks on this processor: the layers give the answer (or the error)
+  }
+}
+
+torch::Tensor upsample_then_conv(const torch::Tensor& x, const torch::nn::Conv1dImpl& conv) {
+  // With u = upsample(x): out[2t] = w0 x[t-1] + (w1 + w2) x[t], out[2t+1] = (w0 + w1) x[t] + w2 x[t+1].
+  const torch::Tensor& w = conv.weight;  // (out, in, 3)
+  const torch::Tensor w0 = w.select(2, 0), w1 = w.select(2, 1), w2 = w.select(2, 2);
+  const torch::Tensor even = torch::stack({w0, w1 + w2}, 2), odd = torch::stack({w0 + w1, w2}, 2);
+  const std::int64_t out = w.size(0), length = x.size(2);
+  const torch::Tensor bias = conv.bias.defined() ? torch::cat({conv.bias, conv.bias}) : torch::Tensor();
+  const torch::Tensor y = torch::conv1d(x, torch::cat({even, odd}, 0), bias, 1, 1);  // (N, 2 out, L + 1)
+  return torch::stack({y.slice(1, 0, out).slice(2, 0, length), y.slice(1, out, 2 * out).slice(2, 1, length + 1)}, 3)
+      .reshape({x.size(0), out, 2 * length});
+}
+
+torch::Tensor forward_polyphase(torch::nn::Sequential layers, const torch::Tensor& input) {
+  torch::Tensor x = input;
+  auto layer = layers->begin();
+  while (layer != layers->end()) {
+    const auto next = std::next(layer);
+    const auto* conv = next != layers->end() ? next->ptr()->as<torch::nn::Conv1dImpl>() : nullptr;
+    const auto* padding = conv ? c10::get_if<torch::ExpandingArray<1>>(&conv->options.padding()) : nullptr;
+    if (layer->ptr()->as<torch::nn::UpsampleImpl>() && conv && padding && (**padding)[0] == 1 &&
+        (*conv->options.kernel_size())[0] == 3 && (*conv->options.stride())[0] == 1 &&
+        (*conv->options.dilation())[0] == 1) {
+      x = upsample_then_conv(x, *conv);
+      layer = std::next(next);
+      continue;
+    }
+    x = layer->forward(x);
+    layer = next;
+  }
+  return x;
+}
+
+}  // namespace bvhtok::codec

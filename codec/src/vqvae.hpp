@@ -1,0 +1,57 @@
+// The gesture tokenizer of the seed paper: S. Lu and A. Feng, "The DeepMotion entry to the GENEA
+// Challenge 2022", ICMI '22 (International Conference on Multimodal Interaction), ACM, 2022,
+// doi:10.1145/3536221.3558059, section 4.2: a VQ-VAE that turns a window of T = 64 frames of motion
+// features into T / 4 = 16 codebook indices and back. The encoder and decoder follow T2M-GPT
+// (networks.hpp); the quantizer is the EMA vector quantizer with dead-code reset, or FSQ
+// (quantizers.hpp). Shapes: x (N, P, T) features as channels, z (N, d, T / 4), indices (N, T / 4).
+#pragma once
+
+#include <torch/torch.h>
+
+#include <functional>
+#include <memory>
+#include <random>
+
+#include "bvhtok/codec/codec_config.hpp"
+#include "networks.hpp"
+#include "quantizers.hpp"
+
+namespace bvhtok::codec {
+
+/// How a training batch's losses are normalised: by the whole batch (every rank's windows), so that
+/// the ranks' gradients add up to the batch's.
+struct LossScale {
+  std::int64_t batch_size = 0;  ///< windows of the whole batch
+  double variance = 1;          ///< of the normalised training data: the reconstruction loss is L1 / variance
+};
+
+/// What one training forward pass gives.
+struct VqVaeOutput {
+  torch::Tensor reconstruction;       ///< x_hat (N, P, T)
+  torch::Tensor indices;              ///< (N, T / 4) int64
+  torch::Tensor reconstruction_loss;  ///< scalar: sum |x_hat - x| / (batch_size T P) / variance
+  torch::Tensor loss;                 ///< scalar: reconstruction + commitment weight x commitment + velocity weight x velocity
+  int resets = 0;                     ///< dead codes the quantizer reset in this pass
+};
+
+/// The three parts of the tokenizer, saved and loaded together (their names are the archive's keys).
+struct VqVaeImpl : torch::nn::Module {
+  VqVaeImpl(const CodecConfig& config, int feature_size);
+
+  /// The training pass: encoder -> quantize (updating the codebook; `batch` gives what the quantizer
+  /// must know of the whole batch, from this rank's latents) -> decoder, and the losses.
+  VqVaeOutput forward(const torch::Tensor& x, const LossScale& scale, std::mt19937_64& rng,
+                      const std::function<BatchContext(const torch::Tensor& z)>& batch);
+  /// Inference: features (N, P, T) -> indices (N, T / 4) int64, through the encoder's inference pass.
+  torch::Tensor encode(const torch::Tensor& x);
+  /// Inference: indices (N, T / 4) int64 -> features (N, P, T), through the decoder's inference pass.
+  torch::Tensor decode(const torch::Tensor& indices);
+
+  Encoder encoder{nullptr};
+  std::shared_ptr<QuantizerImpl> quantizer;
+  Decoder decoder{nullptr};
+  double commitment_weight = 0, velocity_weight = 0;
+};
+TORCH_MODULE(VqVae);
+
+}  // namespace bvhtok::codec

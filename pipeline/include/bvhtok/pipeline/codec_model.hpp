@@ -1,0 +1,37 @@
+// Training a registered codec on a dataset into a model file, and getting the codec back from one.
+#pragma once
+
+#include <functional>
+#include <memory>
+#include <string>
+
+#include "bvhtok/plugins/codec.hpp"
+#include "bvhtok/pipeline/model_file.hpp"
+
+namespace bvhtok {
+inline namespace pipeline {
+
+struct CodecTrainRequest {
+  std::string dataset;       ///< dataset directory (data-spec/dataset.md)
+  std::string codec;         ///< registered codec name
+  std::string config_yaml;   ///< the codec's config; empty for its defaults (or the checkpoint's)
+  TrainOptions options;      ///< options.checkpoint is set by train_codec_model
+  std::string checkpoint;    ///< where checkpoints go (a model file with training state); empty: none
+  std::string resume;        ///< a checkpoint to continue from; empty: start afresh
+};
+
+/// Loads the dataset (normalised; validation = split `val`, or every 10th window), creates the codec
+/// through the registry (or restores it from `request.resume`, which must come from the same codec,
+/// config and dataset layout), trains it up to options.steps, writing `request.checkpoint`
+/// atomically every options.checkpoint_every steps and at the end (so a finished run can be
+/// extended with more steps; codecs that cannot save a training state get none), and returns the complete model file (not yet
+/// written). With options.distributed each rank reads only its shard of the windows and only rank 0
+/// writes checkpoints; every rank returns the same model.
+Expected<ModelFile> train_codec_model(const CodecTrainRequest& request,
+                                      const std::function<void(const CodecTrainProgress&)>& progress);
+
+/// The codec a model file describes, created through the registry and loaded with its state.
+Expected<std::unique_ptr<Codec>> codec_from_model(const ModelFile& model, const std::string& model_path);
+
+}  // namespace pipeline
+}  // namespace bvhtok

@@ -1,0 +1,76 @@
+// `bvhtok eval`'s pipeline: objective gesture metrics of BVH clips (data-spec/metrics.md): jerk and
+// acceleration, speed and acceleration histograms with their Hellinger distances to pooled reference
+// motion, the seam jerk ratio, beat alignment with speech onsets, diversity between clips, and the
+// Frechet Gesture Distance through a trained FGD model. Units are the clips' file units (cm for
+// GENEA) and seconds. Not to be confused with codec_eval.hpp (a codec's reconstruction error).
+#pragma once
+
+#include <cstddef>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "bvhtok/base/error.hpp"
+#include "bvhtok/metrics/metrics.hpp"
+#include "bvhtok/pipeline/fgd_model.hpp"
+#include "bvhtok/preview/plot.hpp"
+
+namespace bvhtok {
+inline namespace pipeline {
+
+/// What to measure.
+struct GestureEvalRequest {
+  std::vector<std::string> inputs;      ///< BVH clips to evaluate (files; bvh_files_in expands folders)
+  std::vector<std::string> references;  ///< reference BVH clips, pooled; empty: no histogram distances, no FGD
+  std::string audio;                    ///< speech WAV for beat alignment; empty: none
+  int seam_every = 0;                   ///< seam spacing in frames for the seam jerk ratio; 0: none
+  int seam_first = 0;                   ///< frame of the first seam; 0: at seam_every
+  const FgdExtractor* fgd = nullptr;    ///< a loaded FGD model (needs references); null: no FGD
+  std::string fgd_file;                 ///< its path, for the report
+  int bins = 50;                        ///< histogram bins
+  double velocity_max = metrics::default_velocity_bins().max;          ///< speed histogram's upper edge, units/s
+  double acceleration_max = metrics::default_acceleration_bins().max;  ///< units/s^2
+};
+
+/// The figures of one input clip.
+struct GestureClipResult {
+  std::string file;
+  metrics::JointPositions clip;                   ///< its joint positions (names, frames, fps)
+  metrics::DerivativeStats jerk, acceleration;    ///< units/s^3, units/s^2
+  metrics::Histogram velocity, acceleration_histogram;
+  std::optional<double> velocity_hellinger, acceleration_hellinger;  ///< with references
+  std::vector<double> fgd;                        ///< per chunk length of the FGD model (NaN: too few chunks)
+  std::optional<metrics::SeamRatio> seam;         ///< with seam_every
+  std::optional<double> beat_alignment;           ///< with audio
+  std::size_t motion_beats = 0;
+};
+
+/// Everything `bvhtok eval` reports.
+struct GestureEvalReport {
+  std::vector<GestureClipResult> inputs;
+  metrics::Histogram reference_velocity, reference_acceleration;  ///< pooled over the references
+  std::size_t audio_onsets = 0;
+  std::vector<int> chunk_frames;           ///< the FGD model's chunk lengths (empty without FGD)
+  std::vector<long> reference_chunks;      ///< reference chunks per chunk length
+  std::vector<double> pooled_fgd;          ///< FGD of all inputs pooled, per chunk length
+  std::optional<double> diversity;         ///< mean pairwise joint distance, with 2 or more inputs (units)
+  std::vector<std::string> notes;          ///< caveats worth printing (a rank-deficient reference covariance)
+};
+
+/// Reads every clip (BVH warnings go to `warn`), measures them and, with a request.fgd, embeds each
+/// input and reference once. Errors name the file: a clip of fewer than 4 frames, unreadable audio,
+/// inputs of different skeletons (diversity needs one), a clip lacking the FGD model's joints.
+Expected<GestureEvalReport> evaluate_gestures(const GestureEvalRequest& request,
+                                              const std::function<void(const Error&)>& warn = {});
+
+/// The report as JSON text (data-spec/metrics.md: units, options, references, audio, fgd_model, inputs,
+/// fgd, diversity), indented by 2, ending in a newline.
+std::string gesture_report_json(const GestureEvalRequest& request, const GestureEvalReport& report);
+
+/// The speed and acceleration histograms (every input, then the pooled reference when there is one)
+/// and the per-joint jerk bars, for preview::plot_charts.
+std::vector<preview::Chart> gesture_report_charts(const GestureEvalRequest& request, const GestureEvalReport& report);
+
+}  // namespace pipeline
+}  // namespace bvhtok

@@ -1,0 +1,138 @@
+#include "bvhtok/pipeline/codec_model.hpp"
+
+#include <sstream>
+
+#include "bvhtok/motion/dataset_reader.hpp"
+#include "bvhtok/plugins/registry.hpp"
+
+namespace bvhtok {
+inline namespace pipeline {
+
+namespace {
+TensorView float_view(const std::vector<float>& data, std::size_t count, int frames, int features) {
+  TensorView v;
+  v.dtype = DType::Float32;
+  v.shape = {static_cast<std::int64_t>(count), frames, features};
+  v.data = data.data();
+  return v;
+}
+
+Error unknown_codec(const std::string& name, const std::string& file) {
+  std::string known;
+  for (const CodecEntry& c : Registry::instance().codecs()) known += (known.empty() ? "" : ", ") + c.name;
+  const Status builtin = Registry::instance().load_builtin_plugins();
+  return file_error(file, "no codec named '" + name + "' is registered (known: " + (known.empty() ? "none" : known) +
+                               "); load the plugin library that provides it (by path, or from a folder on BVHTOK_PLUGIN_PATH)" +
+                               (builtin ? "" : " (the built-in plugins failed to load: " + builtin.error().to_string() + ")"));
+}
+}  // namespace
+
+namespace {
+// The header fields of the model a training run on `data` makes.
+ModelFile describe_model(const std::string& codec_name, const Codec& codec, const DatasetWindows& data) {
+  ModelFile model;
+  model.codec = codec_name;
+  model.codec_config = codec.config_yaml();
+  model.window_frames = data.frames;
+  model.feature_size = data.features;
+  model.tokens_per_window = codec.tokens_per_window();
+  model.codebook_size = codec.codebook_size();
+  model.dataset_options = data.options;
+  model.joints = data.joints;
+  model.skeleton_bvh = data.skeleton_bvh;
+  model.mean = data.mean;
+  model.std = data.std;
+  return model;
+}
+
+// `steps`: the steps done, for codecs that do not count them (trained_steps() == 0).
+Status store_state(const Codec& codec, ModelFile& model, bool with_training_state, long steps) {
+  std::ostringstream state;
+  if (Status s = codec.save(state); !s) return s;
+  model.state = state.str();
+  model.trained_steps = codec.trained_steps() > 0 ? codec.trained_steps() : steps;
+  model.training_state.clear();
+  if (!with_training_state) return {};
+  std::ostringstream training;
+  if (Status s = codec.save_training_state(training); !s) return s;
+  model.training_state = training.str();
+  return {};
+}
+
+// The codec of checkpoint `path`, ready to continue on `data`, or why it cannot.
+Expected<std::unique_ptr<Codec>> resume_codec(const std::string& path, const CodecTrainRequest& request,
+                                              const DatasetWindows& data) {
+  Expected<ModelFile> checkpoint = read_model_file(path);
+  if (!checkpoint) return checkpoint.error();
+  auto refuse = [&](const std::string& why) { return file_error(path, "cannot resume: " + why); };
+  if (checkpoint->training_state.empty())
+    return refuse("it holds no training state (a finished model, not a checkpoint)");
+  if (!request.codec.empty() && checkpoint->codec != request.codec)
+    return refuse("it is a checkpoint of codec '" + checkpoint->codec + "', not '" + request.codec + "'");
+  if (!request.config_yaml.empty() && request.config_yaml != checkpoint->codec_config)
+    return refuse("the given config differs from the checkpoint's (give none to continue with the checkpoint's)");
+  if (checkpoint->feature_size != data.features || checkpoint->window_frames != data.frames ||
+      checkpoint->joints != data.joints || checkpoint->dataset_options != data.options)
+    return refuse("the dataset's windows, joints or cleaning options differ from those it was trained on");
+  Expected<std::unique_ptr<Codec>> codec = codec_from_model(*checkpoint, path);
+  if (!codec) return codec;
+  std::istringstream training(checkpoint->training_state);
+  if (Status s = (*codec)->load_training_state(training); !s) return refuse(s.error().message);
+  return codec;
+}
+}  // namespace
+
+Expected<ModelFile> train_codec_model(const CodecTrainRequest& request,
+                                      const std::function<void(const CodecTrainProgress&)>& progress) {
+  const DistributedOptions& ranks = request.options.distributed;
+  Expected<DatasetWindows> data = load_dataset_windows(request.dataset, 10, {ranks.rank, ranks.world_size});
+  if (!data) return data.error();
+  if (data->train_total == 0) return file_error(request.dataset, "the dataset has no training windows");
+  Expected<std::unique_ptr<Codec>> codec = Error{};
+  std::string codec_name = request.codec;
+  if (!request.resume.empty()) {
+    codec = resume_codec(request.resume, request, *data);
+    if (codec) codec_name = (*codec)->name();
+  } else {
+    const CodecEntry* entry = Registry::instance().find_codec(request.codec);
+    if (!entry) return unknown_codec(request.codec, "");
+    codec = entry->create(request.config_yaml, data->frames, data->features);
+  }
+  if (!codec) return codec.error();
+  ModelFile model = describe_model(codec_name, **codec, *data);
+  TrainOptions options = request.options;
+  std::ostringstream probe;  // codecs that cannot checkpoint (the default) train without checkpoints
+  if (!request.checkpoint.empty() && options.checkpoint_every > 0 && (*codec)->save_training_state(probe).ok())
+    options.checkpoint = [&](long step) -> Status {
+      if (ranks.rank != 0) return {};  // the ranks hold the same weights: rank 0 writes them
+      ModelFile checkpoint = model;
+      if (Status s = store_state(**codec, checkpoint, true, step); !s) return s;
+      return write_model_file(request.checkpoint, checkpoint);
+    };
+  else
+    options.checkpoint_every = 0;
+  const CodecTrainingData training{float_view(data->train, data->train_count, data->frames, data->features),
+                                   float_view(data->validation, data->validation_count, data->frames, data->features),
+                                   static_cast<std::int64_t>(data->train_total),
+                                   static_cast<std::int64_t>(data->validation_total)};
+  if (Status s = (*codec)->train(training, options, progress); !s) return s.error();
+  if (options.checkpoint)  // the last checkpoint is the finished run, so --resume can extend it
+    if (Status s = options.checkpoint(options.steps); !s) return s.error();
+  if (Status s = store_state(**codec, model, false, options.steps); !s) return s.error();
+  return model;
+}
+
+Expected<std::unique_ptr<Codec>> codec_from_model(const ModelFile& model, const std::string& model_path) {
+  const CodecEntry* entry = Registry::instance().find_codec(model.codec);
+  if (!entry) return unknown_codec(model.codec, model_path);
+  Expected<std::unique_ptr<Codec>> codec = entry->create(model.codec_config, model.window_frames, model.feature_size);
+  if (!codec) return file_error(model_path, codec.error().message);
+  std::istringstream state(model.state);
+  if (Status s = (*codec)->load(state); !s) return file_error(model_path, "cannot load the codec state: " + s.error().message);
+  if ((*codec)->tokens_per_window() != model.tokens_per_window || (*codec)->codebook_size() != model.codebook_size)
+    return file_error(model_path, "the codec's shape does not match the model file's header");
+  return codec;
+}
+
+}  // namespace pipeline
+}  // namespace bvhtok

@@ -1,0 +1,208 @@
+#include "bvhtok/pipeline/gesture_eval.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+
+#include "bvhtok/audio/audio.hpp"
+#include "bvhtok/metrics/beats.hpp"
+#include "bvhtok/skeleton/bvh_reader.hpp"
+
+namespace bvhtok {
+inline namespace pipeline {
+
+namespace {
+
+using nlohmann::ordered_json;
+
+// A clip and its joint positions; an error for fewer than 4 frames (no jerk).
+Expected<Bvh> read_clip(const std::string& path, const std::function<void(const Error&)>& warn) {
+  BvhReadOptions read;
+  read.on_warning = warn;
+  Expected<Bvh> bvh = read_bvh(path, read);
+  if (bvh && bvh->frames < 4)
+    return file_error(path, "the clip has " + std::to_string(bvh->frames) + " frames; the metrics need at least 4");
+  return bvh;
+}
+
+ordered_json by_chunk_length(const std::vector<int>& chunk_frames, const std::vector<double>& values) {
+  ordered_json out = ordered_json::object();
+  for (std::size_t i = 0; i < values.size(); ++i) out[std::to_string(chunk_frames[i])] = values[i];
+  return out;
+}
+
+ordered_json per_joint(const metrics::JointPositions& clip, const std::vector<double>& values) {
+  ordered_json out = ordered_json::object();
+  for (std::size_t j = 0; j < values.size(); ++j) out[clip.names[j]] = values[j];
+  return out;
+}
+
+// Reads the references into the pooled histograms and FGD features.
+Status measure_references(const GestureEvalRequest& request, const std::function<void(const Error&)>& warn,
+                          GestureEvalReport& report, FgdFeatureSet& reference_features) {
+  for (const std::string& path : request.references) {
+    Expected<Bvh> bvh = read_clip(path, warn);
+    if (!bvh) return bvh.error();
+    const metrics::JointPositions clip = metrics::joint_positions(*bvh);
+    if (request.fgd) {
+      Expected<std::vector<Eigen::MatrixXd>> features = request.fgd->features(*bvh, path);
+      if (!features) return features.error();
+      reference_features.append(*features);
+    }
+    metrics::accumulate(report.reference_velocity, clip, 1);
+    metrics::accumulate(report.reference_acceleration, clip, 2);
+  }
+  return {};
+}
+
+// Everything measured of one input clip but FGD.
+void measure_input(const GestureEvalRequest& request, const std::vector<double>& onsets, const GestureEvalReport& report,
+                   GestureClipResult& r) {
+  r.jerk = metrics::jerk(r.clip);
+  r.acceleration = metrics::acceleration(r.clip);
+  metrics::accumulate(r.velocity, r.clip, 1);
+  metrics::accumulate(r.acceleration_histogram, r.clip, 2);
+  if (!request.references.empty()) {
+    r.velocity_hellinger = metrics::hellinger_distance(r.velocity.counts, report.reference_velocity.counts);
+    r.acceleration_hellinger = metrics::hellinger_distance(r.acceleration_histogram.counts, report.reference_acceleration.counts);
+  }
+  if (request.seam_every > 0) r.seam = metrics::seam_jerk_ratio(r.clip, request.seam_every, request.seam_first);
+  if (!request.audio.empty()) {
+    const std::vector<int> beats = metrics::motion_beats(r.clip);
+    r.beat_alignment = metrics::beat_alignment(beats, r.clip.fps, onsets);
+    r.motion_beats = beats.size();
+  }
+}
+
+}  // namespace
+
+Expected<GestureEvalReport> evaluate_gestures(const GestureEvalRequest& request, const std::function<void(const Error&)>& warn) {
+  if (request.inputs.empty()) return general_error("no BVH clips to evaluate");
+  if (request.fgd && request.references.empty()) return general_error("FGD compares with reference motion: give references");
+  const metrics::HistogramOptions velocity_bins{request.bins, request.velocity_max};
+  const metrics::HistogramOptions acceleration_bins{request.bins, request.acceleration_max};
+  GestureEvalReport report{{}, metrics::Histogram(velocity_bins), metrics::Histogram(acceleration_bins)};
+  std::vector<FgdFeatureSet> input_features(request.inputs.size());
+  FgdFeatureSet pooled_features, reference_features;
+  for (const std::string& path : request.inputs) {
+    Expected<Bvh> bvh = read_clip(path, warn);
+    if (!bvh) return bvh.error();
+    GestureClipResult r{path, metrics::joint_positions(*bvh), {}, {}, metrics::Histogram(velocity_bins),
+                        metrics::Histogram(acceleration_bins)};
+    if (request.fgd) {  // each input's features are computed once, for its own FGD and the pooled one
+      Expected<std::vector<Eigen::MatrixXd>> features = request.fgd->features(*bvh, path);
+      if (!features) return features.error();
+      input_features[report.inputs.size()].append(*features);
+      pooled_features.append(*features);
+    }
+    report.inputs.push_back(std::move(r));
+  }
+  if (Status s = measure_references(request, warn, report, reference_features); !s) return s.error();
+  std::vector<double> onsets;
+  if (!request.audio.empty()) {
+    Expected<Audio> audio = read_audio_at(request.audio);
+    if (!audio) return audio.error();
+    onsets = metrics::audio_onsets(*audio);
+    report.audio_onsets = onsets.size();
+  }
+  const metrics::JointPositions& first = report.inputs.front().clip;
+  for (const GestureClipResult& r : report.inputs)
+    if (r.clip.joints != first.joints)
+      return file_error(r.file, "has " + std::to_string(r.clip.joints) + " joints but " + report.inputs.front().file + " has " +
+                                    std::to_string(first.joints) + ": diversity needs clips of one skeleton");
+  if (request.fgd) {
+    const FgdModelFile& model = request.fgd->model();
+    report.chunk_frames = model.chunk_frames;
+    for (std::size_t i = 0; i < model.chunk_frames.size(); ++i) {
+      const long rows = static_cast<long>(reference_features.by_length[i].rows());
+      report.reference_chunks.push_back(rows);
+      if (rows <= model.feature_size)
+        report.notes.push_back("the reference has " + std::to_string(rows) + " chunks of " + std::to_string(model.chunk_frames[i]) +
+                               " frames for " + std::to_string(model.feature_size) +
+                               " features: too few for a full-rank covariance, so that FGD is a rough estimate (use more "
+                               "reference motion)");
+    }
+    report.pooled_fgd = fgd_per_chunk_length(pooled_features, reference_features);
+  }
+  for (std::size_t i = 0; i < report.inputs.size(); ++i) {
+    measure_input(request, onsets, report, report.inputs[i]);
+    if (request.fgd) report.inputs[i].fgd = fgd_per_chunk_length(input_features[i], reference_features);
+  }
+  if (report.inputs.size() > 1) {
+    std::vector<const metrics::JointPositions*> clips;
+    for (const GestureClipResult& r : report.inputs) clips.push_back(&r.clip);
+    report.diversity = metrics::diversity(clips);
+  }
+  return report;
+}
+
+std::string gesture_report_json(const GestureEvalRequest& request, const GestureEvalReport& report) {
+  ordered_json out;
+  out["units"] = {{"position", "file units (cm for GENEA)"}, {"jerk", "units/s^3"}, {"acceleration", "units/s^2"},
+                  {"diversity", "units"}};
+  out["options"] = {{"bins", request.bins}, {"velocity_max", request.velocity_max}, {"acceleration_max", request.acceleration_max},
+                    {"seam_every", request.seam_every},
+                    {"seam_first", request.seam_first > 0 ? request.seam_first : request.seam_every}};
+  out["references"] = request.references;
+  if (!request.audio.empty()) out["audio"] = {{"file", request.audio}, {"onsets", report.audio_onsets}};
+  if (request.fgd) {
+    ordered_json reference_chunks = ordered_json::object();
+    for (std::size_t i = 0; i < report.chunk_frames.size(); ++i)
+      reference_chunks[std::to_string(report.chunk_frames[i])] = report.reference_chunks[i];
+    out["fgd_model"] = {{"file", request.fgd_file}, {"embedder", request.fgd->model().embedder},
+                        {"chunk_frames", report.chunk_frames}, {"reference_chunks", reference_chunks}};
+  }
+  ordered_json inputs = ordered_json::array();
+  for (const GestureClipResult& r : report.inputs) {
+    ordered_json entry = {{"file", r.file}, {"frames", r.clip.frames}, {"fps", r.clip.fps}, {"joints", r.clip.joints},
+                          {"jerk", r.jerk.mean}, {"acceleration", r.acceleration.mean},
+                          {"jerk_per_joint", per_joint(r.clip, r.jerk.per_joint)},
+                          {"acceleration_per_joint", per_joint(r.clip, r.acceleration.per_joint)}};
+    if (r.velocity_hellinger) {
+      entry["velocity_hellinger"] = *r.velocity_hellinger;
+      entry["acceleration_hellinger"] = *r.acceleration_hellinger;
+    }
+    if (request.fgd) entry["fgd"] = by_chunk_length(report.chunk_frames, r.fgd);
+    if (r.seam) {
+      entry["seam_jerk_ratio"] = r.seam->ratio;
+      entry["seam_jerk"] = r.seam->seam;
+      entry["non_seam_jerk"] = r.seam->elsewhere;
+    }
+    if (r.beat_alignment) {
+      entry["beat_alignment"] = *r.beat_alignment;
+      entry["motion_beats"] = r.motion_beats;
+    }
+    inputs.push_back(std::move(entry));
+  }
+  out["inputs"] = std::move(inputs);
+  if (request.fgd) out["fgd"] = by_chunk_length(report.chunk_frames, report.pooled_fgd);
+  if (report.diversity) out["diversity"] = *report.diversity;
+  return out.dump(2) + "\n";
+}
+
+std::vector<preview::Chart> gesture_report_charts(const GestureEvalRequest& request, const GestureEvalReport& report) {
+  preview::Chart speed, acceleration, jerk;
+  speed.title = "JOINT SPEED (UNITS/S)";
+  speed.x_max = request.velocity_max;
+  acceleration.title = "JOINT ACCELERATION (UNITS/S^2)";
+  acceleration.x_max = request.acceleration_max;
+  jerk.kind = preview::Chart::Kind::Bars;
+  jerk.title = "MEAN JERK PER JOINT (UNITS/S^3)";
+  jerk.categories = report.inputs.front().clip.names;
+  for (const GestureClipResult& r : report.inputs) {
+    const std::string name = std::filesystem::path(r.file).filename().string();
+    speed.series.push_back({name, r.velocity.counts});
+    acceleration.series.push_back({name, r.acceleration_histogram.counts});
+    jerk.series.push_back({name, r.jerk.per_joint});
+  }
+  if (!request.references.empty()) {
+    speed.series.push_back({"reference", report.reference_velocity.counts});
+    acceleration.series.push_back({"reference", report.reference_acceleration.counts});
+  }
+  return {speed, acceleration, jerk};
+}
+
+}  // namespace pipeline
+}  // namespace bvhtok

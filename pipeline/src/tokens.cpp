@@ -1,0 +1,154 @@
+#include "bvhtok/pipeline/tokens.hpp"
+
+#include <nlohmann/json.hpp>
+#include <zlib.h>
+
+#include <algorithm>
+
+#include "bvhtok/motion/dataset.hpp"
+#include "bvhtok/motion/dataset_reader.hpp"
+#include "bvhtok/base/files.hpp"
+#include "bvhtok/skeleton/bvh_reader.hpp"
+
+namespace bvhtok {
+inline namespace pipeline {
+
+using nlohmann::json;
+
+std::uint32_t model_identity(const ModelFile& model) {
+  const std::string text = json({model.codec, model.codec_config, model.window_frames, model.feature_size,
+                                 model.tokens_per_window, model.codebook_size, model.dataset_options, model.joints})
+                               .dump();
+  return static_cast<std::uint32_t>(crc32(0L, reinterpret_cast<const Bytef*>(text.data()), static_cast<uInt>(text.size())));
+}
+
+Status write_token_file(const std::string& path, const TokenFile& t) {
+  json windows = json::array();
+  for (std::size_t w = 0; w < t.start_frames.size(); ++w)
+    windows.push_back(std::vector<std::int32_t>(t.tokens.begin() + static_cast<std::ptrdiff_t>(w * static_cast<std::size_t>(t.tokens_per_window)),
+                                                t.tokens.begin() + static_cast<std::ptrdiff_t>((w + 1) * static_cast<std::size_t>(t.tokens_per_window))));
+  const json doc = {{"format", "bvhtok-tokens"}, {"version", 1}, {"source", t.source}, {"codec", t.codec},
+                    {"model_id", t.model_crc}, {"fps", t.fps}, {"window", t.window}, {"step", t.step},
+                    {"frames", t.frames}, {"tokens_per_window", t.tokens_per_window},
+                    {"start_frames", t.start_frames}, {"tokens", windows}};
+  return write_file_atomically(path, doc.dump() + "\n");
+}
+
+Expected<TokenFile> read_token_file(const std::string& path) {
+  std::string text;
+  if (Status s = read_file(path, text); !s) return s.error();
+  try {
+    const json doc = json::parse(text);
+    if (doc.value("format", "") != "bvhtok-tokens") return file_error(path, "not a bvhtok token file");
+    if (doc.at("version").get<int>() != 1) return file_error(path, "unsupported token file version");
+    TokenFile t;
+    t.source = doc.at("source").get<std::string>();
+    t.codec = doc.at("codec").get<std::string>();
+    t.model_crc = doc.at("model_id").get<std::uint32_t>();
+    t.fps = doc.at("fps").get<double>();
+    t.window = doc.at("window").get<int>();
+    t.step = doc.at("step").get<int>();
+    t.frames = doc.at("frames").get<int>();
+    t.tokens_per_window = doc.at("tokens_per_window").get<int>();
+    t.start_frames = doc.at("start_frames").get<std::vector<int>>();
+    const auto& windows = doc.at("tokens");
+    if (windows.size() != t.start_frames.size()) return file_error(path, "token rows and start frames differ in number");
+    if (t.start_frames.empty() || t.window <= 0 || t.tokens_per_window <= 0 || !(t.fps > 0))
+      return file_error(path, "no windows, or a window, token count or frame rate that is not positive");
+    // The windows cover the clip up to its last frame: a frame count beyond that is corrupt (and would
+    // make decode allocate for frames nobody encoded).
+    if (t.frames != *std::max_element(t.start_frames.begin(), t.start_frames.end()) + t.window)
+      return file_error(path, "'frames' (" + std::to_string(t.frames) + ") does not end where the last window ends");
+    for (std::size_t w = 0; w < windows.size(); ++w) {
+      const auto row = windows.at(w).get<std::vector<std::int32_t>>();
+      if (row.size() != static_cast<std::size_t>(t.tokens_per_window))
+        return file_error(path, "window " + std::to_string(w) + " holds " + std::to_string(row.size()) + " tokens, expected " +
+                                     std::to_string(t.tokens_per_window));
+      if (t.start_frames[w] < 0 || t.start_frames[w] + t.window > t.frames)
+        return file_error(path, "window " + std::to_string(w) + " lies outside the clip's " + std::to_string(t.frames) + " frames");
+      t.tokens.insert(t.tokens.end(), row.begin(), row.end());
+    }
+    return t;
+  } catch (const json::exception& e) {
+    return file_error(path, std::string("malformed token file: ") + e.what());
+  }
+}
+
+Expected<TokenFile> tokenize_bvh(const std::string& bvh_path, const ModelFile& model, const Codec& codec) {
+  Expected<DatasetOptions> options = dataset_options_from_json(model.dataset_options);
+  if (!options) return file_error(bvh_path, options.error().message);
+  Expected<CleanedFeatures> clean = clean_features(bvh_path, *options);
+  if (!clean) return clean.error();
+  if (clean->feature_size != model.feature_size || clean->joints != model.joints)
+    return file_error(bvh_path, "cleaned to " + std::to_string(clean->feature_size) + " features, but the model takes " +
+                                     std::to_string(model.feature_size) + " (another skeleton?)");
+  const int window = model.window_frames, step = options->windows.step;
+  if (clean->frames < window)
+    return file_error(bvh_path, "the clip has " + std::to_string(clean->frames) + " frames after cleaning, fewer than one window of " +
+                                     std::to_string(window));
+  TokenFile out;
+  out.source = bvh_path;
+  out.codec = model.codec;
+  out.model_crc = model_identity(model);
+  out.fps = options->windows.fps;
+  out.window = window;
+  out.step = step;
+  out.frames = clean->frames;
+  out.tokens_per_window = model.tokens_per_window;
+  for (int s = 0; s + window <= clean->frames; s += step) out.start_frames.push_back(s);
+  if (out.start_frames.back() + window < clean->frames) out.start_frames.push_back(clean->frames - window);
+  const std::size_t size = static_cast<std::size_t>(window) * static_cast<std::size_t>(model.feature_size);
+  std::vector<float> windows(out.start_frames.size() * size);
+  for (std::size_t w = 0; w < out.start_frames.size(); ++w)
+    std::copy_n(clean->features.data() + static_cast<std::size_t>(out.start_frames[w]) * static_cast<std::size_t>(model.feature_size), size,
+                windows.data() + w * size);
+  normalise_features(windows, model.mean, model.std);
+  TensorView view;
+  view.shape = {static_cast<std::int64_t>(out.start_frames.size()), window, model.feature_size};
+  view.data = windows.data();
+  Expected<Tensor> tokens = codec.encode(view);
+  if (!tokens) return file_error(bvh_path, tokens.error().message);
+  out.tokens = tokens->i32;
+  return out;
+}
+
+Expected<Bvh> decode_tokens(const TokenFile& tokens, const ModelFile& model, const Codec& codec) {
+  if (tokens.model_crc != model_identity(model) || tokens.tokens_per_window != model.tokens_per_window)
+    return file_error(tokens.source, "these tokens were made by another model (codec '" + tokens.codec + "')");
+  Expected<DatasetOptions> options = dataset_options_from_json(model.dataset_options);
+  if (!options) return options.error();
+  Tensor indices = Tensor::ints({static_cast<std::int64_t>(tokens.start_frames.size()), tokens.tokens_per_window});
+  indices.i32 = tokens.tokens;
+  Expected<Tensor> windows = codec.decode(indices.view());
+  if (!windows) return windows.error();
+  denormalise_features(windows->f32, model.mean, model.std);
+  const std::size_t p = static_cast<std::size_t>(model.feature_size);
+  std::vector<double> sum(static_cast<std::size_t>(tokens.frames) * p, 0.0), weight(static_cast<std::size_t>(tokens.frames), 0.0);
+  for (std::size_t w = 0; w < tokens.start_frames.size(); ++w)
+    for (int f = 0; f < tokens.window; ++f) {
+      const double edge = std::min(f + 1, tokens.window - f);  // 1 at the edges, largest in the middle
+      const std::size_t frame = static_cast<std::size_t>(tokens.start_frames[w] + f);
+      const float* row = &windows->f32[(w * static_cast<std::size_t>(tokens.window) + static_cast<std::size_t>(f)) * p];
+      for (std::size_t k = 0; k < p; ++k) sum[frame * p + k] += edge * row[k];
+      weight[frame] += edge;
+    }
+  std::vector<float> blended(sum.size());
+  for (std::size_t i = 0; i < sum.size(); ++i) blended[i] = static_cast<float>(weight[i / p] > 0 ? sum[i] / weight[i / p] : 0.0);
+  Expected<Bvh> skeleton = parse_bvh(model.skeleton_bvh, "model skeleton");
+  if (!skeleton) return skeleton.error();
+  return bvh_from_feature_matrix(skeleton->skeleton, blended.data(), tokens.frames, model.feature_size, options->root, tokens.fps);
+}
+
+Expected<Bvh> decode_tokens_onto_template(const TokenFile& tokens, const ModelFile& model, const Codec& codec,
+                                          const std::string& template_path) {
+  Expected<Bvh> template_bvh = read_bvh(template_path);
+  if (!template_bvh) return template_bvh.error();
+  Expected<DatasetOptions> options = dataset_options_from_json(model.dataset_options);
+  if (!options) return options.error();
+  Expected<Bvh> decoded = decode_tokens(tokens, model, codec);
+  if (!decoded) return decoded.error();
+  return unfold_onto_template(*decoded, *template_bvh, options->root, template_path);
+}
+
+}  // namespace pipeline
+}  // namespace bvhtok

@@ -1,0 +1,70 @@
+// The one training loop of the torch plugins (the codec and the prior): compute threads, the ranks of a
+// data-parallel job, every rank starting from rank 0's weights, then step after step up to
+// options.steps with validation now and then, a progress report after every step, checkpoints, and
+// the check that every rank still holds the same weights before each checkpoint and at the end.
+#pragma once
+
+#include <torch/torch.h>
+
+#include <algorithm>
+#include <functional>
+#include <string>
+
+#include "bvhtok/base/error.hpp"
+#include "bvhtok/plugins/training.hpp"
+#include "bvhtok/torch_support/collective.hpp"
+#include "bvhtok/torch_support/torch_support.hpp"
+
+namespace bvhtok::torch_support {
+
+/// What a model gives the loop. `Progress` has the fields step, steps and communication_seconds
+/// (CodecTrainProgress, PriorTrainProgress).
+template <class Progress>
+struct TrainingHooks {
+  std::string label;                 ///< the run's errors start with it ("training the prior as rank 1 of 2 ...")
+  std::string weights;               ///< names the weights in the same-weights check ("codec (and codebook)", "prior")
+  std::function<void()> prepare;     ///< builds a fresh network when there is none (before the weights are shared)
+  std::function<torch::nn::Module&()> network;  ///< the network (after prepare)
+  std::function<long()> steps_done;  ///< the model's step counter, advanced by `step`
+  /// One optimisation step over a batch drawn for this rank; returns what it measured.
+  std::function<Progress(Collective&)> step;
+  long validate_every = 0;           ///< steps between validations (and at the last step); 0: never
+  /// Fills the validation fields of `progress` (the network is in eval mode meanwhile). Empty: no validation.
+  std::function<void(Progress&, Collective&)> validate;
+  std::function<void(const Progress&)> progress;  ///< may be empty
+};
+
+/// Runs the loop of `hooks` with `options`; errors (torch's too) come back as an Error starting with
+/// hooks.label.
+template <class Progress>
+Status run_training(const TrainOptions& options, const TrainingHooks<Progress>& hooks) {
+  return guarded(hooks.label.c_str(), [&]() -> Status {
+    torch::set_num_threads(static_cast<int>(std::max(1u, options.threads)));
+    Collective ranks(options.distributed);
+    hooks.prepare();
+    torch::nn::Module& network = hooks.network();
+    ranks.broadcast(state_tensors(network));  // every rank starts from rank 0's weights
+    network.train();
+    while (hooks.steps_done() < options.steps) {
+      Progress p = hooks.step(ranks);
+      const long step = hooks.steps_done();
+      p.step = step;
+      p.steps = options.steps;
+      if (hooks.validate && hooks.validate_every > 0 && (step % hooks.validate_every == 0 || step == options.steps)) {
+        network.eval();
+        hooks.validate(p, ranks);
+        network.train();
+      }
+      p.communication_seconds = ranks.seconds_communicating();
+      if (hooks.progress) hooks.progress(p);
+      if (options.checkpoint && options.checkpoint_every > 0 && step % options.checkpoint_every == 0 && step < options.steps) {
+        if (Status s = check_same_everywhere(ranks, network, hooks.weights); !s) return s;
+        if (Status s = options.checkpoint(step); !s) return s;
+      }
+    }
+    network.eval();
+    return check_same_everywhere(ranks, network, hooks.weights);
+  });
+}
+
+}  // namespace bvhtok::torch_support

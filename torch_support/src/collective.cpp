@@ -1,0 +1,137 @@
+#include "bvhtok/torch_support/collective.hpp"
+
+#include <torch/csrc/distributed/c10d/ProcessGroupGloo.hpp>
+#include <torch/csrc/distributed/c10d/TCPStore.hpp>
+
+#include <chrono>
+#include <cstdio>
+
+namespace bvhtok::torch_support {
+
+struct Collective::Group {
+  c10::intrusive_ptr<c10d::Store> store;
+  c10::intrusive_ptr<c10d::ProcessGroupGloo> gloo;
+};
+
+Collective::Collective(const DistributedOptions& options) : options_(options) {
+  if (!options.distributed()) return;
+  const auto timeout = std::chrono::milliseconds(static_cast<long>(options.timeout_seconds * 1000));
+  c10d::TCPStoreOptions store;
+  store.port = static_cast<std::uint16_t>(options.master_port);
+  store.isServer = options.rank == 0;
+  store.numWorkers = static_cast<std::size_t>(options.world_size);
+  store.waitWorkers = false;
+  store.timeout = timeout;
+  group_ = std::make_unique<Group>();
+  group_->store = c10::make_intrusive<c10d::TCPStore>(options.master_address, store);
+  auto group = c10d::ProcessGroupGloo::Options::create(timeout);
+  group->devices.push_back(c10d::ProcessGroupGloo::createDefaultDevice());
+  group->threads = 1;
+  group_->gloo = c10::make_intrusive<c10d::ProcessGroupGloo>(group_->store, options.rank, options.world_size, group);
+}
+
+Collective::~Collective() = default;
+
+void Collective::sum(torch::Tensor& tensor) {
+  if (!distributed()) return;
+  const auto start = std::chrono::steady_clock::now();
+  std::vector<torch::Tensor> tensors{tensor};
+  group_->gloo->allreduce(tensors)->wait();
+  seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+void Collective::sum(const std::vector<torch::Tensor>& tensors) {
+  if (!distributed() || tensors.empty()) return;
+  std::vector<torch::Tensor> floats, flat;
+  for (const torch::Tensor& t : tensors) {
+    if (t.scalar_type() == torch::kFloat) {
+      floats.push_back(t);
+      flat.push_back(t.reshape({-1}));
+    } else {
+      torch::Tensor own = t.contiguous();
+      sum(own);
+      if (!own.is_same(t)) t.copy_(own);
+    }
+  }
+  if (floats.empty()) return;
+  torch::Tensor buffer = torch::cat(flat);
+  sum(buffer);
+  std::int64_t at = 0;
+  for (const torch::Tensor& t : floats) {
+    const std::int64_t n = t.numel();
+    t.copy_(buffer.slice(0, at, at + n).view_as(t));
+    at += n;
+  }
+}
+
+void Collective::broadcast(torch::Tensor& tensor, int root) {
+  if (!distributed()) return;
+  const auto start = std::chrono::steady_clock::now();
+  std::vector<torch::Tensor> tensors{tensor};
+  c10d::BroadcastOptions options;
+  options.rootRank = root;
+  group_->gloo->broadcast(tensors, options)->wait();
+  seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+void Collective::broadcast(const std::vector<torch::Tensor>& tensors) {
+  for (torch::Tensor t : tensors) broadcast(t);
+}
+
+bool Collective::same_everywhere(const std::vector<torch::Tensor>& tensors) {
+  if (!distributed()) return true;
+  double differs = 0;
+  for (const torch::Tensor& t : tensors) {
+    torch::Tensor theirs = t.detach().clone().contiguous();
+    broadcast(theirs);
+    if (!torch::equal(theirs, t.detach())) differs = 1;
+  }
+  torch::Tensor flag = torch::tensor({differs});
+  sum(flag);
+  return flag.item<double>() == 0;
+}
+
+BatchShare draw_batch_share(std::mt19937_64& rng, std::int64_t total, int batch_size, const Collective& ranks) {
+  std::uniform_int_distribution<std::int64_t> pick(0, total - 1);
+  BatchShare share;
+  for (int b = 0; b < batch_size; ++b) {
+    const std::int64_t t = pick(rng);
+    if (t % ranks.world_size() != ranks.rank()) continue;
+    share.rows.push_back(t / ranks.world_size());
+    share.positions.push_back(b);
+  }
+  return share;
+}
+
+void sum_gradients(Collective& ranks, torch::nn::Module& module) {
+  if (!ranks.distributed()) return;
+  std::vector<torch::Tensor> gradients;
+  for (torch::Tensor& p : module.parameters()) {
+    if (!p.mutable_grad().defined()) p.mutable_grad() = torch::zeros_like(p);
+    gradients.push_back(p.mutable_grad());
+  }
+  ranks.sum(gradients);
+}
+
+std::vector<torch::Tensor> state_tensors(torch::nn::Module& module) {
+  std::vector<torch::Tensor> out;
+  for (const torch::Tensor& p : module.parameters()) out.push_back(p.detach());
+  for (const torch::Tensor& b : module.buffers()) out.push_back(b);
+  return out;
+}
+
+Status check_same_everywhere(Collective& ranks, torch::nn::Module& module, const std::string& what) {
+  if (ranks.same_everywhere(state_tensors(module))) return {};
+  return general_error("the ranks' " + what + " weights differ (rank " + std::to_string(ranks.rank()) +
+                       "): a rank computed something else; was every rank started with the same options?");
+}
+
+std::string training_label(const std::string& what, const DistributedOptions& job) {
+  if (!job.distributed()) return what;
+  char timeout[32];
+  std::snprintf(timeout, sizeof timeout, "%g", job.timeout_seconds);
+  return what + " as rank " + std::to_string(job.rank) + " of " + std::to_string(job.world_size) +
+         " (another rank stopped, or did not answer within the timeout of " + timeout + " s)";
+}
+
+}  // namespace bvhtok::torch_support
