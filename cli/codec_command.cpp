@@ -49,17 +49,13 @@ int run_train(const TrainFlags& flags) {
     return kExitUsage;
   }
   TrainProgress progress;
-  return run_training_command<ModelFile>(
-      flags.training, "codec config",
-      [&](const TrainOptions& options, const std::string& config_yaml, bool lead) {
-        CodecTrainRequest request;
-        request.dataset = flags.dataset;
-        request.codec = flags.codec;
-        request.config_yaml = config_yaml;
-        request.options = options;
-        request.checkpoint = flags.training.checkpoint();
-        request.resume = flags.training.resume;
-        return train_codec_model(request, [&](const CodecTrainProgress& p) {
+  CodecTrainRequest request;
+  request.dataset = flags.dataset;
+  request.codec = flags.codec;
+  return run_training_command<ModelFile, CodecTrainRequest>(
+      flags.training, request, "codec config",
+      [&](const CodecTrainRequest& r, bool lead) {
+        return train_codec_model(r, [&](const CodecTrainProgress& p) {
           if (lead) progress(p);
         });
       },

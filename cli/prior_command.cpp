@@ -39,21 +39,17 @@ class PriorProgressLine {
 
 int run_prior_train(const PriorTrainFlags& flags) {
   PriorProgressLine progress;
-  return run_training_command<PriorFile>(
-      flags.training, "prior config",
-      [&](const TrainOptions& options, const std::string& config_yaml, bool lead) {
-        PriorTrainRequest request;
-        request.dataset = flags.dataset;
-        request.codec_model = flags.codec;
-        request.prior = flags.prior;
-        request.word_vectors = flags.word_vectors;
-        request.cache_dir = flags.cache;
-        request.config_yaml = config_yaml;
-        request.options = options;
-        request.checkpoint = flags.training.checkpoint();
-        request.resume = flags.training.resume;
+  PriorTrainRequest request;
+  request.dataset = flags.dataset;
+  request.codec_model = flags.codec;
+  request.prior = flags.prior;
+  request.word_vectors = flags.word_vectors;
+  request.cache_dir = flags.cache;
+  return run_training_command<PriorFile, PriorTrainRequest>(
+      flags.training, request, "prior config",
+      [&](const PriorTrainRequest& r, bool lead) {
         return train_prior_model(
-            request,
+            r,
             [&](const PriorTrainProgress& p) {
               if (lead) progress(p);
             },

@@ -10,7 +10,7 @@
 #include <thread>
 #include <vector>
 
-#include "bvhtok/plugins/training.hpp"
+#include "bvhtok/pipeline/train_request.hpp"
 #include "commands.hpp"
 #include "launch.hpp"
 
@@ -31,28 +31,29 @@ struct TrainingFlags {
 void add_training_flags(CLI::App* command, TrainingFlags& flags, const std::string& what, const std::string& config_help,
                         long steps);
 
-/// Runs a training command: `train(options, config_yaml, lead)` trains (lead: this process is rank 0, which
-/// prints), `write(path, file)` writes the result and `summary(file)` prints it, on rank 0 only. Errors of
-/// the config (named `config_kind` by the plugin) are reported against the --config file.
-template <class File>
-int run_training_command(const TrainingFlags& flags, const std::string& config_kind,
-                         const std::function<Expected<File>(const TrainOptions&, const std::string&, bool)>& train,
+/// Runs a training command: fills the shared part of `request` (a CodecTrainRequest or PriorTrainRequest)
+/// from the flags, then `train(request, lead)` trains (lead: this process is rank 0, which prints);
+/// `write(path, file)` writes the result and `summary(file)` prints it, on rank 0 only. Errors of the
+/// config (named `config_kind` by the plugin) are reported against the --config file.
+template <class File, class Request>
+int run_training_command(const TrainingFlags& flags, Request request, const std::string& config_kind,
+                         const std::function<Expected<File>(const Request&, bool)>& train,
                          const std::function<Status(const std::string&, const File&)>& write,
                          const std::function<void(const File&)>& summary) {
   if (std::optional<int> job = spawn_local_ranks(flags.launch)) return *job;
   const std::optional<DistributedOptions> rank = this_rank(flags.launch);
   if (!rank) return kExitUsage;
   if (int code = load_requested_plugins(flags.plugins); code != kExitOk) return code;
-  std::string config_yaml;
-  if (!read_config_file(flags.config, config_yaml)) return kExitInputError;
-  TrainOptions options;
-  options.distributed = *rank;
-  options.steps = flags.steps;
-  options.seed = flags.seed;
-  options.threads = flags.threads;
-  options.checkpoint_every = flags.checkpoint_every;
+  if (!read_config_file(flags.config, request.config_yaml)) return kExitInputError;
+  request.options.distributed = *rank;
+  request.options.steps = flags.steps;
+  request.options.seed = flags.seed;
+  request.options.threads = flags.threads;
+  request.options.checkpoint_every = flags.checkpoint_every;
+  request.checkpoint = flags.checkpoint();
+  request.resume = flags.resume;
   const bool lead = rank->rank == 0;
-  Expected<File> trained = train(options, config_yaml, lead);
+  Expected<File> trained = train(request, lead);
   name_config_file(trained, config_kind, flags.config);
   File file;
   if (!value_or_report(std::move(trained), file)) {

@@ -37,28 +37,24 @@ TorchCodec::TorchCodec(std::string name, CodecConfig config, int window_frames, 
 }
 
 void TorchCodec::build(unsigned seed) {
-  torch::manual_seed(seed);
-  rng_.seed(seed);
+  run_.reseed(seed);
   net_ = VqVae(config_, feature_size_);
   const TrainingConfig& t = config_.training;
-  optimizer_ = std::make_unique<torch::optim::AdamW>(
+  run_.optimizer = std::make_unique<torch::optim::AdamW>(
       net_->parameters(),
       torch::optim::AdamWOptions(t.learning_rate).betas({t.beta1, t.beta2}).weight_decay(t.weight_decay));
-  step_ = 0;
 }
 
 TorchCodec::BatchPart TorchCodec::sample_batch(const TensorView& windows, std::int64_t total,
                                                const torch_support::Collective& ranks) {
-  const torch_support::BatchShare share = torch_support::draw_batch_share(rng_, total, config_.training.batch_size, ranks);
+  const torch_support::BatchShare share = torch_support::draw_batch_share(run_.rng, total, config_.training.batch_size, ranks);
   const torch::Tensor x =
       window_tensor(windows).index_select(0, torch::tensor(share.rows, torch::kLong)).permute({0, 2, 1}).contiguous();
   return {x, torch::tensor(share.positions, torch::kLong), config_.training.batch_size};
 }
 
 TorchCodec::StepResult TorchCodec::train_step(const BatchPart& batch, double variance, torch_support::Collective& ranks) {
-  const TrainingConfig& t = config_.training;
-  const double lr = t.learning_rate * (warmup_ > 0 ? std::min(1.0, static_cast<double>(step_ + 1) / warmup_) : 1.0);
-  for (auto& group : optimizer_->param_groups()) static_cast<torch::optim::AdamWOptions&>(group.options()).lr(lr);
+  run_.apply_learning_rate(config_.training.learning_rate);
 
   auto whole_batch = [&](const torch::Tensor& z) {  // z (n, d, L)
     BatchContext context;
@@ -72,13 +68,13 @@ TorchCodec::StepResult TorchCodec::train_step(const BatchPart& batch, double var
     }
     return context;
   };
-  const VqVaeOutput out = net_->forward(batch.windows, {batch.batch_size, variance}, rng_, whole_batch);
+  const VqVaeOutput out = net_->forward(batch.windows, {batch.batch_size, variance}, run_.rng, whole_batch);
   const torch::Tensor& loss = out.loss;
-  optimizer_->zero_grad();
+  run_.optimizer->zero_grad();
   loss.backward();
   torch_support::sum_gradients(ranks, *net_);
-  optimizer_->step();
-  ++step_;
+  run_.optimizer->step();
+  ++run_.step;
   torch::Tensor counts = torch::bincount(out.indices.reshape({-1}), {}, codebook_size()).to(torch::kFloat);
   torch::Tensor totals = torch::stack({loss.detach(), out.reconstruction_loss.detach()});
   ranks.sum(std::vector<torch::Tensor>{counts, totals});
@@ -127,15 +123,9 @@ Status TorchCodec::train(const CodecTrainingData& data, const TrainOptions& opti
   torch_support::TrainingHooks<CodecTrainProgress> hooks;
   hooks.label = torch_support::training_label("training", options.distributed);
   hooks.weights = "codec (and codebook)";
-  hooks.prepare = [&] {
-    if (fresh_) {
-      build(options.seed);
-      warmup_ = std::min(config_.training.warmup_steps, options.steps / 10);  // kept by checkpoints
-    }
-    fresh_ = false;
-  };
+  hooks.prepare = [&] { run_.begin(config_.training.warmup_steps, options.steps, [&] { build(options.seed); }); };
   hooks.network = [&]() -> torch::nn::Module& { return *net_; };
-  hooks.steps_done = [&] { return step_; };
+  hooks.steps_done = [&] { return run_.step; };
   hooks.step = [&](torch_support::Collective& ranks) {
     if (variance == 0) variance = std::max(1e-8, training_variance(window_tensor(data.train), ranks));
     const StepResult r = train_step(sample_batch(data.train, train_total, ranks), variance, ranks);
@@ -204,26 +194,11 @@ Status TorchCodec::save(std::ostream& out) const {
 }
 
 Status TorchCodec::load(std::istream& in) {
-  if (Status s = torch_support::load_module(in, *net_, "codec"); !s) {
-    build(0);  // never keep a half-loaded network
-    return s;
-  }
-  net_->eval();
-  fresh_ = false;
-  return {};
+  return run_.load_weights(in, *net_, "codec", [&] { build(0); });
 }
 
-Status TorchCodec::save_training_state(std::ostream& out) const {
-  return torch_support::save_training_state(out, *optimizer_, step_, warmup_, rng_, false);
-}
+Status TorchCodec::save_training_state(std::ostream& out) const { return run_.save(out); }
 
-Status TorchCodec::load_training_state(std::istream& in) {
-  torch_support::RunState run{0, 0, &rng_, false};
-  if (Status s = torch_support::load_training_state(in, *optimizer_, run, "codec"); !s) return s;
-  step_ = run.step;
-  warmup_ = run.warmup;
-  fresh_ = false;
-  return {};
-}
+Status TorchCodec::load_training_state(std::istream& in) { return run_.load(in, "codec"); }
 
 }  // namespace bvhtok::codec

@@ -10,6 +10,7 @@
 #include "bvhtok/codec/codec_config.hpp"
 #include "bvhtok/plugins/codec.hpp"
 #include "bvhtok/torch_support/collective.hpp"
+#include "bvhtok/torch_support/training_run.hpp"
 #include "vqvae.hpp"
 
 namespace bvhtok::codec {
@@ -33,7 +34,7 @@ class TorchCodec final : public Codec {
   Status load(std::istream& in) override;
   Status save_training_state(std::ostream& out) const override;
   Status load_training_state(std::istream& in) override;
-  long trained_steps() const override { return step_; }
+  long trained_steps() const override { return run_.step; }
 
  private:
   struct StepResult {
@@ -55,11 +56,7 @@ class TorchCodec final : public Codec {
   CodecConfig config_;
   int window_frames_, feature_size_;
   mutable VqVae net_{nullptr};  // forward passes are not const in libtorch
-  std::unique_ptr<torch::optim::AdamW> optimizer_;
-  long step_ = 0;
-  long warmup_ = 0;    // steps of linear warm-up, fixed when a run starts
-  bool fresh_ = true;  // weights not trained nor loaded yet: train() initialises them from its seed
-  std::mt19937_64 rng_;
+  torch_support::TrainingRun run_;  // optimizer, step, warm-up, generator, fresh weights
 };
 
 }  // namespace bvhtok::codec

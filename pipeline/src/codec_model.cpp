@@ -4,6 +4,7 @@
 
 #include "bvhtok/motion/dataset_reader.hpp"
 #include "bvhtok/plugins/registry.hpp"
+#include "training_driver.hpp"
 
 namespace bvhtok {
 inline namespace pipeline {
@@ -45,39 +46,20 @@ ModelFile describe_model(const std::string& codec_name, const Codec& codec, cons
   return model;
 }
 
-// `steps`: the steps done, for codecs that do not count them (trained_steps() == 0).
-Status store_state(const Codec& codec, ModelFile& model, bool with_training_state, long steps) {
-  std::ostringstream state;
-  if (Status s = codec.save(state); !s) return s;
-  model.state = state.str();
-  model.trained_steps = codec.trained_steps() > 0 ? codec.trained_steps() : steps;
-  model.training_state.clear();
-  if (!with_training_state) return {};
-  std::ostringstream training;
-  if (Status s = codec.save_training_state(training); !s) return s;
-  model.training_state = training.str();
-  return {};
-}
-
 // The codec of checkpoint `path`, ready to continue on `data`, or why it cannot.
 Expected<std::unique_ptr<Codec>> resume_codec(const std::string& path, const CodecTrainRequest& request,
                                               const DatasetWindows& data) {
   Expected<ModelFile> checkpoint = read_model_file(path);
   if (!checkpoint) return checkpoint.error();
-  auto refuse = [&](const std::string& why) { return file_error(path, "cannot resume: " + why); };
-  if (checkpoint->training_state.empty())
-    return refuse("it holds no training state (a finished model, not a checkpoint)");
+  if (Status s = check_resumable(*checkpoint, checkpoint->codec_config, request, "a finished model"); !s) return s.error();
   if (!request.codec.empty() && checkpoint->codec != request.codec)
-    return refuse("it is a checkpoint of codec '" + checkpoint->codec + "', not '" + request.codec + "'");
-  if (!request.config_yaml.empty() && request.config_yaml != checkpoint->codec_config)
-    return refuse("the given config differs from the checkpoint's (give none to continue with the checkpoint's)");
+    return cannot_resume(path, "it is a checkpoint of codec '" + checkpoint->codec + "', not '" + request.codec + "'");
   if (checkpoint->feature_size != data.features || checkpoint->window_frames != data.frames ||
       checkpoint->joints != data.joints || checkpoint->dataset_options != data.options)
-    return refuse("the dataset's windows, joints or cleaning options differ from those it was trained on");
+    return cannot_resume(path, "the dataset's windows, joints or cleaning options differ from those it was trained on");
   Expected<std::unique_ptr<Codec>> codec = codec_from_model(*checkpoint, path);
   if (!codec) return codec;
-  std::istringstream training(checkpoint->training_state);
-  if (Status s = (*codec)->load_training_state(training); !s) return refuse(s.error().message);
+  if (Status s = restore_training_state(**codec, *checkpoint, request); !s) return s.error();
   return codec;
 }
 }  // namespace
@@ -99,27 +81,11 @@ Expected<ModelFile> train_codec_model(const CodecTrainRequest& request,
     codec = entry->create(request.config_yaml, data->frames, data->features);
   }
   if (!codec) return codec.error();
-  ModelFile model = describe_model(codec_name, **codec, *data);
-  TrainOptions options = request.options;
-  std::ostringstream probe;  // codecs that cannot checkpoint (the default) train without checkpoints
-  if (!request.checkpoint.empty() && options.checkpoint_every > 0 && (*codec)->save_training_state(probe).ok())
-    options.checkpoint = [&](long step) -> Status {
-      if (ranks.rank != 0) return {};  // the ranks hold the same weights: rank 0 writes them
-      ModelFile checkpoint = model;
-      if (Status s = store_state(**codec, checkpoint, true, step); !s) return s;
-      return write_model_file(request.checkpoint, checkpoint);
-    };
-  else
-    options.checkpoint_every = 0;
   const CodecTrainingData training{float_view(data->train, data->train_count, data->frames, data->features),
                                    float_view(data->validation, data->validation_count, data->frames, data->features),
                                    static_cast<std::int64_t>(data->train_total),
                                    static_cast<std::int64_t>(data->validation_total)};
-  if (Status s = (*codec)->train(training, options, progress); !s) return s.error();
-  if (options.checkpoint)  // the last checkpoint is the finished run, so --resume can extend it
-    if (Status s = options.checkpoint(options.steps); !s) return s.error();
-  if (Status s = store_state(**codec, model, false, options.steps); !s) return s.error();
-  return model;
+  return train_into_file(request, **codec, describe_model(codec_name, **codec, *data), training, progress, &write_model_file);
 }
 
 Expected<std::unique_ptr<Codec>> codec_from_model(const ModelFile& model, const std::string& model_path) {

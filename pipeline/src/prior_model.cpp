@@ -14,6 +14,7 @@
 #include "bvhtok/motion/word_vectors.hpp"
 #include "bvhtok/pipeline/codec_model.hpp"
 #include "bvhtok/plugins/registry.hpp"
+#include "training_driver.hpp"
 #include "bvhtok/skeleton/bvh_reader.hpp"
 #include "section_file.hpp"
 
@@ -204,19 +205,6 @@ Expected<InitialEmbeddings> initial_embeddings(const std::string& path, const st
   return e;
 }
 
-Status store_state(const Prior& prior, PriorFile& file, bool with_training_state, long steps) {
-  std::ostringstream state;
-  if (Status s = prior.save(state); !s) return s;
-  file.state = state.str();
-  file.trained_steps = prior.trained_steps() > 0 ? prior.trained_steps() : steps;
-  file.training_state.clear();
-  if (!with_training_state) return {};
-  std::ostringstream training;
-  if (Status s = prior.save_training_state(training); !s) return s;
-  file.training_state = training.str();
-  return {};
-}
-
 // Creates the requested prior for the shape the dataset's index.json promises (its vocabulary size
 // aside), to refuse a bad config early; the errors are the prior's.
 Status check_prior_config(const PriorTrainRequest& request, const ModelFile& model, const Codec& codec) {
@@ -238,18 +226,15 @@ Status check_prior_config(const PriorTrainRequest& request, const ModelFile& mod
 Expected<std::unique_ptr<Prior>> resume_prior(const PriorTrainRequest& request, const PriorFile& expected) {
   Expected<PriorFile> checkpoint = read_prior_file(request.resume);
   if (!checkpoint) return checkpoint.error();
-  auto refuse = [&](const std::string& why) { return file_error(request.resume, "cannot resume: " + why); };
-  if (checkpoint->training_state.empty()) return refuse("it holds no training state (a finished prior, not a checkpoint)");
+  auto refuse = [&](const std::string& why) { return cannot_resume(request.resume, why); };
+  if (Status s = check_resumable(*checkpoint, checkpoint->prior_config, request, "a finished prior"); !s) return s.error();
   if (checkpoint->prior != request.prior) return refuse("it is a checkpoint of prior '" + checkpoint->prior + "'");
-  if (!request.config_yaml.empty() && request.config_yaml != checkpoint->prior_config)
-    return refuse("the given config differs from the checkpoint's (give none to continue with the checkpoint's)");
   if (!(checkpoint->codec_file == expected.codec_file)) return refuse("it was trained with another codec model");
   if (checkpoint->vocabulary != expected.vocabulary || checkpoint->shape.audio_samples_per_window != expected.shape.audio_samples_per_window)
     return refuse("the dataset's vocabulary or audio differ from those it was trained on");
   Expected<std::unique_ptr<Prior>> prior = prior_from_file(*checkpoint, request.resume);
   if (!prior) return prior;
-  std::istringstream training(checkpoint->training_state);
-  if (Status s = (*prior)->load_training_state(training); !s) return refuse(s.error().message);
+  if (Status s = restore_training_state(**prior, *checkpoint, request); !s) return s.error();
   return prior;
 }
 
@@ -318,22 +303,7 @@ Expected<PriorFile> train_prior_model(const PriorTrainRequest& request,
   file.prior_config = (*prior)->config_yaml();
   file.shape = (*prior)->shape();
 
-  TrainOptions options = request.options;
-  std::ostringstream probe;
-  if (!request.checkpoint.empty() && options.checkpoint_every > 0 && (*prior)->save_training_state(probe).ok())
-    options.checkpoint = [&](long step) -> Status {
-      if (ranks.rank != 0) return {};  // the ranks hold the same weights: rank 0 writes them
-      PriorFile checkpoint = file;
-      if (Status s = store_state(**prior, checkpoint, true, step); !s) return s;
-      return write_prior_file(request.checkpoint, checkpoint);
-    };
-  else
-    options.checkpoint_every = 0;
-  if (Status s = (*prior)->train(training, options, progress); !s) return s.error();
-  if (options.checkpoint)
-    if (Status s = options.checkpoint(options.steps); !s) return s.error();
-  if (Status s = store_state(**prior, file, false, options.steps); !s) return s.error();
-  return file;
+  return train_into_file(request, **prior, std::move(file), training, progress, &write_prior_file);
 }
 
 Expected<std::unique_ptr<Prior>> prior_from_file(const PriorFile& file, const std::string& path) {

@@ -66,17 +66,16 @@ torch::Tensor audio_rows(const TensorView& v, const torch::Tensor& index) {
 TorchPrior::TorchPrior(std::string name, PriorConfig config, PriorShape shape)
     : name_(std::move(name)), config_(std::move(config)), shape_(shape) {
   torch_support::keep_freed_memory_in_heap();
+  run_.torch_generator = true;  // dropout draws from torch's default generator: checkpoints keep its state too
   build(0);
 }
 
 void TorchPrior::build(unsigned seed) {
-  torch::manual_seed(seed);
-  rng_.seed(seed);
+  run_.reseed(seed);
   net_ = GptPrior(config_, shape_);
   const PriorTrainingConfig& t = config_.training;
-  optimizer_ = std::make_unique<torch::optim::AdamW>(
+  run_.optimizer = std::make_unique<torch::optim::AdamW>(
       net_->parameters(), torch::optim::AdamWOptions(t.learning_rate).betas({t.beta1, t.beta2}).weight_decay(t.weight_decay));
-  step_ = 0;
   net_->eval();
 }
 
@@ -99,7 +98,7 @@ TorchPrior::Batch TorchPrior::rows(const PriorWindows& w, std::int64_t start, st
 }
 
 TorchPrior::Batch TorchPrior::sample_batch(const PriorWindows& w, std::int64_t total, const torch_support::Collective& ranks) {
-  torch_support::BatchShare share = torch_support::draw_batch_share(rng_, total, config_.training.batch_size, ranks);
+  torch_support::BatchShare share = torch_support::draw_batch_share(run_.rng, total, config_.training.batch_size, ranks);
   const torch::Tensor index = torch::tensor(share.rows, torch::kLong);
   return {audio_rows(w.audio, index), gather_rows(w.word_ids, index).to(torch::kLong), gather_rows(w.tokens, index).to(torch::kLong),
           std::move(share.positions)};
@@ -111,8 +110,7 @@ torch::Tensor TorchPrior::logits(const Batch& b) const {
 
 double TorchPrior::train_step(const Batch& b, torch_support::Collective& ranks) {
   const PriorTrainingConfig& t = config_.training;
-  const double lr = t.learning_rate * (warmup_ > 0 ? std::min(1.0, static_cast<double>(step_ + 1) / warmup_) : 1.0);
-  for (auto& group : optimizer_->param_groups()) static_cast<torch::optim::AdamWOptions&>(group.options()).lr(lr);
+  run_.apply_learning_rate(t.learning_rate);
   torch::Tensor inputs = shifted_inputs(b.tokens, shape_.codebook_size);
   const std::int64_t k = shape_.tokens_per_window, batch = config_.training.batch_size;
   if (t.token_corruption > 0) {
@@ -122,13 +120,13 @@ double TorchPrior::train_step(const Batch& b, torch_support::Collective& ranks) 
     std::uniform_int_distribution<std::int64_t> code(0, shape_.codebook_size - 1);
     std::vector<std::int64_t> replacement(static_cast<std::size_t>(batch * k), -1);
     for (std::int64_t i = 0; i < batch * k; ++i)
-      if (i % k != 0 && corrupt(rng_)) replacement[static_cast<std::size_t>(i)] = code(rng_);
+      if (i % k != 0 && corrupt(run_.rng)) replacement[static_cast<std::size_t>(i)] = code(run_.rng);
     auto* in = inputs.data_ptr<std::int64_t>();
     for (std::size_t r = 0; r < b.positions.size(); ++r)
       for (std::int64_t j = 0; j < k; ++j)
         if (const std::int64_t c = replacement[static_cast<std::size_t>(b.positions[r] * k + j)]; c >= 0) in[r * k + j] = c;
   }
-  optimizer_->zero_grad();
+  run_.optimizer->zero_grad();
   torch::Tensor loss = torch::zeros({});
   if (!b.positions.empty()) {  // a rank may hold none of a batch's windows: it adds nothing
     // The mean over the whole batch's tokens (this rank's share of it): the ranks' gradients add up.
@@ -137,8 +135,8 @@ double TorchPrior::train_step(const Batch& b, torch_support::Collective& ranks) 
   }
   torch_support::sum_gradients(ranks, *net_);
   if (t.gradient_clip > 0) torch::nn::utils::clip_grad_norm_(net_->parameters(), t.gradient_clip);
-  optimizer_->step();
-  ++step_;
+  run_.optimizer->step();
+  ++run_.step;
   torch::Tensor total = loss.detach().reshape({1}).clone();
   ranks.sum(total);
   return total.item<double>();
@@ -157,15 +155,13 @@ Status TorchPrior::train(const PriorTrainingData& data, const TrainOptions& opti
   hooks.label = torch_support::training_label("training the prior", options.distributed);
   hooks.weights = "prior";
   hooks.prepare = [&] {
-    if (fresh_) {
+    run_.begin(config_.training.warmup_steps, options.steps, [&] {
       build(options.seed);
       load_word_vectors(data);
-      warmup_ = std::min(config_.training.warmup_steps, options.steps / 10);
-    }
-    fresh_ = false;
+    });
   };
   hooks.network = [&]() -> torch::nn::Module& { return *net_; };
-  hooks.steps_done = [&] { return step_; };
+  hooks.steps_done = [&] { return run_.step; };
   hooks.step = [&](torch_support::Collective& ranks) {
     PriorTrainProgress p;
     p.loss = train_step(sample_batch(data.train, train_total, ranks), ranks);
@@ -268,27 +264,11 @@ Status TorchPrior::save(std::ostream& out) const {
 }
 
 Status TorchPrior::load(std::istream& in) {
-  if (Status s = torch_support::load_module(in, *net_, "prior"); !s) {
-    build(0);
-    return s;
-  }
-  net_->eval();
-  fresh_ = false;
-  return {};
+  return run_.load_weights(in, *net_, "prior", [&] { build(0); });
 }
 
-// Dropout draws from torch's default generator: checkpoints keep its state too.
-Status TorchPrior::save_training_state(std::ostream& out) const {
-  return torch_support::save_training_state(out, *optimizer_, step_, warmup_, rng_, true);
-}
+Status TorchPrior::save_training_state(std::ostream& out) const { return run_.save(out); }
 
-Status TorchPrior::load_training_state(std::istream& in) {
-  torch_support::RunState run{0, 0, &rng_, true};
-  if (Status s = torch_support::load_training_state(in, *optimizer_, run, "prior"); !s) return s;
-  step_ = run.step;
-  warmup_ = run.warmup;
-  fresh_ = false;
-  return {};
-}
+Status TorchPrior::load_training_state(std::istream& in) { return run_.load(in, "prior"); }
 
 }  // namespace bvhtok::prior

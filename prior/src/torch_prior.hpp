@@ -11,6 +11,7 @@
 
 #include "bvhtok/plugins/prior.hpp"
 #include "bvhtok/torch_support/collective.hpp"
+#include "bvhtok/torch_support/training_run.hpp"
 #include "bvhtok/prior/prior_config.hpp"
 #include "networks.hpp"
 
@@ -32,7 +33,7 @@ class TorchPrior final : public Prior {
   Status load(std::istream& in) override;
   Status save_training_state(std::ostream& out) const override;
   Status load_training_state(std::istream& in) override;
-  long trained_steps() const override { return step_; }
+  long trained_steps() const override { return run_.step; }
 
  private:
   struct Batch {
@@ -54,10 +55,7 @@ class TorchPrior final : public Prior {
   PriorConfig config_;
   PriorShape shape_;
   mutable GptPrior net_{nullptr};
-  std::unique_ptr<torch::optim::AdamW> optimizer_;
-  long step_ = 0, warmup_ = 0;
-  bool fresh_ = true;
-  std::mt19937_64 rng_;
+  torch_support::TrainingRun run_;  // optimizer, step, warm-up, generators, fresh weights
 };
 
 }  // namespace bvhtok::prior

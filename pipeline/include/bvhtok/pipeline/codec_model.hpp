@@ -7,17 +7,14 @@
 
 #include "bvhtok/plugins/codec.hpp"
 #include "bvhtok/pipeline/model_file.hpp"
+#include "bvhtok/pipeline/train_request.hpp"
 
 namespace bvhtok {
 inline namespace pipeline {
 
-struct CodecTrainRequest {
-  std::string dataset;       ///< dataset directory (data-spec/dataset.md)
-  std::string codec;         ///< registered codec name
-  std::string config_yaml;   ///< the codec's config; empty for its defaults (or the checkpoint's)
-  TrainOptions options;      ///< options.checkpoint is set by train_codec_model
-  std::string checkpoint;    ///< where checkpoints go (a model file with training state); empty: none
-  std::string resume;        ///< a checkpoint to continue from; empty: start afresh
+/// A codec training run: the shared request (the dataset, the codec's config, ...) and which codec.
+struct CodecTrainRequest : TrainRequest {
+  std::string codec;  ///< registered codec name
 };
 
 /// Loads the dataset (normalised; validation = split `val`, or every 10th window), creates the codec

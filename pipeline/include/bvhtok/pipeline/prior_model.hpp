@@ -8,22 +8,20 @@
 
 #include "bvhtok/plugins/prior.hpp"
 #include "bvhtok/pipeline/prior_file.hpp"
+#include "bvhtok/pipeline/train_request.hpp"
 
 namespace bvhtok {
 inline namespace pipeline {
 
-struct PriorTrainRequest {
-  std::string dataset;       ///< dataset directory (data-spec/dataset.md), with audio and word ids
+/// A prior training run: the shared request (the dataset, with audio and word ids; the prior's config;
+/// ...), the frozen codec and the prior.
+struct PriorTrainRequest : TrainRequest {
   std::string codec_model;   ///< the codec model file whose tokens the prior learns
   std::string prior = "gpt"; ///< registered prior name
-  std::string config_yaml;   ///< the prior's config; empty for its defaults (or the checkpoint's)
   std::string word_vectors;  ///< optional .vec file initialising the word embeddings
   /// Where tokenized datasets are cached (one .npy per codec and dataset content); empty: DATASET/cache.
   /// An unwritable cache is a note, not an error.
   std::string cache_dir;
-  TrainOptions options;      ///< options.checkpoint is set by train_prior_model
-  std::string checkpoint;    ///< where checkpoints go (a prior file with training state); empty: none
-  std::string resume;        ///< a checkpoint to continue from; empty: start afresh
 };
 
 /// Reads the dataset's windows, audio, word ids and vocabulary; tokenizes the windows with the codec
