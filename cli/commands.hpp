@@ -26,13 +26,13 @@ using Runner = std::function<int()>;
 
 /// True for success; or prints the error (file:line:column: error: ...) to stderr and returns false.
 /// (See value_or_report for results that carry a value.)
-/// Moves the value of `result` into `out`; or prints its error (file:line:column: error: ...) to
-/// stderr and returns false.
 inline bool ok_or_report(const Status& status) {
   if (!status) std::cerr << status.error().to_string() << '\n';
   return status.ok();
 }
 
+/// Moves the value of `result` into `out`; or prints its error (file:line:column: error: ...) to
+/// stderr and returns false.
 template <class T>
 bool value_or_report(Expected<T>&& result, T& out) {
   if (!result) {

@@ -1,6 +1,5 @@
 // `bvhtok convert IN -o OUT`: resample, select joints, write BVH and features; files or directories.
 #include <algorithm>
-#include <atomic>
 #include <filesystem>
 #include <iostream>
 #include <mutex>
@@ -23,54 +22,13 @@ struct ConvertFlags {
   unsigned jobs = 0;
 };
 
-struct Job {
-  std::string input, output, features;
-};
-
-bool has_bvh_extension(const fs::path& p) {
-  std::string ext = p.extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  return ext == ".bvh";
-}
-
-// Every .bvh under `dir` (recursively), mapped to the same relative path under the output folders.
-std::vector<Job> directory_jobs(const ConvertFlags& flags) {
-  std::vector<Job> jobs;
-  for (const auto& entry : fs::recursive_directory_iterator(flags.input)) {
-    if (!entry.is_regular_file() || !has_bvh_extension(entry.path())) continue;
-    const fs::path rel = fs::relative(entry.path(), flags.input);
-    Job job{entry.path().string(), (fs::path(flags.output) / rel).string(), ""};
-    if (!flags.features.empty()) job.features = (fs::path(flags.features) / rel).replace_extension(".npy").string();
-    jobs.push_back(std::move(job));
-  }
-  std::sort(jobs.begin(), jobs.end(), [](const Job& a, const Job& b) { return a.input < b.input; });
-  return jobs;
-}
-
-// Runs fn(i) for i in [0, n) on `threads` threads.
-template <class Fn>
-void parallel_for(std::size_t n, unsigned threads, Fn fn) {
-  std::atomic<std::size_t> next{0};
-  auto worker = [&] {
-    for (std::size_t i = next++; i < n; i = next++) fn(i);
-  };
-  std::vector<std::thread> pool;
-  for (unsigned t = 1; t < std::min<std::size_t>(threads, n); ++t) pool.emplace_back(worker);
-  worker();
-  for (auto& t : pool) t.join();
-}
-
-bool is_output_error(const Error& e, const std::vector<Job>& jobs, std::size_t i) {
-  return e.file == jobs[i].output || e.file == jobs[i].features || e.file == root_positions_path(jobs[i].features);
-}
-
 int run_convert(const ConvertFlags& flags) {
   ConvertOptions options;
   if (flags.fps > 0) options.fps = flags.fps;
   options.method = flags.method == "decimate" ? ResampleMethod::Decimate : ResampleMethod::Interpolate;
   options.root_positions = flags.root_positions;
   options.read.strict = flags.strict;
-  std::mutex log;
+  std::mutex log;  // warnings come from the converting threads
   options.read.on_warning = [&log](const Error& w) {
     std::lock_guard<std::mutex> lock(log);
     std::cerr << w.to_string("warning") << '\n';
@@ -82,13 +40,13 @@ int run_convert(const ConvertFlags& flags) {
   }
 
   const bool directory = fs::is_directory(flags.input);
-  std::vector<Job> jobs;
+  std::vector<ConvertJob> jobs;
   if (directory) {
     if (fs::exists(flags.output) && !fs::is_directory(flags.output)) {
       std::cerr << flags.output << ": error: the input is a directory, so -o must be a directory too\n";
       return kExitUsage;
     }
-    jobs = directory_jobs(flags);
+    jobs = convert_jobs_for_directory(flags.input, flags.output, flags.features);
     if (jobs.empty()) {
       std::cerr << flags.input << ": error: no .bvh files in this directory\n";
       return kExitInputError;
@@ -97,7 +55,7 @@ int run_convert(const ConvertFlags& flags) {
     jobs.push_back({flags.input, flags.output, flags.features});
   }
   std::error_code ec;
-  for (const Job& job : jobs)
+  for (const ConvertJob& job : jobs)
     for (const std::string& out : {job.output, job.features}) {
       const fs::path parent = fs::path(out).parent_path();
       if (!out.empty() && !parent.empty() && !fs::create_directories(parent, ec) && ec) {
@@ -107,12 +65,11 @@ int run_convert(const ConvertFlags& flags) {
     }
 
   ProgressLine progress("convert", static_cast<int>(jobs.size()), "files");
-  std::atomic<int> input_errors{0}, output_errors{0};
+  int input_errors = 0, output_errors = 0;
   const unsigned threads = flags.jobs > 0 ? flags.jobs : std::max(1u, std::thread::hardware_concurrency());
-  parallel_for(jobs.size(), threads, [&](std::size_t i) {
-    Status s = convert_file(jobs[i].input, jobs[i].output, jobs[i].features, options);
+  convert_files(jobs, options, threads, [&](std::size_t i, const Status& s) {
     if (!s) {
-      (is_output_error(s.error(), jobs, i) ? output_errors : input_errors)++;
+      (jobs[i].is_output_error(s.error()) ? output_errors : input_errors)++;
       std::lock_guard<std::mutex> lock(log);
       std::cerr << (directory ? "\n" : "") << s.error().to_string() << '\n';
     }

@@ -82,17 +82,13 @@ int run_stream(const GenerateFlags& f, Loaded& l) {
   std::vector<std::string> notes;
   const Transcript words = condition_words(l.has_transcript ? &l.transcript : nullptr, l.audio, l.prior_file, notes);
   for (const std::string& n : notes) std::fprintf(stderr, "note: %s\n", n.c_str());
-  Bvh skeleton;
-  if (!value_or_report(parse_bvh(l.codec_model.skeleton_bvh, "model skeleton"), skeleton)) return kExitInputError;
-  auto on_skeleton = [&](const float* rows, int frames) -> Expected<Bvh> {
-    Expected<Bvh> clip = bvh_from_feature_matrix(skeleton.skeleton, rows, frames, l.codec_model.feature_size, l.dataset.root,
-                                                 l.prior_file.fps);
-    if (!clip || f.template_bvh.empty()) return clip;
-    return unfold_onto_template(*clip, l.template_bvh, l.dataset.root, f.template_bvh);
-  };
+  GestureClips clips;
+  if (!value_or_report(GestureClips::create(l.models(), f.template_bvh.empty() ? nullptr : &l.template_bvh, f.template_bvh),
+                       clips))
+    return kExitInputError;
   // The header: the skeleton with the frame count the audio gives.
   const int frames = static_cast<int>(std::lround(l.audio.duration() * l.prior_file.fps));
-  Expected<Bvh> empty = on_skeleton(nullptr, 0);
+  Expected<Bvh> empty = clips.clip(nullptr, 0);
   if (!empty) {
     std::cerr << empty.error().to_string() << '\n';
     return kExitInputError;
@@ -101,7 +97,7 @@ int run_stream(const GenerateFlags& f, Loaded& l) {
   std::fflush(stdout);
   Expected<std::unique_ptr<GestureStream>> stream = GestureStream::create(
       l.models(), l.has_transcript ? &words : nullptr, f.options, [&](int, int, const float* rows, int n) -> Status {
-        Expected<Bvh> clip = on_skeleton(rows, n);
+        Expected<Bvh> clip = clips.clip(rows, n);
         if (!clip) return clip.error();
         std::string lines;
         append_bvh_motion(lines, *clip);

@@ -13,10 +13,10 @@
 # yaml-cpp and (for the transcript harness) the header-only nlohmann-json3-dev. No CMake: every source
 # is compiled with clang++ -fsanitize=fuzzer-no-link,address,undefined (UB aborts too), all CPUs at once,
 # and each harness linked with -fsanitize=fuzzer:
-#   bvh         tests/fuzz/fuzz_bvh_reader.cpp + skeleton/src/*.cpp
-#   transcript  tests/fuzz/fuzz_transcript_reader.cpp + motion/src/transcript.cpp + skeleton/src/*.cpp
+#   bvh         tests/fuzz/fuzz_bvh_reader.cpp + skeleton/src/*.cpp + base/src/*.cpp
+#   transcript  tests/fuzz/fuzz_transcript_reader.cpp + motion/src/transcript.cpp + skeleton/src/*.cpp + base/src/*.cpp
 # Everything it writes goes to build-fuzz/:
-#   obj/              one object per source (rebuilt when the source or a header under skeleton/include
+#   obj/              one object per source (rebuilt when the source or a header under base/include, skeleton/include
 #                     or motion/include is newer, or always with FUZZ_REBUILD=1)
 #   fuzz_bvh_reader, fuzz_transcript_reader
 #                     the harnesses (relinked when an object is newer)
@@ -52,7 +52,7 @@ configure() {
   case "$1" in
     bvh)
       bin="$out/fuzz_bvh_reader"
-      sources=(tests/fuzz/fuzz_bvh_reader.cpp skeleton/src/*.cpp)
+      sources=(tests/fuzz/fuzz_bvh_reader.cpp skeleton/src/*.cpp base/src/*.cpp)
       corpus="$out/corpus"
       log="$out/fuzz.log"
       prefix="$artifacts/"
@@ -62,7 +62,7 @@ configure() {
       ;;
     transcript)
       bin="$out/fuzz_transcript_reader"
-      sources=(tests/fuzz/fuzz_transcript_reader.cpp motion/src/transcript.cpp skeleton/src/*.cpp)
+      sources=(tests/fuzz/fuzz_transcript_reader.cpp motion/src/transcript.cpp skeleton/src/*.cpp base/src/*.cpp)
       corpus="$out/corpus-transcript"
       log="$out/fuzz-transcript.log"
       prefix="$artifacts/transcript-"
@@ -80,13 +80,13 @@ configure() {
 # --- build -------------------------------------------------------------------------------------------
 # Every source is compiled once into build-fuzz/obj/ (the skeleton sources are shared by both harnesses),
 # as many at a time as there are CPUs, then each harness is linked. An object is rebuilt when its source,
-# or a header it may include (skeleton/include for skeleton/src, also motion/include for the rest), is newer.
+# or a header it may include (base/include for base/src, also skeleton/include for skeleton/src, also motion/include for the rest), is newer.
 objdir="$out/obj"
 compile_flags=(-std=c++17 -O1 -g -fno-omit-frame-pointer -fsanitize=fuzzer-no-link,address,undefined
-               -fno-sanitize-recover=undefined -I skeleton/include -I motion/include -I /usr/include/eigen3)
+               -fno-sanitize-recover=undefined -I base/include -I skeleton/include -I motion/include -I /usr/include/eigen3)
 link_flags=(-fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined)
 libs=(-lyaml-cpp)
-header_dirs=(skeleton/include motion/include)
+header_dirs=(base/include skeleton/include motion/include)
 
 object_of() { printf '%s/%s.o' "$objdir" "$(printf '%s' "$1" | sed 's#/#__#g')"; }
 
@@ -108,9 +108,10 @@ build_all() {
       [ -z "${seen[$src]:-}" ] || continue
       seen[$src]=1
       obj=$(object_of "$src")
-      # skeleton/ sources see only skeleton headers; the others may include any.
+      # base/ sources see only base headers, skeleton/ sources skeleton and base headers; the others any.
       case "$src" in
-        skeleton/*) deps=(skeleton/include) ;;
+        base/*) deps=(base/include) ;;
+        skeleton/*) deps=(skeleton/include base/include) ;;
         *) deps=("${header_dirs[@]}") ;;
       esac
       if stale "$obj" "$src" "${deps[@]}"; then todo+=("$src"); fi

@@ -30,6 +30,7 @@ bvhtok_test(skeleton_tests
   skeleton/joint_subset_test.cpp)
 bvhtok_test(motion_tests
   motion/resample_test.cpp
+  motion/convert_test.cpp
   motion/features_test.cpp
   motion/transcript_test.cpp
   motion/window_test.cpp

@@ -1,4 +1,7 @@
-// The encoder and decoder of the tokenizer (T2M-GPT topology, see NetworkConfig): 1D convolutions
+// The encoder and decoder of the tokenizer of S. Lu and A. Feng, "The DeepMotion entry to the GENEA
+// Challenge 2022", ICMI '22, ACM, doi:10.1145/3536221.3558059 (section 4.2), in the topology of
+// J. Zhang et al., "T2M-GPT: Generating Human Motion from Textual Descriptions with Discrete
+// Representations", CVPR 2023, arXiv:2301.06052 (see NetworkConfig): 1D convolutions
 // over time, features as channels. Shapes: encoder (N, P, T) -> (N, d, T / 2^s); decoder back.
 // forward() is the plain layer-by-layer pass (training, gradients); infer() is the inference pass,
 // which runs on the engine in inference/ (oneDNN program, polyphase upsampling) for the same result.

@@ -1,5 +1,8 @@
-// The two quantizers behind the built-in codecs: the EMA vector quantizer of the seed paper (with
-// dead-code reset) and finite scalar quantization. Latents are (N, d, L): L tokens of dimension d.
+// The two quantizers behind the built-in codecs: the EMA vector quantizer of the seed paper (S. Lu and
+// A. Feng, "The DeepMotion entry to the GENEA Challenge 2022", ICMI '22, doi:10.1145/3536221.3558059;
+// after A. van den Oord et al., "Neural Discrete Representation Learning", NeurIPS 2017,
+// arXiv:1711.00937), with dead-code reset as in T2M-GPT; and finite scalar quantization (F. Mentzer
+// et al., "Finite Scalar Quantization: VQ-VAE Made Simple", ICLR 2024, arXiv:2309.15505). Latents are (N, d, L): L tokens of dimension d.
 #pragma once
 
 #include <torch/torch.h>

@@ -87,7 +87,7 @@ double TorchCodec::validation_loss(const TensorView& windows, double variance, t
   const torch::Tensor all = window_tensor(windows);
   double sum = 0;
   for (std::int64_t start = 0; start < n; start += kInferenceBatch) {
-    const torch::Tensor x = all.slice(0, start, std::min(n, start + kInferenceBatch)).permute({0, 2, 1});
+    const torch::Tensor x = all.slice(0, start, std::min(n, start + kInferenceBatch)).permute({0, 2, 1});  // (n, P, T)
     const torch::Tensor reconstruction = net_->decode(net_->encode(x));  // (n, P, T)
     sum += (reconstruction - x).abs().sum().item<double>();
   }
@@ -157,7 +157,7 @@ Expected<Tensor> TorchCodec::encode(const TensorView& windows) const {
     const torch::Tensor all = window_tensor(windows);
     for (std::int64_t start = 0; start < n; start += kInferenceBatch) {
       const std::int64_t end = std::min(n, start + kInferenceBatch);
-      const torch::Tensor x = all.slice(0, start, end).permute({0, 2, 1});
+      const torch::Tensor x = all.slice(0, start, end).permute({0, 2, 1});  // (n, P, T)
       const torch::Tensor codes = net_->encode(x).to(torch::kInt).contiguous();  // (n, T / 4)
       std::copy_n(codes.data_ptr<std::int32_t>(), (end - start) * tokens, out.i32.data() + start * tokens);
     }

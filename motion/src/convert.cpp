@@ -1,6 +1,12 @@
 #include "bvhtok/motion/convert.hpp"
 
+#include <algorithm>
+#include <atomic>
+#include <cctype>
 #include <cstdio>
+#include <filesystem>
+#include <mutex>
+#include <thread>
 
 #include "bvhtok/skeleton/bvh_writer.hpp"
 
@@ -55,6 +61,47 @@ Status convert_file(const std::string& input, const std::string& output_bvh, con
       return s;
     }
   return {};
+}
+
+bool ConvertJob::is_output_error(const Error& error) const {
+  return error.file == output || error.file == features || (!features.empty() && error.file == root_positions_path(features));
+}
+
+std::vector<ConvertJob> convert_jobs_for_directory(const std::string& input_dir, const std::string& output_dir,
+                                                   const std::string& features_dir) {
+  namespace fs = std::filesystem;
+  auto is_bvh = [](const fs::path& p) {
+    std::string ext = p.extension().string();
+    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+    return ext == ".bvh";
+  };
+  std::vector<ConvertJob> jobs;
+  for (const auto& entry : fs::recursive_directory_iterator(input_dir)) {
+    if (!entry.is_regular_file() || !is_bvh(entry.path())) continue;
+    const fs::path relative = fs::relative(entry.path(), input_dir);
+    ConvertJob job{entry.path().string(), (fs::path(output_dir) / relative).string(), ""};
+    if (!features_dir.empty()) job.features = (fs::path(features_dir) / relative).replace_extension(".npy").string();
+    jobs.push_back(std::move(job));
+  }
+  std::sort(jobs.begin(), jobs.end(), [](const ConvertJob& a, const ConvertJob& b) { return a.input < b.input; });
+  return jobs;
+}
+
+void convert_files(const std::vector<ConvertJob>& jobs, const ConvertOptions& options, unsigned threads,
+                   const std::function<void(std::size_t, const Status&)>& done) {
+  std::atomic<std::size_t> next{0};
+  std::mutex report;
+  auto worker = [&] {
+    for (std::size_t i = next++; i < jobs.size(); i = next++) {
+      const Status s = convert_file(jobs[i].input, jobs[i].output, jobs[i].features, options);
+      std::lock_guard<std::mutex> lock(report);
+      if (done) done(i, s);
+    }
+  };
+  std::vector<std::thread> pool;
+  for (unsigned t = 1; t < std::min<std::size_t>(std::max(1u, threads), jobs.size()); ++t) pool.emplace_back(worker);
+  worker();
+  for (std::thread& t : pool) t.join();
 }
 
 }  // namespace motion

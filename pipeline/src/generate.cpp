@@ -241,6 +241,28 @@ Transcript condition_words(const Transcript* transcript, const Audio& audio, con
   return kept;
 }
 
+Expected<GestureClips> GestureClips::create(const GestureModels& models, const Bvh* template_bvh,
+                                            const std::string& template_name) {
+  Expected<DatasetOptions> dataset = dataset_options_from_json(models.codec_model->dataset_options);
+  if (!dataset) return dataset.error();
+  Expected<Bvh> skeleton = parse_bvh(models.codec_model->skeleton_bvh, "model skeleton");
+  if (!skeleton) return skeleton.error();
+  GestureClips out;
+  out.skeleton_ = std::move(*skeleton);
+  out.template_ = template_bvh;
+  out.template_name_ = template_name;
+  out.root_ = dataset->root;
+  out.feature_size_ = models.codec_model->feature_size;
+  out.fps_ = models.prior_file->fps;
+  return out;
+}
+
+Expected<Bvh> GestureClips::clip(const float* features, int frames) const {
+  Expected<Bvh> clip = bvh_from_feature_matrix(skeleton_.skeleton, features, frames, feature_size_, root_, fps_);
+  if (!clip || !template_) return clip;
+  return unfold_onto_template(*clip, *template_, root_, template_name_);
+}
+
 Expected<GeneratedGestures> generate_gestures(const GestureModels& models, const Audio& audio, const Transcript* transcript,
                                               const GenerateOptions& options) {
   if (Status s = check_gesture_models(models, options); !s) return s.error();
@@ -262,13 +284,10 @@ Expected<GeneratedGestures> generate_gestures(const GestureModels& models, const
   if (Status s = (*stream)->push_audio(audio.samples.data(), audio.samples.size()); !s) return s.error();
   if (Status s = (*stream)->finish(); !s) return s.error();
   out.window_seconds = (*stream)->window_seconds();
-  Expected<DatasetOptions> dataset = dataset_options_from_json(models.codec_model->dataset_options);
-  if (!dataset) return dataset.error();
-  Expected<Bvh> skeleton = parse_bvh(models.codec_model->skeleton_bvh, "model skeleton");
-  if (!skeleton) return skeleton.error();
+  Expected<GestureClips> clips = GestureClips::create(models);
+  if (!clips) return clips.error();
   for (const std::vector<float>& take : features) {
-    Expected<Bvh> clip = bvh_from_feature_matrix(skeleton->skeleton, take.data(), static_cast<int>(take.size() / p),
-                                                 static_cast<int>(p), dataset->root, models.prior_file->fps);
+    Expected<Bvh> clip = clips->clip(take.data(), static_cast<int>(take.size() / p));
     if (!clip) return clip.error();
     out.takes.push_back(std::move(*clip));
   }

@@ -1,5 +1,9 @@
-// The networks of the GPT prior (prior_config.hpp has the numbers): the audio and text condition
-// encoders (after Trimodal) and the GPT-2 decoder over codec tokens. Shapes are (batch, ...).
+// The networks of the GPT prior of S. Lu and A. Feng, "The DeepMotion entry to the GENEA Challenge
+// 2022", ICMI '22, ACM, doi:10.1145/3536221.3558059 (section 4.3); prior_config.hpp has the numbers:
+// the audio and text condition encoders (after Y. Yoon et al., "Speech Gesture Generation from the
+// Trimodal Context of Text, Audio, and Speaker Identity", ACM TOG 39(6), 2020,
+// doi:10.1145/3414685.3417838) and the GPT-2 decoder over codec tokens (A. Radford et al., "Language
+// Models are Unsupervised Multitask Learners", OpenAI, 2019). Shapes are (batch, ...).
 #pragma once
 
 #include <torch/torch.h>

@@ -233,11 +233,11 @@ Expected<PriorSample> TorchPrior::sample(const PriorWindows& condition, const Pr
     for (std::int64_t start = 0; start < n; start += kInferenceBatch) {
       const std::int64_t end = std::min(n, start + kInferenceBatch), rows_n = end - start;
       const Batch b = rows(condition, start, end);
-      const torch::Tensor prefix = net_->condition(b.audio, b.word_ids);
-      torch::Tensor tokens = torch::full({rows_n, 1}, v, torch::kLong);  // BOS
+      const torch::Tensor prefix = net_->condition(b.audio, b.word_ids);  // (rows, C, width)
+      torch::Tensor tokens = torch::full({rows_n, 1}, v, torch::kLong);  // (rows, 1): BOS
       if (given > 0) {
-        const torch::Tensor forced = torch::from_blob(const_cast<void*>(o.given.data), {n, given}, torch::kInt).slice(0, start, end);
-        tokens = torch::cat({tokens, forced.to(torch::kLong)}, 1);
+        const torch::Tensor forced = torch::from_blob(const_cast<void*>(o.given.data), {n, given}, torch::kInt).slice(0, start, end);  // (rows, M)
+        tokens = torch::cat({tokens, forced.to(torch::kLong)}, 1);  // (rows, 1 + M)
       }
       KeyValueCache cache;
       torch::Tensor next_logits = net_->gpt->start(prefix, tokens, cache).select(1, given);  // (rows, V)
@@ -246,13 +246,13 @@ Expected<PriorSample> TorchPrior::sample(const PriorWindows& condition, const Pr
         if (o.keep_logits)
           for (std::int64_t r = 0; r < rows_n; ++r)
             std::copy_n(next_logits[r].data_ptr<float>(), v, &out.logits.f32[static_cast<std::size_t>(((start + r) * k_tokens + position) * v)]);
-        const auto [values, indices] = torch::topk(next_logits / o.temperature, top_k, 1);
-        const torch::Tensor choice = torch::multinomial(torch::softmax(values, 1), 1, false, generator);
+        const auto [values, indices] = torch::topk(next_logits / o.temperature, top_k, 1);  // (rows, k) each
+        const torch::Tensor choice = torch::multinomial(torch::softmax(values, 1), 1, false, generator);  // (rows, 1) in [0, k)
         const torch::Tensor token = indices.gather(1, choice);  // (rows, 1)
-        tokens = torch::cat({tokens, token}, 1);
+        tokens = torch::cat({tokens, token}, 1);  // (rows, 1 + position + 1)
         if (position + 1 < k_tokens) next_logits = net_->gpt->step(token, position + 1, cache);
       }
-      const torch::Tensor result = tokens.slice(1, 1, k_tokens + 1).to(torch::kInt).contiguous();
+      const torch::Tensor result = tokens.slice(1, 1, k_tokens + 1).to(torch::kInt).contiguous();  // (rows, K)
       std::copy_n(result.data_ptr<std::int32_t>(), rows_n * k_tokens, out.tokens.i32.data() + start * k_tokens);
     }
     return out;

@@ -6,6 +6,7 @@
 #include <functional>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "bvhtok/motion/features.hpp"
 #include "bvhtok/motion/resample.hpp"
@@ -31,6 +32,23 @@ Expected<Bvh> convert_clip(Bvh bvh, const ConvertOptions& options, const std::st
 /// empty) atomically. Every error names the file it concerns.
 Status convert_file(const std::string& input, const std::string& output_bvh, const std::string& output_features,
                     const ConvertOptions& options);
+
+/// One file of a conversion: its input and where its BVH and features go ("" for none).
+struct ConvertJob {
+  std::string input, output, features;
+  /// Whether `error` (of convert_file on this job) is about one of its outputs, not its input.
+  bool is_output_error(const Error& error) const;
+};
+
+/// Every .bvh file under `input_dir` (recursively, any case of the extension, sorted by path), each to the
+/// same relative path under `output_dir` and, when `features_dir` is not empty, as .npy under it.
+std::vector<ConvertJob> convert_jobs_for_directory(const std::string& input_dir, const std::string& output_dir,
+                                                   const std::string& features_dir);
+
+/// Runs convert_file on every job on `threads` threads (at least one); `done(job, status)` is called after
+/// each, from the converting threads, one call at a time.
+void convert_files(const std::vector<ConvertJob>& jobs, const ConvertOptions& options, unsigned threads,
+                   const std::function<void(std::size_t, const Status&)>& done);
 
 }  // namespace motion
 }  // namespace bvhtok

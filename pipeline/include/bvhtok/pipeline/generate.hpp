@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "bvhtok/audio/audio.hpp"
+#include "bvhtok/motion/root.hpp"
 #include "bvhtok/motion/transcript.hpp"
 #include "bvhtok/plugins/codec.hpp"
 #include "bvhtok/pipeline/model_file.hpp"
@@ -98,6 +99,28 @@ class GestureStream {
   std::vector<std::vector<float>> held_;  // per take, frames waiting for the next window's blend
   std::vector<std::int32_t> carried_;     // samples x blend_tokens tokens for the next window
   std::vector<double> window_seconds_;
+};
+
+/// Turns the modelled features a GestureStream emits (frames x P, not normalised) into BVH clips: on the
+/// codec model's cleaned skeleton at the prior's fps, or, with a template, unfolded onto the template's
+/// full skeleton (unfold_onto_template).
+class GestureClips {
+ public:
+  /// `template_bvh` may be null (the model's skeleton); `template_name` names it in errors.
+  static Expected<GestureClips> create(const GestureModels& models, const Bvh* template_bvh = nullptr,
+                                       const std::string& template_name = "");
+  /// The clip of `frames` frames of features (frames x P); 0 frames gives the skeleton alone.
+  Expected<Bvh> clip(const float* features, int frames) const;
+  /// The root mode of the codec's dataset (velocity must be integrated over a whole take: no streaming).
+  RootMode root() const { return root_; }
+
+ private:
+  Bvh skeleton_;
+  const Bvh* template_ = nullptr;
+  std::string template_name_;
+  RootMode root_ = RootMode::Keep;
+  int feature_size_ = 0;
+  double fps_ = 20;
 };
 
 /// One generation over a whole utterance.
