@@ -17,6 +17,7 @@ function(bvhtok_test name)
   target_compile_definitions(${name} PRIVATE
     BVHTOK_SHARED_DATA="${BVHTOK_SHARED_DATA}"
     BVHTOK_TEST_CORPUS="${CMAKE_CURRENT_SOURCE_DIR}/corpus"
+    BVHTOK_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
     BVHTOK_REPO_DATA="${PROJECT_SOURCE_DIR}/data"
     BVHTOK_CLI="$<TARGET_FILE:bvhtok>")
   add_test(NAME ${name} COMMAND ${name})

@@ -117,17 +117,17 @@ Status TorchCodec::train(const CodecTrainingData& data, const TrainOptions& opti
                         (data.validation_total >= 0 ? data.validation_total : data.validation.shape[0]) > 0;
   if (validate)
     if (Status s = check_windows(data.validation, window_frames_, feature_size_, "validation windows"); !s) return s;
-  // The variance of the (normalised) training data, all ranks': the reconstruction loss is L1 / variance.
-  // Measured at the first step (a collective, so after the ranks have connected).
-  double variance = 0;
+  double variance = 1;  // of the (normalised) training data, all ranks': the reconstruction loss is L1 / variance
   torch_support::TrainingHooks<CodecTrainProgress> hooks;
   hooks.label = torch_support::training_label("training", options.distributed);
   hooks.weights = "codec (and codebook)";
-  hooks.prepare = [&] { run_.begin(config_.training.warmup_steps, options.steps, [&] { build(options.seed); }); };
+  hooks.prepare = [&](torch_support::Collective& ranks) {
+    run_.begin(config_.training.warmup_steps, options.steps, [&] { build(options.seed); });
+    variance = std::max(1e-8, training_variance(window_tensor(data.train), ranks));
+  };
   hooks.network = [&]() -> torch::nn::Module& { return *net_; };
   hooks.steps_done = [&] { return run_.step; };
   hooks.step = [&](torch_support::Collective& ranks) {
-    if (variance == 0) variance = std::max(1e-8, training_variance(window_tensor(data.train), ranks));
     const StepResult r = train_step(sample_batch(data.train, train_total, ranks), variance, ranks);
     CodecTrainProgress p;
     p.loss = r.loss;

@@ -154,7 +154,7 @@ Status TorchPrior::train(const PriorTrainingData& data, const TrainOptions& opti
   torch_support::TrainingHooks<PriorTrainProgress> hooks;
   hooks.label = torch_support::training_label("training the prior", options.distributed);
   hooks.weights = "prior";
-  hooks.prepare = [&] {
+  hooks.prepare = [&](torch_support::Collective&) {
     run_.begin(config_.training.warmup_steps, options.steps, [&] {
       build(options.seed);
       load_word_vectors(data);

@@ -18,7 +18,7 @@ using namespace bvhtok;
 #ifdef BVHTOK_WITH_TORCH
 namespace {
 
-std::string compat(const std::string& name) { return std::string(BVHTOK_TEST_CORPUS) + "/../data/compat/" + name; }
+std::string compat(const std::string& name) { return std::string(BVHTOK_TEST_DATA) + "/compat/" + name; }
 std::string repo(const std::string& name) { return std::string(BVHTOK_REPO_DATA) + "/" + name; }
 
 // The largest difference of two BVH clips' channel values (and that they have one shape).

@@ -106,7 +106,8 @@ class GestureStream {
 /// full skeleton (unfold_onto_template).
 class GestureClips {
  public:
-  /// `template_bvh` may be null (the model's skeleton); `template_name` names it in errors.
+  /// `template_bvh` may be null (the model's skeleton); it must outlive the GestureClips (it is not
+  /// copied); `template_name` names it in errors.
   static Expected<GestureClips> create(const GestureModels& models, const Bvh* template_bvh = nullptr,
                                        const std::string& template_name = "");
   /// The clip of `frames` frames of features (frames x P); 0 frames gives the skeleton alone.

@@ -23,7 +23,9 @@ template <class Progress>
 struct TrainingHooks {
   std::string label;                 ///< the run's errors start with it ("training the prior as rank 1 of 2 ...")
   std::string weights;               ///< names the weights in the same-weights check ("codec (and codebook)", "prior")
-  std::function<void()> prepare;     ///< builds a fresh network when there is none (before the weights are shared)
+  /// Builds a fresh network when there is none and measures what the run needs of the data, before the
+  /// weights are shared (every rank calls it, so it may use the collectives).
+  std::function<void(Collective&)> prepare;
   std::function<torch::nn::Module&()> network;  ///< the network (after prepare)
   std::function<long()> steps_done;  ///< the model's step counter, advanced by `step`
   /// One optimisation step over a batch drawn for this rank; returns what it measured.
@@ -41,7 +43,7 @@ Status run_training(const TrainOptions& options, const TrainingHooks<Progress>& 
   return guarded(hooks.label.c_str(), [&]() -> Status {
     torch::set_num_threads(static_cast<int>(std::max(1u, options.threads)));
     Collective ranks(options.distributed);
-    hooks.prepare();
+    hooks.prepare(ranks);
     torch::nn::Module& network = hooks.network();
     ranks.broadcast(state_tensors(network));  // every rank starts from rank 0's weights
     network.train();
