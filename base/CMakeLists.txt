@@ -4,7 +4,11 @@
 bvhtok_module(base
   src/error.cpp
   src/files.cpp
+  src/notice.cpp
+  src/temporary_files.cpp
   src/large_buffer.cpp
+  src/limits.cpp
+  src/utf8.cpp
   src/yaml_config.cpp
 )
 target_link_libraries(bvhtok_base PUBLIC yaml-cpp)

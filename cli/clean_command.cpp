@@ -65,9 +65,9 @@ void add_clean_command(CLI::App& app, Runner& run) {
   cmd->footer("Examples:\n"
               "  bvhtok clean take.bvh --transcript take.tsv -o take_clean.bvh --joints twh-upper\n"
               "  bvhtok clean take.bvh -o take_clean.bvh --joints twh-full --root fix");
-  cmd->add_option("input", flags->input, "Input BVH file")->required()->check(CLI::ExistingFile);
+  cmd->add_option("input", flags->input, "Input BVH file")->required()->check(kInputFile);
   cmd->add_option("--transcript", flags->transcript, "The take's transcript (.tsv or .json); without it no window is dropped")
-      ->check(CLI::ExistingFile);
+      ->check(kInputFile);
   cmd->add_option("-o,--output", flags->output, "Output BVH file")->required();
   cmd->add_option("--joints", flags->joints, "Joint subset: a preset or a YAML file")->required();
   cmd->add_option("--fps", flags->fps, "Frame rate (default 20)")->check(CLI::PositiveNumber);

@@ -133,7 +133,7 @@ int run_eval(const EvalFlags& flags) {
 
 void add_plugin_flag(CLI::App* cmd, std::vector<std::string>& plugins) {
   cmd->add_option("--plugin", plugins, "A codec plugin library to load first (repeatable; also BVHTOK_PLUGIN_PATH)")
-      ->check(CLI::ExistingFile);
+      ->check(kInputFile);
 }
 
 }  // namespace
@@ -157,7 +157,7 @@ void add_codec_commands(CLI::App& app, Runner& run) {
             "  bvhtok codec train --dataset data/upper --codec fsq --config small.yaml -o upper_fsq.model\n"
             "  bvhtok codec train --dataset data/upper --resume upper.model.ckpt -o upper.model --steps 20000\n"
             "  bvhtok codec train --dataset data/upper --codec kmeans --plugin ./libbvhtok_kmeans_codec.so -o upper.model");
-  t->add_option("--dataset", train->dataset, "Dataset directory (bvhtok dataset build)")->required()->check(CLI::ExistingDirectory);
+  t->add_option("--dataset", train->dataset, "Dataset directory (bvhtok dataset build)")->required()->check(kInputFolder);
   t->add_option("--codec", train->codec, "Registered codec name: vqvae, fsq or a plugin's");
   add_training_flags(t, train->training, "Model file", "The codec's YAML config", 1000);
   t->callback([&run, train] { run = [train] { return run_train(*train); }; });
@@ -167,8 +167,8 @@ void add_codec_commands(CLI::App& app, Runner& run) {
                                               "per joint (degrees) and root-aligned FK position error (file units, cm for "
                                               "GENEA), codes used and perplexity.");
   e->footer("Example:\n  bvhtok codec eval --model upper.model --dataset data/upper --split val --json eval.json");
-  e->add_option("--model", eval->model.model, "Model file")->required()->check(CLI::ExistingFile);
-  e->add_option("--dataset", eval->dataset, "Dataset directory")->required()->check(CLI::ExistingDirectory);
+  e->add_option("--model", eval->model.model, "Model file")->required()->check(kInputFile);
+  e->add_option("--dataset", eval->dataset, "Dataset directory")->required()->check(kInputFolder);
   e->add_option("--split", eval->split, "val (default), trn or all")->check(CLI::IsMember({"val", "trn", "all"}));
   e->add_option("--json", eval->json, "Also write the report as JSON here");
   add_plugin_flag(e, eval->model.plugins);
@@ -178,8 +178,8 @@ void add_codec_commands(CLI::App& app, Runner& run) {
   CLI::App* k = app.add_subcommand("tokenize", "Clean a BVH clip the way the model's dataset was cleaned, window it and "
                                                "write its codebook indices (data-spec/tokens.md).");
   k->footer("Example:\n  bvhtok tokenize take.bvh --model upper.model -o take.tokens");
-  k->add_option("input", tokenize->input, "BVH file")->required()->check(CLI::ExistingFile);
-  k->add_option("--model", tokenize->model, "Model file")->required()->check(CLI::ExistingFile);
+  k->add_option("input", tokenize->input, "BVH file")->required()->check(kInputFile);
+  k->add_option("--model", tokenize->model, "Model file")->required()->check(kInputFile);
   k->add_option("-o,--output", tokenize->output, "Token file to write")->required();
   add_plugin_flag(k, tokenize->plugins);
   k->callback([&run, tokenize] { run = [tokenize] { return run_tokenize(*tokenize); }; });
@@ -190,13 +190,13 @@ void add_codec_commands(CLI::App& app, Runner& run) {
   d->footer("Examples:\n  bvhtok decode take.tokens --model upper.model -o take_decoded.bvh\n"
             "  bvhtok decode take.tokens --model upper.model -o take_full.bvh --template take.bvh\n"
             "    (every joint of take.bvh: the modelled ones decoded, the others as in take.bvh)");
-  d->add_option("input", decode->input, "Token file")->required()->check(CLI::ExistingFile);
-  d->add_option("--model", decode->model, "Model file")->required()->check(CLI::ExistingFile);
+  d->add_option("input", decode->input, "Token file")->required()->check(kInputFile);
+  d->add_option("--model", decode->model, "Model file")->required()->check(kInputFile);
   d->add_option("-o,--output", decode->output, "BVH file to write")->required();
   d->add_option("--template", decode->template_bvh,
                 "Write on this BVH's full skeleton (e.g. the original take): joints the model lacks take its "
                 "motion, folded joints are unfolded")
-      ->check(CLI::ExistingFile);
+      ->check(kInputFile);
   add_plugin_flag(d, decode->plugins);
   d->callback([&run, decode] { run = [decode] { return run_decode(*decode); }; });
 }

@@ -103,7 +103,7 @@ void add_convert_command(CLI::App& app, Runner& run) {
       "  bvhtok convert take.bvh -o take20.bvh --fps 20\n"
       "  bvhtok convert take.bvh -o upper.bvh --fps 20 --joints twh-upper --features upper.npy\n"
       "  bvhtok convert trn/bvh -o clean/bvh --fps 20 --joints my_subset.yaml --features clean/npy --jobs 2");
-  cmd->add_option("input", flags->input, "Input BVH file or directory")->required()->check(CLI::ExistingPath);
+  cmd->add_option("input", flags->input, "Input BVH file or directory")->required()->check(kInputPath);
   cmd->add_option("-o,--output", flags->output, "Output BVH file (or directory when the input is one)")->required();
   cmd->add_option("--fps", flags->fps, "Target frame rate in frames per second (default: keep the input's)")
       ->check(CLI::PositiveNumber);

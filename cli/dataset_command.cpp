@@ -116,7 +116,7 @@ void add_dataset_command(CLI::App& app, Runner& run) {
       "Examples:\n"
       "  bvhtok dataset build genea2022 -o data/upper --joints twh-upper\n"
       "  bvhtok dataset build takes/ -o data/full --joints twh-full --root velocity --mirror --jobs 2");
-  build->add_option("input", flags->input, "Folder of takes")->required()->check(CLI::ExistingDirectory);
+  build->add_option("input", flags->input, "Folder of takes")->required()->check(kInputFolder);
   build->add_option("-o,--output", flags->output, "Dataset directory to create")->required();
   build->add_option("--joints", flags->joints, "Joint subset: a preset (twh-upper, twh-full, trinity-upper, trinity-full) or a YAML file")->required();
   build->add_option("--fps", flags->fps, "Frame rate of the windows (default 20)")->check(CLI::PositiveNumber);
@@ -138,7 +138,7 @@ void add_dataset_command(CLI::App& app, Runner& run) {
   CLI::App* info = cmd->add_subcommand("info", "Describe a dataset: takes, splits, speakers, hours, windows kept and "
                                                "dropped, words per window, feature statistics.");
   info->footer("Example:\n  bvhtok dataset info data/upper");
-  info->add_option("dataset", *dir, "Dataset directory")->required()->check(CLI::ExistingDirectory);
+  info->add_option("dataset", *dir, "Dataset directory")->required()->check(kInputFolder);
   info->callback([&run, dir] { run = [dir] { return run_info(*dir); }; });
 }
 

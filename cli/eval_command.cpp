@@ -130,9 +130,9 @@ void add_eval_command(CLI::App& app, Runner& run) {
                   "Reference BVH clips or folders (pooled) for the histogram distances and FGD");
   cmd->add_option("--fgd", options->fgd, "FGD model file (bvhtok eval train-fgd): also the Frechet Gesture Distance of "
                                          "each input and of all inputs pooled against the reference, per chunk length")
-      ->check(CLI::ExistingFile);
+      ->check(kInputFile);
   cmd->add_option("--plugin", options->plugins, "A plugin library to load first, e.g. one with another embedder (repeatable)")
-      ->check(CLI::ExistingFile);
+      ->check(kInputFile);
   cmd->add_option("--audio", options->audio, "Speech audio (WAV) for beat alignment");
   cmd->add_option("--seam-first", options->seam_first, "Frame of the first seam (default: the spacing)")
       ->check(CLI::Range(1, 1000000));

@@ -70,11 +70,11 @@ void add_features_command(CLI::App& app, Runner& run) {
       "  bvhtok from-features upper.npy --skeleton upper.bvh -o upper_back.bvh");
   cmd->add_option("features", flags->features, "Feature file (.npy, float32, frames x joints x 6)")
       ->required()
-      ->check(CLI::ExistingFile);
+      ->check(kInputFile);
   cmd->add_option("--skeleton", flags->skeleton, "BVH file whose hierarchy the features belong to")
       ->required()
-      ->check(CLI::ExistingFile);
-  cmd->add_option("--root", flags->root, "Root positions (.npy, frames x 3)")->check(CLI::ExistingFile);
+      ->check(kInputFile);
+  cmd->add_option("--root", flags->root, "Root positions (.npy, frames x 3)")->check(kInputFile);
   cmd->add_option("--fps", flags->fps, "Frame rate of the features (default: the skeleton file's)")
       ->check(CLI::PositiveNumber);
   cmd->add_option("-o,--output", flags->output, "Output BVH file")->required();

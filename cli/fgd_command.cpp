@@ -92,9 +92,9 @@ void add_fgd_train_command(CLI::App& eval, Runner& run) {
   cmd->add_option("--seed", flags->seed, "Random seed (default 0; bit-reproducible on one thread)");
   cmd->add_option("--threads", flags->threads, "Compute threads (default: all cores)")->check(CLI::PositiveNumber);
   cmd->add_option("--embedder", flags->embedder, "Registered embedder name (default fgd-conv)");
-  cmd->add_option("--config", flags->config, "The embedder's YAML config")->check(CLI::ExistingFile);
+  cmd->add_option("--config", flags->config, "The embedder's YAML config")->check(kInputFile);
   cmd->add_option("--plugin", flags->plugins, "A plugin library to load first (repeatable; also BVHTOK_PLUGIN_PATH)")
-      ->check(CLI::ExistingFile);
+      ->check(kInputFile);
   cmd->callback([&run, flags] { run = [flags] { return run_fgd_train(*flags); }; });
 }
 

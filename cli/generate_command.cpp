@@ -174,13 +174,13 @@ void add_generate_command(CLI::App& app, Runner& run) {
             "  bvhtok generate --codec upper.model --prior upper.prior --audio talk.wav -o talk.bvh --samples 3 --seed 7\n"
             "  bvhtok generate --codec upper.model --prior upper.prior --audio talk.wav --stream > live.bvh\n"
             "  bvhtok generate ... -o talk_full.bvh --template original_take.bvh   (onto the full skeleton)");
-  g->add_option("--codec", flags->codec, "Codec model file (bvhtok codec train)")->required()->check(CLI::ExistingFile);
-  g->add_option("--prior", flags->prior, "Prior file trained for that codec (bvhtok prior train)")->required()->check(CLI::ExistingFile);
-  g->add_option("--audio", flags->audio, "Speech audio (WAV, FLAC, ...; resampled to the prior's rate)")->required()->check(CLI::ExistingFile);
-  g->add_option("--transcript", flags->transcript, "Word-timed transcript (.tsv or .json, data-spec/transcript.md)")->check(CLI::ExistingFile);
+  g->add_option("--codec", flags->codec, "Codec model file (bvhtok codec train)")->required()->check(kInputFile);
+  g->add_option("--prior", flags->prior, "Prior file trained for that codec (bvhtok prior train)")->required()->check(kInputFile);
+  g->add_option("--audio", flags->audio, "Speech audio (WAV, FLAC, ...; resampled to the prior's rate)")->required()->check(kInputFile);
+  g->add_option("--transcript", flags->transcript, "Word-timed transcript (.tsv or .json, data-spec/transcript.md)")->check(kInputFile);
   g->add_option("-o,--output", flags->output, "BVH file to write (OUT_1.bvh, OUT_2.bvh, ... with --samples)");
   g->add_option("--template", flags->template_bvh, "Write on this BVH's full skeleton (joints the model lacks keep its motion)")
-      ->check(CLI::ExistingFile);
+      ->check(kInputFile);
   g->add_option("--samples", flags->options.samples, "Takes to generate (default 1)")->check(CLI::Range(1, 1024));
   g->add_option("--top-k", flags->options.top_k, "Sample among the k most likely tokens (default 10; 1: always the most likely)")
       ->check(CLI::PositiveNumber);
@@ -196,7 +196,7 @@ void add_generate_command(CLI::App& app, Runner& run) {
       ->check(CLI::Range(1, 1024));
   g->add_flag("--stream", flags->stream, "Write the BVH to stdout window by window; report the latency per window");
   g->add_option("--plugin", flags->plugins, "A plugin library to load first (repeatable; also BVHTOK_PLUGIN_PATH)")
-      ->check(CLI::ExistingFile);
+      ->check(kInputFile);
   g->callback([&run, flags] { run = [flags] { return run_generate(*flags); }; });
 }
 

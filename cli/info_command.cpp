@@ -86,7 +86,7 @@ void add_info_command(CLI::App& app, Runner& run) {
   CLI::App* cmd = app.add_subcommand("info", "Summarise BVH files: joints, channels, frames, rate, duration, "
                                              "and the rotation range of every joint.");
   cmd->footer("Example:\n  bvhtok info take.bvh\n  bvhtok info --summary takes/*.bvh");
-  cmd->add_option("files", options->files, "BVH files to describe")->required()->check(CLI::ExistingFile);
+  cmd->add_option("files", options->files, "BVH files to describe")->required()->check(kInputFile);
   cmd->add_flag("--strict", options->strict, "Treat a 'Frames:' count that disagrees with the data rows as an error");
   cmd->add_flag("!--summary", options->joints, "Leave out the per-joint table");
   cmd->callback([&run, options] {

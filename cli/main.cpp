@@ -1,8 +1,14 @@
 // bvhtok: co-speech gesture motion toolkit. See `bvhtok --help` and README.md.
 #include <unistd.h>
 
+#include <cmath>
 #include <cstdlib>
+#include <exception>
 #include <iostream>
+#include <new>
+
+#include "bvhtok/base/notice.hpp"
+#include "bvhtok/base/temporary_files.hpp"
 
 #include "commands.hpp"
 #include "launch.hpp"
@@ -17,12 +23,43 @@ void ensure_passive_openmp(char** argv) {
   ::setenv("OMP_WAIT_POLICY", "PASSIVE", 1);
   ::execv("/proc/self/exe", argv);  // returns only on failure: then run as we are
 }
+
+// Every floating-point flag of every command refuses NaN and infinities ("nan", "inf", "1e999").
+void refuse_non_finite_numbers(CLI::App& app) {
+  const CLI::Validator finite(
+      [](std::string& text) -> std::string {
+        char* end = nullptr;
+        const double value = std::strtod(text.c_str(), &end);
+        if (end != text.c_str() && !std::isfinite(value)) return "must be a finite number, got '" + text + "'";
+        return {};
+      },
+      "", "finite");
+  for (CLI::Option* option : app.get_options())
+    if (option->get_type_name().find("FLOAT") != std::string::npos) option->check(finite);
+  for (CLI::App* sub : app.get_subcommands({})) refuse_non_finite_numbers(*sub);
+}
+
+// Runs the parsed command; anything it did not expect becomes one error line and exit 1.
+int run_command(const bvhtok::cli::Runner& run) {
+  try {
+    return run ? run() : bvhtok::cli::kExitUsage;
+  } catch (const std::bad_alloc&) {
+    std::cerr << "error: out of memory (an input or a flag asks for more than this machine has)\n";
+  } catch (const std::exception& e) {
+    std::cerr << "error: unexpected failure: " << e.what() << "\n";
+  } catch (...) {
+    std::cerr << "error: unexpected failure of an unknown kind\n";
+  }
+  return bvhtok::cli::kExitInputError;
+}
 }  // namespace
 
 int main(int argc, char** argv) {
   using namespace bvhtok::cli;
   ensure_passive_openmp(argv);
   set_command_line(argc, argv);
+  bvhtok::remove_temporaries_on_signal();
+  bvhtok::set_notice_handler([](const std::string& text) { std::cerr << "note: " << text << '\n'; });
   CLI::App app{
       "bvhtok: clean speech-and-motion capture, turn it into features and tokens, train the two models of the\n"
       "DeepMotion GENEA 2022 entry (a VQ-VAE tokenizer and a GPT prior), and get gestures for speech back as BVH.\n\n"
@@ -38,9 +75,16 @@ int main(int argc, char** argv) {
       "  bvhtok view talk.bvh -o talk.html\n"
       "  bvhtok eval take.bvh --audio take.wav --json eval.json --plot eval.png\n\n"
       "Exit codes: 0 success, 1 invalid or missing input (the message names file:line),\n"
-      "            2 bad command line, 3 an output could not be written.",
+      "            2 bad command line, 3 an output could not be written or was refused (it names an input,\n"
+      "            or a folder that is not ours to replace), 130/143 interrupted by SIGINT/SIGTERM\n"
+      "            (temporaries removed, outputs untouched).",
       "bvhtok"};
   app.require_subcommand(1);
+  // Command-line errors read like every other error (subcommands inherit this).
+  app.failure_message([](const CLI::App* command, const CLI::Error& e) {
+    if (input_was_refused()) return "error: " + std::string(e.what()) + "\n";
+    return "error: " + std::string(e.what()) + "\nRun `" + command->get_name() + " --help` for the options.\n";
+  });
   app.set_version_flag("--version", "bvhtok 0.1.0");
   Runner run;
   add_info_command(app, run);
@@ -56,6 +100,7 @@ int main(int argc, char** argv) {
   add_render_command(app, run);
   add_view_command(app, run);
   add_eval_command(app, run);
+  refuse_non_finite_numbers(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -66,7 +111,7 @@ int main(int argc, char** argv) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
     app.exit(e);
-    return kExitUsage;
+    return input_was_refused() ? kExitInputError : kExitUsage;
   }
-  return run ? run() : kExitUsage;
+  return run_command(run);
 }

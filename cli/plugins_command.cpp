@@ -26,7 +26,7 @@ void add_plugins_command(CLI::App& app, Runner& run) {
               "are plugin libraries too, installed beside bvhtok and loaded only by the commands that need a model.\n"
               "Interface version: " +
               std::to_string(kPluginInterfaceVersion) + ".\n\nExample:\n  bvhtok plugins --plugin ./libbvhtok_kmeans_codec.so");
-  cmd->add_option("--plugin", *plugins, "A plugin library to load (repeatable)")->check(CLI::ExistingFile);
+  cmd->add_option("--plugin", *plugins, "A plugin library to load (repeatable)")->check(kInputFile);
   cmd->callback([&run, plugins] {
     run = [plugins] {
       if (!ok_or_report(Registry::instance().load_builtin_plugins())) return static_cast<int>(kExitInputError);

@@ -84,11 +84,11 @@ void add_prior_commands(CLI::App& app, Runner& run) {
             "  bvhtok prior train --dataset data/upper --codec upper.model -o upper.prior --word-vectors crawl-300d-2M.vec\n"
             "  bvhtok prior train --dataset data/upper --codec upper.model --resume upper.prior.ckpt -o upper.prior --steps 40000");
   t->add_option("--dataset", train->dataset, "Dataset directory (bvhtok dataset build), with audio and transcripts")
-      ->required()->check(CLI::ExistingDirectory);
-  t->add_option("--codec", train->codec, "The trained codec model file (bvhtok codec train)")->required()->check(CLI::ExistingFile);
+      ->required()->check(kInputFolder);
+  t->add_option("--codec", train->codec, "The trained codec model file (bvhtok codec train)")->required()->check(kInputFile);
   t->add_option("--prior", train->prior, "Registered prior name (default gpt)");
   t->add_option("--word-vectors", train->word_vectors, "FastText/word2vec .vec text file initialising the word embeddings "
-                                                      "(data-spec/word-vectors.md)")->check(CLI::ExistingFile);
+                                                      "(data-spec/word-vectors.md)")->check(kInputFile);
   t->add_option("--cache", train->cache, "Directory for the tokenized dataset (default DATASET/cache)");
   add_training_flags(t, train->training, "Prior file", "The prior's YAML config", 2000);
   t->callback([&run, train] { run = [train] { return run_prior_train(*train); }; });

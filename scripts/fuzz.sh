@@ -1,36 +1,53 @@
 #!/usr/bin/env bash
 # Fuzzes the readers with libFuzzer: the BVH reader (and the writer, FK and joint subsets on what it
-# accepts), and the transcript readers (GENEA TSV, with and without --tsv-spaces, and speech-to-text JSON).
+# accepts), the transcript readers (GENEA TSV, with and without --tsv-spaces, and speech-to-text JSON),
+# the audio reader (libsndfile + libsoxr), the token file, the model/prior/FGD containers, the YAML
+# configs, the .vec word vectors and the dataset index. Each harness says what it checks at its top.
 #
 # Usage:
-#   scripts/fuzz.sh [SECONDS] [bvh|transcript|all]
-#       build, seed a fresh corpus, fuzz. SECONDS (default 60) is the total fuzzing time: `all` (the
-#       default) gives each of the two harnesses half of it (rounded up), one after the other.
-#   scripts/fuzz.sh --repro [bvh|transcript|all] FILE...
+#   scripts/fuzz.sh [SECONDS] [NAME|all]
+#       build, seed a fresh corpus, fuzz. NAME is one of bvh, transcript, wav, tokens, model, config,
+#       vec, index. SECONDS (default 60) is the total fuzzing time: `all` (the default) gives each
+#       harness an equal share of it (rounded up), one after the other.
+#   scripts/fuzz.sh --repro [NAME|all] FILE...
 #       build, then run the harness(es) once on each FILE (a saved crash); default all
+#   For a fixed number of executions instead of a time: FUZZ_ARGS=-runs=1000000 scripts/fuzz.sh 100000 NAME
+#   (libFuzzer stops at whichever limit comes first, so give SECONDS generously).
 #
 # Needs clang++ with libFuzzer (Debian: clang libclang-rt-dev; see scripts/install-deps.sh), Eigen,
-# yaml-cpp and (for the transcript harness) the header-only nlohmann-json3-dev. No CMake: every source
-# is compiled with clang++ -fsanitize=fuzzer-no-link,address,undefined (UB aborts too), all CPUs at once,
-# and each harness linked with -fsanitize=fuzzer:
-#   bvh         tests/fuzz/fuzz_bvh_reader.cpp + skeleton/src/*.cpp + base/src/*.cpp
-#   transcript  tests/fuzz/fuzz_transcript_reader.cpp + motion/src/transcript.cpp + skeleton/src/*.cpp + base/src/*.cpp
+# yaml-cpp, zlib, the header-only nlohmann-json3-dev, and libsndfile and libsoxr (wav). No CMake: every
+# source is compiled with clang++ -fsanitize=fuzzer-no-link,address,undefined (UB aborts too), all CPUs
+# at once (FUZZ_JOBS to limit), and each harness linked with -fsanitize=fuzzer:
+#   harness     sources (+ base/src/*.cpp for all)                 libraries (+ yaml-cpp for all) max_len
+#   bvh         tests/fuzz/fuzz_bvh_reader.cpp skeleton/src/*.cpp                       yaml-cpp     4096
+#   transcript  tests/fuzz/fuzz_transcript_reader.cpp motion/src/transcript.cpp skeleton yaml-cpp     4096
+#   wav         tests/fuzz/fuzz_wav_reader.cpp audio/src/audio.cpp                      sndfile soxr 16384
+#   tokens      tests/fuzz/fuzz_tokens_reader.cpp pipeline/src/tokens.cpp, its motion,  + zlib       8192
+#               skeleton, audio and plugins/src/tensor.cpp dependencies (see configure)
+#   model       tests/fuzz/fuzz_model_reader.cpp pipeline/src/{model_file,prior_file,    + zlib       16384
+#               fgd_model,section_file}.cpp and their dependencies (see configure)
+#   config      tests/fuzz/fuzz_config_reader.cpp codec/src/codec_config.cpp            yaml-cpp     4096
+#               prior/src/prior_config.cpp skeleton/src/*.cpp
+#   vec         tests/fuzz/fuzz_vec_reader.cpp motion/src/word_vectors.cpp               -            4096
+#   index       tests/fuzz/fuzz_index_reader.cpp motion/src/dataset_index.cpp            -            8192
+# The path-based readers (all but bvh and transcript) get each input through a memfd
+# ("/proc/self/fd/N") or, for index, a per-process folder in /dev/shm (tests/fuzz/fuzz_files.hpp).
 # Everything it writes goes to build-fuzz/:
-#   obj/              one object per source (rebuilt when the source or a header under base/include, skeleton/include
-#                     or motion/include is newer, or always with FUZZ_REBUILD=1)
-#   fuzz_bvh_reader, fuzz_transcript_reader
-#                     the harnesses (relinked when an object is newer)
+#   obj/              one object per source (rebuilt when the source or a header under a module's include/
+#                     (or tests/fuzz/ for the harnesses) is newer, or always with FUZZ_REBUILD=1)
+#   fuzz_NAME_reader  the harnesses (relinked when an object is newer)
 #   corpus/           bvh: created fresh each run from tests/fuzz/seeds/ and the small *.bvh files
-#                     (<= 4096 bytes) under data/ and tests/corpus/ (tests/corpus/fuzz-crashes/ excluded)
-#   corpus-transcript/
-#                     transcript: created fresh each run from tests/fuzz/transcript_seeds/ and the small
-#                     *.tsv and *.json files (<= 4096 bytes) under data/ and tests/corpus/
-#   dictionaries      tests/fuzz/bvh.dict, tests/fuzz/transcript_seeds/transcript.dict (read, not written)
-#   artifacts/        crash-*, leak-*, timeout-*, oom-* inputs libFuzzer saves (transcript-crash-* and so
-#                     on for the transcript harness)
-#   fuzz.log, fuzz-transcript.log
+#                     (<= max_len bytes) under data/ and tests/corpus/ (tests/corpus/fuzz-crashes/ excluded)
+#   corpus-NAME/      every other harness: created fresh each run from tests/fuzz/NAME_seeds/ and the small
+#                     files of its kind (see configure) under data/, tests/data/ and tests/corpus/
+#   dictionaries      tests/fuzz/bvh.dict, tests/fuzz/transcript_seeds/transcript.dict, tests/fuzz/NAME.dict
+#                     (read, not written)
+#   artifacts/        crash-*, leak-*, timeout-*, oom-* inputs libFuzzer saves (NAME-crash-* and so on for
+#                     every harness but bvh)
+#   fuzz.log, fuzz-NAME.log
 #                     libFuzzer's full output
-# Environment: CXX (default clang++), FUZZ_REBUILD=1, FUZZ_ARGS (extra libFuzzer flags, for every harness).
+# Environment: CXX (default clang++), FUZZ_REBUILD=1, FUZZ_JOBS (compile jobs, default all CPUs),
+# FUZZ_ARGS (extra libFuzzer flags, for every harness).
 # Last line of each harness on success: "fuzz: N executions in S s, no crash". When libFuzzer finds a
 # crash, leak, timeout or OOM the script prints the saved input(s) and exits with libFuzzer's exit code
 # (harnesses after it are not run); keep a reproducer by copying it to tests/corpus/fuzz-crashes/ and
@@ -44,14 +61,32 @@ out=build-fuzz
 artifacts="$out/artifacts"
 mkdir -p "$out"
 export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}"
+# Leaks inside libsndfile's codec libraries (libvorbis, libFLAC, ...) are not bvhtok's: see the file.
+export LSAN_OPTIONS="${LSAN_OPTIONS:-suppressions=$PWD/tests/fuzz/lsan.supp:print_suppressions=0}"
 
 # --- per-harness settings ----------------------------------------------------------------------------
-# Sets: bin, sources (array), corpus, log, prefix (artifact name prefix), seed_dirs (array),
-# seed_find (find(1) name tests, array), dict.
+# Sets: bin, sources (array), libs (array), corpus, log, prefix (artifact name prefix), seed_dirs
+# (array), seed_find (find(1) name tests, array), dict, max_len (libFuzzer -max_len and the largest
+# seed file taken).
+harness_names="bvh, transcript, wav, tokens, model, config, vec, index"
+all_harnesses="bvh transcript wav tokens model config vec index"
 configure() {
+  # Defaults shared by most harnesses; each case overrides what differs.
+  max_len=4096
+  libs=(-lyaml-cpp)
+  bin="$out/fuzz_$1_reader"
+  corpus="$out/corpus-$1"
+  log="$out/fuzz-$1.log"
+  prefix="$artifacts/$1-"
+  dict="tests/fuzz/$1.dict"
+  seed_dirs=("tests/fuzz/$1_seeds" data tests/data tests/corpus)
+  # What pipeline/src/tokens.cpp links against (found by adding sources until it linked): the dataset
+  # cleaning of motion/, which reads audio, transcripts and .npy files, and the plugin Tensor.
+  # Plain C++ all of it (no libtorch).
+  local dataset_sources=(motion/src/{dataset,dataset_reader,dataset_index,npy,transcript,root,window,model_features,mirror,resample}.cpp
+                         skeleton/src/*.cpp audio/src/audio.cpp plugins/src/tensor.cpp)
   case "$1" in
     bvh)
-      bin="$out/fuzz_bvh_reader"
       sources=(tests/fuzz/fuzz_bvh_reader.cpp skeleton/src/*.cpp base/src/*.cpp)
       corpus="$out/corpus"
       log="$out/fuzz.log"
@@ -61,32 +96,65 @@ configure() {
       dict=tests/fuzz/bvh.dict
       ;;
     transcript)
-      bin="$out/fuzz_transcript_reader"
       sources=(tests/fuzz/fuzz_transcript_reader.cpp motion/src/transcript.cpp skeleton/src/*.cpp base/src/*.cpp)
-      corpus="$out/corpus-transcript"
-      log="$out/fuzz-transcript.log"
-      prefix="$artifacts/transcript-"
       seed_dirs=(tests/fuzz/transcript_seeds data tests/corpus)
       seed_find=(\( -name '*.tsv' -o -name '*.json' \))
       dict=tests/fuzz/transcript_seeds/transcript.dict  # beside the seeds, not one of them
       ;;
+    wav)
+      sources=(tests/fuzz/fuzz_wav_reader.cpp audio/src/audio.cpp base/src/*.cpp)
+      libs=(-lyaml-cpp -lsndfile -lsoxr)
+      seed_find=(\( -iname '*.wav' -o -iname '*.aif*' -o -iname '*.au' -o -iname '*.flac' -o -iname '*.caf' -o -iname '*.w64' -o -iname '*.oga' -o -iname '*.ogg' \))
+      max_len=16384
+      ;;
+    tokens)
+      sources=(tests/fuzz/fuzz_tokens_reader.cpp pipeline/src/tokens.cpp "${dataset_sources[@]}" base/src/*.cpp)
+      libs=(-lyaml-cpp -lsndfile -lsoxr -lz)
+      seed_find=(-name '*.tokens')
+      max_len=8192
+      ;;
+    model)
+      sources=(tests/fuzz/fuzz_model_reader.cpp pipeline/src/model_file.cpp pipeline/src/prior_file.cpp
+               pipeline/src/fgd_model.cpp pipeline/src/section_file.cpp metrics/src/*.cpp plugins/src/registry.cpp
+               "${dataset_sources[@]}" base/src/*.cpp)
+      libs=(-lyaml-cpp -lsndfile -lsoxr -lz -ldl)
+      seed_find=(\( -name '*.model' -o -name '*.prior' -o -name '*.fgd' -o -name '*.ckpt' \))
+      max_len=16384
+      ;;
+    config)
+      sources=(tests/fuzz/fuzz_config_reader.cpp codec/src/codec_config.cpp prior/src/prior_config.cpp
+               skeleton/src/*.cpp base/src/*.cpp)
+      seed_find=(\( -name '*.yaml' -o -name '*.yml' \))
+      ;;
+    vec)
+      sources=(tests/fuzz/fuzz_vec_reader.cpp motion/src/word_vectors.cpp base/src/*.cpp)
+      seed_find=(-name '*.vec')
+      ;;
+    index)
+      sources=(tests/fuzz/fuzz_index_reader.cpp motion/src/dataset_index.cpp base/src/*.cpp)
+      seed_find=(-name '*index*.json')
+      max_len=8192
+      ;;
     *)
-      echo "fuzz: unknown harness '$1': expected bvh, transcript or all (see the usage at the top of $0)" >&2
+      echo "fuzz: unknown harness '$1': expected $harness_names or all (see the usage at the top of $0)" >&2
       exit 2
       ;;
   esac
 }
 
 # --- build -------------------------------------------------------------------------------------------
-# Every source is compiled once into build-fuzz/obj/ (the skeleton sources are shared by both harnesses),
-# as many at a time as there are CPUs, then each harness is linked. An object is rebuilt when its source,
-# or a header it may include (base/include for base/src, also skeleton/include for skeleton/src, also motion/include for the rest), is newer.
+# Every source is compiled once into build-fuzz/obj/ (sources are shared between harnesses), as many at
+# a time as there are CPUs (or FUZZ_JOBS), then each harness is linked. An object is rebuilt when its
+# source, or a header it may include (base/include for base/src, also skeleton/include for skeleton/src,
+# every module's include/ for the rest, also tests/fuzz/ for the harnesses), is newer.
 objdir="$out/obj"
+header_dirs=(base/include skeleton/include motion/include audio/include plugins/include metrics/include
+             pipeline/include codec/include prior/include)
+include_flags=()
+for dir in "${header_dirs[@]}"; do include_flags+=(-I "$dir"); done
 compile_flags=(-std=c++17 -O1 -g -fno-omit-frame-pointer -fsanitize=fuzzer-no-link,address,undefined
-               -fno-sanitize-recover=undefined -I base/include -I skeleton/include -I motion/include -I /usr/include/eigen3)
+               -fno-sanitize-recover=undefined "${include_flags[@]}" -I /usr/include/eigen3)
 link_flags=(-fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined)
-libs=(-lyaml-cpp)
-header_dirs=(base/include skeleton/include motion/include)
 
 object_of() { printf '%s/%s.o' "$objdir" "$(printf '%s' "$1" | sed 's#/#__#g')"; }
 
@@ -112,6 +180,8 @@ build_all() {
       case "$src" in
         base/*) deps=(base/include) ;;
         skeleton/*) deps=(skeleton/include base/include) ;;
+        tests/fuzz/*) deps=("${header_dirs[@]}" tests/fuzz/*.hpp) ;;
+        pipeline/*) deps=("${header_dirs[@]}" pipeline/src/*.hpp) ;;
         *) deps=("${header_dirs[@]}") ;;
       esac
       if stale "$obj" "$src" "${deps[@]}"; then todo+=("$src"); fi
@@ -119,7 +189,7 @@ build_all() {
   done
   build_start=$(date +%s.%N)
   if [ "${#todo[@]}" -gt 0 ]; then
-    jobs=$(nproc 2>/dev/null || echo 2)
+    jobs="${FUZZ_JOBS:-$(nproc 2>/dev/null || echo 2)}"
     echo "fuzz: compiling ${#todo[@]} source file(s), $jobs at a time"
     local running=0
     for src in "${todo[@]}"; do
@@ -169,7 +239,7 @@ fuzz() {
       # Flatten paths into unique names: data/a/b.bvh -> data__a__b.bvh
       cp "$f" "$corpus/$(printf '%s' "$f" | sed 's#/#__#g; s#^\.\.#up#')"
       seeds=$((seeds + 1))
-    done < <(find "$dir" -path tests/corpus/fuzz-crashes -prune -o -type f "${seed_find[@]}" -size -4097c -print0)
+    done < <(find "$dir" -path tests/corpus/fuzz-crashes -prune -o -type f "${seed_find[@]}" -size -"$((max_len + 1))"c -print0)
   done
   echo "fuzz: $seeds seed file(s) in $corpus"
 
@@ -184,7 +254,7 @@ fuzz() {
   fuzz_start=$(date +%s.%N)
   # shellcheck disable=SC2086  # FUZZ_ARGS is a list of flags on purpose
   "$bin" "$corpus" ${dict_args[@]+"${dict_args[@]}"} \
-    -max_total_time="$seconds" -max_len=4096 -timeout=10 -rss_limit_mb=2048 \
+    -max_total_time="$seconds" -max_len="$max_len" -timeout=10 -rss_limit_mb=2048 \
     -print_final_stats=1 -artifact_prefix="$prefix" ${FUZZ_ARGS:-} 2>&1 | tee "$log" || rc=$?
   fuzz_end=$(date +%s.%N)
   elapsed=$(awk -v a="$fuzz_start" -v b="$fuzz_end" 'BEGIN { printf "%.0f", b - a }')
@@ -208,18 +278,18 @@ fuzz() {
 }
 
 harnesses_for() {
-  case "$1" in
-    all) echo "bvh transcript" ;;
-    bvh | transcript) echo "$1" ;;
-    *) echo "fuzz: unknown harness '$1': expected bvh, transcript or all (see the usage at the top of $0)" >&2; exit 2 ;;
+  case " $all_harnesses all " in
+    *" $1 "*) ;;
+    *) echo "fuzz: unknown harness '$1': expected $harness_names or all (see the usage at the top of $0)" >&2; exit 2 ;;
   esac
+  if [ "$1" = all ]; then echo "$all_harnesses"; else echo "$1"; fi
 }
 
 # --- reproduce -----------------------------------------------------------------------------------------
 if [ "${1:-}" = "--repro" ]; then
   shift
   which=all
-  case "${1:-}" in bvh | transcript | all) which="$1"; shift ;; esac
+  case " $all_harnesses all " in *" ${1:-none} "*) which="$1"; shift ;; esac
   [ "$#" -gt 0 ] || { echo "fuzz: --repro needs at least one input file" >&2; exit 2; }
   list=$(harnesses_for "$which")
   status=0

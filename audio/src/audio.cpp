@@ -142,6 +142,7 @@ Expected<Audio> read_audio(const std::string& path) {
   SF_INFO info{};
   SndfilePtr file(sf_open(path.c_str(), SFM_READ, &info));
   if (!file) return open_error(path);
+  remember_input(path);
   const std::string problem = header_problem(info);
   if (!problem.empty()) return audio_error(path, problem);
   Expected<std::vector<float>> mono = read_mono(file.get(), info, path);

@@ -5,61 +5,231 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <climits>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <memory>
-#include <vector>
+#include <mutex>
+#include <set>
+#include <utility>
+
+#include "bvhtok/base/notice.hpp"
 
 namespace bvhtok {
 inline namespace base {
 
-namespace {
-Error io_error(const std::string& path, const char* what) {
-  return file_error(path, std::string(what) + ": " + std::strerror(errno));
-}
-}  // namespace
+namespace fs = std::filesystem;
 
-Status write_file_atomically(const std::string& path, std::string_view content) {
+namespace {
+
+Error io_error(const std::string& path, const std::string& what) {
+  return file_error(path, what + ": " + std::strerror(errno));
+}
+
+// The inputs of this run, by device and inode (so every name of a file is the same input).
+struct Inputs {
+  std::mutex mutex;
+  std::set<std::pair<dev_t, ino_t>> files;
+};
+Inputs& inputs() {
+  static Inputs i;
+  return i;
+}
+
+bool same_file(const struct stat& a, const struct stat& b) { return a.st_dev == b.st_dev && a.st_ino == b.st_ino; }
+
+bool is_stream(const struct stat& info) { return S_ISCHR(info.st_mode) || S_ISFIFO(info.st_mode) || S_ISSOCK(info.st_mode) || S_ISBLK(info.st_mode); }
+
+Error refused_input(const std::string& path) {
+  return file_error(path, "is an input of this command: refusing to overwrite it (choose another output path)");
+}
+
+// The folder part of `path` ("" for a bare name) and the name part.
+std::pair<std::string, std::string> split_path(const std::string& path) {
   const std::size_t slash = path.rfind('/');
-  const std::string dir = slash == std::string::npos ? std::string() : path.substr(0, slash + 1);
-  const std::string name = slash == std::string::npos ? path : path.substr(slash + 1);
-  if (name.empty()) return file_error(path, "output path names a directory, not a file");
-  std::string temp = dir + "." + name + ".tmp-XXXXXX";
-  std::vector<char> buffer(temp.begin(), temp.end());
-  buffer.push_back('\0');
-  const int fd = mkstemp(buffer.data());
-  if (fd < 0) return io_error(path, "cannot create a temporary file beside it");
-  temp.assign(buffer.data());
-  const char* p = content.data();
-  std::size_t left = content.size();
+  if (slash == std::string::npos) return {std::string(), path};
+  return {path.substr(0, slash == 0 ? 1 : slash), path.substr(slash + 1)};
+}
+
+std::string join(const std::string& dir, const std::string& name) {
+  if (dir.empty()) return name;
+  return dir == "/" ? "/" + name : dir + "/" + name;
+}
+
+Status write_all(int fd, const char* p, std::size_t left, const std::string& path) {
   while (left > 0) {
     const ssize_t n = ::write(fd, p, left);
     if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) {
-      Error e = io_error(path, "write failed");
-      ::close(fd);
-      ::unlink(temp.c_str());
-      return e;
-    }
+    if (n <= 0) return io_error(path, "write failed");
     p += n;
     left -= static_cast<std::size_t>(n);
   }
-  // mkstemp creates 0600; give the file the usual permissions (0666 less the umask).
-  const mode_t mask = ::umask(0);
-  ::umask(mask);
-  ::fchmod(fd, 0666 & ~mask);
-  if (::close(fd) != 0) {
-    Error e = io_error(path, "write failed");
-    ::unlink(temp.c_str());
-    return e;
-  }
-  if (std::rename(temp.c_str(), path.c_str()) != 0) {
-    Error e = io_error(path, "cannot rename the temporary file onto it");
-    ::unlink(temp.c_str());
-    return e;
-  }
   return {};
+}
+
+}  // namespace
+
+void remember_input(const std::string& path) {
+  struct stat info {};
+  if (::stat(path.c_str(), &info) != 0 || !S_ISREG(info.st_mode)) return;
+  std::lock_guard<std::mutex> lock(inputs().mutex);
+  inputs().files.insert({info.st_dev, info.st_ino});
+}
+
+bool is_remembered_input(const std::string& path) {
+  struct stat info {};
+  if (::stat(path.c_str(), &info) != 0) return false;
+  std::lock_guard<std::mutex> lock(inputs().mutex);
+  return inputs().files.count({info.st_dev, info.st_ino}) > 0;
+}
+
+Status check_output_path(const std::string& output, const std::vector<std::string>& inputs_of_command) {
+  if (output.empty()) return {};
+  struct stat info {};
+  if (::stat(output.c_str(), &info) == 0) {
+    if (S_ISDIR(info.st_mode)) return file_error(output, "is a folder: give the path of a file to write");
+    if (is_stream(info)) return {};
+    for (const std::string& input : inputs_of_command) {
+      struct stat other {};
+      if (!input.empty() && ::stat(input.c_str(), &other) == 0 && same_file(info, other)) return refused_input(output);
+    }
+    if (is_remembered_input(output)) return refused_input(output);
+  } else {
+    // Not there yet: it may still name an input that is also missing; compare the paths themselves.
+    std::error_code ec;
+    const fs::path normal = fs::weakly_canonical(output, ec);
+    for (const std::string& input : inputs_of_command)
+      if (!ec && !input.empty() && fs::weakly_canonical(input, ec) == normal) return refused_input(output);
+  }
+  if (output.back() == '/') return file_error(output, "names a folder: give the path of a file to write");
+  const std::string dir = split_path(output).first;
+  const std::string folder = dir.empty() ? "." : dir;
+  struct stat dir_info {};
+  if (::stat(folder.c_str(), &dir_info) != 0) return io_error(output, "cannot write into " + folder);
+  if (!S_ISDIR(dir_info.st_mode)) return file_error(output, "cannot write into " + folder + ": not a folder");
+  if (::access(folder.c_str(), W_OK | X_OK) != 0) return io_error(output, "cannot write into " + folder);
+  return {};
+}
+
+Expected<OutputFile> OutputFile::create(const std::string& path) {
+  OutputFile out;
+  out.path_ = path;
+  if (path.empty() || path.back() == '/') return file_error(path, "output path names a folder, not a file");
+  out.target_ = path;
+  struct stat info {};
+  if (::lstat(path.c_str(), &info) == 0 && S_ISLNK(info.st_mode)) {
+    // Follow the link: the file it names is replaced and the link stays a link.
+    char resolved[PATH_MAX];
+    if (::realpath(path.c_str(), resolved)) out.target_ = resolved;
+  }
+  if (::stat(out.target_.c_str(), &info) == 0) {
+    if (S_ISDIR(info.st_mode)) return file_error(path, "is a folder, not a file");
+    out.direct_ = is_stream(info);
+    if (!out.direct_ && is_remembered_input(out.target_)) return refused_input(path);
+  }
+  std::string temp;
+  if (out.direct_) {
+    // A device or pipe is written into on commit; until then the bytes wait in the temporary folder.
+    const char* tmpdir = std::getenv("TMPDIR");
+    temp = std::string(tmpdir && *tmpdir ? tmpdir : "/tmp") + "/bvhtok.tmp-" + temporary_tag() + "XXXXXX";
+  } else {
+    const auto [dir, name] = split_path(out.target_);
+    const std::string prefix = "." + name + ".tmp-";
+    for (const std::string& stale : remove_stale_temporaries(dir, prefix))
+      notice("removed " + stale + ", a temporary left by an interrupted earlier run");
+    temp = join(dir, prefix + temporary_tag() + "XXXXXX");
+  }
+  std::vector<char> buffer(temp.begin(), temp.end());
+  buffer.push_back('\0');
+  out.fd_ = ::mkostemp(buffer.data(), O_CLOEXEC);
+  if (out.fd_ < 0) return io_error(path, "cannot create a temporary file beside it");
+  out.temp_.assign(buffer.data());
+  out.registration_ = TemporaryRegistration(out.temp_, false);
+  return out;
+}
+
+OutputFile::OutputFile(OutputFile&& other) noexcept { *this = std::move(other); }
+
+OutputFile& OutputFile::operator=(OutputFile&& other) noexcept {
+  if (this == &other) return *this;
+  discard();
+  path_ = std::move(other.path_);
+  target_ = std::move(other.target_);
+  temp_ = std::move(other.temp_);
+  direct_ = other.direct_;
+  fd_ = std::exchange(other.fd_, -1);
+  registration_ = std::move(other.registration_);
+  other.temp_.clear();
+  return *this;
+}
+
+OutputFile::~OutputFile() { discard(); }
+
+void OutputFile::discard() {
+  if (fd_ >= 0) ::close(fd_);
+  fd_ = -1;
+  if (!temp_.empty()) ::unlink(temp_.c_str());
+  temp_.clear();
+  registration_.release();
+}
+
+Status OutputFile::write(std::string_view bytes) {
+  if (fd_ < 0) return file_error(path_, "write after the file was finished or failed");
+  Status s = write_all(fd_, bytes.data(), bytes.size(), path_);
+  if (!s) discard();
+  return s;
+}
+
+Status OutputFile::write_at(std::size_t offset, std::string_view bytes) {
+  if (fd_ < 0) return file_error(path_, "write after the file was finished or failed");
+  const off_t end = ::lseek(fd_, 0, SEEK_CUR);
+  Status s = ::lseek(fd_, static_cast<off_t>(offset), SEEK_SET) < 0 ? io_error(path_, "seek failed")
+                                                                     : write_all(fd_, bytes.data(), bytes.size(), path_);
+  if (s && ::lseek(fd_, end, SEEK_SET) < 0) s = io_error(path_, "seek failed");
+  if (!s) discard();
+  return s;
+}
+
+Status OutputFile::commit() {
+  if (fd_ < 0) return file_error(path_, "commit after the file was finished or failed");
+  Status result;
+  if (direct_) {
+    const int target = ::open(target_.c_str(), O_WRONLY | O_CLOEXEC);
+    if (target < 0) {
+      result = io_error(path_, "cannot open for writing");
+    } else {
+      char buffer[1 << 16];
+      ::lseek(fd_, 0, SEEK_SET);
+      ssize_t n;
+      while (result && (n = ::read(fd_, buffer, sizeof buffer)) != 0) {
+        if (n < 0 && errno == EINTR) continue;
+        result = n < 0 ? io_error(path_, "read of the temporary failed") : write_all(target, buffer, static_cast<std::size_t>(n), path_);
+      }
+      if (::close(target) != 0 && result) result = io_error(path_, "write failed");
+    }
+  } else {
+    // mkstemp creates 0600; give the file the usual permissions (0666 less the umask).
+    const mode_t mask = ::umask(0);
+    ::umask(mask);
+    ::fchmod(fd_, 0666 & ~mask);
+    if (::close(fd_) != 0) result = io_error(path_, "write failed");
+    fd_ = -1;
+    if (result && is_remembered_input(target_)) result = refused_input(path_);  // it may have appeared since
+    if (result && std::rename(temp_.c_str(), target_.c_str()) != 0)
+      result = io_error(path_, "cannot rename the temporary file onto it");
+    if (result) temp_.clear();  // renamed: nothing left to remove
+  }
+  discard();
+  return result;
+}
+
+Status write_file_atomically(const std::string& path, std::string_view content) {
+  Expected<OutputFile> out = OutputFile::create(path);
+  if (!out) return out.error();
+  if (Status s = out->write(content); !s) return s;
+  return out->commit();
 }
 
 Status read_file(const std::string& path, std::string& out) {
@@ -69,6 +239,10 @@ Status read_file(const std::string& path, std::string& out) {
   struct stat info {};
   if (::fstat(fileno(f.get()), &info) == 0) {
     if (S_ISDIR(info.st_mode)) return file_error(path, "is a directory, not a file");
+    if (S_ISREG(info.st_mode)) {
+      std::lock_guard<std::mutex> lock(inputs().mutex);
+      inputs().files.insert({info.st_dev, info.st_ino});
+    }
     if (S_ISREG(info.st_mode) && info.st_size > 0) out.reserve(static_cast<std::size_t>(info.st_size));
   }
   char buffer[1 << 16];

@@ -47,7 +47,7 @@ Expected<DatasetWindows> windows_from_clips(const std::vector<std::string>& bvh_
       return file_error(path, "this clip's cleaned joints differ from those of " + bvh_paths.front());
     }
     const std::size_t window_values = static_cast<std::size_t>(out.frames) * static_cast<std::size_t>(out.features);
-    for (int start = 0; start + out.frames <= clip->frames; start += step, ++counted) {
+    for (long long start = 0; start + out.frames <= clip->frames; start += step, ++counted) {
       const float* first = clip->features.data() + static_cast<std::size_t>(start) * static_cast<std::size_t>(out.features);
       const bool held_out = holdout > 0 && counted % static_cast<std::size_t>(holdout) == static_cast<std::size_t>(holdout - 1);
       std::vector<float>& into = held_out ? out.validation : out.train;

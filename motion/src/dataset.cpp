@@ -1,5 +1,6 @@
 // build_dataset: clean takes in parallel, stream their windows to .npy files in take order.
 #include "bvhtok/motion/dataset.hpp"
+#include "bvhtok/base/json_text.hpp"
 
 #include <nlohmann/json.hpp>
 #include <unistd.h>
@@ -20,6 +21,8 @@
 #include "bvhtok/motion/npy.hpp"
 #include "bvhtok/motion/resample.hpp"
 #include "bvhtok/base/files.hpp"
+#include "bvhtok/base/notice.hpp"
+#include "bvhtok/base/temporary_files.hpp"
 #include "bvhtok/skeleton/bvh_reader.hpp"
 #include "bvhtok/skeleton/bvh_writer.hpp"
 #include "bvhtok/skeleton/forward_kinematics.hpp"
@@ -54,6 +57,7 @@ void read_speakers(const fs::path& dir, std::map<std::string, std::string>& spea
   const auto csv = files_by_extension(dir)[".csv"];  // a copy: the map returned is a temporary
   for (const auto& [stem, path] : csv) {
     std::ifstream in(path);
+    remember_input(path);
     std::string line;
     while (std::getline(in, line)) {
       if (!line.empty() && line.back() == '\r') line.pop_back();
@@ -157,9 +161,11 @@ Expected<TakeData> process_take(const TakeFiles& take, bool mirrored, const Data
   return data;
 }
 
-// A directory removed on destruction unless released.
+// A directory removed (with everything in it) on destruction and on a terminating signal.
 struct TempDirectory {
   fs::path path;
+  TemporaryRegistration registration;
+  explicit TempDirectory(const std::string& p) : path(p), registration(p, true) {}
   ~TempDirectory() {
     std::error_code ec;
     if (!path.empty()) fs::remove_all(path, ec);
@@ -231,7 +237,7 @@ class DatasetWriter {
     if (Status s = write_npy((dir_ / "mean.npy").string(), {mean.size()}, mean.data()); !s) return s;
     if (Status s = write_npy((dir_ / "std.npy").string(), {std.size()}, std.data()); !s) return s;
     json vocab = {{"none", 0}, {"words", vocabulary_}};
-    if (Status s = write_file_atomically((dir_ / "vocab.json").string(), vocab.dump(1) + "\n"); !s) return s;
+    if (Status s = write_file_atomically((dir_ / "vocab.json").string(), json_text(vocab, 1) + "\n"); !s) return s;
     return write_index(report, skipped);
   }
 
@@ -289,7 +295,7 @@ class DatasetWriter {
         {"takes", takes_},
         {"skipped", skipped_json},
         {"windows", {{"take", window_take_}, {"start_frame", window_start_}, {"word_count", window_words_}}}};
-    return write_file_atomically((dir_ / "index.json").string(), index.dump(1) + "\n");
+    return write_file_atomically((dir_ / "index.json").string(), json_text(index, 1) + "\n");
   }
 
   fs::path dir_;
@@ -361,21 +367,53 @@ class TakePipeline {
   std::vector<std::thread> workers_;
 };
 
-// Moves the finished temporary directory onto `target`, replacing an old one only when asked.
+// Why `target` may not be replaced by a dataset built from `takes` (empty when it may): it holds or is
+// one of the takes, it is not a folder, or it is a folder that is not a bvhtok dataset (no index.json).
+std::string why_not_replaceable(const fs::path& target, const std::vector<TakeFiles>& takes) {
+  std::error_code ec;
+  const fs::path canonical_target = fs::weakly_canonical(target, ec);
+  for (const TakeFiles& take : takes)
+    for (const std::string& file : {take.bvh, take.transcript, take.audio}) {
+      if (file.empty()) continue;
+      const fs::path input = fs::weakly_canonical(file, ec);
+      const auto mismatch = std::mismatch(canonical_target.begin(), canonical_target.end(), input.begin(), input.end());
+      if (mismatch.first == canonical_target.end()) return "holds the input " + file + ": refusing to replace it";
+    }
+  if (!fs::exists(target, ec)) return {};
+  if (!fs::is_directory(target, ec)) return "is not a folder: refusing to replace it with a dataset";
+  if (!fs::is_regular_file(target / "index.json", ec))
+    return "is a folder but not a bvhtok dataset (it has no index.json): refusing to replace it";
+  return {};
+}
+
+// Moves the finished temporary directory onto `target`, replacing an old dataset only when asked.
 Status move_into_place(const fs::path& temp, const fs::path& target, bool overwrite, const std::string& remedy) {
   std::error_code ec;
   fs::path old;
   if (fs::exists(target, ec)) {
     if (!overwrite) return file_error(target.string(), "already exists (" + remedy + ")");
     old = target;
-    old += ".old-" + std::to_string(::getpid());
+    old += ".old-" + temporary_tag() + "0";
     fs::rename(target, old, ec);
     if (ec) return file_error(target.string(), "cannot move the old dataset aside: " + ec.message());
   }
+  TemporaryRegistration old_registration;
+  if (!old.empty()) old_registration = TemporaryRegistration(old.string(), true);  // removed on a signal from here on
   fs::rename(temp, target, ec);
-  if (ec) return file_error(target.string(), "cannot rename the finished dataset into place: " + ec.message());
+  if (ec) {
+    const std::string why = ec.message();
+    if (!old.empty()) fs::rename(old, target, ec);  // put the old one back
+    return file_error(target.string(), "cannot rename the finished dataset into place: " + why);
+  }
   if (!old.empty()) fs::remove_all(old, ec);
   return {};
+}
+
+// Removes what killed builds of `target` left beside it (TARGET.tmp-PID-*, TARGET.old-PID-*), with a note.
+void remove_stale_builds(const fs::path& target) {
+  for (const char* kind : {".tmp-", ".old-"})
+    for (const std::string& stale : remove_stale_temporaries(target.parent_path().string(), target.filename().string() + kind))
+      notice("removed " + stale + ", left by an interrupted earlier dataset build");
 }
 
 }  // namespace
@@ -404,13 +442,16 @@ Expected<std::vector<TakeFiles>> find_takes(const std::string& dir) {
 Expected<DatasetReport> build_dataset(const std::vector<TakeFiles>& takes, const std::string& out_dir,
                                       const DatasetOptions& options,
                                       const std::function<void(const TakeReport&)>& progress) {
-  const fs::path target = fs::absolute(out_dir);
+  fs::path target = fs::absolute(out_dir).lexically_normal();
+  if (!target.has_filename()) target = target.parent_path();  // "out/" -> "out"
   std::error_code ec;
   if (fs::exists(target, ec) && !options.overwrite)
     return file_error(out_dir, "already exists (" + options.overwrite_remedy + ")");
+  if (const std::string why = why_not_replaceable(target, takes); !why.empty()) return file_error(out_dir, why);
   if (options.joints.joints.empty()) return file_error(out_dir, "no joint subset given");
   fs::create_directories(target.parent_path(), ec);
-  std::string pattern = target.string() + ".tmp-XXXXXX";
+  remove_stale_builds(target);
+  std::string pattern = target.string() + ".tmp-" + temporary_tag() + "XXXXXX";
   if (!mkdtemp(pattern.data())) return file_error(out_dir, std::string("cannot create a temporary directory beside it: ") + std::strerror(errno));
   TempDirectory temp{pattern};
   fs::create_directory(temp.path / "skeletons", ec);
@@ -573,7 +614,7 @@ Expected<Bvh> unfold_onto_template(const Bvh& modelled, const Bvh& template_bvh,
 std::vector<WindowSpan> window_spans(const std::vector<Window>& windows, int total_frames, int window_frames) {
   std::vector<WindowSpan::Kind> state(static_cast<std::size_t>(std::max(total_frames, 0)), WindowSpan::Uncovered);
   for (const Window& w : windows)
-    for (int f = w.start_frame; f < std::min(total_frames, w.start_frame + window_frames); ++f) {
+    for (int f = w.start_frame; f < std::min<long long>(total_frames, static_cast<long long>(w.start_frame) + window_frames); ++f) {
       auto& s = state[static_cast<std::size_t>(f)];
       if (w.kept) s = WindowSpan::Kept;
       else if (s == WindowSpan::Uncovered) s = WindowSpan::Dropped;

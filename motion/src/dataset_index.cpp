@@ -1,4 +1,5 @@
 #include "bvhtok/motion/dataset_index.hpp"
+#include "bvhtok/base/json_text.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -28,7 +29,7 @@ Expected<DatasetIndex> read_dataset_index(const std::string& dir) {
       return file_error(out.path, "dataset format version " + std::to_string(out.version) + " is newer than this bvhtok reads (" +
                                       std::to_string(kDatasetFormatVersion) + ")");
     const nlohmann::json& options = index.at("options");
-    out.options = options.dump();
+    out.options = json_text(options);
     out.fps = options.at("fps").get<double>();
     out.window_frames = options.at("window").get<int>();
     out.audio_rate = options.at("audio_rate").get<int>();

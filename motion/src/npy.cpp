@@ -70,64 +70,44 @@ NpyStreamWriter::NpyStreamWriter(std::string path, std::string descr, std::vecto
   for (std::size_t d : row_shape_) row_bytes_ *= d;
 }
 
-NpyStreamWriter::~NpyStreamWriter() {
-  if (file_) {
-    std::fclose(file_);
-    std::remove(temp_.c_str());
-  }
-}
+NpyStreamWriter::~NpyStreamWriter() = default;  // an unfinished file_ removes its temporary
 
-Status NpyStreamWriter::open() {
-  const std::size_t slash = path_.rfind('/');
-  temp_ = (slash == std::string::npos ? std::string() : path_.substr(0, slash + 1)) + "." +
-          path_.substr(slash == std::string::npos ? 0 : slash + 1) + ".partial";
-  file_ = std::fopen(temp_.c_str(), "wb");
-  if (!file_) return file_error(path_, std::string("cannot create: ") + std::strerror(errno));
-  const std::string header(kStreamHeaderSize, ' ');
-  if (std::fwrite(header.data(), 1, header.size(), file_) != header.size())
-    return file_error(path_, std::string("write failed: ") + std::strerror(errno));
-  return {};
+Status NpyStreamWriter::flush() {
+  Status s = file_->write(pending_);
+  pending_.clear();
+  if (!s) failed_ = true;
+  return s;
 }
 
 Status NpyStreamWriter::append(const void* data, std::size_t rows) {
   if (failed_) return file_error(path_, "write failed earlier");
-  if (!file_)
-    if (Status s = open(); !s) { failed_ = true; return s; }
-  if (rows > 0 && std::fwrite(data, row_bytes_, rows, file_) != rows) {
-    failed_ = true;
-    return file_error(path_, std::string("write failed: ") + std::strerror(errno));
+  if (!file_) {
+    Expected<OutputFile> file = OutputFile::create(path_);
+    if (!file) {
+      failed_ = true;
+      return file.error();
+    }
+    file_.emplace(std::move(file).value());
+    pending_.assign(kStreamHeaderSize, ' ');
   }
+  pending_.append(static_cast<const char*>(data), rows * row_bytes_);
   rows_ += rows;
-  return {};
+  return pending_.size() >= (1u << 20) ? flush() : Status{};
 }
 
 Status NpyStreamWriter::finish() {
   if (!file_)
     if (Status s = append(nullptr, 0); !s) return s;
+  if (failed_) return file_error(path_, "write failed earlier");
   std::vector<std::size_t> shape = {rows_};
   shape.insert(shape.end(), row_shape_.begin(), row_shape_.end());
   const std::string header = npy_header(descr_, shape, kStreamHeaderSize);
-  auto fail = [&](const char* what) {
-    Error e{path_, 0, 0, std::string(what) + ": " + std::strerror(errno)};
-    std::fclose(file_);
-    file_ = nullptr;
-    std::remove(temp_.c_str());
-    return e;
-  };
-  if (header.size() != kStreamHeaderSize) return fail("header too long");
-  if (std::fseek(file_, 0, SEEK_SET) != 0 || std::fwrite(header.data(), 1, header.size(), file_) != header.size())
-    return fail("write failed");
-  if (std::fclose(file_) != 0) {
-    file_ = nullptr;
-    std::remove(temp_.c_str());
-    return file_error(path_, std::string("write failed: ") + std::strerror(errno));
-  }
-  file_ = nullptr;
-  if (std::rename(temp_.c_str(), path_.c_str()) != 0) {
-    std::remove(temp_.c_str());
-    return file_error(path_, std::string("cannot rename into place: ") + std::strerror(errno));
-  }
-  return {};
+  if (header.size() != kStreamHeaderSize) return file_error(path_, "header too long");
+  if (Status s = flush(); !s) return s;
+  if (Status s = file_->write_at(0, header); !s) return s;
+  Status s = file_->commit();
+  file_.reset();
+  return s;
 }
 
 Status write_npy(const std::string& path, const std::vector<std::size_t>& shape, const float* data) {
@@ -268,6 +248,7 @@ Expected<SelectedRows> read_selected_rows(const std::string& path, const std::fu
                                           const char* descr) {
   std::ifstream in(path, std::ios::binary);
   if (!in) return file_error(path, "cannot open for reading");
+  remember_input(path);
   in.seekg(0, std::ios::end);
   const std::size_t file_size = static_cast<std::size_t>(in.tellg());
   in.seekg(0);

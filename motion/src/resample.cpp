@@ -1,5 +1,8 @@
 #include "bvhtok/motion/resample.hpp"
 
+#include "bvhtok/base/limits.hpp"
+
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -89,10 +92,20 @@ Expected<int> decimation_ratio(const Bvh& bvh, double fps) {
 }
 
 Error bad_rate(double fps) { return general_error("target frame rate must be a positive number, got " + rate_text(fps)); }
+
+// The target rate is in range and the resampled clip within the frame and value limits (checked
+// before anything is allocated).
+Status check_resample(const Bvh& bvh, double fps) {
+  if (!(fps > 0) || !std::isfinite(fps)) return bad_rate(fps);
+  if (Status s = check_frame_rate(fps, "target frame rate"); !s) return s;
+  const double frames = bvh.frames <= 0 ? 0 : (bvh.frames - 1) * fps / bvh.nominal_fps() + 1;
+  if (Status s = check_count(frames, kMaxClipFrames, "frames at " + rate_text(fps) + " fps", ""); !s) return s;
+  return check_count(frames * std::max(1, bvh.skeleton.channel_count()), kMaxClipValues, "values at " + rate_text(fps) + " fps", "");
+}
 }  // namespace
 
 Expected<LocalPoses> resample_to_poses(const Bvh& bvh, double fps, ResampleMethod method) {
-  if (!(fps > 0) || !std::isfinite(fps)) return bad_rate(fps);
+  if (Status s = check_resample(bvh, fps); !s) return s.error();
   if (same_rate(bvh, fps)) return local_poses_from_channels(bvh);
   if (method == ResampleMethod::Decimate) {
     Expected<int> ratio = decimation_ratio(bvh, fps);
@@ -103,7 +116,7 @@ Expected<LocalPoses> resample_to_poses(const Bvh& bvh, double fps, ResampleMetho
 }
 
 Expected<Bvh> resample_to_fps(const Bvh& bvh, double fps, ResampleMethod method) {
-  if (!(fps > 0) || !std::isfinite(fps)) return bad_rate(fps);
+  if (Status s = check_resample(bvh, fps); !s) return s.error();
   if (same_rate(bvh, fps)) return bvh;
   Bvh out;
   out.skeleton = bvh.skeleton;

@@ -3,6 +3,7 @@
 // The formats, the word rule and every rejection are specified in data-spec/transcript.md.
 #include "bvhtok/base/files.hpp"
 #include "bvhtok/motion/transcript.hpp"
+#include "bvhtok/base/utf8.hpp"
 
 #include <algorithm>
 #include <charconv>
@@ -624,7 +625,7 @@ std::vector<TimedToken> tokenize_transcript_text(std::string_view text) {
     while (i < text.size() && !is_blank(text[i])) ++i;
     if (i == begin) break;
     TimedToken token;
-    token.raw = std::string(text.substr(begin, i - begin));
+    token.raw = utf8_from_mixed(text.substr(begin, i - begin));  // words are UTF-8 from here on (base/utf8.hpp)
     std::string word;
     for (char c : token.raw) {
       if (c == '#') token.laughter = true;

@@ -36,12 +36,12 @@ std::vector<Window> cut_windows(int total_frames, const Transcript& transcript, 
   if (options.frames <= 0 || options.step <= 0 || options.fps <= 0) return windows;
   const auto& tokens = transcript.tokens;
   std::size_t first_candidate = 0;  // tokens are in time order: skip those that ended before the window
-  for (int start = 0; start + options.frames <= total_frames; start += options.step) {
+  for (long long start = 0; start + options.frames <= total_frames; start += options.step) {
     const double start_time = start / options.fps;
     while (first_candidate < tokens.size() && tokens[first_candidate].end < start_time &&
            tokens[first_candidate].start < start_time)
       ++first_candidate;
-    windows.push_back(window_from(start, transcript, options, first_candidate));
+    windows.push_back(window_from(static_cast<int>(start), transcript, options, first_candidate));
   }
   return windows;
 }

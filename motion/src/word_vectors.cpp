@@ -3,6 +3,8 @@
 // rows of vocabulary words are stored. Format, matching rules and rejections: data-spec/word-vectors.md.
 #include "bvhtok/motion/word_vectors.hpp"
 
+#include "bvhtok/base/files.hpp"
+
 #include <sys/stat.h>
 
 #include <algorithm>
@@ -137,6 +139,7 @@ class Reader {
   Expected<WordVectors> run() {
     std::unique_ptr<std::FILE, int (*)(std::FILE*)> file(std::fopen(path_.c_str(), "rb"), &std::fclose);
     if (!file) return file_error(path_, std::string("cannot open: ") + std::strerror(errno));
+    remember_input(path_);
     struct stat info {};
     if (::fstat(fileno(file.get()), &info) == 0 && S_ISDIR(info.st_mode))
       return file_error(path_, "is a directory, not a file");

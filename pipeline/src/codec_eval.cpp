@@ -1,4 +1,5 @@
 #include "bvhtok/pipeline/codec_eval.hpp"
+#include "bvhtok/base/json_text.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -108,10 +109,10 @@ std::string evaluation_json(const CodecEvaluation& e) {
   nlohmann::json per_joint = nlohmann::json::array();
   for (std::size_t j = 0; j < e.joints.size(); ++j)
     per_joint.push_back({{"joint", e.joints[j]}, {"angle_degrees", e.angle_degrees[j]}, {"position_cm", e.position_cm[j]}});
-  return nlohmann::json({{"windows", e.windows}, {"mean_angle_degrees", e.mean_angle_degrees},
-                         {"mean_position_cm", e.mean_position_cm}, {"codes_used", e.codes_used},
-                         {"codebook_size", e.codebook_size}, {"perplexity", e.perplexity}, {"joints", per_joint}})
-             .dump(1) + "\n";
+  const nlohmann::json out = {{"windows", e.windows}, {"mean_angle_degrees", e.mean_angle_degrees},
+                              {"mean_position_cm", e.mean_position_cm}, {"codes_used", e.codes_used},
+                              {"codebook_size", e.codebook_size}, {"perplexity", e.perplexity}, {"joints", per_joint}};
+  return json_text(out, 1) + "\n";
 }
 
 }  // namespace pipeline

@@ -1,4 +1,5 @@
 #include "bvhtok/pipeline/fgd_model.hpp"
+#include "bvhtok/base/json_text.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -82,7 +83,7 @@ Status write_fgd_model_file(const std::string& path, const FgdModelFile& model) 
                                  {"feature_size", model.feature_size}, {"trained_steps", model.trained_steps},
                                  {"training_clips", model.training_clips}};
   detail::SectionWriter out(kMagic, kFgdModelFileVersion);
-  out.section(header.dump());
+  out.section(json_text(header));
   out.section(model.state);
   return out.write(path);
 }

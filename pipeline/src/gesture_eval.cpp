@@ -1,4 +1,5 @@
 #include "bvhtok/pipeline/gesture_eval.hpp"
+#include "bvhtok/base/json_text.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -81,16 +82,24 @@ void measure_input(const GestureEvalRequest& request, const std::vector<double>&
 Expected<GestureEvalReport> evaluate_gestures(const GestureEvalRequest& request, const std::function<void(const Error&)>& warn) {
   if (request.inputs.empty()) return general_error("no BVH clips to evaluate");
   if (request.fgd && request.references.empty()) return general_error("FGD compares with reference motion: give references");
+  for (double edge : {request.velocity_max, request.acceleration_max})
+    if (!(edge > 0) || !std::isfinite(edge)) return general_error("a histogram's upper edge must be a finite number above 0");
+  if (request.bins < 1 || request.bins > 100000) return general_error("histograms need 1 to 100000 bins");
   const metrics::HistogramOptions velocity_bins{request.bins, request.velocity_max};
   const metrics::HistogramOptions acceleration_bins{request.bins, request.acceleration_max};
-  GestureEvalReport report{{}, metrics::Histogram(velocity_bins), metrics::Histogram(acceleration_bins)};
+  GestureEvalReport report;
+  report.reference_velocity = metrics::Histogram(velocity_bins);
+  report.reference_acceleration = metrics::Histogram(acceleration_bins);
   std::vector<FgdFeatureSet> input_features(request.inputs.size());
   FgdFeatureSet pooled_features, reference_features;
   for (const std::string& path : request.inputs) {
     Expected<Bvh> bvh = read_clip(path, warn);
     if (!bvh) return bvh.error();
-    GestureClipResult r{path, metrics::joint_positions(*bvh), {}, {}, metrics::Histogram(velocity_bins),
-                        metrics::Histogram(acceleration_bins)};
+    GestureClipResult r;
+    r.file = path;
+    r.clip = metrics::joint_positions(*bvh);
+    r.velocity = metrics::Histogram(velocity_bins);
+    r.acceleration_histogram = metrics::Histogram(acceleration_bins);
     if (request.fgd) {  // each input's features are computed once, for its own FGD and the pooled one
       Expected<std::vector<Eigen::MatrixXd>> features = request.fgd->features(*bvh, path);
       if (!features) return features.error();
@@ -179,7 +188,7 @@ std::string gesture_report_json(const GestureEvalRequest& request, const Gesture
   out["inputs"] = std::move(inputs);
   if (request.fgd) out["fgd"] = by_chunk_length(report.chunk_frames, report.pooled_fgd);
   if (report.diversity) out["diversity"] = *report.diversity;
-  return out.dump(2) + "\n";
+  return json_text(out, 2) + "\n";
 }
 
 std::vector<preview::Chart> gesture_report_charts(const GestureEvalRequest& request, const GestureEvalReport& report) {

@@ -1,4 +1,5 @@
 #include "bvhtok/pipeline/model_file.hpp"
+#include "bvhtok/base/json_text.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -28,7 +29,7 @@ Status write_model_file(const std::string& path, const ModelFile& model) {
       {"dataset_options", model.dataset_options}, {"joints", model.joints},
       {"trained_steps", model.trained_steps}};
   detail::SectionWriter out(kMagic, kModelFileVersion);
-  out.section(header.dump());
+  out.section(json_text(header));
   out.section(model.skeleton_bvh);
   out.section(floats_to_bytes(model.mean));
   out.section(floats_to_bytes(model.std));

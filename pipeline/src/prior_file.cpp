@@ -1,4 +1,5 @@
 #include "bvhtok/base/files.hpp"
+#include "bvhtok/base/json_text.hpp"
 #include "bvhtok/pipeline/prior_file.hpp"
 
 #include <nlohmann/json.hpp>
@@ -51,8 +52,8 @@ Status write_prior_file(const std::string& path, const PriorFile& prior) {
       {"codec_bytes", prior.codec_file.bytes},
       {"trained_steps", prior.trained_steps}};
   detail::SectionWriter out(kMagic, kPriorFileVersion);
-  out.section(header.dump());
-  out.section(nlohmann::json(prior.vocabulary).dump());
+  out.section(json_text(header));
+  out.section(json_text(nlohmann::json(prior.vocabulary)));
   out.section(prior.state);
   out.section(prior.training_state);
   return out.write(path);

@@ -1,4 +1,5 @@
 #include "bvhtok/pipeline/tokens.hpp"
+#include "bvhtok/base/json_text.hpp"
 
 #include <nlohmann/json.hpp>
 #include <zlib.h>
@@ -16,9 +17,8 @@ inline namespace pipeline {
 using nlohmann::json;
 
 std::uint32_t model_identity(const ModelFile& model) {
-  const std::string text = json({model.codec, model.codec_config, model.window_frames, model.feature_size,
-                                 model.tokens_per_window, model.codebook_size, model.dataset_options, model.joints})
-                               .dump();
+  const std::string text = json_text(json({model.codec, model.codec_config, model.window_frames, model.feature_size,
+                                           model.tokens_per_window, model.codebook_size, model.dataset_options, model.joints}));
   return static_cast<std::uint32_t>(crc32(0L, reinterpret_cast<const Bytef*>(text.data()), static_cast<uInt>(text.size())));
 }
 
@@ -31,7 +31,7 @@ Status write_token_file(const std::string& path, const TokenFile& t) {
                     {"model_id", t.model_crc}, {"fps", t.fps}, {"window", t.window}, {"step", t.step},
                     {"frames", t.frames}, {"tokens_per_window", t.tokens_per_window},
                     {"start_frames", t.start_frames}, {"tokens", windows}};
-  return write_file_atomically(path, doc.dump() + "\n");
+  return write_file_atomically(path, json_text(doc) + "\n");
 }
 
 Expected<TokenFile> read_token_file(const std::string& path) {
@@ -95,7 +95,7 @@ Expected<TokenFile> tokenize_bvh(const std::string& bvh_path, const ModelFile& m
   out.step = step;
   out.frames = clean->frames;
   out.tokens_per_window = model.tokens_per_window;
-  for (int s = 0; s + window <= clean->frames; s += step) out.start_frames.push_back(s);
+  for (long long s = 0; s + window <= clean->frames; s += step) out.start_frames.push_back(static_cast<int>(s));
   if (out.start_frames.back() + window < clean->frames) out.start_frames.push_back(clean->frames - window);
   const std::size_t size = static_cast<std::size_t>(window) * static_cast<std::size_t>(model.feature_size);
   std::vector<float> windows(out.start_frames.size() * size);

@@ -1,4 +1,5 @@
 #include "bvhtok/preview/html_player.hpp"
+#include "bvhtok/base/json_text.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -151,7 +152,7 @@ std::string html_player(const std::vector<Clip>& clips, const std::string& title
         {{"name", clip.name}, {"frames", clip.world.frames}, {"parents", parents}, {"sides", sides}, {"positions", base64(positions)}});
   }
   // JSON inside <script>: "</" must not appear (a name could hold it).
-  std::string json = data.dump();
+  std::string json = json_text(data);
   for (std::size_t at = json.find("</"); at != std::string::npos; at = json.find("</", at + 3)) json.replace(at, 2, "<\\/");
   return "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>" + escape_html(title) +
          "</title>\n<style>body{margin:0;font:14px sans-serif;background:#fafaf8}#bar{display:flex;gap:10px;"

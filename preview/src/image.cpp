@@ -1,5 +1,7 @@
 #include "bvhtok/preview/image.hpp"
 
+#include "bvhtok/base/limits.hpp"
+
 #include <gif_lib.h>
 
 #include <algorithm>
@@ -80,7 +82,16 @@ std::string encode_png(const Image& image) {
   return out;
 }
 
+Status check_image_size(double width, double height, const std::string& path) {
+  if (Status s = check_count(width * height, kMaxImagePixels, "pixels (" + std::to_string(static_cast<long long>(width)) + "x" +
+                                                                   std::to_string(static_cast<long long>(height)) + ")", path);
+      !s)
+    return s;
+  return check_count(std::max(width, height), kMaxImageSide, "pixels on one side", path);
+}
+
 Status write_png(const std::string& path, const Image& image) {
+  if (Status s = check_image_size(image.width, image.height, path); !s) return s;
   const std::string content = encode_png(image);
   if (content.empty()) return file_error(path, "cannot encode the PNG image");
   return write_file_atomically(path, content);

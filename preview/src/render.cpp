@@ -174,31 +174,46 @@ std::vector<int> contact_frames(int frames, int count) {
   return out;
 }
 
+namespace {
+// Which frames each panel of a contact sheet shows: one clip fills a near-square grid, several clips
+// one column each.
+struct SheetLayout {
+  int columns = 0, rows = 0;
+  std::vector<std::vector<int>> frames;  // per clip
+};
+
+SheetLayout sheet_layout(const std::vector<Clip>& clips, const RenderOptions& options) {
+  SheetLayout layout;
+  for (const Clip& clip : clips) layout.frames.push_back(contact_frames(clip.world.frames, options.poses));
+  if (clips.size() == 1) {
+    const int n = std::max<int>(1, static_cast<int>(layout.frames[0].size()));
+    layout.columns = static_cast<int>(std::ceil(std::sqrt(static_cast<double>(n))));
+    layout.rows = (n + layout.columns - 1) / layout.columns;
+    return layout;
+  }
+  layout.columns = static_cast<int>(clips.size());
+  layout.rows = 1;
+  for (const std::vector<int>& f : layout.frames) layout.rows = std::max(layout.rows, static_cast<int>(f.size()));
+  return layout;
+}
+}  // namespace
+
 Image render_contact_sheet(const std::vector<Clip>& clips, const RenderOptions& options) {
   if (clips.empty()) return {};
   const Scene scene = make_scene(clips, options);
   const int pw = options.panel_width, ph = options.panel_height;
+  const SheetLayout layout = sheet_layout(clips, options);
+  Image sheet(layout.columns * pw, layout.rows * ph, options.colours.background);
   if (clips.size() == 1) {
-    const std::vector<int> frames = contact_frames(clips[0].world.frames, options.poses);
-    const int n = std::max<int>(1, static_cast<int>(frames.size()));
-    const int cols = static_cast<int>(std::ceil(std::sqrt(static_cast<double>(n))));
-    const int rows = (n + cols - 1) / cols;
-    Image sheet(cols * pw, rows * ph, options.colours.background);
+    const std::vector<int>& frames = layout.frames[0];
     for (std::size_t i = 0; i < frames.size(); ++i)
-      draw_panel(sheet, static_cast<int>(i) % cols * pw, static_cast<int>(i) / cols * ph, scene, clips[0], frames[i],
-                 options);
+      draw_panel(sheet, static_cast<int>(i) % layout.columns * pw, static_cast<int>(i) / layout.columns * ph, scene,
+                 clips[0], frames[i], options);
     return sheet;
   }
-  std::size_t rows = 1;
-  std::vector<std::vector<int>> frames;
-  for (const Clip& clip : clips) {
-    frames.push_back(contact_frames(clip.world.frames, options.poses));
-    rows = std::max(rows, frames.back().size());
-  }
-  Image sheet(static_cast<int>(clips.size()) * pw, static_cast<int>(rows) * ph, options.colours.background);
   for (std::size_t c = 0; c < clips.size(); ++c)
-    for (std::size_t r = 0; r < frames[c].size(); ++r)
-      draw_panel(sheet, static_cast<int>(c) * pw, static_cast<int>(r) * ph, scene, clips[c], frames[c][r], options);
+    for (std::size_t r = 0; r < layout.frames[c].size(); ++r)
+      draw_panel(sheet, static_cast<int>(c) * pw, static_cast<int>(r) * ph, scene, clips[c], layout.frames[c][r], options);
   return sheet;
 }
 
@@ -240,6 +255,7 @@ Status write_animation(const std::string& path, const std::vector<Clip>& clips, 
   if (clips.empty()) return file_error(path, "nothing to render");
   const Scene scene = make_scene(clips, options);
   const Animation plan = plan_animation(clips, options);
+  if (Status s = check_image_size(plan.width, plan.height, path); !s) return s;
   return write_gif(
       path, plan.width, plan.height, static_cast<int>(plan.frames.size()),
       [&](int i, Image& frame) { draw_animation_frame(frame, scene, clips, plan, i, options); }, plan.delays_cs);
@@ -247,6 +263,11 @@ Status write_animation(const std::string& path, const std::vector<Clip>& clips, 
 
 Status write_contact_sheet(const std::string& path, const std::vector<Clip>& clips, const RenderOptions& options) {
   if (clips.empty()) return file_error(path, "nothing to render");
+  const SheetLayout layout = sheet_layout(clips, options);
+  if (Status s = check_image_size(static_cast<double>(layout.columns) * options.panel_width,
+                                  static_cast<double>(layout.rows) * options.panel_height, path);
+      !s)
+    return s;
   return write_png(path, render_contact_sheet(clips, options));
 }
 

@@ -4,6 +4,9 @@
 #include "bvhtok/base/files.hpp"
 #include "bvhtok/skeleton/bvh_reader.hpp"
 
+#include "bvhtok/base/limits.hpp"
+#include "bvhtok/base/utf8.hpp"
+
 #include <sys/stat.h>
 
 #include <algorithm>
@@ -164,7 +167,7 @@ Status Parser::parse_block(bool is_root, int parent, int depth) {
                                   describe(name));
   if (depth > options_.max_depth)
     return error_at(name.pos, "nesting deeper than " + std::to_string(options_.max_depth) + " levels");
-  std::string joint_name(name.text);
+  std::string joint_name = utf8_from_mixed(name.text);  // names are UTF-8 from here on (base/utf8.hpp)
   if (auto it = names_.find(joint_name); it != names_.end()) {
     const Error first = error_at(it->second, "");
     return error_at(name.pos, "duplicate joint name " + quote(joint_name) + " (first defined on line " +
@@ -256,6 +259,9 @@ Status Parser::parse_motion_header(long long& frames_declared, std::size_t& fram
   if (time_text.empty() || parse_double(time_text.data(), end, frame_time) != end)
     return error_at(time_pos, "expected the frame time in seconds after 'Frame Time:', found " + quote(time_text));
   if (!(frame_time > 0)) return error_at(time_pos, "frame time must be greater than 0, found " + quote(time_text));
+  if (!(frame_time >= 1 / kMaxFrameRate && frame_time <= 1 / kMinFrameRate))
+    return error_at(time_pos, "frame time " + quote(time_text) + " is outside the supported " + std::to_string(1 / kMaxFrameRate).substr(0, 7) +
+                                  " .. " + std::to_string(static_cast<int>(1 / kMinFrameRate)) + " seconds (see data-spec/limits.md)");
   bvh_.frame_time = frame_time;
   bvh_.frame_time_text = std::string(time_text);
   return {};

@@ -7,6 +7,7 @@
 #include <fstream>
 #include <set>
 
+#include "bvhtok/base/files.hpp"
 #include "bvhtok/skeleton/forward_kinematics.hpp"
 #include "bvhtok/skeleton/pose.hpp"
 
@@ -63,6 +64,7 @@ std::vector<std::string> joint_subset_preset_names() { return {"twh-upper", "twh
 Expected<JointSubset> load_joint_subset(const std::string& path) {
   std::ifstream in(path);
   if (!in) return file_error(path, "cannot open the joint subset file");
+  remember_input(path);
   auto at = [&](const YAML::Mark& mark, std::string message) {
     return Error{path, mark.line + 1, mark.column + 1, std::move(message)};
   };

@@ -1,21 +1,77 @@
-// Reading whole files, and writing output files so that a failure never leaves a half-written file:
-// the content goes to a temporary file beside the target ("<dir>/.<name>.tmp-XXXXXX"), which is flushed
-// and renamed over the target only when complete.
+// Reading input files, and writing output files so that nothing is ever lost:
+// - a failure never leaves a half-written file: the content goes to a temporary file beside the target
+//   (".NAME.tmp-PID-XXXXXX", removed on failure and on SIGINT/SIGTERM, see temporary_files.hpp), which
+//   is renamed over the target only when complete;
+// - an output never replaces an input of the same run: every file read through this module is
+//   remembered, and writing onto one (by its path, a link to it, or another name of it) is refused;
+// - a device or a pipe (`-o /dev/stdout`, a FIFO) is written into, never replaced by a regular file;
+//   a symbolic link is followed (the file it names is replaced; the link stays).
 #pragma once
 
+#include <cstddef>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "bvhtok/base/error.hpp"
+#include "bvhtok/base/temporary_files.hpp"
 
 namespace bvhtok {
 inline namespace base {
 
-/// Reads a whole file into `out`; the error names the file and the reason (errno text).
+/// Reads a whole file into `out`; the error names the file and the reason (errno text). The file is
+/// remembered as an input of this run (see remember_input).
 Status read_file(const std::string& path, std::string& out);
 
-/// Writes `content` to `path` atomically (temporary file + rename). On failure the target is
-/// untouched, the temporary file is removed, and the error names the path and the reason.
+/// Remembers the file at `path` (when it exists) as an input of this run: later outputs onto it are
+/// refused. Readers that open files themselves (libsndfile, memory maps) call it.
+void remember_input(const std::string& path);
+
+/// True when `path` names (possibly through a link or another hard link) a file remembered as an input.
+bool is_remembered_input(const std::string& path);
+
+/// Checks, before any work, that `output` can be written as a file: it is not a folder, it is not one
+/// of `inputs` nor a remembered input (the same file under any name), and its folder exists and is
+/// writable (devices and pipes are always allowed). An empty `output` passes.
+Status check_output_path(const std::string& output, const std::vector<std::string>& inputs = {});
+
+/// An output file being written: the bytes go to a temporary file and reach the target only in
+/// commit(); destroying an uncommitted OutputFile removes the temporary, leaving the target untouched.
+class OutputFile {
+ public:
+  /// Starts writing `path`: refuses folders and remembered inputs, and removes temporaries of `path`
+  /// left by killed runs (with a notice, see notice.hpp).
+  static Expected<OutputFile> create(const std::string& path);
+
+  OutputFile(OutputFile&& other) noexcept;
+  OutputFile& operator=(OutputFile&& other) noexcept;
+  OutputFile(const OutputFile&) = delete;
+  OutputFile& operator=(const OutputFile&) = delete;
+  ~OutputFile();
+
+  /// Appends `bytes`.
+  Status write(std::string_view bytes);
+  /// Overwrites bytes already written, starting at byte `offset` (a header whose sizes are known last).
+  Status write_at(std::size_t offset, std::string_view bytes);
+  /// Moves the complete content onto the target (rename; for a device or pipe, a copy into it).
+  Status commit();
+  /// The target path as given.
+  const std::string& path() const { return path_; }
+
+ private:
+  OutputFile() = default;
+  void discard();
+
+  std::string path_;      // as given, for messages
+  std::string target_;    // the file replaced: `path_` with links resolved
+  std::string temp_;      // the temporary being written
+  bool direct_ = false;   // the target is a device or pipe: copy into it on commit
+  int fd_ = -1;
+  TemporaryRegistration registration_;
+};
+
+/// Writes `content` to `path` through an OutputFile. On failure the target is untouched, no temporary
+/// is left, and the error names the path and the reason.
 Status write_file_atomically(const std::string& path, std::string_view content);
 
 }  // namespace base

@@ -6,10 +6,12 @@
 #include <cstdint>
 #include <cstdio>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "bvhtok/base/error.hpp"
+#include "bvhtok/base/files.hpp"
 
 namespace bvhtok {
 inline namespace motion {
@@ -41,11 +43,12 @@ class NpyStreamWriter {
   std::size_t rows() const { return rows_; }
 
  private:
-  Status open();
-  std::string path_, temp_, descr_;
+  Status flush();
+  std::string path_, descr_;
   std::vector<std::size_t> row_shape_;
   std::size_t item_size_ = 0, row_bytes_ = 0, rows_ = 0;
-  std::FILE* file_ = nullptr;
+  std::optional<OutputFile> file_;
+  std::string pending_;  // bytes not yet handed to file_
   bool failed_ = false;
 };
 

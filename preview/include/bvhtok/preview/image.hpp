@@ -37,6 +37,10 @@ struct Image {
   void paste(const Image& source, int x, int y);
 };
 
+/// Refuses a picture of `width` x `height` pixels above kMaxImagePixels or kMaxImageSide
+/// (base/limits.hpp), checked before it is drawn; the error names `path`.
+Status check_image_size(double width, double height, const std::string& path);
+
 /// The PNG file content of `image` (stb_image_write).
 std::string encode_png(const Image& image);
 /// Writes `image` as a PNG file at `path`, atomically. The error names the path.

@@ -1,0 +1,41 @@
+#include "input_checks.hpp"
+
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+#include <string>
+
+namespace bvhtok::cli {
+
+namespace {
+bool refused = false;
+
+enum class Kind { File, Folder, Either };
+
+std::string check_input(const std::string& path, Kind kind) {
+  struct stat info {};
+  std::string why;
+  if (::stat(path.c_str(), &info) != 0 || ::access(path.c_str(), R_OK) != 0)
+    why = std::string("cannot open ") + path + ": " + std::strerror(errno);
+  else if (kind == Kind::File && S_ISDIR(info.st_mode))
+    why = "cannot open " + path + ": is a folder, not a file";
+  else if (kind == Kind::Folder && !S_ISDIR(info.st_mode))
+    why = "cannot open " + path + ": not a folder";
+  if (!why.empty()) refused = true;
+  return why;
+}
+
+CLI::Validator input_validator(Kind kind, const char* name) {
+  return CLI::Validator([kind](std::string& path) { return check_input(path, kind); }, "", name);
+}
+}  // namespace
+
+const CLI::Validator kInputFile = input_validator(Kind::File, "input file");
+const CLI::Validator kInputFolder = input_validator(Kind::Folder, "input folder");
+const CLI::Validator kInputPath = input_validator(Kind::Either, "input path");
+
+bool input_was_refused() { return refused; }
+
+}  // namespace bvhtok::cli

@@ -1,0 +1,8 @@
+name: upper
+joints:
+  - Spine
+  - Spine1
+  - Neck
+  - Head
+  - "RightArm"
+  - 'LeftArm'
