@@ -87,19 +87,15 @@ Expected<GestureEvalReport> evaluate_gestures(const GestureEvalRequest& request,
   if (request.bins < 1 || request.bins > 100000) return general_error("histograms need 1 to 100000 bins");
   const metrics::HistogramOptions velocity_bins{request.bins, request.velocity_max};
   const metrics::HistogramOptions acceleration_bins{request.bins, request.acceleration_max};
-  GestureEvalReport report;
-  report.reference_velocity = metrics::Histogram(velocity_bins);
-  report.reference_acceleration = metrics::Histogram(acceleration_bins);
+  GestureEvalReport report{{}, metrics::Histogram(velocity_bins), metrics::Histogram(acceleration_bins), 0, {}, {}, {},
+                           std::nullopt, {}};
   std::vector<FgdFeatureSet> input_features(request.inputs.size());
   FgdFeatureSet pooled_features, reference_features;
   for (const std::string& path : request.inputs) {
     Expected<Bvh> bvh = read_clip(path, warn);
     if (!bvh) return bvh.error();
-    GestureClipResult r;
-    r.file = path;
-    r.clip = metrics::joint_positions(*bvh);
-    r.velocity = metrics::Histogram(velocity_bins);
-    r.acceleration_histogram = metrics::Histogram(acceleration_bins);
+    GestureClipResult r{path, metrics::joint_positions(*bvh), {}, {}, metrics::Histogram(velocity_bins),
+                        metrics::Histogram(acceleration_bins), std::nullopt, std::nullopt, {}, std::nullopt, std::nullopt, 0};
     if (request.fgd) {  // each input's features are computed once, for its own FGD and the pooled one
       Expected<std::vector<Eigen::MatrixXd>> features = request.fgd->features(*bvh, path);
       if (!features) return features.error();
