@@ -70,7 +70,7 @@ void add_clean_command(CLI::App& app, Runner& run) {
       ->check(kInputFile);
   cmd->add_option("-o,--output", flags->output, "Output BVH file")->required();
   cmd->add_option("--joints", flags->joints, "Joint subset: a preset or a YAML file")->required();
-  cmd->add_option("--fps", flags->fps, "Frame rate (default 20)")->check(CLI::PositiveNumber);
+  cmd->add_option("--fps", flags->fps, "Frame rate (default 20)")->check(kFrameRate);
   cmd->add_option("--window", flags->window, "Window length in frames (default 64)")->check(CLI::PositiveNumber);
   cmd->add_option("--step", flags->step, "Frames between window starts (default 10)")->check(CLI::PositiveNumber);
   cmd->add_option("--min-words", flags->min_words, "Windows with fewer words are dropped (default 2)")->check(CLI::NonNegativeNumber);

@@ -11,7 +11,7 @@
 #include "bvhtok/base/files.hpp"
 #include "bvhtok/skeleton/bvh_reader.hpp"
 #include "bvhtok/base/error.hpp"
-#include "input_checks.hpp"
+#include "flag_checks.hpp"
 
 namespace bvhtok::cli {
 

@@ -106,7 +106,7 @@ void add_convert_command(CLI::App& app, Runner& run) {
   cmd->add_option("input", flags->input, "Input BVH file or directory")->required()->check(kInputPath);
   cmd->add_option("-o,--output", flags->output, "Output BVH file (or directory when the input is one)")->required();
   cmd->add_option("--fps", flags->fps, "Target frame rate in frames per second (default: keep the input's)")
-      ->check(CLI::PositiveNumber);
+      ->check(kFrameRate);
   cmd->add_option("--resample", flags->method,
                   "interpolate (slerp, any ratio; default) or decimate (every n-th frame, integer ratios only)")
       ->check(CLI::IsMember({"interpolate", "decimate"}));

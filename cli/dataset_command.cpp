@@ -119,13 +119,13 @@ void add_dataset_command(CLI::App& app, Runner& run) {
   build->add_option("input", flags->input, "Folder of takes")->required()->check(kInputFolder);
   build->add_option("-o,--output", flags->output, "Dataset directory to create")->required();
   build->add_option("--joints", flags->joints, "Joint subset: a preset (twh-upper, twh-full, trinity-upper, trinity-full) or a YAML file")->required();
-  build->add_option("--fps", flags->fps, "Frame rate of the windows (default 20)")->check(CLI::PositiveNumber);
+  build->add_option("--fps", flags->fps, "Frame rate of the windows (default 20)")->check(kFrameRate);
   build->add_option("--window", flags->window, "Window length in frames (default 64)")->check(CLI::PositiveNumber);
   build->add_option("--step", flags->step, "Frames between window starts (default 10)")->check(CLI::PositiveNumber);
   build->add_option("--min-words", flags->min_words, "Drop windows with fewer words (default 2; 0 keeps all)")->check(CLI::NonNegativeNumber);
   build->add_option("--root", flags->root, "Root handling: keep (default), fix or velocity")->check(CLI::IsMember({"keep", "fix", "velocity"}));
   build->add_flag("--mirror", flags->mirror, "Also add every take mirrored left/right");
-  build->add_option("--audio-rate", flags->audio_rate, "Sample rate of the stored audio in Hz (default 16000)")->check(CLI::PositiveNumber);
+  build->add_option("--audio-rate", flags->audio_rate, "Sample rate of the stored audio in Hz (default 16000)")->check(kAudioRate);
   build->add_option("--audio-tolerance", flags->audio_tolerance,
                     "Seconds of audio/motion length difference accepted without a warning (default 1)")->check(CLI::NonNegativeNumber);
   build->add_flag("--tsv-spaces", flags->tsv_spaces, "Accept transcripts whose fields are separated by spaces, not tabs");

@@ -76,7 +76,7 @@ void add_features_command(CLI::App& app, Runner& run) {
       ->check(kInputFile);
   cmd->add_option("--root", flags->root, "Root positions (.npy, frames x 3)")->check(kInputFile);
   cmd->add_option("--fps", flags->fps, "Frame rate of the features (default: the skeleton file's)")
-      ->check(CLI::PositiveNumber);
+      ->check(kFrameRate);
   cmd->add_option("-o,--output", flags->output, "Output BVH file")->required();
   cmd->callback([&run, flags] { run = [flags] { return run_from_features(*flags); }; });
 }

@@ -84,7 +84,7 @@ void add_fgd_train_command(CLI::App& eval, Runner& run) {
   cmd->add_option("--joints", flags->joints,
                   "Joints to read: a preset (twh-upper, twh-full, trinity-upper, trinity-full) or a YAML file "
                   "(default: every joint of the first clip)");
-  cmd->add_option("--fps", flags->fps, "Frame rate the clips are resampled to (default 20)")->check(CLI::PositiveNumber);
+  cmd->add_option("--fps", flags->fps, "Frame rate the clips are resampled to (default 20)")->check(kFrameRate);
   cmd->add_option("--chunks", flags->chunks, "Chunk lengths in frames, comma-separated (default 30,60,90: GENEA's)")
       ->delimiter(',')
       ->check(CLI::Range(4, 100000));

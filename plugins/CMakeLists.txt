@@ -4,6 +4,7 @@
 bvhtok_module(plugins
   src/tensor.cpp
   src/registry.cpp
+  src/library_file.cpp
   src/distributed.cpp
 )
 target_link_libraries(bvhtok_plugins PUBLIC bvhtok::base PRIVATE ${CMAKE_DL_LIBS})

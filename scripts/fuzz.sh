@@ -115,7 +115,7 @@ configure() {
       ;;
     model)
       sources=(tests/fuzz/fuzz_model_reader.cpp pipeline/src/model_file.cpp pipeline/src/prior_file.cpp
-               pipeline/src/fgd_model.cpp pipeline/src/section_file.cpp metrics/src/*.cpp plugins/src/registry.cpp
+               pipeline/src/fgd_model.cpp pipeline/src/section_file.cpp metrics/src/*.cpp plugins/src/*.cpp
                "${dataset_sources[@]}" base/src/*.cpp)
       libs=(-lyaml-cpp -lsndfile -lsoxr -lz -ldl)
       seed_find=(\( -name '*.model' -o -name '*.prior' -o -name '*.fgd' -o -name '*.ckpt' \))
@@ -180,10 +180,11 @@ build_all() {
       case "$src" in
         base/*) deps=(base/include) ;;
         skeleton/*) deps=(skeleton/include base/include) ;;
-        tests/fuzz/*) deps=("${header_dirs[@]}" tests/fuzz/*.hpp) ;;
-        pipeline/*) deps=("${header_dirs[@]}" pipeline/src/*.hpp) ;;
         *) deps=("${header_dirs[@]}") ;;
       esac
+      # Private headers beside the source (pipeline/src/section_file.hpp, tests/fuzz/fuzz_files.hpp).
+      local private
+      for private in "$(dirname "$src")"/*.hpp; do [ -e "$private" ] && deps+=("$private"); done
       if stale "$obj" "$src" "${deps[@]}"; then todo+=("$src"); fi
     done
   done
@@ -213,7 +214,12 @@ build_all() {
   for name in "$@"; do
     configure "$name"
     local objects=()
-    for src in "${sources[@]}"; do objects+=("$(object_of "$src")"); done
+    local -A linked=()
+    for src in "${sources[@]}"; do  # a source listed twice (two globs) is linked once
+      [ -z "${linked[$src]:-}" ] || continue
+      linked[$src]=1
+      objects+=("$(object_of "$src")")
+    done
     if stale "$bin" "${objects[@]}"; then
       echo "fuzz: linking $bin"
       "$CXX" "${link_flags[@]}" "${objects[@]}" "${libs[@]}" -o "$bin.tmp"
@@ -260,12 +266,18 @@ fuzz() {
   elapsed=$(awk -v a="$fuzz_start" -v b="$fuzz_end" 'BEGIN { printf "%.0f", b - a }')
 
   execs=$(sed -n 's/^stat::number_of_executed_units: *\([0-9][0-9]*\).*/\1/p' "$log" | tail -n 1)
+  # -fork=N prints no final stats: take its last progress line ("#123456: cov: ...").
+  [ -n "$execs" ] || execs=$(sed -n 's/^#\([0-9][0-9]*\): cov:.*/\1/p' "$log" | tail -n 1)
   execs="${execs:-unknown}"
 
+  local found
+  found=$(find "$artifacts" -type f -newer "$marker" | sort)
+  # With FUZZ_ARGS='-fork=1 -ignore_crashes=1' libFuzzer goes on after a crash and exits 0: a saved
+  # input still means a crash.
+  local how="libFuzzer exited with code $rc"
+  if [ "$rc" -eq 0 ] && [ -n "$found" ]; then rc=1; how="libFuzzer went on after crashes (-ignore_crashes)"; fi
   if [ "$rc" -ne 0 ]; then
-    echo "fuzz: $name: libFuzzer exited with code $rc after $execs executions in $elapsed s" >&2
-    local found
-    found=$(find "$artifacts" -type f -newer "$marker" | sort)
+    echo "fuzz: $name: $how after $execs executions in $elapsed s" >&2
     if [ -n "$found" ]; then
       echo "fuzz: saved input(s) (replay with: scripts/fuzz.sh --repro $name FILE):" >&2
       while IFS= read -r f; do echo "  $f"; done <<<"$found" >&2

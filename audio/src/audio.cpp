@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "bvhtok/base/files.hpp"
+#include "bvhtok/base/limits.hpp"
 
 namespace bvhtok {
 inline namespace audio {
@@ -58,13 +59,17 @@ sf_count_t max_frames(int sample_rate) { return kMaxSeconds * sample_rate; }
 // Rejects headers that cannot describe a real recording; an empty string means the header is usable.
 // frames == SF_COUNT_MAX is libsndfile's "length unknown" and is checked while reading instead.
 std::string header_problem(const SF_INFO& info) {
-  if (info.samplerate <= 0) return "invalid sample rate " + std::to_string(info.samplerate);
+  if (info.samplerate < kMinAudioRate || info.samplerate > kMaxAudioRate)
+    return "sample rate " + std::to_string(info.samplerate) + " Hz is outside the supported " + std::to_string(kMinAudioRate) +
+           " .. " + std::to_string(kMaxAudioRate) + " Hz (see data-spec/limits.md)";
   if (info.channels <= 0) return "invalid channel count " + std::to_string(info.channels);
   if (info.frames <= 0) return "no audio samples";
   if (info.frames == SF_COUNT_MAX) return {};
   if (info.frames > std::numeric_limits<sf_count_t>::max() / info.channels)
     return "header announces " + std::to_string(info.frames) + " frames of " + std::to_string(info.channels) +
            " channels: the sample count overflows";
+  if (info.frames > kMaxAudioSamples)
+    return "header announces " + std::to_string(info.frames) + " frames, more than the limit of " + std::to_string(kMaxAudioSamples);
   if (info.frames > max_frames(info.samplerate))
     return "header announces " + std::to_string(info.frames) + " frames at " + std::to_string(info.samplerate) +
            " Hz, more than 24 hours";
@@ -89,6 +94,8 @@ Expected<std::vector<float>> read_mono(SNDFILE* file, const SF_INFO& info, const
       const float* frame = interleaved.data() + static_cast<std::size_t>(f) * channels;
       double sum = 0.0;
       for (std::size_t c = 0; c < channels; ++c) sum += frame[c];
+      if (!std::isfinite(sum))
+        return audio_error(path, "sample " + std::to_string(total + f) + " is not a finite number (NaN or infinity): the file is damaged");
       mono.push_back(static_cast<float>(sum / static_cast<double>(channels)));
     }
     total += got;
@@ -182,10 +189,15 @@ std::vector<float> resample_audio(const std::vector<float>& samples, int from_ra
 }
 
 Expected<Audio> read_audio_at(const std::string& path, int rate) {
-  if (rate <= 0) return audio_error(path, "invalid target sample rate " + std::to_string(rate));
+  if (rate < kMinAudioRate || rate > kMaxAudioRate)
+    return audio_error(path, "target sample rate " + std::to_string(rate) + " Hz is outside the supported " +
+                                 std::to_string(kMinAudioRate) + " .. " + std::to_string(kMaxAudioRate) + " Hz");
   Expected<Audio> audio = read_audio(path);
   if (!audio) return audio;
   if (audio->sample_rate != rate) {
+    const double samples = static_cast<double>(audio->samples.size()) * rate / audio->sample_rate;
+    if (Status s = check_count(samples, kMaxAudioSamples, "audio samples at " + std::to_string(rate) + " Hz", path); !s)
+      return s.error();
     audio->samples = resample_audio(audio->samples, audio->sample_rate, rate);
     audio->sample_rate = rate;
   }

@@ -1,5 +1,6 @@
 #include "bvhtok/pipeline/tokens.hpp"
 #include "bvhtok/base/json_text.hpp"
+#include "bvhtok/base/limits.hpp"
 
 #include <nlohmann/json.hpp>
 #include <zlib.h>
@@ -34,6 +35,19 @@ Status write_token_file(const std::string& path, const TokenFile& t) {
   return write_file_atomically(path, json_text(doc) + "\n");
 }
 
+namespace {
+// A JSON integer (not 1.5, not 1e30) from `low` to `high`.
+bool is_whole_number(const json& value, long long low, long long high) {
+  if (!value.is_number_integer()) return false;
+  if (value.is_number_unsigned()) {
+    const std::uint64_t v = value.get<std::uint64_t>();
+    return v <= static_cast<std::uint64_t>(high) && (low <= 0 || v >= static_cast<std::uint64_t>(low));
+  }
+  const long long v = value.get<std::int64_t>();
+  return v >= low && v <= high;
+}
+}  // namespace
+
 Expected<TokenFile> read_token_file(const std::string& path) {
   std::string text;
   if (Status s = read_file(path, text); !s) return s.error();
@@ -42,31 +56,48 @@ Expected<TokenFile> read_token_file(const std::string& path) {
     if (doc.value("format", "") != "bvhtok-tokens") return file_error(path, "not a bvhtok token file");
     if (doc.at("version").get<int>() != 1) return file_error(path, "unsupported token file version");
     TokenFile t;
+    t.path = path;
     t.source = doc.at("source").get<std::string>();
     t.codec = doc.at("codec").get<std::string>();
     t.model_crc = doc.at("model_id").get<std::uint32_t>();
     t.fps = doc.at("fps").get<double>();
+    for (const char* key : {"window", "step", "frames", "tokens_per_window"})
+      if (!is_whole_number(doc.at(key), 0, 2147483647))
+        return file_error(path, std::string("'") + key + "' is " + json_text(doc.at(key)) + ", not a whole number from 0 to 2147483647");
     t.window = doc.at("window").get<int>();
     t.step = doc.at("step").get<int>();
     t.frames = doc.at("frames").get<int>();
     t.tokens_per_window = doc.at("tokens_per_window").get<int>();
-    t.start_frames = doc.at("start_frames").get<std::vector<int>>();
+    for (const json& start : doc.at("start_frames")) {
+      if (!is_whole_number(start, 0, 2147483647))
+        return file_error(path, "a start frame is " + json_text(start) + ", not a whole number from 0 to 2147483647");
+      t.start_frames.push_back(start.get<int>());
+    }
     const auto& windows = doc.at("tokens");
     if (windows.size() != t.start_frames.size()) return file_error(path, "token rows and start frames differ in number");
     if (t.start_frames.empty() || t.window <= 0 || t.tokens_per_window <= 0 || !(t.fps > 0))
       return file_error(path, "no windows, or a window, token count or frame rate that is not positive");
+    if (Status s = check_frame_rate(t.fps, "'fps'", path); !s) return s.error();
+    if (Status s = check_count(t.frames, kMaxClipFrames, "frames", path); !s) return s.error();
+    if (t.window > t.frames) return file_error(path, "'window' (" + std::to_string(t.window) + ") is longer than the clip");
     // The windows cover the clip up to its last frame: a frame count beyond that is corrupt (and would
     // make decode allocate for frames nobody encoded).
-    if (t.frames != *std::max_element(t.start_frames.begin(), t.start_frames.end()) + t.window)
+    if (t.frames != static_cast<long long>(*std::max_element(t.start_frames.begin(), t.start_frames.end())) + t.window)
       return file_error(path, "'frames' (" + std::to_string(t.frames) + ") does not end where the last window ends");
     for (std::size_t w = 0; w < windows.size(); ++w) {
-      const auto row = windows.at(w).get<std::vector<std::int32_t>>();
-      if (row.size() != static_cast<std::size_t>(t.tokens_per_window))
-        return file_error(path, "window " + std::to_string(w) + " holds " + std::to_string(row.size()) + " tokens, expected " +
-                                     std::to_string(t.tokens_per_window));
-      if (t.start_frames[w] < 0 || t.start_frames[w] + t.window > t.frames)
+      const json& row = windows.at(w);
+      if (!row.is_array() || row.size() != static_cast<std::size_t>(t.tokens_per_window))
+        return file_error(path, "window " + std::to_string(w) + " holds " + std::to_string(row.is_array() ? row.size() : 0) +
+                                     " tokens, expected " + std::to_string(t.tokens_per_window));
+      if (t.start_frames[w] < 0 || static_cast<long long>(t.start_frames[w]) + t.window > t.frames)
         return file_error(path, "window " + std::to_string(w) + " lies outside the clip's " + std::to_string(t.frames) + " frames");
-      t.tokens.insert(t.tokens.end(), row.begin(), row.end());
+      for (const json& token : row) {
+        // Only whole numbers in range: 1.5, -1, 2^31 or 1e30 are not token indices (no rounding, no wrapping).
+        if (!is_whole_number(token, 0, 2147483647))
+          return file_error(path, "window " + std::to_string(w) + " holds " + json_text(token) +
+                                       ", which is not a token index (a whole number from 0 to 2147483647)");
+        t.tokens.push_back(static_cast<std::int32_t>(token.get<std::int64_t>()));
+      }
     }
     return t;
   } catch (const json::exception& e) {
@@ -79,9 +110,16 @@ Expected<TokenFile> tokenize_bvh(const std::string& bvh_path, const ModelFile& m
   if (!options) return file_error(bvh_path, options.error().message);
   Expected<CleanedFeatures> clean = clean_features(bvh_path, *options);
   if (!clean) return clean.error();
-  if (clean->feature_size != model.feature_size || clean->joints != model.joints)
+  if (clean->feature_size != model.feature_size)
     return file_error(bvh_path, "cleaned to " + std::to_string(clean->feature_size) + " features, but the model takes " +
                                      std::to_string(model.feature_size) + " (another skeleton?)");
+  if (clean->joints != model.joints) {
+    std::size_t j = 0;
+    while (j < clean->joints.size() && j < model.joints.size() && clean->joints[j] == model.joints[j]) ++j;
+    const auto name = [&](const std::vector<std::string>& joints) { return j < joints.size() ? "'" + joints[j] + "'" : "none"; };
+    return file_error(bvh_path, "its joints differ from the model's: joint " + std::to_string(j + 1) + " is " + name(clean->joints) +
+                                     " here but " + name(model.joints) + " in the model (another skeleton?)");
+  }
   const int window = model.window_frames, step = options->windows.step;
   if (clean->frames < window)
     return file_error(bvh_path, "the clip has " + std::to_string(clean->frames) + " frames after cleaning, fewer than one window of " +
@@ -113,10 +151,20 @@ Expected<TokenFile> tokenize_bvh(const std::string& bvh_path, const ModelFile& m
 }
 
 Expected<Bvh> decode_tokens(const TokenFile& tokens, const ModelFile& model, const Codec& codec) {
+  const std::string& token_file = tokens.path.empty() ? tokens.source : tokens.path;
   if (tokens.model_crc != model_identity(model) || tokens.tokens_per_window != model.tokens_per_window)
-    return file_error(tokens.source, "these tokens were made by another model (codec '" + tokens.codec + "')");
+    return file_error(token_file, "these tokens were made by another model (codec '" + tokens.codec + "', from " + tokens.source + ")");
   Expected<DatasetOptions> options = dataset_options_from_json(model.dataset_options);
   if (!options) return options.error();
+  if (tokens.window != model.window_frames || std::abs(tokens.fps - options->windows.fps) > 1e-9 * options->windows.fps)
+    return file_error(token_file, "the tokens are windows of " + std::to_string(tokens.window) + " frames at " + json_text(tokens.fps) +
+                                      " fps, but the model's are " + std::to_string(model.window_frames) + " frames at " +
+                                      json_text(options->windows.fps) + " fps");
+  for (std::size_t i = 0; i < tokens.tokens.size(); ++i)
+    if (tokens.tokens[i] < 0 || tokens.tokens[i] >= model.codebook_size)
+      return file_error(token_file, "window " + std::to_string(i / static_cast<std::size_t>(tokens.tokens_per_window)) + " holds token " +
+                                        std::to_string(tokens.tokens[i]) + ", outside the model's codebook of " +
+                                        std::to_string(model.codebook_size));
   Tensor indices = Tensor::ints({static_cast<std::int64_t>(tokens.start_frames.size()), tokens.tokens_per_window});
   indices.i32 = tokens.tokens;
   Expected<Tensor> windows = codec.decode(indices.view());

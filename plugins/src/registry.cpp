@@ -1,8 +1,13 @@
 #include "bvhtok/plugins/registry.hpp"
 
+#include "library_file.hpp"
+
 #include <dlfcn.h>
+#include <sys/stat.h>
 
 #include <algorithm>
+#include <cerrno>
+#include <cstring>
 #include <cstdlib>
 #include <filesystem>
 
@@ -113,7 +118,14 @@ Status Registry::load_builtin_plugins() {
 }
 
 Status Registry::load_plugin(const std::string& path) {
-  void* library = ::dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
+  struct stat info {};
+  if (::stat(path.c_str(), &info) != 0) return file_error(path, std::string("cannot load plugin: ") + std::strerror(errno));
+  const std::pair<unsigned long, unsigned long> file_id{info.st_dev, info.st_ino};
+  if (std::find(loaded_files_.begin(), loaded_files_.end(), file_id) != loaded_files_.end()) return {};  // loaded already
+  if (Status s = detail::check_library_file(path); !s) return s;
+  // A bare name is a file here, not a library for the loader to look up in its search path.
+  const std::string file = path.find('/') == std::string::npos ? "./" + path : path;
+  void* library = ::dlopen(file.c_str(), RTLD_NOW | RTLD_LOCAL);
   if (!library) return file_error(path, std::string("cannot load plugin: ") + ::dlerror());
   using VersionFn = int (*)();
   using RegisterFn = void (*)(PluginRegistrar*);
@@ -137,9 +149,14 @@ Status Registry::load_plugin(const std::string& path) {
                           check_new_names(scratch.priors_, priors_, "prior", path),
                           check_new_names(scratch.embedders_, embedders_, "embedder", path)})
     if (!s) {
+      // The entries' code lives in the library: drop them before it is unloaded.
+      scratch.codecs_.clear();
+      scratch.priors_.clear();
+      scratch.embedders_.clear();
       ::dlclose(library);
       return s;
     }
+  loaded_files_.push_back(file_id);
   append(scratch.codecs_, codecs_);
   append(scratch.priors_, priors_);
   append(scratch.embedders_, embedders_);

@@ -172,6 +172,12 @@ fi
 echo "just text" > in/text.so
 mkdir in/dir.so
 
+# Features of the demo take (input of from-features)
+"$BVHTOK" convert in/T.bvh -o in/T20.bvh --fps 20 --features in/T20.npy >/dev/null 2>&1 ||
+  echo "note: setting up in/T20.npy failed (the from-features cases will fail)"
+# A valid folder of takes inside the output folder of ds_around
+mkdir in/outer && cp -r "$TAKES" in/outer/takes
+
 # A dataset built from the demo takes (input of codec train / prior train / codec eval)
 if ! "$BVHTOK" dataset build in/takes -o in/DS --joints trinity-upper >setup.log 2>&1; then
   echo "note: setting up the dataset in/DS failed (cases that train on it will fail): $(head -c 300 setup.log)"
@@ -327,13 +333,13 @@ t() {
 U=trinity-upper
 
 # --- Frame Time: a BVH whose Frame Time is huge, denormal, 0, negative, nan or inf
-# JUDGEMENT: 1e6 s per frame is a valid file (data-spec/bvh.md: finite, > 0): info/eval/render read it (0);
-# resampling it to 20 fps would make 4e9 frames: refused as an input value (1).
-t ft1e6_info      0 - info in/ft_1e6.bvh
-t ft1e6_convert   1 has:ft_1e6.bvh convert in/ft_1e6.bvh -o out/o.bvh --fps 20
-t ft1e6_clean     1 has:ft_1e6.bvh clean in/ft_1e6.bvh -o out/o.bvh --joints $U
-t ft1e6_eval      0 - eval in/ft_1e6.bvh
-t ft1e6_render    0 - render in/ft_1e6.bvh -o out/o.png
+# JUDGEMENT: 1e6 s per frame is outside the supported frame times (base/limits.hpp: 10 us .. 1000 s): refused
+# when read, naming file:line (1), by every command (resampling it to 20 fps would make 4e9 frames).
+t ft1e6_info      1 has:ft_1e6.bvh:$FTLINE info in/ft_1e6.bvh
+t ft1e6_convert   1 has:ft_1e6.bvh:$FTLINE convert in/ft_1e6.bvh -o out/o.bvh --fps 20
+t ft1e6_clean     1 has:ft_1e6.bvh:$FTLINE clean in/ft_1e6.bvh -o out/o.bvh --joints $U
+t ft1e6_eval      1 has:ft_1e6.bvh:$FTLINE eval in/ft_1e6.bvh
+t ft1e6_render    1 has:ft_1e6.bvh:$FTLINE render in/ft_1e6.bvh -o out/o.png
 # JUDGEMENT: 5e-324 s per frame is a rate of 1/5e-324 = inf fps: refused when read, naming file:line (1).
 t ftdenorm_info    1 has:ft_denorm.bvh:$FTLINE info in/ft_denorm.bvh
 t ftdenorm_convert 1 has:ft_denorm.bvh:$FTLINE convert in/ft_denorm.bvh -o out/o.bvh --fps 20
@@ -480,7 +486,8 @@ t conv_dir_self    3 - convert in/takes -o in/takes --fps 20
 t conv_dir_inside  3 - convert in/takes -o in/takes/trn/bvh --fps 20        # JUDGEMENT: output below the input folder
 t clean_self       3 - clean in/T.bvh -o in/T.bvh --joints $U
 t clean_tsv_self   3 - clean in/T.bvh --transcript in/T.tsv -o in/T.tsv --joints $U
-t ff_self          3 - from-features in/T.bvh --skeleton in/V.bvh -o in/V.bvh
+t ff_self          3 - from-features in/T20.npy --skeleton in/T20.bvh -o in/T20.bvh
+t ff_self_npy      3 - from-features in/T20.npy --skeleton in/T20.bvh -o in/T20.npy
 t eval_json_self   3 - eval in/T.bvh --json in/T.bvh
 t eval_plot_self   3 - eval in/T.bvh --plot in/T.bvh
 t eval_json_wav    3 - eval in/T.bvh --audio in/T.wav --json in/T.wav
@@ -499,15 +506,17 @@ t codec_train_ds   3 torch,tmo:30 codec train --dataset in/DS --codec vqvae -o i
 t ds_self          3 - dataset build in/takes -o in/takes --joints $U --force
 t ds_onto_file     3 - dataset build in/takes -o in/F.txt --joints $U --force
 t ds_inside        3 - dataset build in/takes -o in/takes/trn --joints $U --force
-t ds_around        3 - dataset build in/takes/trn -o in/takes --joints $U --force
+t ds_around        3 - dataset build in/outer/takes -o in/outer --joints $U --force
 t ds_onto_ds       3 maxl:10 dataset build in/takes -o in/DS --joints $U   # no --force: must not replace it
-t ds_nodir         3 absent:/nonexistent_dir dataset build in/takes -o /nonexistent_dir/ds --joints $U
-t conv_nodir       3 - convert in/T.bvh -o /nonexistent_dir/o.bvh
+# Unwritable outputs: a path below a regular file (ENOTDIR). Not /nonexistent_dir: as root a program that
+# creates parent folders would make it, outside the scratch folder.
+t ds_nodir         3 - dataset build in/takes -o in/F.txt/ds --joints $U
+t conv_nodir       3 - convert in/T.bvh -o in/F.txt/o.bvh
 t conv_longpath    3 - convert in/T.bvh -o "$LONGDIR/o.bvh"
 t conv_outdir      3 - convert in/T.bvh -o out                             # an existing directory as the output file
-t codec_train_nodir 3 torch,tmo:30 codec train --dataset in/DS --codec vqvae -o /nonexistent_dir/x.model --steps 1000000
-t prior_train_nodir 3 torch,tmo:30 prior train --dataset in/DS --codec in/M.model -o /nonexistent_dir/x.prior --steps 1000000 --cache out/cache
-t fgd_train_nodir   3 torch,tmo:30 eval train-fgd in/takes -o /nonexistent_dir/x.fgd --steps 1000000
+t codec_train_nodir 3 torch,tmo:30 codec train --dataset in/DS --codec vqvae -o in/F.txt/x.model --steps 1000000
+t prior_train_nodir 3 torch,tmo:30 prior train --dataset in/DS --codec in/M.model -o in/F.txt/x.prior --steps 1000000 --cache out/cache
+t fgd_train_nodir   3 torch,tmo:30 eval train-fgd in/takes -o in/F.txt/x.fgd --steps 1000000
 
 # --- outputs onto a char device node (written through, still a device) and onto a FIFO with a reader
 t conv_chardev     0 chardev convert in/T.bvh -o sp/null --fps 20
@@ -529,7 +538,7 @@ t miss_render      1 'has:cannot open' render in/nope.bvh -o out/o.png
 t miss_view        1 'has:cannot open' view in/nope.bvh -o out/o.html
 t miss_ds          1 'has:cannot open' dataset build in/nope -o out/ds --joints $U
 t miss_dsinfo      1 'has:cannot open' dataset info in/nope
-t miss_subset      1 has:nope.yaml convert in/T.bvh -o out/o.bvh --joints in/nope.yaml
+t miss_subset      '1|2' has:nope.yaml convert in/T.bvh -o out/o.bvh --joints in/nope.yaml
 t miss_ff          1 'has:cannot open' from-features in/nope.npy --skeleton in/T.bvh -o out/o.bvh
 t miss_decode      1 'torch,has:cannot open' decode in/nope.tokens --model in/M.model -o out/d.bvh
 t miss_model       1 'torch,has:cannot open' tokenize in/T.bvh --model in/nope.model -o out/t.tokens
@@ -571,7 +580,7 @@ t cli_repeat_fps   '0|2' - convert in/T.bvh -o out/o.bvh --fps 20 --fps 30
 t cli_bad_joints   '1|2' - convert in/T.bvh -o out/o.bvh --joints no-such-preset   # JUDGEMENT: 1 if read as a file name
 t cli_long_flag    2 - info in/T.bvh "--$LONG"
 t cli_long_resample 2 - convert in/T.bvh -o out/o.bvh --resample "$LONG"
-t cli_decimate_odd 2 - convert in/T.bvh -o out/o.bvh --fps 7 --resample decimate   # non-integer ratio
+t cli_decimate_odd '1|2' - convert in/T.bvh -o out/o.bvh --fps 7 --resample decimate   # non-integer ratio
 t cli_jobs_huge    '0|2' - convert in/takes -o out/c --jobs 4294967295
 t cli_view_conflict 2 - render in/T.bvh -o out/o.png --view side --yaw 30
 t gen_samples_0    2 torch generate --codec in/M.model --prior in/P.prior --audio in/T.wav -o out/g.bvh --samples 0

@@ -15,6 +15,7 @@ inline namespace pipeline {
 
 /// The token file's content.
 struct TokenFile {
+  std::string path;                 ///< the token file it was read from (not stored in it; for messages)
   std::string source;               ///< the BVH the tokens came from
   std::string codec;                ///< the model's codec name
   std::uint32_t model_crc = 0;      ///< CRC-32 of the model file's config header (identifies the model)
@@ -30,6 +31,8 @@ struct TokenFile {
 std::uint32_t model_identity(const ModelFile& model);
 
 Status write_token_file(const std::string& path, const TokenFile& tokens);
+/// Reads a token file, checking every value where it is read: tokens are whole numbers 0 .. 2^31-1,
+/// windows lie inside the clip, and the clip is within kMaxClipFrames (base/limits.hpp).
 Expected<TokenFile> read_token_file(const std::string& path);
 
 /// Cleans `bvh_path` as the model's dataset was cleaned, cuts windows every `step` frames (plus one

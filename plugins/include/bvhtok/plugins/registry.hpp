@@ -84,6 +84,8 @@ class Registry : public PluginRegistrar {
   /// dlopen()s `path` and registers what it exports. Errors name the path: not loadable (dlerror),
   /// no bvhtok entry points, another interface version ("built for interface version 2; this
   /// bvhtok has version 1"), or a codec, prior or embedder name that is already registered.
+  /// The same library file under a second path (a link, a second folder of BVHTOK_PLUGIN_PATH) is
+  /// loaded once; a damaged or truncated library is refused before it is mapped.
   Status load_plugin(const std::string& path);
   /// Loads every *.so in each directory of `path_list` (':'-separated, like BVHTOK_PLUGIN_PATH).
   Status load_plugin_directories(const std::string& path_list);
@@ -96,6 +98,7 @@ class Registry : public PluginRegistrar {
   std::vector<PriorEntry> priors_;
   std::vector<EmbedderEntry> embedders_;
   std::string loading_;  // origin of the entries being registered
+  std::vector<std::pair<unsigned long, unsigned long>> loaded_files_;  // device and inode of each library loaded
   std::vector<std::string> builtin_directories_;
   bool builtin_loaded_ = false;
   Status builtin_status_;

@@ -1,4 +1,4 @@
-#include "input_checks.hpp"
+#include "flag_checks.hpp"
 
 #include <sys/stat.h>
 #include <unistd.h>
@@ -6,6 +6,8 @@
 #include <cerrno>
 #include <cstring>
 #include <string>
+
+#include "bvhtok/base/limits.hpp"
 
 namespace bvhtok::cli {
 
@@ -35,6 +37,9 @@ CLI::Validator input_validator(Kind kind, const char* name) {
 const CLI::Validator kInputFile = input_validator(Kind::File, "input file");
 const CLI::Validator kInputFolder = input_validator(Kind::Folder, "input folder");
 const CLI::Validator kInputPath = input_validator(Kind::Either, "input path");
+
+const CLI::Validator kFrameRate = CLI::Range(kMinFrameRate, kMaxFrameRate, "frame rate");
+const CLI::Validator kAudioRate = CLI::Range(kMinAudioRate, kMaxAudioRate, "sample rate");
 
 bool input_was_refused() { return refused; }
 

@@ -1,0 +1,25 @@
+// Validators of the command line: input paths, and the ranges of rates (base/limits.hpp). A missing or
+// unreadable input is an input error (exit 1, "cannot open"), not a command-line error: the path
+// validators note it for main().
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+namespace bvhtok::cli {
+
+/// An existing, readable file (not a folder).
+extern const CLI::Validator kInputFile;
+/// An existing, readable folder.
+extern const CLI::Validator kInputFolder;
+/// An existing, readable file or folder.
+extern const CLI::Validator kInputPath;
+
+/// A frame rate in frames per second within kMinFrameRate .. kMaxFrameRate.
+extern const CLI::Validator kFrameRate;
+/// An audio sample rate in Hz within kMinAudioRate .. kMaxAudioRate.
+extern const CLI::Validator kAudioRate;
+
+/// True once one of the validators above refused a path (main() then exits 1 instead of 2).
+bool input_was_refused();
+
+}  // namespace bvhtok::cli
