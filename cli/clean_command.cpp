@@ -19,6 +19,7 @@ struct CleanFlags {
 };
 
 int run_clean(const CleanFlags& flags) {
+  if (!outputs_writable({flags.output}, {flags.input, flags.transcript, flags.joints})) return kExitOutputError;
   DatasetOptions options;
   options.windows = {flags.fps, flags.window, flags.step, flags.transcript.empty() ? 0 : flags.min_words};
   options.root = *parse_root_mode(flags.root);

@@ -53,7 +53,7 @@ int run_train(const TrainFlags& flags) {
   request.dataset = flags.dataset;
   request.codec = flags.codec;
   return run_training_command<ModelFile, CodecTrainRequest>(
-      flags.training, request, "codec config",
+      flags.training, request, {}, "codec config",
       [&](const CodecTrainRequest& r, bool lead) {
         return train_codec_model(r, [&](const CodecTrainProgress& p) {
           if (lead) progress(p);
@@ -82,6 +82,7 @@ int open_model(const ModelFlags& flags, ModelFile& model, std::unique_ptr<Codec>
 }
 
 int run_tokenize(const ModelFlags& flags) {
+  if (!outputs_writable({flags.output}, {flags.input, flags.model})) return kExitOutputError;
   ModelFile model;
   std::unique_ptr<Codec> codec;
   if (int code = open_model(flags, model, codec); code != kExitOk) return code;
@@ -94,6 +95,7 @@ int run_tokenize(const ModelFlags& flags) {
 }
 
 int run_decode(const ModelFlags& flags) {
+  if (!outputs_writable({flags.output}, {flags.input, flags.model, flags.template_bvh})) return kExitOutputError;
   ModelFile model;
   std::unique_ptr<Codec> codec;
   if (int code = open_model(flags, model, codec); code != kExitOk) return code;
@@ -115,6 +117,7 @@ struct EvalFlags {
 };
 
 int run_eval(const EvalFlags& flags) {
+  if (!outputs_writable({flags.json}, {flags.model.model})) return kExitOutputError;
   ModelFile model;
   std::unique_ptr<Codec> codec;
   if (int code = open_model(flags.model, model, codec); code != kExitOk) return code;

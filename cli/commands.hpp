@@ -44,6 +44,15 @@ bool value_or_report(Expected<T>&& result, T& out) {
   return true;
 }
 
+/// Checks, before any work, that every non-empty path of `outputs` may be written as a file and is
+/// none of `inputs` (check_output_path); prints the first error and returns false otherwise (the
+/// command then exits kExitOutputError).
+inline bool outputs_writable(const std::vector<std::string>& outputs, const std::vector<std::string>& inputs) {
+  for (const std::string& output : outputs)
+    if (!ok_or_report(check_output_path(output, inputs))) return false;
+  return true;
+}
+
 /// The file name of `path` without its directories ("a/b/take.bvh" -> "take.bvh"), for captions.
 inline std::string base_name(const std::string& path) {
   const std::size_t slash = path.rfind('/');

@@ -46,6 +46,22 @@ int run_convert(const ConvertFlags& flags) {
       std::cerr << flags.output << ": error: the input is a directory, so -o must be a directory too\n";
       return kExitUsage;
     }
+    // An output folder inside the input folder would mix the converted files with the takes (and make
+    // them inputs of the next run).
+    const auto folder = [](const std::string& path) {
+      std::error_code ec;
+      fs::path p = fs::weakly_canonical(path, ec).lexically_normal();
+      return p.has_filename() ? p : p.parent_path();  // "takes/" -> "takes"
+    };
+    const fs::path in = folder(flags.input);
+    for (const std::string& out_dir : {flags.output, flags.features}) {
+      if (out_dir.empty()) continue;
+      const fs::path out = folder(out_dir);
+      if (std::mismatch(in.begin(), in.end(), out.begin(), out.end()).first == in.end()) {
+        std::cerr << out_dir << ": error: lies inside the input folder " << flags.input << ": choose an output folder outside it\n";
+        return kExitOutputError;
+      }
+    }
     jobs = convert_jobs_for_directory(flags.input, flags.output, flags.features);
     if (jobs.empty()) {
       std::cerr << flags.input << ": error: no .bvh files in this directory\n";
@@ -63,6 +79,13 @@ int run_convert(const ConvertFlags& flags) {
         return kExitOutputError;
       }
     }
+  for (const ConvertJob& job : jobs) {
+    if (!job.features.empty() && fs::weakly_canonical(job.features, ec) == fs::weakly_canonical(job.output, ec)) {
+      std::cerr << job.output << ": error: -o and --features name the same file\n";
+      return kExitOutputError;
+    }
+    if (!outputs_writable({job.output, job.features}, {job.input})) return kExitOutputError;
+  }
 
   ProgressLine progress("convert", static_cast<int>(jobs.size()), "files");
   int input_errors = 0, output_errors = 0;

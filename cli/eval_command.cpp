@@ -71,6 +71,10 @@ void print_report(const GestureEvalRequest& request, const GestureEvalReport& re
 int run_eval(EvalCommandOptions o) {
   for (std::vector<std::string>* files : {&o.inputs, &o.references})
     if (!value_or_report(bvh_files_in(*files), *files)) return kExitInputError;
+  std::vector<std::string> inputs = o.inputs;
+  inputs.insert(inputs.end(), o.references.begin(), o.references.end());
+  inputs.insert(inputs.end(), {o.audio, o.fgd});
+  if (!outputs_writable({o.json, o.plot}, inputs)) return kExitOutputError;
   if (o.inputs.empty()) {
     std::cerr << "bvhtok eval: give the BVH clips to evaluate (or a subcommand: train-fgd); see bvhtok eval --help\n";
     return kExitUsage;

@@ -23,6 +23,7 @@ int fail(const Error& e, int code) {
 }
 
 int run_from_features(const FromFeaturesFlags& flags) {
+  if (!outputs_writable({flags.output}, {flags.skeleton, flags.features, flags.root})) return kExitOutputError;
   Expected<Bvh> skeleton = read_bvh(flags.skeleton);
   if (!skeleton) return fail(skeleton.error(), kExitInputError);
   Expected<NpyArray> array = read_npy(flags.features);

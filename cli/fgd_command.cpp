@@ -23,6 +23,9 @@ struct FgdTrainFlags {
 };
 
 int run_fgd_train(const FgdTrainFlags& flags) {
+  std::vector<std::string> inputs = flags.inputs;
+  inputs.push_back(flags.config);
+  if (!outputs_writable({flags.output}, inputs)) return kExitOutputError;
   if (int code = load_requested_plugins(flags.plugins); code != kExitOk) return code;
   FgdTrainRequest request;
   request.inputs = flags.inputs;

@@ -118,6 +118,8 @@ int run_stream(const GenerateFlags& f, Loaded& l) {
 }
 
 int run_generate(const GenerateFlags& flags) {
+  if (!outputs_writable({flags.output}, {flags.codec, flags.prior, flags.audio, flags.transcript, flags.template_bvh}))
+    return kExitOutputError;
   GenerateFlags f = flags;
   f.options.stitch = f.stitch == "paper" ? StitchMode::Paper : StitchMode::Blend;
   if (!f.stream && f.output.empty()) {

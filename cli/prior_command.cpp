@@ -46,7 +46,7 @@ int run_prior_train(const PriorTrainFlags& flags) {
   request.word_vectors = flags.word_vectors;
   request.cache_dir = flags.cache;
   return run_training_command<PriorFile, PriorTrainRequest>(
-      flags.training, request, "prior config",
+      flags.training, request, {flags.codec, flags.word_vectors}, "prior config",
       [&](const PriorTrainRequest& r, bool lead) {
         return train_prior_model(
             r,

@@ -88,8 +88,10 @@ void add_render_command(CLI::App& app, Runner& run) {
       render.panel_height = h;
       render.poses = options->poses;
       render.every = options->every;
+      if (!outputs_writable({options->output}, options->inputs)) return static_cast<int>(kExitOutputError);
       std::vector<preview::Clip> clips;
       if (int code = load_clips(options->inputs, clips); code != kExitOk) return code;
+      if (!ok_or_report(preview::check_picture_size(clips, render, !png, options->output))) return static_cast<int>(kExitUsage);
       const Status written = png ? preview::write_contact_sheet(options->output, clips, render)
                                  : preview::write_animation(options->output, clips, render);
       if (!ok_or_report(written)) return static_cast<int>(kExitOutputError);
@@ -113,6 +115,7 @@ void add_view_command(CLI::App& app, Runner& run) {
   cmd->add_option("-o,--output", *output, "HTML file to write")->required();
   cmd->callback([&run, inputs, output] {
     run = [inputs, output] {
+      if (!outputs_writable({*output}, *inputs)) return static_cast<int>(kExitOutputError);
       std::vector<preview::Clip> clips;
       if (int code = load_clips(*inputs, clips); code != kExitOk) return code;
       std::string title;

@@ -31,15 +31,20 @@ struct TrainingFlags {
 void add_training_flags(CLI::App* command, TrainingFlags& flags, const std::string& what, const std::string& config_help,
                         long steps);
 
-/// Runs a training command: fills the shared part of `request` (a CodecTrainRequest or PriorTrainRequest)
+/// Runs a training command: checks that the output may be written and is none of `inputs` (nor the
+/// config or the resumed checkpoint), fills the shared part of `request` (a CodecTrainRequest or PriorTrainRequest)
 /// from the flags, then `train(request, lead)` trains (lead: this process is rank 0, which prints);
 /// `write(path, file)` writes the result and `summary(file)` prints it, on rank 0 only. Errors of the
 /// config (named `config_kind` by the plugin) are reported against the --config file.
 template <class File, class Request>
-int run_training_command(const TrainingFlags& flags, Request request, const std::string& config_kind,
+int run_training_command(const TrainingFlags& flags, Request request, std::vector<std::string> inputs, const std::string& config_kind,
                          const std::function<Expected<File>(const Request&, bool)>& train,
                          const std::function<Status(const std::string&, const File&)>& write,
                          const std::function<void(const File&)>& summary) {
+  // The output is checked before the run, not after hours of training (the checkpoint, OUTPUT.ckpt, may
+  // be the --resume input: it is this run's own file).
+  inputs.insert(inputs.end(), {flags.config, flags.resume});
+  if (!outputs_writable({flags.output}, inputs) || !outputs_writable({flags.checkpoint()}, {flags.config})) return kExitOutputError;
   if (std::optional<int> job = spawn_local_ranks(flags.launch)) return *job;
   const std::optional<DistributedOptions> rank = this_rank(flags.launch);
   if (!rank) return kExitUsage;

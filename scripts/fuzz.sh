@@ -18,18 +18,22 @@
 # yaml-cpp, zlib, the header-only nlohmann-json3-dev, and libsndfile and libsoxr (wav). No CMake: every
 # source is compiled with clang++ -fsanitize=fuzzer-no-link,address,undefined (UB aborts too), all CPUs
 # at once (FUZZ_JOBS to limit), and each harness linked with -fsanitize=fuzzer:
-#   harness     sources (+ base/src/*.cpp for all)                 libraries (+ yaml-cpp for all) max_len
-#   bvh         tests/fuzz/fuzz_bvh_reader.cpp skeleton/src/*.cpp                       yaml-cpp     4096
-#   transcript  tests/fuzz/fuzz_transcript_reader.cpp motion/src/transcript.cpp skeleton yaml-cpp     4096
-#   wav         tests/fuzz/fuzz_wav_reader.cpp audio/src/audio.cpp                      sndfile soxr 16384
-#   tokens      tests/fuzz/fuzz_tokens_reader.cpp pipeline/src/tokens.cpp, its motion,  + zlib       8192
-#               skeleton, audio and plugins/src/tensor.cpp dependencies (see configure)
-#   model       tests/fuzz/fuzz_model_reader.cpp pipeline/src/{model_file,prior_file,    + zlib       16384
-#               fgd_model,section_file}.cpp and their dependencies (see configure)
-#   config      tests/fuzz/fuzz_config_reader.cpp codec/src/codec_config.cpp            yaml-cpp     4096
-#               prior/src/prior_config.cpp skeleton/src/*.cpp
-#   vec         tests/fuzz/fuzz_vec_reader.cpp motion/src/word_vectors.cpp               -            4096
-#   index       tests/fuzz/fuzz_index_reader.cpp motion/src/dataset_index.cpp            -            8192
+#   harness     reader(s)                          sources besides the harness and base/src/*.cpp    max_len
+#   bvh         parse_bvh (+ writer, FK, subsets)  skeleton/src/*.cpp                                4096
+#   transcript  parse_transcript_tsv/_json         motion/src/transcript.cpp skeleton/src/*.cpp      4096
+#   wav         read_audio, read_audio_at          audio/src/audio.cpp (+ -lsndfile -lsoxr)          16384
+#   tokens      read_token_file (+ writer)         pipeline/src/tokens.cpp and what it links against: 8192
+#                                                  10 motion/src files, skeleton/src/*.cpp, audio, the
+#                                                  plugin Tensor (+ -lsndfile -lsoxr -lz)
+#   model       read_model_file, read_prior_file,  pipeline/src/{model_file,prior_file,fgd_model,      16384
+#               read_fgd_model_file (+ writers)    section_file}.cpp, metrics/src, plugins/src and the
+#                                                  tokens dependencies (+ -lz -ldl)
+#   config      config::read_sections,             codec/src/codec_config.cpp prior/src/prior_config.cpp 4096
+#               parse_codec_config,                skeleton/src/*.cpp
+#               parse_prior_config, load_joint_subset
+#   vec         read_word_vectors                  motion/src/word_vectors.cpp                        4096
+#   index       read_dataset_index                 motion/src/dataset_index.cpp                       8192
+# (every harness also links -lyaml-cpp, which base/src needs). Harness files: tests/fuzz/fuzz_NAME_reader.cpp.
 # The path-based readers (all but bvh and transcript) get each input through a memfd
 # ("/proc/self/fd/N") or, for index, a per-process folder in /dev/shm (tests/fuzz/fuzz_files.hpp).
 # Everything it writes goes to build-fuzz/:
@@ -47,7 +51,9 @@
 #   fuzz.log, fuzz-NAME.log
 #                     libFuzzer's full output
 # Environment: CXX (default clang++), FUZZ_REBUILD=1, FUZZ_JOBS (compile jobs, default all CPUs),
-# FUZZ_ARGS (extra libFuzzer flags, for every harness).
+# FUZZ_ARGS (extra libFuzzer flags, for every harness; e.g. '-fork=1 -ignore_crashes=1' to go on past
+# a known crash: any saved input still fails the run), LSAN_OPTIONS (default: the suppressions in
+# tests/fuzz/lsan.supp, leaks inside libsndfile's codec libraries).
 # Last line of each harness on success: "fuzz: N executions in S s, no crash". When libFuzzer finds a
 # crash, leak, timeout or OOM the script prints the saved input(s) and exits with libFuzzer's exit code
 # (harnesses after it are not run); keep a reproducer by copying it to tests/corpus/fuzz-crashes/ and

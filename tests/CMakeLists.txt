@@ -23,6 +23,11 @@ function(bvhtok_test name)
   add_test(NAME ${name} COMMAND ${name})
 endfunction()
 
+bvhtok_test(base_tests
+  base/files_test.cpp
+  base/text_and_limits_test.cpp)
+target_link_libraries(base_tests PRIVATE nlohmann_json::nlohmann_json)
+
 bvhtok_test(skeleton_tests
   skeleton/rotation_test.cpp
   skeleton/bvh_reader_test.cpp
@@ -106,3 +111,13 @@ endif()
 
 # The module layering check (cmake/check_layers.cmake) on small trees that break and keep it.
 add_test(NAME check_layers COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/check_layers_test.sh ${PROJECT_SOURCE_DIR})
+
+# Hostile values, careless paths and interrupted runs on every command (tests/hostile/): exit codes, one
+# clear message, no signal death, no temporary left, inputs byte-identical. Without torch the cases that
+# need a model are left out (the scripts say how many).
+set(_hostile_args $<TARGET_FILE:bvhtok> ${PROJECT_SOURCE_DIR})
+if(NOT BVHTOK_WITH_TORCH)
+  list(APPEND _hostile_args --no-torch)
+endif()
+add_test(NAME hostile_values COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/hostile/hostile_test.sh ${_hostile_args})
+add_test(NAME interrupted_runs COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/hostile/interrupt_test.sh ${_hostile_args})

@@ -83,8 +83,10 @@ Expected<std::vector<float>> read_mono(SNDFILE* file, const SF_INFO& info, const
   const std::size_t channels = static_cast<std::size_t>(info.channels);
   std::vector<float> interleaved(static_cast<std::size_t>(kReadChunkFrames) * channels);
   std::vector<float> mono;
-  // The header was checked against 24 hours: reserving the announced length is safe and saves regrowing.
-  if (info.frames > 0 && info.frames <= max_frames(info.samplerate)) mono.reserve(static_cast<std::size_t>(info.frames));
+  // Reserve the announced length (saves regrowing) but never trust it for more than 10 minutes at
+  // 48 kHz: a 258-byte FLAC header may announce half a billion frames; longer audio grows as read.
+  constexpr sf_count_t kMaxReserve = 10 * 60 * 48000;
+  if (info.frames > 0) mono.reserve(static_cast<std::size_t>(std::min(info.frames, kMaxReserve)));
   sf_count_t total = 0;
   while (total < info.frames) {
     const sf_count_t want = std::min(kReadChunkFrames, info.frames - total);

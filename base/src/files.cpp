@@ -13,6 +13,7 @@
 #include <memory>
 #include <mutex>
 #include <set>
+#include <tuple>
 #include <utility>
 
 #include "bvhtok/base/notice.hpp"
@@ -28,10 +29,13 @@ Error io_error(const std::string& path, const std::string& what) {
   return file_error(path, what + ": " + std::strerror(errno));
 }
 
-// The inputs of this run, by device and inode (so every name of a file is the same input).
+// The inputs of this run, by device and inode (so every name of a file is the same input) and the time
+// of its last modification (so a new file that reuses the inode of a deleted input is not taken for it).
+using FileId = std::tuple<dev_t, ino_t, long long, long long>;
+FileId file_id(const struct stat& info) { return {info.st_dev, info.st_ino, info.st_mtim.tv_sec, info.st_mtim.tv_nsec}; }
 struct Inputs {
   std::mutex mutex;
-  std::set<std::pair<dev_t, ino_t>> files;
+  std::set<FileId> files;
 };
 Inputs& inputs() {
   static Inputs i;
@@ -75,14 +79,14 @@ void remember_input(const std::string& path) {
   struct stat info {};
   if (::stat(path.c_str(), &info) != 0 || !S_ISREG(info.st_mode)) return;
   std::lock_guard<std::mutex> lock(inputs().mutex);
-  inputs().files.insert({info.st_dev, info.st_ino});
+  inputs().files.insert(file_id(info));
 }
 
 bool is_remembered_input(const std::string& path) {
   struct stat info {};
   if (::stat(path.c_str(), &info) != 0) return false;
   std::lock_guard<std::mutex> lock(inputs().mutex);
-  return inputs().files.count({info.st_dev, info.st_ino}) > 0;
+  return inputs().files.count(file_id(info)) > 0;
 }
 
 Status check_output_path(const std::string& output, const std::vector<std::string>& inputs_of_command) {
@@ -241,7 +245,7 @@ Status read_file(const std::string& path, std::string& out) {
     if (S_ISDIR(info.st_mode)) return file_error(path, "is a directory, not a file");
     if (S_ISREG(info.st_mode)) {
       std::lock_guard<std::mutex> lock(inputs().mutex);
-      inputs().files.insert({info.st_dev, info.st_ino});
+      inputs().files.insert(file_id(info));
     }
     if (S_ISREG(info.st_mode) && info.st_size > 0) out.reserve(static_cast<std::size_t>(info.st_size));
   }

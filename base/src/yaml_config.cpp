@@ -1,5 +1,6 @@
 #include "bvhtok/base/yaml_config.hpp"
 
+#include <cstdlib>
 #include <sstream>
 
 namespace bvhtok {
@@ -24,6 +25,9 @@ Status read_section(const std::string& config_name, const YAML::Node& node, cons
     }
     try {
       field->second(item.second);
+    } catch (const NotFinite&) {
+      return error_at(config_name, item.second.Mark(), "'" + section + "." + key + "' must be a finite number, got '" +
+                                                           item.second.Scalar() + "'");
     } catch (const YAML::Exception&) {
       return error_at(config_name, item.second.Mark(), "'" + section + "." + key + "' has a value of the wrong type");
     }
@@ -63,7 +67,8 @@ std::string number(double value) {
     std::ostringstream out;
     out.precision(precision);
     out << value;
-    if (std::stod(out.str()) == value) return out.str();
+    // strtod, not stod: a subnormal number reads back with ERANGE, which stod turns into an exception.
+    if (std::strtod(out.str().c_str(), nullptr) == value) return out.str();
   }
   return std::to_string(value);
 }

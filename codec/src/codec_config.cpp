@@ -27,7 +27,9 @@ Status validate(const CodecConfig& c, int window_frames) {
         check(n.width >= 1 && n.width <= 8192, "network.width must be in [1, 8192]"),
         check(n.code_dim >= 1 && n.code_dim <= 4096, "network.code_dim must be in [1, 4096]"),
         check(n.downsample_steps >= 0 && n.downsample_steps <= 6, "network.downsample_steps must be in [0, 6]"),
-        check(window_frames % (1 << n.downsample_steps) == 0 && (window_frames >> n.downsample_steps) >= 1,
+        // (every check is evaluated: the shift only once the range is known to be safe)
+        check(n.downsample_steps >= 0 && n.downsample_steps <= 6 && window_frames % (1 << n.downsample_steps) == 0 &&
+                  (window_frames >> n.downsample_steps) >= 1,
               "the window of " + std::to_string(window_frames) + " frames is not a multiple of 2^downsample_steps"),
         check(n.residual_depth >= 0 && n.residual_depth <= 16, "network.residual_depth must be in [0, 16]"),
         check(n.dilation_growth >= 1 && n.dilation_growth <= 16, "network.dilation_growth must be in [1, 16]"),

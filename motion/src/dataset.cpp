@@ -21,6 +21,7 @@
 #include "bvhtok/motion/npy.hpp"
 #include "bvhtok/motion/resample.hpp"
 #include "bvhtok/base/files.hpp"
+#include "bvhtok/base/limits.hpp"
 #include "bvhtok/base/notice.hpp"
 #include "bvhtok/base/temporary_files.hpp"
 #include "bvhtok/skeleton/bvh_reader.hpp"
@@ -449,6 +450,7 @@ Expected<DatasetReport> build_dataset(const std::vector<TakeFiles>& takes, const
     return file_error(out_dir, "already exists (" + options.overwrite_remedy + ")");
   if (const std::string why = why_not_replaceable(target, takes); !why.empty()) return file_error(out_dir, why);
   if (options.joints.joints.empty()) return file_error(out_dir, "no joint subset given");
+  if (Status s = check_dataset_options(options); !s) return s.error();
   fs::create_directories(target.parent_path(), ec);
   remove_stale_builds(target);
   std::string pattern = target.string() + ".tmp-" + temporary_tag() + "XXXXXX";
@@ -542,20 +544,35 @@ Expected<CleanedFeatures> clean_features(const std::string& bvh_path, const Data
   return out;
 }
 
+Status check_dataset_options(const DatasetOptions& options) {
+  if (Status s = check_frame_rate(options.windows.fps, "the dataset's frame rate"); !s) return s;
+  if (options.windows.frames < 1 || options.windows.frames > kMaxClipFrames || options.windows.step < 1 ||
+      options.windows.min_words < 0)
+    return general_error("the dataset options hold a window of " + std::to_string(options.windows.frames) + " frames, step " +
+                         std::to_string(options.windows.step) + " and min_words " + std::to_string(options.windows.min_words) +
+                         ": window and step must be at least 1, min_words at least 0");
+  if (options.audio_rate < kMinAudioRate || options.audio_rate > kMaxAudioRate)
+    return general_error("the dataset's audio rate " + std::to_string(options.audio_rate) + " Hz is outside the supported " +
+                         std::to_string(kMinAudioRate) + " .. " + std::to_string(kMaxAudioRate) + " Hz");
+  return {};
+}
+
 Expected<DatasetOptions> dataset_options_from_json(const std::string& options_json) {
   try {
     const json o = json::parse(options_json);
     DatasetOptions options;
     options.windows.fps = o.at("fps").get<double>();
-    options.windows.frames = o.at("window").get<int>();
-    options.windows.step = o.at("step").get<int>();
-    options.windows.min_words = o.at("min_words").get<int>();
+    options.windows.frames = whole_number<int>(o.at("window"));
+    options.windows.step = whole_number<int>(o.at("step"));
+    options.windows.min_words = whole_number<int>(o.at("min_words"));
     options.joints.name = o.at("joint_subset").get<std::string>();
     options.joints.joints = o.at("joint_list").get<std::vector<std::string>>();
     const std::optional<RootMode> root = parse_root_mode(o.at("root").get<std::string>());
     if (!root) return general_error("unknown root mode in the dataset options");
     options.root = *root;
-    options.audio_rate = o.at("audio_rate").get<int>();
+    options.audio_rate = whole_number<int>(o.at("audio_rate"));
+    // Values from a file are checked where they are read (a model file with a valid checksum may still hold them).
+    if (Status s = check_dataset_options(options); !s) return s.error();
     return options;
   } catch (const json::exception& e) {
     return general_error(std::string("malformed dataset options: ") + e.what());

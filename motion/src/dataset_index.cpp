@@ -24,27 +24,27 @@ Expected<DatasetIndex> read_dataset_index(const std::string& dir) {
   try {
     const nlohmann::json index = nlohmann::json::parse(text);
     if (index.value("format", "") != "bvhtok-dataset") return file_error(out.path, "not a bvhtok dataset index");
-    out.version = index.at("version").get<int>();
+    out.version = whole_number<int>(index.at("version"));
     if (out.version > kDatasetFormatVersion)
       return file_error(out.path, "dataset format version " + std::to_string(out.version) + " is newer than this bvhtok reads (" +
                                       std::to_string(kDatasetFormatVersion) + ")");
     const nlohmann::json& options = index.at("options");
     out.options = json_text(options);
     out.fps = options.at("fps").get<double>();
-    out.window_frames = options.at("window").get<int>();
-    out.audio_rate = options.at("audio_rate").get<int>();
+    out.window_frames = whole_number<int>(options.at("window"));
+    out.audio_rate = whole_number<int>(options.at("audio_rate"));
     if (!(out.fps > 0) || out.window_frames <= 0)
       return file_error(out.path, "malformed index: fps and window must be positive");
-    out.feature_size = index.at("features").at("size").get<int>();
+    out.feature_size = whole_number<int>(index.at("features").at("size"));
     out.joints = index.at("features").at("joints").get<std::vector<std::string>>();
     for (const auto& take : index.at("takes"))
       out.takes.push_back({take.at("name").get<std::string>(), take.at("split").get<std::string>(), take.value("speaker", ""),
                            take.at("duration_s").get<double>(), take.at("skeleton").get<std::string>()});
     for (const auto& s : index.at("skipped")) out.skipped.push_back(s.at("name").get<std::string>() + ": " + s.at("reason").get<std::string>());
-    out.windows_kept = index.at("windows_kept").get<std::size_t>();
-    out.windows_dropped = index.at("windows_dropped").get<std::size_t>();
-    out.window_take = index.at("windows").at("take").get<std::vector<int>>();
-    out.window_word_count = index.at("windows").at("word_count").get<std::vector<int>>();
+    out.windows_kept = whole_number<std::size_t>(index.at("windows_kept"));
+    out.windows_dropped = whole_number<std::size_t>(index.at("windows_dropped"));
+    out.window_take = whole_numbers<int>(index.at("windows").at("take"));
+    out.window_word_count = whole_numbers<int>(index.at("windows").at("word_count"));
   } catch (const nlohmann::json::exception& e) {
     return file_error(out.path, std::string("malformed index: ") + e.what());
   }

@@ -102,11 +102,11 @@ Expected<FgdModelFile> read_fgd_model_file(const std::string& path) {
     model.embedder_config = h.at("embedder_config").get<std::string>();
     model.joints = h.at("joints").get<std::vector<std::string>>();
     model.fps = h.at("fps").get<double>();
-    model.chunk_frames = h.at("chunk_frames").get<std::vector<int>>();
+    model.chunk_frames = whole_numbers<int>(h.at("chunk_frames"));
     model.scale = h.at("scale").get<double>();
-    model.feature_size = h.at("feature_size").get<int>();
-    model.trained_steps = h.at("trained_steps").get<long>();
-    model.training_clips = h.at("training_clips").get<int>();
+    model.feature_size = whole_number<int>(h.at("feature_size"));
+    model.trained_steps = whole_number<long>(h.at("trained_steps"));
+    model.training_clips = whole_number<int>(h.at("training_clips"));
   } catch (const nlohmann::json::exception& e) {
     return file_error(path, std::string("malformed header: ") + e.what());
   }
@@ -135,7 +135,7 @@ Expected<std::vector<std::string>> bvh_files_in(const std::vector<std::string>& 
     } else if (fs::exists(input, ec)) {
       files.push_back(input);
     } else {
-      return file_error(input, "no such file or directory");
+      return file_error(input, "cannot open: No such file or directory");
     }
   }
   return files;

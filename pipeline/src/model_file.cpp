@@ -54,17 +54,19 @@ Expected<ModelFile> read_model_file(const std::string& path) {
     const nlohmann::json header = nlohmann::json::parse(header_text);
     model.codec = header.at("codec").get<std::string>();
     model.codec_config = header.at("codec_config").get<std::string>();
-    model.window_frames = header.at("window_frames").get<int>();
-    model.feature_size = header.at("feature_size").get<int>();
-    model.tokens_per_window = header.at("tokens_per_window").get<int>();
-    model.codebook_size = header.at("codebook_size").get<int>();
+    model.window_frames = whole_number<int>(header.at("window_frames"));
+    model.feature_size = whole_number<int>(header.at("feature_size"));
+    model.tokens_per_window = whole_number<int>(header.at("tokens_per_window"));
+    model.codebook_size = whole_number<int>(header.at("codebook_size"));
     model.dataset_options = header.at("dataset_options").get<std::string>();
     model.joints = header.at("joints").get<std::vector<std::string>>();
-    model.trained_steps = header.value("trained_steps", 0L);
+    model.trained_steps = header.contains("trained_steps") ? whole_number<long>(header.at("trained_steps"), 0) : 0L;
   } catch (const nlohmann::json::exception& e) {
     return fail(std::string("malformed header: ") + e.what());
   }
-  const std::size_t p = static_cast<std::size_t>(std::max(model.feature_size, 0));
+  if (model.feature_size < 1 || model.window_frames < 1 || model.tokens_per_window < 1 || model.codebook_size < 1)
+    return fail("inconsistent: features, window frames, tokens per window and codebook size must each be at least 1");
+  const std::size_t p = static_cast<std::size_t>(model.feature_size);
   if (mean.size() != p * sizeof(float) || std.size() != p * sizeof(float))
     return fail("inconsistent: " + std::to_string(model.feature_size) + " features but statistics of " +
                 std::to_string(mean.size() / sizeof(float)) + " and " + std::to_string(std.size() / sizeof(float)));

@@ -73,19 +73,19 @@ Expected<PriorFile> read_prior_file(const std::string& path) {
     prior.prior = h.at("prior").get<std::string>();
     prior.prior_config = h.at("prior_config").get<std::string>();
     PriorShape& s = prior.shape;
-    s.window_frames = h.at("window_frames").get<int>();
-    s.tokens_per_window = h.at("tokens_per_window").get<int>();
-    s.codebook_size = h.at("codebook_size").get<int>();
-    s.audio_samples_per_window = h.at("audio_samples_per_window").get<int>();
-    s.vocabulary_size = h.at("vocabulary_size").get<int>();
-    s.word_vector_size = h.at("word_vector_size").get<int>();
+    s.window_frames = whole_number<int>(h.at("window_frames"));
+    s.tokens_per_window = whole_number<int>(h.at("tokens_per_window"));
+    s.codebook_size = whole_number<int>(h.at("codebook_size"));
+    s.audio_samples_per_window = whole_number<int>(h.at("audio_samples_per_window"));
+    s.vocabulary_size = whole_number<int>(h.at("vocabulary_size"));
+    s.word_vector_size = whole_number<int>(h.at("word_vector_size"));
     prior.fps = h.at("fps").get<double>();
-    prior.audio_rate = h.at("audio_rate").get<int>();
+    prior.audio_rate = whole_number<int>(h.at("audio_rate"));
     prior.codec = h.at("codec").get<std::string>();
     prior.codec_path = h.at("codec_path").get<std::string>();
     prior.codec_file.hash = h.at("codec_fnv1a64").get<std::uint64_t>();
     prior.codec_file.bytes = h.at("codec_bytes").get<std::uint64_t>();
-    prior.trained_steps = h.at("trained_steps").get<long>();
+    prior.trained_steps = whole_number<long>(h.at("trained_steps"));
     prior.vocabulary = nlohmann::json::parse(vocabulary_text).get<std::vector<std::string>>();
   } catch (const nlohmann::json::exception& e) {
     return file_error(path, std::string("malformed header: ") + e.what());

@@ -35,43 +35,30 @@ Status write_token_file(const std::string& path, const TokenFile& t) {
   return write_file_atomically(path, json_text(doc) + "\n");
 }
 
-namespace {
-// A JSON integer (not 1.5, not 1e30) from `low` to `high`.
-bool is_whole_number(const json& value, long long low, long long high) {
-  if (!value.is_number_integer()) return false;
-  if (value.is_number_unsigned()) {
-    const std::uint64_t v = value.get<std::uint64_t>();
-    return v <= static_cast<std::uint64_t>(high) && (low <= 0 || v >= static_cast<std::uint64_t>(low));
-  }
-  const long long v = value.get<std::int64_t>();
-  return v >= low && v <= high;
-}
-}  // namespace
-
 Expected<TokenFile> read_token_file(const std::string& path) {
   std::string text;
   if (Status s = read_file(path, text); !s) return s.error();
   try {
     const json doc = json::parse(text);
     if (doc.value("format", "") != "bvhtok-tokens") return file_error(path, "not a bvhtok token file");
-    if (doc.at("version").get<int>() != 1) return file_error(path, "unsupported token file version");
+    if (whole_number<int>(doc.at("version")) != 1) return file_error(path, "unsupported token file version");
     TokenFile t;
     t.path = path;
     t.source = doc.at("source").get<std::string>();
     t.codec = doc.at("codec").get<std::string>();
-    t.model_crc = doc.at("model_id").get<std::uint32_t>();
+    t.model_crc = whole_number<std::uint32_t>(doc.at("model_id"));
     t.fps = doc.at("fps").get<double>();
     for (const char* key : {"window", "step", "frames", "tokens_per_window"})
       if (!is_whole_number(doc.at(key), 0, 2147483647))
         return file_error(path, std::string("'") + key + "' is " + json_text(doc.at(key)) + ", not a whole number from 0 to 2147483647");
-    t.window = doc.at("window").get<int>();
-    t.step = doc.at("step").get<int>();
-    t.frames = doc.at("frames").get<int>();
-    t.tokens_per_window = doc.at("tokens_per_window").get<int>();
+    t.window = whole_number<int>(doc.at("window"));
+    t.step = whole_number<int>(doc.at("step"));
+    t.frames = whole_number<int>(doc.at("frames"));
+    t.tokens_per_window = whole_number<int>(doc.at("tokens_per_window"));
     for (const json& start : doc.at("start_frames")) {
       if (!is_whole_number(start, 0, 2147483647))
         return file_error(path, "a start frame is " + json_text(start) + ", not a whole number from 0 to 2147483647");
-      t.start_frames.push_back(start.get<int>());
+      t.start_frames.push_back(whole_number<int>(start));
     }
     const auto& windows = doc.at("tokens");
     if (windows.size() != t.start_frames.size()) return file_error(path, "token rows and start frames differ in number");

@@ -1,5 +1,6 @@
 #include "bvhtok/preview/html_player.hpp"
 #include "bvhtok/base/json_text.hpp"
+#include "bvhtok/base/utf8.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -149,12 +150,12 @@ std::string html_player(const std::vector<Clip>& clips, const std::string& title
     for (const Eigen::Vector3d& p : clip.world.positions)
       for (int k = 0; k < 3; ++k) positions.push_back(static_cast<float>(p[k]));
     data["clips"].push_back(
-        {{"name", clip.name}, {"frames", clip.world.frames}, {"parents", parents}, {"sides", sides}, {"positions", base64(positions)}});
+        {{"name", utf8_from_mixed(clip.name)}, {"frames", clip.world.frames}, {"parents", parents}, {"sides", sides}, {"positions", base64(positions)}});
   }
   // JSON inside <script>: "</" must not appear (a name could hold it).
   std::string json = json_text(data);
   for (std::size_t at = json.find("</"); at != std::string::npos; at = json.find("</", at + 3)) json.replace(at, 2, "<\\/");
-  return "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>" + escape_html(title) +
+  return "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>" + escape_html(utf8_from_mixed(title)) +
          "</title>\n<style>body{margin:0;font:14px sans-serif;background:#fafaf8}#bar{display:flex;gap:10px;"
          "align-items:center;padding:6px 10px}#scrub{flex:1}canvas{display:block;width:100vw;height:calc(100vh - 40px)}"
          "</style></head>\n<body>\n<div id=\"bar\"><button id=\"play\">pause</button><input id=\"scrub\" type=\"range\" "

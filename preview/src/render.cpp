@@ -254,20 +254,23 @@ void draw_animation_frame(Image& image, const Scene& scene, const std::vector<Cl
 Status write_animation(const std::string& path, const std::vector<Clip>& clips, const RenderOptions& options) {
   if (clips.empty()) return file_error(path, "nothing to render");
   const Scene scene = make_scene(clips, options);
+  if (Status s = check_picture_size(clips, options, true, path); !s) return s;
   const Animation plan = plan_animation(clips, options);
-  if (Status s = check_image_size(plan.width, plan.height, path); !s) return s;
   return write_gif(
       path, plan.width, plan.height, static_cast<int>(plan.frames.size()),
       [&](int i, Image& frame) { draw_animation_frame(frame, scene, clips, plan, i, options); }, plan.delays_cs);
 }
 
+Status check_picture_size(const std::vector<Clip>& clips, const RenderOptions& options, bool animation, const std::string& path) {
+  const double width = options.panel_width, height = options.panel_height;
+  if (animation) return check_image_size(static_cast<double>(clips.size()) * width, height, path);
+  const SheetLayout layout = sheet_layout(clips, options);
+  return check_image_size(layout.columns * width, layout.rows * height, path);
+}
+
 Status write_contact_sheet(const std::string& path, const std::vector<Clip>& clips, const RenderOptions& options) {
   if (clips.empty()) return file_error(path, "nothing to render");
-  const SheetLayout layout = sheet_layout(clips, options);
-  if (Status s = check_image_size(static_cast<double>(layout.columns) * options.panel_width,
-                                  static_cast<double>(layout.rows) * options.panel_height, path);
-      !s)
-    return s;
+  if (Status s = check_picture_size(clips, options, false, path); !s) return s;
   return write_png(path, render_contact_sheet(clips, options));
 }
 

@@ -1,5 +1,6 @@
 #include "bvhtok/prior/prior_config.hpp"
 
+#include <algorithm>
 #include <sstream>
 
 #include "bvhtok/base/yaml_config.hpp"
@@ -27,7 +28,8 @@ Status validate(const PriorConfig& c, const PriorShape& shape) {
   bool strides_positive = !a.strides.empty();
   for (int s : a.strides) {
     strides_positive &= s >= 1 && s <= 64;
-    stride_product *= std::max(1, s);
+    // Out-of-range strides are refused below; meanwhile the product stays bounded (no overflow).
+    stride_product = std::min(stride_product * std::clamp(s, 1, 64), 1L << 40);
   }
   bool channels_positive = !a.channels.empty();
   for (int ch : a.channels) channels_positive &= ch >= 1 && ch <= 4096;
@@ -95,6 +97,9 @@ Expected<PriorConfig> parse_prior_config(const std::string& yaml, const PriorSha
                          {"validate_every", into(t.validate_every)}}}});
       !s)
     return s.error();
+  if (shape.word_vector_size > 4096)  // the word vectors' size, not the config's: say so
+    return general_error("the word vectors have " + std::to_string(shape.word_vector_size) +
+                         " values per word; the prior's text encoder takes at most 4096 (data-spec/word-vectors.md)");
   if (shape.word_vector_size > 0) x.embedding_dim = shape.word_vector_size;
   if (Status s = validate(c, shape); !s) return s.error();
   return c;

@@ -10,7 +10,13 @@ Expected<std::unique_ptr<Prior>> create_prior(const std::string& name, const std
     return general_error("invalid prior shape");
   Expected<PriorConfig> config = parse_prior_config(config_yaml, shape);
   if (!config) return config.error();
-  return std::unique_ptr<Prior>(std::make_unique<TorchPrior>(name, std::move(*config), shape));
+  try {  // as the codec: a config too large for memory is an error, not an abort
+    return std::unique_ptr<Prior>(std::make_unique<TorchPrior>(name, std::move(*config), shape));
+  } catch (const c10::Error& e) {
+    return general_error(std::string("cannot build prior ") + name + ": " + e.what_without_backtrace());
+  } catch (const std::exception& e) {
+    return general_error(std::string("cannot build prior ") + name + ": " + e.what());
+  }
 }
 
 void register_priors(PluginRegistrar& registrar) {

@@ -4,7 +4,9 @@
 //
 // read_word_vectors only takes a path: each input is written to an anonymous memfd (memfd_create)
 // and read as "/proc/self/fd/N". The vocabulary is fixed: words of the seeds in several spellings
-// (exact and case-folded matches), a repeated word, an empty word and one no file has.
+// (exact and case-folded matches), a repeated word, an empty word and one no file has. Expect a
+// few hundred executions per second: every call allocates and zeroes the reader's 1 MiB block, which
+// AddressSanitizer maps fresh each time.
 //
 // Per input:
 //   1. read_word_vectors. On failure: the error names the path, has a message, a line >= 0 and a

@@ -5,7 +5,10 @@
 //
 // bvhtok's reader only takes a path (sf_open), not libsndfile's virtual I/O, so each input is
 // written to an anonymous memfd (memfd_create) and read as "/proc/self/fd/N": no file on disk, no
-// file name extension (libsndfile goes by content).
+// file name extension (libsndfile goes by content). libsndfile and its codecs are the system's,
+// not instrumented: coverage guides the fuzzer through bvhtok's code only, and a memory error inside
+// libsndfile shows only when it faults (or in an intercepted call such as memcpy). Leaks inside the
+// codec libraries are suppressed (tests/fuzz/lsan.supp).
 //
 // Per input:
 //   1. read_audio. On failure: the error names the path, has no line or column and a message.

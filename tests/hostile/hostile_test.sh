@@ -400,7 +400,7 @@ t ds_broken_strict 1 maxl:10,has:demo_002,absent:out/ds dataset build in/takes_f
 # --- render sizes (data-spec/render.md: each side 32..4096, height >= 48)
 # JUDGEMENT: 100 poses of 4096x4096 is a 1.6 G-pixel sheet: refused with a limit message as a bad command line (2).
 t render_huge      2 limit render in/T.bvh -o out/o.png --size 4096x4096 --poses 100
-t render_gif_huge  2 limit render in/T.bvh in/T.bvh in/T.bvh in/T.bvh -o out/o.gif --size 4096x4096   # JUDGEMENT
+t render_gif_huge  2 limit render in/T.bvh in/T.bvh in/T.bvh in/T.bvh in/T.bvh -o out/o.gif --size 4096x4096   # JUDGEMENT: 5 panels of 4096x4096 = 84 M pixels > 2^26
 t render_size_neg  2 - render in/T.bvh -o out/o.png --size -5x100
 t render_size_0    2 - render in/T.bvh -o out/o.png --size 0x0
 t render_size_4097 2 - render in/T.bvh -o out/o.png --size 4097x320

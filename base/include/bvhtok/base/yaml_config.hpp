@@ -5,7 +5,9 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <cmath>
 #include <functional>
+#include <type_traits>
 #include <map>
 #include <string>
 
@@ -21,10 +23,21 @@ Error error_at(const std::string& config_name, const YAML::Mark& mark, const std
 /// Reads one key's value into a field; throws YAML::Exception on a wrong type.
 using FieldReader = std::function<void(const YAML::Node&)>;
 
-/// A reader storing the node as a T into `field` (which must outlive the reader).
+/// Thrown by into() for a floating-point value that is not finite.
+struct NotFinite : YAML::Exception {
+  using YAML::Exception::Exception;
+};
+
+/// A reader storing the node as a T into `field` (which must outlive the reader). A floating-point
+/// field refuses .nan and .inf (a learning rate of .inf would train to NaN).
 template <class T>
 FieldReader into(T& field) {
-  return [&field](const YAML::Node& n) { field = n.as<T>(); };
+  return [&field](const YAML::Node& n) {
+    const T value = n.as<T>();
+    if constexpr (std::is_floating_point_v<T>)
+      if (!std::isfinite(value)) throw NotFinite(n.Mark(), "must be a finite number, got " + n.Scalar());
+    field = value;
+  };
 }
 
 /// Reads the mapping `node` (absent: nothing) key by key through `fields`; an unknown key or a

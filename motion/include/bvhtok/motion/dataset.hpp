@@ -84,8 +84,12 @@ struct CleanedFeatures {
 };
 Expected<CleanedFeatures> clean_features(const std::string& bvh_path, const DatasetOptions& options);
 
+/// Refuses options no dataset can have: a frame or audio rate outside base/limits.hpp, a window or
+/// step under 1 frame (or a window over kMaxClipFrames), min_words below 0.
+Status check_dataset_options(const DatasetOptions& options);
+
 /// The DatasetOptions recorded in a dataset's index.json "options" (JSON text), for repeating its
-/// cleaning on new motion (tokenize).
+/// cleaning on new motion (tokenize); checked by check_dataset_options.
 Expected<DatasetOptions> dataset_options_from_json(const std::string& options_json);
 
 /// A clip on a cleaned skeleton (decoded from features made with root mode `root`) put back onto the

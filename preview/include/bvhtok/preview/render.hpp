@@ -106,6 +106,10 @@ void draw_animation_frame(Image& image, const Scene& scene, const std::vector<Cl
 Status write_animation(const std::string& path, const std::vector<Clip>& clips, const RenderOptions& options);
 
 /// Renders and writes the contact sheet of `clips` as a PNG at `path` (atomically).
+/// Refuses a contact sheet (or, with `animation`, a GIF frame) of `clips` larger than the picture
+/// limits (check_image_size); write_contact_sheet and write_animation check it too.
+Status check_picture_size(const std::vector<Clip>& clips, const RenderOptions& options, bool animation, const std::string& path);
+
 Status write_contact_sheet(const std::string& path, const std::vector<Clip>& clips, const RenderOptions& options);
 
 }  // namespace bvhtok::preview

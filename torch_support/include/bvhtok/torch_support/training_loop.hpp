@@ -7,6 +7,7 @@
 #include <torch/torch.h>
 
 #include <algorithm>
+#include <cmath>
 #include <functional>
 #include <string>
 
@@ -17,7 +18,7 @@
 
 namespace bvhtok::torch_support {
 
-/// What a model gives the loop. `Progress` has the fields step, steps and communication_seconds
+/// What a model gives the loop. `Progress` has the fields step, steps, loss and communication_seconds
 /// (CodecTrainProgress, PriorTrainProgress).
 template <class Progress>
 struct TrainingHooks {
@@ -52,6 +53,10 @@ Status run_training(const TrainOptions& options, const TrainingHooks<Progress>& 
       const long step = hooks.steps_done();
       p.step = step;
       p.steps = options.steps;
+      // A loss that is NaN or infinite never recovers: stop before a diverged model is written.
+      if (!std::isfinite(p.loss))
+        return general_error("training diverged at step " + std::to_string(step) + " (the loss is " + std::to_string(p.loss) +
+                             "): no model was written; lower the learning rate or check the data");
       if (hooks.validate && hooks.validate_every > 0 && (step % hooks.validate_every == 0 || step == options.steps)) {
         network.eval();
         hooks.validate(p, ranks);

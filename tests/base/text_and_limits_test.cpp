@@ -1,0 +1,70 @@
+// The UTF-8 rule (data-spec/text.md), json_text, and the documented limits (data-spec/limits.md).
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include "bvhtok/base/json_text.hpp"
+#include "bvhtok/base/limits.hpp"
+#include "bvhtok/base/utf8.hpp"
+#include "bvhtok/base/yaml_config.hpp"
+
+using namespace bvhtok;
+
+TEST_CASE("UTF-8 is recognised exactly") {
+  CHECK(is_utf8("plain ascii"));
+  CHECK(is_utf8("caf\xc3\xa9 \xe2\x82\xac \xf0\x9f\x98\x80"));
+  CHECK_FALSE(is_utf8("caf\xe9"));              // Latin-1
+  CHECK_FALSE(is_utf8("\xc0\xaf"));             // overlong '/'
+  CHECK_FALSE(is_utf8("\xed\xa0\x80"));         // a surrogate
+  CHECK_FALSE(is_utf8("\xf4\x90\x80\x80"));     // past U+10FFFF
+  CHECK_FALSE(is_utf8("\xe2\x82"));             // cut short
+}
+
+TEST_CASE("stray bytes are read as Latin-1; valid UTF-8 is kept; the conversion is idempotent") {
+  CHECK(utf8_from_mixed("caf\xe9") == "caf\xc3\xa9");
+  CHECK(utf8_from_mixed("caf\xc3\xa9") == "caf\xc3\xa9");
+  CHECK(utf8_from_mixed("\xff\xfe") == "\xc3\xbf\xc3\xbe");
+  const std::string mixed = "na\xefve caf\xc3\xa9 \xe2\x82";
+  const std::string once = utf8_from_mixed(mixed);
+  CHECK(is_utf8(once));
+  CHECK(utf8_from_mixed(once) == once);
+}
+
+TEST_CASE("json_text writes bad UTF-8 as U+FFFD instead of throwing") {
+  const nlohmann::json value = {{"file", std::string("caf\xe9.bvh")}};
+  std::string text;
+  REQUIRE_NOTHROW(text = json_text(value));
+  CHECK(text == "{\"file\":\"caf\xef\xbf\xbd.bvh\"}");
+  CHECK(nlohmann::json::parse(text)["file"] == "caf\xef\xbf\xbd.bvh");
+}
+
+TEST_CASE("limits refuse counts above them and non-finite counts, naming the file and the limit") {
+  CHECK(check_count(100, kMaxClipFrames, "frames", "a.bvh"));
+  const Status big = check_count(1e12, kMaxClipFrames, "frames", "a.bvh");
+  REQUIRE_FALSE(big);
+  CHECK(big.error().file == "a.bvh");
+  CHECK(big.error().message.find(std::to_string(kMaxClipFrames)) != std::string::npos);
+  CHECK_FALSE(check_count(std::numeric_limits<double>::quiet_NaN(), kMaxClipFrames, "frames", "a.bvh"));
+  CHECK_FALSE(check_count(std::numeric_limits<double>::infinity(), kMaxClipFrames, "frames", "a.bvh"));
+  CHECK(check_frame_rate(20, "--fps"));
+  for (double bad : {0.0, -5.0, 1e7, 1e-300, std::nan("")}) CHECK_FALSE(check_frame_rate(bad, "--fps"));
+}
+
+TEST_CASE("a YAML config refuses .inf and .nan for floating-point keys, naming the key and its position") {
+  double rate = 1e-3;
+  int steps = 0;
+  const std::map<std::string, std::map<std::string, config::FieldReader>> sections = {
+      {"training", {{"learning_rate", config::into(rate)}, {"steps", config::into(steps)}}}};
+  CHECK(config::read_sections("codec config", "training:\n  learning_rate: 0.5\n", sections));
+  CHECK(rate == 0.5);
+  for (const char* bad : {".inf", "-.inf", ".nan"}) {
+    CAPTURE(bad);
+    const Status s = config::read_sections("codec config", std::string("training:\n  learning_rate: ") + bad + "\n", sections);
+    REQUIRE_FALSE(s);
+    CHECK(s.error().line == 2);
+    CHECK(s.error().message.find("training.learning_rate") != std::string::npos);
+    CHECK(s.error().message.find("finite") != std::string::npos);
+  }
+}
