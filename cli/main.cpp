@@ -59,6 +59,7 @@ int main(int argc, char** argv) {
   ensure_passive_openmp(argv);
   set_command_line(argc, argv);
   bvhtok::remove_temporaries_on_signal();
+  bvhtok::guard_inputs();  // no command ever replaces one of its inputs (data-spec/outputs.md)
   bvhtok::set_notice_handler([](const std::string& text) { std::cerr << "note: " << text << '\n'; });
   CLI::App app{
       "bvhtok: clean speech-and-motion capture, turn it into features and tokens, train the two models of the\n"

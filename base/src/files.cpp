@@ -4,6 +4,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <cerrno>
 #include <climits>
 #include <cstdio>
@@ -34,6 +35,7 @@ Error io_error(const std::string& path, const std::string& what) {
 using FileId = std::tuple<dev_t, ino_t, long long, long long>;
 FileId file_id(const struct stat& info) { return {info.st_dev, info.st_ino, info.st_mtim.tv_sec, info.st_mtim.tv_nsec}; }
 struct Inputs {
+  std::atomic<bool> guarded{false};
   std::mutex mutex;
   std::set<FileId> files;
 };
@@ -75,7 +77,10 @@ Status write_all(int fd, const char* p, std::size_t left, const std::string& pat
 
 }  // namespace
 
+void guard_inputs() { inputs().guarded = true; }
+
 void remember_input(const std::string& path) {
+  if (!inputs().guarded) return;
   struct stat info {};
   if (::stat(path.c_str(), &info) != 0 || !S_ISREG(info.st_mode)) return;
   std::lock_guard<std::mutex> lock(inputs().mutex);
@@ -243,7 +248,7 @@ Status read_file(const std::string& path, std::string& out) {
   struct stat info {};
   if (::fstat(fileno(f.get()), &info) == 0) {
     if (S_ISDIR(info.st_mode)) return file_error(path, "is a directory, not a file");
-    if (S_ISREG(info.st_mode)) {
+    if (S_ISREG(info.st_mode) && inputs().guarded) {
       std::lock_guard<std::mutex> lock(inputs().mutex);
       inputs().files.insert(file_id(info));
     }

@@ -251,21 +251,49 @@ TEST_CASE("read_audio errors name the file and say what is wrong") {
     CHECK(a.error().message == "no audio samples");
   }
   SUBCASE("a header announcing more than 24 hours") {
-    // 1 Hz is legal in WAV: 86401 frames are 24 hours and a second.
+    // At the lowest supported rate, 1000 Hz, 86400001 frames are 24 hours and a millisecond (86 MB of
+    // 8-bit samples: written once, refused from its header alone).
     const std::string path = dir.file("long.wav");
-    write_with_sndfile(path, SF_FORMAT_WAV | SF_FORMAT_PCM_16, 1, 1, std::vector<double>(86401, 0.1));
+    SF_INFO info{};
+    info.samplerate = 1000;
+    info.channels = 1;
+    info.format = SF_FORMAT_WAV | SF_FORMAT_PCM_U8;
+    SNDFILE* file = sf_open(path.c_str(), SFM_WRITE, &info);
+    REQUIRE(file != nullptr);
+    const std::vector<double> chunk(1000000, 0.0);
+    for (int i = 0; i < 86; ++i) REQUIRE(sf_writef_double(file, chunk.data(), 1000000) == 1000000);
+    REQUIRE(sf_writef_double(file, chunk.data(), 400001) == 400001);
+    REQUIRE(sf_close(file) == 0);
     const Expected<Audio> a = read_audio(path);
     REQUIRE_FALSE(a.ok());
     CHECK(a.error().file == path);
-    CHECK(a.error().message == "header announces 86401 frames at 1 Hz, more than 24 hours");
-    // One frame less is accepted.
-    write_with_sndfile(path, SF_FORMAT_WAV | SF_FORMAT_PCM_16, 1, 1, std::vector<double>(86400, 0.1));
+    CHECK(a.error().message == "header announces 86400001 frames at 1000 Hz, more than 24 hours");
+  }
+  SUBCASE("a sample rate outside 1000 .. 768000 Hz (data-spec/limits.md)") {
+    // 1 Hz is legal in WAV, but 22 hours of it resampled to 16 kHz would be 1.3 billion samples.
+    const std::string path = dir.file("slow.wav");
+    write_with_sndfile(path, SF_FORMAT_WAV | SF_FORMAT_PCM_16, 1, 1, std::vector<double>(100, 0.1));  // 1 Hz, mono
+    const Expected<Audio> a = read_audio(path);
+    REQUIRE_FALSE(a.ok());
+    CHECK(a.error().file == path);
+    CHECK(a.error().message == "sample rate 1 Hz is outside the supported 1000 .. 768000 Hz (see data-spec/limits.md)");
+    write_with_sndfile(path, SF_FORMAT_WAV | SF_FORMAT_PCM_16, 1000, 1, std::vector<double>(100, 0.1));
     CHECK(read_audio(path).ok());
+  }
+  SUBCASE("a sample that is not a finite number") {
+    const std::string path = dir.file("nan.wav");
+    std::vector<double> samples(1000, 0.1);
+    samples[500] = std::nan("");
+    write_with_sndfile(path, SF_FORMAT_WAV | SF_FORMAT_FLOAT, 16000, 1, samples);
+    const Expected<Audio> a = read_audio(path);
+    REQUIRE_FALSE(a.ok());
+    CHECK(a.error().file == path);
+    CHECK(a.error().message == "sample 500 is not a finite number (NaN or infinity): the file is damaged");
   }
   SUBCASE("invalid target rate") {
     const Expected<Audio> a = read_audio_at(test::shared_file("diffusestylegesture_tts/tts.wav"), 0);
     REQUIRE_FALSE(a.ok());
-    CHECK(a.error().message == "invalid target sample rate 0");
+    CHECK(a.error().message == "target sample rate 0 Hz is outside the supported 1000 .. 768000 Hz");
   }
 }
 

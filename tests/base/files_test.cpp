@@ -70,7 +70,18 @@ TEST_CASE("an output file appears only when committed, with no temporary left ei
   CHECK(temporaries_in(dir.path) == 0);
 }
 
-TEST_CASE("a file that was read is never replaced, under any of its names") {
+TEST_CASE("without guard_inputs a file that was read may be saved again (a library's choice)") {
+  ScratchFolder dir;
+  const std::string file = dir / "settings.yaml";
+  put(file, "v1");
+  std::string text;
+  REQUIRE(read_file(file, text));
+  REQUIRE(write_file_atomically(file, "v2"));
+  CHECK(slurp(file) == "v2");
+}
+
+TEST_CASE("with guard_inputs a file that was read is never replaced, under any of its names") {
+  guard_inputs();  // from here on, for the rest of this test process
   ScratchFolder dir;
   const std::string input = dir / "take.bvh";
   put(input, "original");

@@ -59,7 +59,10 @@ TEST_CASE("--help teaches every command, and a bad command line exits 2") {
   CHECK(run("").code == 2);
   CHECK(run("frobnicate").code == 2);
   CHECK(run("convert").code == 2);
-  CHECK(run("convert /nonexistent.bvh -o x.bvh").code == 2);
+  // A missing input is an input error (exit 1, "cannot open"), told before any work.
+  const Run missing = run("convert /nonexistent.bvh -o x.bvh");
+  CHECK(missing.code == 1);
+  CHECK(contains(missing.output, "error: input: cannot open /nonexistent.bvh: No such file or directory"));
 }
 
 TEST_CASE("info prints the summary; a malformed file gives file:line:column and exit 1") {
@@ -321,7 +324,7 @@ TEST_CASE("decode --template: the template's full skeleton, modelled joints deco
   CHECK(foreign.code == 1);
   CHECK(contains(foreign.output, genea + ": error: the template lacks 15 joint(s) of the model: 'Spine', 'Spine1'"));
   CHECK_FALSE(fs::exists(dir.file("x.bvh")));
-  CHECK(run(decode + dir.file("x.bvh") + " --template /nonexistent.bvh").code == 2);
+  CHECK(run(decode + dir.file("x.bvh") + " --template /nonexistent.bvh").code == 1);
   const Run help = run("decode --help");
   CHECK(help.code == 0);
   CHECK(contains(help.output, "--template"));

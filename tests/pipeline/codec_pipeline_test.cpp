@@ -102,6 +102,9 @@ TEST_CASE("tokens of another model, malformed token files and unknown codecs are
   TokenFile huge = *tokens;
   huge.frames = 2000000000;  // hostile: decode must not allocate for it
   REQUIRE(write_token_file(t.dir.file("huge.tokens"), huge).ok());
+  CHECK(read_token_file(t.dir.file("huge.tokens")).error().message.find("more than the limit of 10000000") != std::string::npos);
+  huge.frames = 1000;  // within the limit, but not where the windows end
+  REQUIRE(write_token_file(t.dir.file("huge.tokens"), huge).ok());
   CHECK(read_token_file(t.dir.file("huge.tokens")).error().message.find("does not end where the last window ends") != std::string::npos);
   ModelFile unknown = t.model;
   unknown.codec = "no-such-codec";

@@ -2,10 +2,12 @@
 // and the codec interface exercised end to end through the example.
 #include <doctest/doctest.h>
 
+#include <filesystem>
 #include <random>
 #include <sstream>
 
 #include "bvhtok/plugins/registry.hpp"
+#include "test_support.hpp"
 
 using namespace bvhtok;
 
@@ -42,9 +44,16 @@ TEST_CASE("the example kmeans plugin loads, and its codec trains, encodes, decod
   const CodecEntry* entry = registry.find_codec("kmeans");
   REQUIRE(entry != nullptr);
   CHECK(entry->origin == BVHTOK_KMEANS_PLUGIN);
-  // Loading it again would register "kmeans" twice: refused, registry unchanged.
+  // The same library file again (under its path or a link to it) is loaded once: nothing changes.
   const std::size_t count = registry.codecs().size();
-  Status twice = registry.load_plugin(BVHTOK_KMEANS_PLUGIN);
+  CHECK(registry.load_plugin(BVHTOK_KMEANS_PLUGIN).ok());
+  CHECK(registry.codecs().size() == count);
+  // A copy of it (another file) would register "kmeans" twice: refused, registry unchanged, and the
+  // copy is unloaded without taking the first one's code with it (this once crashed).
+  const test::TempDir scratch;
+  const std::string copy_path = scratch.file("copy_of_kmeans.so");
+  std::filesystem::copy_file(BVHTOK_KMEANS_PLUGIN, copy_path);
+  Status twice = registry.load_plugin(copy_path);
   REQUIRE_FALSE(twice.ok());
   CHECK(twice.error().message.find("already provides") != std::string::npos);
   CHECK(registry.codecs().size() == count);

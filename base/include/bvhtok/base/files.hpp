@@ -2,8 +2,9 @@
 // - a failure never leaves a half-written file: the content goes to a temporary file beside the target
 //   (".NAME.tmp-PID-XXXXXX", removed on failure and on SIGINT/SIGTERM, see temporary_files.hpp), which
 //   is renamed over the target only when complete;
-// - an output never replaces an input of the same run: every file read through this module is
-//   remembered, and writing onto one (by its path, a link to it, or another name of it) is refused;
+// - an output never replaces an input of the same run: once guard_inputs() is on (the bvhtok program
+//   turns it on for every command), every file read through this module is remembered, and writing
+//   onto one (by its path, a link to it, or another name of it) is refused;
 // - a device or a pipe (`-o /dev/stdout`, a FIFO) is written into, never replaced by a regular file;
 //   a symbolic link is followed (the file it names is replaced; the link stays).
 #pragma once
@@ -19,19 +20,24 @@
 namespace bvhtok {
 inline namespace base {
 
-/// Reads a whole file into `out`; the error names the file and the reason (errno text). The file is
-/// remembered as an input of this run (see remember_input).
+/// From now on, remembers every file read (read_file, remember_input) as an input of this run, and
+/// refuses outputs onto them. Off by default, so that a program that reads a file and later saves a
+/// new version of it on purpose may; the bvhtok program turns it on, since a command never means to.
+void guard_inputs();
+
+/// Reads a whole file into `out`; the error names the file and the reason (errno text). With
+/// guard_inputs() on, the file is remembered as an input of this run (see remember_input).
 Status read_file(const std::string& path, std::string& out);
 
-/// Remembers the file at `path` (when it exists) as an input of this run: later outputs onto it are
-/// refused. Readers that open files themselves (libsndfile, memory maps) call it.
+/// With guard_inputs() on, remembers the file at `path` (when it exists) as an input of this run: later
+/// outputs onto it are refused. Readers that open files themselves (libsndfile, streams) call it.
 void remember_input(const std::string& path);
 
 /// True when `path` names (possibly through a link or another hard link) a file remembered as an input.
 bool is_remembered_input(const std::string& path);
 
 /// Checks, before any work, that `output` can be written as a file: it is not a folder, it is not one
-/// of `inputs` nor a remembered input (the same file under any name), and its folder exists and is
+/// of `inputs` (the same file under any name) nor a remembered input, and its folder exists and is
 /// writable (devices and pipes are always allowed). An empty `output` passes.
 Status check_output_path(const std::string& output, const std::vector<std::string>& inputs = {});
 
