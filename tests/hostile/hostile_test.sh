@@ -575,9 +575,9 @@ t cli_unknown_flag 2 - info in/T.bvh --bogus
 t cli_unknown_flag2 2 - convert in/T.bvh -o out/o.bvh --fpz 20
 t cli_missing_val  2 - convert in/T.bvh -o out/o.bvh --fps
 t cli_missing_out  2 - convert in/T.bvh
-t cli_repeat_o     '0|2' - convert in/T.bvh -o out/a.bvh -o out/b.bvh   # JUDGEMENT: last wins or refused
+t cli_repeat_o     2 - convert in/T.bvh -o out/a.bvh -o out/b.bvh   # a single-valued flag given twice is refused
 t cli_repeat_fps   '0|2' - convert in/T.bvh -o out/o.bvh --fps 20 --fps 30
-t cli_bad_joints   '1|2' - convert in/T.bvh -o out/o.bvh --joints no-such-preset   # JUDGEMENT: 1 if read as a file name
+t cli_bad_joints   2 - convert in/T.bvh -o out/o.bvh --joints no-such-preset   # neither a preset nor a file: a bad command line
 t cli_long_flag    2 - info in/T.bvh "--$LONG"
 t cli_long_resample 2 - convert in/T.bvh -o out/o.bvh --resample "$LONG"
 t cli_decimate_odd '1|2' - convert in/T.bvh -o out/o.bvh --fps 7 --resample decimate   # non-integer ratio
