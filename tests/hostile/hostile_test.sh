@@ -82,7 +82,7 @@ mkdir in/adir.bvh in/adir.tokens
 printf 'x\n' > in/adir.bvh/keep
 
 # Frame Time variants (line "Frame Time: 0.050000" of demo_000.bvh)
-for ft in 1e6:1e6 5e-324:denorm 0:0 -1:neg nan:nan inf:inf; do
+for ft in 1e6:1e6 5e-324:denorm 0:0 -1:neg nan:nan inf:inf 1000:max 0.00001:min; do
   sed "s/^Frame Time: .*/Frame Time: ${ft%%:*}/" in/T.bvh > "in/ft_${ft##*:}.bvh"
 done
 FTLINE=$(grep -n '^Frame Time:' in/T.bvh | cut -d: -f1)
@@ -335,6 +335,14 @@ U=trinity-upper
 # --- Frame Time: a BVH whose Frame Time is huge, denormal, 0, negative, nan or inf
 # JUDGEMENT: 1e6 s per frame is outside the supported frame times (base/limits.hpp: 10 us .. 1000 s): refused
 # when read, naming file:line (1), by every command (resampling it to 20 fps would make 4e9 frames).
+# The largest and smallest frame times read fine; resampling the largest to 20 fps would need 4 million
+# frames of every channel, past the 2^27 values of a clip: refused before allocating (it once took 20 GB).
+t ftmax_info       0 - info in/ft_max.bvh
+t ftmax_convert    1 limit convert in/ft_max.bvh -o out/o.bvh --fps 20
+t ftmax_clean      1 limit clean in/ft_max.bvh -o out/o.bvh --joints $U
+t ftmax_eval       0 - eval in/ft_max.bvh
+t ftmin_convert    0 - convert in/ft_min.bvh -o out/o.bvh --fps 20
+t ftmin_eval       0 - eval in/ft_min.bvh
 t ft1e6_info      1 has:ft_1e6.bvh:$FTLINE info in/ft_1e6.bvh
 t ft1e6_convert   1 has:ft_1e6.bvh:$FTLINE convert in/ft_1e6.bvh -o out/o.bvh --fps 20
 t ft1e6_clean     1 has:ft_1e6.bvh:$FTLINE clean in/ft_1e6.bvh -o out/o.bvh --joints $U

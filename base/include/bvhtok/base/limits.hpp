@@ -14,8 +14,9 @@ inline namespace base {
 
 /// Frames in one clip: 10^7 (about 23 hours at 120 fps, 139 hours at 20 fps).
 inline constexpr std::int64_t kMaxClipFrames = 10'000'000;
-/// Values (frames x channels) in one clip: 2^30 (8 GiB as doubles).
-inline constexpr std::int64_t kMaxClipValues = std::int64_t{1} << 30;
+/// Values (frames x channels) in one clip: 2^27, 1 GiB as doubles (74 minutes of an 83-joint skeleton
+/// at 120 fps; the cleaning steps hold several copies, so this bounds a command to a few GiB).
+inline constexpr std::int64_t kMaxClipValues = std::int64_t{1} << 27;
 /// Audio samples in one clip: 2^31 - 1 (37 hours at 16 kHz; 8 GiB as floats).
 inline constexpr std::int64_t kMaxAudioSamples = (std::int64_t{1} << 31) - 1;
 /// Frame rates, in frames per second: 10^-3 .. 10^5 (a BVH frame time of 10 us .. 1000 s).
