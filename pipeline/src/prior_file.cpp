@@ -83,8 +83,8 @@ Expected<PriorFile> read_prior_file(const std::string& path) {
     prior.audio_rate = whole_number<int>(h.at("audio_rate"));
     prior.codec = h.at("codec").get<std::string>();
     prior.codec_path = h.at("codec_path").get<std::string>();
-    prior.codec_file.hash = h.at("codec_fnv1a64").get<std::uint64_t>();
-    prior.codec_file.bytes = h.at("codec_bytes").get<std::uint64_t>();
+    prior.codec_file.hash = unsigned_number(h.at("codec_fnv1a64"));
+    prior.codec_file.bytes = unsigned_number(h.at("codec_bytes"));
     prior.trained_steps = whole_number<long>(h.at("trained_steps"));
     prior.vocabulary = nlohmann::json::parse(vocabulary_text).get<std::vector<std::string>>();
   } catch (const nlohmann::json::exception& e) {

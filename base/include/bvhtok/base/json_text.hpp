@@ -6,6 +6,7 @@
 
 #include <nlohmann/json.hpp>
 #include <algorithm>
+#include <cstdint>
 #include <limits>
 #include <string>
 #include <vector>
@@ -40,6 +41,14 @@ T whole_number(const nlohmann::json& value, long long low = std::numeric_limits<
     throw nlohmann::json::out_of_range::create(406, "expected a whole number from " + std::to_string(low) + " to " + std::to_string(high) +
                                                         ", found " + json_text(value), &value);
   return static_cast<T>(value.is_number_unsigned() ? static_cast<long long>(value.get<unsigned long long>()) : value.get<long long>());
+}
+
+/// `value` as an unsigned 64-bit number (a hash, a byte count: all of 0 .. 2^64-1), when it is a JSON
+/// integer that is not negative; anything else throws as whole_number does.
+inline std::uint64_t unsigned_number(const nlohmann::json& value) {
+  if (value.is_number_unsigned()) return value.get<std::uint64_t>();
+  if (value.is_number_integer() && value.get<long long>() >= 0) return static_cast<std::uint64_t>(value.get<long long>());
+  throw nlohmann::json::out_of_range::create(406, "expected a whole number from 0 to 2^64-1, found " + json_text(value), &value);
 }
 
 /// Every element of the JSON array `values` as whole_number<T>.
