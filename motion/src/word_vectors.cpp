@@ -43,13 +43,24 @@ std::string quote(std::string_view text) {
   return out + "'";
 }
 
+// The read block for a file of `file_bytes` bytes (0 when unknown: a pipe or device): 1 MiB, or
+// less for a small regular file (at least 4 KiB), so that reading a small file costs no large
+// allocation.
+std::size_t block_bytes_for(std::size_t file_bytes) {
+  constexpr std::size_t kLargest = std::size_t{1} << 20, kSmallest = std::size_t{1} << 12;
+  if (file_bytes == 0 || file_bytes >= kLargest) return kLargest;
+  return std::max(kSmallest, file_bytes + 1);
+}
+
 // Splits a .vec file into lines ('\n'-terminated; the last needs no line break) without ever holding
 // more than one line plus one block. A line is a view into the block when it lies inside one.
 class LineReader {
  public:
   enum class Result { line, end, too_long, read_error };
 
-  explicit LineReader(std::FILE* file) : file_(file), block_(std::size_t{1} << 20) {}
+  // Reads `file` in blocks of `block_bytes` (> 0).
+  LineReader(std::FILE* file, std::size_t block_bytes)
+      : file_(file), block_(new char[block_bytes]), block_bytes_(block_bytes) {}
 
   Result next(std::string_view& line) {
     carry_.clear();
@@ -60,7 +71,7 @@ class LineReader {
           line = carry_;
           return Result::line;
         }
-        end_ = std::fread(block_.data(), 1, block_.size(), file_);
+        end_ = std::fread(block_.get(), 1, block_bytes_, file_);
         pos_ = 0;
         if (end_ == 0) {
           if (std::ferror(file_)) return Result::read_error;
@@ -68,7 +79,7 @@ class LineReader {
         }
         continue;
       }
-      const char* start = block_.data() + pos_;
+      const char* start = block_.get() + pos_;
       const auto* newline = static_cast<const char*>(std::memchr(start, '\n', end_ - pos_));
       if (newline == nullptr) {
         carry_.append(start, end_ - pos_);
@@ -90,7 +101,8 @@ class LineReader {
 
  private:
   std::FILE* file_;
-  std::vector<char> block_;
+  std::unique_ptr<char[]> block_;  // not zeroed: only the bytes fread wrote are read
+  std::size_t block_bytes_;
   std::size_t pos_ = 0, end_ = 0;
   bool eof_ = false;
   std::string carry_;
@@ -141,11 +153,12 @@ class Reader {
     if (!file) return file_error(path_, std::string("cannot open: ") + std::strerror(errno));
     remember_input(path_);
     struct stat info {};
-    if (::fstat(fileno(file.get()), &info) == 0 && S_ISDIR(info.st_mode))
-      return file_error(path_, "is a directory, not a file");
+    const bool known = ::fstat(fileno(file.get()), &info) == 0;
+    if (known && S_ISDIR(info.st_mode)) return file_error(path_, "is a directory, not a file");
     index_vocabulary();
 
-    LineReader lines(file.get());
+    const bool regular = known && S_ISREG(info.st_mode) && info.st_size > 0;
+    LineReader lines(file.get(), block_bytes_for(regular ? static_cast<std::size_t>(info.st_size) : 0));
     std::string_view line;
     for (;;) {
       const LineReader::Result result = lines.next(line);

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <unordered_map>
 
+#include "bvhtok/base/limits.hpp"
 #include "bvhtok/motion/dataset.hpp"
 #include "bvhtok/motion/dataset_reader.hpp"
 #include "bvhtok/motion/window.hpp"
@@ -37,6 +38,21 @@ std::string seconds(double s) {
   char text[32];
   std::snprintf(text, sizeof text, "%.2f s", s);
   return text;
+}
+
+// The gestures for `audio_samples` samples of speech stay within the clip limits (frames, and the
+// values of `takes` feature matrices of `feature_size` floats per frame held at once): checked
+// before any window is generated, so that hours of audio are refused in a moment, not after them.
+Status check_gesture_length(double audio_samples, const PriorFile& prior, int feature_size, int takes) {
+  const double audio_seconds = audio_samples / prior.audio_rate, frames = audio_seconds * prior.fps;
+  char fps[32];
+  std::snprintf(fps, sizeof fps, "%g", prior.fps);
+  const std::string what = " for " + seconds(audio_seconds) + " of audio at " + fps + " fps";
+  if (Status s = check_count(frames, kMaxClipFrames, "frames" + what, ""); !s) return s;
+  return check_count(frames * feature_size * takes, kMaxClipValues,
+                     "feature values" + what + " (" + std::to_string(takes) + " take(s) of " + std::to_string(feature_size) +
+                         " features per frame; generate shorter pieces of the speech)",
+                     "");
 }
 
 }  // namespace
@@ -183,6 +199,8 @@ Status GestureStream::generate_window(bool pad_with_silence) {
 Status GestureStream::push_audio(const float* samples, std::size_t count) {
   audio_.insert(audio_.end(), samples, samples + count);
   total_samples_ += static_cast<std::int64_t>(count);
+  // Frames only: a stream holds no more than a window's features.
+  if (Status s = check_gesture_length(static_cast<double>(total_samples_), *models_.prior_file, 0, 0); !s) return s;
   const std::int64_t window_samples = static_cast<std::int64_t>(frames_) * samples_per_frame_;
   while (static_cast<std::int64_t>(next_window_) * hop_ * samples_per_frame_ + window_samples <= total_samples_)
     if (Status s = generate_window(false); !s) return s;
@@ -269,6 +287,10 @@ Expected<GeneratedGestures> generate_gestures(const GestureModels& models, const
   if (audio.sample_rate != models.prior_file->audio_rate)
     return general_error("the audio is at " + std::to_string(audio.sample_rate) + " Hz; the prior takes " +
                                std::to_string(models.prior_file->audio_rate) + " Hz (resample it first)");
+  if (Status s = check_gesture_length(static_cast<double>(audio.samples.size()), *models.prior_file,
+                                      models.codec_model->feature_size, options.samples);
+      !s)
+    return s.error();
   GeneratedGestures out;
   const Transcript words = condition_words(transcript, audio, *models.prior_file, out.notes);
   const std::size_t p = static_cast<std::size_t>(models.codec_model->feature_size);

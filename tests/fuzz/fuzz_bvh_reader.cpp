@@ -21,6 +21,7 @@
 #include "bvhtok/skeleton/bvh_writer.hpp"
 #include "bvhtok/skeleton/forward_kinematics.hpp"
 #include "bvhtok/skeleton/joint_subset.hpp"
+#include "fuzz_check.hpp"
 
 namespace {
 
@@ -31,11 +32,7 @@ constexpr long long kMaxPoseWork = 100000;
 // has about that many numbers and line breaks.
 constexpr long long kMaxFormatWork = 1000000;
 
-[[noreturn]] void fail(const char* what, const std::string& detail) {
-  std::fprintf(stderr, "fuzz_bvh_reader: check failed: %s\n%s\n", what, detail.c_str());
-  std::fflush(stderr);
-  std::abort();
-}
+using fuzz_check::fail;
 
 std::string shape(const bvhtok::Bvh& bvh) {
   return "frames=" + std::to_string(bvh.frames) + " channels=" + std::to_string(bvh.skeleton.channel_count()) +
@@ -97,8 +94,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   };
   const bvhtok::Expected<bvhtok::Bvh> strict = bvhtok::parse_bvh(text, "fuzz.bvh", strict_options);
 
-  if (!lenient) (void)lenient.error().to_string();
-  if (!strict) (void)strict.error().to_string();
+  if (!lenient) fuzz_check::check_error(lenient.error(), "fuzz.bvh", "parse_bvh");
+  if (!strict) fuzz_check::check_error(strict.error(), "fuzz.bvh", "parse_bvh (strict)");
   if (strict && !lenient)
     fail("strict parse succeeded but the default parse failed", lenient.error().to_string());
   if (strict && lenient && !same_shape(*strict, *lenient))

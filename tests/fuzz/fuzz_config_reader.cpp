@@ -33,21 +33,16 @@
 #include "bvhtok/prior/prior_config.hpp"
 #include "bvhtok/skeleton/joint_subset.hpp"
 #include "fuzz_files.hpp"
+#include "fuzz_check.hpp"
 
 namespace {
 
-[[noreturn]] void fail(const char* what, const std::string& detail) {
-  std::fprintf(stderr, "fuzz_config_reader: check failed: %s\n%s\n", what, detail.c_str());
-  std::fflush(stderr);
-  std::abort();
-}
+using fuzz_check::fail;
 
+// A YAML error with a line has a column too.
 void check_error(const bvhtok::Error& e, const std::string& file, const char* reader) {
-  if (e.message.empty()) fail("error without a message", reader);
-  if (e.file != file) fail("error does not name the config", std::string(reader) + ": " + e.to_string());
-  if (e.line < 0 || e.column < 0 || (e.line > 0 && e.column == 0))
-    fail("error position out of range", std::string(reader) + ": " + e.to_string());
-  (void)e.to_string();
+  fuzz_check::check_error(e, file, reader);
+  if (e.line > 0 && e.column == 0) fail("error with a line but no column", std::string(reader) + ": " + e.to_string());
 }
 
 // 1. The generic section reader.

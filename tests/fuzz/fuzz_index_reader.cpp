@@ -22,14 +22,11 @@
 #include "bvhtok/motion/dataset.hpp"
 #include "bvhtok/motion/dataset_index.hpp"
 #include "fuzz_files.hpp"
+#include "fuzz_check.hpp"
 
 namespace {
 
-[[noreturn]] void fail(const char* what, const std::string& detail) {
-  std::fprintf(stderr, "fuzz_index_reader: check failed: %s\n%s\n", what, detail.c_str());
-  std::fflush(stderr);
-  std::abort();
-}
+using fuzz_check::fail;
 
 std::string shape(const bvhtok::DatasetIndex& d) {
   char buffer[256];
@@ -47,10 +44,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
 
   const bvhtok::Expected<bvhtok::DatasetIndex> index = bvhtok::read_dataset_index(dir.path());
   if (!index) {
-    const bvhtok::Error& e = index.error();
-    if (e.message.empty()) fail("error without a message", e.to_string());
-    if (e.file != index_path) fail("error does not name DIR/index.json", e.to_string());
-    (void)e.to_string();
+    fuzz_check::check_error(index.error(), index_path, "read_dataset_index");
     return 0;
   }
   const bvhtok::DatasetIndex& d = *index;

@@ -39,20 +39,13 @@
 #include "bvhtok/pipeline/model_file.hpp"
 #include "bvhtok/pipeline/prior_file.hpp"
 #include "fuzz_files.hpp"
+#include "fuzz_check.hpp"
 
 namespace {
 
-[[noreturn]] void fail(const char* what, const std::string& detail) {
-  std::fprintf(stderr, "fuzz_model_reader: check failed: %s\n%s\n", what, detail.c_str());
-  std::fflush(stderr);
-  std::abort();
-}
+using fuzz_check::fail;
 
-void check_error(const bvhtok::Error& e, const std::string& path, const char* reader) {
-  if (e.message.empty()) fail("error without a message", reader);
-  if (e.file != path) fail("error does not name the file", std::string(reader) + ": " + e.to_string());
-  (void)e.to_string();
-}
+using fuzz_check::check_error;
 
 bool same_floats(const std::vector<float>& a, const std::vector<float>& b) {  // bitwise: NaN == NaN
   return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(float)) == 0);
@@ -72,6 +65,23 @@ bool same(const bvhtok::ModelFile& a, const bvhtok::ModelFile& b) {
          a.state == b.state && a.trained_steps == b.trained_steps && a.training_state == b.training_state;
 }
 
+bool same(const bvhtok::PriorFile& a, const bvhtok::PriorFile& b);
+bool same(const bvhtok::FgdModelFile& a, const bvhtok::FgdModelFile& b);
+
+// Writes `file` with `write` to round-trip.KIND in the temporary folder, reads it back with `read`
+// (then removes it) and checks that what was read is the same (`same` of its type); `detail` is
+// printed with a failure.
+template <class File, class Write, class Read>
+void check_round_trip(const File& file, Write write, Read read, const std::string& kind, const std::string& detail) {
+  const std::string name = "round-trip." + kind;
+  const std::string copy = temp_dir().file(name);
+  if (bvhtok::Status s = write(copy, file); !s) fail(("writing the " + kind + " file failed").c_str(), s.error().to_string());
+  const auto again = read(copy);
+  temp_dir().remove(name);
+  if (!again) fail(("the written " + kind + " file does not read back").c_str(), again.error().to_string());
+  if (!same(file, *again)) fail(("the " + kind + " file reads back different").c_str(), detail);
+}
+
 void model(const std::string& path) {
   const bvhtok::Expected<bvhtok::ModelFile> m = bvhtok::read_model_file(path);
   if (!m) return check_error(m.error(), path, "read_model_file");
@@ -80,12 +90,7 @@ void model(const std::string& path) {
   if (m->feature_size < 0 || m->mean.size() != static_cast<std::size_t>(m->feature_size) ||
       m->std.size() != static_cast<std::size_t>(m->feature_size))
     fail("model file accepted whose mean and std do not hold feature_size values each", sizes);
-  const std::string copy = temp_dir().file("round-trip.model");
-  if (bvhtok::Status s = bvhtok::write_model_file(copy, *m); !s) fail("write_model_file failed", s.error().to_string());
-  const bvhtok::Expected<bvhtok::ModelFile> again = bvhtok::read_model_file(copy);
-  temp_dir().remove("round-trip.model");
-  if (!again) fail("the written model file does not read back", again.error().to_string());
-  if (!same(*m, *again)) fail("the model file reads back different", sizes);
+  check_round_trip(*m, bvhtok::write_model_file, bvhtok::read_model_file, "model", sizes);
 }
 
 // --- prior file ----------------------------------------------------------------------------------------
@@ -114,12 +119,7 @@ void prior(const std::string& path) {
   if (p->vocabulary.size() != static_cast<std::size_t>(s.vocabulary_size))
     fail("prior file accepted whose vocabulary does not hold vocabulary_size words", shape);
   if (!std::isfinite(p->fps)) return;
-  const std::string copy = temp_dir().file("round-trip.prior");
-  if (bvhtok::Status st = bvhtok::write_prior_file(copy, *p); !st) fail("write_prior_file failed", st.error().to_string());
-  const bvhtok::Expected<bvhtok::PriorFile> again = bvhtok::read_prior_file(copy);
-  temp_dir().remove("round-trip.prior");
-  if (!again) fail("the written prior file does not read back", again.error().to_string());
-  if (!same(*p, *again)) fail("the prior file reads back different", shape);
+  check_round_trip(*p, bvhtok::write_prior_file, bvhtok::read_prior_file, "prior", shape);
 }
 
 // --- FGD model file ------------------------------------------------------------------------------------
@@ -140,12 +140,7 @@ void fgd(const std::string& path) {
   if (f->joints.empty() || !chunks_ok || !(f->fps > 0) || !(f->scale > 0) || f->feature_size <= 0)
     fail("FGD model file accepted with no joints, no chunks, or a rate, scale or size that is not positive", shape);
   if (!std::isfinite(f->fps) || !std::isfinite(f->scale)) return;
-  const std::string copy = temp_dir().file("round-trip.fgd");
-  if (bvhtok::Status st = bvhtok::write_fgd_model_file(copy, *f); !st) fail("write_fgd_model_file failed", st.error().to_string());
-  const bvhtok::Expected<bvhtok::FgdModelFile> again = bvhtok::read_fgd_model_file(copy);
-  temp_dir().remove("round-trip.fgd");
-  if (!again) fail("the written FGD model file does not read back", again.error().to_string());
-  if (!same(*f, *again)) fail("the FGD model file reads back different", shape);
+  check_round_trip(*f, bvhtok::write_fgd_model_file, bvhtok::read_fgd_model_file, "fgd", shape);
 }
 
 void read_all(fuzz_files::MemFile& file, const std::uint8_t* data, std::size_t size) {

@@ -23,17 +23,14 @@
 
 #include "bvhtok/pipeline/tokens.hpp"
 #include "fuzz_files.hpp"
+#include "fuzz_check.hpp"
 
 namespace {
 
 // Tokens above which the write/read round trip is skipped.
 constexpr std::size_t kMaxRoundTripTokens = 100000;
 
-[[noreturn]] void fail(const char* what, const std::string& detail) {
-  std::fprintf(stderr, "fuzz_tokens_reader: check failed: %s\n%s\n", what, detail.c_str());
-  std::fflush(stderr);
-  std::abort();
-}
+using fuzz_check::fail;
 
 std::string shape(const bvhtok::TokenFile& t) {
   char buffer[256];
@@ -71,10 +68,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
 
   const bvhtok::Expected<bvhtok::TokenFile> tokens = bvhtok::read_token_file(file.path());
   if (!tokens) {
-    const bvhtok::Error& e = tokens.error();
-    if (e.message.empty()) fail("error without a message", e.to_string());
-    if (e.file != file.path()) fail("error does not name the file", e.to_string());
-    (void)e.to_string();
+    fuzz_check::check_error(tokens.error(), file.path(), "read_token_file");
     return 0;
   }
   check(*tokens);

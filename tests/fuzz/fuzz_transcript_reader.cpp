@@ -20,14 +20,11 @@
 #include <string_view>
 
 #include "bvhtok/motion/transcript.hpp"
+#include "fuzz_check.hpp"
 
 namespace {
 
-[[noreturn]] void fail(const char* what, const std::string& detail) {
-  std::fprintf(stderr, "fuzz_transcript_reader: check failed: %s\n%s\n", what, detail.c_str());
-  std::fflush(stderr);
-  std::abort();
-}
+using fuzz_check::fail;
 
 std::string describe(const bvhtok::TimedToken& t, std::size_t i) {
   char buffer[128];
@@ -35,13 +32,11 @@ std::string describe(const bvhtok::TimedToken& t, std::size_t i) {
   return buffer + t.raw.substr(0, 60) + " word=" + t.word.substr(0, 60);
 }
 
-void check(const bvhtok::Expected<bvhtok::Transcript>& result, const char* reader) {
+void check(const bvhtok::Expected<bvhtok::Transcript>& result, const char* reader, const char* file) {
   if (!result) {
     const bvhtok::Error& e = result.error();
-    if (e.line < 0 || e.column < 0 || (e.line > 0 && e.column == 0))
-      fail("error position out of range", std::string(reader) + ": " + e.to_string());
-    if (e.message.empty()) fail("error without a message", reader);
-    (void)e.to_string();
+    fuzz_check::check_error(e, file, reader);
+    if (e.line > 0 && e.column == 0) fail("error with a line but no column", std::string(reader) + ": " + e.to_string());
     return;
   }
   const bvhtok::Transcript& t = *result;
@@ -84,14 +79,14 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   bvhtok::TranscriptReadOptions spaces;
   spaces.allow_space_separated = true;
   const bvhtok::Expected<bvhtok::Transcript> lenient = bvhtok::parse_transcript_tsv(text, "fuzz.tsv", spaces);
-  check(strict, "tsv");
-  check(lenient, "tsv --tsv-spaces");
+  check(strict, "tsv", "fuzz.tsv");
+  check(lenient, "tsv --tsv-spaces", "fuzz.tsv");
   if (strict && !lenient)
     fail("the default TSV parse succeeded but the space-tolerant one failed", lenient.error().to_string());
   if (strict && lenient && !same_tokens(*strict, *lenient))
     fail("default and space-tolerant TSV parses differ on a file both accept",
          std::to_string(strict->tokens.size()) + " vs " + std::to_string(lenient->tokens.size()) + " tokens");
 
-  check(bvhtok::parse_transcript_json(text, "fuzz.json"), "json");
+  check(bvhtok::parse_transcript_json(text, "fuzz.json"), "json", "fuzz.json");
   return 0;
 }

@@ -5,8 +5,7 @@
 // read_word_vectors only takes a path: each input is written to an anonymous memfd (memfd_create)
 // and read as "/proc/self/fd/N". The vocabulary is fixed: words of the seeds in several spellings
 // (exact and case-folded matches), a repeated word, an empty word and one no file has. Expect a
-// few hundred executions per second: every call allocates and zeroes the reader's 1 MiB block, which
-// AddressSanitizer maps fresh each time.
+// few thousand executions per second: a small file is read in one small block.
 //
 // Per input:
 //   1. read_word_vectors. On failure: the error names the path, has a message, a line >= 0 and a
@@ -28,14 +27,11 @@
 
 #include "bvhtok/motion/word_vectors.hpp"
 #include "fuzz_files.hpp"
+#include "fuzz_check.hpp"
 
 namespace {
 
-[[noreturn]] void fail(const char* what, const std::string& detail) {
-  std::fprintf(stderr, "fuzz_vec_reader: check failed: %s\n%s\n", what, detail.c_str());
-  std::fflush(stderr);
-  std::abort();
-}
+using fuzz_check::fail;
 
 const std::vector<std::string>& vocabulary() {
   static const std::vector<std::string> words = {"yeah", "Yeah", "like", "they", "the", "THE", "yeah", "",
@@ -95,11 +91,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   file.write(data, size);
   const bvhtok::Expected<bvhtok::WordVectors> v = bvhtok::read_word_vectors(file.path(), vocabulary());
   if (!v) {
-    const bvhtok::Error& e = v.error();
-    if (e.message.empty()) fail("error without a message", e.to_string());
-    if (e.file != file.path()) fail("error does not name the file", e.to_string());
-    if (e.line < 0 || e.column < 0) fail("error position out of range", e.to_string());
-    (void)e.to_string();
+    fuzz_check::check_error(v.error(), file.path(), "read_word_vectors");
     return 0;
   }
   check(*v);

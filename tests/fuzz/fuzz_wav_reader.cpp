@@ -34,17 +34,14 @@
 
 #include "bvhtok/audio/audio.hpp"
 #include "fuzz_files.hpp"
+#include "fuzz_check.hpp"
 
 namespace {
 
 // Resampled lengths above which read_audio_at is not called (each sample costs the filter's work).
 constexpr double kMaxResampled = 1 << 19;
 
-[[noreturn]] void fail(const char* what, const std::string& detail) {
-  std::fprintf(stderr, "fuzz_wav_reader: check failed: %s\n%s\n", what, detail.c_str());
-  std::fflush(stderr);
-  std::abort();
-}
+using fuzz_check::fail;
 
 // What libsndfile itself says about the file (format 0 when it does not open it).
 SF_INFO sndfile_header(const std::string& path) {
@@ -80,11 +77,10 @@ std::string describe(const bvhtok::Audio& a, const SF_INFO& info) {
   return buffer;
 }
 
+// An audio error has no line or column.
 void check_error(const bvhtok::Error& e, const std::string& path, const char* reader) {
-  if (e.message.empty()) fail("error without a message", reader);
-  if (e.file != path) fail("error does not name the file", std::string(reader) + ": " + e.to_string());
+  fuzz_check::check_error(e, path, reader);
   if (e.line != 0 || e.column != 0) fail("audio error with a line or column", std::string(reader) + ": " + e.to_string());
-  (void)e.to_string();
 }
 
 bool all_finite(const std::vector<float>& v) {

@@ -2,6 +2,8 @@
 // files, the matching rules (exact before case-folded, first occurrence), and every rejection with its line.
 #include <doctest/doctest.h>
 
+#include <unistd.h>
+
 #include <fstream>
 #include <random>
 #include <string>
@@ -275,4 +277,45 @@ TEST_CASE("word vectors: hostile input: over-long lines, binary files, random by
       CHECK(!v.error().message.empty());
     }
   }
+}
+
+TEST_CASE("word vectors: lines across read-block boundaries, in small, medium and large files and a pipe") {
+  // Lines "wI I -I" until the text passes `bytes`; the vocabulary takes every line that holds one of
+  // the block boundaries the reader may use (4 KiB, the file size + 1, 1 MiB and its multiples).
+  for (std::size_t bytes : {std::size_t{300}, std::size_t{4095}, std::size_t{4097}, std::size_t{70000},
+                            std::size_t{3} << 20}) {
+    std::string text;
+    std::vector<std::string> vocabulary;
+    std::vector<int> expected;
+    const std::vector<std::size_t> boundaries = {4096, bytes + 1, std::size_t{1} << 20, std::size_t{2} << 20};
+    for (int i = 0; text.size() < bytes; ++i) {
+      const std::size_t begin = text.size();
+      text += "w" + std::to_string(i) + " " + std::to_string(i) + " " + std::to_string(-i) + "\n";
+      for (std::size_t b : boundaries)
+        if (begin < b && text.size() >= b) {
+          vocabulary.push_back("w" + std::to_string(i));
+          expected.push_back(i);
+          break;
+        }
+    }
+    vocabulary.push_back("w0");
+    expected.push_back(0);
+    const WordVectors v = vectors_ok(text, vocabulary);
+    CHECK(v.dimension == 2);
+    CHECK(v.found_count == vocabulary.size());
+    for (std::size_t k = 0; k < vocabulary.size(); ++k) {
+      const std::vector<float> want = {static_cast<float>(expected[k]), static_cast<float>(-expected[k])};
+      CHECK_MESSAGE(row(v, k) == want, "file of " << bytes << " bytes, word " << vocabulary[k]);
+    }
+  }
+  // A pipe has no size: it is read in full blocks.
+  int fds[2];
+  REQUIRE(::pipe(fds) == 0);
+  const std::string text = "a 1 2\nb 3 4\n";
+  REQUIRE(::write(fds[1], text.data(), text.size()) == static_cast<ssize_t>(text.size()));
+  ::close(fds[1]);
+  Expected<WordVectors> v = read_word_vectors("/proc/self/fd/" + std::to_string(fds[0]), {"b"});
+  ::close(fds[0]);
+  REQUIRE_MESSAGE(v.ok(), (v.ok() ? "" : v.error().to_string()));
+  CHECK(row(*v, 0) == std::vector<float>{3, 4});
 }

@@ -7,6 +7,7 @@
 #include <doctest/doctest.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <random>
 #include <set>
@@ -20,6 +21,7 @@
 #include "bvhtok/prior/priors.hpp"
 #include "networks.hpp"  // prior/src: the key-value cache is checked against the full pass
 #include "bvhtok/base/files.hpp"
+#include "bvhtok/base/limits.hpp"
 #include "bvhtok/skeleton/bvh_writer.hpp"
 #include "test_support.hpp"
 
@@ -424,6 +426,35 @@ TEST_CASE("generation notes: no transcript, no words, words after the audio, unk
   GenerateOptions bad = o;
   bad.blend_tokens = 3;  // more than half the window's 4 tokens
   CHECK(!check_gesture_models(m.models(), bad).ok());
+}
+
+TEST_CASE("generation: gestures past the clip limits are refused before any window is generated") {
+  TinyModels m = tiny_models();
+  GenerateOptions o;
+  o.blend_tokens = 1;
+  const double p = m.model.feature_size;
+  // At 10^5 fps, 2 s of audio make 2 x 10^5 frames: within the frame limit, but enough takes of them
+  // pass the value limit (the takes are held at once).
+  m.prior_file.fps = 1e5;
+  o.samples = static_cast<int>(std::ceil(static_cast<double>(kMaxClipValues) / (2e5 * p))) + 1;
+  const auto started = std::chrono::steady_clock::now();
+  Expected<GeneratedGestures> g = generate_gestures(m.models(), noise_audio(2.0), nullptr, o);
+  REQUIRE(!g.ok());
+  CHECK(g.error().message.find("feature values for 2.00 s of audio at 100000 fps") != std::string::npos);
+  CHECK(g.error().message.find("more than the limit of " + std::to_string(kMaxClipValues)) != std::string::npos);
+  CHECK(std::chrono::steady_clock::now() - started < std::chrono::seconds(5));  // refused, not generated
+  // A stream counts the frames as the audio arrives: 101 s at 10^5 fps pass the frame limit on the
+  // chunk that crosses it, before that chunk's windows are generated.
+  o.samples = 1;
+  int windows = 0;
+  Expected<std::unique_ptr<GestureStream>> stream =
+      GestureStream::create(m.models(), nullptr, o, [&](int, int, const float*, int) -> Status { ++windows; return {}; });
+  REQUIRE(stream.ok());
+  const Audio chunk = noise_audio(101.0, 0.0f);
+  const Status pushed = (*stream)->push_audio(chunk.samples.data(), chunk.samples.size());
+  REQUIRE(!pushed.ok());
+  CHECK(pushed.error().message.find("frames for 101.00 s of audio at 100000 fps") != std::string::npos);
+  CHECK(windows == 0);
 }
 
 namespace {
