@@ -19,6 +19,7 @@ add_executable(bvhtok
   training_command.cpp
   launch.cpp
   flag_checks.cpp
+  transcript_flags.cpp
 )
 target_link_libraries(bvhtok PRIVATE bvhtok::pipeline bvhtok::plugins bvhtok::preview bvhtok::metrics nlohmann_json::nlohmann_json bvhtok::motion bvhtok::skeleton CLI11::CLI11 Threads::Threads)
 install(TARGETS bvhtok EXPORT bvhtokTargets RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -6,6 +6,7 @@
 #include "bvhtok/motion/dataset.hpp"
 #include "bvhtok/skeleton/bvh_writer.hpp"
 #include "commands.hpp"
+#include "transcript_flags.hpp"
 
 namespace bvhtok::cli {
 
@@ -15,7 +16,7 @@ struct CleanFlags {
   std::string input, transcript, output, joints, root = "keep";
   double fps = 20;
   int window = 64, step = 10, min_words = 2;
-  bool tsv_spaces = false;
+  TranscriptFlags transcript_flags;
 };
 
 int run_clean(const CleanFlags& flags) {
@@ -23,8 +24,7 @@ int run_clean(const CleanFlags& flags) {
   DatasetOptions options;
   options.windows = {flags.fps, flags.window, flags.step, flags.transcript.empty() ? 0 : flags.min_words};
   options.root = *parse_root_mode(flags.root);
-  options.transcript.allow_space_separated = flags.tsv_spaces;
-  options.transcript.space_separated_remedy = "use --tsv-spaces to accept it";
+  options.transcript = transcript_read_options(flags.transcript_flags);
   if (!flags.joints.empty()) {
     if (!value_or_report(resolve_joint_subset(flags.joints), options.joints)) return kExitUsage;
   }
@@ -67,7 +67,7 @@ void add_clean_command(CLI::App& app, Runner& run) {
               "  bvhtok clean take.bvh --transcript take.tsv -o take_clean.bvh --joints twh-upper\n"
               "  bvhtok clean take.bvh -o take_clean.bvh --joints twh-full --root fix");
   cmd->add_option("input", flags->input, "Input BVH file")->required()->check(kInputFile);
-  cmd->add_option("--transcript", flags->transcript, "The take's transcript (.tsv or .json); without it no window is dropped")
+  cmd->add_option("--transcript", flags->transcript, "The take's transcript (.tsv, .json or .TextGrid); without it no window is dropped")
       ->check(kInputFile);
   cmd->add_option("-o,--output", flags->output, "Output BVH file")->required();
   cmd->add_option("--joints", flags->joints, "Joint subset: a preset or a YAML file")->required();
@@ -77,7 +77,7 @@ void add_clean_command(CLI::App& app, Runner& run) {
   cmd->add_option("--min-words", flags->min_words, "Windows with fewer words are dropped (default 2)")->check(CLI::NonNegativeNumber);
   cmd->add_option("--root", flags->root, "Root handling: keep (default), fix, velocity (velocity writes the same BVH as keep)")
       ->check(CLI::IsMember({"keep", "fix", "velocity"}));
-  cmd->add_flag("--tsv-spaces", flags->tsv_spaces, "Accept transcripts whose fields are separated by spaces");
+  add_transcript_flags(*cmd, flags->transcript_flags);
   cmd->callback([&run, flags] { run = [flags] { return run_clean(*flags); }; });
 }
 

@@ -6,6 +6,7 @@
 #include "bvhtok/motion/dataset.hpp"
 #include "bvhtok/motion/dataset_info.hpp"
 #include "commands.hpp"
+#include "transcript_flags.hpp"
 #include "progress.hpp"
 
 namespace bvhtok::cli {
@@ -17,7 +18,8 @@ struct BuildFlags {
   double fps = 20;
   int window = 64, step = 10, min_words = 2, audio_rate = 16000;
   double audio_tolerance = 1.0;
-  bool mirror = false, strict = false, tsv_spaces = false, force = false;
+  bool mirror = false, strict = false, force = false, motion_only = false;
+  TranscriptFlags transcript_flags;
   unsigned jobs = 0;
 };
 
@@ -27,13 +29,14 @@ int run_build(const BuildFlags& flags) {
   options.root = *parse_root_mode(flags.root);
   options.mirror = flags.mirror;
   options.strict = flags.strict;
-  options.transcript.allow_space_separated = flags.tsv_spaces;
-  options.transcript.space_separated_remedy = "use --tsv-spaces to accept it";
+  options.transcript = transcript_read_options(flags.transcript_flags);
   options.audio_rate = flags.audio_rate;
   options.audio_tolerance = flags.audio_tolerance;
   options.threads = flags.jobs;
   options.overwrite = flags.force;
   options.overwrite_remedy = "use --force to replace it";
+  options.motion_only = flags.motion_only;
+  options.motion_only_remedy = "use --motion-only to build windows of motion alone (enough to train a codec)";
   if (!value_or_report(resolve_joint_subset(flags.joints), options.joints)) return kExitUsage;
   Expected<std::vector<TakeFiles>> takes = find_takes(flags.input);
   if (!takes) {
@@ -41,8 +44,9 @@ int run_build(const BuildFlags& flags) {
     return kExitInputError;
   }
   ProgressLine progress("dataset", static_cast<int>(takes->size() * (flags.mirror ? 2 : 1)), "takes");
-  int skipped = 0;
+  int skipped = 0, audio_only = 0;
   Expected<DatasetReport> report = build_dataset(*takes, flags.output, options, [&](const TakeReport& take) {
+    audio_only += take.ok && take.has_audio && !take.has_transcript;
     for (const std::string& w : take.warnings) std::cerr << "\n" << w << '\n';
     if (!take.ok) {
       ++skipped;
@@ -57,11 +61,18 @@ int run_build(const BuildFlags& flags) {
   }
   const std::size_t total = report->windows_kept + report->windows_dropped;
   std::printf("dataset: %s\n", flags.output.c_str());
-  std::printf("takes:   %zu built, %d skipped\n", report->takes.size() - static_cast<std::size_t>(skipped), skipped);
-  std::printf("windows: %zu kept, %zu dropped (%.1f %% with fewer than %d words), %d features each\n",
-              report->windows_kept, report->windows_dropped,
-              total > 0 ? 100.0 * static_cast<double>(report->windows_dropped) / static_cast<double>(total) : 0.0,
-              flags.min_words, report->feature_size);
+  std::string kind;
+  if (report->motion_only) kind = " (motion only)";
+  else if (audio_only > 0) kind = " (" + std::to_string(audio_only) + " with audio but no transcript)";
+  std::printf("takes:   %zu built%s, %d skipped\n", report->takes.size() - static_cast<std::size_t>(skipped), kind.c_str(), skipped);
+  if (report->motion_only)
+    std::printf("windows: %zu kept, %zu dropped, %d features each\n", report->windows_kept, report->windows_dropped,
+                report->feature_size);
+  else
+    std::printf("windows: %zu kept, %zu dropped (%.1f %% with fewer than %d words), %d features each\n",
+                report->windows_kept, report->windows_dropped,
+                total > 0 ? 100.0 * static_cast<double>(report->windows_dropped) / static_cast<double>(total) : 0.0,
+                flags.min_words, report->feature_size);
   return skipped > 0 ? kExitInputError : kExitOk;
 }
 
@@ -76,6 +87,8 @@ int run_info(const std::string& dir) {
   std::printf("takes:     %d", s->takes);
   for (const auto& [split, n] : s->takes_per_split) std::printf("  %s %d", split.c_str(), n);
   std::printf("; %d skipped\n", s->skipped_takes);
+  if (!s->has_speech) std::printf("parts:     motion only (no audio, no words: for a codec, not a prior)\n");
+  else std::printf("parts:     motion, audio, words (%d take(s) with audio but no transcript)\n", s->audio_only_takes);
   for (const std::string& why : s->skipped) std::printf("  skipped %s\n", why.c_str());
   std::printf("speakers:  ");
   for (const auto& [speaker, n] : s->takes_per_speaker) std::printf("%s (%d)  ", speaker.empty() ? "unknown" : speaker.c_str(), n);
@@ -105,16 +118,21 @@ void add_dataset_command(CLI::App& app, Runner& run) {
   cmd->require_subcommand(1);
   auto flags = std::make_shared<BuildFlags>();
   CLI::App* build = cmd->add_subcommand(
-      "build", "Clean every take of a GENEA-style folder (BVH + TSV/JSON transcript + WAV) into windows of features, "
+      "build", "Clean every take of a GENEA-style folder (BVH + TSV/JSON/TextGrid transcript + WAV) into windows of features, "
                "audio and word ids: resampled, joint subset, root mode, windows with too few words dropped.");
   build->footer(
       "Input layout: DIR/{trn,val}/{bvh,tsv,wav}/NAME.* (any split names), or NAME.bvh, NAME.tsv and NAME.wav in one\n"
-      "folder (split 'trn'). Speakers come from metadata CSV files (fname,has_finger,speaker_id) in DIR or a split.\n"
+      "folder (split 'trn'); a transcript may be NAME.tsv, NAME.json or NAME.TextGrid (Praat). Speakers come from\n"
+      "metadata CSV files (fname,has_finger,speaker_id) in DIR or a split.\n"
       "Output: windows.npy (N x window x P float32), audio.npy (N x samples int16), word_ids.npy (N x window int32),\n"
       "mean.npy, std.npy, vocab.json, index.json, skeletons/; see data-spec/dataset.md. A broken take is reported and\n"
-      "skipped (exit code 1 at the end), or fatal with --strict. The directory appears only when complete.\n\n"
+      "skipped (exit code 1 at the end), or fatal with --strict. The directory appears only when complete.\n"
+      "A take needs its audio; one without a transcript keeps all its windows and conditions on audio alone.\n"
+      "Motion without speech: --motion-only reads only the BVH files and writes windows.npy, mean.npy, std.npy,\n"
+      "index.json and skeletons/, which codec train, tokenize and codec eval use (prior train needs speech).\n\n"
       "Examples:\n"
       "  bvhtok dataset build genea2022 -o data/upper --joints twh-upper\n"
+      "  bvhtok dataset build my_mocap/ -o data/mocap --joints twh-upper --motion-only   (a folder of BVH files)\n"
       "  bvhtok dataset build takes/ -o data/full --joints twh-full --root velocity --mirror --jobs 2");
   build->add_option("input", flags->input, "Folder of takes")->required()->check(kInputFolder);
   build->add_option("-o,--output", flags->output, "Dataset directory to create")->required();
@@ -128,7 +146,10 @@ void add_dataset_command(CLI::App& app, Runner& run) {
   build->add_option("--audio-rate", flags->audio_rate, "Sample rate of the stored audio in Hz (default 16000)")->check(kAudioRate);
   build->add_option("--audio-tolerance", flags->audio_tolerance,
                     "Seconds of audio/motion length difference accepted without a warning (default 1)")->check(CLI::NonNegativeNumber);
-  build->add_flag("--tsv-spaces", flags->tsv_spaces, "Accept transcripts whose fields are separated by spaces, not tabs");
+  add_transcript_flags(*build, flags->transcript_flags);
+  build->add_flag("--motion-only", flags->motion_only,
+                  "Windows of motion alone, from BVH files without audio or transcripts: enough to train a codec "
+                  "(prior train refuses such a dataset)");
   build->add_flag("--strict", flags->strict, "Stop at the first broken take (and at audio/motion length mismatches)");
   build->add_flag("--force", flags->force, "Replace the output directory if it exists");
   build->add_option("-j,--jobs", flags->jobs, "Takes cleaned in parallel (default: one per core)");

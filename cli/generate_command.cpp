@@ -13,6 +13,7 @@
 #include "bvhtok/skeleton/bvh_reader.hpp"
 #include "bvhtok/skeleton/bvh_writer.hpp"
 #include "commands.hpp"
+#include "transcript_flags.hpp"
 
 namespace bvhtok::cli {
 
@@ -23,6 +24,7 @@ struct GenerateFlags {
   std::vector<std::string> plugins;
   GenerateOptions options;
   bool stream = false;
+  TranscriptFlags transcript_flags;
 };
 
 // OUT.bvh for one take; OUT_1.bvh, OUT_2.bvh, ... for several.
@@ -65,7 +67,7 @@ int load(const GenerateFlags& f, Loaded& l) {
   if (!value_or_report(prior_from_file(l.prior_file, f.prior), l.prior)) return kExitInputError;
   if (!value_or_report(read_audio_at(f.audio, l.prior_file.audio_rate), l.audio)) return kExitInputError;
   if (!f.transcript.empty()) {
-    if (!value_or_report(read_transcript(f.transcript), l.transcript)) return kExitInputError;
+    if (!value_or_report(read_transcript(f.transcript, transcript_read_options(f.transcript_flags)), l.transcript)) return kExitInputError;
     l.has_transcript = true;
   }
   if (!value_or_report(dataset_options_from_json(l.codec_model.dataset_options), l.dataset)) return kExitInputError;
@@ -179,7 +181,9 @@ void add_generate_command(CLI::App& app, Runner& run) {
   g->add_option("--codec", flags->codec, "Codec model file (bvhtok codec train)")->required()->check(kInputFile);
   g->add_option("--prior", flags->prior, "Prior file trained for that codec (bvhtok prior train)")->required()->check(kInputFile);
   g->add_option("--audio", flags->audio, "Speech audio (WAV, FLAC, ...; resampled to the prior's rate)")->required()->check(kInputFile);
-  g->add_option("--transcript", flags->transcript, "Word-timed transcript (.tsv or .json, data-spec/transcript.md)")->check(kInputFile);
+  g->add_option("--transcript", flags->transcript, "Word-timed transcript (.tsv, .json or .TextGrid; data-spec/transcript.md)")
+      ->check(kInputFile);
+  add_transcript_flags(*g, flags->transcript_flags);
   g->add_option("-o,--output", flags->output, "BVH file to write (OUT_1.bvh, OUT_2.bvh, ... with --samples)");
   g->add_option("--template", flags->template_bvh, "Write on this BVH's full skeleton (joints the model lacks keep its motion)")
       ->check(kInputFile);

@@ -6,6 +6,7 @@ bvhtok_module(motion
   src/model_features.cpp
   src/npy.cpp
   src/convert.cpp
+  src/textgrid.cpp
   src/transcript.cpp
   src/window.cpp
   src/root.cpp

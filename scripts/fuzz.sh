@@ -1,13 +1,13 @@
 #!/usr/bin/env bash
 # Fuzzes the readers with libFuzzer: the BVH reader (and the writer, FK and joint subsets on what it
 # accepts), the transcript readers (GENEA TSV, with and without --tsv-spaces, and speech-to-text JSON),
-# the audio reader (libsndfile + libsoxr), the token file, the model/prior/FGD containers, the YAML
+# the Praat TextGrid reader, the audio reader (libsndfile + libsoxr), the token file, the model/prior/FGD containers, the YAML
 # configs, the .vec word vectors and the dataset index. Each harness says what it checks at its top.
 #
 # Usage:
 #   scripts/fuzz.sh [SECONDS] [NAME|all]
-#       build, seed a fresh corpus, fuzz. NAME is one of bvh, transcript, wav, tokens, model, config,
-#       vec, index. SECONDS (default 60) is the total fuzzing time: `all` (the default) gives each
+#       build, seed a fresh corpus, fuzz. NAME is one of bvh, transcript, textgrid, wav, tokens, model,
+#       config, vec, index. SECONDS (default 60) is the total fuzzing time: `all` (the default) gives each
 #       harness an equal share of it (rounded up), one after the other.
 #   scripts/fuzz.sh --repro [NAME|all] FILE...
 #       build, then run the harness(es) once on each FILE (a saved crash); default all
@@ -21,6 +21,7 @@
 #   harness     reader(s)                          sources besides the harness and base/src/*.cpp    max_len
 #   bvh         parse_bvh (+ writer, FK, subsets)  skeleton/src/*.cpp                                4096
 #   transcript  parse_transcript_tsv/_json         motion/src/transcript.cpp skeleton/src/*.cpp      4096
+#   textgrid    parse_textgrid (+ tier choice)     motion/src/{textgrid,transcript}.cpp skeleton/...  4096
 #   wav         read_audio, read_audio_at          audio/src/audio.cpp (+ -lsndfile -lsoxr)          16384
 #   tokens      read_token_file (+ writer)         pipeline/src/tokens.cpp and what it links against: 8192
 #                                                  10 motion/src files, skeleton/src/*.cpp, audio, the
@@ -74,8 +75,8 @@ export LSAN_OPTIONS="${LSAN_OPTIONS:-suppressions=$PWD/tests/fuzz/lsan.supp:prin
 # Sets: bin, sources (array), libs (array), corpus, log, prefix (artifact name prefix), seed_dirs
 # (array), seed_find (find(1) name tests, array), dict, max_len (libFuzzer -max_len and the largest
 # seed file taken).
-harness_names="bvh, transcript, wav, tokens, model, config, vec, index"
-all_harnesses="bvh transcript wav tokens model config vec index"
+harness_names="bvh, transcript, textgrid, wav, tokens, model, config, vec, index"
+all_harnesses="bvh transcript textgrid wav tokens model config vec index"
 configure() {
   # Defaults shared by most harnesses; each case overrides what differs.
   max_len=4096
@@ -106,6 +107,11 @@ configure() {
       seed_dirs=(tests/fuzz/transcript_seeds data tests/corpus)
       seed_find=(\( -name '*.tsv' -o -name '*.json' \))
       dict=tests/fuzz/transcript_seeds/transcript.dict  # beside the seeds, not one of them
+      ;;
+    textgrid)
+      sources=(tests/fuzz/fuzz_textgrid_reader.cpp motion/src/textgrid.cpp motion/src/transcript.cpp skeleton/src/*.cpp
+               base/src/*.cpp)
+      seed_find=(-iname '*.TextGrid')
       ;;
     wav)
       sources=(tests/fuzz/fuzz_wav_reader.cpp audio/src/audio.cpp base/src/*.cpp)

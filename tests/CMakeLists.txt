@@ -39,6 +39,7 @@ bvhtok_test(motion_tests
   motion/convert_test.cpp
   motion/features_test.cpp
   motion/transcript_test.cpp
+  motion/textgrid_test.cpp
   motion/window_test.cpp
   motion/root_test.cpp
   motion/mirror_test.cpp

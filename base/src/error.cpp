@@ -1,9 +1,23 @@
 #include "bvhtok/base/error.hpp"
 
 #include <algorithm>
+#include <charconv>
 
 namespace bvhtok {
 inline namespace base {
+
+std::string quoted_excerpt(std::string_view text, std::size_t max_bytes) {
+  std::string out = "'";
+  for (char c : text.substr(0, max_bytes)) out += (static_cast<unsigned char>(c) < 32 || c == 127) ? '?' : c;
+  if (text.size() > max_bytes) out += "...";
+  return out + "'";
+}
+
+std::string shortest_decimal(double value) {
+  char buffer[64];
+  const auto [ptr, ec] = std::to_chars(buffer, buffer + sizeof buffer, value);
+  return ec == std::errc() ? std::string(buffer, ptr) : std::to_string(value);
+}
 
 Error general_error(std::string message) { return Error{"", 0, 0, std::move(message)}; }
 

@@ -36,7 +36,7 @@ using nlohmann::json;
 
 namespace {
 
-const char* const kTranscriptExtensions[] = {".tsv", ".json"};
+const char* const kTranscriptExtensions[] = {".tsv", ".json", ".textgrid"};
 
 std::string lower(std::string s) {
   std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
@@ -101,6 +101,50 @@ struct TakeData {
 
 Error fail_take(const TakeFiles& take, std::string message) { return file_error(take.bvh, std::move(message)); }
 
+// Why a take cannot be in a dataset with speech, or "" when it can: it needs its audio (a transcript
+// is optional: without one the take conditions on audio alone).
+std::string missing_speech(const TakeFiles& take) {
+  if (!take.audio.empty()) return "";
+  if (take.transcript.empty()) return "no audio (" + take.name + ".wav) and no transcript (" + take.name + ".tsv, .json or .TextGrid) for this take";
+  return "no audio (" + take.name + ".wav) for this take";
+}
+
+// Reads the take's transcript and its audio (16-bit PCM at options.audio_rate) into `data`.
+Status read_speech(const TakeFiles& take, const DatasetOptions& options, TakeData& data) {
+  if (!take.transcript.empty()) {
+    Expected<Transcript> transcript = read_transcript(take.transcript, options.transcript);
+    if (!transcript) return transcript.error();
+    data.transcript = std::move(transcript).value();
+    data.report.has_transcript = true;
+  } else {
+    data.report.warnings.push_back(take.bvh + ": note: no transcript (" + take.name +
+                                   ".tsv, .json or .TextGrid): its windows skip the word filter and condition on audio alone");
+  }
+  Expected<Audio> audio = read_audio_at(take.audio, options.audio_rate);
+  if (!audio) return audio.error();
+  data.audio.resize(audio->samples.size());
+  std::transform(audio->samples.begin(), audio->samples.end(), data.audio.begin(), [](float v) {
+    return static_cast<std::int16_t>(std::lround(std::clamp(std::isnan(v) ? 0.0f : v, -1.0f, 1.0f) * 32767.0f));
+  });
+  data.report.has_audio = true;
+  data.report.audio_seconds = static_cast<double>(data.audio.size()) / options.audio_rate;
+  data.report.words = data.transcript.word_count();
+  return {};
+}
+
+// Warns (or, with options.strict, fails) when the audio and the motion differ in length by more than
+// options.audio_tolerance seconds.
+Status check_audio_length(const TakeFiles& take, const DatasetOptions& options, TakeReport& report) {
+  const double mismatch = report.audio_seconds - report.motion_seconds;
+  if (std::abs(mismatch) <= options.audio_tolerance) return {};
+  char text[200];
+  std::snprintf(text, sizeof text, "%s: warning: audio is %.2f s, motion %.2f s (%+.2f s); windows use the motion's "
+                "length, missing audio is silence", take.audio.c_str(), report.audio_seconds, report.motion_seconds, mismatch);
+  report.warnings.push_back(text);
+  if (options.strict) return file_error(take.audio, text);
+  return {};
+}
+
 // Resample, subset, root mode: the cleaned poses of a take.
 Expected<PoseSubset> clean_poses(const Bvh& bvh, const std::string& path, const DatasetOptions& options) {
   Expected<LocalPoses> poses = resample_to_poses(bvh, options.windows.fps);
@@ -116,8 +160,8 @@ Expected<TakeData> process_take(const TakeFiles& take, bool mirrored, const Data
   data.report.name = mirrored ? take.name + "~mirror" : take.name;
   data.report.split = take.split;
   data.report.speaker = take.speaker;
-  if (take.transcript.empty()) return fail_take(take, "no transcript (" + take.name + ".tsv or .json) for this take");
-  if (take.audio.empty()) return fail_take(take, "no audio (" + take.name + ".wav) for this take");
+  if (!options.motion_only)
+    if (const std::string why = missing_speech(take); !why.empty()) return fail_take(take, why);
   BvhReadOptions read;
   read.on_warning = [&](const Error& w) { data.report.warnings.push_back(w.to_string("warning")); };
   Expected<Bvh> bvh = read_bvh(take.bvh, read);
@@ -132,31 +176,16 @@ Expected<TakeData> process_take(const TakeFiles& take, bool mirrored, const Data
   data.features = model_features(*subset, options.root, options.windows.fps, data.feature_size, data.joint_names);
   data.skeleton.skeleton = subset->skeleton;
   data.skeleton.set_frame_time(1.0 / options.windows.fps);
-  Expected<Transcript> transcript = read_transcript(take.transcript, options.transcript);
-  if (!transcript) return transcript.error();
-  data.transcript = std::move(transcript).value();
-  Expected<Audio> audio = read_audio_at(take.audio, options.audio_rate);
-  if (!audio) return audio.error();
-  data.audio.resize(audio->samples.size());
-  std::transform(audio->samples.begin(), audio->samples.end(), data.audio.begin(), [](float v) {
-    return static_cast<std::int16_t>(std::lround(std::clamp(std::isnan(v) ? 0.0f : v, -1.0f, 1.0f) * 32767.0f));
-  });
-
   const int frames = subset->poses.frames;
   data.report.frames = frames;
   data.report.motion_seconds = frames / options.windows.fps;
-  data.report.audio_seconds = static_cast<double>(data.audio.size()) / options.audio_rate;
-  data.report.words = data.transcript.word_count();
-  const double mismatch = data.report.audio_seconds - data.report.motion_seconds;
-  if (std::abs(mismatch) > options.audio_tolerance) {
-    char text[200];
-    std::snprintf(text, sizeof text, "%s: warning: audio is %.2f s, motion %.2f s (%+.2f s); windows use the motion's "
-                  "length, missing audio is silence", take.audio.c_str(), data.report.audio_seconds,
-                  data.report.motion_seconds, mismatch);
-    data.report.warnings.push_back(text);
-    if (options.strict) return file_error(take.audio, text);
+  WindowOptions windows = options.windows;
+  if (!options.motion_only) {
+    if (Status s = read_speech(take, options, data); !s) return s.error();
+    if (Status s = check_audio_length(take, options, data.report); !s) return s.error();
   }
-  data.windows = cut_windows(frames, data.transcript, options.windows);
+  if (!data.report.has_transcript) windows.min_words = 0;  // no words to count: every window is kept
+  data.windows = cut_windows(frames, data.transcript, windows);
   for (const Window& w : data.windows) (w.kept ? data.report.windows_kept : data.report.windows_dropped)++;
   data.report.ok = true;
   return data;
@@ -186,8 +215,10 @@ class DatasetWriter {
       joint_names_ = take.joint_names;
       windows_.emplace((dir_ / "windows.npy").string(), "<f4",
                        std::vector<std::size_t>{static_cast<std::size_t>(options_.windows.frames), static_cast<std::size_t>(feature_size_)});
-      audio_.emplace((dir_ / "audio.npy").string(), "<i2", std::vector<std::size_t>{samples_per_window_});
-      words_.emplace((dir_ / "word_ids.npy").string(), "<i4", std::vector<std::size_t>{static_cast<std::size_t>(options_.windows.frames)});
+      if (!options_.motion_only) {
+        audio_.emplace((dir_ / "audio.npy").string(), "<i2", std::vector<std::size_t>{samples_per_window_});
+        words_.emplace((dir_ / "word_ids.npy").string(), "<i4", std::vector<std::size_t>{static_cast<std::size_t>(options_.windows.frames)});
+      }
       sum_.assign(static_cast<std::size_t>(feature_size_), 0.0);
       sum_squares_ = sum_;
     }
@@ -200,7 +231,8 @@ class DatasetWriter {
                   {"frames", take.report.frames}, {"duration_s", take.report.motion_seconds},
                   {"audio_duration_s", take.report.audio_seconds}, {"words", take.report.words},
                   {"windows_kept", take.report.windows_kept}, {"windows_dropped", take.report.windows_dropped},
-                  {"first_window", windows_->rows()}, {"skeleton", skeleton_file}};
+                  {"first_window", windows_->rows()}, {"skeleton", skeleton_file},
+                  {"audio", take.report.has_audio}, {"transcript", take.report.has_transcript}};
     const int take_index = static_cast<int>(takes_.size());
     takes_.push_back(entry);
     const std::size_t frames = static_cast<std::size_t>(options_.windows.frames);
@@ -211,12 +243,14 @@ class DatasetWriter {
       const float* rows = take.features.data() + static_cast<std::size_t>(w.start_frame) * p;
       if (Status s = windows_->append(rows, 1); !s) return s;
       if (training) accumulate(rows, frames);
-      audio_slice(take.audio, w, pcm);
-      if (Status s = audio_->append(pcm.data(), 1); !s) return s;
-      const std::vector<int> ids = frame_word_ids(w, take.transcript, options_.windows, [&](int t) {
-        return word_id(take.transcript.tokens[static_cast<std::size_t>(t)].word);
-      });
-      if (Status s = words_->append(ids.data(), 1); !s) return s;
+      if (!options_.motion_only) {
+        audio_slice(take.audio, w, pcm);
+        if (Status s = audio_->append(pcm.data(), 1); !s) return s;
+        const std::vector<int> ids = frame_word_ids(w, take.transcript, options_.windows, [&](int t) {
+          return word_id(take.transcript.tokens[static_cast<std::size_t>(t)].word);
+        });
+        if (Status s = words_->append(ids.data(), 1); !s) return s;
+      }
       window_take_.push_back(take_index);
       window_start_.push_back(w.start_frame);
       window_words_.push_back(w.word_count);
@@ -226,7 +260,8 @@ class DatasetWriter {
 
   Status finish(const DatasetReport& report, const std::vector<std::pair<std::string, std::string>>& skipped) {
     for (auto* w : {&windows_, &audio_, &words_})
-      if (Status s = (*w)->finish(); !s) return s;
+      if (w->has_value())
+        if (Status s = (*w)->finish(); !s) return s;
     std::vector<float> mean(sum_.size()), std(sum_.size());
     for (std::size_t i = 0; i < sum_.size(); ++i) {
       const double n = static_cast<double>(std::max<std::size_t>(training_frames_, 1));
@@ -237,8 +272,10 @@ class DatasetWriter {
     }
     if (Status s = write_npy((dir_ / "mean.npy").string(), {mean.size()}, mean.data()); !s) return s;
     if (Status s = write_npy((dir_ / "std.npy").string(), {std.size()}, std.data()); !s) return s;
-    json vocab = {{"none", 0}, {"words", vocabulary_}};
-    if (Status s = write_file_atomically((dir_ / "vocab.json").string(), json_text(vocab, 1) + "\n"); !s) return s;
+    if (!options_.motion_only) {
+      json vocab = {{"none", 0}, {"words", vocabulary_}};
+      if (Status s = write_file_atomically((dir_ / "vocab.json").string(), json_text(vocab, 1) + "\n"); !s) return s;
+    }
     return write_index(report, skipped);
   }
 
@@ -282,14 +319,13 @@ class DatasetWriter {
          {{"fps", options_.windows.fps}, {"window", options_.windows.frames}, {"step", options_.windows.step},
           {"min_words", options_.windows.min_words}, {"joint_subset", options_.joints.name}, {"joint_list", joints},
           {"root", std::string(root_mode_name(options_.root))}, {"mirror", options_.mirror},
-          {"audio_rate", options_.audio_rate}, {"tsv_spaces", options_.transcript.allow_space_separated}}},
+          {"audio_rate", options_.audio_rate}, {"tsv_spaces", options_.transcript.allow_space_separated},
+          {"motion_only", options_.motion_only}}},
         {"features",
          {{"file", "windows.npy"}, {"size", feature_size_}, {"joints", joint_names_},
           {"per_joint", "6d: R00 R10 R20 R01 R11 R21 (first two columns of the local rotation)"},
           {"root_features", root_features}}},
-        {"files",
-         {{"windows", "windows.npy"}, {"audio", "audio.npy"}, {"audio_scale", 1.0 / 32767.0},
-          {"word_ids", "word_ids.npy"}, {"mean", "mean.npy"}, {"std", "std.npy"}, {"vocabulary", "vocab.json"}}},
+        {"files", files()},
         {"statistics_frames", training_frames_},
         {"windows_kept", report.windows_kept},
         {"windows_dropped", report.windows_dropped},
@@ -297,6 +333,18 @@ class DatasetWriter {
         {"skipped", skipped_json},
         {"windows", {{"take", window_take_}, {"start_frame", window_start_}, {"word_count", window_words_}}}};
     return write_file_atomically((dir_ / "index.json").string(), json_text(index, 1) + "\n");
+  }
+
+  // The "files" of index.json: a motion-only dataset has no audio, word ids or vocabulary.
+  json files() const {
+    json files = {{"windows", "windows.npy"}, {"mean", "mean.npy"}, {"std", "std.npy"}};
+    if (!options_.motion_only) {
+      files["audio"] = "audio.npy";
+      files["audio_scale"] = 1.0 / 32767.0;
+      files["word_ids"] = "word_ids.npy";
+      files["vocabulary"] = "vocab.json";
+    }
+    return files;
   }
 
   fs::path dir_;
@@ -484,6 +532,7 @@ Expected<DatasetReport> build_dataset(const std::vector<TakeFiles>& takes, const
       take_report.name = tasks[i].mirrored ? tasks[i].take->name + "~mirror" : tasks[i].take->name;
       take_report.split = tasks[i].take->split;
       take_report.error = result.error().to_string();
+      take_report.lacks_speech = !options.motion_only && !missing_speech(*tasks[i].take).empty();
       if (options.strict) return result.error();
       skipped.emplace_back(take_report.name, take_report.error);
     } else {
@@ -496,9 +545,14 @@ Expected<DatasetReport> build_dataset(const std::vector<TakeFiles>& takes, const
     report.takes.push_back(take_report);
     if (progress) progress(take_report);
   }
-  if (report.windows_kept == 0)
+  report.motion_only = options.motion_only;
+  if (report.windows_kept == 0) {
+    const bool none_has_speech = std::all_of(report.takes.begin(), report.takes.end(), [](const TakeReport& t) { return t.lacks_speech; });
+    if (none_has_speech && !report.takes.empty())
+      return general_error("no take has audio, so no window has speech to learn from: " + options.motion_only_remedy);
     return general_error("no window was kept (" + std::to_string(report.windows_dropped) + " dropped, " +
                                     std::to_string(skipped.size()) + " takes skipped): nothing to write");
+  }
   if (Status s = writer.finish(report, skipped); !s) return s.error();
   if (Status s = move_into_place(temp.path, target, options.overwrite, options.overwrite_remedy); !s) return s.error();
   temp.path.clear();
@@ -571,6 +625,7 @@ Expected<DatasetOptions> dataset_options_from_json(const std::string& options_js
     if (!root) return general_error("unknown root mode in the dataset options");
     options.root = *root;
     options.audio_rate = whole_number<int>(o.at("audio_rate"));
+    if (o.contains("motion_only")) options.motion_only = o.at("motion_only").get<bool>();  // absent before motion-only builds
     // Values from a file are checked where they are read (a model file with a valid checksum may still hold them).
     if (Status s = check_dataset_options(options); !s) return s.error();
     return options;

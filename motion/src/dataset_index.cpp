@@ -37,9 +37,12 @@ Expected<DatasetIndex> read_dataset_index(const std::string& dir) {
       return file_error(out.path, "malformed index: fps and window must be positive");
     out.feature_size = whole_number<int>(index.at("features").at("size"));
     out.joints = index.at("features").at("joints").get<std::vector<std::string>>();
+    const nlohmann::json& files = index.at("files");
+    out.has_speech = files.contains("audio") && files.contains("word_ids") && files.contains("vocabulary");
     for (const auto& take : index.at("takes"))
       out.takes.push_back({take.at("name").get<std::string>(), take.at("split").get<std::string>(), take.value("speaker", ""),
-                           take.at("duration_s").get<double>(), take.at("skeleton").get<std::string>()});
+                           take.at("duration_s").get<double>(), take.at("skeleton").get<std::string>(),
+                           take.value("audio", out.has_speech), take.value("transcript", out.has_speech)});
     for (const auto& s : index.at("skipped")) out.skipped.push_back(s.at("name").get<std::string>() + ": " + s.at("reason").get<std::string>());
     out.windows_kept = whole_number<std::size_t>(index.at("windows_kept"));
     out.windows_dropped = whole_number<std::size_t>(index.at("windows_dropped"));

@@ -18,7 +18,9 @@ Expected<DatasetSummary> read_dataset_summary(const std::string& dir) {
     ++out.takes_per_split[take.split];
     ++out.takes_per_speaker[take.speaker];
     out.motion_hours += take.duration_s / 3600.0;
+    out.audio_only_takes += take.has_audio && !take.has_transcript;
   }
+  out.has_speech = index->has_speech;
   out.skipped = index->skipped;
   out.skipped_takes = static_cast<int>(out.skipped.size());
   out.windows_kept = index->windows_kept;

@@ -3,6 +3,8 @@
 // The formats, the word rule and every rejection are specified in data-spec/transcript.md.
 #include "bvhtok/base/files.hpp"
 #include "bvhtok/motion/transcript.hpp"
+
+#include "bvhtok/motion/textgrid.hpp"
 #include "bvhtok/base/utf8.hpp"
 
 #include <algorithm>
@@ -36,21 +38,9 @@ bool is_word_byte(char c) {
   return u >= 0x80 || (u >= '0' && u <= '9') || (u >= 'a' && u <= 'z') || (u >= 'A' && u <= 'Z');
 }
 
-// A printable, bounded copy of some input text for messages.
-std::string quote(std::string_view text) {
-  std::string out = "'";
-  for (char c : text.substr(0, 40)) out += (static_cast<unsigned char>(c) < 32) ? '?' : c;
-  if (text.size() > 40) out += "...";
-  return out + "'";
-}
+std::string quote(std::string_view text) { return quoted_excerpt(text); }
 
-// Shortest text that reads back as `value` ("0.4", "26", "1.9000000000000001").
-std::string format_seconds(double value) {
-  char buffer[64];
-  auto [ptr, ec] = std::to_chars(buffer, buffer + sizeof buffer, value);
-  if (ec != std::errc()) return std::to_string(value);
-  return std::string(buffer, ptr);
-}
+std::string format_seconds(double value) { return shortest_decimal(value); }
 
 std::optional<Error> check_text(std::string_view text, const std::string& file) {
   if (const void* nul = std::memchr(text.data(), '\0', text.size()))
@@ -76,19 +66,6 @@ TimeParse parse_seconds(std::string_view text, double& value) {
   if (v < 0) return TimeParse::negative;
   value = v + 0.0;  // -0 -> +0
   return TimeParse::ok;
-}
-
-// Appends the tokens of `text`, spread evenly over [start, end] (see TimedToken).
-void append_spread(std::vector<TimedToken>& out, std::string_view text, double start, double end) {
-  std::vector<TimedToken> tokens = tokenize_transcript_text(text);
-  const std::size_t n = tokens.size();
-  const double step = (end - start) / static_cast<double>(n ? n : 1);
-  for (std::size_t i = 0; i < n; ++i) {
-    // step * i <= end - start up to rounding; the min keeps every token inside [start, end].
-    tokens[i].start = std::min(end, start + step * static_cast<double>(i));
-    tokens[i].end = i + 1 == n ? end : std::min(end, start + step * static_cast<double>(i + 1));
-    out.push_back(std::move(tokens[i]));
-  }
 }
 
 // --- TSV ------------------------------------------------------------------------------------------
@@ -219,7 +196,7 @@ Status TsvParser::parse_line(std::size_t begin, std::size_t end) {
                         format_seconds(last_line_start_) + "-" + format_seconds(last_line_end_) +
                         " s), so the tokens would be out of time order");
   }
-  append_spread(transcript_.tokens, text, start, stop);
+  append_timed_text(transcript_.tokens, text, start, stop);
   if (transcript_.tokens.size() > before) {
     last_token_line_pos_ = begin;
     last_line_tokens_ = transcript_.tokens.size() - before;
@@ -600,12 +577,13 @@ Expected<Transcript> JsonReader::run() {
   return transcript;
 }
 
-bool ends_with_json(const std::string& path) {
-  if (path.size() < 5) return false;
-  const std::string tail = path.substr(path.size() - 5);
+// `path` ends in `extension` (lower case, with the dot), in any case.
+bool has_extension(const std::string& path, const std::string& extension) {
+  if (path.size() < extension.size()) return false;
+  const std::string tail = path.substr(path.size() - extension.size());
   std::string lower;
   for (char c : tail) lower += static_cast<char>(c >= 'A' && c <= 'Z' ? c - 'A' + 'a' : c);
-  return lower == ".json";
+  return lower == extension;
 }
 
 }  // namespace
@@ -644,6 +622,18 @@ std::vector<TimedToken> tokenize_transcript_text(std::string_view text) {
   return tokens;
 }
 
+void append_timed_text(std::vector<TimedToken>& out, std::string_view text, double start, double end) {
+  std::vector<TimedToken> tokens = tokenize_transcript_text(text);
+  const std::size_t n = tokens.size();
+  const double step = (end - start) / static_cast<double>(n ? n : 1);
+  for (std::size_t i = 0; i < n; ++i) {
+    // step * i <= end - start up to rounding; the min keeps every token inside [start, end].
+    tokens[i].start = std::min(end, start + step * static_cast<double>(i));
+    tokens[i].end = i + 1 == n ? end : std::min(end, start + step * static_cast<double>(i + 1));
+    out.push_back(std::move(tokens[i]));
+  }
+}
+
 Expected<Transcript> parse_transcript_tsv(std::string_view text, const std::string& file_name,
                                           const TranscriptReadOptions& options) {
   return TsvParser(text, file_name, options).run();
@@ -666,7 +656,8 @@ Expected<Transcript> read_transcript_json(const std::string& path) {
 }
 
 Expected<Transcript> read_transcript(const std::string& path, const TranscriptReadOptions& options) {
-  if (ends_with_json(path)) return read_transcript_json(path);
+  if (has_extension(path, ".json")) return read_transcript_json(path);
+  if (has_extension(path, ".textgrid")) return read_transcript_textgrid(path, options);
   return read_transcript_tsv(path, options);
 }
 

@@ -35,13 +35,7 @@ void lower_into(std::string_view text, std::string& out) {
   for (char& c : out) c = ascii_lower(c);
 }
 
-// A printable, bounded copy of some input text for messages.
-std::string quote(std::string_view text) {
-  std::string out = "'";
-  for (char c : text.substr(0, 40)) out += (static_cast<unsigned char>(c) < 32 || c == 127) ? '?' : c;
-  if (text.size() > 40) out += "...";
-  return out + "'";
-}
+std::string quote(std::string_view text) { return quoted_excerpt(text); }
 
 // The read block for a file of `file_bytes` bytes (0 when unknown: a pipe or device): 1 MiB, or
 // less for a small regular file (at least 4 KiB), so that reading a small file costs no large

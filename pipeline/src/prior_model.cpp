@@ -23,6 +23,13 @@ inline namespace pipeline {
 
 namespace {
 
+// A prior learns gestures from speech: a motion-only dataset (data-spec/dataset.md) has none.
+Status check_has_speech(const DatasetIndex& index) {
+  if (index.has_speech) return {};
+  return file_error(index.path, "the dataset holds motion only (no audio.npy, word_ids.npy or vocab.json), and a prior "
+                                "learns gestures from speech: build the dataset again from takes with audio");
+}
+
 // A dataset's windows as the prior sees them: tokens, audio and word ids, split.
 struct PriorDataset {
   std::vector<std::string> vocabulary;
@@ -117,6 +124,7 @@ Expected<PriorDataset> load_prior_dataset(const std::string& dir, const ModelFil
                                           const std::function<void(const std::string&)>& note) {
   Expected<DatasetIndex> index = read_dataset_index(dir);
   if (!index) return index.error();
+  if (Status s = check_has_speech(*index); !s) return s.error();
   PriorDataset out;
   std::vector<bool> is_validation = index->validation_windows();
   out.fps = index->fps;
@@ -212,6 +220,7 @@ Status check_prior_config(const PriorTrainRequest& request, const ModelFile& mod
   if (!entry) return unknown_prior(request.prior, "");
   Expected<DatasetIndex> index = read_dataset_index(request.dataset);
   if (!index) return index.error();
+  if (Status s = check_has_speech(*index); !s) return s;
   if (index->audio_rate <= 0) return file_error(index->path, "malformed index: audio_rate must be positive");
   PriorShape shape;
   shape.audio_samples_per_window = static_cast<int>(std::lround(index->audio_rate / index->fps * model.window_frames));

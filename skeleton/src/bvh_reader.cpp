@@ -34,13 +34,7 @@ bool equals_ignore_case(std::string_view a, std::string_view b) {
   return true;
 }
 
-// A printable, bounded copy of a token for messages.
-std::string quote(std::string_view token) {
-  std::string out = "'";
-  for (char c : token.substr(0, 40)) out += (static_cast<unsigned char>(c) < 32) ? '?' : c;
-  if (token.size() > 40) out += "...";
-  return out + "'";
-}
+std::string quote(std::string_view token) { return quoted_excerpt(token); }
 
 // Parses a finite double from [first, last); accepts a leading '+'. Returns the end or nullptr.
 const char* parse_double(const char* first, const char* last, double& value) {

@@ -68,3 +68,16 @@ TEST_CASE("a YAML config refuses .inf and .nan for floating-point keys, naming t
     CHECK(s.error().message.find("finite") != std::string::npos);
   }
 }
+
+TEST_CASE("utf8_from_utf16: both byte orders, surrogate pairs, unpaired surrogates and an odd last byte") {
+  // "é€😀" = U+00E9 U+20AC U+1F600 (a surrogate pair D83D DE00)
+  const std::string be("\x00\xe9\x20\xac\xd8\x3d\xde\x00", 8), le("\xe9\x00\xac\x20\x3d\xd8\x00\xde", 8);
+  const std::string expected = "\xc3\xa9\xe2\x82\xac\xf0\x9f\x98\x80";
+  CHECK(utf8_from_utf16(be, true) == expected);
+  CHECK(utf8_from_utf16(le, false) == expected);
+  CHECK(utf8_from_utf16(std::string("\x00\x41\xd8\x3d\x00\x42", 6), true) == "A\xef\xbf\xbd" "B");  // high alone
+  CHECK(utf8_from_utf16(std::string("\xde\x00\x00\x41", 4), true) == "\xef\xbf\xbd" "A");           // low alone
+  CHECK(utf8_from_utf16(std::string("\x00\x41\x00", 3), true) == "A\xef\xbf\xbd");                 // odd byte
+  CHECK(utf8_from_utf16(std::string("\xd8\x3d", 2), true) == "\xef\xbf\xbd");                      // pair cut off
+  CHECK(is_utf8(utf8_from_utf16(std::string("\xdb\xff\xdf\xff", 4), true)));                       // U+10FFFF
+}

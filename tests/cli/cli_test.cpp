@@ -223,6 +223,84 @@ TEST_CASE("dataset build and info on the demo takes; clean reports spans") {
   for (const char* cmd : {"dataset build --help", "dataset info --help", "clean --help"}) CHECK(run(cmd).code == 0);
 }
 
+namespace {
+// A GENEA TSV as a Praat TextGrid (short text format) with one interval tier `tier` (silences between
+// the lines as empty intervals) and a point tier, the way the Montreal Forced Aligner lays it out.
+std::string textgrid_from_tsv(const std::string& tsv_path, const std::string& tier) {
+  std::ifstream in(tsv_path);
+  std::vector<std::string> items;
+  double at = 0;
+  for (std::string line; std::getline(in, line);) {
+    const std::size_t a = line.find('\t'), b = line.find('\t', a + 1);
+    const std::string start = line.substr(0, a), end = line.substr(a + 1, b - a - 1);
+    if (std::stod(start) > at) items.push_back(std::to_string(at) + "\n" + start + "\n\"\"\n");
+    items.push_back(start + "\n" + end + "\n\"" + line.substr(b + 1) + "\"\n");
+    at = std::stod(end);
+  }
+  std::string out = "File type = \"ooTextFile\"\nObject class = \"TextGrid\"\n\n0\n" + std::to_string(at) +
+                    "\n<exists>\n2\n\"IntervalTier\"\n\"" + tier + "\"\n0\n" + std::to_string(at) + "\n" +
+                    std::to_string(items.size()) + "\n";
+  for (const std::string& item : items) out += item;
+  return out + "\"TextTier\"\n\"beats\"\n0\n" + std::to_string(at) + "\n1\n0.5\n\"beat\"\n";
+}
+
+std::string bytes_of(const std::string& path) {
+  std::string out;
+  REQUIRE(read_file(path, out).ok());
+  return out;
+}
+}  // namespace
+
+TEST_CASE("TextGrid transcripts: clean and dataset build give what the same words in TSV give; --textgrid-tier") {
+  test::TempDir dir;
+  const std::string takes = std::string(BVHTOK_REPO_DATA) + "/takes";
+  // The demo takes with each TSV replaced by the same words as a TextGrid.
+  fs::copy(takes, dir.file("grid_takes"), fs::copy_options::recursive);
+  for (const char* split_take : {"trn/tsv/demo_000", "val/tsv/demo_001"}) {
+    const std::string tsv = dir.file("grid_takes/") + split_take + ".tsv";
+    std::ofstream(dir.file("grid_takes/") + split_take + ".TextGrid") << textgrid_from_tsv(tsv, "words");
+    fs::remove(tsv);
+  }
+  const std::string bvh = takes + "/trn/bvh/demo_000.bvh", grid = dir.file("grid_takes/trn/tsv/demo_000.TextGrid");
+  const Run from_tsv = run("clean " + bvh + " --transcript " + takes + "/trn/tsv/demo_000.tsv -o " + dir.file("tsv.bvh") +
+                           " --joints trinity-upper");
+  const Run from_grid = run("clean " + bvh + " --transcript " + grid + " -o " + dir.file("grid.bvh") + " --joints trinity-upper");
+  REQUIRE_MESSAGE(from_grid.code == 0, from_grid.output);
+  REQUIRE(from_tsv.code == 0);
+  CHECK(contains(from_grid.output, "kept spans cover"));
+  CHECK(bytes_of(dir.file("grid.bvh")) == bytes_of(dir.file("tsv.bvh")));
+  const Run built_tsv = run("dataset build " + takes + " -o " + dir.file("ds_tsv") + " --joints trinity-upper");
+  const Run built_grid = run("dataset build " + dir.file("grid_takes") + " -o " + dir.file("ds_grid") + " --joints trinity-upper");
+  REQUIRE_MESSAGE(built_grid.code == 0, built_grid.output);
+  REQUIRE(built_tsv.code == 0);
+  CHECK(contains(built_grid.output, "takes:   2 built, 0 skipped"));
+  for (const char* file : {"windows.npy", "word_ids.npy", "vocab.json"})
+    CHECK_MESSAGE(bytes_of(dir.file("ds_grid/") + file) == bytes_of(dir.file("ds_tsv/") + file), file);
+  // Words in a tier of another name: the only interval tier is taken; with a second interval tier the
+  // choice is refused, the tiers listed and the flag named, and --textgrid-tier makes it.
+  const std::string ortho = textgrid_from_tsv(takes + "/trn/tsv/demo_000.tsv", "ortho");
+  std::ofstream(dir.file("ortho.TextGrid")) << ortho;
+  const std::string clean_ortho = "clean " + bvh + " -o " + dir.file("o.bvh") + " --joints trinity-upper --transcript ";
+  REQUIRE(run(clean_ortho + dir.file("ortho.TextGrid")).code == 0);
+  CHECK(bytes_of(dir.file("o.bvh")) == bytes_of(dir.file("tsv.bvh")));
+  std::string two = ortho;
+  two.replace(two.find("<exists>\n2\n"), 11, "<exists>\n3\n");
+  two += "\"IntervalTier\"\n\"phones\"\n0\n1\n1\n0\n1\n\"AH\"\n";
+  std::ofstream(dir.file("two.TextGrid")) << two;
+  const Run ambiguous = run(clean_ortho + dir.file("two.TextGrid"));
+  CHECK(ambiguous.code == 1);
+  CHECK_MESSAGE(contains(ambiguous.output, "two.TextGrid: error: has no tier named 'words' and 2 interval tiers; its tiers: "
+                                           "'ortho' (intervals), 'beats' (points), 'phones' (intervals): choose one with "
+                                           "--textgrid-tier NAME"),
+                ambiguous.output);
+  fs::remove(dir.file("o.bvh"));
+  REQUIRE(run(clean_ortho + dir.file("two.TextGrid") + " --textgrid-tier ortho").code == 0);
+  CHECK(bytes_of(dir.file("o.bvh")) == bytes_of(dir.file("tsv.bvh")));
+  const Run points = run(clean_ortho + dir.file("two.TextGrid") + " --textgrid-tier beats");
+  CHECK(points.code == 1);
+  CHECK(contains(points.output, "tier 'beats' is a TextTier (points), not intervals of words"));
+}
+
 TEST_CASE("codec train, tokenize and decode through a plugin; clear errors without it") {
   test::TempDir dir;
   const std::string takes = std::string(BVHTOK_REPO_DATA) + "/takes";
@@ -435,6 +513,48 @@ TEST_CASE("codec train --codec vqvae: checkpoints, --resume to the same model, t
   CHECK(contains(eval.output, "codes used"));
   CHECK(std::filesystem::exists(dir.file("e.json")));
 }
+TEST_CASE("motion without speech: --motion-only builds windows a codec trains on; prior train refuses them") {
+  test::TempDir dir;
+  const std::string takes = std::string(BVHTOK_REPO_DATA) + "/takes";
+  // Plain motion capture: a folder of BVH files, nothing else.
+  fs::create_directory(dir.file("mocap"));
+  fs::copy_file(takes + "/trn/bvh/demo_000.bvh", dir.file("mocap/a.bvh"));
+  fs::copy_file(takes + "/val/bvh/demo_001.bvh", dir.file("mocap/b.bvh"));
+  const Run speechless = run("dataset build " + dir.file("mocap") + " -o " + dir.file("none") + " --joints trinity-upper");
+  CHECK(speechless.code == 1);
+  CHECK(contains(speechless.output, "no take has audio, so no window has speech to learn from: use --motion-only"));
+  CHECK_FALSE(fs::exists(dir.file("none")));
+  const Run built = run("dataset build " + dir.file("mocap") + " -o " + dir.file("ds") + " --joints trinity-upper --motion-only");
+  REQUIRE_MESSAGE(built.code == 0, built.output);
+  CHECK(contains(built.output, "takes:   2 built (motion only), 0 skipped"));
+  CHECK(contains(built.output, "windows: 46 kept, 0 dropped, 90 features each"));  // every window: no word filter
+  CHECK(fs::exists(dir.file("ds/windows.npy")));
+  for (const char* absent : {"audio.npy", "word_ids.npy", "vocab.json"}) CHECK_FALSE(fs::exists(dir.file("ds/") + absent));
+  const Run info = run("dataset info " + dir.file("ds"));
+  REQUIRE(info.code == 0);
+  CHECK(contains(info.output, "parts:     motion only (no audio, no words: for a codec, not a prior)"));
+  // numpy reads the windows; the index says which files exist.
+  const test::CliRun numpy = test::run_shell(
+      "/usr/bin/python3 -c \"import numpy, json, sys; d = sys.argv[1]; w = numpy.load(d + '/windows.npy'); "
+      "i = json.load(open(d + '/index.json')); print(w.shape, sorted(i['files']), i['options']['motion_only'])\" " + dir.file("ds"));
+  CHECK_MESSAGE(contains(numpy.output, "(46, 64, 90) ['mean', 'std', 'windows'] True"), numpy.output);
+  REQUIRE(write_file_atomically(dir.file("codec.yaml"), "network: {width: 32, code_dim: 16}\nvq: {codebook_size: 16}\n"
+                                                        "training: {batch_size: 8, warmup_steps: 0}\n").ok());
+  const Run codec = run("codec train --dataset " + dir.file("ds") + " --codec vqvae --config " + dir.file("codec.yaml") +
+                        " --threads 1 --steps 5 --checkpoint-every 0 -o " + dir.file("m.model"));
+  REQUIRE_MESSAGE(codec.code == 0, codec.output);
+  const Run tokens = run("tokenize " + dir.file("mocap/a.bvh") + " --model " + dir.file("m.model") + " -o " + dir.file("a.tokens"));
+  REQUIRE_MESSAGE(tokens.code == 0, tokens.output);
+  REQUIRE(write_file_atomically(dir.file("prior.yaml"), "transformer: {layers: 1, heads: 2, width: 32}\n").ok());
+  const Run prior = run("prior train --dataset " + dir.file("ds") + " --codec " + dir.file("m.model") + " --config " +
+                        dir.file("prior.yaml") + " --threads 1 --steps 5 -o " + dir.file("p.prior"));
+  CHECK(prior.code == 1);
+  CHECK_MESSAGE(contains(prior.output, "index.json: error: the dataset holds motion only (no audio.npy, word_ids.npy or "
+                                       "vocab.json), and a prior learns gestures from speech"),
+                prior.output);
+  CHECK_FALSE(fs::exists(dir.file("p.prior")));
+}
+
 TEST_CASE("prior train and generate: checkpoints and resume, takes as long as the speech, seeds, samples, streaming") {
   test::TempDir dir;
   const std::string takes = std::string(BVHTOK_REPO_DATA) + "/takes";

@@ -105,6 +105,25 @@ cp -r "$TAKES" in/takes_l1
 printf '0.300\t0.865\tcaf\xe9\n0.945\t1.338\twith\n1.418\t1.851\tyour\n1.931\t2.450\thands\n7.050\t7.360\tis\n' \
   > in/takes_l1/trn/tsv/demo_000.tsv
 
+# TextGrid transcripts (data-spec/textgrid.md): the demo words, short format, a Latin-1 word; the same
+# as UTF-16LE; truncated; a count no file can hold; a binary TextGrid; a folder of takes using one.
+textgrid_short() {  # TSV on stdin -> a short-format TextGrid with one interval tier "words"
+  awk -F'\t' 'BEGIN { n = 0 } { s[n] = $1; e[n] = $2; w[n] = $3; n++ }
+    END { printf "File type = \"ooTextFile\"\nObject class = \"TextGrid\"\n\n0\n%s\n<exists>\n1\n", e[n-1];
+          printf "\"IntervalTier\"\n\"words\"\n0\n%s\n%d\n", e[n-1], n;
+          for (i = 0; i < n; i++) printf "%s\n%s\n\"%s\"\n", s[i], e[i], w[i] }'
+}
+textgrid_short < in/L1.tsv > in/L1.TextGrid
+{ printf '\xff\xfe'; iconv -f LATIN1 -t UTF-16LE in/L1.TextGrid; } > in/U16.TextGrid
+head -c 120 in/L1.TextGrid > in/trunc.TextGrid
+printf 'File type = "ooTextFile"\nObject class = "TextGrid"\n0 1 <exists> 1 "IntervalTier" "words" 0 1 4611686018427387904\n0 1 "a"\n' \
+  > in/huge.TextGrid
+printf 'ooBinaryFile\x08TextGrid\x00\x00\x00\x00' > in/bin.TextGrid
+cp -r "$TAKES" in/takes_tg
+textgrid_short < "$TAKES/trn/tsv/demo_000.tsv" > in/takes_tg/trn/tsv/demo_000.TextGrid
+textgrid_short < in/L1.tsv > in/takes_tg/val/tsv/demo_001.TextGrid
+rm in/takes_tg/trn/tsv/demo_000.tsv in/takes_tg/val/tsv/demo_001.tsv
+
 # Folders of takes with one broken take (demo_002, a copy of demo_000) among the good ones
 make_bad_takes() {  # NAME -> in/NAME with trn/*/demo_002.*
   cp -r "$TAKES" "in/$1"
@@ -469,6 +488,14 @@ t joint_convert    0 - convert in/J.bvh -o out/o.bvh --fps 20 --features out/o.n
 t tsv_l1_clean     0 - clean in/T.bvh --transcript in/L1.tsv -o out/c.bvh --joints $U
 t tsv_l1_dataset   0 maxl:10,json:out/ds/vocab.json,json:out/ds/index.json dataset build in/takes_l1 -o out/ds --joints $U
 t tsv_l1_generate  0 torch,maxl:10 generate --codec in/M.model --prior in/P.prior --audio in/T.wav --transcript in/L1.tsv -o out/g.bvh
+t tg_l1_clean      0 - clean in/T.bvh --transcript in/L1.TextGrid -o out/c.bvh --joints $U
+t tg_utf16_clean   0 - clean in/T.bvh --transcript in/U16.TextGrid -o out/c.bvh --joints $U
+t tg_l1_dataset    0 maxl:10,json:out/ds/vocab.json,json:out/ds/index.json dataset build in/takes_tg -o out/ds --joints $U
+t tg_trunc_clean   1 - clean in/T.bvh --transcript in/trunc.TextGrid -o out/c.bvh --joints $U
+t tg_count_huge    1 - clean in/T.bvh --transcript in/huge.TextGrid -o out/c.bvh --joints $U
+t tg_binary        1 - clean in/T.bvh --transcript in/bin.TextGrid -o out/c.bvh --joints $U
+t tg_tier_missing  1 - clean in/T.bvh --transcript in/L1.TextGrid -o out/c.bvh --joints $U --textgrid-tier nope
+t tg_onto_input    3 - clean in/T.bvh --transcript in/L1.TextGrid -o in/L1.TextGrid --joints $U
 
 # --- plugins
 t plug_half        1 plugin,has:half.so plugins --plugin "$W/in/half.so"

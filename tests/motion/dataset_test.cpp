@@ -162,6 +162,71 @@ TEST_CASE("build a dataset: windows, drops, skipped takes, statistics, and the f
                                  ", 64) int32 (108,) (108,) 1 True True True True\n");
 }
 
+TEST_CASE("takes without speech: audio alone keeps every window; motion-only datasets hold windows and statistics only") {
+  Folder folder;
+  // take_b's motion and audio without a transcript: conditioned on audio alone, not skipped.
+  fs::copy_file(folder.root / "trn" / "bvh" / "take_b.bvh", folder.root / "trn" / "bvh" / "hum.bvh");
+  fs::copy_file(folder.root / "trn" / "wav" / "take_b.wav", folder.root / "trn" / "wav" / "hum.wav");
+  Expected<std::vector<TakeFiles>> takes = find_takes(folder.root.string());
+  REQUIRE(takes.ok());
+  REQUIRE(takes->size() == 6);
+  Expected<DatasetReport> mixed = build_dataset(*takes, (folder.dir.path / "mixed").string(), upper_options());
+  REQUIRE_MESSAGE(mixed.ok(), (mixed.ok() ? "" : mixed.error().to_string()));
+  const TakeReport& hum = mixed->takes[1];
+  REQUIRE(hum.name == "hum");
+  CHECK(hum.ok);
+  CHECK(hum.has_audio);
+  CHECK_FALSE(hum.has_transcript);
+  CHECK(hum.windows_kept == 54);  // all of take_b's 54 windows: no words to filter on
+  CHECK(hum.windows_dropped == 0);
+  REQUIRE(hum.warnings.size() == 1);
+  CHECK(hum.warnings[0].find("note: no transcript (hum.tsv, .json or .TextGrid): its windows skip the word filter") != std::string::npos);
+  const TakeReport& lonely = mixed->takes[2];  // neither audio nor transcript: skipped, and says so
+  CHECK_FALSE(lonely.ok);
+  CHECK(lonely.lacks_speech);
+  CHECK(lonely.error.find("no audio (lonely.wav) and no transcript") != std::string::npos);
+  Expected<DatasetSummary> mixed_summary = read_dataset_summary((folder.dir.path / "mixed").string());
+  REQUIRE(mixed_summary.ok());
+  CHECK(mixed_summary->has_speech);
+  CHECK(mixed_summary->audio_only_takes == 1);
+
+  DatasetOptions motion = upper_options();
+  motion.motion_only = true;
+  const fs::path out = folder.dir.path / "motion";
+  Expected<DatasetReport> report = build_dataset(*takes, out.string(), motion);
+  REQUIRE_MESSAGE(report.ok(), (report.ok() ? "" : report.error().to_string()));
+  CHECK(report->motion_only);
+  CHECK_FALSE(report->takes[0].ok);  // the malformed BVH is still refused
+  for (std::size_t i = 1; i < report->takes.size(); ++i) {
+    CAPTURE(report->takes[i].name);
+    CHECK(report->takes[i].ok);
+    CHECK_FALSE(report->takes[i].has_audio);
+    CHECK(report->takes[i].windows_dropped == 0);
+  }
+  CHECK(report->takes[2].windows_kept == 54);  // lonely: take_b's motion
+  for (const char* absent : {"audio.npy", "word_ids.npy", "vocab.json"}) CHECK_FALSE(fs::exists(out / absent));
+  Expected<DatasetIndex> index = read_dataset_index(out.string());
+  REQUIRE(index.ok());
+  CHECK_FALSE(index->has_speech);
+  CHECK(index->takes.size() == 5);
+  CHECK_FALSE(index->takes[0].has_audio);
+  Expected<DatasetWindows> windows = load_dataset_windows(out.string());
+  REQUIRE_MESSAGE(windows.ok(), (windows.ok() ? "" : windows.error().to_string()));
+  CHECK(windows->train_count + windows->validation_count == report->windows_kept);
+  CHECK(windows->features == 108);
+  Expected<DatasetOptions> recorded = dataset_options_from_json(index->options);
+  REQUIRE(recorded.ok());
+  CHECK(recorded->motion_only);
+  // Without motion_only, takes that all lack audio give no dataset, and the error names the remedy.
+  std::vector<TakeFiles> silent = {(*takes)[2]};
+  DatasetOptions speech = upper_options();
+  speech.motion_only_remedy = "try motion only";
+  Expected<DatasetReport> none = build_dataset(silent, (folder.dir.path / "none").string(), speech);
+  REQUIRE_FALSE(none.ok());
+  CHECK(none.error().message == "no take has audio, so no window has speech to learn from: try motion only");
+  CHECK_FALSE(fs::exists(folder.dir.path / "none"));
+}
+
 TEST_CASE("read_dataset_index: the one reader of index.json; a window of a missing take or a bad rate refused") {
   Folder folder;
   const fs::path out = folder.dir.path / "dataset";

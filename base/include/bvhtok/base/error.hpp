@@ -31,6 +31,13 @@ Error file_error(std::string file, std::string message);
 /// An Error at byte `offset` of `text` (an input held in memory), with its 1-based line and column.
 Error error_at_offset(std::string_view text, std::size_t offset, std::string file, std::string message);
 
+/// `text` in single quotes for a message: at most `max_bytes` bytes of it (then "..."), control bytes
+/// shown as '?' ("'Frame Time:'", "'0.5x'").
+std::string quoted_excerpt(std::string_view text, std::size_t max_bytes = 40);
+
+/// The shortest decimal text that reads back as `value` ("0.4", "26", "1.9000000000000001").
+std::string shortest_decimal(double value);
+
 /// Either a value of type T or an Error. Check with `ok()` (or `if (result)`) before `value()`.
 template <class T>
 class Expected {

@@ -19,5 +19,12 @@ bool is_utf8(std::string_view text);
 /// as UTF-8; valid UTF-8 is kept as it is (so the function is idempotent).
 std::string utf8_from_mixed(std::string_view text);
 
+/// UTF-16 `bytes` (big- or little-endian, without the byte-order mark) as UTF-8. An unpaired
+/// surrogate, or a last odd byte, becomes U+FFFD.
+std::string utf8_from_utf16(std::string_view bytes, bool big_endian);
+
+/// Appends code point `c` (at most U+10FFFF, not a surrogate) to `out` as UTF-8.
+void append_utf8(std::string& out, char32_t c);
+
 }  // namespace base
 }  // namespace bvhtok

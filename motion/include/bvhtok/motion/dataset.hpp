@@ -31,6 +31,12 @@ struct DatasetOptions {
   double audio_tolerance = 1.0;        ///< seconds of audio/motion length difference before a warning
   unsigned threads = 0;                ///< takes cleaned in parallel; 0 = one per core
   bool overwrite = false;              ///< replace an existing output directory
+  /// Windows of motion alone (for a codec): transcripts and audio are neither needed nor read, and
+  /// the dataset has no audio.npy, word_ids.npy or vocab.json (its index says so). Off: a take needs
+  /// audio; one without a transcript conditions on audio alone (its windows skip the word filter).
+  bool motion_only = false;
+  /// How the refusal of takes without speech says to build motion alone (the CLI names its flag).
+  std::string motion_only_remedy = "set motion_only to build windows of motion alone";
   std::string overwrite_remedy = "set overwrite to replace it";  ///< said when the output exists (the CLI names its flag)
 };
 
@@ -58,10 +64,13 @@ struct TakeReport {
   double motion_seconds = 0, audio_seconds = 0;
   int windows_kept = 0, windows_dropped = 0;
   int words = 0;
+  bool has_audio = false, has_transcript = false;  ///< what the take was built with
+  bool lacks_speech = false;          ///< skipped because it has no audio (not for a motion-only build)
 };
 
 struct DatasetReport {
   std::vector<TakeReport> takes;  ///< in build order (mirrored copies follow their take)
+  bool motion_only = false;       ///< built from motion alone (DatasetOptions::motion_only)
   std::size_t windows_kept = 0, windows_dropped = 0;
   int feature_size = 0;           ///< P: joints x 6 + root features
 };
@@ -70,7 +79,8 @@ struct DatasetReport {
 /// subset, root mode, optional mirror), cut into windows and filtered, in parallel, and streamed to
 /// disk in take order, so memory is bounded by a few takes. The directory is assembled under a
 /// temporary name and renamed when complete. `progress` (may be empty) is called after each take.
-/// Broken takes are reported and skipped (fatal with `strict`); an error also when no window is kept.
+/// Broken takes are reported and skipped (fatal with `strict`); an error also when no window is kept
+/// (which, when every take lacks audio, names options.motion_only_remedy).
 Expected<DatasetReport> build_dataset(const std::vector<TakeFiles>& takes, const std::string& out_dir,
                                       const DatasetOptions& options,
                                       const std::function<void(const TakeReport&)>& progress = {});

@@ -18,6 +18,8 @@ struct DatasetIndexTake {
   std::string speaker;        ///< "" when the take has none
   double duration_s = 0;      ///< length of its motion, seconds
   std::string skeleton;       ///< its cleaned 0-frame skeleton file, relative to the dataset directory
+  bool has_audio = true;      ///< built with its audio (false in a motion-only dataset)
+  bool has_transcript = true; ///< built with a transcript (false: audio alone, or motion only)
 };
 
 /// What index.json says.
@@ -29,6 +31,7 @@ struct DatasetIndex {
   int window_frames = 0;                ///< options.window (> 0)
   int audio_rate = 0;                   ///< options.audio_rate, samples per second
   int feature_size = 0;                 ///< features.size: P
+  bool has_speech = true;               ///< audio.npy, word_ids.npy and vocab.json exist (not a motion-only build)
   std::vector<std::string> joints;      ///< features.joints: the feature joint order
   std::vector<DatasetIndexTake> takes;  ///< in build order
   std::vector<std::string> skipped;     ///< "name: reason" of each skipped take

@@ -14,6 +14,8 @@ struct DatasetSummary {
   int version = 0;
   std::string options;                  ///< the options that built it, as compact JSON
   int takes = 0, skipped_takes = 0;
+  bool has_speech = true;               ///< audio and word ids were stored (false: a motion-only build)
+  int audio_only_takes = 0;             ///< takes with audio but no transcript (conditioned on audio alone)
   std::map<std::string, int> takes_per_split;
   std::map<std::string, int> takes_per_speaker;   ///< "" for takes without a speaker
   double motion_hours = 0;              ///< total length of the included takes

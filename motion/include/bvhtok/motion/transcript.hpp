@@ -1,5 +1,6 @@
-// Word-timed transcripts: GENEA TSV (`start<TAB>end<TAB>text`, seconds) and the JSON word timings
-// of speech-to-text services (Google Speech-to-Text's `words` list). Format, the exact rule for
+// Word-timed transcripts: GENEA TSV (`start<TAB>end<TAB>text`, seconds), the JSON word timings
+// of speech-to-text services (Google Speech-to-Text's `words` list) and Praat TextGrid word tiers
+// (bvhtok/motion/textgrid.hpp). Format, the exact rule for
 // what counts as a word, and every rejection: data-spec/transcript.md.
 //
 //   bvhtok::Expected<bvhtok::Transcript> t = bvhtok::read_transcript("take.tsv");
@@ -45,10 +46,18 @@ struct TranscriptReadOptions {
   bool allow_space_separated = false;
   /// How the refusal of space-separated fields says to accept them (the CLI names its flag here).
   std::string space_separated_remedy = "allow space-separated fields to accept it";
+  /// TextGrid: the name of the tier of words. Empty: a tier named "words" (any case) or ending in
+  /// " - words" (the Montreal Forced Aligner's per-speaker tiers), else the only interval tier.
+  std::string textgrid_tier;
+  /// How the refusal of an ambiguous or missing tier says to choose one (the CLI names its flag).
+  std::string textgrid_tier_remedy = "choose the tier by name";
 };
 
 /// Splits `text` into tokens and classifies each (see TimedToken); times are left at 0.
 std::vector<TimedToken> tokenize_transcript_text(std::string_view text);
+
+/// Appends the tokens of `text` to `out`, spread evenly over [start, end] seconds (see TimedToken).
+void append_timed_text(std::vector<TimedToken>& out, std::string_view text, double start, double end);
 
 /// Parses GENEA TSV text; `file_name` is used in diagnostics (file:line:column). Blank lines are
 /// skipped, an empty input is valid (no tokens), and a line with an empty text field gives no tokens.
@@ -64,7 +73,7 @@ Expected<Transcript> read_transcript_tsv(const std::string& path, const Transcri
 Expected<Transcript> parse_transcript_json(std::string_view text, const std::string& file_name);
 Expected<Transcript> read_transcript_json(const std::string& path);
 
-/// By extension: `.json` (any case) -> JSON, anything else -> TSV.
+/// By extension (any case): `.json` -> JSON, `.TextGrid` -> TextGrid, anything else -> TSV.
 Expected<Transcript> read_transcript(const std::string& path, const TranscriptReadOptions& options = {});
 
 }  // namespace motion
