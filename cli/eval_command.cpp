@@ -31,6 +31,7 @@ struct EvalCommandOptions {
   int bins = 50;
   double velocity_max = metrics::default_velocity_bins().max;
   double acceleration_max = metrics::default_acceleration_bins().max;
+  double fps = 0;  ///< 0: each clip at its own rate
 };
 
 std::string number(double v) {
@@ -90,7 +91,8 @@ int run_eval(EvalCommandOptions o) {
     if (!value_or_report(FgdExtractor::load(o.fgd), *extractor)) return kExitInputError;
   }
   const GestureEvalRequest request{o.inputs, o.references, o.audio, o.seam_every, o.seam_first,
-                                   extractor ? &*extractor : nullptr, o.fgd, o.bins, o.velocity_max, o.acceleration_max};
+                                   extractor ? &*extractor : nullptr, o.fgd, o.bins, o.velocity_max, o.acceleration_max,
+                                   o.fps};
   Expected<GestureEvalReport> report =
       evaluate_gestures(request, [](const Error& e) { std::cerr << e.to_string("warning") << '\n'; });
   if (!report) {
@@ -122,6 +124,7 @@ void add_eval_command(CLI::App& app, Runner& run) {
       "Examples:\n"
       "  bvhtok eval take.bvh                                        # jerk and acceleration\n"
       "  bvhtok eval gen.bvh --reference real1.bvh real2.bvh         # Hellinger distances vs pooled reference\n"
+      "  bvhtok eval gen20fps.bvh --fps 30                           # jerk as GENEA measures it (at 30 fps)\n"
       "  bvhtok eval gen.bvh --audio speech.wav --seam-every 54      # beat alignment and seam jerk ratio\n"
       "  bvhtok eval gen.bvh --seam-every 54 --seam-first 64         # seams of bvhtok generate --stitch paper\n"
       "  bvhtok eval s1.bvh s2.bvh s3.bvh --json eval.json           # several samples: diversity too\n"
@@ -145,6 +148,10 @@ void add_eval_command(CLI::App& app, Runner& run) {
   cmd->add_option("--json", options->json, "Also write the report as JSON here (atomically)");
   cmd->add_option("--plot", options->plot, "Also draw the speed and acceleration histograms (inputs and the pooled "
                                            "reference) and the per-joint jerk bars to this PNG");
+  cmd->add_option("--fps", options->fps,
+                  "Resample every clip (inputs and references) to this rate before measuring, as GENEA measures at 30; "
+                  "seam frames then count at this rate (default: each clip at its own rate)")
+      ->check(kFrameRate);
   cmd->add_option("--bins", options->bins, "Histogram bins (default 50)")->check(CLI::Range(1, 100000));
   cmd->add_option("--velocity-max", options->velocity_max, "Upper edge of the speed histogram, units/s (default 500)")
       ->check(CLI::PositiveNumber);

@@ -8,7 +8,9 @@
 #include <filesystem>
 
 #include "bvhtok/audio/audio.hpp"
+#include "bvhtok/base/limits.hpp"
 #include "bvhtok/metrics/beats.hpp"
+#include "bvhtok/motion/resample.hpp"
 #include "bvhtok/skeleton/bvh_reader.hpp"
 
 namespace bvhtok {
@@ -18,7 +20,7 @@ namespace {
 
 using nlohmann::ordered_json;
 
-// A clip and its joint positions; an error for fewer than 4 frames (no jerk).
+// A clip; an error for fewer than 4 frames (no jerk).
 Expected<Bvh> read_clip(const std::string& path, const std::function<void(const Error&)>& warn) {
   BvhReadOptions read;
   read.on_warning = warn;
@@ -26,6 +28,18 @@ Expected<Bvh> read_clip(const std::string& path, const std::function<void(const 
   if (bvh && bvh->frames < 4)
     return file_error(path, "the clip has " + std::to_string(bvh->frames) + " frames; the metrics need at least 4");
   return bvh;
+}
+
+// The joint positions the metrics measure: of the clip at request.fps when it is set (resampled
+// first), else at its own rate.
+Expected<metrics::JointPositions> measured_positions(const Bvh& bvh, const std::string& path, const GestureEvalRequest& request) {
+  if (request.fps <= 0) return metrics::joint_positions(bvh);
+  Expected<Bvh> resampled = resample_to_fps(bvh, request.fps);
+  if (!resampled) return file_error(path, resampled.error().message);
+  if (resampled->frames < 4)
+    return file_error(path, "the clip has " + std::to_string(resampled->frames) + " frames at " + shortest_decimal(request.fps) +
+                                " fps; the metrics need at least 4");
+  return metrics::joint_positions(*resampled);
 }
 
 ordered_json by_chunk_length(const std::vector<int>& chunk_frames, const std::vector<double>& values) {
@@ -46,7 +60,9 @@ Status measure_references(const GestureEvalRequest& request, const std::function
   for (const std::string& path : request.references) {
     Expected<Bvh> bvh = read_clip(path, warn);
     if (!bvh) return bvh.error();
-    const metrics::JointPositions clip = metrics::joint_positions(*bvh);
+    Expected<metrics::JointPositions> positions = measured_positions(*bvh, path, request);
+    if (!positions) return positions.error();
+    const metrics::JointPositions& clip = *positions;
     if (request.fgd) {
       Expected<std::vector<Eigen::MatrixXd>> features = request.fgd->features(*bvh, path);
       if (!features) return features.error();
@@ -85,6 +101,8 @@ Expected<GestureEvalReport> evaluate_gestures(const GestureEvalRequest& request,
   for (double edge : {request.velocity_max, request.acceleration_max})
     if (!(edge > 0) || !std::isfinite(edge)) return general_error("a histogram's upper edge must be a finite number above 0");
   if (request.bins < 1 || request.bins > 100000) return general_error("histograms need 1 to 100000 bins");
+  if (request.fps != 0)
+    if (Status s = check_frame_rate(request.fps, "the evaluation rate"); !s) return s.error();
   const metrics::HistogramOptions velocity_bins{request.bins, request.velocity_max};
   const metrics::HistogramOptions acceleration_bins{request.bins, request.acceleration_max};
   GestureEvalReport report{{}, metrics::Histogram(velocity_bins), metrics::Histogram(acceleration_bins), 0, {}, {}, {},
@@ -94,7 +112,9 @@ Expected<GestureEvalReport> evaluate_gestures(const GestureEvalRequest& request,
   for (const std::string& path : request.inputs) {
     Expected<Bvh> bvh = read_clip(path, warn);
     if (!bvh) return bvh.error();
-    GestureClipResult r{path, metrics::joint_positions(*bvh), {}, {}, metrics::Histogram(velocity_bins),
+    Expected<metrics::JointPositions> positions = measured_positions(*bvh, path, request);
+    if (!positions) return positions.error();
+    GestureClipResult r{path, std::move(positions).value(), {}, {}, metrics::Histogram(velocity_bins),
                         metrics::Histogram(acceleration_bins), std::nullopt, std::nullopt, {}, std::nullopt, std::nullopt, 0};
     if (request.fgd) {  // each input's features are computed once, for its own FGD and the pooled one
       Expected<std::vector<Eigen::MatrixXd>> features = request.fgd->features(*bvh, path);
@@ -149,7 +169,8 @@ std::string gesture_report_json(const GestureEvalRequest& request, const Gesture
                   {"diversity", "units"}};
   out["options"] = {{"bins", request.bins}, {"velocity_max", request.velocity_max}, {"acceleration_max", request.acceleration_max},
                     {"seam_every", request.seam_every},
-                    {"seam_first", request.seam_first > 0 ? request.seam_first : request.seam_every}};
+                    {"seam_first", request.seam_first > 0 ? request.seam_first : request.seam_every},
+                    {"fps", request.fps > 0 ? ordered_json(request.fps) : ordered_json("each clip's own")}};
   out["references"] = request.references;
   if (!request.audio.empty()) out["audio"] = {{"file", request.audio}, {"onsets", report.audio_onsets}};
   if (request.fgd) {

@@ -4,7 +4,10 @@
 
 #include <nlohmann/json.hpp>
 
+#include <cmath>
+
 #include "bvhtok/metrics/metrics.hpp"
+#include "bvhtok/motion/resample.hpp"
 #include "bvhtok/pipeline/gesture_eval.hpp"
 #include "bvhtok/skeleton/bvh_writer.hpp"
 #include "test_support.hpp"
@@ -77,4 +80,38 @@ TEST_CASE("evaluate_gestures refuses a clip too short for jerk and clips of diff
   CHECK(report.error().file == dir.file("genea.bvh"));
   CHECK(report.error().message.find("one skeleton") != std::string::npos);
   CHECK_FALSE(evaluate_gestures(GestureEvalRequest{}).ok());
+}
+
+TEST_CASE("evaluate_gestures at --fps: every clip resampled first, as resample_to_fps does; GENEA's 30 fps jerk") {
+  // The 20 fps demo take measured at 30 fps gives the figures of the take converted to 30 fps.
+  Expected<Bvh> take = read_bvh(kTake);
+  REQUIRE(take.ok());
+  REQUIRE(take->nominal_fps() == doctest::Approx(20));
+  Expected<Bvh> at30 = resample_to_fps(*take, 30);
+  REQUIRE(at30.ok());
+  const metrics::JointPositions clip30 = metrics::joint_positions(*at30);
+  GestureEvalRequest request;
+  request.inputs = {kTake};
+  request.references = {kOther};
+  request.fps = 30;
+  Expected<GestureEvalReport> report = evaluate_gestures(request);
+  REQUIRE_MESSAGE(report.ok(), (report.ok() ? "" : report.error().to_string()));
+  const GestureClipResult& r = report->inputs[0];
+  CHECK(r.clip.fps == doctest::Approx(30));
+  CHECK(r.clip.frames == at30->frames);
+  CHECK(r.jerk.mean == doctest::Approx(metrics::jerk(clip30).mean).epsilon(1e-12));
+  CHECK(r.acceleration.mean == doctest::Approx(metrics::acceleration(clip30).mean).epsilon(1e-12));
+  // At its own 20 fps the jerk differs: finite differences over 1/20 s instead of 1/30 s.
+  request.fps = 0;
+  Expected<GestureEvalReport> own = evaluate_gestures(request);
+  REQUIRE(own.ok());
+  CHECK(own->inputs[0].clip.fps == doctest::Approx(20));
+  CHECK(std::abs(own->inputs[0].jerk.mean - r.jerk.mean) > 1e-3 * r.jerk.mean);
+  // The JSON says the rate measured at; a rate outside the limits is refused.
+  const nlohmann::json json = nlohmann::json::parse(gesture_report_json(request, *own));
+  CHECK(json.at("options").at("fps") == "each clip's own");
+  request.fps = -5;
+  Expected<GestureEvalReport> bad = evaluate_gestures(request);
+  REQUIRE_FALSE(bad.ok());
+  CHECK(bad.error().message.find("the evaluation rate of -5 frames per second is outside") != std::string::npos);
 }

@@ -31,6 +31,10 @@ struct GestureEvalRequest {
   int bins = 50;                        ///< histogram bins
   double velocity_max = metrics::default_velocity_bins().max;          ///< speed histogram's upper edge, units/s
   double acceleration_max = metrics::default_acceleration_bins().max;  ///< units/s^2
+  /// Frames per second every clip (input and reference) is resampled to before it is measured, as
+  /// resample_to_fps does (GENEA measures at 30 fps); 0: each clip at its own rate. Seam frames count
+  /// frames at this rate. FGD is unaffected (its model resamples to its own rate).
+  double fps = 0;
 };
 
 /// The figures of one input clip.
