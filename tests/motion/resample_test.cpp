@@ -110,3 +110,36 @@ TEST_CASE("resampling errors and no-ops") {
   REQUIRE(ten.ok());
   CHECK(ten->frames == 11);
 }
+
+TEST_CASE("any capture rate to any rate: 24, 25, 30, 60, 100 and 120 fps in; 20, 24, 30 and 60 out; decimation when exact") {
+  const Eigen::Vector3d axis(-0.2, 1.0, 0.4);
+  for (double in : {24.0, 25.0, 30.0, 60.0, 100.0, 120.0}) {
+    const int frames = static_cast<int>(in * 2.5) + 1;  // 2.5 s
+    const Bvh bvh = turning_joint(frames, in, 80.0, axis);
+    for (double out : {20.0, 24.0, 30.0, 60.0}) {
+      CAPTURE(in);
+      CAPTURE(out);
+      Expected<Bvh> slerped = resample_to_fps(bvh, out);
+      REQUIRE(slerped.ok());
+      CHECK(slerped->frames == resampled_frame_count(frames, in, out));
+      CHECK(slerped->nominal_fps() == doctest::Approx(out).epsilon(1e-6));
+      CHECK((slerped->frames - 1) / out == doctest::Approx(2.5).epsilon(1.0 / out));  // as long as the input, within a frame
+      for (int k = 0; k < slerped->frames; ++k) {
+        const Eigen::Quaterniond expected(Eigen::AngleAxisd(degrees_to_radians(80.0 * k / out), axis.normalized()));
+        REQUIRE(rotation_at(*slerped, k).angularDistance(expected) < 1e-9);
+      }
+      const double ratio = in / out;
+      Expected<Bvh> decimated = resample_to_fps(bvh, out, ResampleMethod::Decimate);
+      if (std::abs(ratio - std::round(ratio)) < 1e-9 && ratio >= 1) {
+        REQUIRE(decimated.ok());
+        const int every = static_cast<int>(std::round(ratio));
+        REQUIRE(decimated->frames == slerped->frames);
+        for (int k = 0; k < decimated->frames; ++k)
+          REQUIRE(std::equal(decimated->frame(k), decimated->frame(k) + 6, bvh.frame(every * k)));
+      } else {
+        REQUIRE_FALSE(decimated.ok());  // 25 -> 20, 24 -> 60, ...: no whole number of input frames per output frame
+        CHECK(decimated.error().message.find("integer ratio") != std::string::npos);
+      }
+    }
+  }
+}
