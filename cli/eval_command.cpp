@@ -32,6 +32,7 @@ struct EvalCommandOptions {
   double velocity_max = metrics::default_velocity_bins().max;
   double acceleration_max = metrics::default_acceleration_bins().max;
   double fps = 0;  ///< 0: each clip at its own rate
+  std::string preset;  ///< a benchmark's definitions (genea2022)
 };
 
 std::string number(double v) {
@@ -66,6 +67,9 @@ void print_report(const GestureEvalRequest& request, const GestureEvalReport& re
       std::printf(" %d frames %s%s", report.chunk_frames[i], number(report.pooled_fgd[i]).c_str(), i + 1 < report.pooled_fgd.size() ? "," : "");
     std::printf("\n");
   }
+  if (report.pooled_velocity_hellinger)
+    std::printf("Hellinger (all inputs pooled, against the pooled reference): velocity %s, acceleration %s\n",
+                number(*report.pooled_velocity_hellinger).c_str(), number(*report.pooled_acceleration_hellinger).c_str());
   if (report.diversity) std::printf("diversity (mean pairwise joint distance): %s units\n", number(*report.diversity).c_str());
 }
 
@@ -90,9 +94,9 @@ int run_eval(EvalCommandOptions o) {
     extractor.emplace();
     if (!value_or_report(FgdExtractor::load(o.fgd), *extractor)) return kExitInputError;
   }
-  const GestureEvalRequest request{o.inputs, o.references, o.audio, o.seam_every, o.seam_first,
-                                   extractor ? &*extractor : nullptr, o.fgd, o.bins, o.velocity_max, o.acceleration_max,
-                                   o.fps};
+  GestureEvalRequest request{o.inputs, o.references, o.audio, o.seam_every, o.seam_first,
+                             extractor ? &*extractor : nullptr, o.fgd, o.bins, o.velocity_max, o.acceleration_max, o.fps, {}};
+  if (!o.preset.empty()) apply_gesture_eval_preset(*find_gesture_eval_preset(o.preset), request);
   Expected<GestureEvalReport> report =
       evaluate_gestures(request, [](const Error& e) { std::cerr << e.to_string("warning") << '\n'; });
   if (!report) {
@@ -125,6 +129,7 @@ void add_eval_command(CLI::App& app, Runner& run) {
       "  bvhtok eval take.bvh                                        # jerk and acceleration\n"
       "  bvhtok eval gen.bvh --reference real1.bvh real2.bvh         # Hellinger distances vs pooled reference\n"
       "  bvhtok eval gen20fps.bvh --fps 30                           # jerk as GENEA measures it (at 30 fps)\n"
+      "  bvhtok eval system/*.bvh --reference genea/val/bvh --preset genea2022   # GENEA 2022's definitions\n"
       "  bvhtok eval gen.bvh --audio speech.wav --seam-every 54      # beat alignment and seam jerk ratio\n"
       "  bvhtok eval gen.bvh --seam-every 54 --seam-first 64         # seams of bvhtok generate --stitch paper\n"
       "  bvhtok eval s1.bvh s2.bvh s3.bvh --json eval.json           # several samples: diversity too\n"
@@ -148,16 +153,26 @@ void add_eval_command(CLI::App& app, Runner& run) {
   cmd->add_option("--json", options->json, "Also write the report as JSON here (atomically)");
   cmd->add_option("--plot", options->plot, "Also draw the speed and acceleration histograms (inputs and the pooled "
                                            "reference) and the per-joint jerk bars to this PNG");
-  cmd->add_option("--fps", options->fps,
+  CLI::Option* fps = cmd->add_option("--fps", options->fps,
                   "Resample every clip (inputs and references) to this rate before measuring, as GENEA measures at 30; "
                   "seam frames then count at this rate (default: each clip at its own rate)")
       ->check(kFrameRate);
-  cmd->add_option("--bins", options->bins, "Histogram bins (default 50)")->check(CLI::Range(1, 100000));
-  cmd->add_option("--velocity-max", options->velocity_max, "Upper edge of the speed histogram, units/s (default 500)")
-      ->check(CLI::PositiveNumber);
-  cmd->add_option("--acceleration-max", options->acceleration_max,
-                  "Upper edge of the acceleration histogram, units/s^2 (default 10000)")
-      ->check(CLI::PositiveNumber);
+  CLI::Option* bins = cmd->add_option("--bins", options->bins, "Histogram bins (default 50)")->check(CLI::Range(1, 100000));
+  CLI::Option* velocity_max =
+      cmd->add_option("--velocity-max", options->velocity_max, "Upper edge of the speed histogram, units/s (default 500)")
+          ->check(CLI::PositiveNumber);
+  CLI::Option* acceleration_max = cmd->add_option("--acceleration-max", options->acceleration_max,
+                                                  "Upper edge of the acceleration histogram, units/s^2 (default 10000)")
+                                      ->check(CLI::PositiveNumber);
+  std::string presets = "Measure as a benchmark did:";
+  for (const std::string& name : gesture_eval_preset_names())
+    presets += " " + name + " (" + find_gesture_eval_preset(name)->description + ")";
+  cmd->add_option("--preset", options->preset, presets + "; it fixes --fps, the joints and the histogram bins")
+      ->check(CLI::IsMember(gesture_eval_preset_names()))
+      ->excludes(fps)
+      ->excludes(bins)
+      ->excludes(velocity_max)
+      ->excludes(acceleration_max);
   add_fgd_train_command(*cmd, run);
   cmd->callback([&run, options, cmd] {
     if (cmd->got_subcommand("train-fgd")) return;

@@ -64,6 +64,26 @@ JointPositions joint_positions(const Bvh& bvh) {
   return out;
 }
 
+Expected<JointPositions> select_joint_positions(const JointPositions& clip, const std::vector<std::string>& names,
+                                                const std::string& file, const std::string& source) {
+  std::vector<int> index;
+  for (const std::string& name : names) {
+    const auto it = std::find(clip.names.begin(), clip.names.end(), name);
+    if (it == clip.names.end()) return file_error(file, "has no joint named '" + name + "', one of " + source + "'s joints (" +
+                                      std::to_string(names.size()) + ")");
+    index.push_back(static_cast<int>(it - clip.names.begin()));
+  }
+  JointPositions out;
+  out.frames = clip.frames;
+  out.fps = clip.fps;
+  out.names = names;
+  out.joints = static_cast<int>(names.size());
+  out.positions.reserve(static_cast<std::size_t>(out.frames) * names.size());
+  for (int f = 0; f < out.frames; ++f)
+    for (int j : index) out.positions.push_back(clip.at(f, j));
+  return out;
+}
+
 DerivativeStats derivative_stats(const JointPositions& clip, int order) {
   check_order(order);
   DerivativeStats stats;

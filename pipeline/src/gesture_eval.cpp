@@ -33,13 +33,52 @@ Expected<Bvh> read_clip(const std::string& path, const std::function<void(const 
 // The joint positions the metrics measure: of the clip at request.fps when it is set (resampled
 // first), else at its own rate.
 Expected<metrics::JointPositions> measured_positions(const Bvh& bvh, const std::string& path, const GestureEvalRequest& request) {
-  if (request.fps <= 0) return metrics::joint_positions(bvh);
-  Expected<Bvh> resampled = resample_to_fps(bvh, request.fps);
-  if (!resampled) return file_error(path, resampled.error().message);
-  if (resampled->frames < 4)
-    return file_error(path, "the clip has " + std::to_string(resampled->frames) + " frames at " + shortest_decimal(request.fps) +
-                                " fps; the metrics need at least 4");
-  return metrics::joint_positions(*resampled);
+  metrics::JointPositions all;
+  if (request.fps <= 0) {
+    all = metrics::joint_positions(bvh);
+  } else {
+    Expected<Bvh> resampled = resample_to_fps(bvh, request.fps);
+    if (!resampled) return file_error(path, resampled.error().message);
+    if (resampled->frames < 4)
+      return file_error(path, "the clip has " + std::to_string(resampled->frames) + " frames at " + shortest_decimal(request.fps) +
+                                  " fps; the metrics need at least 4");
+    all = metrics::joint_positions(*resampled);
+    all.fps = request.fps;  // the frames are at exactly k / fps (the file's Frame Time is 1 / fps rounded to 7 decimals)
+  }
+  if (request.joints.empty()) return all;
+  return metrics::select_joint_positions(all, request.joints, path, request.joints_source);
+}
+
+// The Hellinger distances of every input's histograms summed against the reference's.
+void pool_hellinger(GestureEvalReport& report) {
+  std::vector<double> velocity(report.reference_velocity.counts.size(), 0.0), acceleration(report.reference_acceleration.counts.size(), 0.0);
+  for (const GestureClipResult& r : report.inputs) {
+    for (std::size_t i = 0; i < velocity.size(); ++i) velocity[i] += r.velocity.counts[i];
+    for (std::size_t i = 0; i < acceleration.size(); ++i) acceleration[i] += r.acceleration_histogram.counts[i];
+  }
+  report.pooled_velocity_hellinger = metrics::hellinger_distance(velocity, report.reference_velocity.counts);
+  report.pooled_acceleration_hellinger = metrics::hellinger_distance(acceleration, report.reference_acceleration.counts);
+}
+
+// GENEA 2022's joints: the target_joints list of genea_numerical_evaluations/bvh2npy.py, upper and lower
+// body with fingers (58 names; the script's comment says 56).
+const std::vector<std::string>& genea2022_joints() {
+  static const std::vector<std::string> joints = {
+      "p_r_scap", "p_l_scap", "body_world", "b_root", "b_l_upleg", "b_l_leg", "b_r_upleg", "b_r_leg", "b_spine0", "b_spine1",
+      "b_spine2", "b_spine3", "b_l_shoulder", "b_l_arm", "b_l_arm_twist", "b_l_forearm", "b_l_wrist_twist", "b_l_wrist",
+      "b_l_pinky1", "b_l_pinky2", "b_l_pinky3", "b_l_ring1", "b_l_ring2", "b_l_ring3", "b_l_middle1", "b_l_middle2",
+      "b_l_middle3", "b_l_index1", "b_l_index2", "b_l_index3", "b_l_thumb0", "b_l_thumb1", "b_l_thumb2", "b_l_thumb3",
+      "b_r_shoulder", "b_r_arm", "b_r_arm_twist", "b_r_forearm", "b_r_wrist_twist", "b_r_wrist", "b_r_thumb0", "b_r_thumb1",
+      "b_r_thumb2", "b_r_thumb3", "b_r_pinky1", "b_r_pinky2", "b_r_pinky3", "b_r_middle1", "b_r_middle2", "b_r_middle3",
+      "b_r_ring1", "b_r_ring2", "b_r_ring3", "b_r_index1", "b_r_index2", "b_r_index3", "b_neck0", "b_head"};
+  return joints;
+}
+
+const std::vector<GestureEvalPreset>& presets() {
+  static const std::vector<GestureEvalPreset> all = {
+      {"genea2022", "GENEA 2022's numerical evaluation: 30 fps, its 58 joints, 980 bins of 0.05 units/s up to 49", 30.0,
+       genea2022_joints(), {980, 49.0}, {980, 49.0}}};
+  return all;
 }
 
 ordered_json by_chunk_length(const std::vector<int>& chunk_frames, const std::vector<double>& values) {
@@ -95,6 +134,27 @@ void measure_input(const GestureEvalRequest& request, const std::vector<double>&
 
 }  // namespace
 
+const GestureEvalPreset* find_gesture_eval_preset(const std::string& name) {
+  for (const GestureEvalPreset& p : presets())
+    if (p.name == name) return &p;
+  return nullptr;
+}
+
+std::vector<std::string> gesture_eval_preset_names() {
+  std::vector<std::string> names;
+  for (const GestureEvalPreset& p : presets()) names.push_back(p.name);
+  return names;
+}
+
+void apply_gesture_eval_preset(const GestureEvalPreset& preset, GestureEvalRequest& request) {
+  request.fps = preset.fps;
+  request.joints = preset.joints;
+  request.joints_source = "the " + preset.name + " preset";
+  request.bins = preset.velocity_bins.bins;
+  request.velocity_max = preset.velocity_bins.max;
+  request.acceleration_max = preset.acceleration_bins.max;
+}
+
 Expected<GestureEvalReport> evaluate_gestures(const GestureEvalRequest& request, const std::function<void(const Error&)>& warn) {
   if (request.inputs.empty()) return general_error("no BVH clips to evaluate");
   if (request.fgd && request.references.empty()) return general_error("FGD compares with reference motion: give references");
@@ -106,7 +166,7 @@ Expected<GestureEvalReport> evaluate_gestures(const GestureEvalRequest& request,
   const metrics::HistogramOptions velocity_bins{request.bins, request.velocity_max};
   const metrics::HistogramOptions acceleration_bins{request.bins, request.acceleration_max};
   GestureEvalReport report{{}, metrics::Histogram(velocity_bins), metrics::Histogram(acceleration_bins), 0, {}, {}, {},
-                           std::nullopt, {}};
+                           std::nullopt, {}, std::nullopt, std::nullopt};
   std::vector<FgdFeatureSet> input_features(request.inputs.size());
   FgdFeatureSet pooled_features, reference_features;
   for (const std::string& path : request.inputs) {
@@ -155,6 +215,7 @@ Expected<GestureEvalReport> evaluate_gestures(const GestureEvalRequest& request,
     measure_input(request, onsets, report, report.inputs[i]);
     if (request.fgd) report.inputs[i].fgd = fgd_per_chunk_length(input_features[i], reference_features);
   }
+  if (!request.references.empty()) pool_hellinger(report);
   if (report.inputs.size() > 1) {
     std::vector<const metrics::JointPositions*> clips;
     for (const GestureClipResult& r : report.inputs) clips.push_back(&r.clip);
@@ -170,7 +231,8 @@ std::string gesture_report_json(const GestureEvalRequest& request, const Gesture
   out["options"] = {{"bins", request.bins}, {"velocity_max", request.velocity_max}, {"acceleration_max", request.acceleration_max},
                     {"seam_every", request.seam_every},
                     {"seam_first", request.seam_first > 0 ? request.seam_first : request.seam_every},
-                    {"fps", request.fps > 0 ? ordered_json(request.fps) : ordered_json("each clip's own")}};
+                    {"fps", request.fps > 0 ? ordered_json(request.fps) : ordered_json("each clip's own")},
+                    {"joints", request.joints.empty() ? ordered_json("all") : ordered_json(request.joints)}};
   out["references"] = request.references;
   if (!request.audio.empty()) out["audio"] = {{"file", request.audio}, {"onsets", report.audio_onsets}};
   if (request.fgd) {
@@ -205,6 +267,9 @@ std::string gesture_report_json(const GestureEvalRequest& request, const Gesture
   out["inputs"] = std::move(inputs);
   if (request.fgd) out["fgd"] = by_chunk_length(report.chunk_frames, report.pooled_fgd);
   if (report.diversity) out["diversity"] = *report.diversity;
+  if (report.pooled_velocity_hellinger)
+    out["pooled"] = {{"velocity_hellinger", *report.pooled_velocity_hellinger},
+                     {"acceleration_hellinger", *report.pooled_acceleration_hellinger}};
   return json_text(out, 2) + "\n";
 }
 

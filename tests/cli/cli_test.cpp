@@ -4,6 +4,7 @@
 #include <sys/wait.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -423,6 +424,89 @@ TEST_CASE("commands without a model never load libtorch; the built-in codecs loa
   CHECK(contains(listed.output, "fsq"));
   CHECK(contains(listed.output, "built-in: "));
   CHECK(contains(listed.output, "fgd-conv"));
+}
+
+namespace {
+// The GENEA skeleton in its rest pose, translated along x by A sin(2 pi f t) for `frames` frames at
+// 30 fps: every joint moves as the root does, so GENEA's formulas need only x(t).
+void write_swaying_clip(const std::string& path, double amplitude, double hertz, int frames) {
+  Bvh bvh = test::genea_skeleton();
+  const std::vector<double> rest(bvh.values.begin(), bvh.values.begin() + bvh.skeleton.channel_count());
+  bvh.set_frame_time(1.0 / 30);
+  bvh.frames = frames;
+  bvh.values.clear();
+  for (int f = 0; f < frames; ++f) {
+    std::vector<double> row = rest;
+    row[0] = rest[0] + amplitude * std::sin(2 * 3.14159265358979323846 * hertz * f / 30.0);  // body_world Xposition
+    bvh.values.insert(bvh.values.end(), row.begin(), row.end());
+  }
+  REQUIRE(write_bvh(path, bvh).ok());
+}
+}  // namespace
+
+TEST_CASE("eval --preset genea2022 gives what GENEA's formulas give, written in numpy; Hellinger pooled over inputs") {
+  test::TempDir dir;
+  const int frames = 150;
+  write_swaying_clip(dir.file("a.bvh"), 10, 0.5, frames);
+  write_swaying_clip(dir.file("c.bvh"), 6, 0.9, frames);
+  write_swaying_clip(dir.file("ref.bvh"), 15, 0.4, frames);
+  const Run evaluated = run("eval " + dir.file("a.bvh") + " " + dir.file("c.bvh") + " --reference " + dir.file("ref.bvh") +
+                            " --preset genea2022 --json " + dir.file("e.json"));
+  REQUIRE_MESSAGE(evaluated.code == 0, evaluated.output);
+  CHECK(contains(evaluated.output, "Hellinger (all inputs pooled, against the pooled reference)"));
+  // GENEA's definitions (data-spec/metrics.md, "Presets"): positions at 30 fps; jerk and acceleration the mean norm of
+  // the 3rd / 2nd difference times 30^3 / 30^2; speed |p[t+1] - p[t]| * 30 in bins np.arange(0, 49 + 0.05, 0.05) per
+  // joint, summed over the 58 joints and over a system's clips; Hellinger sqrt(1 - sum sqrt(p q)) of the normalised
+  // histograms. Accelerations above 49 go to the last bin (bvhtok's rule; GENEA's np.histogram drops them).
+  const std::string script = R"PY(
+import json, sys
+import numpy as np
+report = json.load(open(sys.argv[1]))
+T, fps, joints = 150, 30, 58
+def x(path):  # the root's x position channel, as the BVH file holds it (every joint moves with it)
+    lines = open(path).read().split("Frame Time:")[1].strip().split("\n")[1:]
+    return np.array([float(line.split()[0]) for line in lines])
+bins = np.arange(0, 49 + 0.05, 0.05)
+assert len(bins) == 981
+def hist(values, clip):
+    return joints * np.histogram(np.clip(values, 0, 49) if clip else values, bins=bins)[0].astype(float)
+def speed(p): return np.abs(np.diff(p)) * fps
+def accel(p): return np.abs(np.diff(p, 2)) * fps ** 2
+def hellinger(p, q):
+    p, q = p / p.sum(), q / q.sum()
+    return np.sqrt(max(0.0, 1 - np.sum(np.sqrt(p * q))))
+folder = sys.argv[1].rsplit("/", 1)[0]
+clips = {name: x(folder + "/" + name) for name in ("a.bvh", "c.bvh")}
+ref = x(folder + "/ref.bvh")
+assert all(len(p) == T for p in clips.values()) and len(ref) == T
+worst = 0.0
+for entry in report["inputs"]:
+    p = clips[entry["file"].split("/")[-1]]
+    jerk = np.mean(np.abs(np.diff(p, 3))) * fps ** 3
+    acc = np.mean(accel(p))
+    assert entry["joints"] == joints and entry["fps"] == 30 and entry["frames"] == T, entry
+    for got, want in [(entry["jerk"], jerk), (entry["acceleration"], acc),
+                      (entry["velocity_hellinger"], hellinger(hist(speed(p), False), hist(speed(ref), False))),
+                      (entry["acceleration_hellinger"], hellinger(hist(accel(p), True), hist(accel(ref), True)))]:
+        worst = max(worst, abs(got - want) / max(abs(want), 1e-12))
+pooled_v = hellinger(sum(hist(speed(p), False) for p in clips.values()), hist(speed(ref), False))
+pooled_a = hellinger(sum(hist(accel(p), True) for p in clips.values()), hist(accel(ref), True))
+worst = max(worst, abs(report["pooled"]["velocity_hellinger"] - pooled_v) / pooled_v,
+            abs(report["pooled"]["acceleration_hellinger"] - pooled_a) / pooled_a)
+assert report["options"]["fps"] == 30 and len(report["options"]["joints"]) == joints
+print("worst relative difference %.3g" % worst)
+assert worst < 1e-6, worst
+print("numpy agrees")
+)PY";
+  std::ofstream(dir.file("genea.py")) << script;
+  const test::CliRun numpy = test::run_shell("/usr/bin/python3 " + dir.file("genea.py") + " " + dir.file("e.json") + " 2>&1");
+  CHECK_MESSAGE(contains(numpy.output, "numpy agrees"), numpy.output);
+  // The preset fixes the rate and the bins: giving them too is a command-line error; a clip lacking a joint is refused.
+  CHECK(run("eval " + dir.file("a.bvh") + " --preset genea2022 --fps 20").code == 2);
+  CHECK(run("eval " + dir.file("a.bvh") + " --preset genea2023").code == 2);
+  const Run trinity = run("eval " + std::string(BVHTOK_REPO_DATA) + "/takes/trn/bvh/demo_000.bvh --preset genea2022");
+  CHECK(trinity.code == 1);
+  CHECK(contains(trinity.output, "has no joint named 'p_r_scap', one of the genea2022 preset's joints (58)"));
 }
 
 TEST_CASE("eval train-fgd and eval --fgd: FGD 0 against itself, > 0 against other motion; torch only with --fgd") {

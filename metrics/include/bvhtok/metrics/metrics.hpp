@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "bvhtok/base/error.hpp"
 #include "bvhtok/skeleton/skeleton.hpp"
 
 namespace bvhtok::metrics {
@@ -26,6 +27,11 @@ struct JointPositions {
 
 /// Forward kinematics of `bvh`, keeping the joints (not the End Sites). fps = bvh.fps().
 JointPositions joint_positions(const Bvh& bvh);
+
+/// The joints of `clip` named in `names`, in that order; an error naming `file`, the first name the
+/// clip lacks and where the names come from (`source`, e.g. "the genea2022 preset").
+Expected<JointPositions> select_joint_positions(const JointPositions& clip, const std::vector<std::string>& names,
+                                                const std::string& file, const std::string& source);
 
 /// The mean norm of a finite difference of positions: overall and per joint.
 struct DerivativeStats {

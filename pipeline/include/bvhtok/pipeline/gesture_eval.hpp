@@ -35,7 +35,29 @@ struct GestureEvalRequest {
   /// resample_to_fps does (GENEA measures at 30 fps); 0: each clip at its own rate. Seam frames count
   /// frames at this rate. FGD is unaffected (its model resamples to its own rate).
   double fps = 0;
+  /// The joints measured, by name, in this order (every clip must have them); empty: all joints.
+  std::vector<std::string> joints;
+  std::string joints_source = "the joints measured";  ///< where `joints` come from, for the error naming one a clip lacks
 };
+
+/// A set of evaluation definitions fixed by a benchmark, so that bvhtok's figures are computed as
+/// its published ones were (data-spec/metrics.md, "Presets").
+struct GestureEvalPreset {
+  std::string name;                 ///< "genea2022"
+  std::string description;          ///< one line for --help and the report
+  double fps = 0;                   ///< the rate measured at
+  std::vector<std::string> joints;  ///< the joints measured
+  metrics::HistogramOptions velocity_bins, acceleration_bins;
+};
+
+/// The preset named `name`, or null. "genea2022": GENEA 2022's numerical evaluation (30 fps, its
+/// 58 joints of the TWH skeleton, histograms of 980 bins of 0.05 units/s up to 49).
+const GestureEvalPreset* find_gesture_eval_preset(const std::string& name);
+/// The names of every preset, for messages.
+std::vector<std::string> gesture_eval_preset_names();
+
+/// `request` with the preset's definitions (rate, joints, bins) in place of its own.
+void apply_gesture_eval_preset(const GestureEvalPreset& preset, GestureEvalRequest& request);
 
 /// The figures of one input clip.
 struct GestureClipResult {
@@ -60,6 +82,9 @@ struct GestureEvalReport {
   std::vector<double> pooled_fgd;          ///< FGD of all inputs pooled, per chunk length
   std::optional<double> diversity;         ///< mean pairwise joint distance, with 2 or more inputs (units)
   std::vector<std::string> notes;          ///< caveats worth printing (a rank-deficient reference covariance)
+  /// With references: the Hellinger distances of all inputs' histograms summed (a system's clips pooled,
+  /// as GENEA reports them) against the pooled reference.
+  std::optional<double> pooled_velocity_hellinger, pooled_acceleration_hellinger;
 };
 
 /// Reads every clip (BVH warnings go to `warn`), measures them and, with a request.fgd, embeds each
