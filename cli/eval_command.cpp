@@ -48,7 +48,9 @@ void print_report(const GestureEvalRequest& request, const GestureEvalReport& re
   const bool with_reference = !request.references.empty(), with_audio = !request.audio.empty(), with_seams = request.seam_every > 0;
   std::printf("%-32s %7s %12s %12s", "file", "frames", "jerk", "accel");
   if (with_reference) std::printf(" %9s %9s", "vel_H", "acc_H");
-  for (int f : report.chunk_frames) std::printf(" %9s", ("fgd" + std::to_string(f)).c_str());
+  // Chunk lengths are frames at the FGD model's rate: fgd30@20fps is 1.5 s, GENEA's fgd30 (at 30 fps) 1 s.
+  const std::string at = request.fgd ? "@" + shortest_decimal(request.fgd->model().fps) + "fps" : "";
+  for (int f : report.chunk_frames) std::printf(" %12s", ("fgd" + std::to_string(f) + at).c_str());
   if (with_seams) std::printf(" %9s", "seam");
   if (with_audio) std::printf(" %9s", "beat");
   std::printf("\n");
@@ -56,7 +58,7 @@ void print_report(const GestureEvalRequest& request, const GestureEvalReport& re
     std::printf("%-32s %7d %12s %12s", r.file.c_str(), r.clip.frames, number(r.jerk.mean).c_str(), number(r.acceleration.mean).c_str());
     if (r.velocity_hellinger)
       std::printf(" %9s %9s", number(*r.velocity_hellinger).c_str(), number(*r.acceleration_hellinger).c_str());
-    for (double v : r.fgd) std::printf(" %9s", number(v).c_str());
+    for (double v : r.fgd) std::printf(" %12s", number(v).c_str());
     if (r.seam) std::printf(" %9s", number(r.seam->ratio).c_str());
     if (r.beat_alignment) std::printf(" %9s", number(*r.beat_alignment).c_str());
     std::printf("\n");

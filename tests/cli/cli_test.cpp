@@ -523,7 +523,7 @@ TEST_CASE("eval train-fgd and eval --fgd: FGD 0 against itself, > 0 against othe
 
   const Run evaluated = run("eval " + a + " " + b + " --reference " + a + " --fgd " + dir.file("m.fgd") + " --json " + dir.file("e.json"));
   REQUIRE_MESSAGE(evaluated.code == 0, evaluated.output);
-  CHECK(contains(evaluated.output, "fgd30"));
+  CHECK(contains(evaluated.output, "fgd30@20fps"));  // chunk frames at the model's rate
   CHECK(contains(evaluated.output, "FGD (all inputs pooled"));
   std::string text;
   REQUIRE(read_file(dir.file("e.json"), text).ok());
