@@ -73,6 +73,9 @@ void print_report(const GestureEvalRequest& request, const GestureEvalReport& re
     std::printf("Hellinger (all inputs pooled, against the pooled reference): velocity %s, acceleration %s\n",
                 number(*report.pooled_velocity_hellinger).c_str(), number(*report.pooled_acceleration_hellinger).c_str());
   if (report.diversity) std::printf("diversity (mean pairwise joint distance): %s units\n", number(*report.diversity).c_str());
+  for (const DiversityGroup& g : report.diversity_groups)
+    std::printf("diversity of the %zu inputs with %d joints (%s, ...): %s units\n", g.files.size(), g.joints,
+                g.files.front().c_str(), number(g.diversity).c_str());
 }
 
 int run_eval(EvalCommandOptions o) {

@@ -3,6 +3,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -93,9 +94,11 @@ ordered_json per_joint(const metrics::JointPositions& clip, const std::vector<do
   return out;
 }
 
-// Reads the references into the pooled histograms and FGD features.
+// Reads the references into the pooled histograms and FGD features, keeping their positions (for
+// inputs of another joint set, compared on the joints both have). References must share one joint set.
 Status measure_references(const GestureEvalRequest& request, const std::function<void(const Error&)>& warn,
-                          GestureEvalReport& report, FgdFeatureSet& reference_features) {
+                          GestureEvalReport& report, FgdFeatureSet& reference_features,
+                          std::vector<metrics::JointPositions>& references) {
   for (const std::string& path : request.references) {
     Expected<Bvh> bvh = read_clip(path, warn);
     if (!bvh) return bvh.error();
@@ -107,10 +110,78 @@ Status measure_references(const GestureEvalRequest& request, const std::function
       if (!features) return features.error();
       reference_features.append(*features);
     }
+    if (!references.empty() && clip.names != references.front().names)
+      return file_error(path, "has " + std::to_string(clip.joints) + " joints, another set than " + request.references.front() +
+                                  "'s " + std::to_string(references.front().joints) +
+                                  ": references are pooled, so give references of one skeleton");
     metrics::accumulate(report.reference_velocity, clip, 1);
     metrics::accumulate(report.reference_acceleration, clip, 2);
+    references.push_back(std::move(positions).value());
   }
   return {};
+}
+
+// The names of `a` that `b` has too, in a's order.
+std::vector<std::string> common_joints(const std::vector<std::string>& a, const std::vector<std::string>& b) {
+  std::vector<std::string> out;
+  for (const std::string& name : a)
+    if (std::find(b.begin(), b.end(), name) != b.end()) out.push_back(name);
+  return out;
+}
+
+// The Hellinger distances of an input whose joints differ from the references', on the joints both
+// have: both sides' histograms over those joints only.
+Status compare_on_common_joints(const GestureEvalRequest& request, const std::vector<metrics::JointPositions>& references,
+                                GestureClipResult& r) {
+  r.compared_joints = common_joints(r.clip.names, references.front().names);
+  if (r.compared_joints.empty())
+    return file_error(r.file, "shares no joint (by name) with the references, so its histograms cannot be compared with theirs");
+  metrics::Histogram input_velocity(r.velocity.bins), input_acceleration(r.acceleration_histogram.bins);
+  metrics::Histogram reference_velocity(r.velocity.bins), reference_acceleration(r.acceleration_histogram.bins);
+  Expected<metrics::JointPositions> input = metrics::select_joint_positions(r.clip, r.compared_joints, r.file, "the references");
+  if (!input) return input.error();
+  metrics::accumulate(input_velocity, *input, 1);
+  metrics::accumulate(input_acceleration, *input, 2);
+  for (std::size_t k = 0; k < references.size(); ++k) {
+    Expected<metrics::JointPositions> reference =
+        metrics::select_joint_positions(references[k], r.compared_joints, request.references[k], "the input");
+    if (!reference) return reference.error();
+    metrics::accumulate(reference_velocity, *reference, 1);
+    metrics::accumulate(reference_acceleration, *reference, 2);
+  }
+  r.velocity_hellinger = metrics::hellinger_distance(input_velocity.counts, reference_velocity.counts);
+  r.acceleration_hellinger = metrics::hellinger_distance(input_acceleration.counts, reference_acceleration.counts);
+  return {};
+}
+
+// Diversity among the inputs of each joint set: one value when they all share one, else per group.
+void measure_diversity(GestureEvalReport& report) {
+  std::vector<std::vector<const GestureClipResult*>> groups;
+  for (const GestureClipResult& r : report.inputs) {
+    auto same = std::find_if(groups.begin(), groups.end(), [&](const auto& g) { return g.front()->clip.names == r.clip.names; });
+    if (same == groups.end()) groups.push_back({&r});
+    else same->push_back(&r);
+  }
+  for (const auto& group : groups) {
+    if (group.size() < 2) continue;
+    std::vector<const metrics::JointPositions*> clips;
+    DiversityGroup d;
+    for (const GestureClipResult* r : group) {
+      clips.push_back(&r->clip);
+      d.files.push_back(r->file);
+    }
+    d.joints = group.front()->clip.joints;
+    d.diversity = metrics::diversity(clips);
+    report.diversity_groups.push_back(std::move(d));
+  }
+  if (groups.size() == 1 && !report.diversity_groups.empty()) {
+    report.diversity = report.diversity_groups.front().diversity;
+    report.diversity_groups.clear();
+  } else if (groups.size() > 1) {
+    report.notes.push_back("the inputs have " + std::to_string(groups.size()) +
+                           " joint sets: diversity is measured among the inputs of each (clips of different skeletons "
+                           "have no pairwise joint distance)");
+  }
 }
 
 // Everything measured of one input clip but FGD.
@@ -166,7 +237,7 @@ Expected<GestureEvalReport> evaluate_gestures(const GestureEvalRequest& request,
   const metrics::HistogramOptions velocity_bins{request.bins, request.velocity_max};
   const metrics::HistogramOptions acceleration_bins{request.bins, request.acceleration_max};
   GestureEvalReport report{{}, metrics::Histogram(velocity_bins), metrics::Histogram(acceleration_bins), 0, {}, {}, {},
-                           std::nullopt, {}, std::nullopt, std::nullopt};
+                           std::nullopt, {}, {}, std::nullopt, std::nullopt};
   std::vector<FgdFeatureSet> input_features(request.inputs.size());
   FgdFeatureSet pooled_features, reference_features;
   for (const std::string& path : request.inputs) {
@@ -175,7 +246,7 @@ Expected<GestureEvalReport> evaluate_gestures(const GestureEvalRequest& request,
     Expected<metrics::JointPositions> positions = measured_positions(*bvh, path, request);
     if (!positions) return positions.error();
     GestureClipResult r{path, std::move(positions).value(), {}, {}, metrics::Histogram(velocity_bins),
-                        metrics::Histogram(acceleration_bins), std::nullopt, std::nullopt, {}, std::nullopt, std::nullopt, 0};
+                        metrics::Histogram(acceleration_bins), std::nullopt, std::nullopt, {}, std::nullopt, std::nullopt, 0, {}};
     if (request.fgd) {  // each input's features are computed once, for its own FGD and the pooled one
       Expected<std::vector<Eigen::MatrixXd>> features = request.fgd->features(*bvh, path);
       if (!features) return features.error();
@@ -184,7 +255,8 @@ Expected<GestureEvalReport> evaluate_gestures(const GestureEvalRequest& request,
     }
     report.inputs.push_back(std::move(r));
   }
-  if (Status s = measure_references(request, warn, report, reference_features); !s) return s.error();
+  std::vector<metrics::JointPositions> references;
+  if (Status s = measure_references(request, warn, report, reference_features, references); !s) return s.error();
   std::vector<double> onsets;
   if (!request.audio.empty()) {
     Expected<Audio> audio = read_audio_at(request.audio);
@@ -192,11 +264,6 @@ Expected<GestureEvalReport> evaluate_gestures(const GestureEvalRequest& request,
     onsets = metrics::audio_onsets(*audio);
     report.audio_onsets = onsets.size();
   }
-  const metrics::JointPositions& first = report.inputs.front().clip;
-  for (const GestureClipResult& r : report.inputs)
-    if (r.clip.joints != first.joints)
-      return file_error(r.file, "has " + std::to_string(r.clip.joints) + " joints but " + report.inputs.front().file + " has " +
-                                    std::to_string(first.joints) + ": diversity needs clips of one skeleton");
   if (request.fgd) {
     const FgdModelFile& model = request.fgd->model();
     report.chunk_frames = model.chunk_frames;
@@ -211,16 +278,23 @@ Expected<GestureEvalReport> evaluate_gestures(const GestureEvalRequest& request,
     }
     report.pooled_fgd = fgd_per_chunk_length(pooled_features, reference_features);
   }
+  bool all_match = true;
   for (std::size_t i = 0; i < report.inputs.size(); ++i) {
-    measure_input(request, onsets, report, report.inputs[i]);
-    if (request.fgd) report.inputs[i].fgd = fgd_per_chunk_length(input_features[i], reference_features);
+    GestureClipResult& r = report.inputs[i];
+    measure_input(request, onsets, report, r);
+    if (!references.empty() && r.clip.names != references.front().names) {
+      if (Status s = compare_on_common_joints(request, references, r); !s) return s.error();
+      report.notes.push_back(r.file + " has other joints than the references: its Hellinger distances compare the " +
+                             std::to_string(r.compared_joints.size()) + " joints both have (of its " +
+                             std::to_string(r.clip.joints) + " and their " + std::to_string(references.front().joints) + ")");
+      all_match = false;
+    }
+    if (request.fgd) r.fgd = fgd_per_chunk_length(input_features[i], reference_features);
   }
-  if (!request.references.empty()) pool_hellinger(report);
-  if (report.inputs.size() > 1) {
-    std::vector<const metrics::JointPositions*> clips;
-    for (const GestureClipResult& r : report.inputs) clips.push_back(&r.clip);
-    report.diversity = metrics::diversity(clips);
-  }
+  if (!references.empty() && all_match) pool_hellinger(report);
+  else if (!references.empty())
+    report.notes.push_back("no pooled Hellinger distances: the inputs' joint sets differ from the references'");
+  measure_diversity(report);
   return report;
 }
 
@@ -251,6 +325,7 @@ std::string gesture_report_json(const GestureEvalRequest& request, const Gesture
     if (r.velocity_hellinger) {
       entry["velocity_hellinger"] = *r.velocity_hellinger;
       entry["acceleration_hellinger"] = *r.acceleration_hellinger;
+      if (!r.compared_joints.empty()) entry["compared_joints"] = r.compared_joints;
     }
     if (request.fgd) entry["fgd"] = by_chunk_length(report.chunk_frames, r.fgd);
     if (r.seam) {
@@ -267,6 +342,12 @@ std::string gesture_report_json(const GestureEvalRequest& request, const Gesture
   out["inputs"] = std::move(inputs);
   if (request.fgd) out["fgd"] = by_chunk_length(report.chunk_frames, report.pooled_fgd);
   if (report.diversity) out["diversity"] = *report.diversity;
+  if (!report.diversity_groups.empty()) {
+    ordered_json groups = ordered_json::array();
+    for (const DiversityGroup& g : report.diversity_groups)
+      groups.push_back({{"files", g.files}, {"joints", g.joints}, {"diversity", g.diversity}});
+    out["diversity_groups"] = groups;
+  }
   if (report.pooled_velocity_hellinger)
     out["pooled"] = {{"velocity_hellinger", *report.pooled_velocity_hellinger},
                      {"acceleration_hellinger", *report.pooled_acceleration_hellinger}};

@@ -10,6 +10,7 @@
 #include "bvhtok/motion/resample.hpp"
 #include "bvhtok/pipeline/gesture_eval.hpp"
 #include "bvhtok/skeleton/bvh_writer.hpp"
+#include "bvhtok/skeleton/joint_subset.hpp"
 #include "test_support.hpp"
 
 using namespace bvhtok;
@@ -74,12 +75,64 @@ TEST_CASE("evaluate_gestures refuses a clip too short for jerk and clips of diff
   Bvh other = test::genea_skeleton();
   test::synthesise_smooth_motion(other, 20, 10);
   REQUIRE(write_bvh(dir.file("genea.bvh"), other).ok());
-  request.inputs = {kTake, dir.file("genea.bvh")};
+  // References are pooled: they must share one joint set.
+  request.inputs = {kTake};
+  request.references = {kTake, dir.file("genea.bvh")};
   report = evaluate_gestures(request);
   REQUIRE_FALSE(report.ok());
   CHECK(report.error().file == dir.file("genea.bvh"));
-  CHECK(report.error().message.find("one skeleton") != std::string::npos);
+  CHECK(report.error().message.find("references are pooled, so give references of one skeleton") != std::string::npos);
+  // An input sharing no joint name with the references cannot be compared.
+  request.inputs = {dir.file("genea.bvh")};
+  request.references = {kTake};
+  report = evaluate_gestures(request);
+  REQUIRE_FALSE(report.ok());
+  CHECK(report.error().message.find("shares no joint (by name) with the references") != std::string::npos);
   CHECK_FALSE(evaluate_gestures(GestureEvalRequest{}).ok());
+}
+
+TEST_CASE("evaluate_gestures over skeletons: diversity per joint set, references compared on the joints both have") {
+  test::TempDir dir;
+  Expected<Bvh> take = read_bvh(kTake);
+  REQUIRE(take.ok());
+  Bvh other = test::genea_skeleton();
+  test::synthesise_smooth_motion(other, 40, 20);
+  REQUIRE(write_bvh(dir.file("genea.bvh"), other).ok());
+  // Diversity: the two Trinity takes together, the GENEA clip alone has no pair.
+  GestureEvalRequest request;
+  request.inputs = {kTake, dir.file("genea.bvh"), kOther};
+  Expected<GestureEvalReport> report = evaluate_gestures(request);
+  REQUIRE_MESSAGE(report.ok(), (report.ok() ? "" : report.error().to_string()));
+  CHECK_FALSE(report->diversity.has_value());
+  REQUIRE(report->diversity_groups.size() == 1);
+  CHECK(report->diversity_groups[0].files == std::vector<std::string>{kTake, kOther});
+  Expected<Bvh> other_take = read_bvh(kOther);
+  REQUIRE(other_take.ok());
+  const metrics::JointPositions a = metrics::joint_positions(*take), b = metrics::joint_positions(*other_take);
+  CHECK(report->diversity_groups[0].diversity == doctest::Approx(metrics::diversity({&a, &b})));
+  CHECK(report->notes.back().find("the inputs have 2 joint sets") != std::string::npos);
+  // A reference of fewer joints: the input is compared on the joints both have, which the report lists.
+  const std::optional<JointSubset> subset = joint_subset_preset("trinity-upper");
+  REQUIRE(subset);
+  Expected<Bvh> upper = select_joints(*other_take, *subset, kOther);
+  REQUIRE(upper.ok());
+  REQUIRE(write_bvh(dir.file("upper.bvh"), *upper).ok());
+  request.inputs = {kTake};
+  request.references = {dir.file("upper.bvh")};
+  report = evaluate_gestures(request);
+  REQUIRE_MESSAGE(report.ok(), (report.ok() ? "" : report.error().to_string()));
+  const GestureClipResult& r = report->inputs[0];
+  const metrics::JointPositions reference = metrics::joint_positions(*upper);
+  CHECK(r.compared_joints == reference.names);  // the upper body's joints are all in the full take
+  Expected<metrics::JointPositions> common = metrics::select_joint_positions(a, reference.names, kTake, "test");
+  REQUIRE(common.ok());
+  metrics::Histogram input_histogram(metrics::default_velocity_bins()), reference_histogram(metrics::default_velocity_bins());
+  metrics::accumulate(input_histogram, *common, 1);
+  metrics::accumulate(reference_histogram, reference, 1);
+  CHECK(*r.velocity_hellinger == doctest::Approx(metrics::hellinger_distance(input_histogram.counts, reference_histogram.counts)));
+  CHECK_FALSE(report->pooled_velocity_hellinger.has_value());
+  const nlohmann::json json = nlohmann::json::parse(gesture_report_json(request, *report));
+  CHECK(json.at("inputs")[0].at("compared_joints").size() == reference.names.size());
 }
 
 TEST_CASE("evaluate_gestures at --fps: every clip resampled first, as resample_to_fps does; GENEA's 30 fps jerk") {

@@ -70,6 +70,17 @@ struct GestureClipResult {
   std::optional<metrics::SeamRatio> seam;         ///< with seam_every
   std::optional<double> beat_alignment;           ///< with audio
   std::size_t motion_beats = 0;
+  /// With references of another joint set: the joints (by name) both have, on which the Hellinger
+  /// distances were computed; empty when the joint sets are the same.
+  std::vector<std::string> compared_joints;
+};
+
+/// The diversity of the inputs that share one joint set (names in order): diversity is only
+/// defined between clips of one skeleton.
+struct DiversityGroup {
+  std::vector<std::string> files;  ///< the inputs of the group (2 or more)
+  int joints = 0;                  ///< their joint count
+  double diversity = 0;            ///< mean pairwise joint distance, units
 };
 
 /// Everything `bvhtok eval` reports.
@@ -80,7 +91,8 @@ struct GestureEvalReport {
   std::vector<int> chunk_frames;           ///< the FGD model's chunk lengths (empty without FGD)
   std::vector<long> reference_chunks;      ///< reference chunks per chunk length
   std::vector<double> pooled_fgd;          ///< FGD of all inputs pooled, per chunk length
-  std::optional<double> diversity;         ///< mean pairwise joint distance, with 2 or more inputs (units)
+  std::optional<double> diversity;         ///< mean pairwise joint distance, when all inputs (2 or more) share a skeleton (units)
+  std::vector<DiversityGroup> diversity_groups;  ///< per joint set with 2 or more inputs, when the inputs have several
   std::vector<std::string> notes;          ///< caveats worth printing (a rank-deficient reference covariance)
   /// With references: the Hellinger distances of all inputs' histograms summed (a system's clips pooled,
   /// as GENEA reports them) against the pooled reference.
@@ -89,7 +101,10 @@ struct GestureEvalReport {
 
 /// Reads every clip (BVH warnings go to `warn`), measures them and, with a request.fgd, embeds each
 /// input and reference once. Errors name the file: a clip of fewer than 4 frames, unreadable audio,
-/// inputs of different skeletons (diversity needs one), a clip lacking the FGD model's joints.
+/// references of different joint sets (they are pooled), an input sharing no joint with the
+/// references, a clip lacking the FGD model's joints. An input of another joint set than the
+/// references is compared on the joints both have (by name; noted); diversity is computed among the
+/// inputs of each joint set.
 Expected<GestureEvalReport> evaluate_gestures(const GestureEvalRequest& request,
                                               const std::function<void(const Error&)>& warn = {});
 
