@@ -124,6 +124,11 @@ textgrid_short < "$TAKES/trn/tsv/demo_000.tsv" > in/takes_tg/trn/tsv/demo_000.Te
 textgrid_short < in/L1.tsv > in/takes_tg/val/tsv/demo_001.TextGrid
 rm in/takes_tg/trn/tsv/demo_000.tsv in/takes_tg/val/tsv/demo_001.tsv
 
+# Motion capture without speech: a folder of BVH files; a clip of another skeleton (GENEA's rest pose, 5 frames)
+mkdir -p in/mocap && cp in/T.bvh in/mocap/a.bvh && cp in/T.bvh in/mocap/b.bvh
+awk '/^Frames:/ { print "Frames: 5"; next } { print } /^Frame Time:/ { getline row; for (i = 0; i < 5; i++) print row; exit }' \
+  "$ROOT/../shared/data/genea2022_skeleton/genea2022_baseline_pipe_skeleton_restpose_1frame.bvh" > in/genea.bvh
+
 # Folders of takes with one broken take (demo_002, a copy of demo_000) among the good ones
 make_bad_takes() {  # NAME -> in/NAME with trn/*/demo_002.*
   cp -r "$TAKES" "in/$1"
@@ -398,6 +403,13 @@ t eval_vmax_inf   2 - eval in/T.bvh --velocity-max inf
 t eval_amax_nan   2 - eval in/T.bvh --acceleration-max nan
 t eval_bins_0     2 - eval in/T.bvh --bins 0
 t eval_seam_0     2 - eval in/T.bvh --seam-every 0
+t eval_fps_nan    2 - eval in/T.bvh --fps nan
+t eval_fps_1e6    2 - eval in/T.bvh --fps 1e6
+t eval_fps_tiny   1 has:at\ least\ 4 eval in/T.bvh --fps 0.2     # 10 s at 0.2 fps: 2 frames; jerk needs 4
+t eval_preset_bad 2 - eval in/T.bvh --preset genea2099
+t eval_preset_fps 2 - eval in/T.bvh --preset genea2022 --fps 30
+t eval_preset_trinity 1 has:p_r_scap eval in/T.bvh --preset genea2022
+t eval_ref_mixed  1 has:one\ skeleton eval in/T.bvh --reference in/T.bvh "$W/in/genea.bvh"
 t ff_fps_nan      2 - from-features in/T.bvh --skeleton in/T.bvh -o out/o.bvh --fps nan
 
 # --- windows: overflow of start + step, zero and negative sizes
@@ -411,6 +423,8 @@ t clean_window_0   2 - clean in/T.bvh -o out/o.bvh --joints $U --window 0
 t clean_window_neg 2 - clean in/T.bvh -o out/o.bvh --joints $U --window -1
 t clean_window_max 0 - clean in/T.bvh -o out/o.bvh --joints $U --window 2147483647 --transcript in/T.tsv
 t clean_minw_neg   2 - clean in/T.bvh -o out/o.bvh --joints $U --min-words -1
+t ds_motion_only   0 maxl:10,exists:out/ds/index.json,absent:out/ds/audio.npy dataset build in/mocap -o out/ds --joints $U --motion-only
+t ds_no_speech     1 maxl:10,has:--motion-only,absent:out/ds dataset build in/mocap -o out/ds --joints $U
 t ds_step_max      0 maxl:10,exists:out/ds/index.json dataset build in/takes -o out/ds --joints $U --step 2147483647 --min-words 0
 
 # --- unbounded sizes in dataset build (bad flag values: 2; nothing left behind)
