@@ -20,11 +20,11 @@
 # at once (FUZZ_JOBS to limit), and each harness linked with -fsanitize=fuzzer:
 #   harness     reader(s)                          sources besides the harness and base/src/*.cpp    max_len
 #   bvh         parse_bvh (+ writer, FK, subsets)  skeleton/src/*.cpp                                4096
-#   transcript  parse_transcript_tsv/_json         motion/src/transcript.cpp skeleton/src/*.cpp      4096
+#   transcript  parse_transcript_tsv/_json         motion/src/{transcript,textgrid}.cpp skeleton/...  4096
 #   textgrid    parse_textgrid (+ tier choice)     motion/src/{textgrid,transcript}.cpp skeleton/...  4096
 #   wav         read_audio, read_audio_at          audio/src/audio.cpp (+ -lsndfile -lsoxr)          16384
 #   tokens      read_token_file (+ writer)         pipeline/src/tokens.cpp and what it links against: 8192
-#                                                  10 motion/src files, skeleton/src/*.cpp, audio, the
+#                                                  11 motion/src files, skeleton/src/*.cpp, audio, the
 #                                                  plugin Tensor (+ -lsndfile -lsoxr -lz)
 #   model       read_model_file, read_prior_file,  pipeline/src/{model_file,prior_file,fgd_model,      16384
 #               read_fgd_model_file (+ writers)    section_file}.cpp, metrics/src, plugins/src and the
@@ -90,7 +90,7 @@ configure() {
   # What pipeline/src/tokens.cpp links against (found by adding sources until it linked): the dataset
   # cleaning of motion/, which reads audio, transcripts and .npy files, and the plugin Tensor.
   # Plain C++ all of it (no libtorch).
-  local dataset_sources=(motion/src/{dataset,dataset_reader,dataset_index,npy,transcript,root,window,model_features,mirror,resample}.cpp
+  local dataset_sources=(motion/src/{dataset,dataset_reader,dataset_index,npy,transcript,textgrid,root,window,model_features,mirror,resample}.cpp
                          skeleton/src/*.cpp audio/src/audio.cpp plugins/src/tensor.cpp)
   case "$1" in
     bvh)
@@ -103,7 +103,8 @@ configure() {
       dict=tests/fuzz/bvh.dict
       ;;
     transcript)
-      sources=(tests/fuzz/fuzz_transcript_reader.cpp motion/src/transcript.cpp skeleton/src/*.cpp base/src/*.cpp)
+      sources=(tests/fuzz/fuzz_transcript_reader.cpp motion/src/transcript.cpp motion/src/textgrid.cpp skeleton/src/*.cpp
+               base/src/*.cpp)
       seed_dirs=(tests/fuzz/transcript_seeds data tests/corpus)
       seed_find=(\( -name '*.tsv' -o -name '*.json' \))
       dict=tests/fuzz/transcript_seeds/transcript.dict  # beside the seeds, not one of them
