@@ -35,7 +35,7 @@ class ValueReader {
     double v = 0;
     const auto [ptr, ec] = std::from_chars(word.data(), word.data() + word.size(), v);
     if (ec != std::errc() || ptr != word.data() + word.size() || !std::isfinite(v))
-      return error_here(what + " must be a finite number, not " + quote(word));
+      return error_at_value(what + " must be a finite number, not " + quote(word));
     out = v + 0.0;  // -0 -> +0
     return {};
   }
@@ -47,9 +47,9 @@ class ValueReader {
     unsigned long long v = 0;
     const auto [ptr, ec] = std::from_chars(word.data(), word.data() + word.size(), v);
     if (ec != std::errc() || ptr != word.data() + word.size())
-      return error_here(what + " must be a whole number of at least 0, not " + quote(word));
+      return error_at_value(what + " must be a whole number of at least 0, not " + quote(word));
     if (v > most)
-      return error_here(what + " is " + std::to_string(v) + ", more than the rest of the file can hold (" +
+      return error_at_value(what + " is " + std::to_string(v) + ", more than the rest of the file can hold (" +
                         std::to_string(most) + ")");
     out = static_cast<std::size_t>(v);
     return {};
@@ -86,7 +86,7 @@ class ValueReader {
     if (Status s = expect(Kind::flag, what); !s) return s;
     const std::string_view word = take_word();
     if (word != "<exists>" && word != "<absent>")
-      return error_here(what + " must be <exists> or <absent>, not " + quote(word));
+      return error_at_value(what + " must be <exists> or <absent>, not " + quote(word));
     exists = word == "<exists>";
     return {};
   }
@@ -94,7 +94,7 @@ class ValueReader {
   int line() const { return value_line_; }
   int column() const { return value_column_; }
   /// An error at the value read last.
-  Error error_at_value(const std::string& message) const { return error_here(message); }
+  Error error_at_value(const std::string& message) const { return Error{file_, value_line_, value_column_, message}; }
   std::size_t remaining() const { return text_.size() - pos_; }
 
  private:
@@ -115,7 +115,7 @@ class ValueReader {
     const Kind found = skip_to_value();
     if (found == want) return {};
     if (found == Kind::end) return error_at_position("the file ends where " + what + " should be (truncated?)");
-    return error_here("found " + std::string(kind_name(found)) + " where " + what + " (" + kind_name(want) + ") should be");
+    return error_at_value("found " + std::string(kind_name(found)) + " where " + what + " (" + kind_name(want) + ") should be");
   }
 
   Kind skip_to_value() {
@@ -157,7 +157,6 @@ class ValueReader {
     pos_ = at;
   }
 
-  Error error_here(const std::string& message) const { return Error{file_, value_line_, value_column_, message}; }
   Error error_at_position(const std::string& message) const {
     return Error{file_, line_, static_cast<int>(pos_ - line_start_) + 1, message};
   }

@@ -184,17 +184,12 @@ void measure_diversity(GestureEvalReport& report) {
   }
 }
 
-// Everything measured of one input clip but FGD.
-void measure_input(const GestureEvalRequest& request, const std::vector<double>& onsets, const GestureEvalReport& report,
-                   GestureClipResult& r) {
+// Everything measured of one input clip but FGD and the distances to the references.
+void measure_input(const GestureEvalRequest& request, const std::vector<double>& onsets, GestureClipResult& r) {
   r.jerk = metrics::jerk(r.clip);
   r.acceleration = metrics::acceleration(r.clip);
   metrics::accumulate(r.velocity, r.clip, 1);
   metrics::accumulate(r.acceleration_histogram, r.clip, 2);
-  if (!request.references.empty()) {
-    r.velocity_hellinger = metrics::hellinger_distance(r.velocity.counts, report.reference_velocity.counts);
-    r.acceleration_hellinger = metrics::hellinger_distance(r.acceleration_histogram.counts, report.reference_acceleration.counts);
-  }
   if (request.seam_every > 0) r.seam = metrics::seam_jerk_ratio(r.clip, request.seam_every, request.seam_first);
   if (!request.audio.empty()) {
     const std::vector<int> beats = metrics::motion_beats(r.clip);
@@ -281,8 +276,11 @@ Expected<GestureEvalReport> evaluate_gestures(const GestureEvalRequest& request,
   bool all_match = true;
   for (std::size_t i = 0; i < report.inputs.size(); ++i) {
     GestureClipResult& r = report.inputs[i];
-    measure_input(request, onsets, report, r);
-    if (!references.empty() && r.clip.names != references.front().names) {
+    measure_input(request, onsets, r);
+    if (!references.empty() && r.clip.names == references.front().names) {
+      r.velocity_hellinger = metrics::hellinger_distance(r.velocity.counts, report.reference_velocity.counts);
+      r.acceleration_hellinger = metrics::hellinger_distance(r.acceleration_histogram.counts, report.reference_acceleration.counts);
+    } else if (!references.empty()) {
       if (Status s = compare_on_common_joints(request, references, r); !s) return s.error();
       report.notes.push_back(r.file + " has other joints than the references: its Hellinger distances compare the " +
                              std::to_string(r.compared_joints.size()) + " joints both have (of its " +
