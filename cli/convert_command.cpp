@@ -134,7 +134,7 @@ void add_convert_command(CLI::App& app, Runner& run) {
                   "interpolate (slerp, any ratio; default) or decimate (every n-th frame, integer ratios only)")
       ->check(CLI::IsMember({"interpolate", "decimate"}));
   cmd->add_option("--joints", flags->joints,
-                  "Joint subset: a preset (twh-upper, twh-full, trinity-upper, trinity-full) or a YAML file");
+                  "Joint subset: a preset (" + joint_preset_list() + ") or a YAML file");
   cmd->add_option("--features", flags->features,
                   "Also write the T x J x 6 float32 .npy feature file here (a directory for directory input)");
   cmd->add_flag("--root-position", flags->root_positions,

@@ -121,9 +121,12 @@ void add_dataset_command(CLI::App& app, Runner& run) {
       "build", "Clean every take of a GENEA-style folder (BVH + TSV/JSON/TextGrid transcript + WAV) into windows of features, "
                "audio and word ids: resampled, joint subset, root mode, windows with too few words dropped.");
   build->footer(
-      "Input layout: DIR/{trn,val}/{bvh,tsv,wav}/NAME.* (any split names), or NAME.bvh, NAME.tsv and NAME.wav in one\n"
-      "folder (split 'trn'); a transcript may be NAME.tsv, NAME.json or NAME.TextGrid (Praat). Speakers come from\n"
-      "metadata CSV files (fname,has_finger,speaker_id) in DIR or a split.\n"
+      "Input layout: DIR/{trn,val}/{bvh,tsv,wav}/NAME.* (any split names); NAME.bvh, NAME.tsv and NAME.wav in one\n"
+      "folder (split 'trn'); or BEAT's speaker folders, DIR/1/1_wayne_0_1_1.{bvh,TextGrid,wav} (speaker from the name\n"
+      "or the folder; BEAT's .json, .csv and .txt annotations are not read). A transcript may be NAME.tsv,\n"
+      "NAME.TextGrid (Praat) or NAME.json. Speakers come from metadata CSV files (fname,has_finger,speaker_id) in DIR\n"
+      "or a split. Every take must have the first take's skeleton (after --joints); takes of another rig or rest\n"
+      "pose are refused, not retargeted.\n"
       "Output: windows.npy (N x window x P float32), audio.npy (N x samples int16), word_ids.npy (N x window int32),\n"
       "mean.npy, std.npy, vocab.json, index.json, skeletons/; see data-spec/dataset.md. A broken take is reported and\n"
       "skipped (exit code 1 at the end), or fatal with --strict. The directory appears only when complete.\n"
@@ -133,10 +136,11 @@ void add_dataset_command(CLI::App& app, Runner& run) {
       "Examples:\n"
       "  bvhtok dataset build genea2022 -o data/upper --joints twh-upper\n"
       "  bvhtok dataset build my_mocap/ -o data/mocap --joints twh-upper --motion-only   (a folder of BVH files)\n"
+      "  bvhtok dataset build beat_english_v0.2.1 -o data/beat --joints beat-upper-fingers   (BEAT, 120 fps -> 20)\n"
       "  bvhtok dataset build takes/ -o data/full --joints twh-full --root velocity --mirror --jobs 2");
   build->add_option("input", flags->input, "Folder of takes")->required()->check(kInputFolder);
   build->add_option("-o,--output", flags->output, "Dataset directory to create")->required();
-  build->add_option("--joints", flags->joints, "Joint subset: a preset (twh-upper, twh-full, trinity-upper, trinity-full) or a YAML file")->required();
+  build->add_option("--joints", flags->joints, "Joint subset: a preset (" + joint_preset_list() + ") or a YAML file")->required();
   build->add_option("--fps", flags->fps, "Frame rate of the windows (default 20)")->check(kFrameRate);
   build->add_option("--window", flags->window, "Window length in frames (default 64)")->check(CLI::PositiveNumber);
   build->add_option("--step", flags->step, "Frames between window starts (default 10)")->check(CLI::PositiveNumber);

@@ -29,8 +29,8 @@ struct EvalCommandOptions {
   std::string fgd;   ///< FGD model file (bvhtok eval train-fgd)
   std::vector<std::string> plugins;
   int bins = 50;
-  double velocity_max = metrics::default_velocity_bins().max;
-  double acceleration_max = metrics::default_acceleration_bins().max;
+  double velocity_max = 0;      ///< 0: chosen from the references' motion (or the inputs')
+  double acceleration_max = 0;  ///< likewise
   double fps = 0;  ///< 0: each clip at its own rate
   std::string preset;  ///< a benchmark's definitions (genea2022)
 };
@@ -164,10 +164,11 @@ void add_eval_command(CLI::App& app, Runner& run) {
       ->check(kFrameRate);
   CLI::Option* bins = cmd->add_option("--bins", options->bins, "Histogram bins (default 50)")->check(CLI::Range(1, 100000));
   CLI::Option* velocity_max =
-      cmd->add_option("--velocity-max", options->velocity_max, "Upper edge of the speed histogram, units/s (default 500)")
+      cmd->add_option("--velocity-max", options->velocity_max, "Upper edge of the speed histogram, units/s (default: the references' 99th percentile, or the "
+                      "inputs' without references, rounded up to 1, 2, 2.5 or 5 x 10^k)")
           ->check(CLI::PositiveNumber);
   CLI::Option* acceleration_max = cmd->add_option("--acceleration-max", options->acceleration_max,
-                                                  "Upper edge of the acceleration histogram, units/s^2 (default 10000)")
+                                                  "Upper edge of the acceleration histogram, units/s^2 (default: chosen as --velocity-max's)")
                                       ->check(CLI::PositiveNumber);
   std::string presets = "Measure as a benchmark did:";
   for (const std::string& name : gesture_eval_preset_names())

@@ -5,6 +5,7 @@
 #include <thread>
 
 #include "bvhtok/pipeline/fgd_model.hpp"
+#include "bvhtok/pipeline/gesture_eval.hpp"
 #include "bvhtok/skeleton/joint_subset.hpp"
 #include "commands.hpp"
 #include "progress.hpp"
@@ -18,6 +19,7 @@ struct FgdTrainFlags {
   std::string output, joints, embedder = "fgd-conv", config;
   double fps = 20;
   std::vector<int> chunks{30, 60, 90};
+  std::string preset;  ///< an eval preset's rate, joints and chunk lengths (genea2022)
   long steps = 3000;
   unsigned seed = 0, threads = std::max(1u, std::thread::hardware_concurrency());
 };
@@ -39,6 +41,11 @@ int run_fgd_train(const FgdTrainFlags& flags) {
     JointSubset subset;
     if (!value_or_report(resolve_joint_subset(flags.joints), subset)) return kExitUsage;
     request.joints = subset.joints;
+  }
+  if (const GestureEvalPreset* preset = flags.preset.empty() ? nullptr : find_gesture_eval_preset(flags.preset)) {
+    request.fps = preset->fps;
+    request.chunk_frames = preset->fgd_chunk_frames;
+    request.joints = preset->joints;
   }
   if (!read_config_file(flags.config, request.config_yaml)) return kExitInputError;
   TrainingProgressLine line;
@@ -81,16 +88,33 @@ void add_fgd_train_command(CLI::App& eval, Runner& run) {
       "Examples:\n"
       "  bvhtok eval train-fgd genea/trn/bvh -o genea-upper.fgd --joints twh-upper\n"
       "  bvhtok eval train-fgd takes/ -o fgd.model --chunks 34 --fps 15 --steps 5000\n"
+      "  bvhtok eval train-fgd genea/trn/bvh -o genea2022.fgd --preset genea2022   (GENEA's 1, 2, 3 s at 30 fps)\n"
       "  bvhtok eval gen.bvh --reference genea/val/bvh/*.bvh --fgd genea-upper.fgd");
   cmd->add_option("inputs", flags->inputs, "BVH files or folders (searched recursively for *.bvh) of natural motion")->required();
   cmd->add_option("-o,--output", flags->output, "FGD model file to write")->required();
-  cmd->add_option("--joints", flags->joints,
-                  "Joints to read: a preset (twh-upper, twh-full, trinity-upper, trinity-full) or a YAML file "
+  CLI::Option* joints = cmd->add_option("--joints", flags->joints,
+                  "Joints to read: a preset (" + joint_preset_list() + ") or a YAML file "
                   "(default: every joint of the first clip)");
-  cmd->add_option("--fps", flags->fps, "Frame rate the clips are resampled to (default 20)")->check(kFrameRate);
-  cmd->add_option("--chunks", flags->chunks, "Chunk lengths in frames, comma-separated (default 30,60,90: GENEA's)")
-      ->delimiter(',')
-      ->check(CLI::Range(4, 100000));
+  CLI::Option* fps = cmd->add_option("--fps", flags->fps, "Frame rate the clips are resampled to (default 20)")->check(kFrameRate);
+  CLI::Option* chunks =
+      cmd->add_option("--chunks", flags->chunks,
+                      "Chunk lengths in frames at --fps, comma-separated (default 30,60,90: GENEA's lengths, which are "
+                      "1, 2 and 3 s only at --fps 30)")
+          ->delimiter(',')
+          ->check(CLI::Range(4, 100000));
+  std::string presets;
+  for (const std::string& name : gesture_eval_preset_names()) {
+    const GestureEvalPreset& p = *find_gesture_eval_preset(name);
+    std::string lengths;
+    for (int f : p.fgd_chunk_frames) lengths += (lengths.empty() ? "" : ",") + std::to_string(f);
+    presets += (presets.empty() ? "" : "; ") + name + ": " + shortest_decimal(p.fps) + " fps, chunks " + lengths + ", its " +
+               std::to_string(p.joints.size()) + " joints";
+  }
+  cmd->add_option("--preset", flags->preset, "Train for `bvhtok eval --preset NAME` (" + presets + ")")
+      ->check(CLI::IsMember(gesture_eval_preset_names()))
+      ->excludes(fps)
+      ->excludes(chunks)
+      ->excludes(joints);
   cmd->add_option("--steps", flags->steps, "Training steps (default 3000)")->check(CLI::PositiveNumber);
   cmd->add_option("--seed", flags->seed, "Random seed (default 0; bit-reproducible on one thread)");
   cmd->add_option("--threads", flags->threads, "Compute threads (default: all cores)")->check(CLI::PositiveNumber);

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "bvhtok/base/limits.hpp"
+#include "bvhtok/skeleton/joint_subset.hpp"
 
 namespace bvhtok::cli {
 
@@ -42,5 +43,11 @@ const CLI::Validator kFrameRate = CLI::Range(kMinFrameRate, kMaxFrameRate, "fram
 const CLI::Validator kAudioRate = CLI::Range(kMinAudioRate, kMaxAudioRate, "sample rate");
 
 bool input_was_refused() { return refused; }
+
+std::string joint_preset_list() {
+  std::string out;
+  for (const std::string& name : joint_subset_preset_names()) out += (out.empty() ? "" : ", ") + name;
+  return out;
+}
 
 }  // namespace bvhtok::cli

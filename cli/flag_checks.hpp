@@ -5,6 +5,8 @@
 
 #include <CLI/CLI.hpp>
 
+#include <string>
+
 namespace bvhtok::cli {
 
 /// An existing, readable file (not a folder).
@@ -18,6 +20,9 @@ extern const CLI::Validator kInputPath;
 extern const CLI::Validator kFrameRate;
 /// An audio sample rate in Hz within kMinAudioRate .. kMaxAudioRate.
 extern const CLI::Validator kAudioRate;
+
+/// The joint subset presets for help texts: "twh-upper, twh-full, ..., beat-full-fingers".
+std::string joint_preset_list();
 
 /// True once one of the validators above refused a path (main() then exits 1 instead of 2).
 bool input_was_refused();

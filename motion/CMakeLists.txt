@@ -11,6 +11,7 @@ bvhtok_module(motion
   src/window.cpp
   src/root.cpp
   src/mirror.cpp
+  src/take_files.cpp
   src/dataset.cpp
   src/dataset_index.cpp
   src/dataset_info.cpp

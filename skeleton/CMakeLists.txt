@@ -8,5 +8,6 @@ bvhtok_module(skeleton
   src/pose.cpp
   src/forward_kinematics.cpp
   src/joint_subset.cpp
+  src/skeleton_compare.cpp
 )
 target_link_libraries(bvhtok_skeleton PUBLIC bvhtok::base Eigen3::Eigen PRIVATE yaml-cpp)

@@ -44,6 +44,7 @@ bvhtok_test(motion_tests
   motion/root_test.cpp
   motion/mirror_test.cpp
   motion/dataset_test.cpp
+  motion/beat_layout_test.cpp
   motion/word_vectors_test.cpp)
 bvhtok_test(audio_tests
   audio/audio_test.cpp)

@@ -51,4 +51,9 @@ struct TempDir {
 /// `amplitude_degrees`; position channels keep their frame-0 value plus, on the first root, a slow drift.
 void synthesise_smooth_motion(Bvh& bvh, int frames, double amplitude_degrees, unsigned seed = 1);
 
+/// A SYNTHETIC skeleton with BEAT (v1)'s 75 joint names, hierarchy and channel layout (ROOT Hips with 6
+/// channels, every other joint `Zrotation Xrotation Yrotation`; 228 channels), Y up, facing +Z, in a
+/// T-pose with made-up offsets in centimetres (not measured from any BEAT file). 0 frames, 120 fps.
+Bvh beat_like_skeleton();
+
 }  // namespace bvhtok::test

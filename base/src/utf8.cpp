@@ -103,5 +103,12 @@ std::string utf8_from_utf16(std::string_view bytes, bool big_endian) {
   return out;
 }
 
+std::string ascii_lower(std::string_view text) {
+  std::string out(text);
+  for (char& c : out)
+    if (c >= 'A' && c <= 'Z') c = static_cast<char>(c - 'A' + 'a');
+  return out;
+}
+
 }  // namespace base
 }  // namespace bvhtok

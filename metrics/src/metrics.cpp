@@ -111,6 +111,50 @@ DerivativeStats acceleration(const JointPositions& clip) { return derivative_sta
 HistogramOptions default_velocity_bins() { return {50, 500.0}; }
 HistogramOptions default_acceleration_bins() { return {50, 10000.0}; }
 
+namespace {
+
+// The smallest of 1, 2, 2.5, 5 times a power of ten that is >= x (x > 0).
+double round_up_to_nice(double x) {
+  const double power = std::pow(10.0, std::floor(std::log10(x)));
+  for (double m : {1.0, 2.0, 2.5, 5.0, 10.0})
+    if (m * power >= x * (1 - 1e-12)) return m * power;
+  return 10 * power;
+}
+
+}  // namespace
+
+HistogramOptions bins_for_motion(const std::vector<const JointPositions*>& clips, int order, int bins, double quantile) {
+  check_order(order);
+  if (bins < 1) throw std::invalid_argument("a histogram needs at least one bin");
+  if (!(quantile > 0 && quantile <= 1)) throw std::invalid_argument("a quantile must lie in (0, 1]");
+  // Norms counted in log-spaced bins from 1e-9 to 1e12 (about 0.5 % wide); 0 and tinier in bin 0.
+  constexpr int kLogBins = 10000;
+  constexpr double kLowest = -9, kHighest = 12;
+  std::vector<double> counts(kLogBins, 0.0);
+  double total = 0;
+  for (const JointPositions* clip : clips) {
+    const int samples = clip->frames - order;
+    const double scale = std::pow(clip->fps, order);
+    for (int t = 0; t < samples; ++t)
+      for (int j = 0; j < clip->joints; ++j) {
+        const double v = difference_norm(*clip, order, t, j, scale);
+        const double at = v > 0 ? (std::log10(v) - kLowest) / (kHighest - kLowest) * kLogBins : 0;
+        counts[static_cast<std::size_t>(std::clamp(at, 0.0, kLogBins - 1.0))] += 1;
+        total += 1;
+      }
+  }
+  double seen = 0;
+  for (int b = 0; b < kLogBins && total > 0; ++b) {
+    seen += counts[static_cast<std::size_t>(b)];
+    if (seen >= quantile * total) {
+      if (b == 0) break;  // (almost) no motion
+      const double upper_edge = std::pow(10.0, kLowest + (kHighest - kLowest) * (b + 1) / kLogBins);
+      return {bins, round_up_to_nice(upper_edge)};
+    }
+  }
+  return {bins, 1.0};
+}
+
 Histogram::Histogram(HistogramOptions options) : bins(options) {
   if (options.bins < 1) throw std::invalid_argument("a histogram needs at least one bin");
   if (!(options.max > 0)) throw std::invalid_argument("a histogram's upper edge must be > 0");

@@ -27,6 +27,7 @@
 #include "bvhtok/skeleton/bvh_reader.hpp"
 #include "bvhtok/skeleton/bvh_writer.hpp"
 #include "bvhtok/skeleton/forward_kinematics.hpp"
+#include "bvhtok/skeleton/skeleton_compare.hpp"
 
 namespace bvhtok {
 inline namespace motion {
@@ -35,57 +36,6 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 
 namespace {
-
-const char* const kTranscriptExtensions[] = {".tsv", ".json", ".textgrid"};
-
-std::string lower(std::string s) {
-  std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  return s;
-}
-
-// Files of `dir` (not recursive) by lower-case extension -> stem -> path.
-std::map<std::string, std::map<std::string, std::string>> files_by_extension(const fs::path& dir) {
-  std::map<std::string, std::map<std::string, std::string>> out;
-  std::error_code ec;
-  if (!fs::is_directory(dir, ec)) return out;
-  for (const auto& e : fs::directory_iterator(dir, ec))
-    if (e.is_regular_file()) out[lower(e.path().extension().string())][e.path().stem().string()] = e.path().string();
-  return out;
-}
-
-// Speakers from metadata CSV files (fname,has_finger,speaker_id) in `dir`.
-void read_speakers(const fs::path& dir, std::map<std::string, std::string>& speakers) {
-  const auto csv = files_by_extension(dir)[".csv"];  // a copy: the map returned is a temporary
-  for (const auto& [stem, path] : csv) {
-    std::ifstream in(path);
-    remember_input(path);
-    std::string line;
-    while (std::getline(in, line)) {
-      if (!line.empty() && line.back() == '\r') line.pop_back();
-      const std::size_t a = line.find(','), b = a == std::string::npos ? a : line.find(',', a + 1);
-      if (b == std::string::npos) continue;
-      speakers[fs::path(line.substr(0, a)).stem().string()] = line.substr(b + 1);
-    }
-  }
-}
-
-void add_takes(const fs::path& bvh_dir, const fs::path& tsv_dir, const fs::path& wav_dir, const std::string& split,
-               const std::map<std::string, std::string>& speakers, std::vector<TakeFiles>& out) {
-  auto bvhs = files_by_extension(bvh_dir)[".bvh"];
-  auto transcripts = files_by_extension(tsv_dir);
-  auto wavs = files_by_extension(wav_dir)[".wav"];
-  for (const auto& [stem, path] : bvhs) {
-    TakeFiles take;
-    take.name = stem;
-    take.split = split;
-    take.bvh = path;
-    for (const char* ext : kTranscriptExtensions)
-      if (take.transcript.empty() && transcripts[ext].count(stem)) take.transcript = transcripts[ext][stem];
-    if (wavs.count(stem)) take.audio = wavs[stem];
-    if (auto it = speakers.find(stem); it != speakers.end()) take.speaker = it->second;
-    out.push_back(std::move(take));
-  }
-}
 
 // One take, cleaned, in memory until written.
 struct TakeData {
@@ -96,6 +46,7 @@ struct TakeData {
   Transcript transcript;
   LargeVector<std::int16_t> audio;  // options.audio_rate, 16-bit PCM (converted once, sliced per window)
   Bvh skeleton;                 // the cleaned skeleton, 0 frames
+  std::string bvh_path;         // the take's motion file, for messages
   std::vector<std::string> joint_names;
 };
 
@@ -105,7 +56,7 @@ Error fail_take(const TakeFiles& take, std::string message) { return file_error(
 // is optional: without one the take conditions on audio alone).
 std::string missing_speech(const TakeFiles& take) {
   if (!take.audio.empty()) return "";
-  if (take.transcript.empty()) return "no audio (" + take.name + ".wav) and no transcript (" + take.name + ".tsv, .json or .TextGrid) for this take";
+  if (take.transcript.empty()) return "no audio (" + take.name + ".wav) and no transcript (" + take.name + ".tsv, .TextGrid or .json) for this take";
   return "no audio (" + take.name + ".wav) for this take";
 }
 
@@ -118,7 +69,7 @@ Status read_speech(const TakeFiles& take, const DatasetOptions& options, TakeDat
     data.report.has_transcript = true;
   } else {
     data.report.warnings.push_back(take.bvh + ": note: no transcript (" + take.name +
-                                   ".tsv, .json or .TextGrid): its windows skip the word filter and condition on audio alone");
+                                   ".tsv, .TextGrid or .json): its windows skip the word filter and condition on audio alone");
   }
   Expected<Audio> audio = read_audio_at(take.audio, options.audio_rate);
   if (!audio) return audio.error();
@@ -160,6 +111,7 @@ Expected<TakeData> process_take(const TakeFiles& take, bool mirrored, const Data
   data.report.name = mirrored ? take.name + "~mirror" : take.name;
   data.report.split = take.split;
   data.report.speaker = take.speaker;
+  data.bvh_path = take.bvh;
   if (!options.motion_only)
     if (const std::string why = missing_speech(take); !why.empty()) return fail_take(take, why);
   BvhReadOptions read;
@@ -221,10 +173,10 @@ class DatasetWriter {
       }
       sum_.assign(static_cast<std::size_t>(feature_size_), 0.0);
       sum_squares_ = sum_;
+      first_skeleton_ = take.skeleton.skeleton;
+      first_take_ = take.bvh_path;
     }
-    if (take.feature_size != feature_size_)
-      return file_error(take.report.name, "feature size " + std::to_string(take.feature_size) +
-                                                " differs from the dataset's " + std::to_string(feature_size_));
+    if (Status s = check_same_skeleton(take); !s) return s;
     const std::string skeleton_file = "skeletons/" + take.report.name + ".bvh";
     if (Status s = write_bvh((dir_ / skeleton_file).string(), take.skeleton); !s) return s;
     json entry = {{"name", take.report.name}, {"split", take.report.split}, {"speaker", take.report.speaker},
@@ -280,6 +232,19 @@ class DatasetWriter {
   }
 
  private:
+  // Every take's cleaned skeleton must be the first one's (skeleton_difference): its features mean
+  // other poses otherwise, and no take is retargeted yet.
+  Status check_same_skeleton(const TakeData& take) const {
+    const std::string name = take.report.name.size() > 7 && take.report.name.compare(take.report.name.size() - 7, 7, "~mirror") == 0
+                                 ? "its mirrored copy" : "this take";
+    const std::string difference = skeleton_difference(first_skeleton_, take.skeleton.skeleton, first_take_, name);
+    if (difference.empty() && take.feature_size == feature_size_) return {};
+    return file_error(take.bvh_path, "its skeleton (after the joint subset) is not the one of " + first_take_ +
+                                         ", the dataset's first take: " +
+                                         (difference.empty() ? "its features differ in size" : difference) +
+                                         ". Takes are not retargeted onto one skeleton yet: build one dataset per skeleton");
+  }
+
   void accumulate(const float* rows, std::size_t frames) {
     const std::size_t p = sum_.size();
     for (std::size_t f = 0; f < frames; ++f)
@@ -352,6 +317,8 @@ class DatasetWriter {
   std::size_t samples_per_window_ = 0;
   int feature_size_ = 0;
   std::vector<std::string> joint_names_;
+  Skeleton first_skeleton_;
+  std::string first_take_;
   std::optional<NpyStreamWriter> windows_, audio_, words_;
   std::vector<double> sum_, sum_squares_;
   std::size_t training_frames_ = 0;
@@ -466,27 +433,6 @@ void remove_stale_builds(const fs::path& target) {
 }
 
 }  // namespace
-
-Expected<std::vector<TakeFiles>> find_takes(const std::string& dir) {
-  std::error_code ec;
-  if (!fs::is_directory(dir, ec)) return file_error(dir, "not a directory");
-  std::vector<TakeFiles> takes;
-  std::map<std::string, std::string> speakers;
-  read_speakers(dir, speakers);
-  std::vector<fs::path> splits;
-  for (const auto& e : fs::directory_iterator(dir, ec))
-    if (e.is_directory() && fs::is_directory(e.path() / "bvh")) splits.push_back(e.path());
-  std::sort(splits.begin(), splits.end());
-  for (const fs::path& split : splits) {
-    read_speakers(split, speakers);
-    add_takes(split / "bvh", split / "tsv", split / "wav", split.filename().string(), speakers, takes);
-  }
-  if (splits.empty()) add_takes(dir, dir, dir, "trn", speakers, takes);
-  if (takes.empty())
-    return file_error(dir, "no takes found: expected {trn,val}/bvh/NAME.bvh (with tsv/ and wav/ beside bvh/) or "
-                            "NAME.bvh, NAME.tsv and NAME.wav in one folder");
-  return takes;
-}
 
 Expected<DatasetReport> build_dataset(const std::vector<TakeFiles>& takes, const std::string& out_dir,
                                       const DatasetOptions& options,

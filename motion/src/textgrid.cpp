@@ -242,12 +242,6 @@ bool is_blank_text(const std::string& text) {
   return true;
 }
 
-std::string lower(std::string text) {
-  for (char& c : text)
-    if (c >= 'A' && c <= 'Z') c = static_cast<char>(c - 'A' + 'a');
-  return text;
-}
-
 // "'words' (intervals), 'phones' (intervals), 'events' (points)".
 std::string tier_list(const TextGrid& grid) {
   std::string out;
@@ -257,7 +251,7 @@ std::string tier_list(const TextGrid& grid) {
 }
 
 bool names_words(const std::string& name) {
-  const std::string n = lower(name);
+  const std::string n = ascii_lower(name);
   return n == "words" || (n.size() > 8 && n.compare(n.size() - 8, 8, " - words") == 0);
 }
 

@@ -78,7 +78,7 @@ const std::vector<std::string>& genea2022_joints() {
 const std::vector<GestureEvalPreset>& presets() {
   static const std::vector<GestureEvalPreset> all = {
       {"genea2022", "GENEA 2022's numerical evaluation: 30 fps, its 58 joints, 980 bins of 0.05 units/s up to 49", 30.0,
-       genea2022_joints(), {980, 49.0}, {980, 49.0}}};
+       genea2022_joints(), {980, 49.0}, {980, 49.0}, {30, 60, 90}}};
   return all;
 }
 
@@ -94,10 +94,9 @@ ordered_json per_joint(const metrics::JointPositions& clip, const std::vector<do
   return out;
 }
 
-// Reads the references into the pooled histograms and FGD features, keeping their positions (for
-// inputs of another joint set, compared on the joints both have). References must share one joint set.
+// Reads the references' positions and FGD features. References must share one joint set.
 Status measure_references(const GestureEvalRequest& request, const std::function<void(const Error&)>& warn,
-                          GestureEvalReport& report, FgdFeatureSet& reference_features,
+                          FgdFeatureSet& reference_features,
                           std::vector<metrics::JointPositions>& references) {
   for (const std::string& path : request.references) {
     Expected<Bvh> bvh = read_clip(path, warn);
@@ -114,11 +113,56 @@ Status measure_references(const GestureEvalRequest& request, const std::function
       return file_error(path, "has " + std::to_string(clip.joints) + " joints, another set than " + request.references.front() +
                                   "'s " + std::to_string(references.front().joints) +
                                   ": references are pooled, so give references of one skeleton");
-    metrics::accumulate(report.reference_velocity, clip, 1);
-    metrics::accumulate(report.reference_acceleration, clip, 2);
     references.push_back(std::move(positions).value());
   }
   return {};
+}
+
+// The histogram bins: the request's edges, or for an edge of 0 bins_for_motion of the references (of
+// the inputs without references); every histogram of the report is made with them, and the
+// references are accumulated into the pooled ones.
+void set_histogram_bins(const GestureEvalRequest& request, const std::vector<metrics::JointPositions>& references,
+                        GestureEvalReport& report) {
+  std::vector<const metrics::JointPositions*> motion;
+  for (const metrics::JointPositions& clip : references) motion.push_back(&clip);
+  if (motion.empty())
+    for (const GestureClipResult& r : report.inputs) motion.push_back(&r.clip);
+  auto bins = [&](double edge, int order) {
+    return edge > 0 ? metrics::HistogramOptions{request.bins, edge} : metrics::bins_for_motion(motion, order, request.bins);
+  };
+  const metrics::HistogramOptions velocity = bins(request.velocity_max, 1), acceleration = bins(request.acceleration_max, 2);
+  if (!(request.velocity_max > 0 && request.acceleration_max > 0)) {
+    report.bins_chosen_from = references.empty() ? "the inputs" : "the references";
+    report.notes.push_back("histograms of " + std::to_string(request.bins) + " bins up to " + shortest_decimal(velocity.max) +
+                           " units/s and " + shortest_decimal(acceleration.max) + " units/s^2, chosen from " +
+                           report.bins_chosen_from + " (99th percentiles, rounded up; --velocity-max and --acceleration-max "
+                           "fix them)");
+  }
+  report.reference_velocity = metrics::Histogram(velocity);
+  report.reference_acceleration = metrics::Histogram(acceleration);
+  for (GestureClipResult& r : report.inputs) {
+    r.velocity = metrics::Histogram(velocity);
+    r.acceleration_histogram = metrics::Histogram(acceleration);
+  }
+  for (const metrics::JointPositions& clip : references) {
+    metrics::accumulate(report.reference_velocity, clip, 1);
+    metrics::accumulate(report.reference_acceleration, clip, 2);
+  }
+}
+
+// A note when the FGD model's rate or chunk lengths are not the applied preset's.
+void note_fgd_model_against_preset(const GestureEvalRequest& request, const FgdModelFile& model, GestureEvalReport& report) {
+  const GestureEvalPreset* preset = request.preset.empty() ? nullptr : find_gesture_eval_preset(request.preset);
+  if (!preset || (model.fps == preset->fps && model.chunk_frames == preset->fgd_chunk_frames)) return;
+  auto lengths = [](const std::vector<int>& frames) {
+    std::string out;
+    for (int f : frames) out += (out.empty() ? "" : ", ") + std::to_string(f);
+    return out;
+  };
+  report.notes.push_back("the FGD model's chunks are " + lengths(model.chunk_frames) + " frames at " + shortest_decimal(model.fps) +
+                         " fps, not the " + preset->name + " preset's " + lengths(preset->fgd_chunk_frames) + " at " +
+                         shortest_decimal(preset->fps) + " fps: train it with `bvhtok eval train-fgd --preset " + preset->name +
+                         "` for comparable FGD");
 }
 
 // The names of `a` that `b` has too, in a's order.
@@ -219,19 +263,20 @@ void apply_gesture_eval_preset(const GestureEvalPreset& preset, GestureEvalReque
   request.bins = preset.velocity_bins.bins;
   request.velocity_max = preset.velocity_bins.max;
   request.acceleration_max = preset.acceleration_bins.max;
+  request.preset = preset.name;
 }
 
 Expected<GestureEvalReport> evaluate_gestures(const GestureEvalRequest& request, const std::function<void(const Error&)>& warn) {
   if (request.inputs.empty()) return general_error("no BVH clips to evaluate");
   if (request.fgd && request.references.empty()) return general_error("FGD compares with reference motion: give references");
   for (double edge : {request.velocity_max, request.acceleration_max})
-    if (!(edge > 0) || !std::isfinite(edge)) return general_error("a histogram's upper edge must be a finite number above 0");
+    if (!(edge >= 0) || !std::isfinite(edge))
+      return general_error("a histogram's upper edge must be a finite number above 0 (or 0: chosen from the motion)");
   if (request.bins < 1 || request.bins > 100000) return general_error("histograms need 1 to 100000 bins");
   if (request.fps != 0)
     if (Status s = check_frame_rate(request.fps, "the evaluation rate"); !s) return s.error();
-  const metrics::HistogramOptions velocity_bins{request.bins, request.velocity_max};
-  const metrics::HistogramOptions acceleration_bins{request.bins, request.acceleration_max};
-  GestureEvalReport report{{}, metrics::Histogram(velocity_bins), metrics::Histogram(acceleration_bins), 0, {}, {}, {},
+  const metrics::HistogramOptions unset{1, 1.0};  // until set_histogram_bins has seen the motion
+  GestureEvalReport report{{}, metrics::Histogram(unset), metrics::Histogram(unset), 0, {}, {}, {},
                            std::nullopt, {}, {}, std::nullopt, std::nullopt};
   std::vector<FgdFeatureSet> input_features(request.inputs.size());
   FgdFeatureSet pooled_features, reference_features;
@@ -240,8 +285,8 @@ Expected<GestureEvalReport> evaluate_gestures(const GestureEvalRequest& request,
     if (!bvh) return bvh.error();
     Expected<metrics::JointPositions> positions = measured_positions(*bvh, path, request);
     if (!positions) return positions.error();
-    GestureClipResult r{path, std::move(positions).value(), {}, {}, metrics::Histogram(velocity_bins),
-                        metrics::Histogram(acceleration_bins), std::nullopt, std::nullopt, {}, std::nullopt, std::nullopt, 0, {}};
+    GestureClipResult r{path, std::move(positions).value(), {}, {}, metrics::Histogram(unset),
+                        metrics::Histogram(unset), std::nullopt, std::nullopt, {}, std::nullopt, std::nullopt, 0, {}};
     if (request.fgd) {  // each input's features are computed once, for its own FGD and the pooled one
       Expected<std::vector<Eigen::MatrixXd>> features = request.fgd->features(*bvh, path);
       if (!features) return features.error();
@@ -251,7 +296,8 @@ Expected<GestureEvalReport> evaluate_gestures(const GestureEvalRequest& request,
     report.inputs.push_back(std::move(r));
   }
   std::vector<metrics::JointPositions> references;
-  if (Status s = measure_references(request, warn, report, reference_features, references); !s) return s.error();
+  if (Status s = measure_references(request, warn, reference_features, references); !s) return s.error();
+  set_histogram_bins(request, references, report);
   std::vector<double> onsets;
   if (!request.audio.empty()) {
     Expected<Audio> audio = read_audio_at(request.audio);
@@ -262,6 +308,7 @@ Expected<GestureEvalReport> evaluate_gestures(const GestureEvalRequest& request,
   if (request.fgd) {
     const FgdModelFile& model = request.fgd->model();
     report.chunk_frames = model.chunk_frames;
+    note_fgd_model_against_preset(request, model, report);
     for (std::size_t i = 0; i < model.chunk_frames.size(); ++i) {
       const long rows = static_cast<long>(reference_features.by_length[i].rows());
       report.reference_chunks.push_back(rows);
@@ -300,7 +347,9 @@ std::string gesture_report_json(const GestureEvalRequest& request, const Gesture
   ordered_json out;
   out["units"] = {{"position", "file units (cm for GENEA)"}, {"jerk", "units/s^3"}, {"acceleration", "units/s^2"},
                   {"diversity", "units"}};
-  out["options"] = {{"bins", request.bins}, {"velocity_max", request.velocity_max}, {"acceleration_max", request.acceleration_max},
+  out["options"] = {{"bins", request.bins}, {"velocity_max", report.reference_velocity.bins.max},
+                    {"acceleration_max", report.reference_acceleration.bins.max},
+                    {"bins_chosen_from", report.bins_chosen_from.empty() ? "given" : report.bins_chosen_from},
                     {"seam_every", request.seam_every},
                     {"seam_first", request.seam_first > 0 ? request.seam_first : request.seam_every},
                     {"fps", request.fps > 0 ? ordered_json(request.fps) : ordered_json("each clip's own")},
@@ -355,9 +404,9 @@ std::string gesture_report_json(const GestureEvalRequest& request, const Gesture
 std::vector<preview::Chart> gesture_report_charts(const GestureEvalRequest& request, const GestureEvalReport& report) {
   preview::Chart speed, acceleration, jerk;
   speed.title = "JOINT SPEED (UNITS/S)";
-  speed.x_max = request.velocity_max;
+  speed.x_max = report.reference_velocity.bins.max;
   acceleration.title = "JOINT ACCELERATION (UNITS/S^2)";
-  acceleration.x_max = request.acceleration_max;
+  acceleration.x_max = report.reference_acceleration.bins.max;
   jerk.kind = preview::Chart::Kind::Bars;
   jerk.title = "MEAN JERK PER JOINT (UNITS/S^3)";
   jerk.categories = report.inputs.front().clip.names;

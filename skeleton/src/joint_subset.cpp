@@ -38,6 +38,37 @@ std::vector<std::string> trinity_full() {
   return joints;
 }
 
+// BEAT (v1): 75 joints; its upper body as trinity-upper's, with BEAT's names.
+const std::vector<std::string> kBeatUpper = {"Spine", "Spine1", "Spine2", "Spine3", "Neck",  "Neck1", "Head", "RShoulder",
+                                             "RArm",  "RArm1",  "RHand",  "LShoulder", "LArm", "LArm1", "LHand"};
+const std::vector<std::string> kBeatLegs = {"RUpLeg", "RLeg", "RFoot", "RToeBase", "LUpLeg", "LLeg", "LFoot", "LToeBase"};
+
+// The 18 finger joints of one BEAT hand ("R" or "L"), tips (M4, R4, P4, I4, T4) left to End Sites.
+std::vector<std::string> beat_fingers(const std::string& side) {
+  std::vector<std::string> out;
+  const std::string hand = side + "Hand";
+  for (int k = 1; k <= 3; ++k) out.push_back(hand + "M" + std::to_string(k));
+  for (const char* finger : {"R", "P", "I"}) {
+    out.push_back(hand + finger);
+    for (int k = 1; k <= 3; ++k) out.push_back(hand + finger + std::to_string(k));
+  }
+  for (int k = 1; k <= 3; ++k) out.push_back(hand + "T" + std::to_string(k));
+  return out;
+}
+
+std::vector<std::string> beat_subset(bool full_body, bool fingers) {
+  std::vector<std::string> joints;
+  if (full_body) joints.push_back("Hips");
+  joints.insert(joints.end(), kBeatUpper.begin(), kBeatUpper.end());
+  if (fingers)
+    for (const char* side : {"R", "L"}) {
+      const std::vector<std::string> f = beat_fingers(side);
+      joints.insert(joints.end(), f.begin(), f.end());
+    }
+  if (full_body) joints.insert(joints.end(), kBeatLegs.begin(), kBeatLegs.end());
+  return joints;
+}
+
 using Transform = std::pair<Eigen::Quaterniond, Eigen::Vector3d>;
 
 Transform compose(const Transform& a, const Transform& b) { return {a.first * b.first, a.second + a.first * b.second}; }
@@ -56,10 +87,16 @@ std::optional<JointSubset> joint_subset_preset(std::string_view name) {
   if (name == "twh-full") return JointSubset{"twh-full", twh_full()};
   if (name == "trinity-upper") return JointSubset{"trinity-upper", kTrinityUpper};
   if (name == "trinity-full") return JointSubset{"trinity-full", trinity_full()};
+  if (name == "beat-upper") return JointSubset{"beat-upper", beat_subset(false, false)};
+  if (name == "beat-upper-fingers") return JointSubset{"beat-upper-fingers", beat_subset(false, true)};
+  if (name == "beat-full") return JointSubset{"beat-full", beat_subset(true, false)};
+  if (name == "beat-full-fingers") return JointSubset{"beat-full-fingers", beat_subset(true, true)};
   return std::nullopt;
 }
 
-std::vector<std::string> joint_subset_preset_names() { return {"twh-upper", "twh-full", "trinity-upper", "trinity-full"}; }
+std::vector<std::string> joint_subset_preset_names() {
+  return {"twh-upper", "twh-full", "trinity-upper", "trinity-full", "beat-upper", "beat-upper-fingers", "beat-full", "beat-full-fingers"};
+}
 
 Expected<JointSubset> load_joint_subset(const std::string& path) {
   std::ifstream in(path);

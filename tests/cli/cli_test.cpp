@@ -547,6 +547,34 @@ TEST_CASE("eval train-fgd and eval --fgd: FGD 0 against itself, > 0 against othe
   CHECK(!std::filesystem::exists(dir.file("x.fgd")));
 }
 
+TEST_CASE("eval train-fgd --preset genea2022: 30 fps, chunks of 30, 60, 90 frames, the 58 joints; eval notes another model") {
+  test::TempDir dir;
+  for (const char* name : {"a.bvh", "b.bvh", "ref.bvh"}) write_swaying_clip(dir.file(name), 8, 0.6, 150);
+  REQUIRE(write_file_atomically(dir.file("fgd.yaml"), "network: {width: 8, feature_size: 4}\ntraining: {batch_size: 4}\n").ok());
+  const std::string clips = dir.file("a.bvh") + " " + dir.file("b.bvh") + " " + dir.file("ref.bvh");
+  const std::string common = " --steps 3 --threads 1 --config " + dir.file("fgd.yaml");
+  const Run trained = run("eval train-fgd " + clips + " --preset genea2022 -o " + dir.file("genea.fgd") + common);
+  REQUIRE_MESSAGE(trained.code == 0, trained.output);
+  CHECK(contains(trained.output, "58 joints at 30 fps, chunks of 30, 60, 90 frames"));
+  const Run other = run("eval train-fgd " + clips + " -o " + dir.file("other.fgd") + common);
+  REQUIRE_MESSAGE(other.code == 0, other.output);
+  CHECK(contains(other.output, "at 20 fps, chunks of 30, 60, 90 frames"));
+  const std::string eval = "eval " + dir.file("a.bvh") + " --reference " + dir.file("ref.bvh") + " --preset genea2022 --fgd ";
+  const Run matching = run(eval + dir.file("genea.fgd"));
+  REQUIRE_MESSAGE(matching.code == 0, matching.output);
+  CHECK(contains(matching.output, "fgd30@30fps"));
+  CHECK(!contains(matching.output, "train it with"));
+  const Run mismatched = run(eval + dir.file("other.fgd"));
+  REQUIRE_MESSAGE(mismatched.code == 0, mismatched.output);
+  CHECK(contains(mismatched.output, "the FGD model's chunks are 30, 60, 90 frames at 20 fps, not the genea2022 preset's 30, 60, 90 "
+                                    "at 30 fps: train it with `bvhtok eval train-fgd --preset genea2022`"));
+  // The preset fixes the rate, the chunks and the joints.
+  for (const char* extra : {" --fps 30", " --chunks 30", " --joints twh-upper"})
+    CHECK(run("eval train-fgd " + clips + " --preset genea2022 -o " + dir.file("x.fgd") + extra).code == 2);
+  CHECK(run("eval train-fgd " + clips + " --preset genea2099 -o " + dir.file("x.fgd")).code == 2);
+  CHECK(!std::filesystem::exists(dir.file("x.fgd")));
+}
+
 TEST_CASE("codec train --codec vqvae: checkpoints, --resume to the same model, tokenize, decode, eval") {
   test::TempDir dir;
   const std::string takes = std::string(BVHTOK_REPO_DATA) + "/takes";

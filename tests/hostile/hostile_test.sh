@@ -126,6 +126,9 @@ rm in/takes_tg/trn/tsv/demo_000.tsv in/takes_tg/val/tsv/demo_001.tsv
 
 # Motion capture without speech: a folder of BVH files; a clip of another skeleton (GENEA's rest pose, 5 frames)
 mkdir -p in/mocap && cp in/T.bvh in/mocap/a.bvh && cp in/T.bvh in/mocap/b.bvh
+# The same skeleton with its LeftArm pointing down (another rest pose): one dataset refuses the two
+mkdir -p in/two_rigs && cp in/T.bvh in/two_rigs/a.bvh
+awk '/JOINT LeftArm/ { print; getline; print; getline; print "OFFSET 0 -18.4158 0"; next } { print }' in/T.bvh > in/two_rigs/b.bvh
 awk '/^Frames:/ { print "Frames: 5"; next } { print } /^Frame Time:/ { getline row; for (i = 0; i < 5; i++) print row; exit }' \
   "$ROOT/../shared/data/genea2022_skeleton/genea2022_baseline_pipe_skeleton_restpose_1frame.bvh" > in/genea.bvh
 
@@ -425,6 +428,7 @@ t clean_window_max 0 - clean in/T.bvh -o out/o.bvh --joints $U --window 21474836
 t clean_minw_neg   2 - clean in/T.bvh -o out/o.bvh --joints $U --min-words -1
 t ds_motion_only   0 maxl:10,exists:out/ds/index.json,absent:out/ds/audio.npy dataset build in/mocap -o out/ds --joints $U --motion-only
 t ds_no_speech     1 maxl:10,has:--motion-only,absent:out/ds dataset build in/mocap -o out/ds --joints $U
+t ds_two_rigs      1 maxl:10,has:in/two_rigs/a.bvh,has:rests,absent:out/ds dataset build in/two_rigs -o out/ds --joints $U --motion-only
 t ds_step_max      0 maxl:10,exists:out/ds/index.json dataset build in/takes -o out/ds --joints $U --step 2147483647 --min-words 0
 
 # --- unbounded sizes in dataset build (bad flag values: 2; nothing left behind)

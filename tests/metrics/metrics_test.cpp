@@ -106,6 +106,26 @@ TEST_CASE("speed histograms: bins, overflow into the last bin, pooled clips") {
   CHECK_THROWS_AS(Histogram(HistogramOptions{0, 1.0}), std::invalid_argument);
 }
 
+TEST_CASE("bins_for_motion: the 99th percentile rounded up to 1, 2, 2.5 or 5 x 10^k, in any units") {
+  // Joint j moves at (j + 1) units/s, j = 0 .. 99: the 99th percentile is 99 units/s.
+  auto speeds = [](double scale) {
+    return make_clip(11, 100, 10.0, [scale](int f, int j) { return Eigen::Vector3d(scale * (j + 1) * f / 10.0, 0, 0); });
+  };
+  const JointPositions cm = speeds(1), metres = speeds(0.01), faster = speeds(1.3);
+  CHECK(bins_for_motion({&cm}, 1).max == doctest::Approx(100));
+  CHECK(bins_for_motion({&cm}, 1).bins == 50);
+  CHECK(bins_for_motion({&metres}, 1).max == doctest::Approx(1));
+  CHECK(bins_for_motion({&faster}, 1).max == doctest::Approx(200));  // 128.7 -> 200
+  CHECK(bins_for_motion({&cm}, 1, 20, 0.2).max == doctest::Approx(25));  // 20 -> 25
+  CHECK(bins_for_motion({&cm}, 1, 20, 0.2).bins == 20);
+  CHECK(bins_for_motion({&cm, &faster}, 1, 50, 0.25).max == doctest::Approx(50));  // pooled: 200 values, the 50th is 28.6
+  CHECK(bins_for_motion({&cm}, 2).max == 1);  // constant velocity: no acceleration
+  CHECK(bins_for_motion({}, 1).max == 1);
+  CHECK_THROWS_AS(bins_for_motion({&cm}, 4), std::invalid_argument);
+  CHECK_THROWS_AS(bins_for_motion({&cm}, 1, 0), std::invalid_argument);
+  CHECK_THROWS_AS(bins_for_motion({&cm}, 1, 50, 0), std::invalid_argument);
+}
+
 TEST_CASE("seam jerk ratio: a step at every seam is > 1, smooth motion about 1") {
   const double fps = 20.0;
   const SeamRatio smooth = seam_jerk_ratio(circle(400, fps), 10);

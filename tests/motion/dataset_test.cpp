@@ -180,7 +180,7 @@ TEST_CASE("takes without speech: audio alone keeps every window; motion-only dat
   CHECK(hum.windows_kept == 54);  // all of take_b's 54 windows: no words to filter on
   CHECK(hum.windows_dropped == 0);
   REQUIRE(hum.warnings.size() == 1);
-  CHECK(hum.warnings[0].find("note: no transcript (hum.tsv, .json or .TextGrid): its windows skip the word filter") != std::string::npos);
+  CHECK(hum.warnings[0].find("note: no transcript (hum.tsv, .TextGrid or .json): its windows skip the word filter") != std::string::npos);
   const TakeReport& lonely = mixed->takes[2];  // neither audio nor transcript: skipped, and says so
   CHECK_FALSE(lonely.ok);
   CHECK(lonely.lacks_speech);

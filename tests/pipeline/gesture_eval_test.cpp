@@ -126,13 +126,51 @@ TEST_CASE("evaluate_gestures over skeletons: diversity per joint set, references
   CHECK(r.compared_joints == reference.names);  // the upper body's joints are all in the full take
   Expected<metrics::JointPositions> common = metrics::select_joint_positions(a, reference.names, kTake, "test");
   REQUIRE(common.ok());
-  metrics::Histogram input_histogram(metrics::default_velocity_bins()), reference_histogram(metrics::default_velocity_bins());
+  metrics::Histogram input_histogram(r.velocity.bins), reference_histogram(r.velocity.bins);
   metrics::accumulate(input_histogram, *common, 1);
   metrics::accumulate(reference_histogram, reference, 1);
   CHECK(*r.velocity_hellinger == doctest::Approx(metrics::hellinger_distance(input_histogram.counts, reference_histogram.counts)));
   CHECK_FALSE(report->pooled_velocity_hellinger.has_value());
   const nlohmann::json json = nlohmann::json::parse(gesture_report_json(request, *report));
   CHECK(json.at("inputs")[0].at("compared_joints").size() == reference.names.size());
+}
+
+TEST_CASE("evaluate_gestures: default histogram edges chosen from the references' motion; given edges kept") {
+  GestureEvalRequest request;
+  request.inputs = {kTake};
+  request.references = {kOther};
+  Expected<GestureEvalReport> report = evaluate_gestures(request);
+  REQUIRE_MESSAGE(report.ok(), (report.ok() ? "" : report.error().to_string()));
+  CHECK(report->bins_chosen_from == "the references");
+  Expected<Bvh> other = read_bvh(kOther);
+  REQUIRE(other.ok());
+  const metrics::JointPositions reference = metrics::joint_positions(*other);
+  const metrics::HistogramOptions velocity = metrics::bins_for_motion({&reference}, 1);
+  CHECK(report->reference_velocity.bins.max == velocity.max);
+  CHECK(report->inputs[0].velocity.bins.max == velocity.max);
+  CHECK(report->reference_acceleration.bins.max == metrics::bins_for_motion({&reference}, 2).max);
+  // The reference's speeds spread over the bins: about 1 % in the last, far from all in the first two.
+  const std::vector<double> p = report->reference_velocity.probabilities();
+  CHECK(p.back() < 0.02);
+  CHECK(p[0] + p[1] < 0.5);
+  const nlohmann::json json = nlohmann::json::parse(gesture_report_json(request, *report));
+  CHECK(json["options"]["velocity_max"].get<double>() == velocity.max);
+  CHECK(json["options"]["bins_chosen_from"] == "the references");
+  CHECK(report->notes.front().find("chosen from the references") != std::string::npos);
+
+  request.velocity_max = 500;
+  request.acceleration_max = 10000;
+  report = evaluate_gestures(request);
+  REQUIRE(report.ok());
+  CHECK(report->bins_chosen_from.empty());
+  CHECK(report->reference_velocity.bins.max == 500);
+  CHECK(nlohmann::json::parse(gesture_report_json(request, *report))["options"]["bins_chosen_from"] == "given");
+  // Without references the inputs choose.
+  request = GestureEvalRequest{};
+  request.inputs = {kTake};
+  report = evaluate_gestures(request);
+  REQUIRE(report.ok());
+  CHECK(report->bins_chosen_from == "the inputs");
 }
 
 TEST_CASE("evaluate_gestures at --fps: every clip resampled first, as resample_to_fps does; GENEA's 30 fps jerk") {

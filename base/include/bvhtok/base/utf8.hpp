@@ -26,5 +26,8 @@ std::string utf8_from_utf16(std::string_view bytes, bool big_endian);
 /// Appends code point `c` (at most U+10FFFF, not a surrogate) to `out` as UTF-8.
 void append_utf8(std::string& out, char32_t c);
 
+/// `text` with the ASCII letters A-Z made lower case; every other byte (UTF-8 included) unchanged.
+std::string ascii_lower(std::string_view text);
+
 }  // namespace base
 }  // namespace bvhtok

@@ -59,6 +59,14 @@ HistogramOptions default_velocity_bins();
 /// Default bins of the acceleration-magnitude histogram: 50 bins over 0..10000 units/s^2.
 HistogramOptions default_acceleration_bins();
 
+/// Bins suited to the motion of `clips` (pooled), for data of any units: `bins` bins whose upper edge
+/// is the `quantile` (default 99th percentile) of the norms of the order-`order` differences times
+/// fps^order (units/s^order), rounded up to 1, 2, 2.5 or 5 times a power of ten (the percentile is
+/// found to within 1 % first). An edge of 1 when every norm is 0 or there is none. Throws
+/// std::invalid_argument for an order outside 1..3, bins < 1 or a quantile outside (0, 1].
+HistogramOptions bins_for_motion(const std::vector<const JointPositions*>& clips, int order, int bins = 50,
+                                 double quantile = 0.99);
+
 /// Counts of difference magnitudes in fixed bins.
 struct Histogram {
   HistogramOptions bins;       ///< the bin layout

@@ -10,6 +10,7 @@
 
 #include "bvhtok/motion/model_features.hpp"
 #include "bvhtok/motion/root.hpp"
+#include "bvhtok/motion/take_files.hpp"
 #include "bvhtok/motion/transcript.hpp"
 #include "bvhtok/motion/window.hpp"
 #include "bvhtok/skeleton/joint_subset.hpp"
@@ -39,20 +40,6 @@ struct DatasetOptions {
   std::string motion_only_remedy = "set motion_only to build windows of motion alone";
   std::string overwrite_remedy = "set overwrite to replace it";  ///< said when the output exists (the CLI names its flag)
 };
-
-/// The files of one take.
-struct TakeFiles {
-  std::string name;        ///< file stem, e.g. trn_2022_v1_000
-  std::string split;       ///< "trn", "val", ... ("trn" for a flat folder)
-  std::string bvh, transcript, audio;  ///< paths; empty when missing
-  std::string speaker;     ///< from a metadata CSV (fname,has_finger,speaker_id), or empty
-};
-
-/// Finds the takes of `dir`: `{SPLIT}/bvh/NAME.bvh` with `{SPLIT}/tsv/NAME.tsv` (or .json) and
-/// `{SPLIT}/wav/NAME.wav`, for every SPLIT folder holding a `bvh/` folder; or a flat folder of
-/// NAME.bvh, NAME.tsv|json, NAME.wav. Sorted by split, then name. Missing partner files are left
-/// empty (build_dataset reports the take as broken).
-Expected<std::vector<TakeFiles>> find_takes(const std::string& dir);
 
 /// What happened to one take.
 struct TakeReport {

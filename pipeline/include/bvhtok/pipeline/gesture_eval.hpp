@@ -29,8 +29,10 @@ struct GestureEvalRequest {
   const FgdExtractor* fgd = nullptr;    ///< a loaded FGD model (needs references); null: no FGD
   std::string fgd_file;                 ///< its path, for the report
   int bins = 50;                        ///< histogram bins
-  double velocity_max = metrics::default_velocity_bins().max;          ///< speed histogram's upper edge, units/s
-  double acceleration_max = metrics::default_acceleration_bins().max;  ///< units/s^2
+  /// The speed histogram's upper edge, units/s; 0: chosen from the motion (metrics::bins_for_motion:
+  /// the 99th percentile of the references' speeds, or of the inputs' without references, rounded up).
+  double velocity_max = 0;
+  double acceleration_max = 0;  ///< the acceleration histogram's upper edge, units/s^2; 0: chosen likewise
   /// Frames per second every clip (input and reference) is resampled to before it is measured, as
   /// resample_to_fps does (GENEA measures at 30 fps); 0: each clip at its own rate. Seam frames count
   /// frames at this rate. FGD is unaffected (its model resamples to its own rate).
@@ -38,6 +40,9 @@ struct GestureEvalRequest {
   /// The joints measured, by name, in this order (every clip must have them); empty: all joints.
   std::vector<std::string> joints;
   std::string joints_source = "the joints measured";  ///< where `joints` come from, for the error naming one a clip lacks
+  /// The preset applied (apply_gesture_eval_preset), or empty; an FGD model trained at another rate or
+  /// with other chunk lengths than the preset's then gets a note.
+  std::string preset{};
 };
 
 /// A set of evaluation definitions fixed by a benchmark, so that bvhtok's figures are computed as
@@ -48,6 +53,7 @@ struct GestureEvalPreset {
   double fps = 0;                   ///< the rate measured at
   std::vector<std::string> joints;  ///< the joints measured
   metrics::HistogramOptions velocity_bins, acceleration_bins;
+  std::vector<int> fgd_chunk_frames;  ///< the FGD chunk lengths, frames at `fps` (eval train-fgd --preset)
 };
 
 /// The preset named `name`, or null. "genea2022": GENEA 2022's numerical evaluation (30 fps, its
@@ -56,7 +62,7 @@ const GestureEvalPreset* find_gesture_eval_preset(const std::string& name);
 /// The names of every preset, for messages.
 std::vector<std::string> gesture_eval_preset_names();
 
-/// `request` with the preset's definitions (rate, joints, bins) in place of its own.
+/// `request` with the preset's definitions (rate, joints, bins) in place of its own, and its name.
 void apply_gesture_eval_preset(const GestureEvalPreset& preset, GestureEvalRequest& request);
 
 /// The figures of one input clip.
@@ -97,6 +103,9 @@ struct GestureEvalReport {
   /// With references: the Hellinger distances of all inputs' histograms summed (a system's clips pooled,
   /// as GENEA reports them) against the pooled reference.
   std::optional<double> pooled_velocity_hellinger, pooled_acceleration_hellinger;
+  /// Where an upper edge of 0 in the request was chosen from: "the references" or "the inputs"; empty
+  /// when the request gave both edges. The bins used are reference_velocity.bins and reference_acceleration.bins.
+  std::string bins_chosen_from{};
 };
 
 /// Reads every clip (BVH warnings go to `warn`), measures them and, with a request.fgd, embeds each

@@ -31,7 +31,9 @@ struct JointSubset {
 };
 
 /// The built-in presets: "twh-upper" (GENEA 2022 upper body, 18 joints), "twh-full" (GENEA 2022 full
-/// body, 24), "trinity-upper" (GENEA 2020 / Trinity upper body, 15), "trinity-full" (Trinity, 22).
+/// body, 24), "trinity-upper" (GENEA 2020 / Trinity upper body, 15), "trinity-full" (Trinity, 22),
+/// and BEAT (v1)'s skeleton: "beat-upper" (15), "beat-upper-fingers" (51), "beat-full" (24),
+/// "beat-full-fingers" (60). Lists in data-spec/joint-subsets.md.
 std::optional<JointSubset> joint_subset_preset(std::string_view name);
 /// Names of all presets, for help texts.
 std::vector<std::string> joint_subset_preset_names();
