@@ -1,6 +1,7 @@
 // `bvhtok dataset build DIR -o OUT` and `bvhtok dataset info OUT`.
 #include <algorithm>
 #include <cstdio>
+#include <set>
 #include <iostream>
 
 #include "bvhtok/motion/dataset.hpp"
@@ -23,6 +24,31 @@ struct BuildFlags {
   unsigned jobs = 0;
 };
 
+// "5 built (3 with speech, 2 with audio but no transcript) of 2 speakers, 1 skipped (1 without audio)".
+std::string take_counts(const DatasetReport& report) {
+  int built = 0, speech = 0, audio_only = 0, skipped = 0, without_audio = 0;
+  std::set<std::string> speakers;
+  for (const TakeReport& t : report.takes) {
+    if (!t.ok) {
+      ++skipped;
+      without_audio += t.lacks_speech;
+      continue;
+    }
+    ++built;
+    speech += t.has_audio && t.has_transcript;
+    audio_only += t.has_audio && !t.has_transcript;
+    if (!t.speaker.empty()) speakers.insert(t.speaker);
+  }
+  std::string out = std::to_string(built) + " built";
+  if (report.motion_only) out += " (motion only)";
+  else if (audio_only > 0)
+    out += " (" + std::to_string(speech) + " with speech, " + std::to_string(audio_only) + " with audio but no transcript)";
+  if (!speakers.empty()) out += " of " + std::to_string(speakers.size()) + (speakers.size() == 1 ? " speaker" : " speakers");
+  out += ", " + std::to_string(skipped) + " skipped";
+  if (without_audio > 0) out += " (" + std::to_string(without_audio) + " without audio)";
+  return out;
+}
+
 int run_build(const BuildFlags& flags) {
   DatasetOptions options;
   options.windows = {flags.fps, flags.window, flags.step, flags.min_words};
@@ -44,9 +70,8 @@ int run_build(const BuildFlags& flags) {
     return kExitInputError;
   }
   ProgressLine progress("dataset", static_cast<int>(takes->size() * (flags.mirror ? 2 : 1)), "takes");
-  int skipped = 0, audio_only = 0;
+  int skipped = 0;
   Expected<DatasetReport> report = build_dataset(*takes, flags.output, options, [&](const TakeReport& take) {
-    audio_only += take.ok && take.has_audio && !take.has_transcript;
     for (const std::string& w : take.warnings) std::cerr << "\n" << w << '\n';
     if (!take.ok) {
       ++skipped;
@@ -61,10 +86,7 @@ int run_build(const BuildFlags& flags) {
   }
   const std::size_t total = report->windows_kept + report->windows_dropped;
   std::printf("dataset: %s\n", flags.output.c_str());
-  std::string kind;
-  if (report->motion_only) kind = " (motion only)";
-  else if (audio_only > 0) kind = " (" + std::to_string(audio_only) + " with audio but no transcript)";
-  std::printf("takes:   %zu built%s, %d skipped\n", report->takes.size() - static_cast<std::size_t>(skipped), kind.c_str(), skipped);
+  std::printf("takes:   %s\n", take_counts(*report).c_str());
   if (report->motion_only)
     std::printf("windows: %zu kept, %zu dropped, %d features each\n", report->windows_kept, report->windows_dropped,
                 report->feature_size);

@@ -183,13 +183,50 @@ TEST_CASE("subsets lists presets and resolves YAML files") {
   CHECK(run("subsets nothing-like-it").code == 1);
 }
 
+TEST_CASE("dataset build on BEAT's speaker folders: 120 fps takes of two speakers, counted; a second rig refused") {
+  test::TempDir dir;
+  const fs::path beat = dir.path / "beat";
+  for (const auto& [speaker, name] : std::vector<std::pair<std::string, std::string>>{{"2", "2_scott_0_1_1"}, {"4", "4_lawrence_0_1_1"}}) {
+    fs::create_directories(beat / speaker);
+    Bvh bvh = test::beat_like_skeleton();  // SYNTHETIC: BEAT's joint names, made-up offsets, sine motion
+    test::synthesise_smooth_motion(bvh, 481, 15.0);
+    REQUIRE(write_bvh((beat / speaker / (name + ".bvh")).string(), bvh).ok());
+    Audio audio;
+    audio.sample_rate = 16000;
+    audio.samples.assign(4 * 16000, 0.1f);
+    REQUIRE(write_wav((beat / speaker / (name + ".wav")).string(), audio).ok());
+  }
+  const Run built = run("dataset build " + beat.string() + " -o " + dir.file("ds") + " --joints beat-upper-fingers");
+  REQUIRE_MESSAGE(built.code == 0, built.output);
+  CHECK(contains(built.output, "takes:   2 built (0 with speech, 2 with audio but no transcript) of 2 speakers, 0 skipped"));
+  CHECK(contains(built.output, "windows: 4 kept, 0 dropped"));  // 4 s at 20 fps: 81 frames, windows at 0 and 10
+  CHECK(contains(built.output, "306 features each"));          // 51 joints x 6
+  // A third take whose left arm rests pointing down: another rig, refused naming both files.
+  Bvh apose = test::beat_like_skeleton();
+  Skeleton rig;
+  for (Joint j : apose.skeleton.nodes()) {
+    if (j.name == "LArm") j.offset = Eigen::Vector3d(0, -13, 0);
+    rig.add(j);
+  }
+  apose.skeleton = rig;
+  test::synthesise_smooth_motion(apose, 481, 15.0);
+  fs::create_directories(beat / "5");
+  REQUIRE(write_bvh((beat / "5" / "5_stewart_0_1_1.bvh").string(), apose).ok());
+  const Run mixed = run("dataset build " + beat.string() + " -o " + dir.file("mixed") + " --joints beat-upper --motion-only");
+  CHECK(mixed.code == 1);
+  CHECK(contains(mixed.output, "5_stewart_0_1_1.bvh: error: its skeleton (after the joint subset) is not the one of " +
+                                   (beat / "2" / "2_scott_0_1_1.bvh").string()));
+  CHECK(contains(mixed.output, "'LArm' rests 90 degrees away"));
+  CHECK_FALSE(fs::exists(dir.file("mixed")));
+}
+
 TEST_CASE("dataset build and info on the demo takes; clean reports spans") {
   test::TempDir dir;
   const std::string takes = std::string(BVHTOK_REPO_DATA) + "/takes";
   const std::string out = dir.file("ds");
   const Run build = run("dataset build " + takes + " -o " + out + " --joints trinity-upper");
   REQUIRE_MESSAGE(build.code == 0, build.output);
-  CHECK(contains(build.output, "takes:   2 built, 0 skipped"));
+  CHECK(contains(build.output, "takes:   2 built of 2 speakers, 0 skipped"));
   CHECK(contains(build.output, "dataset  2/2 takes"));
   CHECK(fs::exists(out + "/windows.npy"));
   const Run again = run("dataset build " + takes + " -o " + out + " --joints trinity-upper");
@@ -274,7 +311,7 @@ TEST_CASE("TextGrid transcripts: clean and dataset build give what the same word
   const Run built_grid = run("dataset build " + dir.file("grid_takes") + " -o " + dir.file("ds_grid") + " --joints trinity-upper");
   REQUIRE_MESSAGE(built_grid.code == 0, built_grid.output);
   REQUIRE(built_tsv.code == 0);
-  CHECK(contains(built_grid.output, "takes:   2 built, 0 skipped"));
+  CHECK(contains(built_grid.output, "takes:   2 built of 2 speakers, 0 skipped"));
   for (const char* file : {"windows.npy", "word_ids.npy", "vocab.json"})
     CHECK_MESSAGE(bytes_of(dir.file("ds_grid/") + file) == bytes_of(dir.file("ds_tsv/") + file), file);
   // Words in a tier of another name: the only interval tier is taken; with a second interval tier the
@@ -657,6 +694,9 @@ TEST_CASE("motion without speech: --motion-only builds windows a codec trains on
   REQUIRE_MESSAGE(codec.code == 0, codec.output);
   const Run tokens = run("tokenize " + dir.file("mocap/a.bvh") + " --model " + dir.file("m.model") + " -o " + dir.file("a.tokens"));
   REQUIRE_MESSAGE(tokens.code == 0, tokens.output);
+  const Run measured = run("codec eval --model " + dir.file("m.model") + " --dataset " + dir.file("ds"));
+  REQUIRE_MESSAGE(measured.code == 0, measured.output);
+  CHECK(contains(measured.output, "codes used"));
   REQUIRE(write_file_atomically(dir.file("prior.yaml"), "transformer: {layers: 1, heads: 2, width: 32}\n").ok());
   const Run prior = run("prior train --dataset " + dir.file("ds") + " --codec " + dir.file("m.model") + " --config " +
                         dir.file("prior.yaml") + " --threads 1 --steps 5 -o " + dir.file("p.prior"));

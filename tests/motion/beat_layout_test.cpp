@@ -122,6 +122,15 @@ TEST_CASE("BEAT layout: speaker folders, the speaker from a BEAT name or its fol
   REQUIRE(index.ok());
   CHECK(index->takes[0].speaker == "10");
   CHECK(index->takes[3].speaker == "extra");
+  // Words per window, from the TextGrid: window k spans [0.5 k, 0.5 k + 3.2) s; word w spans [0.2 + 0.5 w, 0.5 + 0.5 w).
+  REQUIRE(index->window_word_count.size() == 24);
+  for (std::size_t row = 0; row < 24; ++row) {
+    const double start = 0.5 * static_cast<double>(row % 6), end = start + 3.2;
+    int expected = 0;
+    for (int w = 0; w < words; ++w) expected += (0.2 + 0.5 * w < end && 0.5 + 0.5 * w > start) ? 1 : 0;
+    CAPTURE(row);
+    CHECK(index->window_word_count[row] == expected);
+  }
 }
 
 TEST_CASE("BEAT layout: a take name in two speaker folders is refused, naming both") {
