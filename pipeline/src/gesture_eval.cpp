@@ -355,6 +355,8 @@ std::string gesture_report_json(const GestureEvalRequest& request, const Gesture
                     {"fps", request.fps > 0 ? ordered_json(request.fps) : ordered_json("each clip's own")},
                     {"joints", request.joints.empty() ? ordered_json("all") : ordered_json(request.joints)}};
   out["references"] = request.references;
+  if (!request.references.empty())
+    out["reference_histograms"] = {{"velocity", report.reference_velocity.counts}, {"acceleration", report.reference_acceleration.counts}};
   if (!request.audio.empty()) out["audio"] = {{"file", request.audio}, {"onsets", report.audio_onsets}};
   if (request.fgd) {
     ordered_json reference_chunks = ordered_json::object();
@@ -368,7 +370,9 @@ std::string gesture_report_json(const GestureEvalRequest& request, const Gesture
     ordered_json entry = {{"file", r.file}, {"frames", r.clip.frames}, {"fps", r.clip.fps}, {"joints", r.clip.joints},
                           {"jerk", r.jerk.mean}, {"acceleration", r.acceleration.mean},
                           {"jerk_per_joint", per_joint(r.clip, r.jerk.per_joint)},
-                          {"acceleration_per_joint", per_joint(r.clip, r.acceleration.per_joint)}};
+                          {"acceleration_per_joint", per_joint(r.clip, r.acceleration.per_joint)},
+                          {"velocity_histogram", r.velocity.counts},
+                          {"acceleration_histogram", r.acceleration_histogram.counts}};
     if (r.velocity_hellinger) {
       entry["velocity_hellinger"] = *r.velocity_hellinger;
       entry["acceleration_hellinger"] = *r.acceleration_hellinger;

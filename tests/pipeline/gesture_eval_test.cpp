@@ -156,6 +156,10 @@ TEST_CASE("evaluate_gestures: default histogram edges chosen from the references
   const nlohmann::json json = nlohmann::json::parse(gesture_report_json(request, *report));
   CHECK(json["options"]["velocity_max"].get<double>() == velocity.max);
   CHECK(json["options"]["bins_chosen_from"] == "the references");
+  CHECK(json["inputs"][0]["velocity_histogram"].get<std::vector<double>>() == report->inputs[0].velocity.counts);
+  CHECK(json["inputs"][0]["acceleration_histogram"].size() == 50);
+  CHECK(json["reference_histograms"]["velocity"].get<std::vector<double>>() == report->reference_velocity.counts);
+  CHECK(json["reference_histograms"]["acceleration"].get<std::vector<double>>() == report->reference_acceleration.counts);
   CHECK(report->notes.front().find("chosen from the references") != std::string::npos);
 
   request.velocity_max = 500;
