@@ -4,6 +4,7 @@
 #   cmake --build build --target bench_dataset && ./build/bench/bench_dataset
 #   cmake --build build --target bench_render && ./build/bench/bench_render
 #   cmake --build build --target bench_metrics && ./build/bench/bench_metrics
+#   cmake --build build --target bench_retarget && ./build/bench/bench_retarget
 #   cmake --build build --target bench_prior && ./build/bench/bench_prior    (needs python3-torch)
 #   cmake --build build --target bench_distributed                           (data-parallel, 1 and 2 ranks)
 add_library(bvhtok_bench_support STATIC bench_support.cpp)
@@ -21,6 +22,11 @@ target_link_libraries(bench_render PRIVATE bvhtok_bench_support bvhtok::preview 
 
 add_executable(bench_metrics bench_metrics.cpp)
 target_link_libraries(bench_metrics PRIVATE bvhtok_bench_support bvhtok::metrics bvhtok::skeleton)
+
+add_executable(bench_retarget bench_retarget.cpp)
+target_link_libraries(bench_retarget PRIVATE bvhtok_bench_support bvhtok::skeleton)
+target_compile_definitions(bench_retarget PRIVATE BVHTOK_REPO_DATA="${PROJECT_SOURCE_DIR}/data"
+                           BVHTOK_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
 
 # The torch codec against its PyTorch reference (bench/codec_reference.py, python3-torch):
 #   cmake --build build --target bench_codec && ./build/bench/bench_codec

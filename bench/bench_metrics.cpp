@@ -40,24 +40,7 @@ int run_benchmarks(double seconds) {
   Report report;
   Rng rng(kSeed);
   const int frames = static_cast<int>(seconds * kFps + 0.5);
-  const std::string text = synthetic_hierarchy(rng) + "Frames: 0\nFrame Time: 0.05\n";
-  bvhtok::Expected<bvhtok::Bvh> header = bvhtok::parse_bvh(text, "hierarchy");
-  if (!header) die(header.error().to_string());
-  bvhtok::Bvh bvh = std::move(header).value();
-  // The rows append_rows would print, as numbers (no text round trip: parsing is bench_bvh's business).
-  const std::vector<ChannelSignal> signals = channel_signals(bvh.skeleton, rng);
-  const int channels = bvh.skeleton.channel_count();
-  bvh.frames = frames;
-  bvh.values.resize(static_cast<std::size_t>(frames) * channels);
-  for (int f = 0; f < frames; ++f) {
-    const double t = f / kFps;
-    double* row = bvh.frame(f);
-    for (int c = 0; c < channels; ++c) {
-      const ChannelSignal& s = signals[static_cast<std::size_t>(c)];
-      row[c] = !s.constant.empty() ? std::atof(s.constant.c_str())
-                                   : s.mean + s.a1 * std::sin(s.w1 * t + s.p1) + s.a2 * std::sin(s.w2 * t + s.p2);
-    }
-  }
+  const bvhtok::Bvh bvh = synthetic_clip(rng, frames, kFps);
 
   const double load = load_average();
   std::printf("bench_metrics: synthetic GENEA skeleton (%d joints), %d frames (%.0f s at %g fps); cpu: %s; "

@@ -17,6 +17,7 @@
 #include <initializer_list>
 #include <sstream>
 
+#include "bvhtok/skeleton/bvh_reader.hpp"
 #include "bvhtok/skeleton/rotation.hpp"
 
 namespace bench {
@@ -193,6 +194,28 @@ std::vector<ChannelSignal> channel_signals(const bvhtok::Skeleton& skeleton, Rng
       signals.push_back(std::move(s));
     }
   return signals;
+}
+
+bvhtok::Bvh synthetic_clip(Rng& rng, int frames, double fps) {
+  char frame_time[64];
+  std::snprintf(frame_time, sizeof frame_time, "Frames: 0\nFrame Time: %.7f\n", 1.0 / fps);
+  bvhtok::Expected<bvhtok::Bvh> header = bvhtok::parse_bvh(synthetic_hierarchy(rng) + frame_time, "hierarchy");
+  if (!header) die(header.error().to_string());
+  bvhtok::Bvh bvh = std::move(header).value();
+  const std::vector<ChannelSignal> signals = channel_signals(bvh.skeleton, rng);
+  const int channels = bvh.skeleton.channel_count();
+  bvh.frames = frames;
+  bvh.values.resize(static_cast<std::size_t>(frames) * channels);
+  for (int f = 0; f < frames; ++f) {
+    const double t = f / fps;
+    double* row = bvh.frame(f);
+    for (int c = 0; c < channels; ++c) {
+      const ChannelSignal& s = signals[static_cast<std::size_t>(c)];
+      row[c] = !s.constant.empty() ? std::atof(s.constant.c_str())
+                                   : s.mean + s.a1 * std::sin(s.w1 * t + s.p1) + s.a2 * std::sin(s.w2 * t + s.p2);
+    }
+  }
+  return bvh;
 }
 
 void append_rows(std::string& out, const std::vector<ChannelSignal>& signals, int frames, double fps, Rng& rng) {

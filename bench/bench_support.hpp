@@ -70,6 +70,10 @@ struct ChannelSignal {
 // A signal for every channel of `skeleton`: positions hold the OFFSET, rotations move smoothly.
 std::vector<ChannelSignal> channel_signals(const bvhtok::Skeleton& skeleton, Rng& rng);
 
+// A clip of the synthesised skeleton (OFFSETs and signals drawn from `rng`) with `frames` frames at
+// `fps`, its values computed from the signals directly (no text round trip).
+bvhtok::Bvh synthetic_clip(Rng& rng, int frames, double fps);
+
 // `frames` MOTION rows at `fps` (one line each), GENEA-shaped: rotations with 6 decimals and now
 // and then an exporter's round-off zero ("-3.55271e-15").
 void append_rows(std::string& out, const std::vector<ChannelSignal>& signals, int frames, double fps, Rng& rng);

@@ -6,6 +6,7 @@ add_executable(bvhtok
   convert_command.cpp
   features_command.cpp
   subsets_command.cpp
+  retarget_command.cpp
   clean_command.cpp
   dataset_command.cpp
   plugins_command.cpp

@@ -9,5 +9,7 @@ bvhtok_module(skeleton
   src/forward_kinematics.cpp
   src/joint_subset.cpp
   src/skeleton_compare.cpp
+  src/joint_map.cpp
+  src/retarget.cpp
 )
 target_link_libraries(bvhtok_skeleton PUBLIC bvhtok::base Eigen3::Eigen PRIVATE yaml-cpp)

@@ -33,7 +33,8 @@ bvhtok_test(skeleton_tests
   skeleton/bvh_reader_test.cpp
   skeleton/bvh_writer_test.cpp
   skeleton/forward_kinematics_test.cpp
-  skeleton/joint_subset_test.cpp)
+  skeleton/joint_subset_test.cpp
+  skeleton/retarget_test.cpp)
 bvhtok_test(motion_tests
   motion/resample_test.cpp
   motion/convert_test.cpp

@@ -48,10 +48,10 @@ TEST_CASE("--help teaches every command, and a bad command line exits 2") {
   const Run help = run("--help");
   CHECK(help.code == 0);
   for (const char* part : {"info", "convert", "from-features", "subsets", "clean", "dataset", "codec", "tokenize", "decode",
-                           "prior", "generate", "render", "view", "eval", "plugins", "Exit codes"})
+                           "prior", "generate", "render", "view", "eval", "plugins", "retarget", "Exit codes"})
     CHECK(contains(help.output, part));
   for (const char* cmd : {"info", "convert", "from-features", "subsets", "codec train", "prior train", "generate", "render",
-                          "view", "eval", "eval train-fgd", "tokenize", "decode"}) {
+                          "view", "eval", "eval train-fgd", "tokenize", "decode", "retarget", "dataset build"}) {
     const Run sub = run(std::string(cmd) + " --help");
     CAPTURE(cmd);
     CHECK(sub.code == 0);
@@ -218,6 +218,43 @@ TEST_CASE("dataset build on BEAT's speaker folders: 120 fps takes of two speaker
                                    (beat / "2" / "2_scott_0_1_1.bvh").string()));
   CHECK(contains(mixed.output, "'LArm' rests 90 degrees away"));
   CHECK_FALSE(fs::exists(dir.file("mixed")));
+}
+
+TEST_CASE("retarget: a Trinity take onto GENEA's skeleton; the printed map read back gives the same clip; bad input refused") {
+  test::TempDir dir;
+  const std::string take = std::string(BVHTOK_REPO_DATA) + "/takes/trn/bvh/demo_000.bvh";
+  const std::string genea = test::shared_file("genea2022_skeleton/genea2022_baseline_pipe_skeleton_restpose_1frame.bvh");
+  const Run done = run("retarget " + take + " --to " + genea + " -o " + dir.file("on_genea.bvh"));
+  REQUIRE_MESSAGE(done.code == 0, done.output);
+  CHECK(contains(done.output, "200 frames of " + take));
+  CHECK(contains(done.output, "51 of 83 target joints mapped"));
+  CHECK(contains(done.output, "bone directions: 38 bones, mean "));
+  Expected<Bvh> out = read_bvh(dir.file("on_genea.bvh"));
+  REQUIRE(out.ok());
+  CHECK(out->frames == 200);
+  CHECK(out->skeleton.joint_count() == 83);
+  const Run printed = run("retarget " + take + " --to " + genea + " --print-map");
+  REQUIRE(printed.code == 0);
+  CHECK(contains(printed.output, "  b_r_wrist: RightHand\n"));
+  CHECK(contains(printed.output, "  # body_world: (unmapped: keeps its rest pose)\n"));
+  REQUIRE(write_file_atomically(dir.file("map.yaml"), printed.output).ok());
+  REQUIRE(run("retarget " + take + " --to " + genea + " --map " + dir.file("map.yaml") + " -o " + dir.file("again.bvh")).code == 0);
+  std::string a, b;
+  REQUIRE(read_file(dir.file("on_genea.bvh"), a).ok());
+  REQUIRE(read_file(dir.file("again.bvh"), b).ok());
+  CHECK(a == b);
+  // Bad input: another output format, the input as output, a map naming a missing joint, a target that is not BVH.
+  CHECK(run("retarget " + take + " --to " + genea + " -o " + dir.file("x.glb")).code == 2);
+  CHECK(run("retarget " + take + " --to " + genea + " -o " + take).code == 3);
+  REQUIRE(write_file_atomically(dir.file("bad.yaml"), "map:\n  b_r_wrist: RightPaw\n").ok());
+  const Run bad = run("retarget " + take + " --to " + genea + " --map " + dir.file("bad.yaml") + " -o " + dir.file("x.bvh"));
+  CHECK(bad.code == 1);
+  CHECK(contains(bad.output, dir.file("bad.yaml") + ": error: maps 'b_r_wrist' to 'RightPaw', but the source skeleton has no joint"));
+  REQUIRE(write_file_atomically(dir.file("not.bvh"), "HIERARCHY\nROOT Hips\n{\n").ok());
+  const Run truncated = run("retarget " + take + " --to " + dir.file("not.bvh") + " -o " + dir.file("x.bvh"));
+  CHECK(truncated.code == 1);
+  CHECK(contains(truncated.output, dir.file("not.bvh") + ":"));
+  CHECK_FALSE(fs::exists(dir.file("x.bvh")));
 }
 
 TEST_CASE("dataset build and info on the demo takes; clean reports spans") {

@@ -429,6 +429,9 @@ t clean_minw_neg   2 - clean in/T.bvh -o out/o.bvh --joints $U --min-words -1
 t ds_motion_only   0 maxl:10,exists:out/ds/index.json,absent:out/ds/audio.npy dataset build in/mocap -o out/ds --joints $U --motion-only
 t ds_no_speech     1 maxl:10,has:--motion-only,absent:out/ds dataset build in/mocap -o out/ds --joints $U
 t ds_two_rigs      1 maxl:10,has:in/two_rigs/a.bvh,has:rests,absent:out/ds dataset build in/two_rigs -o out/ds --joints $U --motion-only
+t rt_onto_input    3 maxl:5 retarget in/T.bvh --to in/T.bvh -o in/T.bvh
+t rt_bad_target    1 maxl:5,absent:out/rt.bvh retarget in/T.bvh --to in/genea.bvh --map in/T.bvh -o out/rt.bvh
+t rt_glb           2 maxl:5 retarget in/T.bvh --to in/genea.bvh -o out/rt.glb
 t ds_step_max      0 maxl:10,exists:out/ds/index.json dataset build in/takes -o out/ds --joints $U --step 2147483647 --min-words 0
 
 # --- unbounded sizes in dataset build (bad flag values: 2; nothing left behind)
