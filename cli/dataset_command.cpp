@@ -15,7 +15,7 @@ namespace bvhtok::cli {
 namespace {
 
 struct BuildFlags {
-  std::string input, output, joints, root = "keep";
+  std::string input, output, joints, root = "keep", retarget_to;
   double fps = 20;
   int window = 64, step = 10, min_words = 2, audio_rate = 16000;
   double audio_tolerance = 1.0;
@@ -63,6 +63,8 @@ int run_build(const BuildFlags& flags) {
   options.overwrite_remedy = "use --force to replace it";
   options.motion_only = flags.motion_only;
   options.motion_only_remedy = "use --motion-only to build windows of motion alone (enough to train a codec)";
+  options.retarget_to = flags.retarget_to;
+  options.retarget_remedy = "give --retarget-to SKELETON.bvh to retarget them onto one skeleton";
   if (!value_or_report(resolve_joint_subset(flags.joints), options.joints)) return kExitUsage;
   Expected<std::vector<TakeFiles>> takes = find_takes(flags.input);
   if (!takes) {
@@ -147,8 +149,9 @@ void add_dataset_command(CLI::App& app, Runner& run) {
       "folder (split 'trn'); or BEAT's speaker folders, DIR/1/1_wayne_0_1_1.{bvh,TextGrid,wav} (speaker from the name\n"
       "or the folder; BEAT's .json, .csv and .txt annotations are not read). A transcript may be NAME.tsv,\n"
       "NAME.TextGrid (Praat) or NAME.json. Speakers come from metadata CSV files (fname,has_finger,speaker_id) in DIR\n"
-      "or a split. Every take must have the first take's skeleton (after --joints); takes of another rig or rest\n"
-      "pose are refused, not retargeted.\n"
+      "or a split. Every take must have the first take's skeleton (after --joints): takes of another rig or rest\n"
+      "pose are refused, or with --retarget-to SKELETON.bvh retargeted onto that skeleton first (as bvhtok retarget\n"
+      "does; takes already on it are kept as they are).\n"
       "Output: windows.npy (N x window x P float32), audio.npy (N x samples int16), word_ids.npy (N x window int32),\n"
       "mean.npy, std.npy, vocab.json, index.json, skeletons/; see data-spec/dataset.md. A broken take is reported and\n"
       "skipped (exit code 1 at the end), or fatal with --strict. The directory appears only when complete.\n"
@@ -159,6 +162,7 @@ void add_dataset_command(CLI::App& app, Runner& run) {
       "  bvhtok dataset build genea2022 -o data/upper --joints twh-upper\n"
       "  bvhtok dataset build my_mocap/ -o data/mocap --joints twh-upper --motion-only   (a folder of BVH files)\n"
       "  bvhtok dataset build beat_english_v0.2.1 -o data/beat --joints beat-upper-fingers   (BEAT, 120 fps -> 20)\n"
+      "  bvhtok dataset build mixed/ -o data/mixed --joints twh-upper --retarget-to genea_rest.bvh   (several rigs)\n"
       "  bvhtok dataset build takes/ -o data/full --joints twh-full --root velocity --mirror --jobs 2");
   build->add_option("input", flags->input, "Folder of takes")->required()->check(kInputFolder);
   build->add_option("-o,--output", flags->output, "Dataset directory to create")->required();
@@ -176,6 +180,10 @@ void add_dataset_command(CLI::App& app, Runner& run) {
   build->add_flag("--motion-only", flags->motion_only,
                   "Windows of motion alone, from BVH files without audio or transcripts: enough to train a codec "
                   "(prior train refuses such a dataset)");
+  build->add_option("--retarget-to", flags->retarget_to,
+                    "Retarget every take of another skeleton onto this one (a BVH; its first frame, or its OFFSETs, the "
+                    "rest pose) before cleaning")
+      ->check(kInputFile);
   build->add_flag("--strict", flags->strict, "Stop at the first broken take (and at audio/motion length mismatches)");
   build->add_flag("--force", flags->force, "Replace the output directory if it exists");
   build->add_option("-j,--jobs", flags->jobs, "Takes cleaned in parallel (default: one per core)");

@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <cstdio>
 #include <optional>
 #include <condition_variable>
 #include <mutex>
@@ -27,6 +28,7 @@
 #include "bvhtok/skeleton/bvh_reader.hpp"
 #include "bvhtok/skeleton/bvh_writer.hpp"
 #include "bvhtok/skeleton/forward_kinematics.hpp"
+#include "bvhtok/skeleton/retarget.hpp"
 #include "bvhtok/skeleton/skeleton_compare.hpp"
 
 namespace bvhtok {
@@ -106,7 +108,23 @@ Expected<PoseSubset> clean_poses(const Bvh& bvh, const std::string& path, const 
   return subset;
 }
 
-Expected<TakeData> process_take(const TakeFiles& take, bool mirrored, const DatasetOptions& options) {
+// `bvh` retargeted onto `target` (the take's file named in errors), unless it is already on that skeleton.
+Status retarget_onto(Bvh& bvh, const Bvh& target, const TakeFiles& take, const std::string& target_name, TakeReport& report) {
+  if (skeleton_difference(target.skeleton, bvh.skeleton, target_name, take.bvh).empty()) return {};
+  Expected<JointMap> map = match_joints(bvh.skeleton, target.skeleton);
+  if (!map) return fail_take(take, "cannot be retargeted onto " + target_name + ": " + map.error().message);
+  RetargetReport retargeted;
+  Expected<Bvh> moved = retarget(bvh, target, *map, &retargeted);
+  if (!moved) return fail_take(take, "cannot be retargeted onto " + target_name + ": " + moved.error().message);
+  bvh = std::move(moved).value();
+  char text[160];
+  std::snprintf(text, sizeof text, ": note: retargeted onto %s (%zu of %d joints mapped, root path x %.4g)", target_name.c_str(),
+                retargeted.map.pairs.size(), target.skeleton.joint_count(), retargeted.scale);
+  report.warnings.push_back(take.bvh + text);
+  return {};
+}
+
+Expected<TakeData> process_take(const TakeFiles& take, bool mirrored, const DatasetOptions& options, const Bvh* retarget_target) {
   TakeData data;
   data.report.name = mirrored ? take.name + "~mirror" : take.name;
   data.report.split = take.split;
@@ -118,6 +136,8 @@ Expected<TakeData> process_take(const TakeFiles& take, bool mirrored, const Data
   read.on_warning = [&](const Error& w) { data.report.warnings.push_back(w.to_string("warning")); };
   Expected<Bvh> bvh = read_bvh(take.bvh, read);
   if (!bvh) return bvh.error();
+  if (retarget_target)
+    if (Status s = retarget_onto(*bvh, *retarget_target, take, options.retarget_to, data.report); !s) return s.error();
   if (mirrored) {
     Expected<Bvh> m = mirror_left_right(*bvh);
     if (!m) return fail_take(take, m.error().message);
@@ -241,8 +261,9 @@ class DatasetWriter {
     if (difference.empty() && take.feature_size == feature_size_) return {};
     return file_error(take.bvh_path, "its skeleton (after the joint subset) is not the one of " + first_take_ +
                                          ", the dataset's first take: " +
-                                         (difference.empty() ? "its features differ in size" : difference) +
-                                         ". Takes are not retargeted onto one skeleton yet: build one dataset per skeleton");
+                                         (difference.empty() ? "its features differ in size" : difference) + ". " +
+                                         (options_.retarget_to.empty() ? options_.retarget_remedy + ", or build one dataset per skeleton"
+                                                                       : "Build one dataset per skeleton"));
   }
 
   void accumulate(const float* rows, std::size_t frames) {
@@ -285,7 +306,7 @@ class DatasetWriter {
           {"min_words", options_.windows.min_words}, {"joint_subset", options_.joints.name}, {"joint_list", joints},
           {"root", std::string(root_mode_name(options_.root))}, {"mirror", options_.mirror},
           {"audio_rate", options_.audio_rate}, {"tsv_spaces", options_.transcript.allow_space_separated},
-          {"motion_only", options_.motion_only}}},
+          {"motion_only", options_.motion_only}, {"retarget_to", options_.retarget_to}}},
         {"features",
          {{"file", "windows.npy"}, {"size", feature_size_}, {"joints", joint_names_},
           {"per_joint", "6d: R00 R10 R20 R01 R11 R21 (first two columns of the local rotation)"},
@@ -442,7 +463,9 @@ Expected<DatasetReport> build_dataset(const std::vector<TakeFiles>& takes, const
   std::error_code ec;
   if (fs::exists(target, ec) && !options.overwrite)
     return file_error(out_dir, "already exists (" + options.overwrite_remedy + ")");
-  if (const std::string why = why_not_replaceable(target, takes); !why.empty()) return file_error(out_dir, why);
+  std::vector<TakeFiles> inputs = takes;
+  if (!options.retarget_to.empty()) inputs.push_back({"", "", options.retarget_to, "", "", ""});  // the skeleton is an input too
+  if (const std::string why = why_not_replaceable(target, inputs); !why.empty()) return file_error(out_dir, why);
   if (options.joints.joints.empty()) return file_error(out_dir, "no joint subset given");
   if (Status s = check_dataset_options(options); !s) return s.error();
   fs::create_directories(target.parent_path(), ec);
@@ -464,12 +487,18 @@ Expected<DatasetReport> build_dataset(const std::vector<TakeFiles>& takes, const
   bool has_trn = false;
   for (const TakeFiles& t : takes) has_trn |= t.split == "trn";
 
+  std::optional<Bvh> retarget_target;
+  if (!options.retarget_to.empty()) {
+    Expected<Bvh> target = read_bvh(options.retarget_to);
+    if (!target) return target.error();
+    retarget_target = std::move(target).value();
+  }
   DatasetReport report;
   std::vector<std::pair<std::string, std::string>> skipped;
   DatasetWriter writer(temp.path, options);
   const unsigned threads = std::max(1u, options.threads > 0 ? options.threads : std::thread::hardware_concurrency());
   TakePipeline pipeline(tasks.size(), threads, [&](std::size_t i) {
-    return process_take(*tasks[i].take, tasks[i].mirrored, options);
+    return process_take(*tasks[i].take, tasks[i].mirrored, options, retarget_target ? &*retarget_target : nullptr);
   });
   for (std::size_t i = 0; i < tasks.size(); ++i) {
     Expected<TakeData> result = pipeline.take(i);  // cleaned by the workers, written here in take order

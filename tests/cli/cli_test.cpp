@@ -217,7 +217,14 @@ TEST_CASE("dataset build on BEAT's speaker folders: 120 fps takes of two speaker
   CHECK(contains(mixed.output, "5_stewart_0_1_1.bvh: error: its skeleton (after the joint subset) is not the one of " +
                                    (beat / "2" / "2_scott_0_1_1.bvh").string()));
   CHECK(contains(mixed.output, "'LArm' rests 90 degrees away"));
+  CHECK(contains(mixed.output, "give --retarget-to SKELETON.bvh to retarget them onto one skeleton"));
   CHECK_FALSE(fs::exists(dir.file("mixed")));
+  // With --retarget-to, the other rig's take is retargeted onto the first take's skeleton while building.
+  const Run retargeted = run("dataset build " + beat.string() + " -o " + dir.file("mixed") + " --joints beat-upper --motion-only " +
+                             "--retarget-to " + (beat / "2" / "2_scott_0_1_1.bvh").string());
+  REQUIRE_MESSAGE(retargeted.code == 0, retargeted.output);
+  CHECK(contains(retargeted.output, "5_stewart_0_1_1.bvh: note: retargeted onto "));
+  CHECK(contains(retargeted.output, "takes:   3 built (motion only)"));
 }
 
 TEST_CASE("retarget: a Trinity take onto GENEA's skeleton; the printed map read back gives the same clip; bad input refused") {

@@ -217,7 +217,26 @@ TEST_CASE("takes of different skeletons in one dataset are refused, naming both;
   const bool rest = message.find("'LArm' rests 90 degrees away") != std::string::npos;
   const bool units = message.find("times smaller than") != std::string::npos && message.find("other units?") != std::string::npos;
   CHECK((rest || units));
+  CHECK(message.find("set retarget_to to retarget them onto one skeleton, or build one dataset per skeleton") != std::string::npos);
   CHECK_FALSE(fs::exists(dir.path / "ds"));
+
+  // Retargeted onto the first take's skeleton while building: one dataset of all three.
+  options.retarget_to = (*takes)[0].bvh;
+  Expected<DatasetReport> retargeted = build_dataset(*takes, (dir.path / "retargeted").string(), options);
+  REQUIRE_MESSAGE(retargeted.ok(), error_of(retargeted));
+  REQUIRE(retargeted->takes.size() == 3);
+  for (const TakeReport& t : retargeted->takes) CHECK(t.ok);
+  CHECK(retargeted->takes[0].warnings.empty());  // already on that skeleton (b_taller too: only its bones are longer)
+  CHECK(retargeted->takes[1].warnings.empty());
+  REQUIRE(retargeted->takes[2].warnings.size() == 1);
+  CHECK(retargeted->takes[2].warnings[0].find("note: retargeted onto " + (*takes)[0].bvh + " (75 of 75 joints mapped") != std::string::npos);
+  // The output folder may not hold the skeleton file.
+  DatasetOptions inside = options;
+  inside.retarget_to = (dir.path / "retargeted" / "skeletons" / "a_first.bvh").string();
+  inside.overwrite = true;
+  Expected<DatasetReport> refused = build_dataset(*takes, (dir.path / "retargeted").string(), inside);
+  REQUIRE_FALSE(refused.ok());
+  CHECK(refused.error().message.find("holds the input") != std::string::npos);
 }
 
 TEST_CASE("skeleton_difference: names, order, parents, rest directions and size") {

@@ -39,6 +39,11 @@ struct DatasetOptions {
   /// How the refusal of takes without speech says to build motion alone (the CLI names its flag).
   std::string motion_only_remedy = "set motion_only to build windows of motion alone";
   std::string overwrite_remedy = "set overwrite to replace it";  ///< said when the output exists (the CLI names its flag)
+  /// A BVH file of one skeleton (its first frame, or its OFFSETs, the rest pose): every take on another
+  /// skeleton (skeleton_difference) is retargeted onto it first (retarget.hpp, joints matched by name),
+  /// so that takes of several rigs make one dataset. Empty: takes of different skeletons are refused.
+  std::string retarget_to;
+  std::string retarget_remedy = "set retarget_to to retarget them onto one skeleton";  ///< said when skeletons differ
 };
 
 /// What happened to one take.
