@@ -7,6 +7,7 @@
 #include "bvhtok/pipeline/tokens.hpp"
 #include "bvhtok/base/files.hpp"
 #include "bvhtok/skeleton/bvh_writer.hpp"
+#include "bvhtok/skeleton/retarget.hpp"
 #include "commands.hpp"
 #include "progress.hpp"
 #include "training_command.hpp"
@@ -71,6 +72,7 @@ struct ModelFlags {
   std::string input, model, output;
   std::vector<std::string> plugins;
   std::string template_bvh;  ///< decode: put the motion onto this file's full skeleton
+  std::string target;        ///< decode: then retarget it onto this character
 };
 
 // The model file and its codec, or the exit code after reporting why not.
@@ -95,7 +97,7 @@ int run_tokenize(const ModelFlags& flags) {
 }
 
 int run_decode(const ModelFlags& flags) {
-  if (!outputs_writable({flags.output}, {flags.input, flags.model, flags.template_bvh})) return kExitOutputError;
+  if (!outputs_writable({flags.output}, {flags.input, flags.model, flags.template_bvh, flags.target})) return kExitOutputError;
   ModelFile model;
   std::unique_ptr<Codec> codec;
   if (int code = open_model(flags, model, codec); code != kExitOk) return code;
@@ -106,6 +108,11 @@ int run_decode(const ModelFlags& flags) {
                                                    : decode_tokens_onto_template(tokens, model, *codec, flags.template_bvh),
                        bvh))
     return kExitInputError;
+  if (!flags.target.empty()) {
+    Bvh target;
+    if (!value_or_report(read_bvh(flags.target), target) || !value_or_report(retarget_by_name(bvh, target, flags.target), bvh))
+      return kExitInputError;
+  }
   if (!ok_or_report(write_bvh(flags.output, bvh))) return kExitOutputError;
   std::printf("%s: %d frames at %g fps, %d joints\n", flags.output.c_str(), bvh.frames, tokens.fps, bvh.skeleton.joint_count());
   return kExitOk;
@@ -192,13 +199,18 @@ void add_codec_commands(CLI::App& app, Runner& run) {
                                              "(overlapping windows blended).");
   d->footer("Examples:\n  bvhtok decode take.tokens --model upper.model -o take_decoded.bvh\n"
             "  bvhtok decode take.tokens --model upper.model -o take_full.bvh --template take.bvh\n"
-            "    (every joint of take.bvh: the modelled ones decoded, the others as in take.bvh)");
+            "    (every joint of take.bvh: the modelled ones decoded, the others as in take.bvh)\n"
+            "  bvhtok decode take.tokens --model upper.model -o take_mine.bvh --template take.bvh --target my_character.bvh");
   d->add_option("input", decode->input, "Token file")->required()->check(kInputFile);
   d->add_option("--model", decode->model, "Model file")->required()->check(kInputFile);
   d->add_option("-o,--output", decode->output, "BVH file to write")->required();
   d->add_option("--template", decode->template_bvh,
                 "Write on this BVH's full skeleton (e.g. the original take): joints the model lacks take its "
                 "motion, folded joints are unfolded")
+      ->check(kInputFile);
+  d->add_option("--target", decode->target,
+                "Retarget the clip onto this character (a BVH; its first frame, or its OFFSETs, the rest pose; joints "
+                "matched by name, as bvhtok retarget does), after --template")
       ->check(kInputFile);
   add_plugin_flag(d, decode->plugins);
   d->callback([&run, decode] { run = [decode] { return run_decode(*decode); }; });

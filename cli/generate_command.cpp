@@ -12,6 +12,7 @@
 #include "bvhtok/pipeline/prior_model.hpp"
 #include "bvhtok/skeleton/bvh_reader.hpp"
 #include "bvhtok/skeleton/bvh_writer.hpp"
+#include "bvhtok/skeleton/retarget.hpp"
 #include "commands.hpp"
 #include "transcript_flags.hpp"
 
@@ -20,7 +21,7 @@ namespace bvhtok::cli {
 namespace {
 
 struct GenerateFlags {
-  std::string codec, prior, audio, transcript, output, template_bvh, stitch = "blend";
+  std::string codec, prior, audio, transcript, output, template_bvh, target, stitch = "blend";
   std::vector<std::string> plugins;
   GenerateOptions options;
   bool stream = false;
@@ -55,6 +56,7 @@ struct Loaded {
   bool has_transcript = false;
   DatasetOptions dataset;
   Bvh template_bvh;
+  Bvh target;  ///< --target: the character the takes are retargeted onto
   GestureModels models() const { return {&codec_model, codec.get(), &prior_file, prior.get()}; }
 };
 
@@ -72,6 +74,7 @@ int load(const GenerateFlags& f, Loaded& l) {
   }
   if (!value_or_report(dataset_options_from_json(l.codec_model.dataset_options), l.dataset)) return kExitInputError;
   if (!f.template_bvh.empty() && !value_or_report(read_bvh(f.template_bvh), l.template_bvh)) return kExitInputError;
+  if (!f.target.empty() && !value_or_report(read_bvh(f.target), l.target)) return kExitInputError;
   return kExitOk;
 }
 
@@ -120,7 +123,7 @@ int run_stream(const GenerateFlags& f, Loaded& l) {
 }
 
 int run_generate(const GenerateFlags& flags) {
-  if (!outputs_writable({flags.output}, {flags.codec, flags.prior, flags.audio, flags.transcript, flags.template_bvh}))
+  if (!outputs_writable({flags.output}, {flags.codec, flags.prior, flags.audio, flags.transcript, flags.template_bvh, flags.target}))
     return kExitOutputError;
   GenerateFlags f = flags;
   f.options.stitch = f.stitch == "paper" ? StitchMode::Paper : StitchMode::Blend;
@@ -147,6 +150,7 @@ int run_generate(const GenerateFlags& flags) {
     if (!f.template_bvh.empty() &&
         !value_or_report(unfold_onto_template(take, l.template_bvh, l.dataset.root, f.template_bvh), take))
       return kExitInputError;
+    if (!f.target.empty() && !value_or_report(retarget_by_name(take, l.target, f.target), take)) return kExitInputError;
     const std::string path = take_path(f.output, static_cast<int>(k), static_cast<int>(g.takes.size()));
     if (!ok_or_report(write_bvh(path, take))) return kExitOutputError;
     std::printf("%s: %d frames at %g fps (%.2f s), %d joints\n", path.c_str(), take.frames, l.prior_file.fps,
@@ -177,7 +181,8 @@ void add_generate_command(CLI::App& app, Runner& run) {
             "Examples:\n  bvhtok generate --codec upper.model --prior upper.prior --audio talk.wav --transcript talk.tsv -o talk.bvh\n"
             "  bvhtok generate --codec upper.model --prior upper.prior --audio talk.wav -o talk.bvh --samples 3 --seed 7\n"
             "  bvhtok generate --codec upper.model --prior upper.prior --audio talk.wav --stream > live.bvh\n"
-            "  bvhtok generate ... -o talk_full.bvh --template original_take.bvh   (onto the full skeleton)");
+            "  bvhtok generate ... -o talk_full.bvh --template original_take.bvh   (onto the full skeleton)\n"
+            "  bvhtok generate ... -o talk_mine.bvh --template original_take.bvh --target my_character.bvh");
   g->add_option("--codec", flags->codec, "Codec model file (bvhtok codec train)")->required()->check(kInputFile);
   g->add_option("--prior", flags->prior, "Prior file trained for that codec (bvhtok prior train)")->required()->check(kInputFile);
   g->add_option("--audio", flags->audio, "Speech audio (WAV, FLAC, ...; resampled to the prior's rate)")->required()->check(kInputFile);
@@ -200,7 +205,12 @@ void add_generate_command(CLI::App& app, Runner& run) {
   g->add_option("--blend-tokens", flags->options.blend_tokens,
                 "blend: tokens carried into the next window; the frames they span are cross-faded (default 6)")
       ->check(CLI::Range(1, 1024));
-  g->add_flag("--stream", flags->stream, "Write the BVH to stdout window by window; report the latency per window");
+  CLI::Option* stream = g->add_flag("--stream", flags->stream, "Write the BVH to stdout window by window; report the latency per window");
+  g->add_option("--target", flags->target,
+                "Retarget the takes onto this character (a BVH; its first frame, or its OFFSETs, the rest pose; joints "
+                "matched by name, as bvhtok retarget does), after --template")
+      ->check(kInputFile)
+      ->excludes(stream);
   g->add_option("--plugin", flags->plugins, "A plugin library to load first (repeatable; also BVHTOK_PLUGIN_PATH)")
       ->check(kInputFile);
   g->callback([&run, flags] { run = [flags] { return run_generate(*flags); }; });

@@ -185,5 +185,13 @@ Expected<Bvh> retarget(const Bvh& source, const Bvh& target, const JointMap& map
   return result;
 }
 
+Expected<Bvh> retarget_by_name(const Bvh& source, const Bvh& target, const std::string& target_name, RetargetReport* report) {
+  Expected<JointMap> map = match_joints(source.skeleton, target.skeleton, {}, target_name);
+  if (!map) return map.error();
+  Expected<Bvh> out = retarget(source, target, *map, report);
+  if (!out) return file_error(target_name, out.error().message);
+  return out;
+}
+
 }  // namespace skeleton
 }  // namespace bvhtok

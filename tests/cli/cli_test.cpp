@@ -700,6 +700,11 @@ TEST_CASE("codec train --codec vqvae: checkpoints, --resume to the same model, t
   const Run decode = run("decode " + dir.file("t.tokens") + " --model " + dir.file("straight.model") + " -o " + dir.file("d.bvh"));
   REQUIRE_MESSAGE(decode.code == 0, decode.output);
   CHECK(read_bvh(dir.file("d.bvh")).ok());
+  const Run onto = run("decode " + dir.file("t.tokens") + " --model " + dir.file("straight.model") + " -o " + dir.file("d83.bvh") +
+                       " --template " + clip + " --target " +
+                       test::shared_file("genea2022_skeleton/genea2022_baseline_pipe_skeleton_restpose_1frame.bvh"));
+  REQUIRE_MESSAGE(onto.code == 0, onto.output);
+  CHECK(contains(onto.output, "83 joints"));
   const Run eval = run("codec eval --model " + dir.file("straight.model") + " --dataset " + dir.file("ds") + " --json " +
                        dir.file("e.json"));
   REQUIRE_MESSAGE(eval.code == 0, eval.output);
@@ -848,6 +853,15 @@ TEST_CASE("prior train and generate: checkpoints and resume, takes as long as th
   Expected<Bvh> template_bvh = read_bvh(takes + "/trn/bvh/demo_000.bvh"), on_full = read_bvh(dir.file("full.bvh"));
   REQUIRE(on_full.ok());
   CHECK(on_full->skeleton.joint_count() == template_bvh->skeleton.joint_count());
+  // Onto the user's character: GENEA's 83-joint skeleton, bones along the generated ones.
+  const std::string genea = test::shared_file("genea2022_skeleton/genea2022_baseline_pipe_skeleton_restpose_1frame.bvh");
+  const Run mine = run(generate + "-o " + dir.file("mine.bvh") + " --template " + takes + "/trn/bvh/demo_000.bvh --target " + genea);
+  REQUIRE_MESSAGE(mine.code == 0, mine.output);
+  Expected<Bvh> on_mine = read_bvh(dir.file("mine.bvh"));
+  REQUIRE(on_mine.ok());
+  CHECK(on_mine->skeleton.joint_count() == 83);
+  CHECK(on_mine->frames == on_full->frames);
+  CHECK(run(generate + "--stream --target " + genea).code == 2);
 
   // Streaming writes a valid BVH of the same length to stdout and reports the latency on stderr.
   // (stdout into the file, stderr through cat into the captured output)

@@ -46,6 +46,11 @@ struct RetargetReport {
 /// Errors: no pair at all, or a map that check_joint_map refuses.
 Expected<Bvh> retarget(const Bvh& source, const Bvh& target, const JointMap& map, RetargetReport* report = nullptr);
 
+/// retarget with the joints matched by name (match_joints), for tools that put a clip onto a
+/// character in one step (`decode --target`, `generate --target`); errors name `target_name`.
+Expected<Bvh> retarget_by_name(const Bvh& source, const Bvh& target, const std::string& target_name,
+                               RetargetReport* report = nullptr);
+
 /// Per mapped bone (as retarget defines them), the angle between `result`'s and `source`'s world
 /// bone directions at every frame (the same frame count), for checking a retargeted clip.
 std::vector<BoneDirectionError> bone_direction_errors(const Bvh& source, const Bvh& result, const JointMap& map);
