@@ -162,6 +162,39 @@ TEST_CASE("retarget a Trinity clip onto GENEA's skeleton, onto a BEAT-like one a
   CHECK(worst_bone(beat_report) < 0.1);
 }
 
+TEST_CASE("a GENEA (TWH) clip onto the CMU skeleton and onto a Mixamo-style one: hands keep their side and height") {
+  Bvh source = test::genea_skeleton();  // SYNTHETIC motion on GENEA's skeleton
+  test::synthesise_smooth_motion(source, 45, 25.0, 3);
+  Bvh cmu = rest_of(read(test::shared_file("assimp_cmu/01_01.bvh")));
+  // Mixamo-style: the Trinity skeleton with Mixamo's "mixamorig:" namespace on every joint.
+  Bvh mixamo = rest_of(read(kTake));
+  Skeleton named;
+  for (Joint j : mixamo.skeleton.nodes()) {
+    if (!j.end_site) j.name = "mixamorig:" + j.name;
+    named.add(j);
+  }
+  mixamo.skeleton = named;
+  const WorldPoses s = forward_kinematics(source);
+  for (const auto& [target, prefix] : std::vector<std::pair<const Bvh*, std::string>>{{&cmu, ""}, {&mixamo, "mixamorig:"}}) {
+    CAPTURE(prefix);
+    RetargetReport report;
+    const Bvh out = retargeted(source, *target, report);
+    CHECK(worst_bone(report) < 0.1);
+    CHECK(report.map.source_of(prefix + "LeftForeArm") == "b_l_forearm");
+    const WorldPoses o = forward_kinematics(out);
+    for (int f = 0; f < source.frames; f += 11)
+      for (const auto& [src, tgt] : std::vector<std::pair<std::string, std::string>>{{"b_l_", "Left"}, {"b_r_", "Right"}}) {
+        CAPTURE(f);
+        CAPTURE(tgt);
+        const Hand a = hand_relative(s, source.skeleton, f, src + "arm", src + "forearm", src + "wrist", "b_l_arm", "b_r_arm");
+        const Hand b = hand_relative(o, out.skeleton, f, prefix + tgt + "Arm", prefix + tgt + "ForeArm", prefix + tgt + "Hand",
+                                     prefix + "LeftArm", prefix + "RightArm");
+        CHECK((a.side > 0) == (b.side > 0));
+        CHECK(std::abs(a.height - b.height) < 0.15);
+      }
+  }
+}
+
 TEST_CASE("retarget onto a rig whose rest pose is an A-pose: the rest difference is taken out") {
   const Bvh source = first_frames(read(kTake), 30);
   // The Trinity skeleton with its forearms and hands hanging 45 degrees down at rest.
