@@ -12,6 +12,7 @@ bvhtok_module(motion
   src/root.cpp
   src/mirror.cpp
   src/take_files.cpp
+  src/dataset_take.cpp
   src/dataset.cpp
   src/dataset_index.cpp
   src/dataset_info.cpp

@@ -90,7 +90,7 @@ configure() {
   # What pipeline/src/tokens.cpp links against (found by adding sources until it linked): the dataset
   # cleaning of motion/, which reads audio, transcripts and .npy files, and the plugin Tensor.
   # Plain C++ all of it (no libtorch).
-  local dataset_sources=(motion/src/{dataset,dataset_reader,dataset_index,npy,transcript,textgrid,root,window,model_features,mirror,resample}.cpp
+  local dataset_sources=(motion/src/{dataset,dataset_take,dataset_reader,dataset_index,npy,transcript,textgrid,root,window,model_features,mirror,resample}.cpp
                          skeleton/src/*.cpp audio/src/audio.cpp plugins/src/tensor.cpp)
   case "$1" in
     bvh)

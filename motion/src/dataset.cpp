@@ -16,8 +16,6 @@
 #include <mutex>
 #include <thread>
 
-#include "bvhtok/audio/audio.hpp"
-#include "bvhtok/motion/mirror.hpp"
 #include "bvhtok/motion/model_features.hpp"
 #include "bvhtok/motion/npy.hpp"
 #include "bvhtok/motion/resample.hpp"
@@ -26,10 +24,8 @@
 #include "bvhtok/base/notice.hpp"
 #include "bvhtok/base/temporary_files.hpp"
 #include "bvhtok/skeleton/bvh_reader.hpp"
-#include "bvhtok/skeleton/bvh_writer.hpp"
 #include "bvhtok/skeleton/forward_kinematics.hpp"
-#include "bvhtok/skeleton/retarget.hpp"
-#include "bvhtok/skeleton/skeleton_compare.hpp"
+#include "dataset_writer.hpp"
 
 namespace bvhtok {
 inline namespace motion {
@@ -39,129 +35,11 @@ using nlohmann::json;
 
 namespace {
 
-// One take, cleaned, in memory until written.
-struct TakeData {
-  TakeReport report;
-  int feature_size = 0;
-  LargeVector<float> features;  // frames x P
-  std::vector<Window> windows;
-  Transcript transcript;
-  LargeVector<std::int16_t> audio;  // options.audio_rate, 16-bit PCM (converted once, sliced per window)
-  Bvh skeleton;                 // the cleaned skeleton, 0 frames
-  std::string bvh_path;         // the take's motion file, for messages
-  std::vector<std::string> joint_names;
-};
-
-Error fail_take(const TakeFiles& take, std::string message) { return file_error(take.bvh, std::move(message)); }
-
-// Why a take cannot be in a dataset with speech, or "" when it can: it needs its audio (a transcript
-// is optional: without one the take conditions on audio alone).
-std::string missing_speech(const TakeFiles& take) {
-  if (!take.audio.empty()) return "";
-  if (take.transcript.empty()) return "no audio (" + take.name + ".wav) and no transcript (" + take.name + ".tsv, .TextGrid or .json) for this take";
-  return "no audio (" + take.name + ".wav) for this take";
-}
-
-// Reads the take's transcript and its audio (16-bit PCM at options.audio_rate) into `data`.
-Status read_speech(const TakeFiles& take, const DatasetOptions& options, TakeData& data) {
-  if (!take.transcript.empty()) {
-    Expected<Transcript> transcript = read_transcript(take.transcript, options.transcript);
-    if (!transcript) return transcript.error();
-    data.transcript = std::move(transcript).value();
-    data.report.has_transcript = true;
-  } else {
-    data.report.warnings.push_back(take.bvh + ": note: no transcript (" + take.name +
-                                   ".tsv, .TextGrid or .json): its windows skip the word filter and condition on audio alone");
-  }
-  Expected<Audio> audio = read_audio_at(take.audio, options.audio_rate);
-  if (!audio) return audio.error();
-  data.audio.resize(audio->samples.size());
-  std::transform(audio->samples.begin(), audio->samples.end(), data.audio.begin(), [](float v) {
-    return static_cast<std::int16_t>(std::lround(std::clamp(std::isnan(v) ? 0.0f : v, -1.0f, 1.0f) * 32767.0f));
-  });
-  data.report.has_audio = true;
-  data.report.audio_seconds = static_cast<double>(data.audio.size()) / options.audio_rate;
-  data.report.words = data.transcript.word_count();
-  return {};
-}
-
-// Warns (or, with options.strict, fails) when the audio and the motion differ in length by more than
-// options.audio_tolerance seconds.
-Status check_audio_length(const TakeFiles& take, const DatasetOptions& options, TakeReport& report) {
-  const double mismatch = report.audio_seconds - report.motion_seconds;
-  if (std::abs(mismatch) <= options.audio_tolerance) return {};
-  char text[200];
-  std::snprintf(text, sizeof text, "%s: warning: audio is %.2f s, motion %.2f s (%+.2f s); windows use the motion's "
-                "length, missing audio is silence", take.audio.c_str(), report.audio_seconds, report.motion_seconds, mismatch);
-  report.warnings.push_back(text);
-  if (options.strict) return file_error(take.audio, text);
-  return {};
-}
-
-// Resample, subset, root mode: the cleaned poses of a take.
-Expected<PoseSubset> clean_poses(const Bvh& bvh, const std::string& path, const DatasetOptions& options) {
-  Expected<LocalPoses> poses = resample_to_poses(bvh, options.windows.fps);
-  if (!poses) return file_error(path, poses.error().message);
-  Expected<PoseSubset> subset = select_joint_poses(bvh.skeleton, *poses, options.joints, path);
-  if (!subset) return subset.error();
-  apply_root_mode(*subset, *poses, options.root);
-  return subset;
-}
-
-// `bvh` retargeted onto `target` (the take's file named in errors), unless it is already on that skeleton.
-Status retarget_onto(Bvh& bvh, const Bvh& target, const TakeFiles& take, const std::string& target_name, TakeReport& report) {
-  if (skeleton_difference(target.skeleton, bvh.skeleton, target_name, take.bvh).empty()) return {};
-  Expected<JointMap> map = match_joints(bvh.skeleton, target.skeleton);
-  if (!map) return fail_take(take, "cannot be retargeted onto " + target_name + ": " + map.error().message);
-  RetargetReport retargeted;
-  Expected<Bvh> moved = retarget(bvh, target, *map, &retargeted);
-  if (!moved) return fail_take(take, "cannot be retargeted onto " + target_name + ": " + moved.error().message);
-  bvh = std::move(moved).value();
-  char text[160];
-  std::snprintf(text, sizeof text, ": note: retargeted onto %s (%zu of %d joints mapped, root path x %.4g)", target_name.c_str(),
-                retargeted.map.pairs.size(), target.skeleton.joint_count(), retargeted.scale);
-  report.warnings.push_back(take.bvh + text);
-  return {};
-}
-
-Expected<TakeData> process_take(const TakeFiles& take, bool mirrored, const DatasetOptions& options, const Bvh* retarget_target) {
-  TakeData data;
-  data.report.name = mirrored ? take.name + "~mirror" : take.name;
-  data.report.split = take.split;
-  data.report.speaker = take.speaker;
-  data.bvh_path = take.bvh;
-  if (!options.motion_only)
-    if (const std::string why = missing_speech(take); !why.empty()) return fail_take(take, why);
-  BvhReadOptions read;
-  read.on_warning = [&](const Error& w) { data.report.warnings.push_back(w.to_string("warning")); };
-  Expected<Bvh> bvh = read_bvh(take.bvh, read);
-  if (!bvh) return bvh.error();
-  if (retarget_target)
-    if (Status s = retarget_onto(*bvh, *retarget_target, take, options.retarget_to, data.report); !s) return s.error();
-  if (mirrored) {
-    Expected<Bvh> m = mirror_left_right(*bvh);
-    if (!m) return fail_take(take, m.error().message);
-    bvh = std::move(m).value();
-  }
-  Expected<PoseSubset> subset = clean_poses(*bvh, take.bvh, options);
-  if (!subset) return subset.error();
-  data.features = model_features(*subset, options.root, options.windows.fps, data.feature_size, data.joint_names);
-  data.skeleton.skeleton = subset->skeleton;
-  data.skeleton.set_frame_time(1.0 / options.windows.fps);
-  const int frames = subset->poses.frames;
-  data.report.frames = frames;
-  data.report.motion_seconds = frames / options.windows.fps;
-  WindowOptions windows = options.windows;
-  if (!options.motion_only) {
-    if (Status s = read_speech(take, options, data); !s) return s.error();
-    if (Status s = check_audio_length(take, options, data.report); !s) return s.error();
-  }
-  if (!data.report.has_transcript) windows.min_words = 0;  // no words to count: every window is kept
-  data.windows = cut_windows(frames, data.transcript, windows);
-  for (const Window& w : data.windows) (w.kept ? data.report.windows_kept : data.report.windows_dropped)++;
-  data.report.ok = true;
-  return data;
-}
+using dataset_internal::clean_poses;
+using dataset_internal::DatasetWriter;
+using dataset_internal::missing_speech;
+using dataset_internal::process_take;
+using dataset_internal::TakeData;
 
 // A directory removed (with everything in it) on destruction and on a terminating signal.
 struct TempDirectory {
@@ -172,181 +50,6 @@ struct TempDirectory {
     std::error_code ec;
     if (!path.empty()) fs::remove_all(path, ec);
   }
-};
-
-// Everything that is written, in take order, on one thread.
-class DatasetWriter {
- public:
-  DatasetWriter(const fs::path& dir, const DatasetOptions& options) : dir_(dir), options_(options) {
-    samples_per_window_ = static_cast<std::size_t>(std::llround(options.windows.frames / options.windows.fps * options.audio_rate));
-  }
-
-  Status add(const TakeData& take, bool training) {
-    if (!windows_) {
-      feature_size_ = take.feature_size;
-      joint_names_ = take.joint_names;
-      windows_.emplace((dir_ / "windows.npy").string(), "<f4",
-                       std::vector<std::size_t>{static_cast<std::size_t>(options_.windows.frames), static_cast<std::size_t>(feature_size_)});
-      if (!options_.motion_only) {
-        audio_.emplace((dir_ / "audio.npy").string(), "<i2", std::vector<std::size_t>{samples_per_window_});
-        words_.emplace((dir_ / "word_ids.npy").string(), "<i4", std::vector<std::size_t>{static_cast<std::size_t>(options_.windows.frames)});
-      }
-      sum_.assign(static_cast<std::size_t>(feature_size_), 0.0);
-      sum_squares_ = sum_;
-      first_skeleton_ = take.skeleton.skeleton;
-      first_take_ = take.bvh_path;
-    }
-    if (Status s = check_same_skeleton(take); !s) return s;
-    const std::string skeleton_file = "skeletons/" + take.report.name + ".bvh";
-    if (Status s = write_bvh((dir_ / skeleton_file).string(), take.skeleton); !s) return s;
-    json entry = {{"name", take.report.name}, {"split", take.report.split}, {"speaker", take.report.speaker},
-                  {"frames", take.report.frames}, {"duration_s", take.report.motion_seconds},
-                  {"audio_duration_s", take.report.audio_seconds}, {"words", take.report.words},
-                  {"windows_kept", take.report.windows_kept}, {"windows_dropped", take.report.windows_dropped},
-                  {"first_window", windows_->rows()}, {"skeleton", skeleton_file},
-                  {"audio", take.report.has_audio}, {"transcript", take.report.has_transcript}};
-    const int take_index = static_cast<int>(takes_.size());
-    takes_.push_back(entry);
-    const std::size_t frames = static_cast<std::size_t>(options_.windows.frames);
-    const std::size_t p = static_cast<std::size_t>(feature_size_);
-    std::vector<std::int16_t> pcm(samples_per_window_);
-    for (const Window& w : take.windows) {
-      if (!w.kept) continue;
-      const float* rows = take.features.data() + static_cast<std::size_t>(w.start_frame) * p;
-      if (Status s = windows_->append(rows, 1); !s) return s;
-      if (training) accumulate(rows, frames);
-      if (!options_.motion_only) {
-        audio_slice(take.audio, w, pcm);
-        if (Status s = audio_->append(pcm.data(), 1); !s) return s;
-        const std::vector<int> ids = frame_word_ids(w, take.transcript, options_.windows, [&](int t) {
-          return word_id(take.transcript.tokens[static_cast<std::size_t>(t)].word);
-        });
-        if (Status s = words_->append(ids.data(), 1); !s) return s;
-      }
-      window_take_.push_back(take_index);
-      window_start_.push_back(w.start_frame);
-      window_words_.push_back(w.word_count);
-    }
-    return {};
-  }
-
-  Status finish(const DatasetReport& report, const std::vector<std::pair<std::string, std::string>>& skipped) {
-    for (auto* w : {&windows_, &audio_, &words_})
-      if (w->has_value())
-        if (Status s = (*w)->finish(); !s) return s;
-    std::vector<float> mean(sum_.size()), std(sum_.size());
-    for (std::size_t i = 0; i < sum_.size(); ++i) {
-      const double n = static_cast<double>(std::max<std::size_t>(training_frames_, 1));
-      const double m = sum_[i] / n;
-      const double var = std::max(0.0, sum_squares_[i] / n - m * m);
-      mean[i] = static_cast<float>(m);
-      std[i] = std::sqrt(var) < 1e-6 ? 1.0f : static_cast<float>(std::sqrt(var));
-    }
-    if (Status s = write_npy((dir_ / "mean.npy").string(), {mean.size()}, mean.data()); !s) return s;
-    if (Status s = write_npy((dir_ / "std.npy").string(), {std.size()}, std.data()); !s) return s;
-    if (!options_.motion_only) {
-      json vocab = {{"none", 0}, {"words", vocabulary_}};
-      if (Status s = write_file_atomically((dir_ / "vocab.json").string(), json_text(vocab, 1) + "\n"); !s) return s;
-    }
-    return write_index(report, skipped);
-  }
-
- private:
-  // Every take's cleaned skeleton must be the first one's (skeleton_difference): its features mean
-  // other poses otherwise, and no take is retargeted yet.
-  Status check_same_skeleton(const TakeData& take) const {
-    const std::string name = take.report.name.size() > 7 && take.report.name.compare(take.report.name.size() - 7, 7, "~mirror") == 0
-                                 ? "its mirrored copy" : "this take";
-    const std::string difference = skeleton_difference(first_skeleton_, take.skeleton.skeleton, first_take_, name);
-    if (difference.empty() && take.feature_size == feature_size_) return {};
-    return file_error(take.bvh_path, "its skeleton (after the joint subset) is not the one of " + first_take_ +
-                                         ", the dataset's first take: " +
-                                         (difference.empty() ? "its features differ in size" : difference) + ". " +
-                                         (options_.retarget_to.empty() ? options_.retarget_remedy + ", or build one dataset per skeleton"
-                                                                       : "Build one dataset per skeleton"));
-  }
-
-  void accumulate(const float* rows, std::size_t frames) {
-    const std::size_t p = sum_.size();
-    for (std::size_t f = 0; f < frames; ++f)
-      for (std::size_t i = 0; i < p; ++i) {
-        const double v = rows[f * p + i];
-        sum_[i] += v;
-        sum_squares_[i] += v * v;
-      }
-    training_frames_ += frames;
-  }
-
-  void audio_slice(const LargeVector<std::int16_t>& audio, const Window& w, std::vector<std::int16_t>& pcm) const {
-    const long long first = std::llround(w.start_time * options_.audio_rate);
-    for (std::size_t i = 0; i < pcm.size(); ++i) {
-      const long long s = first + static_cast<long long>(i);
-      pcm[i] = s >= 0 && s < static_cast<long long>(audio.size()) ? audio[static_cast<std::size_t>(s)] : 0;
-    }
-  }
-
-  int word_id(const std::string& word) {
-    auto [it, inserted] = ids_.emplace(word, static_cast<int>(vocabulary_.size()) + 1);
-    if (inserted) vocabulary_.push_back(word);
-    return it->second;
-  }
-
-  Status write_index(const DatasetReport& report, const std::vector<std::pair<std::string, std::string>>& skipped) {
-    json joints = json::array();
-    for (const auto& j : options_.joints.joints) joints.push_back(j);
-    json root_features = json::array();
-    if (options_.root == RootMode::Velocity) root_features = {"vx", "vz", "height", "yaw_rate"};
-    json skipped_json = json::array();
-    for (const auto& [name, why] : skipped) skipped_json.push_back({{"name", name}, {"reason", why}});
-    const json index = {
-        {"format", "bvhtok-dataset"},
-        {"version", kDatasetFormatVersion},
-        {"options",
-         {{"fps", options_.windows.fps}, {"window", options_.windows.frames}, {"step", options_.windows.step},
-          {"min_words", options_.windows.min_words}, {"joint_subset", options_.joints.name}, {"joint_list", joints},
-          {"root", std::string(root_mode_name(options_.root))}, {"mirror", options_.mirror},
-          {"audio_rate", options_.audio_rate}, {"tsv_spaces", options_.transcript.allow_space_separated},
-          {"motion_only", options_.motion_only}, {"retarget_to", options_.retarget_to}}},
-        {"features",
-         {{"file", "windows.npy"}, {"size", feature_size_}, {"joints", joint_names_},
-          {"per_joint", "6d: R00 R10 R20 R01 R11 R21 (first two columns of the local rotation)"},
-          {"root_features", root_features}}},
-        {"files", files()},
-        {"statistics_frames", training_frames_},
-        {"windows_kept", report.windows_kept},
-        {"windows_dropped", report.windows_dropped},
-        {"takes", takes_},
-        {"skipped", skipped_json},
-        {"windows", {{"take", window_take_}, {"start_frame", window_start_}, {"word_count", window_words_}}}};
-    return write_file_atomically((dir_ / "index.json").string(), json_text(index, 1) + "\n");
-  }
-
-  // The "files" of index.json: a motion-only dataset has no audio, word ids or vocabulary.
-  json files() const {
-    json files = {{"windows", "windows.npy"}, {"mean", "mean.npy"}, {"std", "std.npy"}};
-    if (!options_.motion_only) {
-      files["audio"] = "audio.npy";
-      files["audio_scale"] = 1.0 / 32767.0;
-      files["word_ids"] = "word_ids.npy";
-      files["vocabulary"] = "vocab.json";
-    }
-    return files;
-  }
-
-  fs::path dir_;
-  const DatasetOptions& options_;
-  std::size_t samples_per_window_ = 0;
-  int feature_size_ = 0;
-  std::vector<std::string> joint_names_;
-  Skeleton first_skeleton_;
-  std::string first_take_;
-  std::optional<NpyStreamWriter> windows_, audio_, words_;
-  std::vector<double> sum_, sum_squares_;
-  std::size_t training_frames_ = 0;
-  std::map<std::string, int> ids_;
-  std::vector<std::string> vocabulary_;
-  json takes_ = json::array();
-  std::vector<int> window_take_, window_start_, window_words_;
 };
 
 // Cleans takes on `threads` workers while the caller writes finished ones in order: at most
