@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstdint>
 #include <filesystem>
 #include <limits>
@@ -98,7 +99,14 @@ Expected<std::vector<float>> read_mono(SNDFILE* file, const SF_INFO& info, const
       for (std::size_t c = 0; c < channels; ++c) sum += frame[c];
       if (!std::isfinite(sum))
         return audio_error(path, "sample " + std::to_string(total + f) + " is not a finite number (NaN or infinity): the file is damaged");
-      mono.push_back(static_cast<float>(sum / static_cast<double>(channels)));
+      const double value = sum / static_cast<double>(channels);
+      if (std::abs(value) > kMaxSampleMagnitude) {
+        char text[200];
+        std::snprintf(text, sizeof text, "sample %lld is %g, far outside the range of audio (full scale is 1; bvhtok reads up to %g): the file is damaged",
+                      static_cast<long long>(total + f), value, kMaxSampleMagnitude);
+        return audio_error(path, text);
+      }
+      mono.push_back(static_cast<float>(value));
     }
     total += got;
     if (total > max_frames(info.samplerate)) return audio_error(path, "audio longer than 24 hours");

@@ -290,6 +290,23 @@ TEST_CASE("read_audio errors name the file and say what is wrong") {
     CHECK(a.error().file == path);
     CHECK(a.error().message == "sample 500 is not a finite number (NaN or infinity): the file is damaged");
   }
+  SUBCASE("a finite sample far beyond full scale (the resampler would overflow); overs up to 1000 are kept") {
+    const std::string path = dir.file("huge.wav");
+    std::vector<double> samples(1000, 0.1);
+    samples[7] = 2.5;
+    samples[300] = -999.0;
+    write_with_sndfile(path, SF_FORMAT_WAV | SF_FORMAT_FLOAT, 48000, 1, samples);
+    const Expected<Audio> overs = read_audio_at(path, 16000);
+    REQUIRE_MESSAGE(overs.ok(), (overs.ok() ? "" : overs.error().to_string()));
+    for (float x : overs->samples) REQUIRE(std::isfinite(x));
+    samples[600] = 3.0e38;
+    write_with_sndfile(path, SF_FORMAT_WAV | SF_FORMAT_FLOAT, 48000, 1, samples);
+    const Expected<Audio> a = read_audio_at(path, 16000);
+    REQUIRE_FALSE(a.ok());
+    CHECK(a.error().file == path);
+    CHECK(a.error().message == "sample 600 is 3e+38, far outside the range of audio (full scale is 1; bvhtok reads up to 1000): "
+                               "the file is damaged");
+  }
   SUBCASE("invalid target rate") {
     const Expected<Audio> a = read_audio_at(test::shared_file("diffusestylegesture_tts/tts.wav"), 0);
     REQUIRE_FALSE(a.ok());

@@ -12,6 +12,9 @@ inline namespace audio {
 
 /// The sample rate the models use.
 constexpr int kModelSampleRate = 16000;
+/// The largest sample magnitude read_audio accepts (full scale is 1): float files may carry overs,
+/// but a sample beyond 60 dB over full scale is a damaged file (and would overflow the resampler).
+constexpr double kMaxSampleMagnitude = 1000.0;
 
 /// Mono audio.
 struct Audio {
