@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "bvhtok/base/limits.hpp"
 #include "bvhtok/skeleton/forward_kinematics.hpp"
 #include "bvhtok/skeleton/pose.hpp"
 #include "bvhtok/skeleton/rotation.hpp"
@@ -118,6 +119,13 @@ std::vector<BoneDirectionError> bone_direction_errors(const Bvh& source, const B
 Expected<Bvh> retarget(const Bvh& source, const Bvh& target, const JointMap& map, RetargetReport* report) {
   if (map.pairs.empty()) return general_error("no joint of the target is mapped to a joint of the source: nothing to retarget");
   if (Status s = check_joint_map(map, source.skeleton, target.skeleton, ""); !s) return s.error();
+  // The output holds frames x target channels values (and the poses a few times that): refused before allocating.
+  if (Status s = check_count(static_cast<double>(source.frames) * std::max(1, target.skeleton.channel_count()), kMaxClipValues,
+                             "values of the retargeted clip (" + std::to_string(source.frames) + " frames x " +
+                                 std::to_string(target.skeleton.channel_count()) + " channels)",
+                             "");
+      !s)
+    return s.error();
   const Skeleton& ts = target.skeleton;
   const std::size_t nodes = static_cast<std::size_t>(ts.size());
   const std::vector<int> source_of = source_indices(map, source.skeleton, ts);

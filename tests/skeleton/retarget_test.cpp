@@ -237,6 +237,34 @@ TEST_CASE("retarget scales the root's displacement by the skeletons' size: centi
   CHECK((o.positions[o.at(10, hips)] - o.positions[o.at(0, hips)]).x() == doctest::Approx(0.2).epsilon(1e-6));
 }
 
+TEST_CASE("retarget refuses an output past the clip value limit before allocating it") {
+  auto chain = [](int joints) {
+    Skeleton s;
+    for (int k = 0; k < joints; ++k) {
+      Joint j;
+      j.name = k == 0 ? "Hips" : k == 1 ? "Spine" : "j" + std::to_string(k);
+      j.parent = k - 1;
+      j.offset = Eigen::Vector3d(0, k == 0 ? 90 : 5, 0);
+      j.channels = {Channel::Zrotation, Channel::Xrotation, Channel::Yrotation};
+      if (k == 0) j.channels.insert(j.channels.begin(), {Channel::Xposition, Channel::Yposition, Channel::Zposition});
+      s.add(j);
+    }
+    return s;
+  };
+  Bvh source;
+  source.skeleton = chain(2);
+  source.frames = 300000;  // 9 channels: 2.7 million values
+  source.values.assign(static_cast<std::size_t>(source.frames) * 9, 0.0);
+  source.set_frame_time(1.0 / 120);
+  Bvh target;
+  target.skeleton = chain(500);  // 1503 channels: 4.5e8 values out, past 2^27
+  Expected<JointMap> map = match_joints(source.skeleton, target.skeleton);
+  REQUIRE(map.ok());
+  Expected<Bvh> out = retarget(source, target, *map);
+  REQUIRE_FALSE(out.ok());
+  CHECK(out.error().message.find("values of the retargeted clip (300000 frames x 1503 channels)") != std::string::npos);
+}
+
 TEST_CASE("joint maps from YAML: overrides and exclusions; bad maps name the joint") {
   const Bvh trinity = read(kTake);
   const Bvh genea = test::genea_skeleton();

@@ -43,7 +43,8 @@ struct RetargetReport {
 ///   displacement since frame 0 times report.scale (the target's total rest length of the bones
 ///   between mapped joints over the source's: another size or another unit), when it has position
 ///   channels.
-/// Errors: no pair at all, or a map that check_joint_map refuses.
+/// Errors: no pair at all, a map that check_joint_map refuses, or an output of more than
+/// kMaxClipValues values (frames x the target's channels; base/limits.hpp), refused before any work.
 Expected<Bvh> retarget(const Bvh& source, const Bvh& target, const JointMap& map, RetargetReport* report = nullptr);
 
 /// retarget with the joints matched by name (match_joints), for tools that put a clip onto a
