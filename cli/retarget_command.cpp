@@ -15,6 +15,7 @@ namespace {
 struct RetargetFlags {
   std::string input, target, output, map;
   bool print_map = false;
+  RetargetOptions options;
 };
 
 bool ends_with_bvh(const std::string& path) {
@@ -47,6 +48,11 @@ void print_report(const RetargetFlags& flags, const Bvh& out, const RetargetRepo
   if (!report.bones.empty())
     std::printf("bone directions: %zu bones, mean %.3g deg from the source's, max %.3g deg (%s)\n", report.bones.size(), mean, worst,
                 worst_joint.c_str());
+  if (!report.contacts.empty()) {
+    std::string contacts;
+    for (const std::string& c : report.contacts) contacts += (contacts.empty() ? "" : ", ") + c;
+    std::printf("feet on the ground: %s\n", contacts.c_str());
+  }
   for (const std::string& note : report.notes) std::fprintf(stderr, "note: %s\n", note.c_str());
 }
 
@@ -70,7 +76,7 @@ int run_retarget(const RetargetFlags& flags) {
   if (flags.output.empty()) return kExitOk;
   RetargetReport report;
   Bvh out;
-  if (!value_or_report(retarget(source, target, map, &report), out)) return kExitInputError;
+  if (!value_or_report(retarget(source, target, map, &report, flags.options), out)) return kExitInputError;
   if (!ok_or_report(write_bvh(flags.output, out))) return kExitOutputError;
   print_report(flags, out, report, target.skeleton);
   return kExitOk;
@@ -100,6 +106,9 @@ void add_retarget_command(CLI::App& app, Runner& run) {
   cmd->add_option("-o,--output", flags->output, "The retargeted clip (.bvh)");
   cmd->add_option("--map", flags->map, "A YAML joint map (target joint: source joint), over the names matched")->check(kInputFile);
   cmd->add_flag("--print-map", flags->print_map, "Print the joint map used (YAML, for --map) to stdout");
+  cmd->add_flag("--feet-on-ground", flags->options.feet_on_ground,
+                "Move the root up or down each frame so that the lowest foot is as high as the source's (scaled; Y up, "
+                "ground at y = 0): against floating or sinking with other leg lengths");
   cmd->callback([&run, flags] { run = [flags] { return run_retarget(*flags); }; });
 }
 

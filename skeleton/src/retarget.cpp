@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "bvhtok/base/limits.hpp"
 #include "bvhtok/skeleton/forward_kinematics.hpp"
@@ -91,6 +92,40 @@ double limb_scale(const Skeleton& target, const Pose& target_rest, const Pose& s
   return t_sum > 0 && s_sum > 0 ? t_sum / s_sum : 1.0;
 }
 
+// The contact joints of RetargetOptions::feet_on_ground: mapped joints without mapped descendants in
+// the lowest fifth of the target's rest height range.
+std::vector<int> contact_joints(const Skeleton& target, const Pose& rest, const std::vector<int>& source_of,
+                                const std::vector<std::vector<int>>& tips) {
+  double low = std::numeric_limits<double>::infinity(), high = -low;
+  for (int n = 0; n < target.size(); ++n) {
+    low = std::min(low, rest.positions[static_cast<std::size_t>(n)].y());
+    high = std::max(high, rest.positions[static_cast<std::size_t>(n)].y());
+  }
+  std::vector<int> out;
+  for (int n = 0; n < target.size(); ++n)
+    if (source_of[static_cast<std::size_t>(n)] >= 0 && tips[static_cast<std::size_t>(n)].empty() &&
+        rest.positions[static_cast<std::size_t>(n)].y() <= low + 0.2 * (high - low))
+      out.push_back(n);
+  return out;
+}
+
+// Moves frame f's root (its local translation, a root's world one) up or down so that the lowest
+// contact joint is at the lowest of their source joints' heights times `scale`.
+void put_feet_on_ground(const Skeleton& target, const std::vector<int>& contacts, const std::vector<int>& source_of,
+                        const WorldPoses& source_world, int f, double scale, LocalPoses& out) {
+  const std::size_t nodes = static_cast<std::size_t>(target.size());
+  std::vector<Quaterniond> rotations(nodes);
+  std::vector<Vector3d> positions(nodes);
+  forward_kinematics_frame(target.parents(), &out.rotations[out.at(f, 0)], &out.translations[out.at(f, 0)], rotations.data(),
+                           positions.data());
+  double target_low = std::numeric_limits<double>::infinity(), source_low = target_low;
+  for (int c : contacts) {
+    target_low = std::min(target_low, positions[static_cast<std::size_t>(c)].y());
+    source_low = std::min(source_low, source_world.positions[source_world.at(f, source_of[static_cast<std::size_t>(c)])].y());
+  }
+  out.translations[out.at(f, 0)].y() += scale * source_low - target_low;
+}
+
 }  // namespace
 
 std::vector<BoneDirectionError> bone_direction_errors(const Bvh& source, const Bvh& result, const JointMap& map) {
@@ -116,7 +151,8 @@ std::vector<BoneDirectionError> bone_direction_errors(const Bvh& source, const B
   return out;
 }
 
-Expected<Bvh> retarget(const Bvh& source, const Bvh& target, const JointMap& map, RetargetReport* report) {
+Expected<Bvh> retarget(const Bvh& source, const Bvh& target, const JointMap& map, RetargetReport* report,
+                       const RetargetOptions& options) {
   if (map.pairs.empty()) return general_error("no joint of the target is mapped to a joint of the source: nothing to retarget");
   if (Status s = check_joint_map(map, source.skeleton, target.skeleton, ""); !s) return s.error();
   // The output holds frames x target channels values (and the poses a few times that): refused before allocating.
@@ -151,6 +187,7 @@ Expected<Bvh> retarget(const Bvh& source, const Bvh& target, const JointMap& map
   const bool root_moves = ts.node(0).has_position_channels();
   const WorldPoses sw = forward_kinematics(source);
   const std::size_t top_source = static_cast<std::size_t>(source_of[static_cast<std::size_t>(top)]);
+  const std::vector<int> contacts = options.feet_on_ground ? contact_joints(ts, t0, source_of, tips) : std::vector<int>{};
   LocalPoses out(source.frames, ts.size());
   std::vector<Quaterniond> world(nodes);
   for (int f = 0; f < source.frames; ++f) {
@@ -177,6 +214,7 @@ Expected<Bvh> retarget(const Bvh& source, const Bvh& target, const JointMap& map
     }
     if (root_moves)
       out.translations[out.at(f, 0)] += scale * (sw.positions[sw.at(f, static_cast<int>(top_source))] - sw.positions[sw.at(0, static_cast<int>(top_source))]);
+    if (root_moves && !contacts.empty()) put_feet_on_ground(ts, contacts, source_of, sw, f, scale, out);
   }
   Bvh result;
   result.skeleton = ts;
@@ -189,14 +227,18 @@ Expected<Bvh> retarget(const Bvh& source, const Bvh& target, const JointMap& map
     report->scale = scale;
     report->bones = bone_direction_errors(source, result, map);
     if (!root_moves) report->notes.push_back("the target's root '" + ts.node(0).name + "' has no position channels: it stays in place");
+    for (int c : contacts) report->contacts.push_back(ts.node(c).name);
+    if (options.feet_on_ground && contacts.empty())
+      report->notes.push_back("no mapped joint without mapped descendants lies low in the target's rest pose: the feet are not put on the ground");
   }
   return result;
 }
 
-Expected<Bvh> retarget_by_name(const Bvh& source, const Bvh& target, const std::string& target_name, RetargetReport* report) {
+Expected<Bvh> retarget_by_name(const Bvh& source, const Bvh& target, const std::string& target_name, RetargetReport* report,
+                               const RetargetOptions& options) {
   Expected<JointMap> map = match_joints(source.skeleton, target.skeleton, {}, target_name);
   if (!map) return map.error();
-  Expected<Bvh> out = retarget(source, target, *map, report);
+  Expected<Bvh> out = retarget(source, target, *map, report, options);
   if (!out) return file_error(target_name, out.error().message);
   return out;
 }

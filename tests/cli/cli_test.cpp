@@ -236,6 +236,9 @@ TEST_CASE("retarget: a Trinity take onto GENEA's skeleton; the printed map read 
   CHECK(contains(done.output, "200 frames of " + take));
   CHECK(contains(done.output, "51 of 83 target joints mapped"));
   CHECK(contains(done.output, "bone directions: 38 bones, mean "));
+  const Run grounded = run("retarget " + take + " --to " + genea + " -o " + dir.file("grounded.bvh") + " --feet-on-ground");
+  REQUIRE_MESSAGE(grounded.code == 0, grounded.output);
+  CHECK(contains(grounded.output, "feet on the ground: b_r_foot, b_l_foot"));
   Expected<Bvh> out = read_bvh(dir.file("on_genea.bvh"));
   REQUIRE(out.ok());
   CHECK(out->frames == 200);

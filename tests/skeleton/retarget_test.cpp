@@ -237,6 +237,37 @@ TEST_CASE("retarget scales the root's displacement by the skeletons' size: centi
   CHECK((o.positions[o.at(10, hips)] - o.positions[o.at(0, hips)]).x() == doctest::Approx(0.2).epsilon(1e-6));
 }
 
+TEST_CASE("retarget with feet on the ground: the lowest foot as high as the source's, scaled") {
+  Bvh source = test::genea_skeleton();  // SYNTHETIC motion on GENEA's skeleton, whose feet are b_l_foot, b_r_foot
+  test::synthesise_smooth_motion(source, 30, 20.0, 5);
+  const Bvh target = rest_of(read(kTake));
+  Expected<JointMap> map = match_joints(source.skeleton, target.skeleton);
+  REQUIRE(map.ok());
+  RetargetOptions grounded;
+  grounded.feet_on_ground = true;
+  RetargetReport report, plain_report;
+  Expected<Bvh> out = retarget(source, target, *map, &report, grounded);
+  Expected<Bvh> plain = retarget(source, target, *map, &plain_report);
+  REQUIRE(out.ok());
+  REQUIRE(plain.ok());
+  // Trinity's feet, in its file order (its toes have no GENEA joint, so they are not mapped).
+  CHECK(report.contacts == std::vector<std::string>{"RightFoot", "LeftFoot"});
+  CHECK(plain_report.contacts.empty());
+  const WorldPoses s = forward_kinematics(source), o = forward_kinematics(*out), p = forward_kinematics(*plain);
+  const Skeleton &ss = source.skeleton, &ts = out->skeleton;
+  double plain_worst = 0;
+  for (int f = 0; f < source.frames; ++f) {
+    const double source_low = std::min(s.positions[s.at(f, ss.find("b_l_foot"))].y(), s.positions[s.at(f, ss.find("b_r_foot"))].y());
+    const double low = std::min(o.positions[o.at(f, ts.find("LeftFoot"))].y(), o.positions[o.at(f, ts.find("RightFoot"))].y());
+    const double plain_low = std::min(p.positions[p.at(f, ts.find("LeftFoot"))].y(), p.positions[p.at(f, ts.find("RightFoot"))].y());
+    CAPTURE(f);
+    CHECK(low == doctest::Approx(report.scale * source_low).epsilon(1e-9));
+    plain_worst = std::max(plain_worst, std::abs(plain_low - report.scale * source_low));
+  }
+  CHECK(plain_worst > 1.0);  // without the correction the feet float or sink
+  CHECK(worst_bone(report) < 0.1);  // the bones are unchanged
+}
+
 TEST_CASE("retarget refuses an output past the clip value limit before allocating it") {
   auto chain = [](int joints) {
     Skeleton s;

@@ -22,11 +22,22 @@ struct BoneDirectionError {
   double max_degrees = 0;   ///< its maximum over frames
 };
 
+/// Choices of retarget beyond the joint map.
+struct RetargetOptions {
+  /// Keep the feet on the ground (y = 0, Y up): per frame the root is moved up or down so that the
+  /// lowest contact joint of the target is as high as the lowest of their source joints, times the
+  /// scale. Contact joints: the mapped joints without mapped descendants in the lowest fifth of the
+  /// target's rest height range (the feet or toes of a full-body map). Needs position channels on the
+  /// target's root; a map without such joints gets a note and no correction.
+  bool feet_on_ground = false;
+};
+
 struct RetargetReport {
   JointMap map;                            ///< the pairs used
   double scale = 1;                        ///< root displacement scale: target / source limb length
   std::vector<BoneDirectionError> bones;   ///< one per mapped joint with a mapped bone tip, target order
   std::vector<std::string> notes;          ///< e.g. "the target root has no position channels"
+  std::vector<std::string> contacts;       ///< with feet_on_ground: the contact joints used
 };
 
 /// `source` (any frames) on `target`'s skeleton, whose rest pose is its first frame (or, with 0
@@ -45,12 +56,13 @@ struct RetargetReport {
 ///   channels.
 /// Errors: no pair at all, a map that check_joint_map refuses, or an output of more than
 /// kMaxClipValues values (frames x the target's channels; base/limits.hpp), refused before any work.
-Expected<Bvh> retarget(const Bvh& source, const Bvh& target, const JointMap& map, RetargetReport* report = nullptr);
+Expected<Bvh> retarget(const Bvh& source, const Bvh& target, const JointMap& map, RetargetReport* report = nullptr,
+                       const RetargetOptions& options = {});
 
 /// retarget with the joints matched by name (match_joints), for tools that put a clip onto a
 /// character in one step (`decode --target`, `generate --target`); errors name `target_name`.
 Expected<Bvh> retarget_by_name(const Bvh& source, const Bvh& target, const std::string& target_name,
-                               RetargetReport* report = nullptr);
+                               RetargetReport* report = nullptr, const RetargetOptions& options = {});
 
 /// Per mapped bone (as retarget defines them), the angle between `result`'s and `source`'s world
 /// bone directions at every frame (the same frame count), for checking a retargeted clip.
