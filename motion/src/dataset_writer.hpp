@@ -101,9 +101,9 @@ class DatasetWriter {
     if (difference.empty() && take.feature_size == feature_size_) return {};
     return file_error(take.bvh_path, "its skeleton (after the joint subset) is not the one of " + first_take_ +
                                          ", the dataset's first take: " +
-                                         (difference.empty() ? "its features differ in size" : difference) + ". " +
+                                         (difference.empty() ? "its features differ in size" : difference) + "; " +
                                          (options_.retarget_to.empty() ? options_.retarget_remedy + ", or build one dataset per skeleton"
-                                                                       : "Build one dataset per skeleton"));
+                                                                       : "build one dataset per skeleton"));
   }
 
   void accumulate(const float* rows, std::size_t frames) {
