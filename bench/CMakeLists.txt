@@ -25,8 +25,7 @@ target_link_libraries(bench_metrics PRIVATE bvhtok_bench_support bvhtok::metrics
 
 add_executable(bench_retarget bench_retarget.cpp)
 target_link_libraries(bench_retarget PRIVATE bvhtok_bench_support bvhtok::skeleton)
-target_compile_definitions(bench_retarget PRIVATE BVHTOK_REPO_DATA="${PROJECT_SOURCE_DIR}/data"
-                           BVHTOK_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
+target_compile_definitions(bench_retarget PRIVATE BVHTOK_REPO_DATA="${PROJECT_SOURCE_DIR}/data")
 
 # The torch codec against its PyTorch reference (bench/codec_reference.py, python3-torch):
 #   cmake --build build --target bench_codec && ./build/bench/bench_codec

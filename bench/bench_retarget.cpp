@@ -1,6 +1,6 @@
 // bench_retarget: retargeting a 60 s clip of the synthesised GENEA 2022 skeleton (83 joints, 30 fps,
 // smooth SYNTHETIC motion from a fixed seed) onto the Trinity skeleton of the demo takes and onto the
-// real CMU skeleton of ../shared/data (assimp's 01_01.bvh, its OFFSETs as the rest pose), on one
+// real CMU skeleton (data/skeletons/cmu_01_01_rest.bvh, its OFFSETs as the rest pose), on one
 // thread, best of 3 (goal: under 1 s each, joint matching included); then the round trip
 // GENEA -> CMU -> GENEA: the angle between the original and the returned world bone directions,
 // per body part, over the bones both skeletons carry.
@@ -55,7 +55,7 @@ int run_benchmarks() {
   const int frames = static_cast<int>(kSeconds * kFps);
   const bvhtok::Bvh clip = synthetic_clip(rng, frames, kFps);
   const bvhtok::Bvh trinity = rest_skeleton(std::string(BVHTOK_REPO_DATA) + "/takes/trn/bvh/demo_000.bvh");
-  const bvhtok::Bvh cmu = rest_skeleton(std::string(BVHTOK_SHARED_DATA) + "/assimp_cmu/01_01.bvh");
+  const bvhtok::Bvh cmu = rest_skeleton(std::string(BVHTOK_REPO_DATA) + "/skeletons/cmu_01_01_rest.bvh");
   const double load = load_average();
   std::printf("bench_retarget: synthetic GENEA skeleton (%d joints), %d frames (%d s at %g fps) onto Trinity (%d joints) and "
               "CMU (%d joints); cpu: %s; single-threaded; load average %.2f%s\n",

@@ -6,8 +6,10 @@
 #include <fstream>
 #include <map>
 #include <set>
+#include <string_view>
 
 #include "bvhtok/base/files.hpp"
+#include "bvhtok/base/utf8.hpp"
 
 namespace bvhtok {
 inline namespace skeleton {
@@ -16,10 +18,17 @@ namespace {
 
 // A name without a "prefix:" namespace, lower case: "mixamorig:LeftArm" -> "leftarm".
 std::string plain_name(const std::string& name) {
-  std::string out = name.substr(name.rfind(':') == std::string::npos ? 0 : name.rfind(':') + 1);
-  for (char& c : out)
-    if (c >= 'A' && c <= 'Z') c = static_cast<char>(c - 'A' + 'a');
-  return out;
+  const std::size_t colon = name.rfind(':');
+  return ascii_lower(std::string_view(name).substr(colon == std::string::npos ? 0 : colon + 1));
+}
+
+// The target and source nodes of the pair `t: s`; an error naming `map_name` when either is missing.
+Expected<std::pair<int, int>> pair_nodes(const std::string& t, const std::string& s, const Skeleton& source, const Skeleton& target,
+                                         const std::string& map_name) {
+  const int ti = target.find(t), si = source.find(s);
+  if (ti < 0) return file_error(map_name, "maps '" + t + "', but the target skeleton has no joint of that name");
+  if (si < 0) return file_error(map_name, "maps '" + t + "' to '" + s + "', but the source skeleton has no joint of that name");
+  return std::make_pair(ti, si);
 }
 
 // Humanoid roles and their spellings (plain names). Side-dependent spellings use {Side} (left /
@@ -134,10 +143,9 @@ Status check_joint_map(const JointMap& map, const Skeleton& source, const Skelet
   const std::string in = map_name.empty() ? "the joint map" : map_name;
   std::map<int, int> mapped;
   for (const auto& [t, s] : map.pairs) {
-    const int ti = target.find(t), si = source.find(s);
-    if (ti < 0) return file_error(map_name, "maps '" + t + "', but the target skeleton has no joint of that name");
-    if (si < 0) return file_error(map_name, "maps '" + t + "' to '" + s + "', but the source skeleton has no joint of that name");
-    if (!mapped.emplace(ti, si).second) return file_error(map_name, "maps '" + t + "' twice");
+    Expected<std::pair<int, int>> nodes = pair_nodes(t, s, source, target, map_name);
+    if (!nodes) return nodes.error();
+    if (!mapped.insert(*nodes).second) return file_error(map_name, "maps '" + t + "' twice");
   }
   for (const auto& [t, s] : mapped) {
     const int a = nearest_mapped_ancestor(target, t, mapped);
@@ -154,16 +162,14 @@ Expected<JointMap> match_joints(const Skeleton& source, const Skeleton& target, 
   std::map<int, int> mapped;
   std::set<int> excluded, used;
   for (const auto& [t, s] : extra.pairs) {
-    const int ti = target.find(t);
-    if (ti < 0) return file_error(map_name, "maps '" + t + "', but the target skeleton has no joint of that name");
-    if (s.empty()) {
-      excluded.insert(ti);
+    if (s.empty() && target.find(t) >= 0) {
+      excluded.insert(target.find(t));
       continue;
     }
-    const int si = source.find(s);
-    if (si < 0) return file_error(map_name, "maps '" + t + "' to '" + s + "', but the source skeleton has no joint of that name");
-    mapped[ti] = si;
-    used.insert(si);
+    Expected<std::pair<int, int>> nodes = pair_nodes(t, s, source, target, map_name);
+    if (!nodes) return nodes.error();
+    mapped[nodes->first] = nodes->second;
+    used.insert(nodes->second);
   }
   auto try_map = [&](int ti, int si) {
     if (ti < 0 || si < 0 || mapped.count(ti) || excluded.count(ti) || used.count(si)) return;

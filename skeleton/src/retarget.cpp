@@ -111,13 +111,11 @@ std::vector<int> contact_joints(const Skeleton& target, const Pose& rest, const 
 
 // Moves frame f's root (its local translation, a root's world one) up or down so that the lowest
 // contact joint is at the lowest of their source joints' heights times `scale`.
-void put_feet_on_ground(const Skeleton& target, const std::vector<int>& contacts, const std::vector<int>& source_of,
-                        const WorldPoses& source_world, int f, double scale, LocalPoses& out) {
-  const std::size_t nodes = static_cast<std::size_t>(target.size());
-  std::vector<Quaterniond> rotations(nodes);
-  std::vector<Vector3d> positions(nodes);
-  forward_kinematics_frame(target.parents(), &out.rotations[out.at(f, 0)], &out.translations[out.at(f, 0)], rotations.data(),
-                           positions.data());
+// `parents` are the target's; `rotations` and `positions` are scratch of one entry per target node.
+void put_feet_on_ground(const std::vector<int>& parents, const std::vector<int>& contacts, const std::vector<int>& source_of,
+                        const WorldPoses& source_world, int f, double scale, LocalPoses& out, std::vector<Quaterniond>& rotations,
+                        std::vector<Vector3d>& positions) {
+  forward_kinematics_frame(parents, &out.rotations[out.at(f, 0)], &out.translations[out.at(f, 0)], rotations.data(), positions.data());
   double target_low = std::numeric_limits<double>::infinity(), source_low = target_low;
   for (int c : contacts) {
     target_low = std::min(target_low, positions[static_cast<std::size_t>(c)].y());
@@ -171,8 +169,10 @@ Expected<Bvh> retarget(const Bvh& source, const Bvh& target, const JointMap& map
   const std::vector<double> source_rest_row = offset_row(source.skeleton);
   const Pose t0 = pose_of_row(ts, target_rest_row.data()), s0 = pose_of_row(source.skeleton, source_rest_row.data());
   const double scale = limb_scale(ts, t0, s0, source_of);
-  // C per mapped joint with tips: the rest bone direction of the target onto the source's.
+  // Per mapped joint with tips: C, the rest bone direction of the target onto the source's, and that
+  // target direction in the joint's own frame (fixed: the joints inside a bone keep their rest pose).
   std::vector<Quaterniond> rest_correction(nodes, Quaterniond::Identity());
+  std::vector<Vector3d> local_bone(nodes, Vector3d::Zero());
   for (std::size_t j = 0; j < nodes; ++j) {
     if (source_of[j] < 0 || tips[j].empty()) continue;
     const Vector3d dt = bone_direction([&](int n) { return t0.positions[static_cast<std::size_t>(n)]; }, static_cast<int>(j), tips[j],
@@ -180,6 +180,7 @@ Expected<Bvh> retarget(const Bvh& source, const Bvh& target, const JointMap& map
     const Vector3d ds = bone_direction([&](int n) { return s0.positions[static_cast<std::size_t>(n)]; }, source_of[j], tips[j],
                                        [&](int n) { return source_of[static_cast<std::size_t>(n)]; });
     if (dt.norm() > 1e-12 && ds.norm() > 1e-12) rest_correction[j] = Quaterniond::FromTwoVectors(dt, ds);
+    local_bone[j] = t0.rotations[j].conjugate() * dt;
   }
   int top = -1;  // the mapped joint nearest the root: its source joint's displacement moves the root
   for (std::size_t j = 0; j < nodes && top < 0; ++j)
@@ -189,19 +190,19 @@ Expected<Bvh> retarget(const Bvh& source, const Bvh& target, const JointMap& map
   const std::size_t top_source = static_cast<std::size_t>(source_of[static_cast<std::size_t>(top)]);
   const std::vector<int> contacts = options.feet_on_ground ? contact_joints(ts, t0, source_of, tips) : std::vector<int>{};
   LocalPoses out(source.frames, ts.size());
-  std::vector<Quaterniond> world(nodes);
+  std::vector<Quaterniond> world(nodes), scratch_rotations(nodes);
+  std::vector<Vector3d> scratch_positions(nodes);
+  const std::vector<int> parents = ts.parents();
   for (int f = 0; f < source.frames; ++f) {
     for (std::size_t j = 0; j < nodes; ++j) {
-      const int parent = ts.node(static_cast<int>(j)).parent;
+      const int parent = parents[j];
       const Quaterniond parent_world = parent < 0 ? Quaterniond::Identity() : world[static_cast<std::size_t>(parent)];
       Quaterniond local = t0.local_rotations[j];
       if (source_of[j] >= 0) {
         const std::size_t s = static_cast<std::size_t>(source_of[j]);
         Quaterniond w = sw.rotations[sw.at(f, static_cast<int>(s))] * s0.rotations[s].conjugate() * rest_correction[j] * t0.rotations[j];
         if (!tips[j].empty()) {
-          const Vector3d rest_dir = bone_direction([&](int n) { return t0.positions[static_cast<std::size_t>(n)]; }, static_cast<int>(j),
-                                                   tips[j], [](int n) { return n; });
-          const Vector3d now = w * (t0.rotations[j].conjugate() * rest_dir);
+          const Vector3d now = w * local_bone[j];
           const Vector3d wanted = bone_direction([&](int n) { return sw.positions[sw.at(f, n)]; }, static_cast<int>(s), tips[j],
                                                  [&](int n) { return source_of[static_cast<std::size_t>(n)]; });
           if (now.norm() > 1e-12 && wanted.norm() > 1e-12) w = Quaterniond::FromTwoVectors(now, wanted) * w;
@@ -214,7 +215,8 @@ Expected<Bvh> retarget(const Bvh& source, const Bvh& target, const JointMap& map
     }
     if (root_moves)
       out.translations[out.at(f, 0)] += scale * (sw.positions[sw.at(f, static_cast<int>(top_source))] - sw.positions[sw.at(0, static_cast<int>(top_source))]);
-    if (root_moves && !contacts.empty()) put_feet_on_ground(ts, contacts, source_of, sw, f, scale, out);
+    if (root_moves && !contacts.empty())
+      put_feet_on_ground(parents, contacts, source_of, sw, f, scale, out, scratch_rotations, scratch_positions);
   }
   Bvh result;
   result.skeleton = ts;
