@@ -41,6 +41,7 @@ find_package(nlohmann_json 3 REQUIRED)
 
 add_subdirectory(base)
 add_subdirectory(skeleton)
+add_subdirectory(interchange)
 add_subdirectory(audio)
 add_subdirectory(motion)
 add_subdirectory(preview)

@@ -2,7 +2,8 @@
 # Installs every Debian package bvhtok needs to build, test, fuzz and benchmark (libtorch-dev for the
 # built-in codecs and prior; libdnnl-dev for the codecs' inference pass on oneDNN; python3-torch only
 # for the benches' PyTorch references; chromium for the test that plays `bvhtok view`'s HTML player
-# headless). Idempotent: run it as often as you like.
+# headless; libjs-three and gltf-validator, from npm into /opt/bvhtok-test-tools, for the tests that open
+# exported glTF files the way users do). Idempotent: run it as often as you like.
 # Usage: sudo scripts/install-deps.sh        (as root on Debian 12 "bookworm" or newer)
 set -euo pipefail
 
@@ -11,25 +12,36 @@ packages=(
   libeigen3-dev libglm-dev libyaml-cpp-dev doctest-dev libcli11-dev
   libopenblas0-pthread
   libsndfile1-dev libsoxr-dev nlohmann-json3-dev zlib1g-dev
-  libstb-dev libgif-dev
+  libstb-dev libgif-dev libtinygltf-dev
   clang libclang-rt-dev
   libtorch-dev libgloo-dev libdnnl-dev
   python3-numpy python3-torch
-  chromium
+  chromium libjs-three
 )
 
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
 done
-if [ ${#missing[@]} -eq 0 ]; then
-  echo "install-deps: all ${#packages[@]} packages already installed"
-  exit 0
-fi
+# Node.js and npm for the glTF-Validator: Debian's packages unless a Node.js with npm is already there.
+command -v npm >/dev/null 2>&1 || missing+=(nodejs npm)
 SUDO=""
 [ "$(id -u)" -eq 0 ] || SUDO="sudo"
 export DEBIAN_FRONTEND=noninteractive
-echo "install-deps: installing ${#missing[@]} of ${#packages[@]} packages (with their dependencies): ${missing[*]}"
-$SUDO apt-get -o DPkg::Lock::Timeout=300 update -qq
-$SUDO apt-get -o DPkg::Lock::Timeout=300 install -y -qq --no-install-recommends "${missing[@]}"
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "install-deps: all ${#packages[@]} packages already installed"
+else
+  echo "install-deps: installing ${#missing[@]} of ${#packages[@]} packages (with their dependencies): ${missing[*]}"
+  $SUDO apt-get -o DPkg::Lock::Timeout=300 update -qq
+  $SUDO apt-get -o DPkg::Lock::Timeout=300 install -y -qq --no-install-recommends "${missing[@]}"
+fi
+
+# The Khronos glTF-Validator (test-only), pinned, where tests/CMakeLists.txt looks for it.
+validator=2.0.0-dev.3.10
+tools=/opt/bvhtok-test-tools
+if ! grep -q "\"version\": \"$validator\"" "$tools/node_modules/gltf-validator/package.json" 2>/dev/null; then
+  echo "install-deps: installing gltf-validator $validator (npm) into $tools"
+  $SUDO mkdir -p "$tools"
+  $SUDO npm install --prefix "$tools" --no-audit --no-fund --loglevel=error "gltf-validator@$validator"
+fi
 echo "install-deps: done"
