@@ -7,6 +7,7 @@
 #include "bvhtok/pipeline/tokens.hpp"
 #include "bvhtok/base/files.hpp"
 #include "bvhtok/skeleton/bvh_writer.hpp"
+#include "bvhtok/interchange/gltf_character.hpp"
 #include "bvhtok/skeleton/retarget.hpp"
 #include "commands.hpp"
 #include "progress.hpp"
@@ -110,7 +111,7 @@ int run_decode(const ModelFlags& flags) {
     return kExitInputError;
   if (!flags.target.empty()) {
     Bvh target;
-    if (!value_or_report(read_bvh(flags.target), target) || !value_or_report(retarget_by_name(bvh, target, flags.target), bvh))
+    if (!value_or_report(read_character_skeleton(flags.target), target) || !value_or_report(retarget_by_name(bvh, target, flags.target), bvh))
       return kExitInputError;
   }
   if (!ok_or_report(write_bvh(flags.output, bvh))) return kExitOutputError;
@@ -209,7 +210,8 @@ void add_codec_commands(CLI::App& app, Runner& run) {
                 "motion, folded joints are unfolded")
       ->check(kInputFile);
   d->add_option("--target", decode->target,
-                "Retarget the clip onto this character (a BVH; its first frame, or its OFFSETs, the rest pose; joints "
+                "Retarget the clip onto this character (a BVH: its first frame, or its OFFSETs, the rest pose; or a glTF "
+                "character, .glb/.gltf: the BVH is then on its skeleton, for bvhtok retarget --to it -o .glb; joints "
                 "matched by name, as bvhtok retarget does), after --template")
       ->check(kInputFile);
   add_plugin_flag(d, decode->plugins);

@@ -12,6 +12,7 @@
 #include "bvhtok/pipeline/prior_model.hpp"
 #include "bvhtok/skeleton/bvh_reader.hpp"
 #include "bvhtok/skeleton/bvh_writer.hpp"
+#include "bvhtok/interchange/gltf_character.hpp"
 #include "bvhtok/skeleton/retarget.hpp"
 #include "commands.hpp"
 #include "transcript_flags.hpp"
@@ -74,7 +75,7 @@ int load(const GenerateFlags& f, Loaded& l) {
   }
   if (!value_or_report(dataset_options_from_json(l.codec_model.dataset_options), l.dataset)) return kExitInputError;
   if (!f.template_bvh.empty() && !value_or_report(read_bvh(f.template_bvh), l.template_bvh)) return kExitInputError;
-  if (!f.target.empty() && !value_or_report(read_bvh(f.target), l.target)) return kExitInputError;
+  if (!f.target.empty() && !value_or_report(read_character_skeleton(f.target), l.target)) return kExitInputError;
   return kExitOk;
 }
 
@@ -207,7 +208,8 @@ void add_generate_command(CLI::App& app, Runner& run) {
       ->check(CLI::Range(1, 1024));
   CLI::Option* stream = g->add_flag("--stream", flags->stream, "Write the BVH to stdout window by window; report the latency per window");
   g->add_option("--target", flags->target,
-                "Retarget the takes onto this character (a BVH; its first frame, or its OFFSETs, the rest pose; joints "
+                "Retarget the takes onto this character (a BVH: its first frame, or its OFFSETs, the rest pose; or a glTF "
+                "character, .glb/.gltf: the BVH is then on its skeleton, for bvhtok retarget --to it -o .glb; joints "
                 "matched by name, as bvhtok retarget does), after --template")
       ->check(kInputFile)
       ->excludes(stream);

@@ -3,6 +3,8 @@
 #include <cstdio>
 #include <iostream>
 
+#include "bvhtok/interchange/gltf_character.hpp"
+#include "bvhtok/interchange/gltf_export.hpp"
 #include "bvhtok/skeleton/bvh_reader.hpp"
 #include "bvhtok/skeleton/bvh_writer.hpp"
 #include "bvhtok/skeleton/retarget.hpp"
@@ -56,9 +58,20 @@ void print_report(const RetargetFlags& flags, const Bvh& out, const RetargetRepo
   for (const std::string& note : report.notes) std::fprintf(stderr, "note: %s\n", note.c_str());
 }
 
+// The retargeted clip as the output's kind asks: BVH; or glTF, into a copy of a glTF character, else with the mannequin.
+Status write_retargeted(const RetargetFlags& flags, const Bvh& out, const GltfCharacter* character) {
+  if (ends_with_bvh(flags.output)) return write_bvh(flags.output, out);
+  const std::string name = base_name(flags.input);
+  if (character) return write_gltf_onto_character(flags.output, flags.target, *character, out, name.substr(0, name.rfind('.')));
+  GltfExportOptions options;
+  options.animation_name = name.substr(0, name.rfind('.'));
+  Expected<GltfExportReport> written = write_gltf(flags.output, out, options);
+  return written ? Status{} : Status{written.error()};
+}
+
 int run_retarget(const RetargetFlags& flags) {
-  if (!flags.output.empty() && !ends_with_bvh(flags.output)) {
-    std::cerr << flags.output << ": error: retarget writes BVH (OUT.bvh); glTF and FBX export are not built yet\n";
+  if (!flags.output.empty() && !ends_with_bvh(flags.output) && !is_gltf_path(flags.output)) {
+    std::cerr << flags.output << ": error: retarget writes BVH (OUT.bvh) or glTF (OUT.glb, OUT.gltf)\n";
     return kExitUsage;
   }
   if (flags.output.empty() && !flags.print_map) {
@@ -67,7 +80,16 @@ int run_retarget(const RetargetFlags& flags) {
   }
   if (!outputs_writable({flags.output}, {flags.input, flags.target, flags.map})) return kExitOutputError;
   Bvh source, target;
-  if (!value_or_report(read_bvh(flags.input), source) || !value_or_report(read_bvh(flags.target), target)) return kExitInputError;
+  GltfCharacter character;
+  const bool gltf_target = is_gltf_path(flags.target);
+  if (!value_or_report(read_bvh(flags.input), source)) return kExitInputError;
+  if (gltf_target) {
+    if (!value_or_report(read_gltf_character(flags.target), character)) return kExitInputError;
+    for (const std::string& note : character.notes) std::fprintf(stderr, "note: %s\n", note.c_str());
+    target = character.rest;
+  } else if (!value_or_report(read_bvh(flags.target), target)) {
+    return kExitInputError;
+  }
   JointMap extra;
   if (!flags.map.empty() && !value_or_report(load_joint_map(flags.map), extra)) return kExitInputError;
   JointMap map;
@@ -77,7 +99,7 @@ int run_retarget(const RetargetFlags& flags) {
   RetargetReport report;
   Bvh out;
   if (!value_or_report(retarget(source, target, map, &report, flags.options), out)) return kExitInputError;
-  if (!ok_or_report(write_bvh(flags.output, out))) return kExitOutputError;
+  if (!ok_or_report(write_retargeted(flags, out, gltf_target ? &character : nullptr))) return kExitOutputError;
   print_report(flags, out, report, target.skeleton);
   return kExitOk;
 }
@@ -88,7 +110,10 @@ void add_retarget_command(CLI::App& app, Runner& run) {
   auto flags = std::make_shared<RetargetFlags>();
   CLI::App* cmd = app.add_subcommand("retarget", "Play a clip on another skeleton (your character): bones follow the source's bones.");
   cmd->footer(
-      "TARGET is a BVH of the character: its first frame is its rest pose (a 0-frame file: the pose of its OFFSETs).\n"
+      "TARGET is the character: a BVH (its first frame is its rest pose; a 0-frame file: the pose of its OFFSETs) or a\n"
+      "glTF file (.glb/.gltf: the joints of its largest skin, posed as the file's nodes are, in metres).\n"
+      "OUT is a BVH on the character's skeleton, or a glTF: for a glTF character a copy of it with the clip as its\n"
+      "first animation (its mesh and materials kept), for a BVH character the skeleton with the mannequin (as export).\n"
       "Joints are matched by name: the same name, then humanoid roles in the spellings of GENEA/TWH, Trinity, CMU,\n"
       "Mixamo (mixamorig:), BEAT and Unreal skeletons, then the joints between two matched ones along a chain (the\n"
       "spine, twist joints). --map MAP.yaml adds or overrides pairs (map: {target_joint: source_joint}; null leaves a\n"
@@ -98,12 +123,13 @@ void add_retarget_command(CLI::App& app, Runner& run) {
       "between retargeted and source bones. Specified in data-spec/retarget.md.\n\n"
       "Examples:\n"
       "  bvhtok retarget generated.bvh --to my_character.bvh -o on_my_character.bvh\n"
+      "  bvhtok retarget generated.bvh --to my_avatar.glb -o my_avatar_talking.glb   (open in Blender, Unity, three.js)\n"
       "  bvhtok retarget take.bvh --to cmu_rest.bvh --print-map > map.yaml   (edit, then --map map.yaml)");
   cmd->add_option("input", flags->input, "The clip (BVH)")->required()->check(kInputFile);
-  cmd->add_option("--to", flags->target, "The target skeleton (BVH; its first frame, or its OFFSETs, is its rest pose)")
+  cmd->add_option("--to", flags->target, "The character: a BVH (its first frame, or its OFFSETs, is its rest pose) or a glTF (.glb, .gltf)")
       ->required()
       ->check(kInputFile);
-  cmd->add_option("-o,--output", flags->output, "The retargeted clip (.bvh)");
+  cmd->add_option("-o,--output", flags->output, "The retargeted clip: .bvh, or .glb/.gltf (onto a glTF character's own file)");
   cmd->add_option("--map", flags->map, "A YAML joint map (target joint: source joint), over the names matched")->check(kInputFile);
   cmd->add_flag("--print-map", flags->print_map, "Print the joint map used (YAML, for --map) to stdout");
   cmd->add_flag("--feet-on-ground", flags->options.feet_on_ground,

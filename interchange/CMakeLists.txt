@@ -6,6 +6,7 @@ bvhtok_module(interchange
   src/scene_units.cpp
   src/mannequin.cpp
   src/gltf_export.cpp
+  src/gltf_character.cpp
   src/tinygltf_implementation.cpp
 )
 target_include_directories(bvhtok_interchange SYSTEM PRIVATE ${BVHTOK_TINYGLTF_INCLUDE_DIR})

@@ -1,0 +1,312 @@
+#include "bvhtok/interchange/gltf_character.hpp"
+
+#include <tiny_gltf.h>
+
+#include <cmath>
+#include <map>
+#include <set>
+#include <sstream>
+
+#include "bvhtok/base/files.hpp"
+#include "bvhtok/base/utf8.hpp"
+#include "bvhtok/interchange/gltf_export.hpp"
+#include "bvhtok/skeleton/bvh_reader.hpp"
+#include "bvhtok/skeleton/forward_kinematics.hpp"
+#include "bvhtok/skeleton/pose.hpp"
+#include "bvhtok/skeleton/rotation.hpp"
+#include "gltf_buffer.hpp"
+
+namespace bvhtok {
+inline namespace interchange {
+
+namespace {
+
+constexpr int kMaxCharacterJoints = 10000;
+constexpr double kDegreesPerRadian = 180.0 / 3.14159265358979323846;
+
+bool ends_with_glb(const std::string& path) {
+  const std::string lower = ascii_lower(path);
+  return lower.size() > 4 && lower.compare(lower.size() - 4, 4, ".glb") == 0;
+}
+
+std::string folder_of(const std::string& path) {
+  const std::size_t slash = path.rfind('/');
+  return slash == std::string::npos ? "." : path.substr(0, slash);
+}
+
+Expected<tinygltf::Model> load_model(const std::string& path) {
+  std::string bytes;
+  if (Status s = read_file(path, bytes); !s) return s.error();
+  tinygltf::TinyGLTF loader;
+  tinygltf::Model model;
+  std::string error, warning;
+  const bool binary = bytes.size() >= 4 && bytes.compare(0, 4, "glTF") == 0;
+  const bool ok = binary ? loader.LoadBinaryFromMemory(&model, &error, &warning, reinterpret_cast<const unsigned char*>(bytes.data()),
+                                                       static_cast<unsigned>(bytes.size()), folder_of(path))
+                         : loader.LoadASCIIFromString(&model, &error, &warning, bytes.data(), static_cast<unsigned>(bytes.size()),
+                                                      folder_of(path));
+  if (!ok) return file_error(path, "not a glTF file bvhtok can read: " + (error.empty() ? warning : error));
+  return model;
+}
+
+Eigen::Affine3d node_transform(const tinygltf::Node& node) {
+  Eigen::Affine3d m = Eigen::Affine3d::Identity();
+  if (node.matrix.size() == 16) {
+    for (int c = 0; c < 4; ++c)
+      for (int r = 0; r < 4; ++r) m.matrix()(r, c) = node.matrix[static_cast<std::size_t>(4 * c + r)];
+    return m;
+  }
+  if (node.translation.size() == 3) m.translate(Eigen::Vector3d(node.translation[0], node.translation[1], node.translation[2]));
+  if (node.rotation.size() == 4)
+    m.rotate(Eigen::Quaterniond(node.rotation[3], node.rotation[0], node.rotation[1], node.rotation[2]).normalized());
+  if (node.scale.size() == 3) m.scale(Eigen::Vector3d(node.scale[0], node.scale[1], node.scale[2]));
+  return m;
+}
+
+// The parent node of every node (-1 for scene roots); an error unless the nodes form a forest.
+Expected<std::vector<int>> node_parents(const tinygltf::Model& model, const std::string& path) {
+  std::vector<int> parent(model.nodes.size(), -1);
+  for (std::size_t n = 0; n < model.nodes.size(); ++n)
+    for (int child : model.nodes[n].children) {
+      if (child < 0 || static_cast<std::size_t>(child) >= model.nodes.size() || parent[static_cast<std::size_t>(child)] != -1)
+        return file_error(path, "node " + std::to_string(n) + " lists child " + std::to_string(child) +
+                                    ", which does not exist or has another parent: the nodes are not a tree");
+      parent[static_cast<std::size_t>(child)] = static_cast<int>(n);
+    }
+  for (std::size_t n = 0; n < model.nodes.size(); ++n) {  // a cycle never reaches a root
+    int at = static_cast<int>(n);
+    for (std::size_t steps = 0; at >= 0; ++steps) {
+      if (steps > model.nodes.size()) return file_error(path, "node " + std::to_string(n) + " is its own ancestor: the nodes form a cycle");
+      at = parent[static_cast<std::size_t>(at)];
+    }
+  }
+  return parent;
+}
+
+std::vector<Eigen::Affine3d> world_transforms(const tinygltf::Model& model, const std::vector<int>& parent) {
+  std::vector<Eigen::Affine3d> world(model.nodes.size());
+  std::vector<bool> done(model.nodes.size(), false);
+  for (std::size_t n = 0; n < model.nodes.size(); ++n) {
+    std::vector<int> chain;  // n and its ancestors not yet done, nearest first
+    for (int at = static_cast<int>(n); at >= 0 && !done[static_cast<std::size_t>(at)]; at = parent[static_cast<std::size_t>(at)])
+      chain.push_back(at);
+    for (auto it = chain.rbegin(); it != chain.rend(); ++it) {
+      const std::size_t i = static_cast<std::size_t>(*it);
+      const Eigen::Affine3d local = node_transform(model.nodes[i]);
+      world[i] = parent[i] < 0 ? local : world[static_cast<std::size_t>(parent[i])] * local;
+      done[i] = true;
+    }
+  }
+  return world;
+}
+
+// Unique, BVH-safe joint names (no whitespace, never empty).
+std::vector<std::string> joint_names(const tinygltf::Model& model, const std::vector<int>& joints, std::vector<std::string>& notes) {
+  std::vector<std::string> names;
+  std::set<std::string> used;
+  for (std::size_t j = 0; j < joints.size(); ++j) {
+    std::string name = model.nodes[static_cast<std::size_t>(joints[j])].name;
+    for (char& c : name)
+      if (std::isspace(static_cast<unsigned char>(c)) || c == '{' || c == '}') c = '_';
+    if (name.empty()) name = "joint" + std::to_string(j);
+    const std::string original = name;
+    for (int k = 2; used.count(name); ++k) name = original + "_" + std::to_string(k);
+    if (name != model.nodes[static_cast<std::size_t>(joints[j])].name)
+      notes.push_back("joint node " + std::to_string(joints[j]) + " '" + model.nodes[static_cast<std::size_t>(joints[j])].name +
+                      "' is named " + name);
+    used.insert(name);
+    names.push_back(name);
+  }
+  return names;
+}
+
+// Skeleton order: depth first from each root joint, children in the file's order.
+void add_in_depth_order(int joint, int parent_index, const std::vector<std::vector<int>>& children, std::vector<std::pair<int, int>>& order) {
+  order.emplace_back(joint, parent_index);
+  const int index = static_cast<int>(order.size()) - 1;
+  for (int child : children[static_cast<std::size_t>(joint)]) add_in_depth_order(child, index, children, order);
+}
+
+Joint make_joint(const std::string& name, int parent, const Eigen::Vector3d& offset) {
+  Joint joint;
+  joint.name = name;
+  joint.parent = parent;
+  joint.offset = offset;
+  if (parent < 0) joint.channels = {Channel::Xposition, Channel::Yposition, Channel::Zposition};
+  joint.channels.insert(joint.channels.end(), {Channel::Zrotation, Channel::Xrotation, Channel::Yrotation});
+  return joint;
+}
+
+}  // namespace
+
+Expected<GltfCharacter> read_gltf_character(const std::string& path) {
+  Expected<tinygltf::Model> loaded = load_model(path);
+  if (!loaded) return loaded.error();
+  const tinygltf::Model& model = *loaded;
+  if (model.skins.empty()) return file_error(path, "has no skin: a character needs a skeleton (a glTF skin with its joints)");
+  std::size_t chosen = 0;
+  for (std::size_t s = 1; s < model.skins.size(); ++s)
+    if (model.skins[s].joints.size() > model.skins[chosen].joints.size()) chosen = s;
+  const tinygltf::Skin& skin = model.skins[chosen];
+  if (skin.joints.empty() || skin.joints.size() > static_cast<std::size_t>(kMaxCharacterJoints))
+    return file_error(path, "skin " + std::to_string(chosen) + " has " + std::to_string(skin.joints.size()) +
+                                " joints; a character has 1 to " + std::to_string(kMaxCharacterJoints));
+  for (int j : skin.joints)
+    if (j < 0 || static_cast<std::size_t>(j) >= model.nodes.size())
+      return file_error(path, "skin " + std::to_string(chosen) + " names joint node " + std::to_string(j) + ", which does not exist");
+  Expected<std::vector<int>> parents = node_parents(model, path);
+  if (!parents) return parents.error();
+  const std::vector<Eigen::Affine3d> world = world_transforms(model, *parents);
+
+  GltfCharacter character;
+  character.skin = skin.name.empty() ? "skin " + std::to_string(chosen) : skin.name;
+  const std::vector<std::string> names = joint_names(model, skin.joints, character.notes);
+  std::map<int, int> joint_of_node;
+  for (std::size_t j = 0; j < skin.joints.size(); ++j) joint_of_node[skin.joints[j]] = static_cast<int>(j);
+  std::vector<std::vector<int>> children(skin.joints.size());
+  std::vector<int> roots;
+  for (std::size_t j = 0; j < skin.joints.size(); ++j) {
+    int ancestor = (*parents)[static_cast<std::size_t>(skin.joints[j])];
+    while (ancestor >= 0 && !joint_of_node.count(ancestor)) ancestor = (*parents)[static_cast<std::size_t>(ancestor)];
+    if (ancestor < 0) roots.push_back(static_cast<int>(j));
+    else children[static_cast<std::size_t>(joint_of_node[ancestor])].push_back(static_cast<int>(j));
+  }
+  std::vector<std::pair<int, int>> order;  // (skin joint, skeleton parent index)
+  for (int root : roots) add_in_depth_order(root, -1, children, order);
+
+  // World rest positions and rotations (the rotation part of each world matrix, scale removed).
+  Skeleton skeleton;
+  std::vector<double> row;
+  std::vector<Eigen::Matrix3d> rotation_of;  // per skeleton node
+  std::vector<Eigen::Vector3d> position_of;
+  for (const auto& [joint, parent] : order) {
+    const Eigen::Affine3d& w = world[static_cast<std::size_t>(skin.joints[static_cast<std::size_t>(joint)])];
+    const Eigen::Matrix3d r = w.rotation();
+    const Eigen::Vector3d p = w.translation();
+    const Eigen::Matrix3d parent_r = parent < 0 ? Eigen::Matrix3d::Identity() : rotation_of[static_cast<std::size_t>(parent)];
+    const Eigen::Vector3d offset = parent < 0 ? Eigen::Vector3d::Zero() : Eigen::Vector3d(parent_r.transpose() * (p - position_of[static_cast<std::size_t>(parent)]));
+    skeleton.add(make_joint(names[static_cast<std::size_t>(joint)], parent, offset));
+    rotation_of.push_back(r);
+    position_of.push_back(p);
+    character.nodes.push_back(skin.joints[static_cast<std::size_t>(joint)]);
+    if (parent < 0) row.insert(row.end(), {p.x(), p.y(), p.z()});
+    const Eigen::Vector3d zxy = euler_from_matrix(parent_r.transpose() * r, EulerOrder::ZXY) * kDegreesPerRadian;
+    row.insert(row.end(), {zxy.x(), zxy.y(), zxy.z()});
+  }
+  // End Sites past the leaf joints: along the bone into the leaf, a quarter of its length (for a lone
+  // root, 10 cm up), so that a leaf has a direction as BVH skeletons do.
+  Skeleton with_ends;
+  std::vector<int> new_index(static_cast<std::size_t>(skeleton.size()));
+  std::vector<int> nodes;
+  for (int n = 0; n < skeleton.size(); ++n) {
+    Joint j = skeleton.node(n);
+    if (j.parent >= 0) j.parent = new_index[static_cast<std::size_t>(j.parent)];
+    new_index[static_cast<std::size_t>(n)] = with_ends.add(j);
+    nodes.push_back(character.nodes[static_cast<std::size_t>(n)]);
+    const bool leaf = skeleton.children(n).empty();
+    if (!leaf) continue;
+    Joint end;
+    end.name = j.name + "_End";
+    end.parent = new_index[static_cast<std::size_t>(n)];
+    end.end_site = true;
+    const int parent = skeleton.node(n).parent;
+    const Eigen::Vector3d bone = parent < 0 ? Eigen::Vector3d(0, 0.1, 0) : Eigen::Vector3d(position_of[static_cast<std::size_t>(n)] - position_of[static_cast<std::size_t>(parent)]);
+    end.offset = (parent < 0 ? bone : Eigen::Vector3d(0.25 * (rotation_of[static_cast<std::size_t>(n)].transpose() * bone)));
+    with_ends.add(end);
+    nodes.push_back(-1);
+  }
+  character.rest.skeleton = with_ends;
+  character.nodes = nodes;
+  character.rest.frames = 1;
+  character.rest.values.assign(row.begin(), row.end());
+  character.rest.set_frame_time(1.0 / 30);
+  return character;
+}
+
+Expected<Bvh> read_character_skeleton(const std::string& path) {
+  if (!is_gltf_path(path)) return read_bvh(path);
+  Expected<GltfCharacter> character = read_gltf_character(path);
+  if (!character) return character.error();
+  return std::move(character->rest);
+}
+
+Status write_gltf_onto_character(const std::string& output, const std::string& character_path, const GltfCharacter& character,
+                                 const Bvh& clip, const std::string& animation_name) {
+  if (!is_gltf_path(output)) return file_error(output, "a glTF file is named .glb (binary) or .gltf (JSON)");
+  if (clip.skeleton.size() != character.rest.skeleton.size() || clip.skeleton.channel_count() != character.rest.skeleton.channel_count())
+    return general_error("the clip is not on the character's skeleton (" + std::to_string(clip.skeleton.size()) + " nodes, not " +
+                         std::to_string(character.rest.skeleton.size()) + "): retarget it onto the character first");
+  Expected<tinygltf::Model> loaded = load_model(character_path);
+  if (!loaded) return loaded.error();
+  tinygltf::Model model = std::move(loaded).value();
+  for (tinygltf::Buffer& b : model.buffers) b.uri.clear();  // all in the new file: the first in GLB's chunk, others embedded
+  Expected<std::vector<int>> parents = node_parents(model, character_path);
+  if (!parents) return parents.error();
+  const std::vector<Eigen::Affine3d> world = world_transforms(model, *parents);
+  for (int node : character.nodes)
+    if (node >= static_cast<int>(model.nodes.size())) return file_error(character_path, "has changed since it was read");
+
+  // Node-local transforms from the clip's world ones: local = world(parent node)^-1 * world(joint), the
+  // parent node's world being its animated joint ancestor's times the static nodes in between.
+  const Skeleton& skeleton = clip.skeleton;
+  const WorldPoses posed = clip.frames > 0 ? forward_kinematics(clip) : WorldPoses{};
+  std::vector<Eigen::Matrix3d> rest_rotation(static_cast<std::size_t>(skeleton.size()));  // world rest, per skeleton node
+  for (int n = 0; n < skeleton.size(); ++n)
+    if (character.nodes[static_cast<std::size_t>(n)] >= 0) rest_rotation[static_cast<std::size_t>(n)] = world[static_cast<std::size_t>(character.nodes[static_cast<std::size_t>(n)])].rotation();
+  gltf_internal::BufferBuilder buffer(model);
+  tinygltf::Animation animation;
+  animation.name = animation_name;
+  std::vector<float> times;
+  for (int f = 0; f < clip.frames; ++f) times.push_back(static_cast<float>(f * clip.frame_time));
+  const int input = buffer.add_floats(times, 1, 0, true);
+  for (int n = 0; n < skeleton.size(); ++n) {
+    const int node = character.nodes[static_cast<std::size_t>(n)];
+    if (node < 0) continue;
+    const int parent_node = (*parents)[static_cast<std::size_t>(node)];
+    const int parent_joint = skeleton.node(n).parent;
+    // The static part between the joint parent's world transform and the parent node's (identity when the
+    // parent node is the parent joint; for a root, the parent node's whole world transform).
+    const Eigen::Affine3d parent_rest = parent_node < 0 ? Eigen::Affine3d::Identity() : world[static_cast<std::size_t>(parent_node)];
+    const Eigen::Affine3d between = parent_joint < 0 ? parent_rest
+                                                     : world[static_cast<std::size_t>(character.nodes[static_cast<std::size_t>(parent_joint)])].inverse(Eigen::Affine) * parent_rest;
+    std::vector<float> rotation, translation;
+    Eigen::Quaterniond previous = Eigen::Quaterniond::Identity();
+    for (int f = 0; f < clip.frames; ++f) {
+      const Eigen::Matrix3d parent_world = parent_joint < 0 ? Eigen::Matrix3d::Identity() : posed.rotations[posed.at(f, parent_joint)].toRotationMatrix();
+      const Eigen::Matrix3d parent_node_world = parent_world * between.rotation();
+      Eigen::Quaterniond q(parent_node_world.transpose() * posed.rotations[posed.at(f, n)].toRotationMatrix());
+      q.normalize();
+      if (previous.dot(q) < 0) q.coeffs() = -q.coeffs();
+      previous = q;
+      rotation.insert(rotation.end(), {static_cast<float>(q.x()), static_cast<float>(q.y()), static_cast<float>(q.z()), static_cast<float>(q.w())});
+      if (parent_joint < 0) {
+        const Eigen::Vector3d local = parent_rest.inverse(Eigen::Affine) * posed.positions[posed.at(f, n)];
+        translation.insert(translation.end(), {static_cast<float>(local.x()), static_cast<float>(local.y()), static_cast<float>(local.z())});
+      }
+    }
+    const auto add_channel = [&](const std::vector<float>& values, int width, const char* path) {
+      tinygltf::AnimationSampler sampler;
+      sampler.input = input;
+      sampler.output = buffer.add_floats(values, width);
+      sampler.interpolation = "LINEAR";
+      animation.samplers.push_back(sampler);
+      tinygltf::AnimationChannel channel;
+      channel.sampler = static_cast<int>(animation.samplers.size()) - 1;
+      channel.target_node = node;
+      channel.target_path = path;
+      animation.channels.push_back(channel);
+    };
+    if (clip.frames == 0) continue;
+    add_channel(rotation, 4, "rotation");
+    if (parent_joint < 0) add_channel(translation, 3, "translation");
+  }
+  if (clip.frames > 0) model.animations.insert(model.animations.begin(), animation);
+  std::ostringstream out;
+  tinygltf::TinyGLTF writer;
+  if (!writer.WriteGltfSceneToStream(&model, out, !ends_with_glb(output), ends_with_glb(output)))
+    return file_error(output, "tinygltf could not write the glTF");
+  return write_file_atomically(output, std::move(out).str());
+}
+
+}  // namespace interchange
+}  // namespace bvhtok
