@@ -5,6 +5,8 @@
 #   cmake --build build --target bench_render && ./build/bench/bench_render
 #   cmake --build build --target bench_metrics && ./build/bench/bench_metrics
 #   cmake --build build --target bench_retarget && ./build/bench/bench_retarget
+#   cmake --build build --target bench_export && ./build/bench/bench_export   (glTF export speed)
+#   bash bench/bench_gltf_blender.sh [CLIP.bvh]     (the exported GLB imported by Blender against bvhtok's FK)
 #   cmake --build build --target bench_prior && ./build/bench/bench_prior    (needs python3-torch)
 #   cmake --build build --target bench_distributed                           (data-parallel, 1 and 2 ranks)
 add_library(bvhtok_bench_support STATIC bench_support.cpp)
@@ -26,6 +28,10 @@ target_link_libraries(bench_metrics PRIVATE bvhtok_bench_support bvhtok::metrics
 add_executable(bench_retarget bench_retarget.cpp)
 target_link_libraries(bench_retarget PRIVATE bvhtok_bench_support bvhtok::skeleton)
 target_compile_definitions(bench_retarget PRIVATE BVHTOK_REPO_DATA="${PROJECT_SOURCE_DIR}/data")
+
+add_executable(bench_export bench_export.cpp)
+target_link_libraries(bench_export PRIVATE bvhtok_bench_support bvhtok::interchange bvhtok::skeleton)
+target_compile_definitions(bench_export PRIVATE BVHTOK_REPO_DATA="${PROJECT_SOURCE_DIR}/data")
 
 # The torch codec against its PyTorch reference (bench/codec_reference.py, python3-torch):
 #   cmake --build build --target bench_codec && ./build/bench/bench_codec

@@ -48,10 +48,10 @@ TEST_CASE("--help teaches every command, and a bad command line exits 2") {
   const Run help = run("--help");
   CHECK(help.code == 0);
   for (const char* part : {"info", "convert", "from-features", "subsets", "clean", "dataset", "codec", "tokenize", "decode",
-                           "prior", "generate", "render", "view", "eval", "plugins", "retarget", "Exit codes"})
+                           "prior", "generate", "render", "view", "eval", "plugins", "retarget", "export", "Exit codes"})
     CHECK(contains(help.output, part));
   for (const char* cmd : {"info", "convert", "from-features", "subsets", "codec train", "prior train", "generate", "render",
-                          "view", "eval", "eval train-fgd", "tokenize", "decode", "retarget", "dataset build"}) {
+                          "view", "eval", "eval train-fgd", "tokenize", "decode", "retarget", "export", "dataset build"}) {
     const Run sub = run(std::string(cmd) + " --help");
     CAPTURE(cmd);
     CHECK(sub.code == 0);
@@ -253,8 +253,25 @@ TEST_CASE("retarget: a Trinity take onto GENEA's skeleton; the printed map read 
   REQUIRE(read_file(dir.file("on_genea.bvh"), a).ok());
   REQUIRE(read_file(dir.file("again.bvh"), b).ok());
   CHECK(a == b);
+  // glTF out: onto a BVH character with the mannequin; onto a glTF character into a copy of its file.
+  const Run glb = run("retarget " + take + " --to " + genea + " -o " + dir.file("on_genea.glb"));
+  REQUIRE_MESSAGE(glb.code == 0, glb.output);
+  REQUIRE(run("export " + genea + " -o " + dir.file("genea.glb") + " --mesh none").code == 0);
+  const Run character = run("retarget " + take + " --to " + dir.file("genea.glb") + " -o " + dir.file("genea_talking.gltf"));
+  REQUIRE_MESSAGE(character.code == 0, character.output);
+  CHECK(contains(character.output, "target joints mapped"));
+  std::string gltf_text;
+  REQUIRE(read_file(dir.file("genea_talking.gltf"), gltf_text).ok());
+  const nlohmann::json gltf = nlohmann::json::parse(gltf_text);
+  CHECK(gltf["animations"].size() == 2);
+  CHECK(gltf["animations"][0]["name"] == "demo_000");
   // Bad input: another output format, the input as output, a map naming a missing joint, a target that is not BVH.
-  CHECK(run("retarget " + take + " --to " + genea + " -o " + dir.file("x.glb")).code == 2);
+  CHECK(run("retarget " + take + " --to " + genea + " -o " + dir.file("x.fbx")).code == 2);
+  REQUIRE(write_file_atomically(dir.file("noise.glb"), std::string("glTF\x02\0\0\0junk", 12)).ok());
+  const Run noise = run("retarget " + take + " --to " + dir.file("noise.glb") + " -o " + dir.file("x.glb"));
+  CHECK(noise.code == 1);
+  CHECK(contains(noise.output, dir.file("noise.glb") + ": error: not a glTF file"));
+  CHECK_FALSE(fs::exists(dir.file("x.glb")));
   CHECK(run("retarget " + take + " --to " + genea + " -o " + take).code == 3);
   REQUIRE(write_file_atomically(dir.file("bad.yaml"), "map:\n  b_r_wrist: RightPaw\n").ok());
   const Run bad = run("retarget " + take + " --to " + genea + " --map " + dir.file("bad.yaml") + " -o " + dir.file("x.bvh"));
@@ -265,6 +282,32 @@ TEST_CASE("retarget: a Trinity take onto GENEA's skeleton; the printed map read 
   CHECK(truncated.code == 1);
   CHECK(contains(truncated.output, dir.file("not.bvh") + ":"));
   CHECK_FALSE(fs::exists(dir.file("x.bvh")));
+}
+
+TEST_CASE("export: a take as GLB and glTF, units reported; bad names and values refused, nothing written") {
+  test::TempDir dir;
+  const std::string take = std::string(BVHTOK_REPO_DATA) + "/takes/trn/bvh/demo_000.bvh";
+  const Run glb = run("export " + take + " -o " + dir.file("t.glb"));
+  REQUIRE_MESSAGE(glb.code == 0, glb.output);
+  CHECK(contains(glb.output, "71 joint nodes, 200 frames (57 rotation and 1 translation channels), mannequin of "));
+  CHECK(contains(glb.output, "units: 0.01 m per BVH unit (rest height 155.2 units: cm (1.55 m)), Y up -> glTF Y up"));
+  std::string bytes;
+  REQUIRE(read_file(dir.file("t.glb"), bytes).ok());
+  CHECK(bytes.compare(0, 4, "glTF") == 0);
+  const Run gltf = run("export " + take + " -o " + dir.file("t.gltf") + " --mesh none --fps 10 --scale 0.02 --up z");
+  REQUIRE_MESSAGE(gltf.code == 0, gltf.output);
+  CHECK(contains(gltf.output, "100 frames"));
+  CHECK(contains(gltf.output, "no mesh"));
+  CHECK(contains(gltf.output, "0.02 m per BVH unit (given (--scale)), Z up"));
+  REQUIRE(read_file(dir.file("t.gltf"), bytes).ok());
+  CHECK(nlohmann::json::parse(bytes)["asset"]["version"] == "2.0");
+  CHECK(run("export " + take + " -o " + dir.file("t.fbx")).code == 2);
+  CHECK(run("export " + take + " -o " + dir.file("u.glb") + " --scale 0").code == 2);
+  CHECK(run("export " + take + " -o " + dir.file("u.glb") + " --mesh cube").code == 2);
+  CHECK(run("export " + dir.file("missing.bvh") + " -o " + dir.file("u.glb")).code == 1);
+  CHECK(run("export " + take + " -o " + dir.file("no/such/u.glb")).code == 3);
+  CHECK_FALSE(fs::exists(dir.file("u.glb")));
+  CHECK(contains(run("export --help").output, "Blender (File > Import > glTF 2.0"));
 }
 
 TEST_CASE("dataset build and info on the demo takes; clean reports spans") {
@@ -708,6 +751,17 @@ TEST_CASE("codec train --codec vqvae: checkpoints, --resume to the same model, t
                        test::shared_file("genea2022_skeleton/genea2022_baseline_pipe_skeleton_restpose_1frame.bvh"));
   REQUIRE_MESSAGE(onto.code == 0, onto.output);
   CHECK(contains(onto.output, "83 joints"));
+  // A glTF character as the target: its skin's joints (GENEA's 83 and its 27 End Sites, all skin joints).
+  const std::string genea_glb = dir.file("genea.glb");
+  REQUIRE(run("export " + test::shared_file("genea2022_skeleton/genea2022_baseline_pipe_skeleton_restpose_1frame.bvh") + " -o " +
+              genea_glb).code == 0);
+  const Run onto_glb = run("decode " + dir.file("t.tokens") + " --model " + dir.file("straight.model") + " -o " + dir.file("dg.bvh") +
+                           " --template " + clip + " --target " + genea_glb);
+  REQUIRE_MESSAGE(onto_glb.code == 0, onto_glb.output);
+  Expected<Bvh> on_glb = read_bvh(dir.file("dg.bvh"));
+  REQUIRE(on_glb.ok());
+  CHECK(on_glb->skeleton.joint_count() == 110);
+  CHECK(on_glb->skeleton.find("b_r_wrist") >= 0);
   const Run eval = run("codec eval --model " + dir.file("straight.model") + " --dataset " + dir.file("ds") + " --json " +
                        dir.file("e.json"));
   REQUIRE_MESSAGE(eval.code == 0, eval.output);

@@ -69,6 +69,8 @@ mkdir in out sp
 TAKES=$ROOT/data/takes
 COMPAT=$ROOT/tests/data/compat
 cp "$TAKES/trn/bvh/demo_000.bvh" in/T.bvh
+printf 'glTF\002\000\000\000junk' > in/noise.glb
+"$BVHTOK" export in/T.bvh -o in/full.glb > /dev/null && head -c 5000 in/full.glb > in/trunc.glb && rm in/full.glb
 cp "$TAKES/trn/tsv/demo_000.tsv" in/T.tsv
 cp "$TAKES/trn/wav/demo_000.wav" in/T.wav
 cp "$TAKES/val/bvh/demo_001.bvh" in/V.bvh
@@ -431,7 +433,19 @@ t ds_no_speech     1 maxl:10,has:--motion-only,absent:out/ds dataset build in/mo
 t ds_two_rigs      1 maxl:10,has:in/two_rigs/a.bvh,has:rests,absent:out/ds dataset build in/two_rigs -o out/ds --joints $U --motion-only
 t rt_onto_input    3 maxl:5 retarget in/T.bvh --to in/T.bvh -o in/T.bvh
 t rt_bad_target    1 maxl:5,absent:out/rt.bvh retarget in/T.bvh --to in/genea.bvh --map in/T.bvh -o out/rt.bvh
-t rt_glb           2 maxl:5 retarget in/T.bvh --to in/genea.bvh -o out/rt.glb
+t rt_glb           0 exists:out/rt.glb retarget in/T.bvh --to in/genea.bvh -o out/rt.glb
+t rt_fbx           2 maxl:5,absent:out/rt.fbx retarget in/T.bvh --to in/genea.bvh -o out/rt.fbx
+t rt_noise_glb     1 maxl:5,has:in/noise.glb,absent:out/rt2.glb retarget in/T.bvh --to in/noise.glb -o out/rt2.glb
+t rt_trunc_glb     1 maxl:5,has:in/trunc.glb,absent:out/rt3.glb retarget in/T.bvh --to in/trunc.glb -o out/rt3.glb
+t export_glb       0 exists:out/e.glb export in/T.bvh -o out/e.glb
+t rt_onto_glb_to   3 maxl:5 retarget in/T.bvh --to in/noise.glb -o in/noise.glb
+t export_fbx       2 maxl:5,absent:out/e.fbx export in/T.bvh -o out/e.fbx
+t export_scale_0   2 absent:out/e0.glb export in/T.bvh -o out/e0.glb --scale 0
+t export_scale_nan 2 absent:out/e0.glb export in/T.bvh -o out/e0.glb --scale nan
+t export_scale_inf 2 absent:out/e0.glb export in/T.bvh -o out/e0.glb --scale inf
+t export_fps_huge  2 absent:out/e0.glb export in/T.bvh -o out/e0.glb --fps 1e6
+t export_up_x      2 absent:out/e0.glb export in/T.bvh -o out/e0.glb --up x
+t export_trunc     1 maxl:5,absent:out/e0.glb export in/trunc.glb -o out/e0.glb
 t ds_step_max      0 maxl:10,exists:out/ds/index.json dataset build in/takes -o out/ds --joints $U --step 2147483647 --min-words 0
 
 # --- unbounded sizes in dataset build (bad flag values: 2; nothing left behind)
