@@ -7,7 +7,7 @@
 #include "bvhtok/pipeline/tokens.hpp"
 #include "bvhtok/base/files.hpp"
 #include "bvhtok/skeleton/bvh_writer.hpp"
-#include "bvhtok/interchange/gltf_character.hpp"
+#include "bvhtok/interchange/character_file.hpp"
 #include "bvhtok/skeleton/retarget.hpp"
 #include "commands.hpp"
 #include "progress.hpp"
@@ -211,7 +211,7 @@ void add_codec_commands(CLI::App& app, Runner& run) {
       ->check(kInputFile);
   d->add_option("--target", decode->target,
                 "Retarget the clip onto this character (a BVH: its first frame, or its OFFSETs, the rest pose; or a glTF "
-                "character, .glb/.gltf: the BVH is then on its skeleton, for bvhtok retarget --to it -o .glb; joints "
+                "character, .glb/.gltf, or FBX/Collada, .fbx/.dae: the BVH is then on its skeleton (for bvhtok retarget --to it -o .glb); joints "
                 "matched by name, as bvhtok retarget does), after --template")
       ->check(kInputFile);
   add_plugin_flag(d, decode->plugins);

@@ -12,7 +12,7 @@
 #include "bvhtok/pipeline/prior_model.hpp"
 #include "bvhtok/skeleton/bvh_reader.hpp"
 #include "bvhtok/skeleton/bvh_writer.hpp"
-#include "bvhtok/interchange/gltf_character.hpp"
+#include "bvhtok/interchange/character_file.hpp"
 #include "bvhtok/skeleton/retarget.hpp"
 #include "commands.hpp"
 #include "transcript_flags.hpp"
@@ -209,7 +209,7 @@ void add_generate_command(CLI::App& app, Runner& run) {
   CLI::Option* stream = g->add_flag("--stream", flags->stream, "Write the BVH to stdout window by window; report the latency per window");
   g->add_option("--target", flags->target,
                 "Retarget the takes onto this character (a BVH: its first frame, or its OFFSETs, the rest pose; or a glTF "
-                "character, .glb/.gltf: the BVH is then on its skeleton, for bvhtok retarget --to it -o .glb; joints "
+                "character, .glb/.gltf, or FBX/Collada, .fbx/.dae: the BVH is then on its skeleton (for bvhtok retarget --to it -o .glb); joints "
                 "matched by name, as bvhtok retarget does), after --template")
       ->check(kInputFile)
       ->excludes(stream);

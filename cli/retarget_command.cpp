@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <iostream>
 
+#include "bvhtok/interchange/character_file.hpp"
 #include "bvhtok/interchange/gltf_character.hpp"
 #include "bvhtok/interchange/gltf_export.hpp"
 #include "bvhtok/skeleton/bvh_reader.hpp"
@@ -87,8 +88,10 @@ int run_retarget(const RetargetFlags& flags) {
     if (!value_or_report(read_gltf_character(flags.target), character)) return kExitInputError;
     for (const std::string& note : character.notes) std::fprintf(stderr, "note: %s\n", note.c_str());
     target = character.rest;
-  } else if (!value_or_report(read_bvh(flags.target), target)) {
-    return kExitInputError;
+  } else {
+    std::vector<std::string> notes;
+    if (!value_or_report(read_character_skeleton(flags.target, &notes), target)) return kExitInputError;
+    for (const std::string& note : notes) std::fprintf(stderr, "note: %s\n", note.c_str());
   }
   JointMap extra;
   if (!flags.map.empty() && !value_or_report(load_joint_map(flags.map), extra)) return kExitInputError;
@@ -111,9 +114,11 @@ void add_retarget_command(CLI::App& app, Runner& run) {
   CLI::App* cmd = app.add_subcommand("retarget", "Play a clip on another skeleton (your character): bones follow the source's bones.");
   cmd->footer(
       "TARGET is the character: a BVH (its first frame is its rest pose; a 0-frame file: the pose of its OFFSETs) or a\n"
-      "glTF file (.glb/.gltf: the joints of its largest skin, posed as the file's nodes are, in metres).\n"
+      "glTF file (.glb/.gltf: the joints of its largest skin, posed as the file's nodes are, in metres) or an FBX or\n"
+      "Collada file (.fbx/.dae, a Mixamo character: the bones of its skinned meshes, in the file's units).\n"
       "OUT is a BVH on the character's skeleton, or a glTF: for a glTF character a copy of it with the clip as its\n"
-      "first animation (its mesh and materials kept), for a BVH character the skeleton with the mannequin (as export).\n"
+      "first animation (its mesh and materials kept), for other characters the skeleton with the mannequin (as\n"
+      "export). bvhtok writes no FBX: assimp's FBX exporter does not write a file Blender or assimp can read back.\n"
       "Joints are matched by name: the same name, then humanoid roles in the spellings of GENEA/TWH, Trinity, CMU,\n"
       "Mixamo (mixamorig:), BEAT and Unreal skeletons, then the joints between two matched ones along a chain (the\n"
       "spine, twist joints). --map MAP.yaml adds or overrides pairs (map: {target_joint: source_joint}; null leaves a\n"
@@ -126,7 +131,7 @@ void add_retarget_command(CLI::App& app, Runner& run) {
       "  bvhtok retarget generated.bvh --to my_avatar.glb -o my_avatar_talking.glb   (open in Blender, Unity, three.js)\n"
       "  bvhtok retarget take.bvh --to cmu_rest.bvh --print-map > map.yaml   (edit, then --map map.yaml)");
   cmd->add_option("input", flags->input, "The clip (BVH)")->required()->check(kInputFile);
-  cmd->add_option("--to", flags->target, "The character: a BVH (its first frame, or its OFFSETs, is its rest pose) or a glTF (.glb, .gltf)")
+  cmd->add_option("--to", flags->target, "The character: a BVH (its first frame, or its OFFSETs, is its rest pose), glTF (.glb, .gltf), FBX or Collada (.fbx, .dae)")
       ->required()
       ->check(kInputFile);
   cmd->add_option("-o,--output", flags->output, "The retargeted clip: .bvh, or .glb/.gltf (onto a glTF character's own file)");

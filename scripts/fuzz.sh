@@ -2,12 +2,12 @@
 # Fuzzes the readers with libFuzzer: the BVH reader (and the writer, FK and joint subsets on what it
 # accepts), the transcript readers (GENEA TSV, with and without --tsv-spaces, and speech-to-text JSON),
 # the Praat TextGrid reader, the audio reader (libsndfile + libsoxr), the token file, the model/prior/FGD containers, the YAML
-# configs, the .vec word vectors and the dataset index. Each harness says what it checks at its top.
+# configs, the .vec word vectors, the dataset index and glTF characters (tinygltf). Each harness says what it checks at its top.
 #
 # Usage:
 #   scripts/fuzz.sh [SECONDS] [NAME|all]
 #       build, seed a fresh corpus, fuzz. NAME is one of bvh, transcript, textgrid, wav, tokens, model,
-#       config, vec, index. SECONDS (default 60) is the total fuzzing time: `all` (the default) gives each
+#       config, vec, index, gltf. SECONDS (default 60) is the total fuzzing time: `all` (the default) gives each
 #       harness an equal share of it (rounded up), one after the other.
 #   scripts/fuzz.sh --repro [NAME|all] FILE...
 #       build, then run the harness(es) once on each FILE (a saved crash); default all
@@ -34,6 +34,7 @@
 #               parse_prior_config, load_joint_subset
 #   vec         read_word_vectors                  motion/src/word_vectors.cpp                        4096
 #   index       read_dataset_index                 motion/src/dataset_index.cpp                       8192
+#   gltf        read_gltf_character (tinygltf)     interchange/src/*.cpp skeleton/src/*.cpp           16384
 # (every harness also links -lyaml-cpp, which base/src needs). Harness files: tests/fuzz/fuzz_NAME_reader.cpp.
 # The path-based readers (all but bvh and transcript) get each input through a memfd
 # ("/proc/self/fd/N") or, for index, a per-process folder in /dev/shm (tests/fuzz/fuzz_files.hpp).
@@ -75,8 +76,8 @@ export LSAN_OPTIONS="${LSAN_OPTIONS:-suppressions=$PWD/tests/fuzz/lsan.supp:prin
 # Sets: bin, sources (array), libs (array), corpus, log, prefix (artifact name prefix), seed_dirs
 # (array), seed_find (find(1) name tests, array), dict, max_len (libFuzzer -max_len and the largest
 # seed file taken).
-harness_names="bvh, transcript, textgrid, wav, tokens, model, config, vec, index"
-all_harnesses="bvh transcript textgrid wav tokens model config vec index"
+harness_names="bvh, transcript, textgrid, wav, tokens, model, config, vec, index, gltf"
+all_harnesses="bvh transcript textgrid wav tokens model config vec index gltf"
 configure() {
   # Defaults shared by most harnesses; each case overrides what differs.
   max_len=4096
@@ -148,6 +149,11 @@ configure() {
       seed_find=(-name '*index*.json')
       max_len=8192
       ;;
+    gltf)
+      sources=(tests/fuzz/fuzz_gltf_reader.cpp interchange/src/*.cpp skeleton/src/*.cpp base/src/*.cpp)
+      seed_find=(\( -iname '*.glb' -o -iname '*.gltf' \))
+      max_len=16384
+      ;;
     *)
       echo "fuzz: unknown harness '$1': expected $harness_names or all (see the usage at the top of $0)" >&2
       exit 2
@@ -161,12 +167,13 @@ configure() {
 # source, or a header it may include (base/include for base/src, also skeleton/include for skeleton/src,
 # every module's include/ for the rest, also tests/fuzz/ for the harnesses), is newer.
 objdir="$out/obj"
-header_dirs=(base/include skeleton/include motion/include audio/include plugins/include metrics/include
+header_dirs=(base/include skeleton/include interchange/include motion/include audio/include plugins/include metrics/include
              pipeline/include codec/include prior/include)
 include_flags=()
 for dir in "${header_dirs[@]}"; do include_flags+=(-I "$dir"); done
 compile_flags=(-std=c++17 -O1 -g -fno-omit-frame-pointer -fsanitize=fuzzer-no-link,address,undefined
-               -fno-sanitize-recover=undefined "${include_flags[@]}" -I /usr/include/eigen3)
+               -fno-sanitize-recover=undefined "${include_flags[@]}" -I /usr/include/eigen3
+               -DTINYGLTF_NO_STB_IMAGE -DTINYGLTF_NO_STB_IMAGE_WRITE -DTINYGLTF_NO_EXTERNAL_IMAGE)
 link_flags=(-fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined)
 
 object_of() { printf '%s/%s.o' "$objdir" "$(printf '%s' "$1" | sed 's#/#__#g')"; }

@@ -10,11 +10,11 @@
 #include "bvhtok/base/files.hpp"
 #include "bvhtok/base/utf8.hpp"
 #include "bvhtok/interchange/gltf_export.hpp"
-#include "bvhtok/skeleton/bvh_reader.hpp"
 #include "bvhtok/skeleton/forward_kinematics.hpp"
 #include "bvhtok/skeleton/pose.hpp"
 #include "bvhtok/skeleton/rotation.hpp"
 #include "gltf_buffer.hpp"
+#include "rest_skeleton.hpp"
 
 namespace bvhtok {
 inline namespace interchange {
@@ -22,7 +22,6 @@ inline namespace interchange {
 namespace {
 
 constexpr int kMaxCharacterJoints = 10000;
-constexpr double kDegreesPerRadian = 180.0 / 3.14159265358979323846;
 
 bool ends_with_glb(const std::string& path) {
   const std::string lower = ascii_lower(path);
@@ -73,12 +72,20 @@ Expected<std::vector<int>> node_parents(const tinygltf::Model& model, const std:
                                     ", which does not exist or has another parent: the nodes are not a tree");
       parent[static_cast<std::size_t>(child)] = static_cast<int>(n);
     }
-  for (std::size_t n = 0; n < model.nodes.size(); ++n) {  // a cycle never reaches a root
+  // A cycle never reaches a root: walk up from each node until a root or a node known to reach one
+  // (every node is walked once: linear in the number of nodes).
+  std::vector<char> state(model.nodes.size(), 0);  // 0 unknown, 1 on the current walk, 2 reaches a root
+  for (std::size_t n = 0; n < model.nodes.size(); ++n) {
+    std::vector<std::size_t> walk;
     int at = static_cast<int>(n);
-    for (std::size_t steps = 0; at >= 0; ++steps) {
-      if (steps > model.nodes.size()) return file_error(path, "node " + std::to_string(n) + " is its own ancestor: the nodes form a cycle");
+    while (at >= 0 && state[static_cast<std::size_t>(at)] != 2) {
+      if (state[static_cast<std::size_t>(at)] == 1)
+        return file_error(path, "node " + std::to_string(at) + " is its own ancestor: the nodes form a cycle");
+      state[static_cast<std::size_t>(at)] = 1;
+      walk.push_back(static_cast<std::size_t>(at));
       at = parent[static_cast<std::size_t>(at)];
     }
+    for (std::size_t w : walk) state[w] = 2;
   }
   return parent;
 }
@@ -98,43 +105,6 @@ std::vector<Eigen::Affine3d> world_transforms(const tinygltf::Model& model, cons
     }
   }
   return world;
-}
-
-// Unique, BVH-safe joint names (no whitespace, never empty).
-std::vector<std::string> joint_names(const tinygltf::Model& model, const std::vector<int>& joints, std::vector<std::string>& notes) {
-  std::vector<std::string> names;
-  std::set<std::string> used;
-  for (std::size_t j = 0; j < joints.size(); ++j) {
-    std::string name = model.nodes[static_cast<std::size_t>(joints[j])].name;
-    for (char& c : name)
-      if (std::isspace(static_cast<unsigned char>(c)) || c == '{' || c == '}') c = '_';
-    if (name.empty()) name = "joint" + std::to_string(j);
-    const std::string original = name;
-    for (int k = 2; used.count(name); ++k) name = original + "_" + std::to_string(k);
-    if (name != model.nodes[static_cast<std::size_t>(joints[j])].name)
-      notes.push_back("joint node " + std::to_string(joints[j]) + " '" + model.nodes[static_cast<std::size_t>(joints[j])].name +
-                      "' is named " + name);
-    used.insert(name);
-    names.push_back(name);
-  }
-  return names;
-}
-
-// Skeleton order: depth first from each root joint, children in the file's order.
-void add_in_depth_order(int joint, int parent_index, const std::vector<std::vector<int>>& children, std::vector<std::pair<int, int>>& order) {
-  order.emplace_back(joint, parent_index);
-  const int index = static_cast<int>(order.size()) - 1;
-  for (int child : children[static_cast<std::size_t>(joint)]) add_in_depth_order(child, index, children, order);
-}
-
-Joint make_joint(const std::string& name, int parent, const Eigen::Vector3d& offset) {
-  Joint joint;
-  joint.name = name;
-  joint.parent = parent;
-  joint.offset = offset;
-  if (parent < 0) joint.channels = {Channel::Xposition, Channel::Yposition, Channel::Zposition};
-  joint.channels.insert(joint.channels.end(), {Channel::Zrotation, Channel::Xrotation, Channel::Yrotation});
-  return joint;
 }
 
 }  // namespace
@@ -157,77 +127,26 @@ Expected<GltfCharacter> read_gltf_character(const std::string& path) {
   Expected<std::vector<int>> parents = node_parents(model, path);
   if (!parents) return parents.error();
   const std::vector<Eigen::Affine3d> world = world_transforms(model, *parents);
+  for (int j : skin.joints)
+    if (!world[static_cast<std::size_t>(j)].matrix().allFinite() || world[static_cast<std::size_t>(j)].linear().determinant() == 0)
+      return file_error(path, "joint node " + std::to_string(j) + " has a transform that is not finite or not invertible (a zero scale)");
 
   GltfCharacter character;
   character.skin = skin.name.empty() ? "skin " + std::to_string(chosen) : skin.name;
-  const std::vector<std::string> names = joint_names(model, skin.joints, character.notes);
   std::map<int, int> joint_of_node;
   for (std::size_t j = 0; j < skin.joints.size(); ++j) joint_of_node[skin.joints[j]] = static_cast<int>(j);
-  std::vector<std::vector<int>> children(skin.joints.size());
-  std::vector<int> roots;
-  for (std::size_t j = 0; j < skin.joints.size(); ++j) {
-    int ancestor = (*parents)[static_cast<std::size_t>(skin.joints[j])];
+  std::vector<character_internal::RestJoint> joints;
+  for (int node : skin.joints) {
+    int ancestor = (*parents)[static_cast<std::size_t>(node)];  // the nearest ancestor among the joints
     while (ancestor >= 0 && !joint_of_node.count(ancestor)) ancestor = (*parents)[static_cast<std::size_t>(ancestor)];
-    if (ancestor < 0) roots.push_back(static_cast<int>(j));
-    else children[static_cast<std::size_t>(joint_of_node[ancestor])].push_back(static_cast<int>(j));
+    joints.push_back({model.nodes[static_cast<std::size_t>(node)].name, ancestor < 0 ? -1 : joint_of_node[ancestor],
+                      world[static_cast<std::size_t>(node)]});
   }
-  std::vector<std::pair<int, int>> order;  // (skin joint, skeleton parent index)
-  for (int root : roots) add_in_depth_order(root, -1, children, order);
-
-  // World rest positions and rotations (the rotation part of each world matrix, scale removed).
-  Skeleton skeleton;
-  std::vector<double> row;
-  std::vector<Eigen::Matrix3d> rotation_of;  // per skeleton node
-  std::vector<Eigen::Vector3d> position_of;
-  for (const auto& [joint, parent] : order) {
-    const Eigen::Affine3d& w = world[static_cast<std::size_t>(skin.joints[static_cast<std::size_t>(joint)])];
-    const Eigen::Matrix3d r = w.rotation();
-    const Eigen::Vector3d p = w.translation();
-    const Eigen::Matrix3d parent_r = parent < 0 ? Eigen::Matrix3d::Identity() : rotation_of[static_cast<std::size_t>(parent)];
-    const Eigen::Vector3d offset = parent < 0 ? Eigen::Vector3d::Zero() : Eigen::Vector3d(parent_r.transpose() * (p - position_of[static_cast<std::size_t>(parent)]));
-    skeleton.add(make_joint(names[static_cast<std::size_t>(joint)], parent, offset));
-    rotation_of.push_back(r);
-    position_of.push_back(p);
-    character.nodes.push_back(skin.joints[static_cast<std::size_t>(joint)]);
-    if (parent < 0) row.insert(row.end(), {p.x(), p.y(), p.z()});
-    const Eigen::Vector3d zxy = euler_from_matrix(parent_r.transpose() * r, EulerOrder::ZXY) * kDegreesPerRadian;
-    row.insert(row.end(), {zxy.x(), zxy.y(), zxy.z()});
-  }
-  // End Sites past the leaf joints: along the bone into the leaf, a quarter of its length (for a lone
-  // root, 10 cm up), so that a leaf has a direction as BVH skeletons do.
-  Skeleton with_ends;
-  std::vector<int> new_index(static_cast<std::size_t>(skeleton.size()));
-  std::vector<int> nodes;
-  for (int n = 0; n < skeleton.size(); ++n) {
-    Joint j = skeleton.node(n);
-    if (j.parent >= 0) j.parent = new_index[static_cast<std::size_t>(j.parent)];
-    new_index[static_cast<std::size_t>(n)] = with_ends.add(j);
-    nodes.push_back(character.nodes[static_cast<std::size_t>(n)]);
-    const bool leaf = skeleton.children(n).empty();
-    if (!leaf) continue;
-    Joint end;
-    end.name = j.name + "_End";
-    end.parent = new_index[static_cast<std::size_t>(n)];
-    end.end_site = true;
-    const int parent = skeleton.node(n).parent;
-    const Eigen::Vector3d bone = parent < 0 ? Eigen::Vector3d(0, 0.1, 0) : Eigen::Vector3d(position_of[static_cast<std::size_t>(n)] - position_of[static_cast<std::size_t>(parent)]);
-    end.offset = (parent < 0 ? bone : Eigen::Vector3d(0.25 * (rotation_of[static_cast<std::size_t>(n)].transpose() * bone)));
-    with_ends.add(end);
-    nodes.push_back(-1);
-  }
-  character.rest.skeleton = with_ends;
-  character.nodes = nodes;
-  character.rest.frames = 1;
-  character.rest.values.assign(row.begin(), row.end());
-  character.rest.set_frame_time(1.0 / 30);
+  character_internal::RestSkeleton rest = character_internal::rest_skeleton(joints);
+  character.rest = std::move(rest.rest);
+  character.notes = std::move(rest.notes);
+  for (int j : rest.joint_of_node) character.nodes.push_back(j < 0 ? -1 : skin.joints[static_cast<std::size_t>(j)]);
   return character;
-}
-
-Expected<Bvh> read_character_skeleton(const std::string& path) {
-  if (!is_gltf_path(path)) return read_bvh(path);
-  Expected<GltfCharacter> character = read_gltf_character(path);
-  if (!character) return character.error();
-  return std::move(character->rest);
 }
 
 Status write_gltf_onto_character(const std::string& output, const std::string& character_path, const GltfCharacter& character,

@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "bvhtok/base/files.hpp"
+#include "bvhtok/interchange/character_file.hpp"
 #include "bvhtok/interchange/gltf_character.hpp"
 #include "bvhtok/interchange/gltf_export.hpp"
 #include "bvhtok/skeleton/forward_kinematics.hpp"

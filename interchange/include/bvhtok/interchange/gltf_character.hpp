@@ -32,10 +32,6 @@ struct GltfCharacter {
 /// Errors: not glTF, no skin, a node hierarchy that is not a forest, more than kMaxJoints joints.
 Expected<GltfCharacter> read_gltf_character(const std::string& path);
 
-/// A character for retargeting read from either kind of file: a glTF (.glb/.gltf, read_gltf_character's
-/// `rest`) or a BVH (its first frame, or its OFFSETs with 0 frames, as `retarget` takes it).
-Expected<Bvh> read_character_skeleton(const std::string& path);
-
 /// Writes to `output` (.glb or .gltf) the character file at `character_path` with `clip` added as its first
 /// animation, named `animation_name`, its other animations kept after it. `clip` must be on
 /// `character.rest`'s skeleton (as `retarget` onto it produces): every joint gets a rotation channel, the
