@@ -11,6 +11,7 @@ bvhtok_module(interchange
   src/gltf_character.cpp
   src/rest_skeleton.cpp
   src/assimp_character.cpp
+  src/isolated_call.cpp
   src/character_file.cpp
   src/tinygltf_implementation.cpp
 )

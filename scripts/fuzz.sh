@@ -2,12 +2,12 @@
 # Fuzzes the readers with libFuzzer: the BVH reader (and the writer, FK and joint subsets on what it
 # accepts), the transcript readers (GENEA TSV, with and without --tsv-spaces, and speech-to-text JSON),
 # the Praat TextGrid reader, the audio reader (libsndfile + libsoxr), the token file, the model/prior/FGD containers, the YAML
-# configs, the .vec word vectors, the dataset index and glTF characters (tinygltf). Each harness says what it checks at its top.
+# configs, the .vec word vectors, the dataset index, glTF characters (tinygltf) and FBX/Collada characters (assimp). Each harness says what it checks at its top.
 #
 # Usage:
 #   scripts/fuzz.sh [SECONDS] [NAME|all]
 #       build, seed a fresh corpus, fuzz. NAME is one of bvh, transcript, textgrid, wav, tokens, model,
-#       config, vec, index, gltf. SECONDS (default 60) is the total fuzzing time: `all` (the default) gives each
+#       config, vec, index, gltf, character. SECONDS (default 60) is the total fuzzing time: `all` (the default) gives each
 #       harness an equal share of it (rounded up), one after the other.
 #   scripts/fuzz.sh --repro [NAME|all] FILE...
 #       build, then run the harness(es) once on each FILE (a saved crash); default all
@@ -35,6 +35,7 @@
 #   vec         read_word_vectors                  motion/src/word_vectors.cpp                        4096
 #   index       read_dataset_index                 motion/src/dataset_index.cpp                       8192
 #   gltf        read_gltf_character (tinygltf)     interchange/src/*.cpp skeleton/src/*.cpp           16384
+#   character   read_assimp_character (FBX, DAE)   interchange/src/*.cpp skeleton/src/*.cpp (+ -lassimp) 32768
 # (every harness also links -lyaml-cpp, which base/src needs). Harness files: tests/fuzz/fuzz_NAME_reader.cpp.
 # The path-based readers (all but bvh and transcript) get each input through a memfd
 # ("/proc/self/fd/N") or, for index, a per-process folder in /dev/shm (tests/fuzz/fuzz_files.hpp).
@@ -76,8 +77,8 @@ export LSAN_OPTIONS="${LSAN_OPTIONS:-suppressions=$PWD/tests/fuzz/lsan.supp:prin
 # Sets: bin, sources (array), libs (array), corpus, log, prefix (artifact name prefix), seed_dirs
 # (array), seed_find (find(1) name tests, array), dict, max_len (libFuzzer -max_len and the largest
 # seed file taken).
-harness_names="bvh, transcript, textgrid, wav, tokens, model, config, vec, index, gltf"
-all_harnesses="bvh transcript textgrid wav tokens model config vec index gltf"
+harness_names="bvh, transcript, textgrid, wav, tokens, model, config, vec, index, gltf, character"
+all_harnesses="bvh transcript textgrid wav tokens model config vec index gltf character"
 configure() {
   # Defaults shared by most harnesses; each case overrides what differs.
   max_len=4096
@@ -88,6 +89,8 @@ configure() {
   prefix="$artifacts/$1-"
   dict="tests/fuzz/$1.dict"
   seed_dirs=("tests/fuzz/$1_seeds" data tests/data tests/corpus)
+  run_args=()  # extra libFuzzer flags of this harness
+  asan_options=""  # extra ASAN_OPTIONS of this harness
   # What pipeline/src/tokens.cpp links against (found by adding sources until it linked): the dataset
   # cleaning of motion/, which reads audio, transcripts and .npy files, and the plugin Tensor.
   # Plain C++ all of it (no libtorch).
@@ -151,8 +154,20 @@ configure() {
       ;;
     gltf)
       sources=(tests/fuzz/fuzz_gltf_reader.cpp interchange/src/*.cpp skeleton/src/*.cpp base/src/*.cpp)
+      libs=(-lyaml-cpp -lassimp)
       seed_find=(\( -iname '*.glb' -o -iname '*.gltf' \))
       max_len=16384
+      ;;
+    character)
+      sources=(tests/fuzz/fuzz_character_reader.cpp interchange/src/*.cpp skeleton/src/*.cpp base/src/*.cpp)
+      libs=(-lyaml-cpp -lassimp)
+      seed_find=(\( -iname '*.fbx' -o -iname '*.dae' \))
+      max_len=32768
+      # assimp runs in a child process (interchange/src/isolated_call.cpp) that inherits libFuzzer's malloc
+      # hook: libFuzzer must not judge the child's allocations (assimp asks for gigabytes on some inputs),
+      # and ASan makes those fail in the child (which then reports "without a result") rather than succeed.
+      run_args=(-malloc_limit_mb=1000000)
+      asan_options="max_allocation_size_mb=1024:allocator_may_return_null=1"
       ;;
     *)
       echo "fuzz: unknown harness '$1': expected $harness_names or all (see the usage at the top of $0)" >&2
@@ -279,8 +294,8 @@ fuzz() {
   local fuzz_start fuzz_end elapsed execs rc=0
   fuzz_start=$(date +%s.%N)
   # shellcheck disable=SC2086  # FUZZ_ARGS is a list of flags on purpose
-  "$bin" "$corpus" ${dict_args[@]+"${dict_args[@]}"} \
-    -max_total_time="$seconds" -max_len="$max_len" -timeout=10 -rss_limit_mb=2048 \
+  ASAN_OPTIONS="${ASAN_OPTIONS:+$ASAN_OPTIONS:}$asan_options" "$bin" "$corpus" ${dict_args[@]+"${dict_args[@]}"} \
+    -max_total_time="$seconds" -max_len="$max_len" -timeout=10 -rss_limit_mb=2048 ${run_args[@]+"${run_args[@]}"} \
     -print_final_stats=1 -artifact_prefix="$prefix" ${FUZZ_ARGS:-} 2>&1 | tee "$log" || rc=$?
   fuzz_end=$(date +%s.%N)
   elapsed=$(awk -v a="$fuzz_start" -v b="$fuzz_end" 'BEGIN { printf "%.0f", b - a }')
@@ -329,7 +344,7 @@ if [ "${1:-}" = "--repro" ]; then
   for name in $list; do
     configure "$name"
     echo "fuzz: replaying on $bin"
-    "$bin" "$@" || status=$?
+    ASAN_OPTIONS="${ASAN_OPTIONS:+$ASAN_OPTIONS:}$asan_options" "$bin" ${run_args[@]+"${run_args[@]}"} "$@" || status=$?
     [ "$status" -eq 0 ] || exit "$status"
   done
   exit 0

@@ -38,10 +38,11 @@ bvhtok_test(skeleton_tests
 # glTF export, checked by tinygltf, the Khronos glTF-Validator (npm, test-only: scripts/install-deps.sh
 # installs it into BVHTOK_NODE_TOOLS) and three.js in headless Chromium.
 set(BVHTOK_NODE_TOOLS "/opt/bvhtok-test-tools/node_modules" CACHE PATH "Folder holding the test-only npm packages (gltf-validator)")
-bvhtok_test(interchange_tests interchange/gltf_export_test.cpp interchange/gltf_character_test.cpp interchange/assimp_character_test.cpp
+bvhtok_test(interchange_tests interchange/gltf_export_test.cpp interchange/gltf_character_test.cpp interchange/assimp_character_test.cpp interchange/isolated_call_test.cpp
   interchange/gltf_read_back.cpp)
 target_link_libraries(interchange_tests PRIVATE bvhtok::interchange nlohmann_json::nlohmann_json)
 target_include_directories(interchange_tests SYSTEM PRIVATE ${BVHTOK_TINYGLTF_INCLUDE_DIR})
+target_include_directories(interchange_tests PRIVATE ${PROJECT_SOURCE_DIR}/interchange/src)  # the private isolated_call.hpp
 target_compile_definitions(interchange_tests PRIVATE TINYGLTF_NO_STB_IMAGE TINYGLTF_NO_STB_IMAGE_WRITE TINYGLTF_NO_EXTERNAL_IMAGE
   BVHTOK_NODE_TOOLS="${BVHTOK_NODE_TOOLS}" BVHTOK_TEST_SOURCE="${CMAKE_CURRENT_SOURCE_DIR}")
 bvhtok_test(motion_tests

@@ -4,10 +4,17 @@
 #include <assimp/config.h>
 #include <assimp/scene.h>
 
-#include <map>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cstdint>
+#include <cstring>
 #include <set>
 
 #include "bvhtok/base/utf8.hpp"
+#include "isolated_call.hpp"
 #include "rest_skeleton.hpp"
 
 namespace bvhtok {
@@ -67,7 +74,73 @@ bool is_assimp_character_path(const std::string& path) {
   return ends(".fbx") || ends(".dae");
 }
 
-Expected<Bvh> read_assimp_character(const std::string& path, std::vector<std::string>* notes) {
+namespace {
+
+// The joints as bytes, for the trip from the child process: count, then per joint the name's length and bytes,
+// the parent index and the 16 numbers of the world matrix (column-major), all in this machine's layout.
+template <class T>
+void append_raw(std::string& out, const T& value) {
+  out.append(reinterpret_cast<const char*>(&value), sizeof value);
+}
+
+std::string serialise(const std::vector<character_internal::RestJoint>& joints) {
+  std::string out;
+  append_raw(out, static_cast<std::uint32_t>(joints.size()));
+  for (const character_internal::RestJoint& j : joints) {
+    append_raw(out, static_cast<std::uint32_t>(j.name.size()));
+    out += j.name;
+    append_raw(out, static_cast<std::int32_t>(j.parent));
+    for (int k = 0; k < 16; ++k) append_raw(out, j.world.matrix().data()[k]);
+  }
+  return out;
+}
+
+class Reader {
+ public:
+  explicit Reader(const std::string& bytes) : bytes_(bytes) {}
+  template <class T>
+  bool raw(T& value) {
+    if (bytes_.size() - at_ < sizeof value) return false;
+    std::memcpy(&value, bytes_.data() + at_, sizeof value);
+    at_ += sizeof value;
+    return true;
+  }
+  bool text(std::size_t size, std::string& out) {
+    if (bytes_.size() - at_ < size) return false;
+    out.assign(bytes_, at_, size);
+    at_ += size;
+    return true;
+  }
+  bool done() const { return at_ == bytes_.size(); }
+
+ private:
+  const std::string& bytes_;
+  std::size_t at_ = 0;
+};
+
+// The joints back, checked: parents before children, finite matrices, the counts the child promised.
+Expected<std::vector<character_internal::RestJoint>> deserialise(const std::string& bytes, const std::string& path) {
+  const Error broken = file_error(path, "the reader process sent a damaged skeleton");
+  Reader in(bytes);
+  std::uint32_t count = 0;
+  if (!in.raw(count) || count == 0 || count > kMaxCharacterJoints) return broken;
+  std::vector<character_internal::RestJoint> joints(count);
+  for (std::uint32_t j = 0; j < count; ++j) {
+    std::uint32_t length = 0;
+    std::int32_t parent = 0;
+    if (!in.raw(length) || !in.text(length, joints[j].name) || !in.raw(parent) || parent < -1 || parent >= static_cast<std::int32_t>(j))
+      return broken;
+    joints[j].parent = parent;
+    for (int k = 0; k < 16; ++k)
+      if (!in.raw(joints[j].world.matrix().data()[k])) return broken;
+    if (!joints[j].world.matrix().allFinite()) return broken;
+  }
+  if (!in.done()) return broken;
+  return joints;
+}
+
+// In the child process: assimp reads the file; the joints go back as bytes.
+Expected<std::string> import_joints(const std::string& path) {
   Assimp::Importer importer;
   importer.SetPropertyBool(AI_CONFIG_IMPORT_FBX_PRESERVE_PIVOTS, false);  // no $AssimpFbx$ helper nodes between bones
   importer.SetPropertyBool(AI_CONFIG_IMPORT_FBX_READ_ANIMATIONS, false);
@@ -82,7 +155,24 @@ Expected<Bvh> read_assimp_character(const std::string& path, std::vector<std::st
   std::vector<character_internal::RestJoint> joints;
   if (Status s = collect_joints(scene->mRootNode, bones, path, joints); !s) return s.error();
   if (joints.empty()) return file_error(path, "none of its bones is a node of the scene");
-  character_internal::RestSkeleton rest = character_internal::rest_skeleton(joints);
+  return serialise(joints);
+}
+
+}  // namespace
+
+Expected<Bvh> read_assimp_character(const std::string& path, std::vector<std::string>* notes) {
+  // assimp is not hardened against hostile files (fuzzing found multi-gigabyte allocations from a few bytes):
+  // it runs in a child process, bounded in time (120 s) and memory.
+  struct stat info {};
+  if (::access(path.c_str(), R_OK) != 0 || ::stat(path.c_str(), &info) != 0)
+    return file_error(path, std::string("cannot open: ") + std::strerror(errno));
+  isolated_internal::ChildLimits limits;  // 1 GiB and 200 bytes per byte of the file, at most 16 GiB of address space
+  limits.address_space_bytes = std::min<unsigned long long>((1ull << 30) + 200ull * static_cast<unsigned long long>(info.st_size), 16ull << 30);
+  Expected<std::string> bytes = isolated_internal::run_isolated([&] { return import_joints(path); }, path, "assimp", limits);
+  if (!bytes) return bytes.error();
+  Expected<std::vector<character_internal::RestJoint>> joints = deserialise(*bytes, path);
+  if (!joints) return joints.error();
+  character_internal::RestSkeleton rest = character_internal::rest_skeleton(*joints);
   if (notes) notes->insert(notes->end(), rest.notes.begin(), rest.notes.end());
   return std::move(rest.rest);
 }

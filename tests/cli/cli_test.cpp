@@ -265,8 +265,15 @@ TEST_CASE("retarget: a Trinity take onto GENEA's skeleton; the printed map read 
   const nlohmann::json gltf = nlohmann::json::parse(gltf_text);
   CHECK(gltf["animations"].size() == 2);
   CHECK(gltf["animations"][0]["name"] == "demo_000");
+  // An FBX character (the Mixamo-like test file, centimetres): BVH on its skeleton.
+  const Run fbx = run("retarget " + take + " --to " + std::string(BVHTOK_TEST_DATA) + "/characters/mixamo_like.fbx -o " +
+                      dir.file("on_fbx.bvh"));
+  REQUIRE_MESSAGE(fbx.code == 0, fbx.output);
+  CHECK(contains(fbx.output, "52 of 70 target joints mapped"));
   // Bad input: another output format, the input as output, a map naming a missing joint, a target that is not BVH.
-  CHECK(run("retarget " + take + " --to " + genea + " -o " + dir.file("x.fbx")).code == 2);
+  const Run fbx_out = run("retarget " + take + " --to " + genea + " -o " + dir.file("x.fbx"));
+  CHECK(fbx_out.code == 2);
+  CHECK(contains(fbx_out.output, "retarget writes BVH (OUT.bvh) or glTF (OUT.glb, OUT.gltf)"));
   REQUIRE(write_file_atomically(dir.file("noise.glb"), std::string("glTF\x02\0\0\0junk", 12)).ok());
   const Run noise = run("retarget " + take + " --to " + dir.file("noise.glb") + " -o " + dir.file("x.glb"));
   CHECK(noise.code == 1);

@@ -70,6 +70,9 @@ TAKES=$ROOT/data/takes
 COMPAT=$ROOT/tests/data/compat
 cp "$TAKES/trn/bvh/demo_000.bvh" in/T.bvh
 printf 'glTF\002\000\000\000junk' > in/noise.glb
+printf 'Kaydara FBX Binary  \000\032\000junk' > in/noise.fbx
+printf '<?xml version="1.0"?><COLLADA version="1.4.1"><library_nodes>' > in/noise.dae
+cp "$ROOT/tests/corpus/fuzz-crashes/character-oom-dae-2.4GB-allocation" in/oom.dae  # assimp asks for 2.4 GB
 "$BVHTOK" export in/T.bvh -o in/full.glb > /dev/null && head -c 5000 in/full.glb > in/trunc.glb && rm in/full.glb
 cp "$TAKES/trn/tsv/demo_000.tsv" in/T.tsv
 cp "$TAKES/trn/wav/demo_000.wav" in/T.wav
@@ -436,6 +439,9 @@ t rt_bad_target    1 maxl:5,absent:out/rt.bvh retarget in/T.bvh --to in/genea.bv
 t rt_glb           0 exists:out/rt.glb retarget in/T.bvh --to in/genea.bvh -o out/rt.glb
 t rt_fbx           2 maxl:5,absent:out/rt.fbx retarget in/T.bvh --to in/genea.bvh -o out/rt.fbx
 t rt_noise_glb     1 maxl:5,has:in/noise.glb,absent:out/rt2.glb retarget in/T.bvh --to in/noise.glb -o out/rt2.glb
+t rt_noise_fbx     1 maxl:5,has:in/noise.fbx,absent:out/rt4.bvh retarget in/T.bvh --to in/noise.fbx -o out/rt4.bvh
+t rt_noise_dae     1 maxl:5,has:in/noise.dae,absent:out/rt5.bvh retarget in/T.bvh --to in/noise.dae -o out/rt5.bvh
+t rt_oom_dae       1 maxl:5,has:in/oom.dae,absent:out/rt6.bvh retarget in/T.bvh --to in/oom.dae -o out/rt6.bvh
 t rt_trunc_glb     1 maxl:5,has:in/trunc.glb,absent:out/rt3.glb retarget in/T.bvh --to in/trunc.glb -o out/rt3.glb
 t export_glb       0 exists:out/e.glb export in/T.bvh -o out/e.glb
 t rt_onto_glb_to   3 maxl:5 retarget in/T.bvh --to in/noise.glb -o in/noise.glb
