@@ -79,6 +79,7 @@ void add_info_command(CLI::App& app, Runner& run);
 void add_convert_command(CLI::App& app, Runner& run);
 void add_features_command(CLI::App& app, Runner& run);
 void add_export_command(CLI::App& app, Runner& run);
+void add_video_command(CLI::App& app, Runner& run);
 void add_subsets_command(CLI::App& app, Runner& run);
 void add_retarget_command(CLI::App& app, Runner& run);
 void add_dataset_command(CLI::App& app, Runner& run);

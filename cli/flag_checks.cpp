@@ -1,5 +1,7 @@
 #include "flag_checks.hpp"
 
+#include <charconv>
+
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -48,6 +50,16 @@ std::string joint_preset_list() {
   std::string out;
   for (const std::string& name : joint_subset_preset_names()) out += (out.empty() ? "" : ", ") + name;
   return out;
+}
+
+bool parse_size_flag(const std::string& text, int& width, int& height) {
+  const std::size_t x = text.find('x');
+  if (x == std::string::npos || x == 0 || x > 5 || text.size() - x - 1 == 0 || text.size() - x - 1 > 5) return false;
+  const char* end = text.data() + text.size();
+  const auto a = std::from_chars(text.data(), text.data() + x, width);
+  const auto b = std::from_chars(text.data() + x + 1, end, height);
+  return a.ec == std::errc() && a.ptr == text.data() + x && b.ec == std::errc() && b.ptr == end && text[0] != '-' &&
+         text[x + 1] != '-';
 }
 
 }  // namespace bvhtok::cli

@@ -24,6 +24,9 @@ extern const CLI::Validator kAudioRate;
 /// The joint subset presets for help texts: "twh-upper, twh-full, ..., beat-full-fingers".
 std::string joint_preset_list();
 
+/// Parses "WxH" (each side 1 to 5 digits, no sign) into width and height; false otherwise.
+bool parse_size_flag(const std::string& text, int& width, int& height);
+
 /// True once one of the validators above refused a path (main() then exits 1 instead of 2).
 bool input_was_refused();
 

@@ -94,6 +94,7 @@ int main(int argc, char** argv) {
   add_subsets_command(app, run);
   add_retarget_command(app, run);
   add_export_command(app, run);
+  add_video_command(app, run);
   add_clean_command(app, run);
   add_dataset_command(app, run);
   add_plugins_command(app, run);

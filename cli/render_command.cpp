@@ -13,17 +13,6 @@ namespace bvhtok::cli {
 
 namespace {
 
-// "WxH" with each side 1 to 5 digits.
-bool parse_panel_size(const std::string& text, int& width, int& height) {
-  const std::size_t x = text.find('x');
-  if (x == std::string::npos || x == 0 || x > 5 || text.size() - x - 1 == 0 || text.size() - x - 1 > 5) return false;
-  const char* end = text.data() + text.size();
-  const auto a = std::from_chars(text.data(), text.data() + x, width);
-  const auto b = std::from_chars(text.data() + x + 1, end, height);
-  return a.ec == std::errc() && a.ptr == text.data() + x && b.ec == std::errc() && b.ptr == end && text[0] != '-' &&
-         text[x + 1] != '-';
-}
-
 struct RenderCommandOptions {
   std::vector<std::string> inputs;
   std::string output;
@@ -85,7 +74,7 @@ void add_render_command(CLI::App& app, Runner& run) {
     const bool png = ends_with(options->output, ".png"), gif = ends_with(options->output, ".gif");
     if (!png && !gif) throw CLI::ValidationError("--output", "must end in .png or .gif: " + options->output);
     int w = 0, h = 0;
-    if (!parse_panel_size(options->size, w, h)) throw CLI::ValidationError("--size", "expected WxH, e.g. 320x240");
+    if (!parse_size_flag(options->size, w, h)) throw CLI::ValidationError("--size", "expected WxH, e.g. 320x240");
     if (w < 32 || h < 48 || w > 4096 || h > 4096)
       throw CLI::ValidationError("--size", "each side must be 32..4096 pixels (height at least 48)");
     const bool custom = yaw->count() > 0 || pitch->count() > 0;

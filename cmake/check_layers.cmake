@@ -16,20 +16,21 @@ if(NOT IS_DIRECTORY "${SOURCE_DIR}")
 endif()
 
 # The modules, bottom first, and what each may include besides itself (keep in step with ARCHITECTURE.md).
-set(_modules base skeleton interchange audio motion preview metrics plugins pipeline torch_support codec prior cli)
+set(_modules base skeleton interchange audio motion preview video metrics plugins pipeline torch_support codec prior cli)
 set(_allowed_base)
 set(_allowed_skeleton base)
 set(_allowed_interchange skeleton base)
 set(_allowed_audio base)
 set(_allowed_motion skeleton audio base)
 set(_allowed_preview skeleton motion base)
+set(_allowed_video preview interchange motion skeleton audio base)
 set(_allowed_metrics skeleton motion audio base)
 set(_allowed_plugins base)
 set(_allowed_pipeline plugins preview metrics motion skeleton audio base)
 set(_allowed_torch_support plugins base)
 set(_allowed_codec plugins torch_support base)
 set(_allowed_prior plugins torch_support base)
-set(_allowed_cli pipeline plugins preview metrics motion interchange skeleton audio base)
+set(_allowed_cli pipeline plugins preview video metrics motion interchange skeleton audio base)
 # plugins/examples holds plugins (built against the installed package): a layer of its own above plugins.
 set(_allowed_plugins_examples plugins base)
 

@@ -89,6 +89,9 @@ echo "== bvhtok render: the two generated takes for the same speech, side by sid
 $bvhtok render out/demo/generated_1.bvh out/demo/generated_2.bvh -o out/demo/generated.gif --size 240x240
 $bvhtok view out/demo/generated_1.bvh out/demo/generated_2.bvh -o out/demo/generated.html
 echo
+echo "== bvhtok video: the two generated takes side by side with the held-out speech (MP4: H.264 + AAC)"
+$bvhtok video out/demo/generated_1.bvh out/demo/generated_2.bvh --audio $speech -o out/demo/generated.mp4 --camera upper
+echo
 echo "== bvhtok export: the generated gestures (full skeleton) on the mannequin, as glTF for engines"
 $bvhtok export out/demo/generated_full.bvh -o out/demo/generated.glb
 echo "Open out/demo/generated.glb in Blender (File > Import > glTF 2.0, then play the timeline), Unity (a glTF"
@@ -105,4 +108,4 @@ echo "       out/demo/demo.model (+ .ckpt), out/demo/demo_000.tokens, out/demo/d
 echo "       out/demo/demo_000_decoded_full.bvh (the full 57-joint skeleton), out/demo/eval.json,"
 echo "       out/demo/demo.prior (+ .ckpt), out/demo/generated_1.bvh and _2.bvh (two takes for the same speech),"
 echo "       out/demo/generated_paper.bvh, out/demo/generated_full.bvh (full skeleton), out/demo/generated.gif,"
-echo "       out/demo/generated.html, out/demo/generated.glb (glTF), out/demo/demo.fgd (FGD extractor), out/demo/fgd.json"
+echo "       out/demo/generated.html, out/demo/generated.glb (glTF), out/demo/generated.mp4, out/demo/demo.fgd (FGD extractor), out/demo/fgd.json"

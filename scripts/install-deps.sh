@@ -2,7 +2,7 @@
 # Installs every Debian package bvhtok needs to build, test, fuzz and benchmark (libtorch-dev for the
 # built-in codecs and prior; libdnnl-dev for the codecs' inference pass on oneDNN; python3-torch only
 # for the benches' PyTorch references; chromium for the test that plays `bvhtok view`'s HTML player
-# headless; libjs-three and gltf-validator, from npm into /opt/bvhtok-test-tools, for the tests that open
+# headless; ffmpeg (ffprobe) for the tests that open the videos; libjs-three and gltf-validator, from npm into /opt/bvhtok-test-tools, for the tests that open
 # exported glTF files the way users do). Idempotent: run it as often as you like.
 # Usage: sudo scripts/install-deps.sh        (as root on Debian 12 "bookworm" or newer)
 set -euo pipefail
@@ -12,11 +12,12 @@ packages=(
   libeigen3-dev libglm-dev libyaml-cpp-dev doctest-dev libcli11-dev
   libopenblas0-pthread
   libsndfile1-dev libsoxr-dev nlohmann-json3-dev zlib1g-dev
-  libstb-dev libgif-dev libtinygltf-dev
+  libstb-dev libgif-dev libtinygltf-dev libassimp-dev
+  libavcodec-dev libavformat-dev libavutil-dev libswscale-dev libegl-dev libgl-dev libegl-mesa0 libgl1-mesa-dri
   clang libclang-rt-dev
   libtorch-dev libgloo-dev libdnnl-dev
   python3-numpy python3-torch
-  chromium libjs-three
+  chromium libjs-three ffmpeg
 )
 
 missing=()

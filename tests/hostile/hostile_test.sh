@@ -443,6 +443,19 @@ t rt_noise_fbx     1 maxl:5,has:in/noise.fbx,absent:out/rt4.bvh retarget in/T.bv
 t rt_noise_dae     1 maxl:5,has:in/noise.dae,absent:out/rt5.bvh retarget in/T.bvh --to in/noise.dae -o out/rt5.bvh
 t rt_oom_dae       1 maxl:5,has:in/oom.dae,absent:out/rt6.bvh retarget in/T.bvh --to in/oom.dae -o out/rt6.bvh
 t rt_trunc_glb     1 maxl:5,has:in/trunc.glb,absent:out/rt3.glb retarget in/T.bvh --to in/trunc.glb -o out/rt3.glb
+t video_mp4        0 exists:out/v.mp4 video in/T.bvh --audio in/T.wav -o out/v.mp4 --size 64x48 --fps 5
+t video_avi        2 maxl:5,absent:out/v.avi video in/T.bvh -o out/v.avi
+t video_pattern_s  2 maxl:5 video in/T.bvh -o out/%s.png
+t video_pattern_2  2 maxl:5 video in/T.bvh -o out/%d%d.png
+t video_pattern_w  2 maxl:5 video in/T.bvh -o out/%0999999d.png
+t video_size_odd   2 absent:out/v2.mp4 video in/T.bvh -o out/v2.mp4 --size 63x48
+t video_size_huge  2 absent:out/v2.mp4 video in/T.bvh -o out/v2.mp4 --size 999999x48
+t video_size_0     2 absent:out/v2.mp4 video in/T.bvh -o out/v2.mp4 --size 0x0
+t video_fps_0      2 absent:out/v2.mp4 video in/T.bvh -o out/v2.mp4 --fps 0
+t video_fps_huge   2 absent:out/v2.mp4 video in/T.bvh -o out/v2.mp4 --fps 100000
+t video_noise_wav  1 maxl:5,has:in/noise.glb,absent:out/v2.mp4 video in/T.bvh --audio in/noise.glb -o out/v2.mp4
+t video_onto_in    2 maxl:5 video in/T.bvh -o in/T.bvh
+t video_size_big   2 absent:out/v2.mp4 video in/T.bvh -o out/v2.mp4 --size 20000x48
 t export_glb       0 exists:out/e.glb export in/T.bvh -o out/e.glb
 t rt_onto_glb_to   3 maxl:5 retarget in/T.bvh --to in/noise.glb -o in/noise.glb
 t export_fbx       2 maxl:5,absent:out/e.fbx export in/T.bvh -o out/e.fbx

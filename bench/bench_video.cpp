@@ -1,0 +1,168 @@
+// bench_video: `bvhtok video` speed, one run (it is long): write_video of a 60 s clip of the synthesised
+// GENEA 2022 skeleton (83 joints, 30 fps, smooth SYNTHETIC motion from a fixed seed) with 60 s of
+// SYNTHETIC speech-like audio (16 kHz mono noise bursts at a syllable rate, with pauses; no real speech) to a
+// 1280x720 30 fps H.264 + AAC MP4 in a temporary folder (/tmp/bvhtok-bench-XXXXXX, removed at the end).
+// Reports the wall time, the frames, the real-time factor (video seconds / wall seconds; goal at least 1),
+// seconds per frame, the OpenGL renderer, the MP4's bytes and the load average before and after.
+//
+// --seconds N shortens the clip and the audio (quick checks; bench/bench_video_blender.sh uses 10).
+// --write-clip DIR also writes the clip and the audio it used, DIR/clip.bvh and DIR/clip.wav (untimed, before
+// the run), for bench/blender_video_render.py.
+//
+//   cmake --build build --target bench_video && ./build/bench/bench_video [--seconds N] [--write-clip DIR]
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "bench_support.hpp"
+#include "bvhtok/audio/audio.hpp"
+#include "bvhtok/base/error.hpp"
+#include "bvhtok/skeleton/bvh_writer.hpp"
+#include "bvhtok/video/video_render.hpp"
+
+namespace {
+
+using namespace bench;
+
+constexpr std::uint64_t kSeed = 20221221;
+constexpr double kFps = 30.0;  // the clip's rate and the video's
+constexpr int kWidth = 1280, kHeight = 720;
+constexpr int kAudioRate = 16000;
+
+struct Options {
+  int seconds = 60;
+  std::string write_clip_dir;  // non-empty: also write clip.bvh and clip.wav there
+};
+
+[[noreturn]] void usage() {
+  std::fprintf(stderr, "usage: bench_video [--seconds N] [--write-clip DIR]\n");
+  std::exit(2);
+}
+
+Options parse_args(int argc, char** argv) {
+  Options o;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--seconds" && i + 1 < argc) {
+      char* end = nullptr;
+      const long n = std::strtol(argv[++i], &end, 10);
+      if (*end != '\0' || n < 1 || n > 3600) usage();
+      o.seconds = static_cast<int>(n);
+    } else if (a == "--write-clip" && i + 1 < argc) {
+      o.write_clip_dir = argv[++i];
+    } else {
+      usage();
+    }
+  }
+  return o;
+}
+
+// SYNTHETIC speech-like audio: white noise shaped into syllables (4 to 7 a second, 80 to 250 ms each, raised
+// cosine envelopes) in phrases of 1 to 3 s separated by 200 to 700 ms pauses, smoothed by a one-pole low-pass
+// so that it sounds more voiced than hiss. Deterministic from `rng`.
+bvhtok::Audio synthetic_speech(Rng& rng, double seconds) {
+  bvhtok::Audio audio;
+  audio.sample_rate = kAudioRate;
+  const std::size_t n = static_cast<std::size_t>(std::llround(seconds * kAudioRate));
+  audio.samples.assign(n, 0.0f);
+  double t = 0;
+  while (t < seconds) {
+    const double phrase_end = std::min(seconds, t + rng.uniform(1.0, 3.0));
+    while (t < phrase_end) {
+      const double length = rng.uniform(0.08, 0.25), gain = rng.uniform(0.2, 0.6);
+      const std::size_t from = static_cast<std::size_t>(t * kAudioRate);
+      const std::size_t to = std::min(n, static_cast<std::size_t>((t + length) * kAudioRate));
+      double low = 0;
+      for (std::size_t i = from; i < to; ++i) {
+        const double phase = static_cast<double>(i - from) / static_cast<double>(to - from);
+        const double envelope = 0.5 - 0.5 * std::cos(2 * M_PI * phase);
+        low += 0.35 * (rng.uniform(-1.0, 1.0) - low);
+        audio.samples[i] = static_cast<float>(gain * envelope * low * 2.0);
+      }
+      t += 1.0 / rng.uniform(4.0, 7.0);
+    }
+    t += rng.uniform(0.2, 0.7);
+  }
+  return audio;
+}
+
+void write_clip(const std::string& dir, const bvhtok::Bvh& clip, const bvhtok::Audio& audio) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (bvhtok::Status s = bvhtok::write_bvh(dir + "/clip.bvh", clip); !s) die(s.error().to_string());
+  if (bvhtok::Status s = bvhtok::write_wav(dir + "/clip.wav", audio); !s) die(s.error().to_string());
+  std::fprintf(stderr, "bench_video: wrote %s/clip.bvh (%d frames at %g fps) and %s/clip.wav (%.1f s at %d Hz)\n", dir.c_str(),
+               clip.frames, clip.fps(), dir.c_str(), audio.duration(), audio.sample_rate);
+}
+
+int run_benchmark(const Options& options) {
+  TempDir dir;
+  dir.remove_on_signal();
+  Report report;
+  Rng rng(kSeed);
+  const int frames = static_cast<int>(options.seconds * kFps);
+  std::vector<bvhtok::VideoClip> clips{{"synthetic", synthetic_clip(rng, frames, kFps)}};
+  bvhtok::VideoOptions video;
+  video.width = kWidth;
+  video.height = kHeight;
+  video.fps = static_cast<int>(kFps);
+  video.audio = synthetic_speech(rng, options.seconds);
+  if (!options.write_clip_dir.empty()) write_clip(options.write_clip_dir, clips[0].clip, *video.audio);
+
+  const double load_before = load_average();
+  std::printf("bench_video: synthetic GENEA skeleton (%d joints), %d frames (%d s at %g fps) + %d s of synthetic speech-like "
+              "audio (%d Hz noise bursts) -> %dx%d %g fps H.264/AAC MP4; cpu: %s; one run; load average %.2f%s\n",
+              kGeneaJointCount, frames, options.seconds, kFps, options.seconds, kAudioRate, kWidth, kHeight, kFps,
+              cpu_name().c_str(), load_before, load_before >= 1.0 ? " (other work running: figures may be noisy)" : "");
+
+  const std::string mp4 = dir.path() + "/clip.mp4";
+  const int step = std::max(1, frames / 10);
+  const bvhtok::VideoProgress progress = [step](int done, int all) {
+    if (done % step == 0 || done == all) std::fprintf(stderr, "bench_video: %d / %d frames\n", done, all);
+  };
+  std::fprintf(stderr, "bench_video: write_video (one run)...\n");
+  const double start = now_seconds();
+  bvhtok::Expected<bvhtok::VideoReport> written = bvhtok::write_video(mp4, clips, video, progress);
+  const double seconds = now_seconds() - start;
+  if (!written) die(written.error().to_string());
+  const double load_after = load_average();
+  const auto bytes = std::filesystem::file_size(mp4);
+  if (written->frames != frames)
+    die("write_video wrote " + std::to_string(written->frames) + " frames, the clip has " + std::to_string(frames));
+
+  report.fact("frames", std::to_string(written->frames));
+  report.fact("video_seconds", std::to_string(options.seconds));
+  report.fact("size", std::to_string(kWidth) + "x" + std::to_string(kHeight));
+  report.fact("renderer", "\"" + written->renderer + "\"");
+  report.fact("mp4_bytes", std::to_string(bytes));
+  report.fact("seed", std::to_string(kSeed));
+  char loads[64];
+  std::snprintf(loads, sizeof loads, "%.2f", load_before);
+  report.fact("load_average_before", loads);
+  std::snprintf(loads, sizeof loads, "%.2f", load_after);
+  report.fact("load_average_after", loads);
+  for (const std::string& note : written->notes) std::fprintf(stderr, "bench_video: note: %s\n", note.c_str());
+
+  report.add({"video_seconds_wall", "write_video: " + std::to_string(options.seconds) + " s, 83 joints, 1280x720 MP4", seconds, "s"});
+  report.add({"video_realtime_factor", "real-time factor (video s / wall s)", options.seconds / seconds, "x", Goal::AtLeast, 1.0});
+  report.add({"video_seconds_per_frame", "wall time per video frame", seconds / written->frames, "s"});
+  std::printf("renderer: %s; MP4 %.1f MB; load average %.2f before, %.2f after\n", written->renderer.c_str(), bytes / 1e6,
+              load_before, load_after);
+  report.print();
+  return report.all_pass() ? 0 : 1;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const Options options = parse_args(argc, argv);
+  try {
+    return run_benchmark(options);
+  } catch (const BenchError& e) {
+    std::fprintf(stderr, "bench_video: %s\n", e.what());
+    return 1;
+  }
+}

@@ -1,0 +1,89 @@
+#include "figure.hpp"
+
+#include <algorithm>
+
+#include "bvhtok/interchange/scene_units.hpp"
+#include "bvhtok/motion/mirror.hpp"
+#include "bvhtok/skeleton/pose.hpp"
+#include "bvhtok/base/utf8.hpp"
+
+namespace bvhtok {
+inline namespace video {
+namespace video_internal {
+
+namespace {
+
+// Left and right tinted a little, so a viewer can tell them apart.
+Eigen::Vector3f side_colour(const std::string& joint) {
+  switch (body_side_of_name(joint)) {
+    case BodySide::Left: return {0.62f, 0.70f, 0.86f};
+    case BodySide::Right: return {0.86f, 0.66f, 0.60f};
+    default: return {0.80f, 0.80f, 0.82f};
+  }
+}
+
+bool is_leg(const std::string& name) {
+  const std::string lower = ascii_lower(name);
+  for (const char* part : {"leg", "knee", "foot", "toe", "ankle", "thigh", "shin", "calf"})
+    if (lower.find(part) != std::string::npos) return true;
+  return lower.find("hip") != std::string::npos && lower.find("hips") == std::string::npos;  // hip joints, not the Hips root
+}
+
+// Hips (every root) and legs at their frame-0 rotation, roots at their frame-0 translation.
+void hold_lower_body(const Skeleton& skeleton, LocalPoses& poses) {
+  for (int n = 0; n < skeleton.size(); ++n) {
+    const bool root = skeleton.node(n).parent < 0;
+    if (!root && !is_leg(skeleton.node(n).name)) continue;
+    for (int f = 1; f < poses.frames; ++f) {
+      poses.rotations[poses.at(f, n)] = poses.rotations[poses.at(0, n)];
+      if (root) poses.translations[poses.at(f, n)] = poses.translations[poses.at(0, n)];
+    }
+  }
+}
+
+}  // namespace
+
+Figure make_figure(const Bvh& clip, double x_offset, bool hold_lower) {
+  const Skeleton& skeleton = clip.skeleton;
+  const double metres = guess_scene_units(skeleton, UpAxis::Y).metres_per_unit;
+  LocalPoses poses = local_poses_from_channels(clip);
+  if (hold_lower) hold_lower_body(skeleton, poses);
+  Figure figure;
+  figure.world = forward_kinematics(skeleton.parents(), poses);
+  const Eigen::Vector3d start = figure.world.positions[0];
+  for (std::size_t i = 0; i < figure.world.positions.size(); ++i)
+    figure.world.positions[i] = metres * (figure.world.positions[i] - Eigen::Vector3d(start.x(), 0, start.z())) + Eigen::Vector3d(x_offset, 0, 0);
+  for (int n = 0; n < skeleton.size(); ++n) {
+    const Joint& j = skeleton.node(n);
+    const Eigen::Vector3d p = j.parent < 0 ? Eigen::Vector3d(metres * j.offset) : Eigen::Vector3d(figure.bind_positions[static_cast<std::size_t>(j.parent)] + metres * j.offset);
+    figure.bind_positions.push_back(p);
+  }
+  figure.mesh = build_mannequin(skeleton, figure.bind_positions);
+  for (std::uint16_t joint : figure.mesh.joints) figure.colours.push_back(side_colour(skeleton.node(joint).name));
+  return figure;
+}
+
+ColouredMesh posed_mesh(const Figure& figure, int frame) {
+  const int f = std::min(frame, figure.world.frames - 1);
+  ColouredMesh out;
+  out.positions.reserve(figure.mesh.positions.size());
+  out.normals.reserve(figure.mesh.positions.size());
+  for (std::size_t v = 0; v < figure.mesh.positions.size(); ++v) {
+    const int joint = figure.mesh.joints[v];
+    const Eigen::Quaterniond& r = figure.world.rotations[figure.world.at(f, joint)];
+    const Eigen::Vector3d p = r * (figure.mesh.positions[v].cast<double>() - figure.bind_positions[static_cast<std::size_t>(joint)]) +
+                              figure.world.positions[figure.world.at(f, joint)];
+    out.positions.push_back(p.cast<float>());
+    out.normals.push_back((r * figure.mesh.normals[v].cast<double>()).cast<float>());
+  }
+  out.colours = figure.colours;
+  return out;
+}
+
+std::vector<Eigen::Vector3d> all_positions(const Figure& figure) {
+  return std::vector<Eigen::Vector3d>(figure.world.positions.begin(), figure.world.positions.end());
+}
+
+}  // namespace video_internal
+}  // namespace video
+}  // namespace bvhtok
