@@ -3,13 +3,17 @@
 // SYNTHETIC speech-like audio (16 kHz mono noise bursts at a syllable rate, with pauses; no real speech) to a
 // 1280x720 30 fps H.264 + AAC MP4 in a temporary folder (/tmp/bvhtok-bench-XXXXXX, removed at the end).
 // Reports the wall time, the frames, the real-time factor (video seconds / wall seconds; goal at least 1),
-// seconds per frame, the OpenGL renderer, the MP4's bytes and the load average before and after.
+// seconds per frame, the CPU time of all threads (llvmpipe's and libx264's) and CPU / wall (on a busy machine
+// that shows how much of the cores the run got), the OpenGL renderer, the MP4's bytes and the load average
+// before and after.
 //
 // --seconds N shortens the clip and the audio (quick checks; bench/bench_video_blender.sh uses 10).
 // --write-clip DIR also writes the clip and the audio it used, DIR/clip.bvh and DIR/clip.wav (untimed, before
 // the run), for bench/blender_video_render.py.
 //
 //   cmake --build build --target bench_video && ./build/bench/bench_video [--seconds N] [--write-clip DIR]
+#include <sys/resource.h>
+
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -89,6 +93,14 @@ bvhtok::Audio synthetic_speech(Rng& rng, double seconds) {
   return audio;
 }
 
+// User + system CPU seconds of this process so far, all its threads (llvmpipe's and libx264's included).
+double cpu_seconds() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return static_cast<double>(usage.ru_utime.tv_sec + usage.ru_stime.tv_sec) +
+         static_cast<double>(usage.ru_utime.tv_usec + usage.ru_stime.tv_usec) * 1e-6;
+}
+
 void write_clip(const std::string& dir, const bvhtok::Bvh& clip, const bvhtok::Audio& audio) {
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
@@ -124,9 +136,11 @@ int run_benchmark(const Options& options) {
     if (done % step == 0 || done == all) std::fprintf(stderr, "bench_video: %d / %d frames\n", done, all);
   };
   std::fprintf(stderr, "bench_video: write_video (one run)...\n");
+  const double cpu_start = cpu_seconds();
   const double start = now_seconds();
   bvhtok::Expected<bvhtok::VideoReport> written = bvhtok::write_video(mp4, clips, video, progress);
   const double seconds = now_seconds() - start;
+  const double cpu = cpu_seconds() - cpu_start;
   if (!written) die(written.error().to_string());
   const double load_after = load_average();
   const auto bytes = std::filesystem::file_size(mp4);
@@ -149,6 +163,8 @@ int run_benchmark(const Options& options) {
   report.add({"video_seconds_wall", "write_video: " + std::to_string(options.seconds) + " s, 83 joints, 1280x720 MP4", seconds, "s"});
   report.add({"video_realtime_factor", "real-time factor (video s / wall s)", options.seconds / seconds, "x", Goal::AtLeast, 1.0});
   report.add({"video_seconds_per_frame", "wall time per video frame", seconds / written->frames, "s"});
+  report.add({"video_cpu_seconds", "CPU time, all threads (user + system)", cpu, "s"});
+  report.add({"video_cpu_per_wall", "CPU time / wall time (cores kept busy)", cpu / seconds, "x"});
   std::printf("renderer: %s; MP4 %.1f MB; load average %.2f before, %.2f after\n", written->renderer.c_str(), bytes / 1e6,
               load_before, load_after);
   report.print();

@@ -8,7 +8,8 @@
 # averages, and `video_speed_ratio=<Blender s per frame / bvhtok s per frame>` (goal: at least 20); exits 1
 # when the ratio is under 20, 2 or Blender's status when something failed. Blender's per-frame time is its
 # render call's wall time over FRAMES (blender_seconds_per_frame); the median time between finished frames
-# (steady state, without the render's start-up) is printed too, with its ratio, for comparison.
+# (steady state, without the render's start-up) and the CPU-time ratio (all threads of each process; less
+# sensitive to other work on a busy machine) are printed too, for comparison.
 #
 #   bash bench/bench_video_blender.sh [FRAMES]    (from the repository root; default 60)
 set -euo pipefail
@@ -47,6 +48,7 @@ blender_load_after="$(load)"
 grep -E '^(blender_|Error|Traceback)|Error:' "$work/blender.log" || true
 blender_per_frame="$(value blender_seconds_per_frame "$work/blender.log")"
 blender_steady="$(value blender_steady_seconds_per_frame "$work/blender.log")"
+blender_cpu="$(value blender_cpu_seconds_per_frame "$work/blender.log")"
 if [[ $status -ne 0 || -z "$blender_per_frame" ]]; then
   echo "bench_video_blender: Blender failed (exit $status); its last lines:" >&2
   tail -n 20 "$work/blender.log" >&2
@@ -56,16 +58,22 @@ fi
 echo
 echo "# bvhtok vs Blender, per 1280x720 frame"
 python3 - "$bvhtok_per_frame" "$blender_per_frame" "$blender_steady" "$frames" "$seconds" \
+  "$(value video_cpu_seconds "$work/bvhtok.log")" "$blender_cpu" \
   "$(value load_average_before "$work/bvhtok.log")" "$(value load_average_after "$work/bvhtok.log")" \
   "$blender_load_before" "$blender_load_after" <<'EOF'
 import sys
-bvhtok, blender, steady = (float(v) for v in sys.argv[1:4])
-frames, seconds = sys.argv[4:6]
+(bvhtok, blender, steady, frames, seconds, bvhtok_cpu_total, blender_cpu,
+ bvhtok_load_before, bvhtok_load_after, blender_load_before, blender_load_after) = sys.argv[1:]
+bvhtok, blender, steady, blender_cpu = float(bvhtok), float(blender), float(steady), float(blender_cpu)
+bvhtok_frames = int(seconds) * 30
+bvhtok_cpu = float(bvhtok_cpu_total) / bvhtok_frames
 print("bvhtok_seconds_per_frame=%.6g   (write_video, %s s = %d frames, load average %s -> %s)"
-      % (bvhtok, seconds, int(seconds) * 30, sys.argv[6], sys.argv[7]))
+      % (bvhtok, seconds, bvhtok_frames, bvhtok_load_before, bvhtok_load_after))
 print("blender_seconds_per_frame=%.6g   (render call over %s frames, load average %s -> %s)"
-      % (blender, frames, sys.argv[8], sys.argv[9]))
+      % (blender, frames, blender_load_before, blender_load_after))
 print("blender_steady_seconds_per_frame=%.6g   (median between finished frames; ratio %.3g)" % (steady, steady / bvhtok))
+print("bvhtok_cpu_seconds_per_frame=%.6g   blender_cpu_seconds_per_frame=%.6g   (all threads; CPU ratio %.3g)"
+      % (bvhtok_cpu, blender_cpu, blender_cpu / bvhtok_cpu))
 ratio = blender / bvhtok
 print("video_speed_ratio=%.6g" % ratio)
 print("video_speed_ratio_target=>=20")

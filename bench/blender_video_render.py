@@ -6,12 +6,14 @@
 # octahedron per link (the armature's OCTAHEDRAL display shape, as a mesh: Workbench's final render does not
 # draw armatures), all in one mesh deformed by the armature (one vertex group per bone), which is about the
 # work of a low-poly skinned character. Renders frames 1..FRAMES at 1280x720, 30 fps, and prints the wall time per
-# frame: the whole render call over FRAMES, and the median interval between finished frames (steady state).
+# frame: the whole render call over FRAMES, the median interval between finished frames (steady state), and
+# the process's CPU time (all threads) over FRAMES.
 #
 #   blender -b --factory-startup --python-exit-code 1 -P bench/blender_video_render.py -- CLIP.bvh SPEECH.wav OUT.mp4 FRAMES
 #
 # Usually run through bench/bench_video_blender.sh. Key lines: blender_seconds_per_frame=<s>,
-# blender_steady_seconds_per_frame=<s>, blender_render_seconds=<s>, blender_frames=<n>.
+# blender_steady_seconds_per_frame=<s>, blender_cpu_seconds_per_frame=<s>, blender_render_seconds=<s>,
+# blender_frames=<n>.
 import builtins
 import math
 import os
@@ -177,10 +179,10 @@ def render(output, frames):
 
     finished = []
     bpy.app.handlers.render_post.append(lambda *_: finished.append(time.perf_counter()))
-    start = time.perf_counter()
+    start, cpu_start = time.perf_counter(), time.process_time()
     bpy.ops.render.render(animation=True)
-    seconds = time.perf_counter() - start
-    return seconds, [b - a for a, b in zip(finished, finished[1:])]
+    seconds, cpu = time.perf_counter() - start, time.process_time() - cpu_start
+    return seconds, cpu, [b - a for a, b in zip(finished, finished[1:])]
 
 
 def main():
@@ -195,7 +197,7 @@ def main():
     setup = time.perf_counter() - started
     print("blender_video_render: Blender %s; %d bones, bone mesh of %d vertices and %d triangles; scene set up in %.2f s"
           % (bpy.app.version_string, len(armature.data.bones), vertex_count, face_count, setup), flush=True)
-    seconds, intervals = render(output, frames)
+    seconds, cpu, intervals = render(output, frames)
     if not os.path.exists(output) or os.path.getsize(output) == 0:
         raise RuntimeError("Blender wrote no video to %s" % output)
     steady = statistics.median(intervals) if intervals else seconds / frames
@@ -205,6 +207,7 @@ def main():
     print("blender_render_seconds=%.6g" % seconds)
     print("blender_seconds_per_frame=%.6g" % (seconds / frames))
     print("blender_steady_seconds_per_frame=%.6g" % steady)
+    print("blender_cpu_seconds_per_frame=%.6g" % (cpu / frames))
     print("blender_mp4_bytes=%d" % os.path.getsize(output))
 
 

@@ -5,6 +5,8 @@
 #include <memory>
 
 #include "bvhtok/audio/audio.hpp"
+#include "bvhtok/interchange/character_file.hpp"
+#include "bvhtok/skeleton/retarget.hpp"
 #include "bvhtok/video/video_render.hpp"
 #include "commands.hpp"
 #include "progress.hpp"
@@ -15,7 +17,7 @@ namespace {
 
 struct VideoFlags {
   std::vector<std::string> inputs;
-  std::string output, audio, size = "1280x720", camera = "front", mode = "full";
+  std::string output, audio, target, size = "1280x720", camera = "front", mode = "full";
   int fps = 30;
   double yaw = 0, pitch = 0, distance = 1;
   bool yaw_given = false, pitch_given = false;
@@ -40,6 +42,7 @@ int run_video(const VideoFlags& flags) {
   if (is_frame_pattern(flags.output) && !ok_or_report(check_frame_pattern(flags.output))) return kExitUsage;
   std::vector<std::string> inputs = flags.inputs;
   if (!flags.audio.empty()) inputs.push_back(flags.audio);
+  if (!flags.target.empty()) inputs.push_back(flags.target);
   std::string probe = flags.output;  // for frames, the first frame's name (the pattern is checked: one %d)
   if (is_frame_pattern(flags.output)) {
     char first[4096];
@@ -59,11 +62,14 @@ int run_video(const VideoFlags& flags) {
   if (flags.pitch_given) options.pitch_degrees = flags.pitch;
   options.distance_scale = flags.distance;
   options.hold_lower_body = flags.mode == "upper";
+  Bvh character;
+  if (!flags.target.empty() && !value_or_report(read_character_skeleton(flags.target), character)) return kExitInputError;
   std::vector<VideoClip> clips;
   for (const std::string& input : flags.inputs) {
     VideoClip clip;
     clip.label = base_name(input);
     if (!value_or_report(read_bvh(input), clip.clip)) return kExitInputError;
+    if (!flags.target.empty() && !value_or_report(retarget_by_name(clip.clip, character, flags.target), clip.clip)) return kExitInputError;
     clips.push_back(std::move(clip));
   }
   if (!flags.audio.empty()) {
@@ -102,10 +108,15 @@ void add_video_command(CLI::App& app, Runner& run) {
       "Examples:\n"
       "  bvhtok video generated.bvh --audio speech.wav -o generated.mp4\n"
       "  bvhtok video original.bvh generated.bvh --audio speech.wav -o compare.mp4 --camera upper --mode upper\n"
-      "  bvhtok video take.bvh -o frames/%05d.png --size 640x360 --fps 10");
+      "  bvhtok video take.bvh -o frames/%05d.png --size 640x360 --fps 10\n"
+      "  bvhtok video generated.bvh --audio speech.wav --target my_avatar.glb -o on_my_avatar.mp4");
   cmd->add_option("inputs", flags->inputs, "The clips (BVH), shown left to right")->required()->check(kInputFile);
   cmd->add_option("-o,--output", flags->output, "OUT.mp4, or DIR/%05d.png for numbered PNG frames")->required();
   cmd->add_option("--audio", flags->audio, "The speech (WAV or any format libsndfile reads; mixed to mono)")->check(kInputFile);
+  cmd->add_option("--target", flags->target,
+                  "Retarget every clip onto this character first (BVH, glTF, FBX or Collada, as bvhtok retarget --to; "
+                  "joints matched by name): the mannequin is then the character's skeleton")
+      ->check(kInputFile);
   cmd->add_option("--fps", flags->fps, "Video frames per second (default 30)")->check(CLI::Range(1, 240));
   cmd->add_option("--size", flags->size, "Width x height in pixels, both even, 16 to 8192 (default 1280x720)");
   cmd->add_option("--camera", flags->camera, "front (default), side, three-quarter, or upper (front, knees up)")

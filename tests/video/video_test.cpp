@@ -224,6 +224,29 @@ TEST_CASE("bvhtok video: sound and motion in sync: a click and the raised arm la
   CHECK(std::abs(click_seconds - raise_at) <= 1.0 / fps);
 }
 
+TEST_CASE("bvhtok video --target: the clip retargeted onto another skeleton before it is drawn") {
+  const test::TempDir dir;
+  const std::string take = std::string(BVHTOK_REPO_DATA) + "/takes/trn/bvh/demo_000.bvh";
+  const std::string cmu = std::string(BVHTOK_REPO_DATA) + "/skeletons/cmu_01_01_rest.bvh";
+  fs::create_directory(dir.file("mine"));
+  fs::create_directory(dir.file("cmu"));
+  REQUIRE(run("video " + take + " -o " + dir.file("mine/%d.png") + " --size 160x120 --fps 2").code == 0);
+  const test::CliRun onto = run("video " + take + " -o " + dir.file("cmu/%d.png") + " --size 160x120 --fps 2 --target " + cmu);
+  REQUIRE_MESSAGE(onto.code == 0, onto.output);
+  CHECK(onto.output.find("20 frames") != std::string::npos);
+  // Another skeleton, another mannequin: the pictures differ, and the CMU one still shows a whole figure.
+  const Png own = load_png(dir.file("mine/5.png")), retargeted = load_png(dir.file("cmu/5.png"));
+  int differing = 0, figure = 0;
+  for (int y = 0; y < own.height; ++y)
+    for (int x = 0; x < own.width; ++x) {
+      differing += std::abs(own.at(x, y)[0] - retargeted.at(x, y)[0]) > 40;
+      figure += reddish(retargeted.at(x, y)) || bluish(retargeted.at(x, y));
+    }
+  CHECK(differing > 100);
+  CHECK(figure > 100);
+  CHECK(run("video " + take + " -o " + dir.file("x.mp4") + " --target " + dir.file("missing.glb")).code == 1);
+}
+
 TEST_CASE("bvhtok video refuses bad input with a clear error and leaves no file") {
   const test::TempDir dir;
   const std::string take = std::string(BVHTOK_REPO_DATA) + "/takes/trn/bvh/demo_000.bvh";

@@ -110,7 +110,9 @@ struct SceneRenderer::State {
       eglMakeCurrent(display, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
       eglDestroyContext(display, context);
     }
-    if (display != EGL_NO_DISPLAY) eglTerminate(display);
+    // The display is not terminated: it is the process's one surfaceless display (eglInitialize on it again is
+    // harmless), and Mesa 22.3's eglTerminate unloads its driver leaving blocks LeakSanitizer reports.
+    eglReleaseThread();
   }
 
   Status open_context() {
