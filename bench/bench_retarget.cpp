@@ -3,7 +3,8 @@
 // real CMU skeleton (data/skeletons/cmu_01_01_rest.bvh, its OFFSETs as the rest pose), on one
 // thread, best of 3 (goal: under 1 s each, joint matching included); then the round trip
 // GENEA -> CMU -> GENEA: the angle between the original and the returned world bone directions,
-// per body part, over the bones both skeletons carry.
+// per body part, over the bones both skeletons carry, for the synthetic clip and for real motion (the demo take,
+// a gesture model's output on the Trinity skeleton, first put onto the GENEA skeleton).
 //
 //   cmake --build build --target bench_retarget && ./build/bench/bench_retarget
 #include <cstdio>
@@ -49,12 +50,43 @@ std::string body_part(const std::string& joint) {
   return "torso";
 }
 
+// A -> CMU -> A for `clip` (on the GENEA skeleton): per body part the mean of the bones' mean angles and the
+// largest angle between the clip's world bone directions and the returned clip's.
+void round_trip(Report& report, const std::string& key, const std::string& what, const bvhtok::Bvh& clip, const bvhtok::Bvh& cmu,
+                bvhtok::RetargetReport* there) {
+  bvhtok::RetargetReport out_report, back_report;
+  const bvhtok::Bvh on_cmu = retargeted(clip, cmu, &out_report);
+  bvhtok::Bvh rest = clip;
+  rest.frames = 0;
+  rest.values.clear();
+  const bvhtok::Bvh back = retargeted(on_cmu, rest, &back_report);
+  bvhtok::JointMap same;
+  for (const auto& pair : back_report.map.pairs) same.pairs.emplace_back(pair.first, pair.first);
+  std::map<std::string, std::pair<double, double>> parts;  // mean of the bones' means, max
+  std::map<std::string, int> counts;
+  for (const bvhtok::BoneDirectionError& b : bvhtok::bone_direction_errors(clip, back, same)) {
+    auto& [mean, max] = parts[body_part(b.joint)];
+    mean += b.mean_degrees;
+    max = std::max(max, b.max_degrees);
+    ++counts[body_part(b.joint)];
+  }
+  for (auto& [part, value] : parts) {
+    report.add({key + "_" + part + "_mean_degrees", what + " round trip, " + part + " (" + std::to_string(counts[part]) + " bones): mean",
+                value.first / counts[part], "deg", Goal::Info, 0});
+    report.add({key + "_" + part + "_max_degrees", what + " round trip, " + part + ": max", value.second, "deg", Goal::Info, 0});
+  }
+  if (there) *there = out_report;
+}
+
 int run_benchmarks() {
   Report report;
   Rng rng(kSeed);
   const int frames = static_cast<int>(kSeconds * kFps);
   const bvhtok::Bvh clip = synthetic_clip(rng, frames, kFps);
   const bvhtok::Bvh trinity = rest_skeleton(std::string(BVHTOK_REPO_DATA) + "/takes/trn/bvh/demo_000.bvh");
+  bvhtok::Expected<bvhtok::Bvh> take = bvhtok::read_bvh(std::string(BVHTOK_REPO_DATA) + "/takes/trn/bvh/demo_000.bvh");
+  if (!take) die(take.error().to_string());
+  const bvhtok::Bvh trinity_take = std::move(take).value();
   const bvhtok::Bvh cmu = rest_skeleton(std::string(BVHTOK_REPO_DATA) + "/skeletons/cmu_01_01_rest.bvh");
   const double load = load_average();
   std::printf("bench_retarget: synthetic GENEA skeleton (%d joints), %d frames (%d s at %g fps) onto Trinity (%d joints) and "
@@ -71,28 +103,16 @@ int run_benchmarks() {
     report.add({"retarget_" + name + "_seconds", "retarget 60 s of 83 joints onto " + name, t.seconds, "s", Goal::AtMost, 1.0}, &t);
   }
 
-  std::fprintf(stderr, "bench_retarget: round trip GENEA -> CMU -> GENEA...\n");
-  bvhtok::RetargetReport there, back_report;
-  const bvhtok::Bvh on_cmu = retargeted(clip, cmu, &there);
+  std::fprintf(stderr, "bench_retarget: round trip GENEA -> CMU -> GENEA (synthetic motion)...\n");
   bvhtok::Bvh genea_rest = clip;
   genea_rest.frames = 0;
   genea_rest.values.clear();
-  const bvhtok::Bvh back = retargeted(on_cmu, genea_rest, &back_report);
-  bvhtok::JointMap same;
-  for (const auto& pair : back_report.map.pairs) same.pairs.emplace_back(pair.first, pair.first);
-  std::map<std::string, std::pair<double, double>> parts;  // mean of the bones' means, max
-  std::map<std::string, int> counts;
-  for (const bvhtok::BoneDirectionError& b : bvhtok::bone_direction_errors(clip, back, same)) {
-    auto& [mean, max] = parts[body_part(b.joint)];
-    mean += b.mean_degrees;
-    max = std::max(max, b.max_degrees);
-    ++counts[body_part(b.joint)];
-  }
-  for (auto& [part, value] : parts) {
-    report.add({"round_trip_" + part + "_mean_degrees", "round trip, " + part + " (" + std::to_string(counts[part]) + " bones): mean",
-                value.first / counts[part], "deg", Goal::Info, 0});
-    report.add({"round_trip_" + part + "_max_degrees", "round trip, " + part + ": max", value.second, "deg", Goal::Info, 0});
-  }
+  bvhtok::RetargetReport there;
+  round_trip(report, "round_trip", "synthetic", clip, cmu, &there);
+  // Real motion on the TWH/GENEA skeleton: the demo take (a gesture model's output, Trinity skeleton) put onto it.
+  std::fprintf(stderr, "bench_retarget: round trip GENEA -> CMU -> GENEA (real motion: demo_000 on GENEA's skeleton)...\n");
+  const bvhtok::Bvh real = retargeted(trinity_take, genea_rest);
+  round_trip(report, "real_round_trip", "real demo_000", real, cmu, nullptr);
   report.fact("cmu_mapped_joints", std::to_string(there.map.pairs.size()));
   report.print();
   return report.all_pass() ? 0 : 1;
