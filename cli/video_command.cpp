@@ -10,6 +10,7 @@
 #include "bvhtok/video/video_render.hpp"
 #include "commands.hpp"
 #include "progress.hpp"
+#include "transcript_flags.hpp"
 
 namespace bvhtok::cli {
 
@@ -17,10 +18,11 @@ namespace {
 
 struct VideoFlags {
   std::vector<std::string> inputs;
-  std::string output, audio, target, size = "1280x720", camera = "front", mode = "full";
+  std::string output, audio, target, transcript, size = "1280x720", camera = "front", mode = "full";
   int fps = 30;
   double yaw = 0, pitch = 0, distance = 1;
   bool yaw_given = false, pitch_given = false;
+  TranscriptFlags transcript_flags;
 };
 
 CameraView camera_view(const std::string& name) {
@@ -43,6 +45,7 @@ int run_video(const VideoFlags& flags) {
   std::vector<std::string> inputs = flags.inputs;
   if (!flags.audio.empty()) inputs.push_back(flags.audio);
   if (!flags.target.empty()) inputs.push_back(flags.target);
+  if (!flags.transcript.empty()) inputs.push_back(flags.transcript);
   std::string probe = flags.output;  // for frames, the first frame's name (the pattern is checked: one %d)
   if (is_frame_pattern(flags.output)) {
     char first[4096];
@@ -77,6 +80,11 @@ int run_video(const VideoFlags& flags) {
     if (!value_or_report(read_audio(flags.audio), audio)) return kExitInputError;
     options.audio = std::move(audio);
   }
+  if (!flags.transcript.empty()) {
+    Transcript words;
+    if (!value_or_report(read_transcript(flags.transcript, transcript_read_options(flags.transcript_flags)), words)) return kExitInputError;
+    options.transcript = std::move(words);
+  }
   std::unique_ptr<ProgressLine> line;
   VideoReport report;
   Expected<VideoReport> written = write_video(flags.output, clips, options, [&](int, int total) {
@@ -106,7 +114,7 @@ void add_video_command(CLI::App& app, Runner& run) {
       "the software renderer llvmpipe without a GPU). -o DIR/%05d.png writes the frames as PNG instead.\n"
       "Specified in data-spec/video.md.\n\n"
       "Examples:\n"
-      "  bvhtok video generated.bvh --audio speech.wav -o generated.mp4\n"
+      "  bvhtok video generated.bvh --audio speech.wav --transcript speech.tsv -o generated.mp4\n"
       "  bvhtok video original.bvh generated.bvh --audio speech.wav -o compare.mp4 --camera upper --mode upper\n"
       "  bvhtok video take.bvh -o frames/%05d.png --size 640x360 --fps 10\n"
       "  bvhtok video generated.bvh --audio speech.wav --target my_avatar.glb -o on_my_avatar.mp4");
@@ -117,6 +125,10 @@ void add_video_command(CLI::App& app, Runner& run) {
                   "Retarget every clip onto this character first (BVH, glTF, FBX or Collada, as bvhtok retarget --to; "
                   "joints matched by name): the mannequin is then the character's skeleton")
       ->check(kInputFile);
+  cmd->add_option("--transcript", flags->transcript,
+                  "The words (GENEA TSV, speech-to-text JSON or Praat TextGrid), shown as captions while spoken")
+      ->check(kInputFile);
+  add_transcript_flags(*cmd, flags->transcript_flags);
   cmd->add_option("--fps", flags->fps, "Video frames per second (default 30)")->check(CLI::Range(1, 240));
   cmd->add_option("--size", flags->size, "Width x height in pixels, both even, 16 to 8192 (default 1280x720)");
   cmd->add_option("--camera", flags->camera, "front (default), side, three-quarter, or upper (front, knees up)")

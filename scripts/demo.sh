@@ -90,7 +90,8 @@ $bvhtok render out/demo/generated_1.bvh out/demo/generated_2.bvh -o out/demo/gen
 $bvhtok view out/demo/generated_1.bvh out/demo/generated_2.bvh -o out/demo/generated.html
 echo
 echo "== bvhtok video: the two generated takes side by side with the held-out speech (MP4: H.264 + AAC)"
-$bvhtok video out/demo/generated_1.bvh out/demo/generated_2.bvh --audio $speech -o out/demo/generated.mp4 --camera upper
+$bvhtok video out/demo/generated_1.bvh out/demo/generated_2.bvh --audio $speech --transcript $words -o out/demo/generated.mp4 \
+  --camera upper
 echo
 echo "== bvhtok export: the generated gestures (full skeleton) on the mannequin, as glTF for engines"
 $bvhtok export out/demo/generated_full.bvh -o out/demo/generated.glb

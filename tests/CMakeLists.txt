@@ -70,7 +70,7 @@ target_link_libraries(preview_tests PRIVATE bvhtok::preview GIF::GIF)
 add_dependencies(preview_tests bvhtok)
 # bvhtok video, checked with ffprobe/ffmpeg (Debian's ffmpeg, test-only) and pixel tests.
 bvhtok_test(video_tests video/video_test.cpp)
-target_link_libraries(video_tests PRIVATE nlohmann_json::nlohmann_json)
+target_link_libraries(video_tests PRIVATE bvhtok::video nlohmann_json::nlohmann_json)
 add_dependencies(video_tests bvhtok)
 bvhtok_test(metrics_tests metrics/metrics_test.cpp metrics/frechet_test.cpp)
 target_link_libraries(metrics_tests PRIVATE bvhtok::metrics nlohmann_json::nlohmann_json)

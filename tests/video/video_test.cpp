@@ -10,11 +10,13 @@
 #include <nlohmann/json.hpp>
 #include <cstring>
 #include <sstream>
+#include <tuple>
 
 #include "bvhtok/audio/audio.hpp"
 #include "bvhtok/base/files.hpp"
 #include "bvhtok/skeleton/bvh_reader.hpp"
 #include "bvhtok/skeleton/bvh_writer.hpp"
+#include "bvhtok/video/video_render.hpp"
 #include "test_support.hpp"
 
 using namespace bvhtok;
@@ -245,6 +247,47 @@ TEST_CASE("bvhtok video --target: the clip retargeted onto another skeleton befo
   CHECK(differing > 100);
   CHECK(figure > 100);
   CHECK(run("video " + take + " -o " + dir.file("x.mp4") + " --target " + dir.file("missing.glb")).code == 1);
+}
+
+TEST_CASE("caption_at: the words spoken in the last 1.5 s, in order; nothing in silence") {
+  Transcript t;
+  for (const auto& [start, end, word] : std::vector<std::tuple<double, double, std::string>>{{0.2, 0.4, "Hello"}, {0.5, 0.9, "there,"},
+                                                                                          {5.0, 5.5, "again"}}) {
+    TimedToken token;
+    token.start = start;
+    token.end = end;
+    token.raw = word;
+    token.word = word;
+    token.is_word = true;
+    t.tokens.push_back(token);
+  }
+  CHECK(caption_at(t, 0.1) == "");
+  CHECK(caption_at(t, 0.3) == "Hello");
+  CHECK(caption_at(t, 0.6) == "Hello there,");
+  CHECK(caption_at(t, 2.0) == "there,");
+  CHECK(caption_at(t, 3.0) == "");
+  CHECK(caption_at(t, 5.2) == "again");
+}
+
+TEST_CASE("bvhtok video --transcript: the words appear at the bottom while spoken, not in the silence") {
+  const test::TempDir dir;
+  REQUIRE(write_bvh(dir.file("t.bvh"), t_pose_clip(90, 30)).ok());
+  REQUIRE(write_file_atomically(dir.file("t.tsv"), "0.2\t0.4\tHELLO\n0.4\t0.6\tWORLD\n").ok());
+  fs::create_directory(dir.file("c"));
+  const test::CliRun made = run("video " + dir.file("t.bvh") + " --transcript " + dir.file("t.tsv") + " -o " + dir.file("c/%d.png") +
+                                " --size 320x240 --fps 5");
+  REQUIRE_MESSAGE(made.code == 0, made.output);
+  const auto dark_in_bottom_band = [](const Png& png) {
+    int n = 0;
+    for (int y = png.height - 30; y < png.height; ++y)
+      for (int x = 0; x < png.width; ++x) n += png.at(x, y)[0] < 80 && png.at(x, y)[1] < 80 && png.at(x, y)[2] < 90;
+    return n;
+  };
+  const int spoken = dark_in_bottom_band(load_png(dir.file("c/3.png")));   // 0.6 s
+  const int silent = dark_in_bottom_band(load_png(dir.file("c/12.png")));  // 2.4 s
+  MESSAGE("caption pixels: " << spoken << " while spoken, " << silent << " in silence");
+  CHECK(spoken > 50);
+  CHECK(silent == 0);
 }
 
 TEST_CASE("bvhtok video refuses bad input with a clear error and leaves no file") {

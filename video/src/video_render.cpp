@@ -98,6 +98,12 @@ Floor floor_under(const std::vector<Figure>& figures) {
   return floor;
 }
 
+void draw_caption(preview::Image& image, const std::string& caption) {
+  if (caption.empty()) return;
+  const int scale = std::max(1, image.height / 240);
+  preview::draw_text_centred(image, 0, image.width, image.height - 7 * scale - 10 * scale, caption, scale, preview::Rgb{30, 30, 36});
+}
+
 void draw_labels(preview::Image& image, const std::vector<VideoClip>& clips) {
   const int scale = std::max(1, image.height / 360);
   const int slot = image.width / static_cast<int>(clips.size());
@@ -125,6 +131,16 @@ std::vector<float> audio_for_video(const Audio& audio, double seconds, int& rate
 }
 
 }  // namespace
+
+std::string caption_at(const Transcript& transcript, double seconds) {
+  constexpr double kLinger = 1.5;
+  std::string caption;
+  for (const TimedToken& token : transcript.tokens) {
+    if (!token.is_word || token.start > seconds || token.end + kLinger < seconds) continue;
+    caption += (caption.empty() ? "" : " ") + token.raw;
+  }
+  return caption;
+}
 
 bool is_frame_pattern(const std::string& output) { return output.find('%') != std::string::npos; }
 
@@ -198,6 +214,7 @@ Expected<VideoReport> write_video(const std::string& output, const std::vector<V
     }
     if (Status drawn = renderer->render(meshes, camera, floor, image); !drawn) return drawn.error();
     draw_labels(image, clips);
+    if (options.transcript) draw_caption(image, caption_at(*options.transcript, static_cast<double>(frame) / options.fps));
     if (mp4) {
       if (Status added = mp4->add_frame(image.pixels.data()); !added) return Error{output, 0, 0, added.error().message};
     } else {
