@@ -4,6 +4,8 @@
 #include <cctype>
 #include <cmath>
 #include <cstdio>
+#include <functional>
+#include <future>
 
 #include "bvhtok/motion/resample.hpp"
 #include "bvhtok/preview/image.hpp"
@@ -202,7 +204,27 @@ Expected<VideoReport> write_video(const std::string& output, const std::vector<V
     if (!writer) return Error{output, 0, 0, writer.error().message};
     mp4.emplace(std::move(writer).value());
   }
-  preview::Image image;
+  // Two stages in step: while frame k is labelled and encoded (or written) on a second thread, frame k + 1 is
+  // drawn into the other image.
+  preview::Image images[2];
+  std::future<Status> finishing;
+  const auto finish_frame = [&](int frame, preview::Image& image) -> Status {
+    draw_labels(image, clips);
+    if (options.transcript) draw_caption(image, caption_at(*options.transcript, static_cast<double>(frame) / options.fps));
+    if (mp4) {
+      Status added = mp4->add_frame(image.pixels.data());
+      return added ? added : Status{Error{output, 0, 0, added.error().message}};
+    }
+    char name[4096];
+    std::snprintf(name, sizeof name, output.c_str(), frame);
+    return preview::write_png(name, image);
+  };
+  const auto wait_for_last = [&](int done) -> Status {
+    if (!finishing.valid()) return {};
+    Status status = finishing.get();
+    if (status && progress) progress(done, report.frames);
+    return status;
+  };
   std::vector<ColouredMesh> meshes(figures->size());
   for (int frame = 0; frame < report.frames; ++frame) {
     floor.contacts.clear();
@@ -212,18 +234,13 @@ Expected<VideoReport> write_video(const std::string& output, const std::vector<V
       const Eigen::Vector3d& root = f.world.positions[f.world.at(std::min(frame, f.world.frames - 1), 0)];
       floor.contacts.emplace_back(static_cast<float>(root.x()), static_cast<float>(root.z()));
     }
-    if (Status drawn = renderer->render(meshes, camera, floor, image); !drawn) return drawn.error();
-    draw_labels(image, clips);
-    if (options.transcript) draw_caption(image, caption_at(*options.transcript, static_cast<double>(frame) / options.fps));
-    if (mp4) {
-      if (Status added = mp4->add_frame(image.pixels.data()); !added) return Error{output, 0, 0, added.error().message};
-    } else {
-      char name[4096];
-      std::snprintf(name, sizeof name, output.c_str(), frame);
-      if (Status written = preview::write_png(name, image); !written) return written.error();
-    }
-    if (progress) progress(frame + 1, report.frames);
+    preview::Image& image = images[frame % 2];
+    Status drawn = renderer->render(meshes, camera, floor, image);
+    if (Status last = wait_for_last(frame); !last) return last.error();
+    if (!drawn) return drawn.error();
+    finishing = std::async(std::launch::async, finish_frame, frame, std::ref(image));
   }
+  if (Status last = wait_for_last(report.frames); !last) return last.error();
   if (mp4) {
     if (Status added = mp4->add_audio(samples); !added) return Error{output, 0, 0, added.error().message};
     if (Status done = mp4->finish(output); !done) return done.error();
