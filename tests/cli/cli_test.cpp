@@ -48,10 +48,10 @@ TEST_CASE("--help teaches every command, and a bad command line exits 2") {
   const Run help = run("--help");
   CHECK(help.code == 0);
   for (const char* part : {"info", "convert", "from-features", "subsets", "clean", "dataset", "codec", "tokenize", "decode",
-                           "prior", "generate", "render", "view", "eval", "plugins", "retarget", "export", "Exit codes"})
+                           "prior", "generate", "render", "view", "eval", "plugins", "retarget", "export", "video", "Exit codes"})
     CHECK(contains(help.output, part));
   for (const char* cmd : {"info", "convert", "from-features", "subsets", "codec train", "prior train", "generate", "render",
-                          "view", "eval", "eval train-fgd", "tokenize", "decode", "retarget", "export", "dataset build"}) {
+                          "view", "eval", "eval train-fgd", "tokenize", "decode", "retarget", "export", "video", "dataset build"}) {
     const Run sub = run(std::string(cmd) + " --help");
     CAPTURE(cmd);
     CHECK(sub.code == 0);
