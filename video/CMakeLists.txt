@@ -13,4 +13,4 @@ bvhtok_module(video
   src/video_render.cpp
 )
 target_link_libraries(bvhtok_video PUBLIC bvhtok::preview bvhtok::interchange bvhtok::motion bvhtok::audio bvhtok::skeleton bvhtok::base
-                      PRIVATE OpenGL::OpenGL OpenGL::EGL PkgConfig::FFMPEG Threads::Threads)
+                      PRIVATE OpenGL::OpenGL OpenGL::EGL PkgConfig::FFMPEG Threads::Threads ${CMAKE_DL_LIBS})

@@ -6,6 +6,10 @@
 #include <GL/gl.h>
 #include <GL/glext.h>
 
+#include <dlfcn.h>
+#include <link.h>
+
+#include <cstdlib>
 #include <cstring>
 #include <string>
 
@@ -66,6 +70,18 @@ void main() {
 }
 )";
 
+// Marks every loaded OpenGL driver library (Mesa's DRI driver, libgallium, its EGL vendor library, LLVM) as
+// never to be unloaded: Mesa 22.3 unloads its driver on eglTerminate while blocks it allocated are still
+// referenced from memory it keeps, which LeakSanitizer then reports as leaks of an unknown module.
+int keep_driver_loaded(dl_phdr_info* info, std::size_t, void*) {
+  const std::string name = info->dlpi_name ? info->dlpi_name : "";
+  for (const char* part : {"_dri.so", "libgallium", "libEGL_mesa", "libglapi", "libLLVM"})
+    if (name.find(part) != std::string::npos) dlopen(name.c_str(), RTLD_NOW | RTLD_NOLOAD | RTLD_NODELETE);
+  return 0;
+}
+
+void keep_gl_drivers_loaded() { dl_iterate_phdr(keep_driver_loaded, nullptr); }
+
 std::string egl_error_text() {
   char code[16];
   std::snprintf(code, sizeof code, "0x%04x", static_cast<unsigned>(eglGetError()));
@@ -110,12 +126,17 @@ struct SceneRenderer::State {
       eglMakeCurrent(display, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
       eglDestroyContext(display, context);
     }
-    // The display is not terminated: it is the process's one surfaceless display (eglInitialize on it again is
-    // harmless), and Mesa 22.3's eglTerminate unloads its driver leaving blocks LeakSanitizer reports.
+    if (display != EGL_NO_DISPLAY) {
+      keep_gl_drivers_loaded();
+      eglTerminate(display);  // ends the driver's threads (a live one at exit can break LeakSanitizer's check)
+    }
     eglReleaseThread();
   }
 
   Status open_context() {
+    // No shader cache: nothing written into the user's ~/.cache, and no cache thread left running at exit (one
+    // breaks LeakSanitizer's exit check); two small shaders compile in milliseconds. A user's setting wins.
+    ::setenv("MESA_SHADER_CACHE_DISABLE", "true", 0);
     const auto platform_display = reinterpret_cast<PFNEGLGETPLATFORMDISPLAYEXTPROC>(eglGetProcAddress("eglGetPlatformDisplayEXT"));
     if (platform_display) display = platform_display(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, nullptr);
     EGLint major = 0, minor = 0;
