@@ -1,11 +1,16 @@
 // Private to interchange/: appends typed arrays to a tinygltf model's one buffer, each as its own
-// 4-byte-aligned buffer view with an accessor.
+// 4-byte-aligned buffer view with an accessor; and the pieces both animation writers share (keyframe times,
+// continuous quaternions, LINEAR channels).
 #pragma once
 
 #include <tiny_gltf.h>
 
+#include <Eigen/Geometry>
 #include <cstring>
+#include <string>
 #include <vector>
+
+#include "bvhtok/base/error.hpp"
 
 namespace bvhtok {
 inline namespace interchange {
@@ -64,6 +69,44 @@ class BufferBuilder {
  private:
   tinygltf::Model& model_;
 };
+
+/// Keyframe times f * frame_time seconds for f = 0 .. frames-1 as 32-bit floats; an error when they stop
+/// increasing (a clip too long for float times).
+inline Expected<std::vector<float>> keyframe_times(int frames, double frame_time) {
+  std::vector<float> times;
+  times.reserve(static_cast<std::size_t>(frames));
+  for (int f = 0; f < frames; ++f) {
+    times.push_back(static_cast<float>(f * frame_time));
+    if (f > 0 && !(times[static_cast<std::size_t>(f)] > times[static_cast<std::size_t>(f) - 1]))
+      return general_error("the clip is too long for glTF's keyframe times (32-bit floats): frame " + std::to_string(f) + " at " +
+                           shortest_decimal(f * frame_time) + " s does not come after the one before; cut it into parts or "
+                           "lower its frame rate");
+  }
+  return times;
+}
+
+/// Appends `q` (normalised, x y z w) to `out`, negated when that keeps it in the hemisphere of `previous` (then
+/// updated): interpolation between keys never goes the long way round.
+inline void append_continuous(std::vector<float>& out, Eigen::Quaterniond q, Eigen::Quaterniond& previous) {
+  q.normalize();
+  if (previous.dot(q) < 0) q.coeffs() = -q.coeffs();
+  previous = q;
+  out.insert(out.end(), {static_cast<float>(q.x()), static_cast<float>(q.y()), static_cast<float>(q.z()), static_cast<float>(q.w())});
+}
+
+/// A LINEAR sampler from accessor `input` (times) to `output` and the channel driving `path` of `node`.
+inline void add_linear_channel(tinygltf::Animation& animation, int input, int output, int node, const char* path) {
+  tinygltf::AnimationSampler sampler;
+  sampler.input = input;
+  sampler.output = output;
+  sampler.interpolation = "LINEAR";
+  animation.samplers.push_back(sampler);
+  tinygltf::AnimationChannel channel;
+  channel.sampler = static_cast<int>(animation.samplers.size()) - 1;
+  channel.target_node = node;
+  channel.target_path = path;
+  animation.channels.push_back(channel);
+}
 
 }  // namespace gltf_internal
 }  // namespace interchange

@@ -169,16 +169,13 @@ Status write_gltf_onto_character(const std::string& output, const std::string& c
   // parent node's world being its animated joint ancestor's times the static nodes in between.
   const Skeleton& skeleton = clip.skeleton;
   const WorldPoses posed = clip.frames > 0 ? forward_kinematics(clip) : WorldPoses{};
-  std::vector<Eigen::Matrix3d> rest_rotation(static_cast<std::size_t>(skeleton.size()));  // world rest, per skeleton node
-  for (int n = 0; n < skeleton.size(); ++n)
-    if (character.nodes[static_cast<std::size_t>(n)] >= 0) rest_rotation[static_cast<std::size_t>(n)] = world[static_cast<std::size_t>(character.nodes[static_cast<std::size_t>(n)])].rotation();
+  Expected<std::vector<float>> times = gltf_internal::keyframe_times(clip.frames, clip.frame_time);
+  if (!times) return Error{output, 0, 0, times.error().message};
   gltf_internal::BufferBuilder buffer(model);
   tinygltf::Animation animation;
   animation.name = animation_name;
-  std::vector<float> times;
-  for (int f = 0; f < clip.frames; ++f) times.push_back(static_cast<float>(f * clip.frame_time));
-  const int input = buffer.add_floats(times, 1, 0, true);
-  for (int n = 0; n < skeleton.size(); ++n) {
+  const int input = clip.frames > 0 ? buffer.add_floats(*times, 1, 0, true) : -1;
+  for (int n = 0; n < skeleton.size() && clip.frames > 0; ++n) {
     const int node = character.nodes[static_cast<std::size_t>(n)];
     if (node < 0) continue;
     const int parent_node = (*parents)[static_cast<std::size_t>(node)];
@@ -193,31 +190,15 @@ Status write_gltf_onto_character(const std::string& output, const std::string& c
     for (int f = 0; f < clip.frames; ++f) {
       const Eigen::Matrix3d parent_world = parent_joint < 0 ? Eigen::Matrix3d::Identity() : posed.rotations[posed.at(f, parent_joint)].toRotationMatrix();
       const Eigen::Matrix3d parent_node_world = parent_world * between.rotation();
-      Eigen::Quaterniond q(parent_node_world.transpose() * posed.rotations[posed.at(f, n)].toRotationMatrix());
-      q.normalize();
-      if (previous.dot(q) < 0) q.coeffs() = -q.coeffs();
-      previous = q;
-      rotation.insert(rotation.end(), {static_cast<float>(q.x()), static_cast<float>(q.y()), static_cast<float>(q.z()), static_cast<float>(q.w())});
+      gltf_internal::append_continuous(
+          rotation, Eigen::Quaterniond(parent_node_world.transpose() * posed.rotations[posed.at(f, n)].toRotationMatrix()), previous);
       if (parent_joint < 0) {
         const Eigen::Vector3d local = parent_rest.inverse(Eigen::Affine) * posed.positions[posed.at(f, n)];
         translation.insert(translation.end(), {static_cast<float>(local.x()), static_cast<float>(local.y()), static_cast<float>(local.z())});
       }
     }
-    const auto add_channel = [&](const std::vector<float>& values, int width, const char* path) {
-      tinygltf::AnimationSampler sampler;
-      sampler.input = input;
-      sampler.output = buffer.add_floats(values, width);
-      sampler.interpolation = "LINEAR";
-      animation.samplers.push_back(sampler);
-      tinygltf::AnimationChannel channel;
-      channel.sampler = static_cast<int>(animation.samplers.size()) - 1;
-      channel.target_node = node;
-      channel.target_path = path;
-      animation.channels.push_back(channel);
-    };
-    if (clip.frames == 0) continue;
-    add_channel(rotation, 4, "rotation");
-    if (parent_joint < 0) add_channel(translation, 3, "translation");
+    gltf_internal::add_linear_channel(animation, input, buffer.add_floats(rotation, 4), node, "rotation");
+    if (parent_joint < 0) gltf_internal::add_linear_channel(animation, input, buffer.add_floats(translation, 3), node, "translation");
   }
   if (clip.frames > 0) model.animations.insert(model.animations.begin(), animation);
   std::ostringstream out;

@@ -170,46 +170,22 @@ bool translation_moves(const SceneClip& clip, int node) {
   return false;
 }
 
-void add_channel(tinygltf::Animation& animation, int input, int output, int node, const char* path) {
-  tinygltf::AnimationSampler sampler;
-  sampler.input = input;
-  sampler.output = output;
-  sampler.interpolation = "LINEAR";
-  animation.samplers.push_back(sampler);
-  tinygltf::AnimationChannel channel;
-  channel.sampler = static_cast<int>(animation.samplers.size()) - 1;
-  channel.target_node = node;
-  channel.target_path = path;
-  animation.channels.push_back(channel);
-}
-
 Status add_animation(tinygltf::Model& model, BufferBuilder& buffer, const Bvh& bvh, const SceneClip& clip,
                      const GltfExportOptions& options, GltfExportReport& report) {
   if (clip.frames == 0) return {};
-  std::vector<float> times;
-  for (int f = 0; f < clip.frames; ++f) {
-    times.push_back(static_cast<float>(f * bvh.frame_time));
-    if (f > 0 && !(times[static_cast<std::size_t>(f)] > times[static_cast<std::size_t>(f) - 1]))
-      return general_error("the clip is too long for glTF's keyframe times (32-bit floats): frame " + std::to_string(f) +
-                           " at " + shortest_decimal(f * bvh.frame_time) + " s does not come after the one before; cut it "
-                           "into parts or lower its frame rate");
-  }
+  Expected<std::vector<float>> times = gltf_internal::keyframe_times(clip.frames, bvh.frame_time);
+  if (!times) return times.error();
   tinygltf::Animation animation;
   animation.name = options.animation_name;
-  const int input = buffer.add_floats(times, 1, 0, true);
+  const int input = buffer.add_floats(*times, 1, 0, true);
   for (int n = 0; n < clip.nodes; ++n) {
     const Joint& joint = bvh.skeleton.node(n);
     if (joint.end_site) continue;
     std::vector<float> rotation;
     Eigen::Quaterniond previous = Eigen::Quaterniond::Identity();
-    for (int f = 0; f < clip.frames; ++f) {
-      Eigen::Quaterniond q = clip.rotations[static_cast<std::size_t>(f) * clip.nodes + n].normalized();
-      if (previous.dot(q) < 0) q.coeffs() = -q.coeffs();  // the same hemisphere as the last key: no long way round
-      previous = q;
-      rotation.insert(rotation.end(), {static_cast<float>(q.x()), static_cast<float>(q.y()), static_cast<float>(q.z()),
-                                       static_cast<float>(q.w())});
-    }
-    add_channel(animation, input, buffer.add_floats(rotation, 4), n, "rotation");
+    for (int f = 0; f < clip.frames; ++f)
+      gltf_internal::append_continuous(rotation, clip.rotations[static_cast<std::size_t>(f) * clip.nodes + n], previous);
+    gltf_internal::add_linear_channel(animation, input, buffer.add_floats(rotation, 4), n, "rotation");
     ++report.rotation_channels;
     if (joint.parent >= 0 && !translation_moves(clip, n)) continue;
     std::vector<float> translation;
@@ -217,7 +193,7 @@ Status add_animation(tinygltf::Model& model, BufferBuilder& buffer, const Bvh& b
       const Eigen::Vector3d& t = clip.translations[static_cast<std::size_t>(f) * clip.nodes + n];
       translation.insert(translation.end(), {static_cast<float>(t.x()), static_cast<float>(t.y()), static_cast<float>(t.z())});
     }
-    add_channel(animation, input, buffer.add_floats(translation, 3), n, "translation");
+    gltf_internal::add_linear_channel(animation, input, buffer.add_floats(translation, 3), n, "translation");
     ++report.translation_channels;
   }
   model.animations.push_back(animation);
