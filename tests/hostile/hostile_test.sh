@@ -448,6 +448,7 @@ t video_avi        2 maxl:5,absent:out/v.avi video in/T.bvh -o out/v.avi
 t video_pattern_s  2 maxl:5 video in/T.bvh -o out/%s.png
 t video_pattern_2  2 maxl:5 video in/T.bvh -o out/%d%d.png
 t video_pattern_w  2 maxl:5 video in/T.bvh -o out/%0999999d.png
+t video_pattern_bvh 2 maxl:5 video in/T.bvh -o in/T%d.bvh
 t video_size_odd   2 absent:out/v2.mp4 video in/T.bvh -o out/v2.mp4 --size 63x48
 t video_size_huge  2 absent:out/v2.mp4 video in/T.bvh -o out/v2.mp4 --size 999999x48
 t video_size_0     2 absent:out/v2.mp4 video in/T.bvh -o out/v2.mp4 --size 0x0

@@ -305,6 +305,7 @@ TEST_CASE("bvhtok video refuses bad input with a clear error and leaves no file"
   CHECK(run("video " + take + " -o " + dir.file("a.avi")).code == 2);
   CHECK(run("video " + take + " -o " + dir.file("%s.png")).code == 2);
   CHECK(run("video " + take + " -o " + dir.file("%d%d.png")).code == 2);
+  CHECK(run("video " + take + " -o " + dir.file("demo_%d.bvh")).code == 2);  // frames never named like an input
   CHECK(run("video " + take + " -o " + dir.file("a.mp4") + " --size 321x240").code == 2);
   CHECK(run("video " + take + " -o " + take).code == 2);
   CHECK_FALSE(fs::exists(dir.file("a.mp4")));

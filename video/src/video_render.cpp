@@ -161,6 +161,8 @@ Status check_frame_pattern(const std::string& pattern) {
     i = j;
   }
   if (conversions != 1) return file_error(pattern, "a frame pattern holds exactly one %d (frames/%05d.png)");
+  if (pattern.size() < 4 || pattern.compare(pattern.size() - 4, 4, ".png") != 0)
+    return file_error(pattern, "a frame pattern names PNG files: it ends in .png (frames/%05d.png)");
   return {};
 }
 

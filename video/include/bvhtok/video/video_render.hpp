@@ -65,7 +65,8 @@ Expected<VideoReport> write_video(const std::string& output, const std::vector<V
 /// True when `output` names numbered PNG frames (it holds a '%').
 bool is_frame_pattern(const std::string& output);
 /// Refuses a frame pattern unless it holds exactly one `%d` (optionally `%0Nd`, N of at most two digits) and
-/// otherwise only `%%`: the name is used as a printf format.
+/// otherwise only `%%`, and ends in `.png` (so no frame can replace a BVH, WAV or other input): the name is used
+/// as a printf format.
 Status check_frame_pattern(const std::string& pattern);
 
 }  // namespace video
