@@ -56,7 +56,7 @@ void add_export_command(CLI::App& app, Runner& run) {
       "The skeleton becomes a glTF skin (one node per joint and End Site, BVH names kept, inverse bind matrices of the\n"
       "frame-0 translations with no rotation), the motion one animation (a rotation channel per joint; translation\n"
       "channels on the root and on joints whose position channels move; LINEAR keys at the clip's frame times). With\n"
-      "--mesh mannequin (the default) a simple body is skinned to it: one spindle per bone. glTF is metres, Y up and\n"
+      "--mesh mannequin (the default) a simple body is skinned to it: capsules, a head, palms. glTF is metres, Y up and\n"
       "right-handed: BVH units are guessed from the rest height (cm for GENEA's 170 units; --scale sets metres per\n"
       "unit), and a Z-up file (--up z) is turned to Y up. Specified in data-spec/gltf.md.\n\n"
       "Open it: Blender (File > Import > glTF 2.0, then play the timeline), Unity (a glTF importer such as glTFast),\n"

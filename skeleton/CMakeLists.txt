@@ -11,5 +11,6 @@ bvhtok_module(skeleton
   src/skeleton_compare.cpp
   src/joint_map.cpp
   src/retarget.cpp
+  src/body_part.cpp
 )
 target_link_libraries(bvhtok_skeleton PUBLIC bvhtok::base Eigen3::Eigen PRIVATE yaml-cpp)

@@ -34,11 +34,12 @@ bvhtok_test(skeleton_tests
   skeleton/bvh_writer_test.cpp
   skeleton/forward_kinematics_test.cpp
   skeleton/joint_subset_test.cpp
-  skeleton/retarget_test.cpp)
+  skeleton/retarget_test.cpp
+  skeleton/body_part_test.cpp)
 # glTF export, checked by tinygltf, the Khronos glTF-Validator (npm, test-only: scripts/install-deps.sh
 # installs it into BVHTOK_NODE_TOOLS) and three.js in headless Chromium.
 set(BVHTOK_NODE_TOOLS "/opt/bvhtok-test-tools/node_modules" CACHE PATH "Folder holding the test-only npm packages (gltf-validator)")
-bvhtok_test(interchange_tests interchange/gltf_export_test.cpp interchange/gltf_character_test.cpp interchange/assimp_character_test.cpp interchange/isolated_call_test.cpp
+bvhtok_test(interchange_tests interchange/gltf_export_test.cpp interchange/mannequin_test.cpp interchange/gltf_character_test.cpp interchange/assimp_character_test.cpp interchange/isolated_call_test.cpp
   interchange/gltf_read_back.cpp)
 target_link_libraries(interchange_tests PRIVATE bvhtok::interchange nlohmann_json::nlohmann_json)
 target_include_directories(interchange_tests SYSTEM PRIVATE ${BVHTOK_TINYGLTF_INCLUDE_DIR})

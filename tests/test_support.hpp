@@ -17,12 +17,15 @@ inline std::string shared_file(const std::string& relative) {
   return path;
 }
 
-/// The GENEA 2022 skeleton (83 joints x 6 channels, 27 End Sites) with one rest-pose frame.
-inline Bvh genea_skeleton() {
-  Expected<Bvh> bvh = read_bvh(shared_file("genea2022_skeleton/genea2022_baseline_pipe_skeleton_restpose_1frame.bvh"));
+/// A BVH file of ../shared/data, read (fails the test when it is missing or unreadable).
+inline Bvh read_shared_bvh(const std::string& relative) {
+  Expected<Bvh> bvh = read_bvh(shared_file(relative));
   REQUIRE_MESSAGE(bvh.ok(), (bvh.ok() ? "" : bvh.error().to_string()));
   return std::move(bvh).value();
 }
+
+/// The GENEA 2022 skeleton (83 joints x 6 channels, 27 End Sites) with one rest-pose frame.
+inline Bvh genea_skeleton() { return read_shared_bvh("genea2022_skeleton/genea2022_baseline_pipe_skeleton_restpose_1frame.bvh"); }
 
 /// What one run of the bvhtok program printed (stdout and stderr together) and its exit code.
 struct CliRun {

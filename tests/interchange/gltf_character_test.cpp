@@ -18,16 +18,10 @@ using namespace bvhtok;
 
 namespace {
 
-Bvh read_shared(const std::string& relative) {
-  Expected<Bvh> bvh = read_bvh(test::shared_file(relative));
-  REQUIRE_MESSAGE(bvh.ok(), (bvh.ok() ? "" : bvh.error().to_string()));
-  return std::move(bvh).value();
-}
-
 // A Mixamo-named character as a GLB (the bvh-python test file exported with the mannequin).
 std::string mixamo_character(const test::TempDir& dir) {
   const std::string path = dir.file("mixamo.glb");
-  REQUIRE(write_gltf(path, read_shared("bvh_python_tests/test_freebvh.bvh")).ok());
+  REQUIRE(write_gltf(path, test::read_shared_bvh("bvh_python_tests/test_freebvh.bvh")).ok());
   return path;
 }
 
@@ -49,7 +43,7 @@ TEST_CASE("read_gltf_character: the skin's joints with their names, posed where 
   const std::string path = mixamo_character(dir);
   Expected<GltfCharacter> character = read_gltf_character(path);
   REQUIRE_MESSAGE(character.ok(), (character.ok() ? "" : character.error().to_string()));
-  const Bvh source = read_shared("bvh_python_tests/test_freebvh.bvh");
+  const Bvh source = test::read_shared_bvh("bvh_python_tests/test_freebvh.bvh");
   // Every source node is a skin joint (End Sites included), in file order; leaves gain an End Site.
   const Skeleton& skeleton = character->rest.skeleton;
   CHECK(skeleton.joint_count() == source.skeleton.size());
@@ -75,7 +69,7 @@ TEST_CASE("write_gltf_onto_character: a Trinity clip on the Mixamo character, po
   const std::string path = mixamo_character(dir);
   Expected<GltfCharacter> character = read_gltf_character(path);
   REQUIRE(character.ok());
-  const Bvh clip = read_shared("naogestures_trinity/rand_21.bvh");
+  const Bvh clip = test::read_shared_bvh("naogestures_trinity/rand_21.bvh");
   RetargetReport report;
   Expected<Bvh> on_character = retarget_by_name(clip, character->rest, path, &report);
   REQUIRE_MESSAGE(on_character.ok(), (on_character.ok() ? "" : on_character.error().to_string()));

@@ -10,7 +10,6 @@
 
 #include "bvhtok/base/files.hpp"
 #include "bvhtok/interchange/gltf_export.hpp"
-#include "bvhtok/interchange/mannequin.hpp"
 #include "bvhtok/skeleton/bvh_reader.hpp"
 #include "bvhtok/skeleton/forward_kinematics.hpp"
 #include "gltf_read_back.hpp"
@@ -20,11 +19,6 @@ using namespace bvhtok;
 
 namespace {
 
-Bvh read_shared(const std::string& relative) {
-  Expected<Bvh> bvh = read_bvh(test::shared_file(relative));
-  REQUIRE_MESSAGE(bvh.ok(), (bvh.ok() ? "" : bvh.error().to_string()));
-  return std::move(bvh).value();
-}
 
 std::string node_name(const Skeleton& skeleton, int n) { return skeleton.node(n).name; }
 
@@ -76,7 +70,7 @@ TEST_CASE("glTF export: every node's world position at several frames, posed fro
   for (const Case& c : {Case{"naogestures_trinity/rand_21.bvh", UpAxis::Y}, Case{"assimp_cmu/01_01.bvh", UpAxis::Y},
                         Case{"pymo_demo/AV_8Walk_Meredith_HVHA_Rep1.bvh", UpAxis::Y}, Case{"bvh_python_tests/test_freebvh.bvh", UpAxis::Z}}) {
     CAPTURE(c.file);
-    const Bvh clip = read_shared(c.file);
+    const Bvh clip = test::read_shared_bvh(c.file);
     GltfExportOptions options;
     options.up = c.up;
     GltfExportReport report;
@@ -110,7 +104,7 @@ TEST_CASE("glTF export: units from the rest height (GENEA cm, CMU scaled to 1.7 
   const SceneUnits cm = guess_scene_units(genea.skeleton, UpAxis::Y);
   CHECK(cm.metres_per_unit == 0.01);
   CHECK(cm.chosen_from.find("cm") != std::string::npos);
-  const Bvh cmu = read_shared("assimp_cmu/01_01.bvh");
+  const Bvh cmu = test::read_shared_bvh("assimp_cmu/01_01.bvh");
   const SceneUnits scaled = guess_scene_units(cmu.skeleton, UpAxis::Y);
   CHECK(scaled.metres_per_unit * rest_height(cmu.skeleton, UpAxis::Y) == doctest::Approx(1.7));
   Bvh metres = genea;
@@ -163,44 +157,6 @@ TEST_CASE("glTF export: a 0-frame skeleton is its OFFSET pose without animation;
   CHECK(glb.buffers.at(0).data == json.buffers.at(0).data);
 }
 
-TEST_CASE("mannequin: one spindle per bone, every vertex on the joint at the bone's start, normals outward") {
-  Skeleton chain;
-  Joint root;
-  root.name = "Root";
-  root.channels = {Channel::Xrotation, Channel::Yrotation, Channel::Zrotation};
-  chain.add(root);
-  Joint middle = root;
-  middle.name = "Middle";
-  middle.parent = 0;
-  middle.offset = {0, 1, 0};
-  chain.add(middle);
-  Joint tip;
-  tip.name = "Middle_End";
-  tip.parent = 1;
-  tip.end_site = true;
-  tip.offset = {0, 0.5, 0};
-  chain.add(tip);
-  const std::vector<Eigen::Vector3d> positions = {{0, 0, 0}, {0, 1, 0}, {0, 1.5, 0}};
-  const RigidSkinnedMesh mesh = build_mannequin(chain, positions);
-  REQUIRE(mesh.positions.size() == 2 * 16 * 3);  // two bones of 16 triangles
-  for (std::size_t v = 0; v < mesh.positions.size(); v += 3) {
-    const std::uint16_t joint = mesh.joints[v];
-    const bool below_middle = mesh.positions[v].y() < 1.0f - 1e-6f || mesh.positions[v + 1].y() < 1.0f - 1e-6f ||
-                              mesh.positions[v + 2].y() < 1.0f - 1e-6f;
-    CHECK(joint == (below_middle ? 0 : 1));
-    const Eigen::Vector3f a = mesh.positions[v], b = mesh.positions[v + 1], c = mesh.positions[v + 2];
-    const Eigen::Vector3f geometric = (b - a).cross(c - a).normalized();
-    CHECK(geometric.dot(mesh.normals[v]) > 0.999f);  // counter-clockwise seen from where the normal points
-    const Eigen::Vector3f centroid = (a + b + c) / 3;
-    const Eigen::Vector3f from_axis(centroid.x(), 0, centroid.z());  // the bones lie on the y axis
-    CHECK(mesh.normals[v].dot(from_axis) > 0);
-  }
-  // Bone widths: 16 % of the length, within 0.4 % .. 3 % of the skeleton's size (1.5).
-  float widest = 0;
-  for (const Eigen::Vector3f& p : mesh.positions) widest = std::max(widest, std::hypot(p.x(), p.z()));
-  CHECK(widest == doctest::Approx(0.03 * 1.5).epsilon(1e-5));
-}
-
 TEST_CASE("the Khronos glTF-Validator reports no error and no warning on what bvhtok exports") {
   const test::TempDir dir;
   struct Case {
@@ -220,7 +176,7 @@ TEST_CASE("the Khronos glTF-Validator reports no error and no warning on what bv
                         Case{"", "beat.glb", ExportMesh::Mannequin, UpAxis::Y},
                         Case{"pymo_demo/AV_8Walk_Meredith_HVHA_Rep1.bvh", "pymo.gltf", ExportMesh::None, UpAxis::Y}}) {
     CAPTURE(c.output);
-    const Bvh clip = *c.file ? read_shared(c.file) : beat;
+    const Bvh clip = *c.file ? test::read_shared_bvh(c.file) : beat;
     GltfExportOptions options;
     options.mesh = c.mesh;
     options.up = c.up;
@@ -238,7 +194,7 @@ TEST_CASE("the Khronos glTF-Validator reports no error and no warning on what bv
 
 TEST_CASE("three.js's GLTFLoader plays the GLB in headless Chromium: bone positions equal bvhtok's FK, the mannequin is drawn") {
   const test::TempDir dir;
-  const Bvh clip = read_shared("naogestures_trinity/rand_21.bvh");
+  const Bvh clip = test::read_shared_bvh("naogestures_trinity/rand_21.bvh");
   GltfExportReport report;
   const std::string glb = export_bytes(clip, true, {}, &report);
   const int frame = 120;  // 6 s into the clip: three.js samples at exactly that key

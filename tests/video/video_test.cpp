@@ -157,6 +157,26 @@ TEST_CASE("bvhtok video frames: a T-pose's arms where the front camera puts them
   CHECK(count_in(raised, 0, 0, 60, 240, reddish) < count_in(pose, 0, 0, 60, 240, reddish));
 }
 
+TEST_CASE("bvhtok video: a figure whose root sits at the origin (its feet below it) stands on the floor like one whose feet touch it") {
+  const test::TempDir dir;
+  Bvh sunk = t_pose_clip(2, 30);
+  for (int f = 0; f < sunk.frames; ++f) sunk.frame(f)[1] = 0;  // the Hips' Yposition: feet at y = -92
+  REQUIRE(write_bvh(dir.file("standing.bvh"), t_pose_clip(2, 30)).ok());
+  REQUIRE(write_bvh(dir.file("sunk.bvh"), sunk).ok());
+  int lowest[2] = {0, 0};
+  for (int k = 0; k < 2; ++k) {
+    const std::string name = k == 0 ? "standing" : "sunk";
+    const test::CliRun r = run("video " + dir.file(name + ".bvh") + " -o " + dir.file(name + "%d.png") + " --size 320x240");
+    REQUIRE_MESSAGE(r.code == 0, r.output);
+    const Png png = load_png(dir.file(name + "0.png"));
+    for (int y = 0; y < png.height; ++y)
+      if (count_in(png, 0, y, png.width, y + 1, [](const unsigned char* p) { return reddish(p) || bluish(p); }) > 0) lowest[k] = y;
+  }
+  MESSAGE("lowest leg row: standing " << lowest[0] << ", root at the origin " << lowest[1]);
+  CHECK(lowest[0] > 120);
+  CHECK(std::abs(lowest[0] - lowest[1]) <= 1);
+}
+
 TEST_CASE("bvhtok video: two clips side by side stay in their halves") {
   const test::TempDir dir;
   REQUIRE(write_bvh(dir.file("a.bvh"), t_pose_clip(2, 30)).ok());
@@ -170,7 +190,7 @@ TEST_CASE("bvhtok video: two clips side by side stay in their halves") {
   MESSAGE("two clips: " << left << " tinted pixels left, " << right << " right, " << middle << " on the centre line");
   CHECK(left > 300);
   CHECK(right > 300);
-  CHECK(std::abs(left - right) < left / 5);
+  CHECK(std::abs(left - right) < left / 3);  // the same figure, seen a little from its right and from its left (the thick legs hide each other differently)
   CHECK(middle == 0);
 }
 

@@ -4,6 +4,7 @@
 
 #include "bvhtok/interchange/scene_units.hpp"
 #include "bvhtok/motion/mirror.hpp"
+#include "bvhtok/skeleton/body_part.hpp"
 #include "bvhtok/skeleton/pose.hpp"
 #include "bvhtok/base/utf8.hpp"
 
@@ -22,23 +23,33 @@ Eigen::Vector3f side_colour(const std::string& joint) {
   }
 }
 
-bool is_leg(const std::string& name) {
-  const std::string lower = ascii_lower(name);
-  for (const char* part : {"leg", "knee", "foot", "toe", "ankle", "thigh", "shin", "calf"})
-    if (lower.find(part) != std::string::npos) return true;
-  return lower.find("hip") != std::string::npos && lower.find("hips") == std::string::npos;  // hip joints, not the Hips root
-}
+bool is_leg(BodyPart part) { return part == BodyPart::Thigh || part == BodyPart::Shin || part == BodyPart::Foot || part == BodyPart::Toe; }
 
 // Hips (every root) and legs at their frame-0 rotation, roots at their frame-0 translation.
 void hold_lower_body(const Skeleton& skeleton, LocalPoses& poses) {
+  const std::vector<BodyPart> parts = body_parts(skeleton);
   for (int n = 0; n < skeleton.size(); ++n) {
     const bool root = skeleton.node(n).parent < 0;
-    if (!root && !is_leg(skeleton.node(n).name)) continue;
+    if (!root && !is_leg(parts[static_cast<std::size_t>(n)])) continue;
     for (int f = 1; f < poses.frames; ++f) {
       poses.rotations[poses.at(f, n)] = poses.rotations[poses.at(0, n)];
       if (root) poses.translations[poses.at(f, n)] = poses.translations[poses.at(0, n)];
     }
   }
+}
+
+// How far (file units) to raise a figure with legs so that its lowest joint over the whole clip stands on
+// the floor (y = 0) with its foot's thickness below it (1.5 % of its height): clips whose root sits at the
+// origin (the feet below the floor) stand up. Figures without legs stay where they are.
+double standing_lift(const Skeleton& skeleton, const WorldPoses& world) {
+  const std::vector<BodyPart> parts = body_parts(skeleton);
+  if (std::none_of(parts.begin(), parts.end(), is_leg) || world.positions.empty()) return 0;
+  double low = world.positions[0].y(), high = low;
+  for (const Eigen::Vector3d& p : world.positions) {
+    low = std::min(low, p.y());
+    high = std::max(high, p.y());
+  }
+  return 0.015 * (high - low) - low;
 }
 
 }  // namespace
@@ -51,8 +62,9 @@ Figure make_figure(const Bvh& clip, double x_offset, bool hold_lower) {
   Figure figure;
   figure.world = forward_kinematics(skeleton.parents(), poses);
   const Eigen::Vector3d start = figure.world.positions[0];
+  const double lift = standing_lift(skeleton, figure.world);
   for (std::size_t i = 0; i < figure.world.positions.size(); ++i)
-    figure.world.positions[i] = metres * (figure.world.positions[i] - Eigen::Vector3d(start.x(), 0, start.z())) + Eigen::Vector3d(x_offset, 0, 0);
+    figure.world.positions[i] = metres * (figure.world.positions[i] - Eigen::Vector3d(start.x(), 0, start.z())) + Eigen::Vector3d(x_offset, lift * metres, 0);
   for (int n = 0; n < skeleton.size(); ++n) {
     const Joint& j = skeleton.node(n);
     const Eigen::Vector3d p = j.parent < 0 ? Eigen::Vector3d(metres * j.offset) : Eigen::Vector3d(figure.bind_positions[static_cast<std::size_t>(j.parent)] + metres * j.offset);
