@@ -9,6 +9,7 @@ bvhtok_module(base
   src/large_buffer.cpp
   src/limits.cpp
   src/utf8.cpp
+  src/base64.cpp
   src/yaml_config.cpp
 )
 target_link_libraries(bvhtok_base PUBLIC yaml-cpp)

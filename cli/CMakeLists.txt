@@ -9,6 +9,8 @@ add_executable(bvhtok
   retarget_command.cpp
   export_command.cpp
   video_command.cpp
+  view_command.cpp
+  clip_inputs.cpp
   clean_command.cpp
   dataset_command.cpp
   plugins_command.cpp
@@ -24,5 +26,5 @@ add_executable(bvhtok
   flag_checks.cpp
   transcript_flags.cpp
 )
-target_link_libraries(bvhtok PRIVATE bvhtok::pipeline bvhtok::plugins bvhtok::preview bvhtok::video bvhtok::metrics nlohmann_json::nlohmann_json bvhtok::motion bvhtok::interchange bvhtok::skeleton CLI11::CLI11 Threads::Threads)
+target_link_libraries(bvhtok PRIVATE bvhtok::pipeline bvhtok::plugins bvhtok::preview bvhtok::video bvhtok::webplayer bvhtok::metrics nlohmann_json::nlohmann_json bvhtok::motion bvhtok::interchange bvhtok::skeleton CLI11::CLI11 Threads::Threads)
 install(TARGETS bvhtok EXPORT bvhtokTargets RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

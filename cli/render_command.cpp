@@ -1,10 +1,8 @@
-// `bvhtok render IN.bvh [IN2.bvh ...] -o OUT.png|OUT.gif` and `bvhtok view IN.bvh [...] -o OUT.html`:
-// stick figures of BVH clips, no Blender.
+// `bvhtok render IN.bvh [IN2.bvh ...] -o OUT.png|OUT.gif`: stick figures of BVH clips, no Blender.
 #include <cstdio>
 #include <iostream>
 #include <charconv>
 
-#include "bvhtok/preview/html_player.hpp"
 #include "bvhtok/preview/render.hpp"
 #include "bvhtok/skeleton/bvh_reader.hpp"
 #include "commands.hpp"
@@ -94,32 +92,6 @@ void add_render_command(CLI::App& app, Runner& run) {
                                  : preview::write_animation(options->output, clips, render);
       if (!ok_or_report(written)) return static_cast<int>(kExitOutputError);
       std::printf("wrote %s\n", options->output.c_str());
-      return static_cast<int>(kExitOk);
-    };
-  });
-}
-
-void add_view_command(CLI::App& app, Runner& run) {
-  auto inputs = std::make_shared<std::vector<std::string>>();
-  auto output = std::make_shared<std::string>();
-  CLI::App* cmd = app.add_subcommand(
-      "view", "Write a motion player as one self-contained HTML file (opens in any browser, no network): stick "
-              "figures with play/pause, a timeline scrubber, speed and an orbit camera; several clips side by side.");
-  cmd->footer("Examples:\n"
-              "  bvhtok view take.bvh -o take.html\n"
-              "  bvhtok view original.bvh generated.bvh -o compare.html\n"
-              "In the page: drag to orbit, wheel to zoom, space to play or pause. See data-spec/render.md.");
-  cmd->add_option("inputs", *inputs, "BVH files to play (side by side)")->required();
-  cmd->add_option("-o,--output", *output, "HTML file to write")->required();
-  cmd->callback([&run, inputs, output] {
-    run = [inputs, output] {
-      if (!outputs_writable({*output}, *inputs)) return static_cast<int>(kExitOutputError);
-      std::vector<preview::Clip> clips;
-      if (int code = load_clips(*inputs, clips); code != kExitOk) return code;
-      std::string title;
-      for (const preview::Clip& c : clips) title += (title.empty() ? "" : " | ") + c.name;
-      if (!ok_or_report(preview::write_html_player(*output, clips, title))) return static_cast<int>(kExitOutputError);
-      std::printf("wrote %s\n", output->c_str());
       return static_cast<int>(kExitOk);
     };
   });

@@ -4,10 +4,8 @@
 #include <iostream>
 #include <memory>
 
-#include "bvhtok/audio/audio.hpp"
-#include "bvhtok/interchange/character_file.hpp"
-#include "bvhtok/skeleton/retarget.hpp"
 #include "bvhtok/video/video_render.hpp"
+#include "clip_inputs.hpp"
 #include "commands.hpp"
 #include "progress.hpp"
 #include "transcript_flags.hpp"
@@ -65,26 +63,12 @@ int run_video(const VideoFlags& flags) {
   if (flags.pitch_given) options.pitch_degrees = flags.pitch;
   options.distance_scale = flags.distance;
   options.hold_lower_body = flags.mode == "upper";
-  Bvh character;
-  if (!flags.target.empty() && !value_or_report(read_character_skeleton(flags.target), character)) return kExitInputError;
+  std::vector<LabelledClip> read;
+  if (int code = read_labelled_clips(flags.inputs, flags.target, read); code != kExitOk) return code;
   std::vector<VideoClip> clips;
-  for (const std::string& input : flags.inputs) {
-    VideoClip clip;
-    clip.label = base_name(input);
-    if (!value_or_report(read_bvh(input), clip.clip)) return kExitInputError;
-    if (!flags.target.empty() && !value_or_report(retarget_by_name(clip.clip, character, flags.target), clip.clip)) return kExitInputError;
-    clips.push_back(std::move(clip));
-  }
-  if (!flags.audio.empty()) {
-    Audio audio;
-    if (!value_or_report(read_audio(flags.audio), audio)) return kExitInputError;
-    options.audio = std::move(audio);
-  }
-  if (!flags.transcript.empty()) {
-    Transcript words;
-    if (!value_or_report(read_transcript(flags.transcript, transcript_read_options(flags.transcript_flags)), words)) return kExitInputError;
-    options.transcript = std::move(words);
-  }
+  for (LabelledClip& c : read) clips.push_back(VideoClip{std::move(c.label), std::move(c.clip)});
+  if (int code = read_speech(flags.audio, options.audio); code != kExitOk) return code;
+  if (int code = read_words(flags.transcript, flags.transcript_flags, options.transcript); code != kExitOk) return code;
   std::unique_ptr<ProgressLine> line;
   VideoReport report;
   Expected<VideoReport> written = write_video(flags.output, clips, options, [&](int, int total) {

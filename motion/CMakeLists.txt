@@ -8,6 +8,7 @@ bvhtok_module(motion
   src/convert.cpp
   src/textgrid.cpp
   src/transcript.cpp
+  src/captions.cpp
   src/window.cpp
   src/root.cpp
   src/mirror.cpp

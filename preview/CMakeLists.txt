@@ -8,7 +8,6 @@ bvhtok_module(preview
   src/camera.cpp
   src/image.cpp
   src/render.cpp
-  src/html_player.cpp
   src/text.cpp
   src/plot.cpp
 )

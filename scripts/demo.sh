@@ -87,7 +87,9 @@ $bvhtok eval out/demo/generated_1.bvh out/demo/generated_2.bvh out/demo/demo_000
 echo
 echo "== bvhtok render: the two generated takes for the same speech, side by side"
 $bvhtok render out/demo/generated_1.bvh out/demo/generated_2.bvh -o out/demo/generated.gif --size 240x240
-$bvhtok view out/demo/generated_1.bvh out/demo/generated_2.bvh -o out/demo/generated.html
+echo
+echo "== bvhtok view: the same two takes in a 3D web player with the held-out speech and captions (one HTML file)"
+$bvhtok view out/demo/generated_1.bvh out/demo/generated_2.bvh --audio $speech --transcript $words -o out/demo/generated.html
 echo
 echo "== bvhtok video: the two generated takes side by side with the held-out speech (MP4: H.264 + AAC)"
 $bvhtok video out/demo/generated_1.bvh out/demo/generated_2.bvh --audio $speech --transcript $words -o out/demo/generated.mp4 \
@@ -99,8 +101,9 @@ echo "Open out/demo/generated.glb in Blender (File > Import > glTF 2.0, then pla
 echo "importer such as glTFast), Unreal (File > Import) or three.js (GLTFLoader + AnimationMixer)."
 echo
 echo "Look at out/demo/original_vs_decoded.png (4 poses, original left, decoded right), the animation"
-echo "out/demo/original_vs_decoded.gif, and out/demo/generated.gif (gestures generated from speech alone; open"
-echo "out/demo/generated.html in a browser to play them with an orbit camera)."
+echo "out/demo/original_vs_decoded.gif, and out/demo/generated.gif (gestures generated from speech alone); open"
+echo "out/demo/generated.html in a browser to play them with their speech (orbit camera, scrubber, captions), or"
+echo "watch out/demo/generated.mp4."
 echo
 echo "Wrote: out/demo/demo_000_upper.bvh (BVH), out/demo/demo_000_upper.npy (frames x 15 x 6 float32),"
 echo "       out/demo/demo_000_upper.root.npy (frames x 3), out/demo/demo_000_30fps.bvh, out/demo/demo_000_clean.bvh,"

@@ -12,5 +12,6 @@ bvhtok_module(skeleton
   src/joint_map.cpp
   src/retarget.cpp
   src/body_part.cpp
+  src/body_side.cpp
 )
 target_link_libraries(bvhtok_skeleton PUBLIC bvhtok::base Eigen3::Eigen PRIVATE yaml-cpp)

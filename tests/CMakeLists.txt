@@ -51,6 +51,7 @@ bvhtok_test(motion_tests
   motion/convert_test.cpp
   motion/features_test.cpp
   motion/transcript_test.cpp
+  motion/captions_test.cpp
   motion/textgrid_test.cpp
   motion/window_test.cpp
   motion/root_test.cpp
@@ -66,6 +67,10 @@ bvhtok_test(cli_tests
 target_link_libraries(cli_tests PRIVATE nlohmann_json::nlohmann_json)
 add_dependencies(cli_tests bvhtok)
 find_package(GIF REQUIRED)
+# bvhtok view's web player, played in headless Chromium (Debian's chromium, test-only).
+bvhtok_test(webplayer_tests webplayer/web_player_test.cpp)
+target_link_libraries(webplayer_tests PRIVATE bvhtok::webplayer nlohmann_json::nlohmann_json)
+add_dependencies(webplayer_tests bvhtok)
 bvhtok_test(preview_tests preview/preview_test.cpp)
 target_link_libraries(preview_tests PRIVATE bvhtok::preview GIF::GIF)
 add_dependencies(preview_tests bvhtok)

@@ -214,17 +214,23 @@ Expected<Audio> read_audio_at(const std::string& path, int rate) {
   return audio;
 }
 
-Status write_wav(const std::string& path, const Audio& audio) {
+Expected<std::string> wav_bytes(const Audio& audio, const std::string& name) {
   if (audio.sample_rate <= 0)
-    return audio_error(path, "cannot write a WAV file at sample rate " + std::to_string(audio.sample_rate));
+    return audio_error(name, "cannot write a WAV file at sample rate " + std::to_string(audio.sample_rate));
   const std::size_t max_samples = (std::numeric_limits<std::uint32_t>::max() - 36) / 2;
   if (audio.samples.size() > max_samples)
-    return audio_error(path, "too many samples for a WAV file (" + std::to_string(audio.samples.size()) + ")");
+    return audio_error(name, "too many samples for a WAV file (" + std::to_string(audio.samples.size()) + ")");
   std::string bytes = wav_header(audio.sample_rate, static_cast<std::uint32_t>(audio.samples.size()));
   bytes.reserve(kWavHeaderBytes + 2 * audio.samples.size());
   for (float x : audio.samples)
     append_le(bytes, static_cast<std::uint16_t>(to_pcm16(x)), 2);
-  return write_file_atomically(path, bytes);
+  return bytes;
+}
+
+Status write_wav(const std::string& path, const Audio& audio) {
+  Expected<std::string> bytes = wav_bytes(audio, path);
+  if (!bytes) return bytes.error();
+  return write_file_atomically(path, *bytes);
 }
 
 }  // namespace audio

@@ -124,12 +124,14 @@ int add_mannequin(tinygltf::Model& model, BufferBuilder& buffer, const Skeleton&
   for (const Eigen::Affine3d& w : bind.world) positions.push_back(w.translation());
   const RigidSkinnedMesh mesh = build_mannequin(skeleton, positions);
   if (mesh.positions.empty()) return 0;
-  std::vector<float> xyz, normals, weights;
+  const std::vector<Eigen::Vector3f> tints = mannequin_colours(skeleton, mesh);
+  std::vector<float> xyz, normals, colours, weights;
   std::vector<std::uint16_t> joints;
   for (std::size_t v = 0; v < mesh.positions.size(); ++v) {
     for (int c = 0; c < 3; ++c) {
       xyz.push_back(mesh.positions[v][c]);
       normals.push_back(mesh.normals[v][c]);
+      colours.push_back(tints[v][c]);
     }
     joints.insert(joints.end(), {mesh.joints[v], 0, 0, 0});
     weights.insert(weights.end(), {1.0f, 0.0f, 0.0f, 0.0f});
@@ -138,12 +140,13 @@ int add_mannequin(tinygltf::Model& model, BufferBuilder& buffer, const Skeleton&
   primitive.mode = TINYGLTF_MODE_TRIANGLES;
   primitive.attributes["POSITION"] = buffer.add_floats(xyz, 3, TINYGLTF_TARGET_ARRAY_BUFFER, true);
   primitive.attributes["NORMAL"] = buffer.add_floats(normals, 3, TINYGLTF_TARGET_ARRAY_BUFFER);
+  primitive.attributes["COLOR_0"] = buffer.add_floats(colours, 3, TINYGLTF_TARGET_ARRAY_BUFFER);  // left/right tints
   primitive.attributes["JOINTS_0"] = buffer.add(joints.data(), joints.size() * sizeof(std::uint16_t), mesh.joints.size(),
                                                 TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT, TINYGLTF_TYPE_VEC4, TINYGLTF_TARGET_ARRAY_BUFFER);
   primitive.attributes["WEIGHTS_0"] = buffer.add_floats(weights, 4, TINYGLTF_TARGET_ARRAY_BUFFER);
   tinygltf::Material material;
   material.name = "mannequin";
-  material.pbrMetallicRoughness.baseColorFactor = {0.72, 0.74, 0.78, 1.0};
+  material.pbrMetallicRoughness.baseColorFactor = {1.0, 1.0, 1.0, 1.0};  // the colour is COLOR_0's
   material.pbrMetallicRoughness.metallicFactor = 0.0;
   material.pbrMetallicRoughness.roughnessFactor = 0.8;
   model.materials.push_back(material);

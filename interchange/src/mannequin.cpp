@@ -6,6 +6,7 @@
 
 #include "bvhtok/base/utf8.hpp"
 #include "bvhtok/skeleton/body_part.hpp"
+#include "bvhtok/skeleton/body_side.hpp"
 
 namespace bvhtok {
 inline namespace interchange {
@@ -240,6 +241,21 @@ class MannequinBuilder {
 RigidSkinnedMesh build_mannequin(const Skeleton& skeleton, const std::vector<Eigen::Vector3d>& bind_positions) {
   if (skeleton.size() > 65535 || bind_positions.size() != static_cast<std::size_t>(skeleton.size())) return {};
   return MannequinBuilder(skeleton, bind_positions).build();
+}
+
+std::vector<Eigen::Vector3f> mannequin_colours(const Skeleton& skeleton, const RigidSkinnedMesh& mesh) {
+  std::vector<Eigen::Vector3f> by_node;
+  for (int n = 0; n < skeleton.size(); ++n) {
+    switch (body_side_of_name(skeleton.node(n).name)) {
+      case BodySide::Left: by_node.emplace_back(0.62f, 0.70f, 0.86f); break;
+      case BodySide::Right: by_node.emplace_back(0.86f, 0.66f, 0.60f); break;
+      default: by_node.emplace_back(0.80f, 0.80f, 0.82f);
+    }
+  }
+  std::vector<Eigen::Vector3f> colours;
+  colours.reserve(mesh.joints.size());
+  for (std::uint16_t joint : mesh.joints) colours.push_back(by_node.at(joint));
+  return colours;
 }
 
 }  // namespace interchange

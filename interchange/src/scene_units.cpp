@@ -5,6 +5,8 @@
 #include <cstdio>
 #include <vector>
 
+#include "bvhtok/skeleton/body_part.hpp"
+
 namespace bvhtok {
 inline namespace interchange {
 
@@ -56,6 +58,17 @@ SceneUnits guess_scene_units(const Skeleton& skeleton, UpAxis up) {
   }
   result.chosen_from = text;
   return result;
+}
+
+double standing_lift(const Skeleton& skeleton, const WorldPoses& world) {
+  const std::vector<BodyPart> parts = body_parts(skeleton);
+  if (std::none_of(parts.begin(), parts.end(), is_leg) || world.positions.empty()) return 0;
+  double low = world.positions[0].y(), high = low;
+  for (const Eigen::Vector3d& p : world.positions) {
+    low = std::min(low, p.y());
+    high = std::max(high, p.y());
+  }
+  return 0.015 * (high - low) - low;
 }
 
 }  // namespace interchange

@@ -1,44 +1,10 @@
 #include "bvhtok/motion/mirror.hpp"
 
-#include <array>
-#include <utility>
 
 namespace bvhtok {
 inline namespace motion {
 
 namespace {
-
-// Left/right spellings, tried in order; each rule swaps one occurrence.
-const std::array<std::pair<const char*, const char*>, 5> kRules = {{
-    {"_l_", "_r_"}, {"Left", "Right"}, {"left", "right"}, {"l_", "r_"}, {"_L", "_R"}}};
-
-// The first rule spelling found in `name`: where, how long, and on which side (0 left, 1 right).
-struct Spelling {
-  std::size_t at = std::string::npos, length = 0;
-  int side = -1;
-  const char* partner = "";
-};
-Spelling find_spelling(const std::string& name) {
-  for (const auto& [left, right] : kRules) {
-    for (int side = 0; side < 2; ++side) {
-      const std::string from = side == 0 ? left : right;
-      const std::size_t at = name.find(from);
-      if (at == std::string::npos) continue;
-      // "l_"/"r_" only as a prefix, "_L"/"_R" only as a suffix.
-      if (from == "l_" || from == "r_") { if (at != 0) continue; }
-      if (from == "_L" || from == "_R") { if (at + from.size() != name.size()) continue; }
-      return {at, from.size(), side, side == 0 ? right : left};
-    }
-  }
-  return {};
-}
-
-// The partner name of `name`, or "" when no rule applies.
-std::string partner_name(const std::string& name) {
-  const Spelling s = find_spelling(name);
-  if (s.side < 0) return "";
-  return name.substr(0, s.at) + s.partner + name.substr(s.at + s.length);
-}
 
 // The index of `node`'s k-th End Site child under `parent`, counting End Sites only.
 int end_site_rank(const Skeleton& s, int node) {
@@ -58,11 +24,6 @@ int end_site_at_rank(const Skeleton& s, int parent, int rank) {
 
 }  // namespace
 
-BodySide body_side_of_name(const std::string& name) {
-  const int side = find_spelling(name).side;
-  return side == 0 ? BodySide::Left : side == 1 ? BodySide::Right : BodySide::Centre;
-}
-
 Expected<std::vector<int>> mirror_partners(const Skeleton& skeleton) {
   std::vector<int> partner(static_cast<std::size_t>(skeleton.size()));
   int pairs = 0;
@@ -78,7 +39,7 @@ Expected<std::vector<int>> mirror_partners(const Skeleton& skeleton) {
       }
       continue;
     }
-    const std::string other = partner_name(j.name);
+    const std::string other = left_right_partner_name(j.name);
     const int m = other.empty() ? -1 : skeleton.find(other);
     if (m >= 0 && m < n) {
       partner[static_cast<std::size_t>(n)] = m;

@@ -6,7 +6,6 @@
 #include <cstdio>
 #include <limits>
 
-#include "bvhtok/motion/mirror.hpp"
 #include "bvhtok/preview/text.hpp"
 
 namespace bvhtok::preview {
@@ -55,13 +54,7 @@ int text_scale(const RenderOptions& options) { return std::min(options.panel_wid
 
 }  // namespace
 
-Side side_of_name(std::string_view name) {
-  switch (body_side_of_name(std::string(name))) {
-    case BodySide::Left: return Side::Left;
-    case BodySide::Right: return Side::Right;
-    default: return Side::Centre;
-  }
-}
+Side side_of_name(std::string_view name) { return body_side_of_name(std::string(name)); }
 
 const Colours& default_colours() {
   static const Colours c;

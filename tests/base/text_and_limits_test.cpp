@@ -5,6 +5,7 @@
 #include <limits>
 #include <string>
 
+#include "bvhtok/base/base64.hpp"
 #include "bvhtok/base/json_text.hpp"
 #include "bvhtok/base/limits.hpp"
 #include "bvhtok/base/utf8.hpp"
@@ -80,4 +81,20 @@ TEST_CASE("utf8_from_utf16: both byte orders, surrogate pairs, unpaired surrogat
   CHECK(utf8_from_utf16(std::string("\x00\x41\x00", 3), true) == "A\xef\xbf\xbd");                 // odd byte
   CHECK(utf8_from_utf16(std::string("\xd8\x3d", 2), true) == "\xef\xbf\xbd");                      // pair cut off
   CHECK(is_utf8(utf8_from_utf16(std::string("\xdb\xff\xdf\xff", 4), true)));                       // U+10FFFF
+}
+
+TEST_CASE("base64_encode: RFC 4648's test vectors, and every byte value") {
+  CHECK(base64_encode("") == "");
+  CHECK(base64_encode("f") == "Zg==");
+  CHECK(base64_encode("fo") == "Zm8=");
+  CHECK(base64_encode("foo") == "Zm9v");
+  CHECK(base64_encode("foob") == "Zm9vYg==");
+  CHECK(base64_encode("fooba") == "Zm9vYmE=");
+  CHECK(base64_encode("foobar") == "Zm9vYmFy");
+  std::string all;
+  for (int b = 0; b < 256; ++b) all += static_cast<char>(b);
+  const std::string encoded = base64_encode(all);
+  CHECK(encoded.size() == 344);
+  CHECK(encoded.substr(0, 8) == "AAECAwQF");
+  CHECK(encoded.substr(encoded.size() - 8) == "/P3+/w==");  // python3 -c "import base64; print(base64.b64encode(bytes(range(256))))"
 }

@@ -457,6 +457,11 @@ t video_fps_huge   2 absent:out/v2.mp4 video in/T.bvh -o out/v2.mp4 --fps 100000
 t video_noise_wav  1 maxl:5,has:in/noise.glb,absent:out/v2.mp4 video in/T.bvh --audio in/noise.glb -o out/v2.mp4
 t video_onto_in    2 maxl:5 video in/T.bvh -o in/T.bvh
 t video_size_big   2 absent:out/v2.mp4 video in/T.bvh -o out/v2.mp4 --size 20000x48
+t view_audio       0 exists:out/va.html view in/T.bvh --audio in/T.wav -o out/va.html
+t view_noise_wav   1 maxl:5,has:in/noise.glb,absent:out/v3.html view in/T.bvh --audio in/noise.glb -o out/v3.html
+t view_avi         2 maxl:5,absent:out/v3.avi view in/T.bvh -o out/v3.avi
+t view_pitch_huge  2 absent:out/v3.html view in/T.bvh -o out/v3.html --pitch 1e300
+t view_yaw_nan     2 absent:out/v3.html view in/T.bvh -o out/v3.html --yaw nan
 t export_glb       0 exists:out/e.glb export in/T.bvh -o out/e.glb
 t rt_onto_glb_to   3 maxl:5 retarget in/T.bvh --to in/noise.glb -o in/noise.glb
 t export_fbx       2 maxl:5,absent:out/e.fbx export in/T.bvh -o out/e.fbx

@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "bvhtok/base/files.hpp"
+#include "bvhtok/base/base64.hpp"
 #include "bvhtok/interchange/gltf_export.hpp"
 #include "bvhtok/skeleton/bvh_reader.hpp"
 #include "bvhtok/skeleton/forward_kinematics.hpp"
@@ -200,18 +201,7 @@ TEST_CASE("three.js's GLTFLoader plays the GLB in headless Chromium: bone positi
   const int frame = 120;  // 6 s into the clip: three.js samples at exactly that key
   const float time = static_cast<float>(frame * clip.frame_time);
   {
-    std::string base64;
-    static const char* kAlphabet = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-    for (std::size_t i = 0; i < glb.size(); i += 3) {
-      const std::uint32_t a = static_cast<unsigned char>(glb[i]);
-      const std::uint32_t b = i + 1 < glb.size() ? static_cast<unsigned char>(glb[i + 1]) : 0;
-      const std::uint32_t c = i + 2 < glb.size() ? static_cast<unsigned char>(glb[i + 2]) : 0;
-      const std::uint32_t word = (a << 16) | (b << 8) | c;
-      base64 += kAlphabet[(word >> 18) & 63];
-      base64 += kAlphabet[(word >> 12) & 63];
-      base64 += i + 1 < glb.size() ? kAlphabet[(word >> 6) & 63] : '=';
-      base64 += i + 2 < glb.size() ? kAlphabet[word & 63] : '=';
-    }
+    const std::string base64 = base64_encode(glb);
     char probe_time[64];
     std::snprintf(probe_time, sizeof probe_time, "%.9g", static_cast<double>(time));
     write_text(dir.file("probe.js"), "var GLB_BASE64 = \"" + base64 + "\";\nvar PROBE_TIME = " + probe_time + ";\n");

@@ -22,7 +22,6 @@
 #pragma GCC diagnostic pop
 #endif
 
-#include "bvhtok/preview/html_player.hpp"
 #include "bvhtok/preview/plot.hpp"
 #include "bvhtok/preview/render.hpp"
 #include "bvhtok/skeleton/bvh_reader.hpp"
@@ -286,82 +285,6 @@ TEST_CASE("bvhtok render: outputs, and exit codes 1 (file:line), 2 and 3 (nothin
   CHECK(fs::is_empty(dir.file("out")));
 }
 
-
-TEST_CASE("bvhtok view: one self-contained HTML file holding every frame, names escaped, errors as for render") {
-  const test::TempDir dir;
-  const std::string clip = test::shared_file("naogestures_trinity/rand_21.bvh");
-  const Run view = run_cli("view " + clip + " " + clip + " -o " + dir.file("p.html"));
-  REQUIRE_MESSAGE(view.code == 0, view.output);
-  std::ifstream in(dir.file("p.html"));
-  const std::string page((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  CHECK(contains(page, "<canvas"));
-  CHECK(contains(page, "id=\"scrub\""));
-  CHECK(contains(page, "id=\"speed\""));
-  CHECK(!contains(page, "http://"));
-  CHECK(!contains(page, "https://"));  // nothing to fetch
-  CHECK(!contains(page, "src="));
-  // The embedded positions are every frame of every node: 4 bytes x 3 per node and frame, base64.
-  Expected<Bvh> bvh = read_bvh(clip);
-  REQUIRE(bvh.ok());
-  const Clip c = make_clip(*bvh, "x");
-  const std::string html = html_player({c}, "a </script> title");
-  const std::size_t at = html.find("\"positions\":\"") + 13;
-  const std::size_t length = html.find('"', at) - at;
-  CHECK(length == (static_cast<std::size_t>(c.world.frames) * c.skeleton.size() * 12 + 2) / 3 * 4);
-  CHECK(contains(html, "a &lt;/script&gt; title"));
-  Clip named = c;
-  named.name = "</script><b>";
-  CHECK(!contains(html_player({named}, "t"), "</script><b>"));
-
-  const std::string bad = dir.file("bad.bvh");
-  std::ofstream(bad) << "HIERARCHY\nROOT Hips\n{\n  OFFSET 0 0 x\n}\n";
-  const Run broken = run_cli("view " + bad + " -o " + dir.file("bad.html"));
-  CHECK(broken.code == 1);
-  CHECK(contains(broken.output, bad + ":4:"));
-  CHECK_FALSE(fs::exists(dir.file("bad.html")));
-  CHECK(run_cli("view " + clip + " -o " + dir.file("no/such/dir/x.html")).code == 3);
-  CHECK(run_cli("view --help").code == 0);
-}
-
-TEST_CASE("bvhtok view plays in headless Chromium: the script runs and the figures are drawn") {
-  const test::TempDir dir;
-  const std::string clip = test::shared_file("naogestures_trinity/rand_21.bvh");
-  REQUIRE(run_cli("view " + clip + " " + clip + " -o " + dir.file("p.html")).code == 0);
-  const test::CliRun which = test::run_shell("command -v chromium");
-  REQUIRE_MESSAGE(which.code == 0, "chromium is not installed: run scripts/install-deps.sh (Debian's chromium package)");
-  const std::string chromium = "timeout 120 chromium --headless --no-sandbox --disable-gpu --no-first-run "
-                               "--disable-dev-shm-usage --user-data-dir=" + dir.file("profile") + " ";
-  Expected<Bvh> bvh = read_bvh(clip);
-  REQUIRE(bvh.ok());
-  const test::CliRun dom = test::run_shell(chromium + "--dump-dom file://" + dir.file("p.html") + " 2>/dev/null");
-  REQUIRE(dom.code == 0);
-  CHECK_MESSAGE(contains(dom.output, "data-ready=\"clips=2 frames=" + std::to_string(bvh->frames) + "\""),
-                dom.output.substr(0, 300));
-  CHECK(contains(dom.output, " / " + std::to_string(bvh->frames - 1) + "  "));  // the time label, while it plays
-  const test::CliRun shot = test::run_shell(chromium + "--window-size=960,720 --screenshot=" + dir.file("shot.png") + " file://" +
-                                  dir.file("p.html") + " 2>/dev/null");
-  REQUIRE(shot.code == 0);
-  int w = 0, h = 0, n = 0;
-  unsigned char* data = stbi_load(dir.file("shot.png").c_str(), &w, &h, &n, 3);
-  REQUIRE(data != nullptr);
-  // Count pixels of the three bone colours (exact or nearly: lines are anti-aliased).
-  const Colours& colours = default_colours();
-  int left = 0, right = 0, centre = 0;
-  auto near = [](const unsigned char* p, Rgb c) {
-    return std::abs(p[0] - c.r) < 30 && std::abs(p[1] - c.g) < 30 && std::abs(p[2] - c.b) < 30;
-  };
-  for (int i = 0; i < w * h; ++i) {
-    const unsigned char* p = data + 3 * i;
-    left += near(p, colours.left);
-    right += near(p, colours.right);
-    centre += near(p, colours.centre);
-  }
-  stbi_image_free(data);
-  MESSAGE("screenshot " << w << "x" << h << ": " << left << " left, " << right << " right, " << centre << " centre pixels");
-  CHECK(left > 50);
-  CHECK(right > 50);
-  CHECK(centre > 50);
-}
 
 TEST_CASE("plot_charts: histogram lines and bars at the heights their values give, one colour per series") {
   Chart bars;

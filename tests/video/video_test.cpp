@@ -269,26 +269,6 @@ TEST_CASE("bvhtok video --target: the clip retargeted onto another skeleton befo
   CHECK(run("video " + take + " -o " + dir.file("x.mp4") + " --target " + dir.file("missing.glb")).code == 1);
 }
 
-TEST_CASE("caption_at: the words spoken in the last 1.5 s, in order; nothing in silence") {
-  Transcript t;
-  for (const auto& [start, end, word] : std::vector<std::tuple<double, double, std::string>>{{0.2, 0.4, "Hello"}, {0.5, 0.9, "there,"},
-                                                                                          {5.0, 5.5, "again"}}) {
-    TimedToken token;
-    token.start = start;
-    token.end = end;
-    token.raw = word;
-    token.word = word;
-    token.is_word = true;
-    t.tokens.push_back(token);
-  }
-  CHECK(caption_at(t, 0.1) == "");
-  CHECK(caption_at(t, 0.3) == "Hello");
-  CHECK(caption_at(t, 0.6) == "Hello there,");
-  CHECK(caption_at(t, 2.0) == "there,");
-  CHECK(caption_at(t, 3.0) == "");
-  CHECK(caption_at(t, 5.2) == "again");
-}
-
 TEST_CASE("bvhtok video --transcript: the words appear at the bottom while spoken, not in the silence") {
   const test::TempDir dir;
   REQUIRE(write_bvh(dir.file("t.bvh"), t_pose_clip(90, 30)).ok());

@@ -3,7 +3,6 @@
 #include <algorithm>
 
 #include "bvhtok/interchange/scene_units.hpp"
-#include "bvhtok/motion/mirror.hpp"
 #include "bvhtok/skeleton/body_part.hpp"
 #include "bvhtok/skeleton/pose.hpp"
 #include "bvhtok/base/utf8.hpp"
@@ -13,17 +12,6 @@ inline namespace video {
 namespace video_internal {
 
 namespace {
-
-// Left and right tinted a little, so a viewer can tell them apart.
-Eigen::Vector3f side_colour(const std::string& joint) {
-  switch (body_side_of_name(joint)) {
-    case BodySide::Left: return {0.62f, 0.70f, 0.86f};
-    case BodySide::Right: return {0.86f, 0.66f, 0.60f};
-    default: return {0.80f, 0.80f, 0.82f};
-  }
-}
-
-bool is_leg(BodyPart part) { return part == BodyPart::Thigh || part == BodyPart::Shin || part == BodyPart::Foot || part == BodyPart::Toe; }
 
 // Hips (every root) and legs at their frame-0 rotation, roots at their frame-0 translation.
 void hold_lower_body(const Skeleton& skeleton, LocalPoses& poses) {
@@ -36,20 +24,6 @@ void hold_lower_body(const Skeleton& skeleton, LocalPoses& poses) {
       if (root) poses.translations[poses.at(f, n)] = poses.translations[poses.at(0, n)];
     }
   }
-}
-
-// How far (file units) to raise a figure with legs so that its lowest joint over the whole clip stands on
-// the floor (y = 0) with its foot's thickness below it (1.5 % of its height): clips whose root sits at the
-// origin (the feet below the floor) stand up. Figures without legs stay where they are.
-double standing_lift(const Skeleton& skeleton, const WorldPoses& world) {
-  const std::vector<BodyPart> parts = body_parts(skeleton);
-  if (std::none_of(parts.begin(), parts.end(), is_leg) || world.positions.empty()) return 0;
-  double low = world.positions[0].y(), high = low;
-  for (const Eigen::Vector3d& p : world.positions) {
-    low = std::min(low, p.y());
-    high = std::max(high, p.y());
-  }
-  return 0.015 * (high - low) - low;
 }
 
 }  // namespace
@@ -71,7 +45,7 @@ Figure make_figure(const Bvh& clip, double x_offset, bool hold_lower) {
     figure.bind_positions.push_back(p);
   }
   figure.mesh = build_mannequin(skeleton, figure.bind_positions);
-  for (std::uint16_t joint : figure.mesh.joints) figure.colours.push_back(side_colour(skeleton.node(joint).name));
+  figure.colours = mannequin_colours(skeleton, figure.mesh);
   return figure;
 }
 

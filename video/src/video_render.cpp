@@ -134,16 +134,6 @@ std::vector<float> audio_for_video(const Audio& audio, double seconds, int& rate
 
 }  // namespace
 
-std::string caption_at(const Transcript& transcript, double seconds) {
-  constexpr double kLinger = 1.5;
-  std::string caption;
-  for (const TimedToken& token : transcript.tokens) {
-    if (!token.is_word || token.start > seconds || token.end + kLinger < seconds) continue;
-    caption += (caption.empty() ? "" : " ") + token.raw;
-  }
-  return caption;
-}
-
 bool is_frame_pattern(const std::string& output) { return output.find('%') != std::string::npos; }
 
 Status check_frame_pattern(const std::string& pattern) {

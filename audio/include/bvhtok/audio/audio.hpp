@@ -49,5 +49,8 @@ Expected<Audio> read_audio_at(const std::string& path, int rate = kModelSampleRa
 /// the I/O errors of write_file_atomically, each naming the path.
 Status write_wav(const std::string& path, const Audio& audio);
 
+/// The bytes write_wav writes (for embedding, e.g. in the web player); `name` is named in the errors.
+Expected<std::string> wav_bytes(const Audio& audio, const std::string& name);
+
 }  // namespace audio
 }  // namespace bvhtok

@@ -36,5 +36,10 @@ struct RigidSkinnedMesh {
 /// Skeletons of more than 65535 nodes get no mesh (joint indices are 16-bit).
 RigidSkinnedMesh build_mannequin(const Skeleton& skeleton, const std::vector<Eigen::Vector3d>& bind_positions);
 
+/// A colour per vertex of `mesh` (linear RGB in [0, 1]) by the side its joint's name says
+/// (skeleton/body_side.hpp): left blue-grey (0.62, 0.70, 0.86), right red-grey (0.86, 0.66, 0.60), the
+/// others light grey (0.80, 0.80, 0.82), so a viewer can tell left from right.
+std::vector<Eigen::Vector3f> mannequin_colours(const Skeleton& skeleton, const RigidSkinnedMesh& mesh);
+
 }  // namespace interchange
 }  // namespace bvhtok

@@ -6,6 +6,7 @@
 #include <Eigen/Geometry>
 #include <string>
 
+#include "bvhtok/skeleton/forward_kinematics.hpp"
 #include "bvhtok/skeleton/skeleton.hpp"
 
 namespace bvhtok {
@@ -34,6 +35,12 @@ double rest_height(const Skeleton& skeleton, UpAxis up);
 /// it within 1.0 .. 2.3 m (an adult); otherwise the factor that makes it exactly 1.7 m (CMU's 1/0.45 inch unit,
 /// a character of another size). A skeleton with no height (one node) gets 0.01.
 SceneUnits guess_scene_units(const Skeleton& skeleton, UpAxis up);
+
+/// How far to raise a figure (in `world`'s units, Y up) so that it stands on the floor y = 0: for a skeleton
+/// with legs (skeleton/body_part.hpp), its lowest node over every frame of `world` ends 1.5 % of its height
+/// (the frames' vertical extent) above the floor, the thickness of a foot; clips whose root sits at the
+/// origin, with the feet below it, stand up. 0 for a skeleton without legs (it stays where it is).
+double standing_lift(const Skeleton& skeleton, const WorldPoses& world);
 
 }  // namespace interchange
 }  // namespace bvhtok

@@ -1,6 +1,6 @@
 // Left/right mirroring, an augmentation: the clip reflected in the YZ plane (x -> -x), with the
 // roles of left and right joints swapped. For joints whose names follow a left/right rule
-// (`b_l_`/`b_r_`, `p_l_`/`p_r_`, `Left`/`Right`, `left`/`right`, `_l_`/`_r_`, `_L`/`_R` at the end) the
+// (skeleton/body_side.hpp: `b_l_`/`b_r_`, `Left`/`Right`, `left`/`right`, `l_`/`r_` first, `_L`/`_R` last) the
 // mirrored joint J takes the reflected motion and OFFSET of its partner; unpaired joints (spine,
 // head) take their own reflection. In channel terms, for every joint: Xposition negated, Xrotation
 // kept, Yrotation and Zrotation negated (M R M with M = diag(-1, 1, 1)), values swapped with the
@@ -12,18 +12,11 @@
 #include <vector>
 
 #include "bvhtok/base/error.hpp"
+#include "bvhtok/skeleton/body_side.hpp"
 #include "bvhtok/skeleton/skeleton.hpp"
 
 namespace bvhtok {
 inline namespace motion {
-
-/// Which side of the body a joint name says.
-enum class BodySide { Centre, Left, Right };
-
-/// The side by the left/right spellings mirroring pairs joints with: `_l_`/`_r_` anywhere,
-/// `Left`/`Right`, `left`/`right`, `l_`/`r_` as a prefix, `_L`/`_R` as a suffix (tried in that
-/// order); Centre when none applies.
-BodySide body_side_of_name(const std::string& name);
 
 /// For every node, its left/right partner (itself when unpaired; End Sites follow their parents).
 /// Error when no joint pair is found (the skeleton has no naming rule bvhtok knows).

@@ -11,16 +11,17 @@
 
 #include "bvhtok/preview/camera.hpp"
 #include "bvhtok/preview/image.hpp"
+#include "bvhtok/skeleton/body_side.hpp"
 #include "bvhtok/skeleton/forward_kinematics.hpp"
 #include "bvhtok/skeleton/skeleton.hpp"
 
 namespace bvhtok::preview {
 
-/// Which side of the body a joint is on, from its name.
-enum class Side { Centre, Left, Right };
+/// Which side of the body a joint is on, from its name (skeleton/body_side.hpp).
+using Side = BodySide;
 
-/// The side a joint name names: motion/mirror.hpp's body_side_of_name (the spellings mirroring
-/// pairs joints by: `_l_`/`_r_`, `Left`/`Right`, `left`/`right`, prefix `l_`/`r_`, suffix `_L`/`_R`).
+/// The side a joint name names: skeleton/body_side.hpp's body_side_of_name (`_l_`/`_r_`, `Left`/`Right`,
+/// `left`/`right`, prefix `l_`/`r_`, suffix `_L`/`_R`).
 Side side_of_name(std::string_view name);
 
 /// The colours of the drawings.

@@ -31,6 +31,11 @@ enum class BodyPart {
   Other,     ///< a name no rule knows
 };
 
+/// True for the legs' parts: thigh, shin, foot, toe.
+inline bool is_leg(BodyPart part) {
+  return part == BodyPart::Thigh || part == BodyPart::Shin || part == BodyPart::Foot || part == BodyPart::Toe;
+}
+
 /// "torso", "upper_arm", ... (lower case, for messages and reports).
 std::string_view body_part_name(BodyPart part);
 

@@ -9,6 +9,7 @@
 
 #include "bvhtok/audio/audio.hpp"
 #include "bvhtok/base/error.hpp"
+#include "bvhtok/motion/captions.hpp"
 #include "bvhtok/motion/transcript.hpp"
 #include "bvhtok/skeleton/skeleton.hpp"
 
@@ -32,12 +33,8 @@ struct VideoOptions {
   double distance_scale = 1;            ///< > 1 moves the camera back from the automatic framing
   bool hold_lower_body = false;         ///< hips (root) and legs keep their first-frame pose (GENEA's upper-body mode)
   std::optional<Audio> audio;           ///< the speech, mono
-  std::optional<Transcript> transcript; ///< the words, shown as captions at the bottom while they are spoken
+  std::optional<Transcript> transcript; ///< the words, shown as captions at the bottom while spoken (motion/captions.hpp)
 };
-
-/// The caption at `seconds`: the words (as written) of `transcript` spoken in the last 1.5 s up to `seconds`
-/// (a word counts from its start to 1.5 s after its end), in time order, joined by spaces; empty in silence.
-std::string caption_at(const Transcript& transcript, double seconds);
 
 /// One clip to show, with its label.
 struct VideoClip {
