@@ -75,21 +75,19 @@ Figure make_figure(const Bvh& clip, double x_offset, bool hold_lower) {
   return figure;
 }
 
-ColouredMesh posed_mesh(const Figure& figure, int frame) {
+SkinnedMesh skinned_mesh(const Figure& figure) {
+  return SkinnedMesh{figure.mesh.positions, figure.mesh.normals, figure.colours, figure.mesh.joints};
+}
+
+void joint_transforms(const Figure& figure, int frame, std::vector<JointTransform>& out) {
   const int f = std::min(frame, figure.world.frames - 1);
-  ColouredMesh out;
-  out.positions.reserve(figure.mesh.positions.size());
-  out.normals.reserve(figure.mesh.positions.size());
-  for (std::size_t v = 0; v < figure.mesh.positions.size(); ++v) {
-    const int joint = figure.mesh.joints[v];
-    const Eigen::Quaterniond& r = figure.world.rotations[figure.world.at(f, joint)];
-    const Eigen::Vector3d p = r * (figure.mesh.positions[v].cast<double>() - figure.bind_positions[static_cast<std::size_t>(joint)]) +
-                              figure.world.positions[figure.world.at(f, joint)];
-    out.positions.push_back(p.cast<float>());
-    out.normals.push_back((r * figure.mesh.normals[v].cast<double>()).cast<float>());
+  out.resize(figure.bind_positions.size());
+  for (std::size_t n = 0; n < out.size(); ++n) {
+    const int node = static_cast<int>(n);
+    const Eigen::Matrix3d r = figure.world.rotations[figure.world.at(f, node)].toRotationMatrix();
+    out[n].leftCols<3>() = r.cast<float>();
+    out[n].col(3) = (figure.world.positions[figure.world.at(f, node)] - r * figure.bind_positions[n]).cast<float>();
   }
-  out.colours = figure.colours;
-  return out;
 }
 
 std::vector<Eigen::Vector3d> all_positions(const Figure& figure) {

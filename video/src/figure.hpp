@@ -24,8 +24,12 @@ struct Figure {
 /// (x_offset, 0) on the floor plane (x, z), lower body held at frame 0 when `hold_lower_body`.
 Figure make_figure(const Bvh& clip, double x_offset, bool hold_lower_body);
 
-/// The figure's mesh at `frame` (clamped to its last frame: a shorter clip holds its last pose).
-ColouredMesh posed_mesh(const Figure& figure, int frame);
+/// The figure's bind-pose mesh with its colours, every vertex following its skeleton node.
+SkinnedMesh skinned_mesh(const Figure& figure);
+
+/// Every skeleton node's rigid motion from the bind pose at `frame` (clamped to the last frame: a shorter clip
+/// holds its last pose), into `out` (resized to the node count).
+void joint_transforms(const Figure& figure, int frame, std::vector<JointTransform>& out);
 
 /// Every node position of every frame (for framing the camera).
 std::vector<Eigen::Vector3d> all_positions(const Figure& figure);

@@ -70,6 +70,7 @@ Camera3d frame_box(const std::vector<Eigen::Vector3d>& points, double yaw_degree
       (perspective(kVerticalFovDegrees * kPi / 180, aspect, std::max(0.01, distance - extent - 1), distance + extent + 10) *
        look_at(eye, centre, up_hint))
           .cast<float>();
+  camera.eye = eye.cast<float>();
   return camera;
 }
 

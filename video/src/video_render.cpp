@@ -227,17 +227,20 @@ Expected<VideoReport> write_video(const std::string& output, const std::vector<V
     if (status && progress) progress(done, report.frames);
     return status;
   };
-  std::vector<ColouredMesh> meshes(figures->size());
+  std::vector<SkinnedMesh> meshes;
+  for (const Figure& f : *figures) meshes.push_back(video_internal::skinned_mesh(f));
+  if (Status uploaded = renderer->set_figures(meshes); !uploaded) return uploaded.error();
+  std::vector<std::vector<JointTransform>> poses(figures->size());
   for (int frame = 0; frame < report.frames; ++frame) {
     floor.contacts.clear();
     for (std::size_t i = 0; i < figures->size(); ++i) {
       const Figure& f = (*figures)[i];
-      meshes[i] = video_internal::posed_mesh(f, frame);
+      video_internal::joint_transforms(f, frame, poses[i]);
       const Eigen::Vector3d& root = f.world.positions[f.world.at(std::min(frame, f.world.frames - 1), 0)];
       floor.contacts.emplace_back(static_cast<float>(root.x()), static_cast<float>(root.z()));
     }
     preview::Image& image = images[frame % 2];
-    Status drawn = renderer->render(meshes, camera, floor, image);
+    Status drawn = renderer->render(poses, camera, floor, image);
     if (Status last = wait_for_last(frame); !last) return last.error();
     if (!drawn) return drawn.error();
     finishing = std::async(std::launch::async, finish_frame, frame, std::ref(image));
