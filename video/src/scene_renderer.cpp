@@ -26,9 +26,10 @@ namespace {
 
 constexpr int kSamples = 4;
 constexpr int kMaxContacts = 16;
-// A contact shadow darkens by 0.45 * exp(-(d / radius)^2): past 3.5 radii that is under 3e-6, nothing an 8-bit
-// pixel shows, so each shadow is shaded only inside a square of that half-size.
-constexpr float kShadowReach = 3.5f;
+// A contact shadow darkens by 0.45 * exp(-(d / radius)^2): past 2.5 radii that is under 0.1 %, a tenth of an
+// 8-bit step, so each shadow is shaded only inside a 16-gon round that circle.
+constexpr float kShadowReach = 2.5f;
+constexpr int kShadowSides = 16;
 // Conservative figure boxes get this many pixels more on every side (a multisample pixel's samples lie inside it).
 constexpr int kBoxMargin = 2;
 
@@ -187,6 +188,36 @@ struct PixelBox {
   bool empty() const { return x1 <= x0 || y1 <= y0; }
 };
 
+PixelBox united(const PixelBox& a, const PixelBox& b) {
+  if (a.empty()) return b;
+  if (b.empty()) return a;
+  return {std::min(a.x0, b.x0), std::min(a.y0, b.y0), std::max(a.x1, b.x1), std::max(a.y1, b.y1)};
+}
+
+// Grows the box round NDC points [low, high] by kBoxMargin pixels and clamps it to the picture.
+PixelBox pixel_box(const Eigen::Vector2f& low, const Eigen::Vector2f& high, int width, int height) {
+  const auto pixel = [](float ndc, int size) { return (std::clamp(ndc, -2.f, 2.f) * 0.5f + 0.5f) * static_cast<float>(size); };
+  PixelBox box;
+  box.x0 = std::max(0, static_cast<int>(std::floor(pixel(low.x(), width))) - kBoxMargin);
+  box.y0 = std::max(0, static_cast<int>(std::floor(pixel(low.y(), height))) - kBoxMargin);
+  box.x1 = std::min(width, static_cast<int>(std::ceil(pixel(high.x(), width))) + kBoxMargin);
+  box.y1 = std::min(height, static_cast<int>(std::ceil(pixel(high.y(), height))) + kBoxMargin);
+  return box;
+}
+
+// The pixels that triangles with these corners can cover; the whole picture when one is behind the camera.
+PixelBox points_box(const std::vector<Eigen::Vector3f>& points, const Camera3d& camera, int width, int height) {
+  if (points.empty()) return {};
+  Eigen::Vector2f low = Eigen::Vector2f::Constant(1e30f), high = -low;
+  for (const Eigen::Vector3f& p : points) {
+    const Eigen::Vector4f clip = camera.view_projection * p.homogeneous();
+    if (clip.w() < 1e-4f) return {0, 0, width, height};
+    low = low.cwiseMin(clip.head<2>() / clip.w());
+    high = high.cwiseMax(clip.head<2>() / clip.w());
+  }
+  return pixel_box(low, high, width, height);
+}
+
 // The balls of every joint of `mesh`, its joint indices moved by `first_joint`.
 std::vector<JointBall> joint_balls(const SkinnedMesh& mesh, int first_joint) {
   int joints = 0;
@@ -208,27 +239,15 @@ std::vector<JointBall> joint_balls(const SkinnedMesh& mesh, int first_joint) {
 // The pixels the balls, moved by their joints' transforms (`rows`: three vec4 rows per joint), can cover; the
 // whole picture when one reaches behind the camera.
 PixelBox ball_box(const std::vector<JointBall>& balls, const std::vector<float>& rows, const Camera3d& camera, int width, int height) {
-  Eigen::Vector2f low = Eigen::Vector2f::Constant(1e30f), high = -low;
+  std::vector<Eigen::Vector3f> corners;
+  corners.reserve(balls.size() * 8);
   for (const JointBall& ball : balls) {
     const Eigen::Map<const Eigen::Matrix<float, 4, 3>> m(&rows[static_cast<std::size_t>(ball.joint) * 12]);
     const Eigen::Vector3f centre = m.transpose() * ball.centre.homogeneous();
-    for (int corner = 0; corner < 8; ++corner) {
-      const Eigen::Vector3f offset((corner & 1) ? 1.f : -1.f, (corner & 2) ? 1.f : -1.f, (corner & 4) ? 1.f : -1.f);
-      const Eigen::Vector4f clip = camera.view_projection * (centre + ball.radius * offset).homogeneous();
-      if (clip.w() < 1e-4f) return {0, 0, width, height};
-      const Eigen::Vector2f ndc = clip.head<2>() / clip.w();
-      low = low.cwiseMin(ndc);
-      high = high.cwiseMax(ndc);
-    }
+    for (int corner = 0; corner < 8; ++corner)
+      corners.push_back(centre + ball.radius * Eigen::Vector3f((corner & 1) ? 1.f : -1.f, (corner & 2) ? 1.f : -1.f, (corner & 4) ? 1.f : -1.f));
   }
-  if (balls.empty()) return {};
-  const auto pixel = [](float ndc, int size) { return (std::clamp(ndc, -2.f, 2.f) * 0.5f + 0.5f) * static_cast<float>(size); };
-  PixelBox box;
-  box.x0 = std::max(0, static_cast<int>(std::floor(pixel(low.x(), width))) - kBoxMargin);
-  box.y0 = std::max(0, static_cast<int>(std::floor(pixel(low.y(), height))) - kBoxMargin);
-  box.x1 = std::min(width, static_cast<int>(std::ceil(pixel(high.x(), width))) + kBoxMargin);
-  box.y1 = std::min(height, static_cast<int>(std::ceil(pixel(high.y(), height))) + kBoxMargin);
-  return box;
+  return points_box(corners, camera, width, height);
 }
 
 // Two triangles facing up covering [x0, x1] x [z0, z1] at height y.
@@ -236,6 +255,21 @@ void add_floor_square(std::vector<Eigen::Vector3f>& out, float y, float x0, floa
   for (const Eigen::Vector3f& p : {Eigen::Vector3f(x0, y, z0), Eigen::Vector3f(x0, y, z1), Eigen::Vector3f(x1, y, z1), Eigen::Vector3f(x0, y, z0),
                                    Eigen::Vector3f(x1, y, z1), Eigen::Vector3f(x1, y, z0)})
     out.push_back(p);
+}
+
+// Triangles facing up covering the disc of `radius` round `centre` (x, z) at height y: a regular polygon of
+// kShadowSides round it.
+void add_floor_disc(std::vector<Eigen::Vector3f>& out, float y, const Eigen::Vector2f& centre, float radius) {
+  constexpr float kTurn = 6.28318531f / kShadowSides;
+  const float outer = radius / std::cos(kTurn / 2);  // the polygon's corners, so that its sides touch the circle
+  const auto corner = [&](int k) {
+    return Eigen::Vector3f(centre.x() + outer * std::cos(kTurn * static_cast<float>(k)), y, centre.y() + outer * std::sin(kTurn * static_cast<float>(k)));
+  };
+  for (int k = 0; k < kShadowSides; ++k) {  // counter-clockwise seen from above, as the floor square
+    out.push_back(Eigen::Vector3f(centre.x(), y, centre.y()));
+    out.push_back(corner(k + 1));
+    out.push_back(corner(k));
+  }
 }
 
 // What the cached floor image depends on.
@@ -266,6 +300,7 @@ struct SceneRenderer::State {
   std::vector<JointBall> balls;
   std::vector<float> joint_rows;  // per joint three vec4 rows, per frame
   std::optional<FloorKey> floor_drawn;
+  std::vector<std::uint8_t> floor_pixels;  // floor_image as RGB, rows top to bottom
   std::string name;
   std::vector<std::uint8_t> rows;
 
@@ -452,8 +487,8 @@ struct SceneRenderer::State {
     glDrawArrays(GL_TRIANGLES, 0, static_cast<GLsizei>(corners.size()));
   }
 
-  // The floor without shadows over the background, into floor_image; redrawn only when the camera or the
-  // floor moved.
+  // The floor without shadows over the background, into floor_image and floor_pixels; redrawn only when the
+  // camera or the floor moved.
   void draw_floor_image(const Camera3d& camera, const Floor& floor) {
     const FloorKey key{camera.view_projection, floor.y, floor.half_extent, floor.centre.x(), floor.centre.y()};
     if (floor_drawn && *floor_drawn == key) return;
@@ -466,16 +501,14 @@ struct SceneRenderer::State {
     const float e = floor.half_extent, cx = floor.centre.x(), cz = floor.centre.y();
     add_floor_square(corners, floor.y, cx - e, cx + e, cz - e, cz + e);
     draw_floor_squares(corners);
+    floor_pixels.assign(static_cast<std::size_t>(width) * height * 3, 0);
+    read_rows(floor_image, {0, 0, width, height}, floor_pixels);
     floor_drawn = key;
   }
 
-  // The cached floor into `resolved`, then the floor again, shadows and all, in a square round each contact.
-  void draw_floor(const Camera3d& camera, const Floor& floor) {
-    draw_floor_image(camera, floor);
-    glBindFramebuffer(GL_READ_FRAMEBUFFER, floor_image);
-    glBindFramebuffer(GL_DRAW_FRAMEBUFFER, resolved);
-    glBlitFramebuffer(0, 0, width, height, 0, 0, width, height, GL_COLOR_BUFFER_BIT, GL_NEAREST);
-    glBindFramebuffer(GL_FRAMEBUFFER, resolved);
+  // Triangles round each contact where its shadow shows: a 16-gon round the circle of kShadowReach radii, or,
+  // where that circle crosses the floor's edge, the square round it cut to the floor.
+  static std::vector<Eigen::Vector3f> shadow_squares(const Floor& floor) {
     std::vector<Eigen::Vector3f> corners;
     const float e = floor.half_extent, cx = floor.centre.x(), cz = floor.centre.y(), reach = kShadowReach * floor.shadow_radius;
     const int contacts = std::min<int>(static_cast<int>(floor.contacts.size()), kMaxContacts);
@@ -483,17 +516,28 @@ struct SceneRenderer::State {
       const Eigen::Vector2f& c = floor.contacts[static_cast<std::size_t>(i)];
       const float x0 = std::max(cx - e, c.x() - reach), x1 = std::min(cx + e, c.x() + reach);
       const float z0 = std::max(cz - e, c.y() - reach), z1 = std::min(cz + e, c.y() + reach);
-      if (x0 < x1 && z0 < z1) add_floor_square(corners, floor.y, x0, x1, z0, z1);
+      if (x1 - x0 == 2 * reach && z1 - z0 == 2 * reach)
+        add_floor_disc(corners, floor.y, c, reach);
+      else if (x0 < x1 && z0 < z1)
+        add_floor_square(corners, floor.y, x0, x1, z0, z1);
     }
-    if (corners.empty()) return;
-    set_floor_uniforms(camera, floor, true);
-    draw_floor_squares(corners);
+    return corners;
   }
 
-  // The figures, 4x multisampled inside the box they can cover: that part of the floor is copied into the
-  // multisampled buffer, the figures drawn over it, and the result resolved back into `resolved`.
-  void draw_figures(const Camera3d& camera, const Floor& floor) {
-    const PixelBox box = ball_box(balls, joint_rows, camera, width, height);
+  // The cached floor into `resolved` inside `box`, then the floor again, shadows and all, in `squares`.
+  void draw_shadows(const Camera3d& camera, const Floor& floor, const std::vector<Eigen::Vector3f>& squares, const PixelBox& box) {
+    glBindFramebuffer(GL_READ_FRAMEBUFFER, floor_image);
+    glBindFramebuffer(GL_DRAW_FRAMEBUFFER, resolved);
+    glBlitFramebuffer(box.x0, box.y0, box.x1, box.y1, box.x0, box.y0, box.x1, box.y1, GL_COLOR_BUFFER_BIT, GL_NEAREST);
+    if (squares.empty()) return;
+    glBindFramebuffer(GL_FRAMEBUFFER, resolved);
+    set_floor_uniforms(camera, floor, true);
+    draw_floor_squares(squares);
+  }
+
+  // The figures, 4x multisampled inside `box` (where they can be): that part of `resolved` is copied into the
+  // multisampled buffer, the figures drawn over it, and the result resolved back.
+  void draw_figures(const Camera3d& camera, const Floor& floor, const PixelBox& box) {
     if (box.empty() || figure_vertices == 0) return;
     glBindBuffer(GL_TEXTURE_BUFFER, joint_buffer);
     glBufferData(GL_TEXTURE_BUFFER, static_cast<GLsizeiptr>(joint_rows.size() * sizeof(float)), joint_rows.data(), GL_STREAM_DRAW);
@@ -524,18 +568,26 @@ struct SceneRenderer::State {
     glDisable(GL_SCISSOR_TEST);
   }
 
-  Status read_back(preview::Image& out) {
-    glBindFramebuffer(GL_READ_FRAMEBUFFER, resolved);
+  // `box` of `framebuffer` into `image` (width x height RGB, rows top to bottom; the rest left as it is).
+  void read_rows(GLuint framebuffer, const PixelBox& box, std::vector<std::uint8_t>& image) {
+    if (box.empty()) return;
+    const int w = box.x1 - box.x0, h = box.y1 - box.y0;
+    glBindFramebuffer(GL_READ_FRAMEBUFFER, framebuffer);
     glPixelStorei(GL_PACK_ALIGNMENT, 1);
-    rows.resize(static_cast<std::size_t>(width) * height * 3);
-    glReadPixels(0, 0, width, height, GL_RGB, GL_UNSIGNED_BYTE, rows.data());
-    if (glGetError() != GL_NO_ERROR) return general_error("OpenGL failed drawing a frame");
+    rows.resize(static_cast<std::size_t>(w) * h * 3);
+    glReadPixels(box.x0, box.y0, w, h, GL_RGB, GL_UNSIGNED_BYTE, rows.data());
+    const std::size_t span = static_cast<std::size_t>(w) * 3;
+    for (int y = 0; y < h; ++y)  // OpenGL's rows run bottom to top
+      std::memcpy(&image[(static_cast<std::size_t>(height - 1 - box.y0 - y) * width + box.x0) * 3], &rows[static_cast<std::size_t>(y) * span], span);
+  }
+
+  // The frame: the cached floor's pixels with `box` (all that changed) read back over them.
+  Status read_back(const PixelBox& box, preview::Image& out) {
     out.width = width;
     out.height = height;
-    out.pixels.resize(rows.size());
-    const std::size_t row = static_cast<std::size_t>(width) * 3;
-    for (int y = 0; y < height; ++y)  // OpenGL's rows run bottom to top
-      std::memcpy(&out.pixels[static_cast<std::size_t>(y) * row], &rows[static_cast<std::size_t>(height - 1 - y) * row], row);
+    out.pixels = floor_pixels;
+    read_rows(resolved, box, out.pixels);
+    if (glGetError() != GL_NO_ERROR) return general_error("OpenGL failed drawing a frame");
     return {};
   }
 };
@@ -571,9 +623,16 @@ Status SceneRenderer::render(const std::vector<std::vector<JointTransform>>& pos
   glViewport(0, 0, s.width, s.height);
   glDisable(GL_DEPTH_TEST);
   glEnable(GL_CULL_FACE);
-  s.draw_floor(camera, floor);
-  s.draw_figures(camera, floor);
-  return s.read_back(out);
+  s.draw_floor_image(camera, floor);
+  // Only what the shadows and the figures can cover is drawn and read back; the rest is the cached floor.
+  const std::vector<Eigen::Vector3f> squares = State::shadow_squares(floor);
+  const PixelBox figures = ball_box(s.balls, s.joint_rows, camera, s.width, s.height);
+  const PixelBox changed = united(points_box(squares, camera, s.width, s.height), s.figure_vertices > 0 ? figures : PixelBox{});
+  if (!changed.empty()) {
+    s.draw_shadows(camera, floor, squares, changed);
+    s.draw_figures(camera, floor, figures);
+  }
+  return s.read_back(changed, out);
 }
 
 }  // namespace video
