@@ -1,8 +1,8 @@
 #include "bvhtok/video/scene_renderer.hpp"
 
-#define GL_GLEXT_PROTOTYPES 1
 #include <Eigen/Geometry>
 
+#define GL_GLEXT_PROTOTYPES 1
 #include <EGL/egl.h>
 #include <EGL/eglext.h>
 #include <GL/gl.h>
@@ -302,7 +302,7 @@ struct SceneRenderer::State {
   std::optional<FloorKey> floor_drawn;
   std::vector<std::uint8_t> floor_pixels;  // floor_image as RGB, rows top to bottom
   std::string name;
-  std::vector<std::uint8_t> rows;
+  std::vector<std::uint8_t> rows;          // what glReadPixels gives, rows bottom to top
 
   ~State() {
     if (context != EGL_NO_CONTEXT) {
