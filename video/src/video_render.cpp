@@ -214,7 +214,6 @@ Expected<VideoReport> write_video(const std::string& output, const std::vector<V
     draw_labels(image, clips);
     if (options.transcript) draw_caption(image, caption_at(*options.transcript, static_cast<double>(frame) / options.fps));
     if (mp4) {
-      if (std::getenv("BVHTOK_X") && std::string(std::getenv("BVHTOK_X")).find('e') != std::string::npos) return Status{};
       Status added = mp4->add_frame(image.pixels.data());
       return added ? added : Status{Error{output, 0, 0, added.error().message}};
     }
