@@ -9,6 +9,7 @@
 #   bash bench/bench_gltf_blender.sh [CLIP.bvh]     (the exported GLB imported by Blender against bvhtok's FK)
 #   cmake --build build --target bench_video && ./build/bench/bench_video     (`bvhtok video` speed: 60 s to a 720p MP4)
 #   bash bench/bench_video_blender.sh [FRAMES]      (Blender 3.4 Workbench per-frame time against bench_video's)
+#   cmake --build build --target bench_web_player && ./build/bench/bench_web_player  (`bvhtok view`: page size, load time in Chromium)
 #   cmake --build build --target bench_prior && ./build/bench/bench_prior    (needs python3-torch)
 #   cmake --build build --target bench_distributed                           (data-parallel, 1 and 2 ranks)
 add_library(bvhtok_bench_support STATIC bench_support.cpp)
@@ -35,8 +36,11 @@ add_executable(bench_export bench_export.cpp)
 target_link_libraries(bench_export PRIVATE bvhtok_bench_support bvhtok::interchange bvhtok::skeleton)
 target_compile_definitions(bench_export PRIVATE BVHTOK_REPO_DATA="${PROJECT_SOURCE_DIR}/data")
 
-add_executable(bench_video bench_video.cpp)
+add_executable(bench_video bench_video.cpp synthetic_speech.cpp)
 target_link_libraries(bench_video PRIVATE bvhtok_bench_support bvhtok::video bvhtok::audio bvhtok::skeleton)
+
+add_executable(bench_web_player bench_web_player.cpp synthetic_speech.cpp)
+target_link_libraries(bench_web_player PRIVATE bvhtok_bench_support bvhtok::webplayer bvhtok::audio bvhtok::skeleton)
 
 # The torch codec against its PyTorch reference (bench/codec_reference.py, python3-torch):
 #   cmake --build build --target bench_codec && ./build/bench/bench_codec

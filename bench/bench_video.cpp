@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "bench_support.hpp"
+#include "synthetic_speech.hpp"
 #include "bvhtok/audio/audio.hpp"
 #include "bvhtok/base/error.hpp"
 #include "bvhtok/skeleton/bvh_writer.hpp"
@@ -64,35 +65,6 @@ Options parse_args(int argc, char** argv) {
   return o;
 }
 
-// SYNTHETIC speech-like audio: white noise shaped into syllables (4 to 7 a second, 80 to 250 ms each, raised
-// cosine envelopes) in phrases of 1 to 3 s separated by 200 to 700 ms pauses, smoothed by a one-pole low-pass
-// so that it sounds more voiced than hiss. Deterministic from `rng`.
-bvhtok::Audio synthetic_speech(Rng& rng, double seconds) {
-  bvhtok::Audio audio;
-  audio.sample_rate = kAudioRate;
-  const std::size_t n = static_cast<std::size_t>(std::llround(seconds * kAudioRate));
-  audio.samples.assign(n, 0.0f);
-  double t = 0;
-  while (t < seconds) {
-    const double phrase_end = std::min(seconds, t + rng.uniform(1.0, 3.0));
-    while (t < phrase_end) {
-      const double length = rng.uniform(0.08, 0.25), gain = rng.uniform(0.2, 0.6);
-      const std::size_t from = static_cast<std::size_t>(t * kAudioRate);
-      const std::size_t to = std::min(n, static_cast<std::size_t>((t + length) * kAudioRate));
-      double low = 0;
-      for (std::size_t i = from; i < to; ++i) {
-        const double phase = static_cast<double>(i - from) / static_cast<double>(to - from);
-        const double envelope = 0.5 - 0.5 * std::cos(2 * M_PI * phase);
-        low += 0.35 * (rng.uniform(-1.0, 1.0) - low);
-        audio.samples[i] = static_cast<float>(gain * envelope * low * 2.0);
-      }
-      t += 1.0 / rng.uniform(4.0, 7.0);
-    }
-    t += rng.uniform(0.2, 0.7);
-  }
-  return audio;
-}
-
 // User + system CPU seconds of this process so far, all its threads (llvmpipe's and libx264's included).
 double cpu_seconds() {
   rusage usage{};
@@ -121,7 +93,7 @@ int run_benchmark(const Options& options) {
   video.width = kWidth;
   video.height = kHeight;
   video.fps = static_cast<int>(kFps);
-  video.audio = synthetic_speech(rng, options.seconds);
+  video.audio = synthetic_speech(rng, options.seconds, kAudioRate);
   if (!options.write_clip_dir.empty()) write_clip(options.write_clip_dir, clips[0].clip, *video.audio);
 
   const double load_before = load_average();

@@ -2,7 +2,10 @@
 
 #include <tiny_gltf.h>
 
+#include <array>
 #include <cmath>
+#include <cstring>
+#include <map>
 #include <sstream>
 
 #include "bvhtok/base/files.hpp"
@@ -125,9 +128,20 @@ int add_mannequin(tinygltf::Model& model, BufferBuilder& buffer, const Skeleton&
   const RigidSkinnedMesh mesh = build_mannequin(skeleton, positions);
   if (mesh.positions.empty()) return 0;
   const std::vector<Eigen::Vector3f> tints = mannequin_colours(skeleton, mesh);
+  // Vertices shared between triangles are stored once (same position, normal and joint; the colour follows the
+  // joint), the triangles as indices: about a fifth of the bytes of one vertex per corner.
   std::vector<float> xyz, normals, colours, weights;
   std::vector<std::uint16_t> joints;
+  std::vector<std::uint32_t> indices;
+  std::map<std::array<std::uint32_t, 7>, std::uint32_t> index_of;
   for (std::size_t v = 0; v < mesh.positions.size(); ++v) {
+    std::array<std::uint32_t, 7> key{};
+    std::memcpy(key.data(), mesh.positions[v].data(), 12);
+    std::memcpy(key.data() + 3, mesh.normals[v].data(), 12);
+    key[6] = mesh.joints[v];
+    const auto [at, added] = index_of.emplace(key, static_cast<std::uint32_t>(index_of.size()));
+    indices.push_back(at->second);
+    if (!added) continue;
     for (int c = 0; c < 3; ++c) {
       xyz.push_back(mesh.positions[v][c]);
       normals.push_back(mesh.normals[v][c]);
@@ -136,14 +150,23 @@ int add_mannequin(tinygltf::Model& model, BufferBuilder& buffer, const Skeleton&
     joints.insert(joints.end(), {mesh.joints[v], 0, 0, 0});
     weights.insert(weights.end(), {1.0f, 0.0f, 0.0f, 0.0f});
   }
+  const std::size_t vertices = index_of.size();
   tinygltf::Primitive primitive;
   primitive.mode = TINYGLTF_MODE_TRIANGLES;
   primitive.attributes["POSITION"] = buffer.add_floats(xyz, 3, TINYGLTF_TARGET_ARRAY_BUFFER, true);
   primitive.attributes["NORMAL"] = buffer.add_floats(normals, 3, TINYGLTF_TARGET_ARRAY_BUFFER);
   primitive.attributes["COLOR_0"] = buffer.add_floats(colours, 3, TINYGLTF_TARGET_ARRAY_BUFFER);  // left/right tints
-  primitive.attributes["JOINTS_0"] = buffer.add(joints.data(), joints.size() * sizeof(std::uint16_t), mesh.joints.size(),
+  primitive.attributes["JOINTS_0"] = buffer.add(joints.data(), joints.size() * sizeof(std::uint16_t), vertices,
                                                 TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT, TINYGLTF_TYPE_VEC4, TINYGLTF_TARGET_ARRAY_BUFFER);
   primitive.attributes["WEIGHTS_0"] = buffer.add_floats(weights, 4, TINYGLTF_TARGET_ARRAY_BUFFER);
+  if (vertices <= 65535) {
+    const std::vector<std::uint16_t> short_indices(indices.begin(), indices.end());
+    primitive.indices = buffer.add(short_indices.data(), short_indices.size() * sizeof(std::uint16_t), short_indices.size(),
+                                   TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT, TINYGLTF_TYPE_SCALAR, TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER);
+  } else {
+    primitive.indices = buffer.add(indices.data(), indices.size() * sizeof(std::uint32_t), indices.size(),
+                                   TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT, TINYGLTF_TYPE_SCALAR, TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER);
+  }
   tinygltf::Material material;
   material.name = "mannequin";
   material.pbrMetallicRoughness.baseColorFactor = {1.0, 1.0, 1.0, 1.0};  // the colour is COLOR_0's
@@ -161,7 +184,7 @@ int add_mannequin(tinygltf::Model& model, BufferBuilder& buffer, const Skeleton&
   node.skin = skin;
   model.nodes.push_back(node);
   model.scenes[0].nodes.push_back(static_cast<int>(model.nodes.size()) - 1);
-  return static_cast<int>(mesh.positions.size());
+  return static_cast<int>(vertices);
 }
 
 bool translation_moves(const SceneClip& clip, int node) {
