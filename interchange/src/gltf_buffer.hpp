@@ -6,6 +6,9 @@
 #include <tiny_gltf.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <string>
 #include <vector>
@@ -47,6 +50,19 @@ class BufferBuilder {
     accessor.maxValues = std::move(max);
     model_.accessors.push_back(accessor);
     return static_cast<int>(model_.accessors.size()) - 1;
+  }
+
+  /// Values in [-1, 1], `width` per element (4: VEC4), as normalized signed 16-bit integers round(v x 32767)
+  /// (glTF core allows them for rotation outputs: half the bytes of floats, within 1/65534 per component).
+  int add_normalized_shorts(const std::vector<float>& values, int width) {
+    std::vector<std::int16_t> shorts;
+    shorts.reserve(values.size());
+    for (float v : values) shorts.push_back(static_cast<std::int16_t>(std::lround(std::clamp(v, -1.0f, 1.0f) * 32767.0f)));
+    const int type = width == 4 ? TINYGLTF_TYPE_VEC4 : width == 3 ? TINYGLTF_TYPE_VEC3 : TINYGLTF_TYPE_SCALAR;
+    const int accessor = add(shorts.data(), shorts.size() * sizeof(std::int16_t), values.size() / static_cast<std::size_t>(width),
+                             TINYGLTF_COMPONENT_TYPE_SHORT, type, 0);
+    model_.accessors[static_cast<std::size_t>(accessor)].normalized = true;
+    return accessor;
   }
 
   /// Floats, `width` per element (1 SCALAR, 3 VEC3, 4 VEC4, 16 MAT4).

@@ -211,7 +211,8 @@ Status add_animation(tinygltf::Model& model, BufferBuilder& buffer, const Bvh& b
     Eigen::Quaterniond previous = Eigen::Quaterniond::Identity();
     for (int f = 0; f < clip.frames; ++f)
       gltf_internal::append_continuous(rotation, clip.rotations[static_cast<std::size_t>(f) * clip.nodes + n], previous);
-    gltf_internal::add_linear_channel(animation, input, buffer.add_floats(rotation, 4), n, "rotation");
+    const int output = options.quantized_rotations ? buffer.add_normalized_shorts(rotation, 4) : buffer.add_floats(rotation, 4);
+    gltf_internal::add_linear_channel(animation, input, output, n, "rotation");
     ++report.rotation_channels;
     if (joint.parent >= 0 && !translation_moves(clip, n)) continue;
     std::vector<float> translation;

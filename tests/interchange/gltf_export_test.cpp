@@ -158,6 +158,32 @@ TEST_CASE("glTF export: a 0-frame skeleton is its OFFSET pose without animation;
   CHECK(glb.buffers.at(0).data == json.buffers.at(0).data);
 }
 
+TEST_CASE("quantized rotations: normalized 16-bit keys, half the animation's bytes, joints within 0.2 mm of FK, valid glTF") {
+  const test::TempDir dir;
+  const Bvh clip = test::read_shared_bvh("naogestures_trinity/rand_21.bvh");
+  GltfExportOptions options;
+  GltfExportReport floats_report, shorts_report;
+  const std::string floats = export_bytes(clip, true, options, &floats_report);
+  options.quantized_rotations = true;
+  const std::string shorts = export_bytes(clip, true, options, &shorts_report);
+  const tinygltf::Model model = test::parse_gltf(shorts, true);
+  const tinygltf::AnimationSampler& rotation = model.animations.at(0).samplers.at(0);
+  CHECK(model.accessors.at(static_cast<std::size_t>(rotation.output)).componentType == TINYGLTF_COMPONENT_TYPE_SHORT);
+  CHECK(model.accessors.at(static_cast<std::size_t>(rotation.output)).normalized);
+  const double rotation_bytes = 16.0 * clip.frames * shorts_report.rotation_channels;
+  MESSAGE("GLB " << floats.size() << " -> " << shorts.size() << " bytes");
+  CHECK(static_cast<double>(floats.size() - shorts.size()) == doctest::Approx(rotation_bytes / 2).epsilon(0.02));  // the JSON changes a little too
+  for (int frame : {0, clip.frames / 2, clip.frames - 1}) {
+    CAPTURE(frame);
+    CHECK(max_fk_difference(clip, model, frame, shorts_report.units) < 2e-4);
+  }
+  REQUIRE(write_file_atomically(dir.file("q.glb"), shorts).ok());
+  const nlohmann::json report = validate(dir.file("q.glb"));
+  CAPTURE(report.dump());
+  CHECK(report["errors"] == 0);
+  CHECK(report["warnings"] == 0);
+}
+
 TEST_CASE("the Khronos glTF-Validator reports no error and no warning on what bvhtok exports") {
   const test::TempDir dir;
   struct Case {

@@ -2,6 +2,8 @@
 
 #include <doctest/doctest.h>
 
+#include <algorithm>
+#include <cstdint>
 #include <cstring>
 
 namespace bvhtok::test {
@@ -19,14 +21,23 @@ tinygltf::Model parse_gltf(const std::string& bytes, bool binary) {
 
 std::vector<float> accessor_floats(const tinygltf::Model& model, int index) {
   const tinygltf::Accessor& accessor = model.accessors.at(static_cast<std::size_t>(index));
-  REQUIRE(accessor.componentType == TINYGLTF_COMPONENT_TYPE_FLOAT);
+  const bool shorts = accessor.componentType == TINYGLTF_COMPONENT_TYPE_SHORT && accessor.normalized;
+  REQUIRE((accessor.componentType == TINYGLTF_COMPONENT_TYPE_FLOAT || shorts));
   const tinygltf::BufferView& view = model.bufferViews.at(static_cast<std::size_t>(accessor.bufferView));
   const std::vector<unsigned char>& buffer = model.buffers.at(static_cast<std::size_t>(view.buffer)).data;
   const std::size_t width = static_cast<std::size_t>(tinygltf::GetNumComponentsInType(static_cast<std::uint32_t>(accessor.type)));
   std::vector<float> values(accessor.count * width);
   const std::size_t start = view.byteOffset + accessor.byteOffset;
-  REQUIRE(start + values.size() * sizeof(float) <= buffer.size());
-  std::memcpy(values.data(), buffer.data() + start, values.size() * sizeof(float));
+  if (!shorts) {
+    REQUIRE(start + values.size() * sizeof(float) <= buffer.size());
+    std::memcpy(values.data(), buffer.data() + start, values.size() * sizeof(float));
+    return values;
+  }
+  // Normalized signed shorts (glTF 2.0, "Animations"): max(c / 32767, -1).
+  std::vector<std::int16_t> raw(values.size());
+  REQUIRE(start + raw.size() * sizeof(std::int16_t) <= buffer.size());
+  std::memcpy(raw.data(), buffer.data() + start, raw.size() * sizeof(std::int16_t));
+  for (std::size_t i = 0; i < raw.size(); ++i) values[i] = std::max(static_cast<float>(raw[i]) / 32767.0f, -1.0f);
   return values;
 }
 

@@ -14,7 +14,7 @@ namespace bvhtok::test {
 /// The model in `bytes` (GLB or glTF JSON); fails the test when tinygltf refuses it.
 tinygltf::Model parse_gltf(const std::string& bytes, bool binary);
 
-/// The floats of accessor `index` (tightly packed FLOAT accessors only), in order.
+/// The values of accessor `index` (tightly packed FLOAT, or normalized SHORT decoded as glTF says), in order.
 std::vector<float> accessor_floats(const tinygltf::Model& model, int index);
 
 /// World position (scene units) of every named node at keyframe `key` of animation 0: each node's

@@ -135,7 +135,9 @@ Expected<std::string> web_player_page(const std::vector<WebPlayerClip>& clips, c
   double longest = 0;
   for (std::size_t i = 0; i < clips.size(); ++i) {
     const WebPlayerClip& c = clips[i];
-    Expected<std::string> glb = gltf_bytes(c.clip, true);
+    GltfExportOptions gltf;
+    gltf.quantized_rotations = true;  // half the bytes; three.js reads normalized rotation keys
+    Expected<std::string> glb = gltf_bytes(c.clip, true, gltf);
     if (!glb) return Error{c.label, 0, 0, glb.error().message};
     const std::string encoded = base64_encode(*glb);
     made.motion_bytes += encoded.size();

@@ -22,6 +22,10 @@ struct GltfExportOptions {
   std::optional<double> metres_per_unit;  ///< metres per BVH unit; nullopt: guess_scene_units
   UpAxis up = UpAxis::Y;                  ///< the BVH file's up axis
   std::string animation_name = "motion";  ///< the glTF animation's name
+  /// Rotation keys as normalized signed 16-bit integers (glTF core) instead of floats: half the animation's bytes,
+  /// each quaternion component within 1/65534 (joint positions within about 0.1 mm on a 1.7 m figure); the web
+  /// player uses it.
+  bool quantized_rotations = false;
 };
 
 /// What an export wrote.
