@@ -196,9 +196,10 @@
         f.root.getWorldPosition(p);
         f.shadow.position.set(p.x, floorY + 0.002, p.z);
       }
-      const anchor = new THREE.Vector3((f.clip.low[0] + f.clip.high[0]) / 2, f.clip.high[1] + 0.06, (f.clip.low[2] + f.clip.high[2]) / 2).project(camera);
+      // The label at the top of the view, above the clip's column (as the video labels them).
+      const anchor = new THREE.Vector3((f.clip.low[0] + f.clip.high[0]) / 2, f.clip.high[1], (f.clip.low[2] + f.clip.high[2]) / 2).project(camera);
       f.label.style.left = ((anchor.x + 1) / 2 * width) + 'px';
-      f.label.style.top = Math.max(22, (1 - anchor.y) / 2 * height) + 'px';
+      f.label.style.top = '26px';
     }
     controls.update();
     renderer.render(scene, camera);

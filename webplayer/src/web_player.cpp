@@ -27,7 +27,8 @@ using webplayer_internal::player_js;
 using webplayer_internal::three_js;
 
 // Where a clip stands in the scene (metres, Y up, as its GLB places it): the offset its GLB gets, and the box
-// around every node of every frame once offset.
+// around its body over every frame once offset: the box of its nodes grown by the mannequin's flesh (capsules
+// up to 6 % of the figure's height thick, the head 12 % above the head joint, the feet 4 % below).
 struct Placement {
   Eigen::Vector3d offset = Eigen::Vector3d::Zero();
   Eigen::Vector3d low = Eigen::Vector3d::Zero(), high = Eigen::Vector3d::Zero();
@@ -68,6 +69,9 @@ std::vector<Placement> lay_out(const std::vector<WebPlayerClip>& clips) {
       p.low = p.low.cwiseMin(q + p.offset);
       p.high = p.high.cwiseMax(q + p.offset);
     }
+    const double height = rest_height(clips[i].clip.skeleton, UpAxis::Y) * guess_scene_units(clips[i].clip.skeleton, UpAxis::Y).metres_per_unit;
+    p.low -= height * Eigen::Vector3d(0.06, 0.04, 0.06);
+    p.high += height * Eigen::Vector3d(0.06, 0.12, 0.06);
     placements.push_back(p);
   }
   return placements;
