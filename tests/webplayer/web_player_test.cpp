@@ -163,7 +163,7 @@ TEST_CASE("bvhtok view: one self-contained page: three.js, every clip as a GLB, 
     CHECK(length == glb.size());
   }
   CHECK(data["clips"][0]["offset"][0].get<double>() < data["clips"][1]["offset"][0].get<double>() + 1e-9);  // left to right
-  CHECK(data["low"][1].get<double>() >= -1e-6);  // standing on the floor, not below it
+  CHECK(data["low"][1].get<double>() > -0.1);  // standing on the floor (the box reaches 4 % of the height below the feet), not sunk 0.9 m below it
   Expected<Transcript> words = read_transcript(kTakeWords);
   REQUIRE(words.ok());
   const std::vector<CaptionCue> cues = caption_cues(*words);
