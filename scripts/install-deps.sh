@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # Installs every Debian package bvhtok needs to build, test, fuzz and benchmark (libtorch-dev for the
 # built-in codecs and prior; libdnnl-dev for the codecs' inference pass on oneDNN; python3-torch only
-# for the benches' PyTorch references; chromium for the test that plays `bvhtok view`'s HTML player
-# headless; ffmpeg (ffprobe) for the tests that open the videos; libjs-three and gltf-validator, from npm into /opt/bvhtok-test-tools, for the tests that open
-# exported glTF files the way users do). Idempotent: run it as often as you like.
+# for the benches' PyTorch references; libjs-three, three.js, built into `bvhtok view`'s pages; chromium for
+# the tests that play those pages and exported glTF files headless; ffmpeg (ffprobe) for the tests that open
+# the videos; gltf-validator, from npm into /opt/bvhtok-test-tools, for the tests that open exported glTF
+# files the way users do). Idempotent: run it as often as you like.
 # Usage: sudo scripts/install-deps.sh        (as root on Debian 12 "bookworm" or newer)
 set -euo pipefail
 
@@ -14,10 +15,11 @@ packages=(
   libsndfile1-dev libsoxr-dev nlohmann-json3-dev zlib1g-dev
   libstb-dev libgif-dev libtinygltf-dev libassimp-dev
   libavcodec-dev libavformat-dev libavutil-dev libswscale-dev libegl-dev libgl-dev libegl-mesa0 libgl1-mesa-dri
+  libjs-three
   clang libclang-rt-dev
   libtorch-dev libgloo-dev libdnnl-dev
   python3-numpy python3-torch
-  chromium libjs-three ffmpeg
+  chromium ffmpeg
 )
 
 missing=()
