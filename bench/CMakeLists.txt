@@ -18,6 +18,13 @@ target_link_libraries(bvhtok_bench_support PUBLIC bvhtok::skeleton)
 add_executable(bench_bvh bench_bvh.cpp)
 target_link_libraries(bench_bvh PRIVATE bvhtok_bench_support bvhtok::motion bvhtok::skeleton Threads::Threads)
 
+# `bvhtok info` as a process on a GENEA-sized file, against PyMO and optionally another bvhtok build:
+#   cmake --build build --target bench_info_process && ./build/bench/bench_info_process --pymo /tmp/pymo
+add_executable(bench_info_process bench_info_process.cpp)
+target_link_libraries(bench_info_process PRIVATE bvhtok_bench_support bvhtok::skeleton)
+target_compile_definitions(bench_info_process PRIVATE BVHTOK_CLI="$<TARGET_FILE:bvhtok>")
+add_dependencies(bench_info_process bvhtok)
+
 add_executable(bench_dataset bench_dataset.cpp)
 target_link_libraries(bench_dataset PRIVATE bvhtok_bench_support bvhtok::motion bvhtok::audio bvhtok::skeleton
                       Threads::Threads)

@@ -5,7 +5,8 @@
 // rotations with 6 decimals, now and then a -3.55271e-15). It is built in memory from a fixed seed and
 // also written to a temporary folder (/tmp/bvhtok-bench-XXXXXX, removed at the end). Measured:
 //   1. parse_bvh on the in-memory text (best of 5), against a bare std::from_chars pass over the
-//      same MOTION rows;
+//      same MOTION rows; reading the file (std::string reader, FileBytes reader, an mmap for
+//      reference) and read_bvh from the file;
 //   2. format_bvh (best of 5) and write_bvh to a file (best of 3);
 //   3. local_poses_from_channels, forward_kinematics and both together (best of 3);
 //   4. convert_file to 20 fps and the twh-upper joints, BVH + .npy output (best of 3);
@@ -19,7 +20,10 @@
 //   cmake --build build --target bench_bvh && ./build/bench/bench_bvh
 //   ./build/bench/bench_bvh --frames 3000              # a quick run
 //   ./build/bench/bench_bvh --skeleton take.bvh        # the hierarchy of a real file instead
+#include <fcntl.h>
 #include <malloc.h>
+#include <sys/mman.h>
+#include <unistd.h>
 
 #include <charconv>
 #include <cmath>
@@ -220,6 +224,50 @@ bvhtok::Bvh bench_parse(const Clip& clip, Report& report) {
 }
 
 // ---------------------------------------------------------------------------------------------
+// 1b. Reading the file: the plain std::string reader (fopen + fread), read_file into FileBytes
+// (read(2) onto huge pages, what read_bvh uses), and for reference a MAP_POPULATE mapping of the page
+// cache (not used by bvhtok: a mapped file that another program truncates raises SIGBUS); then
+// read_bvh as a whole (read + parse).
+
+void bench_read(const std::string& path, std::size_t file_bytes, Report& report) {
+  progress("reading the file (best of 5 each)");
+  const double mb = static_cast<double>(file_bytes) / kMB;
+  std::string text;
+  const Timing plain = best_of(5, [&] {
+    if (!bvhtok::read_file(path, text)) die("read_file failed");
+  }, [&] { std::string().swap(text); });
+  if (text.size() != file_bytes) die("read_file: wrong size");
+  std::string().swap(text);
+  bvhtok::FileBytes bytes;
+  const Timing huge = best_of(5, [&] {
+    if (!bvhtok::read_file(path, bytes)) die("read_file (FileBytes) failed");
+  }, [&] { bytes = bvhtok::FileBytes(); });
+  if (bytes.size() != file_bytes) die("read_file (FileBytes): wrong size");
+  bytes = bvhtok::FileBytes();
+  std::size_t sum = 0;
+  const Timing mapped = best_of(5, [&] {
+    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd < 0) die("open failed");
+    void* p = ::mmap(nullptr, file_bytes, PROT_READ, MAP_PRIVATE | MAP_POPULATE, fd, 0);
+    ::close(fd);
+    if (p == MAP_FAILED) die("mmap failed");
+    const char* c = static_cast<const char*>(p);
+    for (std::size_t i = 0; i < file_bytes; i += 4096) sum += static_cast<unsigned char>(c[i]);
+    ::munmap(p, file_bytes);
+  }, [] {});
+  std::optional<bvhtok::Expected<bvhtok::Bvh>> parsed;
+  const Timing read_bvh = best_of(5, [&] { parsed.emplace(bvhtok::read_bvh(path)); }, [&] { parsed.reset(); });
+  if (!*parsed) die(parsed->error().to_string());
+  parsed.reset();
+  report.add({"read_string_mb_s", "read_file into std::string (fopen + fread)", mb / plain.seconds, "MB/s"}, &plain);
+  report.add({"read_bytes_mb_s", "read_file into FileBytes (read(2), huge pages)", mb / huge.seconds, "MB/s"}, &huge);
+  report.add({"mmap_populate_mb_s", "mmap MAP_POPULATE + touch (reference, unused)", mb / mapped.seconds, "MB/s"},
+             &mapped);
+  report.add({"read_bvh_mb_s", "read_bvh from the file (read + parse)", mb / read_bvh.seconds, "MB/s"}, &read_bvh);
+  report.fact("mmap_checksum", std::to_string(sum));
+}
+
+// ---------------------------------------------------------------------------------------------
 // 2. Writing
 
 void bench_write(const bvhtok::Bvh& bvh, const std::string& dir, Report& report) {
@@ -368,6 +416,7 @@ int run_benchmarks(const Options& options) {
   write_text_file(input, clip.text);
 
   bench_first_touch(report);
+  bench_read(input, clip.text.size(), report);
   {
     const bvhtok::Bvh bvh = bench_parse(clip, report);
     bench_write(bvh, dir.path(), report);

@@ -4,6 +4,7 @@
 #include <iostream>
 #include <limits>
 #include <map>
+#include <vector>
 
 #include "bvhtok/skeleton/bvh_reader.hpp"
 #include "bvhtok/skeleton/rotation.hpp"
@@ -57,6 +58,17 @@ void print_info(const std::string& path, const Bvh& bvh, bool per_joint) {
   std::printf("frame time:  %s s (%.6g fps)\n", bvh.frame_time_text.c_str(), bvh.nominal_fps());
   std::printf("duration:    %.3f s\n", bvh.frames > 0 ? bvh.frames / bvh.nominal_fps() : 0.0);
   if (!per_joint) return;
+  // Every channel's range in one pass over the frames, in memory order (one column at a time would
+  // stride a whole row per value).
+  const std::size_t channels = static_cast<std::size_t>(s.channel_count());
+  std::vector<double> lo(channels, std::numeric_limits<double>::infinity()), hi(channels, -lo.front());
+  for (int f = 0; f < bvh.frames; ++f) {
+    const double* row = bvh.frame(f);
+    for (std::size_t c = 0; c < channels; ++c) {
+      lo[c] = std::min(lo[c], row[c]);
+      hi[c] = std::max(hi[c], row[c]);
+    }
+  }
   std::printf("\n%-24s %-34s %s\n", "joint", "channels", "rotation range over the clip, degrees (min..max)");
   for (int n = 0; n < s.size(); ++n) {
     const Joint& j = s.node(n);
@@ -64,14 +76,9 @@ void print_info(const std::string& path, const Bvh& bvh, bool per_joint) {
     std::string ranges;
     for (std::size_t c = 0; c < j.channels.size(); ++c) {
       if (!is_rotation(j.channels[c])) continue;
-      double lo = std::numeric_limits<double>::infinity(), hi = -lo;
-      for (int f = 0; f < bvh.frames; ++f) {
-        const double v = bvh.frame(f)[j.first_channel + static_cast<int>(c)];
-        lo = std::min(lo, v);
-        hi = std::max(hi, v);
-      }
+      const std::size_t k = static_cast<std::size_t>(j.first_channel) + c;
       char text[64];
-      if (bvh.frames > 0) std::snprintf(text, sizeof text, "%c %.1f..%.1f", "XYZ"[axis_of(j.channels[c])], lo, hi);
+      if (bvh.frames > 0) std::snprintf(text, sizeof text, "%c %.1f..%.1f", "XYZ"[axis_of(j.channels[c])], lo[k], hi[k]);
       else std::snprintf(text, sizeof text, "%c -", "XYZ"[axis_of(j.channels[c])]);
       ranges += (ranges.empty() ? "" : "  ") + std::string(text);
     }

@@ -4,6 +4,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cerrno>
 #include <climits>
@@ -13,10 +14,12 @@
 #include <filesystem>
 #include <memory>
 #include <mutex>
+#include <new>
 #include <set>
 #include <tuple>
 #include <utility>
 
+#include "bvhtok/base/large_buffer.hpp"
 #include "bvhtok/base/notice.hpp"
 
 namespace bvhtok {
@@ -239,6 +242,113 @@ Status write_file_atomically(const std::string& path, std::string_view content) 
   if (!out) return out.error();
   if (Status s = out->write(content); !s) return s;
   return out->commit();
+}
+
+// ---------------------------------------------------------------------------------------------
+// FileBytes and the read(2) reader
+
+namespace {
+std::atomic<void (*)(std::size_t)> read_hook{nullptr};
+
+char* allocate_bytes(std::size_t capacity) {
+  if (capacity >= detail::kHugePage) return static_cast<char*>(detail::allocate_huge(capacity));
+  char* p = static_cast<char*>(std::malloc(capacity));
+  if (p == nullptr) throw std::bad_alloc();
+  return p;
+}
+
+void free_bytes(char* p, std::size_t capacity) {
+  if (p == nullptr) return;
+  if (capacity >= detail::kHugePage) detail::free_huge(p);
+  else std::free(p);
+}
+}  // namespace
+
+void detail::set_read_hook(void (*hook)(std::size_t)) { read_hook = hook; }
+
+FileBytes::FileBytes(FileBytes&& other) noexcept { *this = std::move(other); }
+
+FileBytes& FileBytes::operator=(FileBytes&& other) noexcept {
+  if (this == &other) return *this;
+  release();
+  data_ = std::exchange(other.data_, nullptr);
+  size_ = std::exchange(other.size_, 0);
+  capacity_ = std::exchange(other.capacity_, 0);
+  return *this;
+}
+
+FileBytes::~FileBytes() { release(); }
+
+void FileBytes::release() {
+  free_bytes(data_, capacity_);
+  data_ = nullptr;
+  size_ = capacity_ = 0;
+}
+
+void FileBytes::reserve(std::size_t capacity) {
+  if (capacity <= capacity_) return;
+  if (capacity >= detail::kHugePage) capacity = (capacity + detail::kHugePage - 1) / detail::kHugePage * detail::kHugePage;
+  char* fresh = allocate_bytes(capacity);
+  if (size_ > 0) std::memcpy(fresh, data_, size_);
+  free_bytes(data_, capacity_);
+  data_ = fresh;
+  capacity_ = capacity;
+}
+
+Status read_file(const std::string& path, FileBytes& out) {
+  out.release();
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return file_error(path, std::string("cannot open: ") + std::strerror(errno));
+  struct Closer {
+    int fd;
+    ~Closer() { ::close(fd); }
+  } closer{fd};
+  struct stat info {};
+  std::size_t expected = 0;  // the size of a regular file when opened; 0 for streams
+  const bool regular = ::fstat(fd, &info) == 0 && S_ISREG(info.st_mode);
+  if (!regular && S_ISDIR(info.st_mode)) return file_error(path, "is a directory, not a file");
+  if (regular) {
+    if (inputs().guarded) {
+      std::lock_guard<std::mutex> lock(inputs().mutex);
+      inputs().files.insert(file_id(info));
+    }
+    expected = static_cast<std::size_t>(info.st_size);
+  }
+  // Room for the whole regular file and its '\0' at once; streams grow by doubling. A full buffer is
+  // probed with a small read first, so that a file that did not grow is never copied.
+  out.reserve(regular ? expected + 1 : std::size_t(64) << 10);
+  void (*hook)(std::size_t) = read_hook.load();
+  for (;;) {
+    if (out.size_ + 1 >= out.capacity_) {
+      char probe[4096];
+      ssize_t n;
+      while ((n = ::read(fd, probe, sizeof probe)) < 0 && errno == EINTR) {
+      }
+      if (n < 0) return file_error(path, std::string("read failed: ") + std::strerror(errno));
+      if (n == 0) break;
+      out.reserve(std::max(out.capacity_ * 2, out.size_ + static_cast<std::size_t>(n) + 1));
+      std::memcpy(out.data_ + out.size_, probe, static_cast<std::size_t>(n));
+      out.size_ += static_cast<std::size_t>(n);
+      if (hook) hook(out.size_);
+      continue;
+    }
+    const std::size_t room = std::min(out.capacity_ - 1 - out.size_, detail::kReadChunk);
+    const ssize_t n = ::read(fd, out.data_ + out.size_, room);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) return file_error(path, std::string("read failed: ") + std::strerror(errno));
+    if (n == 0) break;
+    out.size_ += static_cast<std::size_t>(n);
+    if (hook) hook(out.size_);
+  }
+  out.data_[out.size_] = '\0';
+  if (regular && out.size_ < expected) {
+    const std::size_t got = out.size_;
+    out.release();
+    return file_error(path, "shrank while being read (another program truncated or rewrote it): it had " +
+                                std::to_string(expected) + " bytes when opened, " + std::to_string(got) +
+                                " were left; read it again once it is complete");
+  }
+  return {};
 }
 
 Status read_file(const std::string& path, std::string& out) {

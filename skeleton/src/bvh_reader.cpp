@@ -357,9 +357,9 @@ Expected<Bvh> parse_bvh(std::string_view text, const std::string& file_name, con
 }
 
 Expected<Bvh> read_bvh(const std::string& path, const BvhReadOptions& options) {
-  std::string text;
+  FileBytes text;  // read(2) onto huge pages: no 4 KiB first-touch faults, no SIGBUS on truncation
   if (Status s = read_file(path, text); !s) return s.error();
-  return parse_bvh(text, path, options);
+  return parse_bvh(text.view(), path, options);
 }
 
 }  // namespace skeleton

@@ -29,6 +29,50 @@ void guard_inputs();
 /// guard_inputs() on, the file is remembered as an input of this run (see remember_input).
 Status read_file(const std::string& path, std::string& out);
 
+/// The whole content of a file, as read by read_file_bytes: size() bytes followed by a '\0' (not
+/// counted). A big file (2 MiB and more) lies on 2 MiB transparent huge pages (see large_buffer.hpp), so
+/// that filling it costs one page fault per 2 MiB instead of one per 4 KiB. Move-only; empty by default.
+class FileBytes {
+ public:
+  FileBytes() = default;
+  FileBytes(FileBytes&& other) noexcept;
+  FileBytes& operator=(FileBytes&& other) noexcept;
+  FileBytes(const FileBytes&) = delete;
+  FileBytes& operator=(const FileBytes&) = delete;
+  ~FileBytes();
+
+  /// The bytes (valid while this object lives and is not moved from).
+  std::string_view view() const { return {data_ ? data_ : "", size_}; }
+  const char* data() const { return data_ ? data_ : ""; }
+  /// Number of bytes read.
+  std::size_t size() const { return size_; }
+
+ private:
+  friend Status read_file(const std::string& path, FileBytes& out);
+  void release();
+  void reserve(std::size_t capacity);  // keeps the bytes; capacity counts the '\0'
+
+  char* data_ = nullptr;
+  std::size_t size_ = 0;
+  std::size_t capacity_ = 0;  // bytes allocated; huge-page allocation when >= 2 MiB
+};
+
+/// Reads a whole file into `out`, with the same errors and guard_inputs() bookkeeping as the
+/// std::string overload, but without its costs: read(2) straight into a buffer on huge pages (no
+/// stdio copy, no per-4-KiB first-touch faults). Never maps the file, so a file that another program
+/// truncates while it is read cannot raise SIGBUS: a regular file that ends before the size it had
+/// when opened is an error naming the file ("shrank while being read"). Pipes, FIFOs, devices and
+/// files that grow are read to their end.
+Status read_file(const std::string& path, FileBytes& out);
+
+namespace detail {
+/// Testing only: the bytes one read(2) call asks for (1 MiB), and a function called after each
+/// successful read(2) with the bytes read so far (nullptr: none; not thread-safe to change while
+/// a read runs).
+constexpr std::size_t kReadChunk = std::size_t(1) << 20;
+void set_read_hook(void (*hook)(std::size_t bytes_so_far));
+}  // namespace detail
+
 /// With guard_inputs() on, remembers the file at `path` (when it exists) as an input of this run: later
 /// outputs onto it are refused. Readers that open files themselves (libsndfile, streams) call it.
 void remember_input(const std::string& path);
