@@ -17,6 +17,7 @@
 #include <cstring>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <unordered_map>
 
 namespace bvhtok {
@@ -50,6 +51,10 @@ class Parser {
       : text_(text), file_(file), options_(options) {}
 
   Expected<Bvh> run();
+
+ private:
+  Status parse_all();
+  std::optional<Error> nul_error(std::size_t upto) const;  // the first NUL in text_[0, upto)
 
  private:
   // --- diagnostics ---
@@ -318,10 +323,27 @@ Status Parser::parse_rows(long long frames_declared, std::size_t frames_pos) {
   return {};
 }
 
+// A file with a NUL byte anywhere is "not a text file", whatever else is wrong with it. The check is
+// not a pass of its own over the whole text: the MOTION rows cannot hold a NUL without failing to
+// parse, so the text before them is searched before the rows are parsed (before any warning), and
+// the whole text only when parsing fails.
+std::optional<Error> Parser::nul_error(std::size_t upto) const {
+  const void* nul = std::memchr(text_.data(), '\0', std::min(upto, text_.size()));
+  if (nul == nullptr) return std::nullopt;
+  return error_at(static_cast<std::size_t>(static_cast<const char*>(nul) - text_.data()),
+                  "not a text file (it contains a NUL byte); a BVH file is plain text");
+}
+
 Expected<Bvh> Parser::run() {
-  if (const void* nul = std::memchr(text_.data(), '\0', text_.size()))
-    return error_at(static_cast<std::size_t>(static_cast<const char*>(nul) - text_.data()),
-                    "not a text file (it contains a NUL byte); a BVH file is plain text");
+  Status s = parse_all();
+  if (!s) {
+    if (std::optional<Error> nul = nul_error(text_.size())) return *std::move(nul);
+    return s.error();
+  }
+  return std::move(bvh_);
+}
+
+Status Parser::parse_all() {
   if (text_.substr(0, 3) == "\xEF\xBB\xBF") pos_ = 3;  // UTF-8 byte order mark
 
   if (Status s = expect("HIERARCHY", "at the start of a BVH file"); !s) return s.error();
@@ -346,8 +368,8 @@ Expected<Bvh> Parser::run() {
   long long frames_declared = 0;
   std::size_t frames_pos = 0;
   if (Status s = parse_motion_header(frames_declared, frames_pos); !s) return s.error();
-  if (Status s = parse_rows(frames_declared, frames_pos); !s) return s.error();
-  return std::move(bvh_);
+  if (std::optional<Error> nul = nul_error(pos_)) return *std::move(nul);
+  return parse_rows(frames_declared, frames_pos);
 }
 
 }  // namespace

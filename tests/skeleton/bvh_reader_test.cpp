@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "bvhtok/base/files.hpp"
 #include "bvhtok/skeleton/bvh_reader.hpp"
 #include "test_support.hpp"
 
@@ -217,4 +218,39 @@ TEST_CASE("a hierarchy without channels has no frames, whatever the header claim
   BvhReadOptions strict;
   strict.strict = true;
   CHECK_FALSE(parse_bvh(text, "empty_channels.bvh", strict).ok());
+}
+
+TEST_CASE("a NUL byte anywhere is 'not a text file' at the first NUL, before any other error or warning") {
+  const std::string base = corpus("accept/crlf.bvh");
+  std::string text;
+  REQUIRE(read_file(base, text));
+  REQUIRE(parse_bvh(text, "t.bvh").ok());
+  const std::size_t rows_at = text.find("Frame Time");
+  REQUIRE(rows_at != std::string::npos);
+  // Frames: 1 against 2 rows: the mismatch warning, which a NUL must pre-empt.
+  std::string mismatched = text;
+  const std::size_t frames_at = mismatched.find("Frames:");
+  mismatched.replace(frames_at, mismatched.find('\n', frames_at) - frames_at, "Frames: 1\r");
+  REQUIRE(parse_bvh(mismatched, "t.bvh").ok());
+  for (const std::string* source : {&text, &mismatched}) {
+    for (const std::size_t at : {std::size_t(0), std::size_t(12), text.find("Spine") + 2, frames_at + 8, rows_at + 3,
+                                 source->size() - 8, source->size() - 1}) {
+      for (const bool replace : {true, false}) {
+        CAPTURE(at);
+        CAPTURE(replace);
+        std::string bad = *source;
+        if (replace) bad[at] = '\0';
+        else bad.insert(at, 1, '\0');
+        bad += std::string("\0 trailing", 10);  // a second NUL later: the first one is reported
+        int warnings = 0;
+        BvhReadOptions options;
+        options.on_warning = [&](const Error&) { ++warnings; };
+        const Expected<Bvh> bvh = parse_bvh(bad, "t.bvh", options);
+        REQUIRE_FALSE(bvh.ok());
+        CHECK(bvh.error().message.find("not a text file") != std::string::npos);
+        CHECK(bvh.error().to_string() == error_at_offset(bad, bad.find('\0'), "t.bvh", bvh.error().message).to_string());
+        CHECK(warnings == 0);
+      }
+    }
+  }
 }
