@@ -126,7 +126,7 @@ struct RawNpy {
   std::vector<std::size_t> shape;
   std::string descr;  // "<f4", ...
   std::size_t count = 0, item = 0;
-  std::string bytes;
+  FileBytes bytes;  // the whole file, read(2) onto huge pages (see read_file); empty for headers only
   std::size_t data_offset = 0;
 };
 
@@ -188,7 +188,7 @@ Status parse_npy_header(const std::string& path, std::string_view bytes, std::si
 Expected<RawNpy> read_raw_npy(const std::string& path) {
   RawNpy raw;
   if (Status s = read_file(path, raw.bytes); !s) return s.error();
-  if (Status s = parse_npy_header(path, raw.bytes, raw.bytes.size(), raw); !s) return s.error();
+  if (Status s = parse_npy_header(path, raw.bytes.view(), raw.bytes.size(), raw); !s) return s.error();
   return raw;
 }
 
