@@ -37,11 +37,13 @@ struct Options {
   std::string pymo;       // folder of a PyMO checkout (holds pymo/parsers.py); empty: no PyMO figures
   std::string reference;  // another bvhtok binary to compare with; empty: none
   std::string python = "/usr/bin/python3";
+  std::string write_only;  // write the file here and exit (to time other tools on it by hand)
 };
 
 [[noreturn]] void usage(int code) {
   std::fprintf(code ? stderr : stdout,
-               "usage: bench_info_process [--mb MB] [--runs N] [--pymo DIR] [--reference BVHTOK] [--python PY]\n");
+               "usage: bench_info_process [--mb MB] [--runs N] [--pymo DIR] [--reference BVHTOK] [--python PY]\n"
+               "       bench_info_process [--mb MB] --write FILE.bvh   (only write the generated file)\n");
   std::exit(code);
 }
 
@@ -58,6 +60,7 @@ Options parse_args(int argc, char** argv) {
     else if (arg == "--pymo") o.pymo = value();
     else if (arg == "--reference") o.reference = value();
     else if (arg == "--python") o.python = value();
+    else if (arg == "--write") o.write_only = value();
     else if (arg == "--help" || arg == "-h") usage(0);
     else usage(2);
   }
@@ -125,10 +128,14 @@ struct Command {
 int main(int argc, char** argv) {
   const Options options = parse_args(argc, argv);
   try {
-    TempDir dir;
-    dir.remove_on_signal();
     int frames = 0;
     const std::string text = make_text(options.mb, frames);
+    if (!options.write_only.empty()) {
+      write_text_file(options.write_only, text);
+      return 0;
+    }
+    TempDir dir;
+    dir.remove_on_signal();
     const std::string file = dir.path() + "/genea_sized.bvh";
     write_text_file(file, text);
     Report report;
