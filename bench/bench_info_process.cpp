@@ -3,7 +3,8 @@
 // process, and optionally against another bvhtok binary (an A/B of two builds in one run).
 //
 // Every command runs as a child (fork + exec, stdout to /dev/null) and is timed by wall clock; its
-// minor page faults come from wait4's rusage. Start-up is taken off: `bvhtok --version` for bvhtok,
+// minor page faults and CPU time (user + sys, less sensitive to other work on the machine than the
+// wall clock) come from wait4's rusage. Start-up is taken off: `bvhtok --version` for bvhtok,
 // and python with the same imports (sys.path, numpy, pandas, pymo.parsers) for PyMO. The commands run
 // interleaved, round after round, and each figure is the best round (so that a busy moment of the
 // machine hits every command alike); the 1-minute load average is printed before and after.
@@ -17,6 +18,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <string>
@@ -86,7 +88,8 @@ std::string make_text(double mb, int& frames) {
 }
 
 struct Sample {
-  double seconds = 1e300;
+  double seconds = 1e300;  // wall clock
+  double cpu = 1e300;      // user + system time of the child (less sensitive to other work on the machine)
   long faults = 0;
   int status = 0;
 };
@@ -113,6 +116,8 @@ Sample run_once(const std::vector<std::string>& argv) {
   Sample s;
   s.seconds = now_seconds() - start;
   s.faults = usage.ru_minflt;
+  s.cpu = static_cast<double>(usage.ru_utime.tv_sec + usage.ru_stime.tv_sec) +
+          static_cast<double>(usage.ru_utime.tv_usec + usage.ru_stime.tv_usec) * 1e-6;
   s.status = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
   return s;
 }
@@ -121,6 +126,7 @@ struct Command {
   std::string key;
   std::vector<std::string> argv;
   Sample best;
+  double best_cpu = 1e300;  // the least CPU time of any round (not necessarily the best wall round)
 };
 
 }  // namespace
@@ -168,6 +174,7 @@ int main(int argc, char** argv) {
         const Sample s = run_once(c.argv);
         if (s.status != 0) die(c.key + " failed with status " + std::to_string(s.status));
         if (s.seconds < c.best.seconds) c.best = s;
+        c.best_cpu = std::min(c.best_cpu, s.cpu);
       }
     }
     const double load_after = load_average();
@@ -208,6 +215,23 @@ int main(int argc, char** argv) {
       report.add({"info_vs_pymo", "PyMO / bvhtok info, beyond start-up", pymo_t.seconds / info_beyond, "ratio",
                   Goal::AtLeast, 55});
       report.fact("pymo", options.pymo);
+    }
+    auto cpu_of = [&](const std::string& key) {
+      for (const Command& c : commands)
+        if (c.key == key) return c.best_cpu;
+      die("internal: no command " + key);
+    };
+    const double info_cpu = cpu_of("bvhtok_info") - cpu_of("bvhtok_version");
+    report.add({"info_cpu_beyond_startup_s", "bvhtok info beyond start-up, CPU (user + sys)", info_cpu, "s"});
+    if (!options.reference.empty()) {
+      const double ref_cpu = cpu_of("reference_info") - cpu_of("reference_version");
+      report.add({"reference_info_cpu_beyond_startup_s", "reference info beyond start-up, CPU", ref_cpu, "s"});
+      report.add({"cpu_speedup_vs_reference", "reference / bvhtok, CPU beyond start-up", ref_cpu / info_cpu, "ratio"});
+    }
+    if (pymo) {
+      const double pymo_cpu = cpu_of("pymo_parse") - cpu_of("python_imports");
+      report.add({"pymo_cpu_beyond_startup_s", "PyMO parse beyond start-up, CPU", pymo_cpu, "s"});
+      report.add({"info_vs_pymo_cpu", "PyMO / bvhtok info, CPU beyond start-up", pymo_cpu / info_cpu, "ratio"});
     }
     char load_text[64];
     std::snprintf(load_text, sizeof load_text, "%.2f %.2f", load_before, load_after);
