@@ -71,6 +71,7 @@ find_package(GIF REQUIRED)
 # bvhtok view's web player, played in headless Chromium (Debian's chromium, test-only).
 bvhtok_test(webplayer_tests webplayer/web_player_test.cpp)
 target_link_libraries(webplayer_tests PRIVATE bvhtok::webplayer nlohmann_json::nlohmann_json)
+target_compile_definitions(webplayer_tests PRIVATE BVHTOK_TEST_SOURCE="${CMAKE_CURRENT_SOURCE_DIR}")  # drive_page.js (Node)
 add_dependencies(webplayer_tests bvhtok)
 bvhtok_test(preview_tests preview/preview_test.cpp)
 target_link_libraries(preview_tests PRIVATE bvhtok::preview GIF::GIF)

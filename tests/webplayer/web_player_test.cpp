@@ -1,13 +1,14 @@
 // bvhtok view (webplayer/web_player.hpp): one self-contained page holding three.js, the clips as GLB, the speech
 // as WAV and the caption cues; played in headless Chromium (Debian's chromium, test-only): screenshots show
 // every body inside the canvas at the first and a late frame, the speech's clock drives the motion after play,
-// after a scrub and at another speed, captions show the words spoken; bad input leaves no page.
+// after a scrub and at another speed (and the motion stops where the sound stops), captions show the words spoken; bad input leaves no page.
 #include "bvhtok/webplayer/web_player.hpp"
 
 #include <doctest/doctest.h>
 #include <stb/stb_image.h>
 
 #include <cmath>
+#include <cctype>
 #include <cstring>
 #include <map>
 #include <filesystem>
@@ -73,32 +74,36 @@ nlohmann::json page_data(const std::string& page) {
   return nlohmann::json::parse(page.substr(from, end - from));
 }
 
-// Headless Chromium on `page` with `hash`; WebGL through SwiftShader, no network (every host unresolvable), sound
-// allowed to start without a click.
+// Headless Chromium on `page` with `hash`; WebGL through SwiftShader, sound allowed to start without a click. (No
+// host-resolver rules to cut the network: they end --virtual-time-budget early. That the page needs no network is
+// checked on its markup.)
 std::string chromium(const test::TempDir& dir, const std::string& page, const std::string& hash, const std::string& what) {
   REQUIRE_MESSAGE(test::run_shell("command -v chromium").code == 0, "chromium is not installed: run scripts/install-deps.sh");
   const std::string command = "timeout 120 chromium --headless --no-sandbox --disable-gpu --no-first-run --disable-dev-shm-usage "
                               "--enable-unsafe-swiftshader --use-angle=swiftshader --autoplay-policy=no-user-gesture-required "
-                              "--host-resolver-rules='MAP * ~NOTFOUND' --user-data-dir=" + dir.file("profile") + " " + what +
+                              "--user-data-dir=" + dir.file("profile") + " " + what +
                               " 'file://" + page + hash + "' 2>/dev/null";
   const test::CliRun r = test::run_shell(command);
   REQUIRE_MESSAGE(r.code == 0, command);
   return r.output;
 }
 
-// The page's state after `milliseconds` of real time: document.body's data-* attributes.
+// The page's state (document.body's data-* attributes, names as in HTML: audio-time) once `condition` (JavaScript)
+// holds on it, by tests/webplayer/drive_page.js (the DevTools protocol; it polls every 50 ms, for up to a minute,
+// so a slow start on a busy machine only waits longer). The default condition: loaded and drawn once.
 std::map<std::string, std::string> page_state(const test::TempDir& dir, const std::string& page, const std::string& hash,
-                                              int milliseconds) {
-  const std::string dom = chromium(dir, page, hash, "--timeout=" + std::to_string(milliseconds) + " --dump-dom");
-  std::smatch body;
-  REQUIRE_MESSAGE(std::regex_search(dom, body, std::regex("<body([^>]*)>")), dom.substr(0, 400));
+                                              const std::string& condition = "document.body.dataset.frame !== undefined") {
+  const std::string command = "NODE_PATH= node " + std::string(BVHTOK_TEST_SOURCE) + "/webplayer/drive_page.js 'file://" + page + hash +
+                              "' \"document.body.dataset.ready && (" + condition + ")\" 60000 " + dir.file("driver-profile") + " 2>&1";
+  const test::CliRun r = test::run_shell(command);
+  REQUIRE_MESSAGE(r.code == 0, command << ": " << r.output);
+  const nlohmann::json data = nlohmann::json::parse(r.output);
   std::map<std::string, std::string> state;
-  const std::string attributes = body[1].str();
-  const std::regex attribute("data-([a-z-]+)=\"([^\"]*)\"");
-  for (auto it = std::sregex_iterator(attributes.begin(), attributes.end(), attribute); it != std::sregex_iterator(); ++it)
-    state[(*it)[1].str()] = (*it)[2].str();
-  CAPTURE(attributes);
-  REQUIRE(state.count("ready"));
+  for (const auto& [key, value] : data.items()) {
+    std::string name;  // camelCase -> data-attribute-case
+    for (char c : key) name += std::isupper(static_cast<unsigned char>(c)) ? std::string("-") + static_cast<char>(std::tolower(c)) : std::string(1, c);
+    state[name] = value.get<std::string>();
+  }
   REQUIRE(state["ready"].rfind("clips=", 0) == 0);
   return state;
 }
@@ -211,7 +216,7 @@ TEST_CASE("bvhtok view in headless Chromium: every body inside the canvas, side 
   const std::string cmu = test::shared_file("assimp_cmu/01_01.bvh");  // walks across the room
   REQUIRE(run("view " + kTake + " " + cmu + " -o " + dir.file("p.html")).code == 0);
   const std::string page = dir.file("p.html");
-  const std::map<std::string, std::string> late_state = page_state(dir, page, "#frame=150", 3000);
+  const std::map<std::string, std::string> late_state = page_state(dir, page, "#frame=150");
   CHECK(late_state.at("frame") == "150");
   for (const auto& [hash, name] : {std::pair<std::string, std::string>{"#frame=0", "first.png"}, {"#frame=150", "late.png"}}) {
     CAPTURE(hash);
@@ -243,26 +248,32 @@ TEST_CASE("bvhtok view in headless Chromium: the speech's clock drives the motio
   REQUIRE(run("view " + kTake + " --audio " + dir.file("speech.wav") + " -o " + dir.file("p.html")).code == 0);
   const std::string page = dir.file("p.html");
   const double fps = 20;
-  auto check_follows = [&](std::map<std::string, std::string> state, double from) {
+  // Played until `until` (the page pauses there; #until): the speech played to it, and the motion stopped where the
+  // sound stopped.
+  auto check_played = [&](const std::string& hash, double from, double until) {
+    CAPTURE(hash);
+    std::map<std::string, std::string> state = page_state(dir, page, hash + "&until=" + std::to_string(until), "document.body.dataset.playing === 'no'");
     CAPTURE(state["time"]);
     CAPTURE(state["audio-time"]);
-    CHECK(state["playing"] == "yes");
+    CHECK(state["playing"] == "no");
     const double audio_time = std::stod(state["audio-time"]), time = std::stod(state["time"]);
-    CHECK(audio_time > from + 0.02);  // the speech played (how far depends on how fast Chromium starts)
-    CHECK(std::abs(audio_time - time) <= 1 / fps);  // the motion is where the speech is
+    CHECK(audio_time >= until);  // it played from `from` to `until`
+    CHECK(audio_time < until + 0.5);
+    CHECK(std::abs(audio_time - time) <= 1e-3);  // the motion is where the speech is
     CHECK(std::abs(std::stoi(state["frame"]) - std::round(time * fps)) <= 1);
+    CHECK(from < until);
+    return state;
   };
-  check_follows(page_state(dir, page, "#play", 6000), 0);
-  check_follows(page_state(dir, page, "#frame=80&play", 6000), 80 / fps);  // scrubbed to 4 s, then played
+  check_played("#play", 0, 1.0);
+  check_played("#frame=80&play", 80 / fps, 5.0);  // scrubbed to 4 s, then played to 5 s
   // Scrubbed and paused: the speech waits exactly there.
-  std::map<std::string, std::string> paused = page_state(dir, page, "#frame=120", 2500);
+  std::map<std::string, std::string> paused = page_state(dir, page, "#frame=120");
   CHECK(paused["playing"] == "no");
   CHECK(std::stod(paused["audio-time"]) == doctest::Approx(120 / fps).epsilon(1e-3));
   CHECK(paused["frame"] == "120");
-  std::map<std::string, std::string> slow = page_state(dir, page, "#speed=0.5&play", 6000);
+  std::map<std::string, std::string> slow = check_played("#speed=0.5&play", 0, 0.5);
   CHECK(slow["audio-rate"] == "0.5");
   CHECK(slow["rate"] == "0.5");
-  check_follows(slow, 0);
 }
 
 TEST_CASE("bvhtok view --transcript in headless Chromium: the words spoken show as the caption") {
@@ -277,11 +288,11 @@ TEST_CASE("bvhtok view --transcript in headless Chromium: the words spoken show 
   const std::string expected = caption_at(*words, std::round(spoken * 20) / 20);
   REQUIRE(!expected.empty());
   const std::string hash = "#frame=" + std::to_string(static_cast<int>(std::round(spoken * 20)));
-  std::map<std::string, std::string> state = page_state(dir, dir.file("p.html"), hash, 2500);
+  std::map<std::string, std::string> state = page_state(dir, dir.file("p.html"), hash);
   CHECK(state["caption"] == expected);
-  const std::string dom = chromium(dir, dir.file("p.html"), hash, "--timeout=2500 --dump-dom");
+  const std::string dom = chromium(dir, dir.file("p.html"), hash, "--virtual-time-budget=8000 --dump-dom");
   CHECK(contains(dom, "<div id=\"caption\">" + expected + "</div>"));
-  CHECK(page_state(dir, dir.file("p.html"), "#t=0", 2500)["caption"] == caption_at(*words, 0));
+  CHECK(page_state(dir, dir.file("p.html"), "#t=0")["caption"] == caption_at(*words, 0));
 }
 
 TEST_CASE("bvhtok view: bad input is a clear error and leaves no page") {

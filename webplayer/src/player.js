@@ -6,7 +6,8 @@
 // The clock: while the speech plays, its currentTime is the time (so the motion follows the sound); without
 // speech, or after it ends, the page's clock at the chosen speed. Play, pause, the scrubber and the speed
 // drive both. State for tests and tools: document.body.dataset.{ready, readyMs, frame, time, audioTime,
-// playing, rate, audioRate, caption}. URL hash: #frame=N or #t=SECONDS (start there), #speed=R, #play (start playing).
+// playing, rate, audioRate, caption}. URL hash: #frame=N or #t=SECONDS (start there), #speed=R, #play (start playing),
+// #until=SECONDS (pause on reaching it).
 (function () {
   'use strict';
   const data = JSON.parse(document.getElementById('bvhtok-data').textContent);
@@ -19,7 +20,7 @@
   const fps = data.fps, lastFrame = Math.max(0, Math.round(data.seconds * fps));
   scrub.max = lastFrame;
 
-  let time = 0, playing = false, rate = 1, lastNow = null, dragging = false;
+  let time = 0, playing = false, rate = 1, lastNow = null, dragging = false, until = Infinity;
   const figures = [];  // {mixer, action, seconds, root, shadow, label, clip}
 
   function fail(text) {
@@ -135,7 +136,10 @@
   function pause() {
     playing = false;
     playButton.textContent = 'play';
-    if (audio) audio.pause();
+    if (audio && !audio.paused) {
+      audio.pause();
+      pose(audio.currentTime);  // the motion stops where the sound stopped
+    }
   }
   function seek(t) {
     pose(t);
@@ -179,7 +183,10 @@
         pose(time + (now - lastNow) / 1000 * rate);
       }
       lastNow = now;
-      if (time >= data.seconds) {  // loop
+      if (time >= until) {  // #until=SECONDS: stop there once
+        until = Infinity;
+        pause();
+      } else if (time >= data.seconds) {  // loop
         pose(0);
         startAudio();
       }
@@ -264,6 +271,7 @@
       scrub.value = Math.round(start);
       scrub.dispatchEvent(new Event('input'));
     }
+    if (options.until !== undefined && isFinite(Number(options.until))) until = Number(options.until);
     if (options.play) play();
   }
 
