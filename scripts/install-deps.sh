@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Installs every Debian package bvhtok needs to build, test, fuzz and benchmark (libtorch-dev for the
 # built-in codecs and prior; libdnnl-dev for the codecs' inference pass on oneDNN; python3-torch only
-# for the benches' PyTorch references; libjs-three, three.js, built into `bvhtok view`'s pages; chromium for
+# for the benches' PyTorch references; python3-pandas for the bench that runs PyMO; libjs-three, three.js, built into `bvhtok view`'s pages; chromium for
 # the tests that play those pages and exported glTF files headless; ffmpeg (ffprobe) for the tests that open
 # the videos; gltf-validator, from npm into /opt/bvhtok-test-tools, for the tests that open exported glTF
 # files the way users do). Idempotent: run it as often as you like.
@@ -18,7 +18,7 @@ packages=(
   libjs-three
   clang libclang-rt-dev
   libtorch-dev libgloo-dev libdnnl-dev
-  python3-numpy python3-torch
+  python3-numpy python3-torch python3-pandas
   chromium ffmpeg
 )
 
