@@ -264,6 +264,14 @@ std::string target_text(const Figure& f) {
   return std::string(f.goal == Goal::AtLeast ? ">= " : "<= ") + format_number(f.target);
 }
 
+void Report::load_facts(double before, double after) {
+  char text[64];
+  std::snprintf(text, sizeof text, "%.2f", before);
+  fact("load_average_before", text);
+  std::snprintf(text, sizeof text, "%.2f", after);
+  fact("load_average_after", text);
+}
+
 bool Report::all_pass() const {
   return std::all_of(figures.begin(), figures.end(), [](const Figure& f) { return f.passes(); });
 }

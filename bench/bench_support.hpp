@@ -139,6 +139,8 @@ struct Report {
   std::vector<Figure> figures;
 
   void fact(const std::string& key, const std::string& value) { context.emplace_back(key, value); }
+  // load_average_before / load_average_after, two decimals (the machine's 1-minute load around the run).
+  void load_facts(double before, double after);
   void add(Figure f, const Timing* timing = nullptr) {
     if (timing) f.faults = timing->faults;
     figures.push_back(std::move(f));

@@ -125,11 +125,7 @@ int run_benchmark(const Options& options) {
   report.fact("renderer", "\"" + written->renderer + "\"");
   report.fact("mp4_bytes", std::to_string(bytes));
   report.fact("seed", std::to_string(kSeed));
-  char loads[64];
-  std::snprintf(loads, sizeof loads, "%.2f", load_before);
-  report.fact("load_average_before", loads);
-  std::snprintf(loads, sizeof loads, "%.2f", load_after);
-  report.fact("load_average_after", loads);
+  report.load_facts(load_before, load_after);
   for (const std::string& note : written->notes) std::fprintf(stderr, "bench_video: note: %s\n", note.c_str());
 
   report.add({"video_seconds_wall", "write_video: " + std::to_string(options.seconds) + " s, 83 joints, 1280x720 MP4", seconds, "s"});

@@ -92,11 +92,7 @@ int run_benchmark(int seconds) {
   Report report;
   report.fact("frames", std::to_string(frames));
   report.fact("seed", std::to_string(kSeed));
-  char loads[64];
-  std::snprintf(loads, sizeof loads, "%.2f", load_before);
-  report.fact("load_average_before", loads);
-  std::snprintf(loads, sizeof loads, "%.2f", load_after);
-  report.fact("load_average_after", loads);
+  report.load_facts(load_before, load_after);
   report.add({"page_write_seconds", "build and write the page (best of 3)", write.seconds, "s"}, &write);
   report.add({"page_bytes", "page size, " + std::to_string(seconds) + " s clip with speech", static_cast<double>(made.bytes) / 1e6, "MB"});
   report.add({"page_motion_bytes", "  of which the clip's GLB (base64)", static_cast<double>(made.motion_bytes) / 1e6, "MB"});

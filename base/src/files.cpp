@@ -316,7 +316,15 @@ Status read_file(const std::string& path, FileBytes& out) {
   }
   // Room for the whole regular file and its '\0' at once; streams grow by doubling. A full buffer is
   // probed with a small read first, so that a file that did not grow is never copied.
-  out.reserve(regular ? expected + 1 : std::size_t(64) << 10);
+  // A regular file's size is checked against the machine's memory before it sizes the buffer.
+  const double memory = static_cast<double>(::sysconf(_SC_PHYS_PAGES)) * static_cast<double>(::sysconf(_SC_PAGESIZE));
+  const std::string too_big = "too big to read into memory (" + std::to_string(expected) + " bytes)";
+  if (regular && memory > 0 && static_cast<double>(expected) >= memory) return file_error(path, too_big);
+  try {
+    out.reserve(regular ? expected + 1 : std::size_t(64) << 10);
+  } catch (const std::bad_alloc&) {
+    return file_error(path, too_big);
+  }
   void (*hook)(std::size_t) = read_hook.load();
   for (;;) {
     if (out.size_ + 1 >= out.capacity_) {

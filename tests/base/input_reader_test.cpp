@@ -281,3 +281,23 @@ TEST_CASE("with guard_inputs a file read into FileBytes is remembered as an inpu
   REQUIRE_FALSE(s);
   CHECK(s.error().message.find("is an input of this command") != std::string::npos);
 }
+
+TEST_CASE("a file larger than the machine's memory is an error naming it, checked before any buffer is sized") {
+  const Scratch dir;
+  const std::string path = dir / "sparse.bvh";
+  const int fd = ::open(path.c_str(), O_CREAT | O_WRONLY | O_TRUNC, 0644);
+  REQUIRE(fd >= 0);
+  const off_t size = off_t{1} << 40;  // 1 TiB, sparse: no disk space used
+  const bool made = ::ftruncate(fd, size) == 0;
+  ::close(fd);
+  REQUIRE_MESSAGE(made, "this file system cannot hold a sparse 1 TiB file");
+  FileBytes bytes;
+  const Status read = read_file(path, bytes);
+  REQUIRE(!read.ok());
+  CHECK(read.error().to_string().find(path) != std::string::npos);
+  CHECK(read.error().to_string().find("too big to read into memory") != std::string::npos);
+  CHECK(bytes.size() == 0);
+  Expected<Bvh> bvh = read_bvh(path);
+  REQUIRE(!bvh.ok());
+  CHECK(bvh.error().to_string().find("too big") != std::string::npos);
+}
