@@ -24,19 +24,25 @@ struct TrainFlags {
 
 // "step 120/1000  loss 0.1230  recon 0.1200  perplexity 45.2  codes 60/64  resets 0  12.3 steps/s  ~71 s left"
 // "step 120/2000  loss 0.4100  recon 0.3900  val 0.4500  perplexity 98.0  codes used 120  resets 3 (total)  8.10 steps/s  ~232 s left"
+// several streams: "... codes used 480 412 390  perplexity 402 311 290  resets ..." (one figure per stream)
 class TrainProgress {
  public:
   void operator()(const CodecTrainProgress& p) {
     if (p.validation_reconstruction >= 0) validation_ = p.validation_reconstruction;
     resets_ += p.resets;
     if (!line_.due(p.step, p.steps)) return;
-    char details[256], validation[48] = "";
-    if (validation_ >= 0) std::snprintf(validation, sizeof validation, "  val %.4f", validation_);
-    int n = std::snprintf(details, sizeof details, "loss %.4f  recon %.4f%s  perplexity %.1f  codes used %d  resets %ld (total)",
-                          p.loss, p.reconstruction, validation, p.perplexity, p.codes_used, resets_);
-    if (p.communication_seconds > 0 && n > 0 && n < static_cast<int>(sizeof details))
-      std::snprintf(details + n, sizeof details - n, "  all-reduce %.1f s", p.communication_seconds);
-    line_.draw(p.step, p.steps, details);
+    std::string details = format("loss %.4f  recon %.4f", p.loss, p.reconstruction);
+    if (validation_ >= 0) details += format("  val %.4f", validation_);
+    if (p.streams.size() > 1) {  // "codes used 480 410 ...  perplexity 402 311 ..." per stream
+      std::string used = "  codes used", perplexity = "  perplexity";
+      for (const StreamUsage& u : p.streams) used += format(" %d", u.codes_used), perplexity += format(" %.0f", u.perplexity);
+      details += used + perplexity;
+    } else {
+      details += format("  perplexity %.1f  codes used %d", p.perplexity, p.codes_used);
+    }
+    details += format("  resets %ld (total)", resets_);
+    if (p.communication_seconds > 0) details += format("  all-reduce %.1f s", p.communication_seconds);
+    line_.draw(p.step, p.steps, details.c_str());
   }
 
  private:
@@ -72,6 +78,7 @@ int run_train(const TrainFlags& flags) {
 struct ModelFlags {
   std::string input, model, output;
   std::vector<std::string> plugins;
+  std::string streams;       ///< tokenize: "0..K" or "all"
   std::string template_bvh;  ///< decode: put the motion onto this file's full skeleton
   std::string target;        ///< decode: then retarget it onto this character
 };
@@ -89,11 +96,13 @@ int run_tokenize(const ModelFlags& flags) {
   ModelFile model;
   std::unique_ptr<Codec> codec;
   if (int code = open_model(flags, model, codec); code != kExitOk) return code;
+  int streams = -1;
+  if (!flags.streams.empty() && !value_or_report(parse_stream_range(flags.streams, model.streams), streams)) return kExitUsage;
   TokenFile tokens;
-  if (!value_or_report(tokenize_bvh(flags.input, model, *codec), tokens)) return kExitInputError;
+  if (!value_or_report(tokenize_bvh(flags.input, model, *codec, streams), tokens)) return kExitInputError;
   if (!ok_or_report(write_token_file(flags.output, tokens))) return kExitOutputError;
-  std::printf("%s: %zu windows x %d tokens (%d frames at %g fps)\n", flags.output.c_str(), tokens.start_frames.size(),
-              tokens.tokens_per_window, tokens.frames, tokens.fps);
+  std::printf("%s: %zu windows x %d tokens (%d frames at %g fps; %s)\n", flags.output.c_str(), tokens.start_frames.size(),
+              tokens.tokens_per_window, tokens.frames, tokens.fps, describe_streams(tokens.streams).c_str());
   return kExitOk;
 }
 
@@ -121,7 +130,7 @@ int run_decode(const ModelFlags& flags) {
 
 struct EvalFlags {
   ModelFlags model;
-  std::string dataset, split = "val", json;
+  std::string dataset, split = "val", json, streams;
 };
 
 int run_eval(const EvalFlags& flags) {
@@ -129,14 +138,18 @@ int run_eval(const EvalFlags& flags) {
   ModelFile model;
   std::unique_ptr<Codec> codec;
   if (int code = open_model(flags.model, model, codec); code != kExitOk) return code;
+  int streams = -1;
+  if (!flags.streams.empty() && !value_or_report(parse_stream_range(flags.streams, model.streams), streams)) return kExitUsage;
   CodecEvaluation e;
-  if (!value_or_report(evaluate_codec(model, *codec, flags.dataset, flags.split), e)) return kExitInputError;
+  if (!value_or_report(evaluate_codec(model, *codec, flags.dataset, flags.split, streams), e)) return kExitInputError;
   std::printf("%s on %s (%s split): %zu windows\n", flags.model.model.c_str(), flags.dataset.c_str(), flags.split.c_str(), e.windows);
   std::printf("%-24s %12s %12s\n", "joint", "angle (deg)", "position");
   for (std::size_t j = 0; j < e.joints.size(); ++j)
     std::printf("%-24s %12.3f %12.3f\n", e.joints[j].c_str(), e.angle_degrees[j], e.position_cm[j]);
   std::printf("%-24s %12.3f %12.3f\n", "mean", e.mean_angle_degrees, e.mean_position_cm);
-  std::printf("codes used %d of %d, perplexity %.1f\n", e.codes_used, e.codebook_size, e.perplexity);
+  for (const CodecEvaluation::Stream& s : e.streams)
+    std::printf("%s%scodes used %d of %d, perplexity %.1f\n", e.streams.size() > 1 ? s.stream.name.c_str() : "",
+                e.streams.size() > 1 ? ": " : "", s.codes_used, s.stream.codebook_size, s.perplexity);
   if (!flags.json.empty())
     if (!ok_or_report(write_file_atomically(flags.json, evaluation_json(e)))) return kExitOutputError;
   return kExitOk;
@@ -182,16 +195,21 @@ void add_codec_commands(CLI::App& app, Runner& run) {
   e->add_option("--dataset", eval->dataset, "Dataset directory")->required()->check(kInputFolder);
   e->add_option("--split", eval->split, "val (default), trn or all")->check(CLI::IsMember({"val", "trn", "all"}));
   e->add_option("--json", eval->json, "Also write the report as JSON here");
+  e->add_option("--streams", eval->streams, "Decode only token streams 0..K (residual layers of rvq: coarser motion), or all (default)");
   add_plugin_flag(e, eval->model.plugins);
   e->callback([&run, eval] { run = [eval] { return run_eval(*eval); }; });
 
   auto tokenize = std::make_shared<ModelFlags>();
   CLI::App* k = app.add_subcommand("tokenize", "Clean a BVH clip the way the model's dataset was cleaned, window it and "
                                                "write its codebook indices (data-spec/tokens.md).");
-  k->footer("Example:\n  bvhtok tokenize take.bvh --model upper.model -o take.tokens");
+  k->footer("A codec may write several token streams (rvq: one per residual layer, coarse to fine); --streams 0..K keeps the\n"
+            "first K + 1, which decode to a coarser motion.\n\n"
+            "Examples:\n  bvhtok tokenize take.bvh --model upper.model -o take.tokens\n"
+            "  bvhtok tokenize take.bvh --model upper_rvq.model --streams 0..1 -o take_coarse.tokens");
   k->add_option("input", tokenize->input, "BVH file")->required()->check(kInputFile);
   k->add_option("--model", tokenize->model, "Model file")->required()->check(kInputFile);
   k->add_option("-o,--output", tokenize->output, "Token file to write")->required();
+  k->add_option("--streams", tokenize->streams, "Keep only token streams 0..K (the first residual layers of rvq), or all (default)");
   add_plugin_flag(k, tokenize->plugins);
   k->callback([&run, tokenize] { run = [tokenize] { return run_tokenize(*tokenize); }; });
 

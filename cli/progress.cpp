@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <cstdarg>
 #include <cstdio>
 
 namespace bvhtok::cli {
@@ -56,6 +57,18 @@ void TrainingProgressLine::draw(long step, long steps, const std::string& detail
   std::fprintf(stderr, "%sstep %ld/%ld  %s  %.2f steps/s  ~%.0f s left%s%s", tty_ ? "\r" : "", step, steps, details.c_str(),
                rate, rate > 0 ? (steps - step) / rate : 0.0, tty_ ? "\033[K" : "", (!tty_ || step == steps) ? "\n" : "");
   std::fflush(stderr);
+}
+
+std::string format(const char* pattern, ...) {
+  va_list args, again;
+  va_start(args, pattern);
+  va_copy(again, args);
+  const int n = std::vsnprintf(nullptr, 0, pattern, args);
+  va_end(args);
+  std::string out(n > 0 ? static_cast<std::size_t>(n) : 0, '\0');
+  if (n > 0) std::vsnprintf(&out[0], out.size() + 1, pattern, again);
+  va_end(again);
+  return out;
 }
 
 }  // namespace bvhtok::cli

@@ -44,4 +44,7 @@ class TrainingProgressLine {
   std::chrono::steady_clock::time_point start_, last_;
 };
 
+/// printf into a string ("%.1f" of 2.25 -> "2.2"), for progress details.
+std::string format(const char* pattern, ...) __attribute__((format(printf, 1, 2)));
+
 }  // namespace bvhtok::cli

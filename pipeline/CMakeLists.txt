@@ -8,6 +8,7 @@ bvhtok_module(pipeline
   src/generate.cpp
   src/codec_model.cpp
   src/tokens.cpp
+  src/stream_json.cpp
   src/codec_eval.cpp
   src/fgd_model.cpp
   src/gesture_eval.cpp

@@ -3,6 +3,7 @@
 # Depends on base only (and libdl); knows nothing of torch, motion or metrics.
 bvhtok_module(plugins
   src/tensor.cpp
+  src/token_streams.cpp
   src/registry.cpp
   src/library_file.cpp
   src/distributed.cpp

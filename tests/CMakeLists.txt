@@ -102,7 +102,7 @@ foreach(plugin test_kmeans_plugin test_wrong_version_plugin)
   target_link_libraries(${plugin} PRIVATE bvhtok::plugins)
   set_target_properties(${plugin} PROPERTIES CXX_VISIBILITY_PRESET hidden)
 endforeach()
-bvhtok_test(plugins_tests plugins/registry_test.cpp)
+bvhtok_test(plugins_tests plugins/registry_test.cpp plugins/token_streams_test.cpp)
 target_link_libraries(plugins_tests PRIVATE bvhtok::plugins)
 target_compile_definitions(plugins_tests PRIVATE
   BVHTOK_KMEANS_PLUGIN="$<TARGET_FILE:test_kmeans_plugin>"

@@ -31,7 +31,7 @@ void frame_poses(const Skeleton& skeleton, const std::vector<int>& joints, const
 }  // namespace
 
 Expected<CodecEvaluation> evaluate_codec(const ModelFile& model, const Codec& codec, const std::string& dataset,
-                                         const std::string& split) {
+                                         const std::string& split, int streams) {
   Expected<DatasetWindows> data = load_dataset_windows(dataset);
   if (!data) return data.error();
   if (data->features != model.feature_size || data->frames != model.window_frames || data->joints != model.joints)
@@ -41,10 +41,17 @@ Expected<CodecEvaluation> evaluate_codec(const ModelFile& model, const Codec& co
   if (split == "trn" || split == "all") windows.insert(windows.end(), data->train.begin(), data->train.end());
   if (split != "val" && split != "trn" && split != "all") return general_error("split must be val, trn or all");
   if (windows.empty()) return file_error(dataset, "no windows in split '" + split + "'");
-  return evaluate_codec_on_windows(model, codec, std::move(windows));
+  return evaluate_codec_on_windows(model, codec, std::move(windows), streams);
 }
 
-Expected<CodecEvaluation> evaluate_codec_on_windows(const ModelFile& model, const Codec& codec, std::vector<float> windows) {
+Expected<CodecEvaluation> evaluate_codec_on_windows(const ModelFile& model, const Codec& codec, std::vector<float> windows,
+                                                   int streams) {
+  const TokenStreams all_streams = codec.streams();
+  const int kept = streams < 0 ? static_cast<int>(all_streams.size()) : streams;
+  if (kept < 1 || kept > static_cast<int>(all_streams.size()))
+    return general_error("cannot decode " + std::to_string(kept) + " of the codec's " + describe_streams(all_streams));
+  if (kept < static_cast<int>(all_streams.size()) && !codec.decodes_stream_prefixes())
+    return general_error("codec '" + codec.name() + "' decodes only all of its " + describe_streams(all_streams));
   const std::size_t size = static_cast<std::size_t>(model.window_frames) * static_cast<std::size_t>(model.feature_size);
   CodecEvaluation out;
   out.windows = size ? windows.size() / size : 0;
@@ -54,8 +61,9 @@ Expected<CodecEvaluation> evaluate_codec_on_windows(const ModelFile& model, cons
   TensorView view;
   view.shape = {static_cast<std::int64_t>(out.windows), model.window_frames, model.feature_size};
   view.data = windows.data();
-  Expected<Tensor> tokens = codec.encode(view);
-  if (!tokens) return tokens.error();
+  Expected<Tensor> encoded = codec.encode(view);
+  if (!encoded) return encoded.error();
+  Expected<Tensor> tokens = first_stream_columns(*encoded, stream_tokens(all_streams, kept));
   Expected<Tensor> decoded = codec.decode(tokens->view());
   if (!decoded) return decoded.error();
   denormalise_features(windows, model.mean, model.std);
@@ -90,18 +98,12 @@ Expected<CodecEvaluation> evaluate_codec_on_windows(const ModelFile& model, cons
     out.mean_angle_degrees += out.angle_degrees[j] / static_cast<double>(joints.size());
     out.mean_position_cm += out.position_cm[j] / static_cast<double>(joints.size());
   }
-  out.codebook_size = codec.codebook_size();
-  std::vector<double> counts(static_cast<std::size_t>(out.codebook_size), 0.0);
-  for (std::int32_t t : tokens->i32)
-    if (t >= 0 && t < out.codebook_size) counts[static_cast<std::size_t>(t)] += 1.0;
-  double entropy = 0;
-  for (double c : counts) {
-    if (c == 0) continue;
-    ++out.codes_used;
-    const double q = c / static_cast<double>(tokens->i32.size());
-    entropy -= q * std::log(q);
-  }
-  out.perplexity = std::exp(entropy);
+  const TokenStreams used(all_streams.begin(), all_streams.begin() + kept);
+  const std::vector<StreamCodeUsage> usage = stream_code_usage(used, tokens->view());
+  for (std::size_t k = 0; k < usage.size(); ++k) out.streams.push_back({used[k], usage[k].codes_used, usage[k].perplexity});
+  out.codebook_size = used.front().codebook_size;
+  out.codes_used = usage.front().codes_used;
+  out.perplexity = usage.front().perplexity;
   return out;
 }
 
@@ -109,9 +111,14 @@ std::string evaluation_json(const CodecEvaluation& e) {
   nlohmann::json per_joint = nlohmann::json::array();
   for (std::size_t j = 0; j < e.joints.size(); ++j)
     per_joint.push_back({{"joint", e.joints[j]}, {"angle_degrees", e.angle_degrees[j]}, {"position_cm", e.position_cm[j]}});
-  const nlohmann::json out = {{"windows", e.windows}, {"mean_angle_degrees", e.mean_angle_degrees},
+  nlohmann::json out = {{"windows", e.windows}, {"mean_angle_degrees", e.mean_angle_degrees},
                               {"mean_position_cm", e.mean_position_cm}, {"codes_used", e.codes_used},
                               {"codebook_size", e.codebook_size}, {"perplexity", e.perplexity}, {"joints", per_joint}};
+  nlohmann::json streams = nlohmann::json::array();
+  for (const CodecEvaluation::Stream& s : e.streams)
+    streams.push_back({{"name", s.stream.name}, {"codebook_size", s.stream.codebook_size},
+                       {"tokens_per_window", s.stream.tokens_per_window}, {"codes_used", s.codes_used}, {"perplexity", s.perplexity}});
+  out["streams"] = streams;
   return json_text(out, 1) + "\n";
 }
 

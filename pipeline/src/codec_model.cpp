@@ -38,6 +38,7 @@ ModelFile describe_model(const std::string& codec_name, const Codec& codec, cons
   model.feature_size = data.features;
   model.tokens_per_window = codec.tokens_per_window();
   model.codebook_size = codec.codebook_size();
+  model.streams = codec.streams();
   model.dataset_options = data.options;
   model.joints = data.joints;
   model.skeleton_bvh = data.skeleton_bvh;
@@ -95,7 +96,8 @@ Expected<std::unique_ptr<Codec>> codec_from_model(const ModelFile& model, const 
   if (!codec) return file_error(model_path, codec.error().message);
   std::istringstream state(model.state);
   if (Status s = (*codec)->load(state); !s) return file_error(model_path, "cannot load the codec state: " + s.error().message);
-  if ((*codec)->tokens_per_window() != model.tokens_per_window || (*codec)->codebook_size() != model.codebook_size)
+  if ((*codec)->tokens_per_window() != model.tokens_per_window || (*codec)->codebook_size() != model.codebook_size ||
+      (*codec)->streams() != model.streams)
     return file_error(model_path, "the codec's shape does not match the model file's header");
   return codec;
 }

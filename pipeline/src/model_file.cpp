@@ -7,6 +7,7 @@
 #include <cstring>
 
 #include "section_file.hpp"
+#include "stream_json.hpp"
 
 namespace bvhtok {
 inline namespace pipeline {
@@ -22,12 +23,14 @@ std::string floats_to_bytes(const std::vector<float>& v) {
 }  // namespace
 
 Status write_model_file(const std::string& path, const ModelFile& model) {
-  const nlohmann::json header = {
+  nlohmann::json header = {
       {"codec", model.codec},           {"codec_config", model.codec_config},
       {"window_frames", model.window_frames}, {"feature_size", model.feature_size},
       {"tokens_per_window", model.tokens_per_window}, {"codebook_size", model.codebook_size},
       {"dataset_options", model.dataset_options}, {"joints", model.joints},
       {"trained_steps", model.trained_steps}};
+  header["streams"] = detail::streams_json(model.streams.empty() ? single_stream(model.codebook_size, model.tokens_per_window)
+                                                                 : model.streams);
   detail::SectionWriter out(kMagic, kModelFileVersion);
   out.section(json_text(header));
   out.section(model.skeleton_bvh);
@@ -61,6 +64,9 @@ Expected<ModelFile> read_model_file(const std::string& path) {
     model.dataset_options = header.at("dataset_options").get<std::string>();
     model.joints = header.at("joints").get<std::vector<std::string>>();
     model.trained_steps = header.contains("trained_steps") ? whole_number<long>(header.at("trained_steps"), 0) : 0L;
+    Expected<TokenStreams> streams = detail::streams_from_header(header, model.codebook_size, model.tokens_per_window);
+    if (!streams) return fail("inconsistent: " + streams.error().message);
+    model.streams = std::move(*streams);
   } catch (const nlohmann::json::exception& e) {
     return fail(std::string("malformed header: ") + e.what());
   }

@@ -8,6 +8,7 @@
 
 #include "bvhtok/skeleton/bvh_reader.hpp"
 #include "section_file.hpp"
+#include "stream_json.hpp"
 
 namespace bvhtok {
 inline namespace pipeline {
@@ -35,7 +36,7 @@ Expected<FileFingerprint> fingerprint_file(const std::string& path) {
 
 Status write_prior_file(const std::string& path, const PriorFile& prior) {
   const PriorShape& s = prior.shape;
-  const nlohmann::json header = {
+  nlohmann::json header = {
       {"prior", prior.prior},
       {"prior_config", prior.prior_config},
       {"window_frames", s.window_frames},
@@ -51,6 +52,7 @@ Status write_prior_file(const std::string& path, const PriorFile& prior) {
       {"codec_fnv1a64", prior.codec_file.hash},
       {"codec_bytes", prior.codec_file.bytes},
       {"trained_steps", prior.trained_steps}};
+  header["streams"] = detail::streams_json(s.streams.empty() ? single_stream(s.codebook_size, s.tokens_per_window) : s.streams);
   detail::SectionWriter out(kMagic, kPriorFileVersion);
   out.section(json_text(header));
   out.section(json_text(nlohmann::json(prior.vocabulary)));
@@ -79,6 +81,9 @@ Expected<PriorFile> read_prior_file(const std::string& path) {
     s.audio_samples_per_window = whole_number<int>(h.at("audio_samples_per_window"));
     s.vocabulary_size = whole_number<int>(h.at("vocabulary_size"));
     s.word_vector_size = whole_number<int>(h.at("word_vector_size"));
+    Expected<TokenStreams> streams = detail::streams_from_header(h, s.codebook_size, s.tokens_per_window);
+    if (!streams) return file_error(path, "inconsistent: " + streams.error().message);
+    s.streams = std::move(*streams);
     prior.fps = h.at("fps").get<double>();
     prior.audio_rate = whole_number<int>(h.at("audio_rate"));
     prior.codec = h.at("codec").get<std::string>();

@@ -227,6 +227,7 @@ Status check_prior_config(const PriorTrainRequest& request, const ModelFile& mod
   shape.window_frames = model.window_frames;
   shape.tokens_per_window = codec.tokens_per_window();
   shape.codebook_size = codec.codebook_size();
+  shape.streams = codec.streams();
   shape.vocabulary_size = 1;
   Expected<std::unique_ptr<Prior>> prior = entry->create(request.config_yaml, shape);
   return prior ? Status{} : Status{prior.error()};
@@ -283,6 +284,7 @@ Expected<PriorFile> train_prior_model(const PriorTrainRequest& request,
   shape.window_frames = data->frames;
   shape.tokens_per_window = data->tokens;
   shape.codebook_size = (*codec)->codebook_size();
+  shape.streams = (*codec)->streams();
   shape.audio_samples_per_window = data->samples;
   shape.vocabulary_size = static_cast<int>(data->vocabulary.size());
 

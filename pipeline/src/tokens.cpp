@@ -11,6 +11,7 @@
 #include "bvhtok/motion/dataset_reader.hpp"
 #include "bvhtok/base/files.hpp"
 #include "bvhtok/skeleton/bvh_reader.hpp"
+#include "stream_json.hpp"
 
 namespace bvhtok {
 inline namespace pipeline {
@@ -18,8 +19,10 @@ inline namespace pipeline {
 using nlohmann::json;
 
 std::uint32_t model_identity(const ModelFile& model) {
-  const std::string text = json_text(json({model.codec, model.codec_config, model.window_frames, model.feature_size,
-                                           model.tokens_per_window, model.codebook_size, model.dataset_options, model.joints}));
+  json identity = {model.codec, model.codec_config, model.window_frames, model.feature_size,
+                   model.tokens_per_window, model.codebook_size, model.dataset_options, model.joints};
+  if (model.streams.size() > 1) identity.push_back(detail::streams_json(model.streams));  // single-stream identities are unchanged
+  const std::string text = json_text(identity);
   return static_cast<std::uint32_t>(crc32(0L, reinterpret_cast<const Bytef*>(text.data()), static_cast<uInt>(text.size())));
 }
 
@@ -28,10 +31,11 @@ Status write_token_file(const std::string& path, const TokenFile& t) {
   for (std::size_t w = 0; w < t.start_frames.size(); ++w)
     windows.push_back(std::vector<std::int32_t>(t.tokens.begin() + static_cast<std::ptrdiff_t>(w * static_cast<std::size_t>(t.tokens_per_window)),
                                                 t.tokens.begin() + static_cast<std::ptrdiff_t>((w + 1) * static_cast<std::size_t>(t.tokens_per_window))));
-  const json doc = {{"format", "bvhtok-tokens"}, {"version", 1}, {"source", t.source}, {"codec", t.codec},
+  json doc = {{"format", "bvhtok-tokens"}, {"version", kTokenFileVersion}, {"source", t.source}, {"codec", t.codec},
                     {"model_id", t.model_crc}, {"fps", t.fps}, {"window", t.window}, {"step", t.step},
                     {"frames", t.frames}, {"tokens_per_window", t.tokens_per_window},
                     {"start_frames", t.start_frames}, {"tokens", windows}};
+  if (!t.streams.empty()) doc["streams"] = detail::streams_json(t.streams);
   return write_file_atomically(path, json_text(doc) + "\n");
 }
 
@@ -41,7 +45,10 @@ Expected<TokenFile> read_token_file(const std::string& path) {
   try {
     const json doc = json::parse(text);
     if (doc.value("format", "") != "bvhtok-tokens") return file_error(path, "not a bvhtok token file");
-    if (whole_number<int>(doc.at("version")) != 1) return file_error(path, "unsupported token file version");
+    const json& version = doc.at("version");
+    if (!is_whole_number(version, 1, kTokenFileVersion))
+      return file_error(path, "token file version " + json_text(version) + " is not one this bvhtok reads (1 to " +
+                                  std::to_string(kTokenFileVersion) + ")");
     TokenFile t;
     t.path = path;
     t.source = doc.at("source").get<std::string>();
@@ -55,6 +62,11 @@ Expected<TokenFile> read_token_file(const std::string& path) {
     t.step = whole_number<int>(doc.at("step"));
     t.frames = whole_number<int>(doc.at("frames"));
     t.tokens_per_window = whole_number<int>(doc.at("tokens_per_window"));
+    if (doc.contains("streams")) {  // without: the model's one stream (every version 1 file)
+      Expected<TokenStreams> streams = detail::streams_from_header(doc, -1, t.tokens_per_window);
+      if (!streams) return file_error(path, streams.error().message);
+      t.streams = std::move(*streams);
+    }
     for (const json& start : doc.at("start_frames")) {
       if (!is_whole_number(start, 0, 2147483647))
         return file_error(path, "a start frame is " + json_text(start) + ", not a whole number from 0 to 2147483647");
@@ -92,7 +104,28 @@ Expected<TokenFile> read_token_file(const std::string& path) {
   }
 }
 
-Expected<TokenFile> tokenize_bvh(const std::string& bvh_path, const ModelFile& model, const Codec& codec) {
+Expected<int> parse_stream_range(const std::string& text, const TokenStreams& streams) {
+  const int count = static_cast<int>(streams.size());
+  if (text == "all") return count;
+  int last = -1;
+  std::size_t used = 0;
+  if (text.rfind("0..", 0) == 0 && text.size() > 3 && text.size() < 9 &&
+      text.find_first_not_of("0123456789", 3) == std::string::npos)
+    last = std::stoi(text.substr(3), &used);
+  if (last < 0 || last >= count)
+    return general_error("--streams '" + text + "' is not 0..K with K from 0 to " + std::to_string(count - 1) + ", or all (the model has " +
+                         describe_streams(streams) + ")");
+  return last + 1;
+}
+
+Expected<TokenFile> tokenize_bvh(const std::string& bvh_path, const ModelFile& model, const Codec& codec, int streams) {
+  const int stream_count = static_cast<int>(model.streams.size());
+  const int kept = streams < 0 ? stream_count : streams;
+  if (kept < 1 || kept > stream_count)
+    return general_error("cannot keep " + std::to_string(kept) + " of the model's " + describe_streams(model.streams));
+  if (kept < stream_count && !codec.decodes_stream_prefixes())
+    return general_error("codec '" + model.codec + "' decodes only all of its " + describe_streams(model.streams) +
+                         ": tokenizing fewer would give tokens nothing can decode");
   Expected<DatasetOptions> options = dataset_options_from_json(model.dataset_options);
   if (!options) return file_error(bvh_path, options.error().message);
   Expected<CleanedFeatures> clean = clean_features(bvh_path, *options);
@@ -119,7 +152,8 @@ Expected<TokenFile> tokenize_bvh(const std::string& bvh_path, const ModelFile& m
   out.window = window;
   out.step = step;
   out.frames = clean->frames;
-  out.tokens_per_window = model.tokens_per_window;
+  out.streams.assign(model.streams.begin(), model.streams.begin() + kept);
+  out.tokens_per_window = stream_tokens(out.streams);
   for (long long s = 0; s + window <= clean->frames; s += step) out.start_frames.push_back(static_cast<int>(s));
   if (out.start_frames.back() + window < clean->frames) out.start_frames.push_back(clean->frames - window);
   const std::size_t size = static_cast<std::size_t>(window) * static_cast<std::size_t>(model.feature_size);
@@ -133,25 +167,36 @@ Expected<TokenFile> tokenize_bvh(const std::string& bvh_path, const ModelFile& m
   view.data = windows.data();
   Expected<Tensor> tokens = codec.encode(view);
   if (!tokens) return file_error(bvh_path, tokens.error().message);
-  out.tokens = tokens->i32;
+  const std::size_t all = static_cast<std::size_t>(model.tokens_per_window), keep = static_cast<std::size_t>(out.tokens_per_window);
+  out.tokens.reserve(out.start_frames.size() * keep);
+  for (std::size_t w = 0; w < out.start_frames.size(); ++w)  // the first streams are each row's first columns
+    out.tokens.insert(out.tokens.end(), tokens->i32.begin() + static_cast<std::ptrdiff_t>(w * all),
+                      tokens->i32.begin() + static_cast<std::ptrdiff_t>(w * all + keep));
   return out;
 }
 
 Expected<Bvh> decode_tokens(const TokenFile& tokens, const ModelFile& model, const Codec& codec) {
   const std::string& token_file = tokens.path.empty() ? tokens.source : tokens.path;
-  if (tokens.model_crc != model_identity(model) || tokens.tokens_per_window != model.tokens_per_window)
+  if (tokens.model_crc != model_identity(model))
     return file_error(token_file, "these tokens were made by another model (codec '" + tokens.codec + "', from " + tokens.source + ")");
+  const TokenStreams& streams = tokens.streams.empty() ? model.streams : tokens.streams;
+  if (streams.size() > model.streams.size() || !std::equal(streams.begin(), streams.end(), model.streams.begin()) ||
+      stream_tokens(streams) != tokens.tokens_per_window)
+    return file_error(token_file, "its " + describe_streams(streams) + " are not the first streams of the model's " +
+                                      describe_streams(model.streams));
+  if (streams.size() < model.streams.size() && !codec.decodes_stream_prefixes())
+    return file_error(token_file, "holds " + std::to_string(streams.size()) + " of the " + std::to_string(model.streams.size()) +
+                                      " streams, and codec '" + model.codec + "' decodes only all of them");
   Expected<DatasetOptions> options = dataset_options_from_json(model.dataset_options);
   if (!options) return options.error();
   if (tokens.window != model.window_frames || std::abs(tokens.fps - options->windows.fps) > 1e-9 * options->windows.fps)
     return file_error(token_file, "the tokens are windows of " + std::to_string(tokens.window) + " frames at " + json_text(tokens.fps) +
                                       " fps, but the model's are " + std::to_string(model.window_frames) + " frames at " +
                                       json_text(options->windows.fps) + " fps");
-  for (std::size_t i = 0; i < tokens.tokens.size(); ++i)
-    if (tokens.tokens[i] < 0 || tokens.tokens[i] >= model.codebook_size)
-      return file_error(token_file, "window " + std::to_string(i / static_cast<std::size_t>(tokens.tokens_per_window)) + " holds token " +
-                                        std::to_string(tokens.tokens[i]) + ", outside the model's codebook of " +
-                                        std::to_string(model.codebook_size));
+  if (Status s = check_stream_tokens(streams, tokens.tokens.data(), static_cast<std::int64_t>(tokens.start_frames.size()),
+                                     tokens.tokens_per_window);
+      !s)
+    return file_error(token_file, s.error().message);
   Tensor indices = Tensor::ints({static_cast<std::int64_t>(tokens.start_frames.size()), tokens.tokens_per_window});
   indices.i32 = tokens.tokens;
   Expected<Tensor> windows = codec.decode(indices.view());

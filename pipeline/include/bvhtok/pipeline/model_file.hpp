@@ -10,20 +10,22 @@
 #include <vector>
 
 #include "bvhtok/base/error.hpp"
+#include "bvhtok/plugins/token_streams.hpp"
 
 namespace bvhtok {
 inline namespace pipeline {
 
 /// Version of the model file layout written by write_model_file.
-constexpr std::uint32_t kModelFileVersion = 2;  // 2 added the training state section
+constexpr std::uint32_t kModelFileVersion = 3;  // 2 added the training state section, 3 the token streams
 
 struct ModelFile {
   std::string codec;              ///< registered codec name ("kmeans", "vqvae", ...)
   std::string codec_config;       ///< the codec's complete YAML config
   int window_frames = 0;          ///< T
   int feature_size = 0;           ///< P
-  int tokens_per_window = 0;
-  int codebook_size = 0;
+  int tokens_per_window = 0;      ///< every stream's together
+  int codebook_size = 0;          ///< the largest stream's
+  TokenStreams streams;           ///< the codec's token streams (one in files before version 3)
   std::string dataset_options;    ///< JSON: the "options" of the training dataset's index.json
   std::vector<std::string> joints;///< feature joint order
   std::string skeleton_bvh;       ///< the cleaned skeleton as BVH text (0 frames)

@@ -15,7 +15,7 @@ namespace bvhtok {
 inline namespace pipeline {
 
 /// Version of the prior file layout written by write_prior_file.
-constexpr std::uint32_t kPriorFileVersion = 1;
+constexpr std::uint32_t kPriorFileVersion = 2;  // 2 added the token streams to the header
 
 /// Identifies a file by content: a 64-bit FNV-1a hash and the size of all its bytes. (Not CRC-32:
 /// model files end with the CRC-32 of what precedes it, and the CRC-32 of such a file is the same

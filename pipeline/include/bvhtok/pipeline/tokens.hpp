@@ -22,9 +22,10 @@ struct TokenFile {
   double fps = 0;
   int window = 0, step = 0;         ///< frames
   int frames = 0;                   ///< frames of the cleaned clip
-  int tokens_per_window = 0;
+  int tokens_per_window = 0;        ///< every stream's together
+  TokenStreams streams;             ///< the first streams of the model's codec (all, unless tokenized with fewer); empty: the model's one stream
   std::vector<int> start_frames;    ///< one per window
-  std::vector<std::int32_t> tokens; ///< windows x tokens_per_window
+  std::vector<std::int32_t> tokens; ///< windows x tokens_per_window, the streams side by side (stream 0's first)
 };
 
 /// A value identifying a model's configuration (codec, config, shapes, dataset options, joints).
@@ -35,11 +36,20 @@ Status write_token_file(const std::string& path, const TokenFile& tokens);
 /// windows lie inside the clip, and the clip is within kMaxClipFrames (base/limits.hpp).
 Expected<TokenFile> read_token_file(const std::string& path);
 
-/// Cleans `bvh_path` as the model's dataset was cleaned, cuts windows every `step` frames (plus one
-/// window ending at the last frame, so every frame is covered), normalises and encodes them.
-Expected<TokenFile> tokenize_bvh(const std::string& bvh_path, const ModelFile& model, const Codec& codec);
+/// Version of the token file written by write_token_file (2 added the token streams).
+constexpr int kTokenFileVersion = 2;
 
-/// Decodes the windows, undoes the normalisation, blends overlapping windows (each frame is the
+/// Cleans `bvh_path` as the model's dataset was cleaned, cuts windows every `step` frames (plus one
+/// window ending at the last frame, so every frame is covered), normalises and encodes them. With
+/// `streams` >= 1, only the first `streams` token streams are kept (residual layers: a coarser
+/// motion); that needs a codec that decodes stream prefixes. Negative: every stream.
+Expected<TokenFile> tokenize_bvh(const std::string& bvh_path, const ModelFile& model, const Codec& codec, int streams = -1);
+
+/// How many leading streams a `--streams` value names: "0..K" is streams 0 to K (K + 1 of them), "all"
+/// every one. Errors name the value and the model's streams.
+Expected<int> parse_stream_range(const std::string& text, const TokenStreams& streams);
+
+/// Decodes the windows (any prefix of the streams, where the codec decodes prefixes), undoes the normalisation, blends overlapping windows (each frame is the
 /// weighted mean of the windows covering it, weights rising linearly from a window's edges to its
 /// middle; 6D rotations re-orthonormalised) and writes the motion on the model's skeleton.
 Expected<Bvh> decode_tokens(const TokenFile& tokens, const ModelFile& model, const Codec& codec);

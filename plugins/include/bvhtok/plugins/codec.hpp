@@ -2,7 +2,8 @@
 // indices and back (the VQ-VAE of the seed paper is one; FSQ another; plugins add more).
 //
 // Shapes: windows are float32 (N, T, P) — N windows of T frames of P features, normalised with the
-// dataset's mean and std; indices are int32 (N, tokens_per_window()), each in [0, codebook_size()).
+// dataset's mean and std; indices are int32 (N, tokens_per_window()), the codec's token streams side
+// by side (token_streams.hpp), each token inside its stream's codebook.
 // A codec is created from its YAML config by a factory registered under its name (registry.hpp).
 #pragma once
 
@@ -10,8 +11,10 @@
 #include <iosfwd>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "bvhtok/plugins/tensor.hpp"
+#include "bvhtok/plugins/token_streams.hpp"
 #include "bvhtok/plugins/training.hpp"
 #include "bvhtok/base/error.hpp"
 
@@ -21,7 +24,7 @@ inline namespace plugins {
 /// Version of this interface (codec.hpp, prior.hpp, embedder.hpp, tensor.hpp, training.hpp, distributed.hpp,
 /// registry.hpp). A plugin built against another version is refused at load time, naming both versions. Bump
 /// on any change to these headers.
-constexpr int kPluginInterfaceVersion = 5;  // 3 added priors, 4 motion embedders, 5 one TrainOptions for all kinds
+constexpr int kPluginInterfaceVersion = 6;  // 3 added priors, 4 motion embedders, 5 one TrainOptions for all kinds, 6 token streams
 
 /// Training data handed to a codec: normalised windows, split into training and validation sets.
 /// In a distributed run (options.distributed) each rank holds a shard: window t of the whole
@@ -34,12 +37,19 @@ struct CodecTrainingData {
   std::int64_t validation_total = -1;  ///< the same for validation
 };
 
+/// How one token stream's codes were used in a training step's batch.
+struct StreamUsage {
+  double perplexity = 0;  ///< exp(entropy) of the stream's code usage
+  int codes_used = 0;     ///< distinct codes of the stream in the batch
+};
+
 /// What a codec reports while it trains (a progress line is drawn from it).
 struct CodecTrainProgress {
   long step = 0, steps = 0;
   double loss = 0, reconstruction = 0;  ///< training loss and its reconstruction part
-  double perplexity = 0;                ///< exp(entropy) of code usage
-  int codes_used = 0;                   ///< distinct codes used in the step's batch
+  double perplexity = 0;                ///< exp(entropy) of code usage (stream 0's in a multi-stream codec)
+  int codes_used = 0;                   ///< distinct codes used in the step's batch (stream 0's)
+  std::vector<StreamUsage> streams;     ///< per token stream of a multi-stream codec; may be empty for one stream
   int resets = 0;                       ///< dead codes reset in the step
   double communication_seconds = 0;     ///< time spent exchanging with the other ranks so far (0 on one process)
   /// Reconstruction loss on the validation windows, measured now and then; negative when not
@@ -57,14 +67,21 @@ class Codec {
   /// T and P of the windows it takes.
   virtual int window_frames() const = 0;
   virtual int feature_size() const = 0;
+  /// Tokens of one window, every stream's together.
   virtual int tokens_per_window() const = 0;
+  /// The codebook of a single-stream codec; the largest stream's for several.
   virtual int codebook_size() const = 0;
+  /// The token streams, side by side in the indices; one for a single-codebook codec.
+  virtual TokenStreams streams() const { return single_stream(codebook_size(), tokens_per_window()); }
+  /// Whether decode() also takes the first s streams alone (s >= 1): residual layers, coarse to fine.
+  virtual bool decodes_stream_prefixes() const { return false; }
 
   virtual Status train(const CodecTrainingData& data, const TrainOptions& options,
                        const std::function<void(const CodecTrainProgress&)>& progress) = 0;
   /// float32 (N, T, P) -> int32 (N, tokens_per_window()).
   virtual Expected<Tensor> encode(const TensorView& windows) const = 0;
-  /// int32 (N, tokens_per_window()) -> float32 (N, T, P).
+  /// int32 (N, tokens_per_window()) -> float32 (N, T, P); where decodes_stream_prefixes(), also
+  /// int32 (N, stream_tokens(streams(), s)) for the first s streams.
   virtual Expected<Tensor> decode(const TensorView& indices) const = 0;
 
   /// The learned state (weights), written after the config by the model file (data-spec/model.md).

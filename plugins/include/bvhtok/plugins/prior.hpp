@@ -17,6 +17,7 @@
 #include <string>
 
 #include "bvhtok/plugins/tensor.hpp"
+#include "bvhtok/plugins/token_streams.hpp"
 #include "bvhtok/plugins/training.hpp"
 #include "bvhtok/base/error.hpp"
 
@@ -26,8 +27,11 @@ inline namespace plugins {
 /// The sizes a prior is built for (fixed by the codec and the dataset it is trained on).
 struct PriorShape {
   int window_frames = 64;               ///< T
-  int tokens_per_window = 16;           ///< K
-  int codebook_size = 0;                ///< token values are in [0, codebook_size)
+  int tokens_per_window = 16;           ///< K, every stream's together
+  int codebook_size = 0;                ///< token values are in [0, codebook_size) (the largest stream's codebook)
+  /// The codec's token streams (token_streams.hpp), side by side in a window's K tokens; empty: one
+  /// stream of codebook_size x tokens_per_window.
+  TokenStreams streams;
   int audio_samples_per_window = 51200; ///< S
   int vocabulary_size = 0;              ///< V: word ids 1..V are known words, V + 1 is "unknown word"
   int word_vector_size = 0;             ///< dimension of the given word vectors; 0: embeddings are learned from scratch
@@ -67,7 +71,8 @@ struct PriorSampleOptions {
   double temperature = 1.0;  ///< logits are divided by it before the softmax; > 0
   std::uint64_t seed = 0;    ///< the same seed, condition and options give the same tokens
   /// Optional int32 (N, M), M < K: the first M tokens of each window are these (not sampled); the
-  /// rest are sampled after them (how a window continues the previous one).
+  /// rest are sampled after them (how a window continues the previous one). With S aligned streams,
+  /// int32 (N, S x M): the first M tokens of every stream, stream 0's first.
   TensorView given;
   bool keep_logits = false;  ///< also return the logits every token was drawn from
   /// Compute threads (0: leave the library's setting). Sampling is many small steps, which one
@@ -77,7 +82,7 @@ struct PriorSampleOptions {
 
 struct PriorSample {
   Tensor tokens;  ///< int32 (N, K)
-  Tensor logits;  ///< float32 (N, K, codebook_size) before temperature and top-k; empty unless keep_logits
+  Tensor logits;  ///< float32 (N, K, codebook_size) before temperature and top-k (beyond a smaller stream's codebook: -inf); empty unless keep_logits
 };
 
 /// Negative log-likelihood and accuracy of a prior on windows with known tokens.
