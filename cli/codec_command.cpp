@@ -101,8 +101,11 @@ int run_tokenize(const ModelFlags& flags) {
   TokenFile tokens;
   if (!value_or_report(tokenize_bvh(flags.input, model, *codec, streams), tokens)) return kExitInputError;
   if (!ok_or_report(write_token_file(flags.output, tokens))) return kExitOutputError;
-  std::printf("%s: %zu windows x %d tokens (%d frames at %g fps; %s)\n", flags.output.c_str(), tokens.start_frames.size(),
-              tokens.tokens_per_window, tokens.frames, tokens.fps, describe_streams(tokens.streams).c_str());
+  const std::string streams_kept = tokens.streams.size() > 1 || model.streams.size() > 1
+                                       ? "; " + describe_streams(tokens.streams) + " of " + std::to_string(model.streams.size())
+                                       : "";
+  std::printf("%s: %zu windows x %d tokens (%d frames at %g fps%s)\n", flags.output.c_str(), tokens.start_frames.size(),
+              tokens.tokens_per_window, tokens.frames, tokens.fps, streams_kept.c_str());
   return kExitOk;
 }
 

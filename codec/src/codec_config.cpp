@@ -23,7 +23,7 @@ Status validate(const CodecConfig& c, int window_frames) {
   const NetworkConfig& n = c.network;
   const TrainingConfig& t = c.training;
   for (const Status& s :
-       {check(c.quantizer == "vq" || c.quantizer == "fsq", "quantizer must be vq or fsq"),
+       {check(c.quantizer == "vq" || c.quantizer == "fsq" || c.quantizer == "rvq", "quantizer must be vq, fsq or rvq"),
         check(n.width >= 1 && n.width <= 8192, "network.width must be in [1, 8192]"),
         check(n.code_dim >= 1 && n.code_dim <= 4096, "network.code_dim must be in [1, 4096]"),
         check(n.downsample_steps >= 0 && n.downsample_steps <= 6, "network.downsample_steps must be in [0, 6]"),
@@ -41,6 +41,9 @@ Status validate(const CodecConfig& c, int window_frames) {
         check(c.vq.dead_fraction >= 0 && c.vq.dead_fraction < 1, "vq.dead_fraction must be in [0, 1)"),
         check(!c.fsq.levels.empty() && c.fsq.levels.size() <= 8, "fsq.levels must hold 1 to 8 numbers"),
         check(c.codebook_size() >= 2 && c.codebook_size() <= 65536, "the codebook (product of fsq.levels) must be in [2, 65536]"),
+        check(c.residual.layers >= 1 && c.residual.layers <= 64, "residual.layers must be in [1, 64]"),
+        check(c.residual.dropout_probability >= 0 && c.residual.dropout_probability <= 1,
+              "residual.dropout_probability must be in [0, 1]"),
         check(t.batch_size >= 1 && t.batch_size <= 65536, "training.batch_size must be in [1, 65536]"),
         check(t.learning_rate > 0, "training.learning_rate must be > 0"),
         check(t.beta1 >= 0 && t.beta1 < 1 && t.beta2 >= 0 && t.beta2 < 1, "training.beta1/beta2 must be in [0, 1)"),
@@ -57,7 +60,7 @@ Status validate(const CodecConfig& c, int window_frames) {
 }  // namespace
 
 int CodecConfig::codebook_size() const {
-  if (quantizer == "vq") return vq.codebook_size;
+  if (quantizer == "vq" || quantizer == "rvq") return vq.codebook_size;
   long product = 1;
   for (int level : fsq.levels) product = level > 0 && product <= (1L << 30) ? product * level : 0;
   return product > (1L << 30) ? 0 : static_cast<int>(product);
@@ -68,7 +71,7 @@ Expected<CodecConfig> parse_codec_config(const std::string& yaml, const std::str
   CodecConfig c;
   c.quantizer = quantizer;
   const bool upper_body = feature_size / 6 <= kUpperBodyJoints;
-  c.vq.codebook_size = upper_body ? 128 : 1024;
+  c.vq.codebook_size = quantizer == "rvq" ? 512 : upper_body ? 128 : 1024;  // rvq: MoMask's 512 per layer
   c.fsq.levels = upper_body ? std::vector<int>{5, 5, 5} : std::vector<int>{8, 5, 5, 5};
   try {
     const YAML::Node root = YAML::Load(yaml);
@@ -85,6 +88,7 @@ Expected<CodecConfig> parse_codec_config(const std::string& yaml, const std::str
                   {"laplace_epsilon", into(v.laplace_epsilon)}, {"commitment", into(v.commitment)}, {"init", into(v.init)},
                   {"reset_dead_codes", into(v.reset_dead_codes)}, {"dead_fraction", into(v.dead_fraction)}}},
           {"fsq", {{"levels", into(c.fsq.levels)}}},
+          {"residual", {{"layers", into(c.residual.layers)}, {"dropout_probability", into(c.residual.dropout_probability)}}},
           {"training", {{"batch_size", into(t.batch_size)}, {"learning_rate", into(t.learning_rate)}, {"beta1", into(t.beta1)},
                         {"beta2", into(t.beta2)}, {"weight_decay", into(t.weight_decay)}, {"warmup_steps", into(t.warmup_steps)},
                         {"velocity_weight", into(t.velocity_weight)}, {"validate_every", into(t.validate_every)}}}};
@@ -99,7 +103,7 @@ Expected<CodecConfig> parse_codec_config(const std::string& yaml, const std::str
         }
         const auto section = sections.find(key);
         if (section == sections.end())
-          return config_error(item.first.Mark(), "unknown key '" + key + "' (known: quantizer, network, vq, fsq, training)");
+          return config_error(item.first.Mark(), "unknown key '" + key + "' (known: quantizer, network, vq, fsq, residual, training)");
         if (Status s = config::read_section(kConfigName, item.second, key, section->second); !s) return s.error();
       }
     }
@@ -116,7 +120,7 @@ std::string codec_config_yaml(const CodecConfig& c) {
       << "network:\n  width: " << c.network.width << "\n  code_dim: " << c.network.code_dim
       << "\n  downsample_steps: " << c.network.downsample_steps << "\n  residual_depth: " << c.network.residual_depth
       << "\n  dilation_growth: " << c.network.dilation_growth << "\n";
-  if (c.quantizer == "vq")
+  if (c.quantizer == "vq" || c.quantizer == "rvq")
     out << "vq:\n  codebook_size: " << c.vq.codebook_size << "\n  ema_decay: " << number(c.vq.ema_decay)
         << "\n  laplace_epsilon: " << number(c.vq.laplace_epsilon) << "\n  commitment: " << number(c.vq.commitment) << "\n  init: " << c.vq.init
         << "\n  reset_dead_codes: " << (c.vq.reset_dead_codes ? "true" : "false") << "\n  dead_fraction: " << number(c.vq.dead_fraction)
@@ -126,6 +130,8 @@ std::string codec_config_yaml(const CodecConfig& c) {
     for (std::size_t i = 0; i < c.fsq.levels.size(); ++i) out << (i ? ", " : "") << c.fsq.levels[i];
     out << "]\n";
   }
+  if (c.quantizer == "rvq")
+    out << "residual:\n  layers: " << c.residual.layers << "\n  dropout_probability: " << number(c.residual.dropout_probability) << "\n";
   const TrainingConfig& t = c.training;
   out << "training:\n  batch_size: " << t.batch_size << "\n  learning_rate: " << number(t.learning_rate) << "\n  beta1: " << number(t.beta1)
       << "\n  beta2: " << number(t.beta2) << "\n  weight_decay: " << number(t.weight_decay) << "\n  warmup_steps: " << t.warmup_steps

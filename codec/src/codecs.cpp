@@ -6,8 +6,8 @@ namespace bvhtok::codec {
 
 Expected<std::unique_ptr<Codec>> create_codec(const std::string& name, const std::string& config_yaml, int window_frames,
                                               int feature_size) {
-  const std::string quantizer = name == "vqvae" ? "vq" : name == "fsq" ? "fsq" : "";
-  if (quantizer.empty()) return general_error("no built-in torch codec named '" + name + "' (vqvae, fsq)");
+  const std::string quantizer = name == "vqvae" ? "vq" : name == "fsq" ? "fsq" : name == "rvq" ? "rvq" : "";
+  if (quantizer.empty()) return general_error("no built-in torch codec named '" + name + "' (vqvae, fsq, rvq)");
   if (window_frames < 1 || feature_size < 1)
     return general_error("windows of " + std::to_string(window_frames) + " x " + std::to_string(feature_size) + " features");
   Expected<CodecConfig> config = parse_codec_config(config_yaml, quantizer, window_frames, feature_size);
@@ -25,6 +25,10 @@ void register_codecs(PluginRegistrar& registrar) {
                        [](const std::string& yaml, int t, int p) { return create_codec("vqvae", yaml, t, p); }, ""});
   registrar.add_codec({"fsq", "The same networks with finite scalar quantization: no codebook to collapse (libtorch)",
                        [](const std::string& yaml, int t, int p) { return create_codec("fsq", yaml, t, p); }, ""});
+  registrar.add_codec({"rvq",
+                       "The same networks with residual VQ: 6 layers of 512-code EMA codebooks, quantizer dropout; each "
+                       "layer a token stream, any first layers decode (MoMask) (libtorch)",
+                       [](const std::string& yaml, int t, int p) { return create_codec("rvq", yaml, t, p); }, ""});
 }
 
 }  // namespace bvhtok::codec

@@ -66,7 +66,8 @@ int VectorQuantizerImpl::reset_dead(const torch::Tensor& flat, std::mt19937_64& 
 }
 
 Quantized VectorQuantizerImpl::quantize(const torch::Tensor& z, bool training, std::mt19937_64& rng,
-                                        const BatchContext& batch) {
+                                        const BatchContextOf& batch_of) {
+  const BatchContext batch = batch_of ? batch_of(z) : BatchContext{};
   const torch::Tensor flat = flatten_latents(z);
   const torch::Tensor all = batch.all_latents.defined() ? batch.all_latents : flat.detach();
   Quantized out;
@@ -132,7 +133,7 @@ torch::Tensor ScalarQuantizerImpl::rounded(const torch::Tensor& z) {
   return straight_through / half_width_;
 }
 
-Quantized ScalarQuantizerImpl::quantize(const torch::Tensor& z, bool, std::mt19937_64&, const BatchContext&) {
+Quantized ScalarQuantizerImpl::quantize(const torch::Tensor& z, bool, std::mt19937_64&, const BatchContextOf&) {
   const torch::Tensor levels = rounded(project_in(z));
   Quantized out;
   out.latents = project_out(levels);
@@ -153,6 +154,53 @@ torch::Tensor ScalarQuantizerImpl::indices(const torch::Tensor& z) {
 torch::Tensor ScalarQuantizerImpl::dequantize(const torch::Tensor& indices) {
   const torch::Tensor digits = torch::remainder(torch::floor(indices.unsqueeze(1).to(torch::kFloat) / basis_), levels_);
   return project_out((digits - half_width_) / half_width_);
+}
+
+ResidualQuantizerImpl::ResidualQuantizerImpl(const ResidualConfig& residual, const VectorQuantizerConfig& layer, int code_dim)
+    : dropout_probability_(residual.dropout_probability) {
+  for (int q = 0; q < residual.layers; ++q)
+    layers_.push_back(register_module("layer" + std::to_string(q), std::make_shared<VectorQuantizerImpl>(layer, code_dim)));
+}
+
+Quantized ResidualQuantizerImpl::quantize(const torch::Tensor& z, bool training, std::mt19937_64& rng,
+                                          const BatchContextOf& batch) {
+  int used = layers();
+  if (training && dropout_probability_ > 0 && std::uniform_real_distribution<double>(0, 1)(rng) < dropout_probability_)
+    used = std::uniform_int_distribution<int>(1, layers())(rng);
+  torch::Tensor chosen_sum = torch::zeros_like(z), commitment = torch::zeros({});  // chosen_sum carries no gradient
+  std::vector<torch::Tensor> indices;
+  Quantized out;
+  for (int q = 0; q < used; ++q) {
+    // Layer q sees what the layers before it left; its commitment pulls z (through the residual) to the codes.
+    const torch::Tensor input = q == 0 ? z : z - chosen_sum;
+    const Quantized layer = layers_[static_cast<std::size_t>(q)]->quantize(input, training, rng, batch);
+    const torch::Tensor chosen = layer.latents.detach();  // the codes themselves (the straight-through value)
+    chosen_sum = chosen_sum + chosen;
+    commitment = commitment + layer.commitment;
+    indices.push_back(layer.indices);
+    out.resets += layer.resets;
+  }
+  out.latents = z + (chosen_sum - z).detach();  // straight-through: the gradient reaches z once
+  out.indices = torch::stack(indices, 1);       // (N, used, L)
+  out.commitment = commitment / used;
+  out.layers_used = used;
+  return out;
+}
+
+torch::Tensor ResidualQuantizerImpl::indices(const torch::Tensor& z) {
+  torch::Tensor residual = z;
+  std::vector<torch::Tensor> codes;
+  for (const auto& layer : layers_) {
+    codes.push_back(layer->indices(residual));
+    residual = residual - layer->dequantize(codes.back());
+  }
+  return torch::stack(codes, 1);  // (N, Q, L)
+}
+
+torch::Tensor ResidualQuantizerImpl::dequantize(const torch::Tensor& indices) {
+  torch::Tensor sum = layers_.front()->dequantize(indices.select(1, 0));
+  for (std::int64_t q = 1; q < indices.size(1); ++q) sum = sum + layers_[static_cast<std::size_t>(q)]->dequantize(indices.select(1, q));
+  return sum;  // (N, d, L)
 }
 
 }  // namespace bvhtok::codec

@@ -56,7 +56,7 @@ TorchCodec::BatchPart TorchCodec::sample_batch(const TensorView& windows, std::i
 TorchCodec::StepResult TorchCodec::train_step(const BatchPart& batch, double variance, torch_support::Collective& ranks) {
   run_.apply_learning_rate(config_.training.learning_rate);
 
-  auto whole_batch = [&](const torch::Tensor& z) {  // z (n, d, L)
+  const BatchContextOf whole_batch = [&](const torch::Tensor& z) {  // z (n, d, L)
     BatchContext context;
     if (ranks.distributed()) {
       // The latents of the whole batch, in batch order, on every rank (for initialisation and resets).
@@ -75,7 +75,11 @@ TorchCodec::StepResult TorchCodec::train_step(const BatchPart& batch, double var
   torch_support::sum_gradients(ranks, *net_);
   run_.optimizer->step();
   ++run_.step;
-  torch::Tensor counts = torch::bincount(out.indices.reshape({-1}), {}, codebook_size()).to(torch::kFloat);
+  const torch::Tensor per_stream = out.indices.reshape({out.indices.size(0), out.layers_used, out.indices.size(-1)});  // (n, used, L)
+  std::vector<torch::Tensor> stream_counts;
+  for (int q = 0; q < out.layers_used; ++q)
+    stream_counts.push_back(torch::bincount(per_stream.select(1, q).reshape({-1}), {}, codebook_size()).to(torch::kFloat));
+  torch::Tensor counts = torch::stack(stream_counts);  // (used, K)
   torch::Tensor totals = torch::stack({loss.detach(), out.reconstruction_loss.detach()});
   ranks.sum(std::vector<torch::Tensor>{counts, totals});
   return {totals[0].item<double>(), totals[1].item<double>(), counts, out.resets};
@@ -118,6 +122,7 @@ Status TorchCodec::train(const CodecTrainingData& data, const TrainOptions& opti
   if (validate)
     if (Status s = check_windows(data.validation, window_frames_, feature_size_, "validation windows"); !s) return s;
   double variance = 1;  // of the (normalised) training data, all ranks': the reconstruction loss is L1 / variance
+  std::vector<StreamUsage> usage(static_cast<std::size_t>(config_.streams()));
   torch_support::TrainingHooks<CodecTrainProgress> hooks;
   hooks.label = torch_support::training_label("training", options.distributed);
   hooks.weights = "codec (and codebook)";
@@ -133,10 +138,17 @@ Status TorchCodec::train(const CodecTrainingData& data, const TrainOptions& opti
     p.loss = r.loss;
     p.reconstruction = r.reconstruction;
     p.resets = r.resets;
-    const torch::Tensor counts = r.counts.to(torch::kDouble);
-    const torch::Tensor probability = counts / counts.sum();
-    p.perplexity = std::exp(-(probability * torch::log(probability.clamp_min(1e-12))).sum().item<double>());
-    p.codes_used = static_cast<int>((counts > 0).sum().item<std::int64_t>());
+    // Each stream's usage; a residual layer that quantizer dropout left out keeps its last figures.
+    for (std::int64_t q = 0; q < r.counts.size(0); ++q) {
+      const torch::Tensor counts = r.counts[q].to(torch::kDouble);
+      const torch::Tensor probability = counts / counts.sum();
+      StreamUsage& u = usage[static_cast<std::size_t>(q)];
+      u.perplexity = std::exp(-(probability * torch::log(probability.clamp_min(1e-12))).sum().item<double>());
+      u.codes_used = static_cast<int>((counts > 0).sum().item<std::int64_t>());
+    }
+    p.perplexity = usage.front().perplexity;
+    p.codes_used = usage.front().codes_used;
+    if (usage.size() > 1) p.streams = usage;
     return p;
   };
   hooks.validate_every = config_.training.validate_every;
@@ -158,31 +170,43 @@ Expected<Tensor> TorchCodec::encode(const TensorView& windows) const {
     for (std::int64_t start = 0; start < n; start += kInferenceBatch) {
       const std::int64_t end = std::min(n, start + kInferenceBatch);
       const torch::Tensor x = all.slice(0, start, end).permute({0, 2, 1});  // (n, P, T)
-      const torch::Tensor codes = net_->encode(x).to(torch::kInt).contiguous();  // (n, T / 4)
+      const torch::Tensor codes = net_->encode(x).to(torch::kInt).reshape({end - start, -1}).contiguous();  // (n, [Q x] T / 4)
       std::copy_n(codes.data_ptr<std::int32_t>(), (end - start) * tokens, out.i32.data() + start * tokens);
     }
     return out;
   });
 }
 
+TokenStreams TorchCodec::streams() const {
+  if (config_.quantizer != "rvq") return Codec::streams();
+  TokenStreams layers;
+  for (int q = 1; q <= config_.residual.layers; ++q)
+    layers.push_back({"layer " + std::to_string(q), config_.codebook_size(), config_.token_positions(window_frames_)});
+  return layers;
+}
+
 Expected<Tensor> TorchCodec::decode(const TensorView& indices) const {
-  const std::int64_t tokens = tokens_per_window();
-  if (indices.dtype != DType::Int32 || indices.shape.size() != 2 || indices.shape[1] != tokens)
-    return general_error("decode: expected int32 (N, " + std::to_string(tokens) + "), got " + indices.describe());
-  const std::int64_t n = indices.shape[0];
-  for (std::int64_t i = 0; i < n * tokens; ++i)
-    if (indices.i32()[i] < 0 || indices.i32()[i] >= codebook_size())
-      return general_error("decode: index " + std::to_string(indices.i32()[i]) + " is outside the codebook of " +
-                                 std::to_string(codebook_size()));
+  const TokenStreams all_streams = streams();
+  if (indices.dtype != DType::Int32 || indices.shape.size() != 2)
+    return general_error("decode: expected int32 (N, " + std::to_string(tokens_per_window()) + "), got " + indices.describe());
+  Expected<int> stream_count = streams_in_prefix(all_streams, static_cast<int>(std::min<std::int64_t>(indices.shape[1], 1 << 30)));
+  if (!stream_count || (*stream_count < static_cast<int>(all_streams.size()) && !decodes_stream_prefixes()))
+    return general_error("decode: expected int32 (N, " + std::to_string(tokens_per_window()) + "), got " + indices.describe() +
+                         (stream_count ? "" : ": " + stream_count.error().message));
+  const std::int64_t n = indices.shape[0], tokens = indices.shape[1];
+  if (Status s = check_stream_tokens(all_streams, indices.i32(), n, static_cast<int>(tokens)); !s)
+    return general_error("decode: " + s.error().message);
+  const std::int64_t layers = *stream_count, positions = config_.token_positions(window_frames_);
   return guarded("decode", [&]() -> Expected<Tensor> {
     torch::InferenceMode inference;
     Tensor out = Tensor::floats({n, window_frames_, feature_size_});
     const torch::Tensor all =
         torch::from_blob(const_cast<std::int32_t*>(indices.i32()), {n, tokens}, torch::kInt).to(torch::kLong);
+    const torch::Tensor codes = config_.quantizer == "rvq" ? all.reshape({n, layers, positions}) : all;  // (n, [q,] T / 4)
     const std::int64_t window_values = static_cast<std::int64_t>(window_frames_) * feature_size_;
     for (std::int64_t start = 0; start < n; start += kInferenceBatch) {
       const std::int64_t end = std::min(n, start + kInferenceBatch);
-      const torch::Tensor motion = net_->decode(all.slice(0, start, end)).permute({0, 2, 1}).contiguous();  // (n, T, P)
+      const torch::Tensor motion = net_->decode(codes.slice(0, start, end)).permute({0, 2, 1}).contiguous();  // (n, T, P)
       std::copy_n(motion.data_ptr<float>(), (end - start) * window_values, out.f32.data() + start * window_values);
     }
     return out;

@@ -1,5 +1,5 @@
-// A Codec over libtorch: the VQ-VAE of vqvae.hpp (encoder -> quantize -> decoder) behind the plugin
-// interface, trained with AdamW on the variance-normalised L1 reconstruction loss (+ velocity and
+// A Codec over libtorch: the VQ-VAE of vqvae.hpp (encoder -> quantize -> decoder; the quantizer EMA VQ,
+// FSQ or residual VQ, whose layers are token streams) behind the plugin interface, trained with AdamW on the variance-normalised L1 reconstruction loss (+ velocity and
 // commitment terms) in the torch_support training loop.
 #pragma once
 
@@ -25,6 +25,9 @@ class TorchCodec final : public Codec {
   int feature_size() const override { return feature_size_; }
   int tokens_per_window() const override { return config_.tokens_per_window(window_frames_); }
   int codebook_size() const override { return config_.codebook_size(); }
+  /// rvq: "layer 1" .. "layer Q", each |V| codes x T / 4 tokens; otherwise one stream.
+  TokenStreams streams() const override;
+  bool decodes_stream_prefixes() const override { return config_.quantizer == "rvq"; }
 
   Status train(const CodecTrainingData& data, const TrainOptions& options,
                const std::function<void(const CodecTrainProgress&)>& progress) override;
@@ -39,7 +42,7 @@ class TorchCodec final : public Codec {
  private:
   struct StepResult {
     double loss, reconstruction;
-    torch::Tensor counts;  // (K) codes of the whole batch
+    torch::Tensor counts;  // (layers used, K): each stream's codes in the whole batch
     int resets;
   };
   // This rank's part of a batch: its windows (n, P, T) and their positions in the whole batch.

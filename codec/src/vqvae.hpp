@@ -3,7 +3,7 @@
 // doi:10.1145/3536221.3558059, section 4.2: a VQ-VAE that turns a window of T = 64 frames of motion
 // features into T / 4 = 16 codebook indices and back. The encoder and decoder follow T2M-GPT
 // (networks.hpp); the quantizer is the EMA vector quantizer with dead-code reset, or FSQ
-// (quantizers.hpp). Shapes: x (N, P, T) features as channels, z (N, d, T / 4), indices (N, T / 4).
+// or residual VQ (quantizers.hpp). Shapes: x (N, P, T) features as channels, z (N, d, T / 4), indices (N, T / 4).
 #pragma once
 
 #include <torch/torch.h>
@@ -28,10 +28,11 @@ struct LossScale {
 /// What one training forward pass gives.
 struct VqVaeOutput {
   torch::Tensor reconstruction;       ///< x_hat (N, P, T)
-  torch::Tensor indices;              ///< (N, T / 4) int64
+  torch::Tensor indices;              ///< (N, T / 4) int64; (N, layers_used, T / 4) for residual VQ
   torch::Tensor reconstruction_loss;  ///< scalar: sum |x_hat - x| / (batch_size T P) / variance
   torch::Tensor loss;                 ///< scalar: reconstruction + commitment weight x commitment + velocity weight x velocity
   int resets = 0;                     ///< dead codes the quantizer reset in this pass
+  int layers_used = 1;                ///< residual layers used (quantizer dropout may keep fewer)
 };
 
 /// The three parts of the tokenizer, saved and loaded together (their names are the archive's keys).
@@ -41,10 +42,12 @@ struct VqVaeImpl : torch::nn::Module {
   /// The training pass: encoder -> quantize (updating the codebook; `batch` gives what the quantizer
   /// must know of the whole batch, from this rank's latents) -> decoder, and the losses.
   VqVaeOutput forward(const torch::Tensor& x, const LossScale& scale, std::mt19937_64& rng,
-                      const std::function<BatchContext(const torch::Tensor& z)>& batch);
-  /// Inference: features (N, P, T) -> indices (N, T / 4) int64, through the encoder's inference pass.
+                      const BatchContextOf& batch);
+  /// Inference: features (N, P, T) -> indices (N, T / 4) int64 ((N, Q, T / 4) for residual VQ),
+  /// through the encoder's inference pass.
   torch::Tensor encode(const torch::Tensor& x);
-  /// Inference: indices (N, T / 4) int64 -> features (N, P, T), through the decoder's inference pass.
+  /// Inference: indices (N, T / 4) int64 ((N, q, T / 4), the first q residual layers) -> features
+  /// (N, P, T), through the decoder's inference pass.
   torch::Tensor decode(const torch::Tensor& indices);
 
   Encoder encoder{nullptr};

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <regex>
 #include <fstream>
 
 #include <nlohmann/json.hpp>
@@ -775,6 +776,75 @@ TEST_CASE("codec train --codec vqvae: checkpoints, --resume to the same model, t
   CHECK(contains(eval.output, "codes used"));
   CHECK(std::filesystem::exists(dir.file("e.json")));
 }
+TEST_CASE("codec train --codec rvq: a stream per layer, tokenize --streams 0..K, decode a prefix, eval per layer, numpy reads it") {
+  test::TempDir dir;
+  const std::string takes = std::string(BVHTOK_REPO_DATA) + "/takes";
+  const std::string clip = takes + "/trn/bvh/demo_000.bvh";
+  REQUIRE(run("dataset build " + takes + " -o " + dir.file("ds") + " --joints trinity-upper").code == 0);
+  REQUIRE(write_file_atomically(dir.file("tiny.yaml"), "network: {width: 32, code_dim: 16}\nvq: {codebook_size: 16}\n"
+                                                       "residual: {layers: 3}\ntraining: {batch_size: 8, warmup_steps: 0}\n").ok());
+  const Run train = run("codec train --dataset " + dir.file("ds") + " --codec rvq --config " + dir.file("tiny.yaml") +
+                        " --threads 1 --steps 20 -o " + dir.file("r.model"));
+  REQUIRE_MESSAGE(train.code == 0, train.output);
+  CHECK(contains(train.output, "codec rvq, 20 steps, 48 tokens per window of 64 frames, codebook 16"));
+  CHECK(std::regex_search(train.output, std::regex("codes used [0-9]+ [0-9]+ [0-9]+  perplexity [0-9]+ [0-9]+ [0-9]+")));
+
+  const Run all = run("tokenize " + clip + " --model " + dir.file("r.model") + " -o " + dir.file("all.tokens"));
+  REQUIRE_MESSAGE(all.code == 0, all.output);
+  CHECK(contains(all.output, "x 48 tokens"));
+  const Run coarse = run("tokenize " + clip + " --model " + dir.file("r.model") + " --streams 0..1 -o " + dir.file("coarse.tokens"));
+  REQUIRE_MESSAGE(coarse.code == 0, coarse.output);
+  CHECK(contains(coarse.output, "x 32 tokens"));
+  CHECK(contains(coarse.output, "2 streams: layer 1 16 x 16, layer 2 16 x 16 of 3"));
+  for (const char* bad : {"0..3", "1..2", "two", "0..", "0..-1"}) {
+    CAPTURE(bad);
+    const Run refused = run("tokenize " + clip + " --model " + dir.file("r.model") + " --streams " + bad + " -o " + dir.file("x.tokens"));
+    CHECK(refused.code == 2);
+    CHECK(contains(refused.output, "--streams"));
+  }
+  CHECK(!std::filesystem::exists(dir.file("x.tokens")));
+  // numpy reads the layout data-spec/tokens.md gives: (windows, streams, tokens per stream), layer 1 the same in both files.
+  const test::CliRun numpy = test::run_shell(
+      "/usr/bin/python3 -c \"import json, numpy as np, sys; a, c = (json.load(open(p)) for p in sys.argv[1:3]); "
+      "t = np.array(a['tokens'], dtype=np.int32).reshape(len(a['tokens']), len(a['streams']), -1); "
+      "u = np.array(c['tokens'], dtype=np.int32).reshape(len(c['tokens']), len(c['streams']), -1); "
+      "assert t.shape[1:] == (3, 16) and u.shape[1:] == (2, 16), (t.shape, u.shape); "
+      "assert (t[:, :2] == u).all(); assert t.max() < 16; print('numpy ok', t.shape)\" " +
+      dir.file("all.tokens") + " " + dir.file("coarse.tokens") + " 2>&1");
+  CHECK_MESSAGE(numpy.code == 0, numpy.output);
+  CHECK(contains(numpy.output, "numpy ok"));
+
+  for (const char* file : {"all", "coarse"}) {
+    const Run decode = run("decode " + dir.file(std::string(file) + ".tokens") + " --model " + dir.file("r.model") + " -o " +
+                           dir.file(std::string(file) + ".bvh"));
+    REQUIRE_MESSAGE(decode.code == 0, decode.output);
+    CHECK(read_bvh(dir.file(std::string(file) + ".bvh")).ok());
+  }
+  // A token outside layer 2's codebook is an error naming the window and the stream.
+  std::string text;
+  REQUIRE(read_file(dir.file("coarse.tokens"), text).ok());
+  const std::size_t row = text.find("\"tokens\":[[");
+  REQUIRE(row != std::string::npos);
+  std::size_t at = row + 11;
+  for (int comma = 0; comma < 20; ++comma) at = text.find(',', at) + 1;  // the 21st token: layer 2's fifth
+  text.replace(at, text.find(',', at) - at, "99");
+  REQUIRE(write_file_atomically(dir.file("bad.tokens"), text).ok());
+  const Run bad = run("decode " + dir.file("bad.tokens") + " --model " + dir.file("r.model") + " -o " + dir.file("bad.bvh"));
+  CHECK(bad.code == 1);
+  CHECK(contains(bad.output, "window 0 holds token 99 in stream 'layer 2', outside the codebook of 16"));
+  CHECK(!std::filesystem::exists(dir.file("bad.bvh")));
+
+  const Run eval = run("codec eval --model " + dir.file("r.model") + " --dataset " + dir.file("ds") + " --streams 0..1 --json " +
+                       dir.file("e.json"));
+  REQUIRE_MESSAGE(eval.code == 0, eval.output);
+  CHECK(contains(eval.output, "layer 1: codes used"));
+  CHECK(contains(eval.output, "layer 2: codes used"));
+  CHECK(!contains(eval.output, "layer 3: codes used"));
+  std::string report;
+  REQUIRE(read_file(dir.file("e.json"), report).ok());
+  CHECK(contains(report, "\"name\": \"layer 2\""));
+}
+
 TEST_CASE("motion without speech: --motion-only builds windows a codec trains on; prior train refuses them") {
   test::TempDir dir;
   const std::string takes = std::string(BVHTOK_REPO_DATA) + "/takes";

@@ -13,6 +13,7 @@
 #include <sstream>
 
 #include "bvhtok/codec/codec_config.hpp"
+#include "codec_test_support.hpp"
 #include "networks.hpp"  // codec/src: the decoder is tested directly
 #include "vqvae.hpp"     // codec/src: the model read top-down
 #include "bvhtok/codec/codecs.hpp"
@@ -21,85 +22,8 @@
 #include "test_support.hpp"
 
 using namespace bvhtok;
+using namespace bvhtok::test;
 
-namespace {
-
-const char* kTinyConfig =
-    "network: {width: 48, code_dim: 32}\n"
-    "vq: {codebook_size: 32}\n"
-    "fsq: {levels: [4, 4, 2]}\n"
-    "training: {batch_size: 16, learning_rate: 0.002, validate_every: 25}\n";
-
-// Windows of the three real Trinity-skeleton gesture clips, upper body at 20 fps, every 5th held out.
-const DatasetWindows& trinity_windows() {
-  static const DatasetWindows windows = [] {
-    DatasetOptions options;
-    options.joints = *joint_subset_preset("trinity-upper");
-    Expected<DatasetWindows> w = windows_from_clips({test::shared_file("naogestures_trinity/rand_21.bvh"),
-                                                     test::shared_file("naogestures_trinity/sampled_3_temp100_0k_2.bvh"),
-                                                     test::shared_file("gesticulator_demo/gen_motion.bvh")},
-                                                    options, 5);
-    REQUIRE_MESSAGE(w.ok(), (w.ok() ? "" : w.error().to_string()));
-    return std::move(w).value();
-  }();
-  return windows;
-}
-
-TensorView view_of(const std::vector<float>& values, std::size_t count, int frames, int features) {
-  TensorView v;
-  v.shape = {static_cast<std::int64_t>(count), frames, features};
-  v.data = values.data();
-  return v;
-}
-
-CodecTrainingData training_data(const DatasetWindows& w) {
-  return {view_of(w.train, w.train_count, w.frames, w.features), view_of(w.validation, w.validation_count, w.frames, w.features)};
-}
-
-std::unique_ptr<Codec> make(const std::string& name, const std::string& yaml, const DatasetWindows& w) {
-  Expected<std::unique_ptr<Codec>> codec = codec::create_codec(name, yaml, w.frames, w.features);
-  REQUIRE_MESSAGE(codec.ok(), (codec.ok() ? "" : codec.error().to_string()));
-  return std::move(codec).value();
-}
-
-TrainOptions steps(long count, unsigned seed = 1) {
-  TrainOptions options;
-  options.steps = count;
-  options.seed = seed;
-  options.threads = 1;
-  return options;
-}
-
-std::string saved(const Codec& codec) {
-  std::ostringstream out;
-  REQUIRE(codec.save(out).ok());
-  return out.str();
-}
-
-ModelFile model_for(const DatasetWindows& w, const Codec& codec) {
-  ModelFile m;
-  m.codec = codec.name();
-  m.window_frames = w.frames;
-  m.feature_size = w.features;
-  m.tokens_per_window = codec.tokens_per_window();
-  m.codebook_size = codec.codebook_size();
-  m.joints = w.joints;
-  m.skeleton_bvh = w.skeleton_bvh;
-  m.mean = w.mean;
-  m.std = w.std;
-  return m;
-}
-
-double perplexity(const Tensor& indices, int codebook) {
-  std::vector<double> counts(static_cast<std::size_t>(codebook), 0.0);
-  for (std::int32_t i : indices.i32) counts[static_cast<std::size_t>(i)] += 1;
-  double entropy = 0;
-  for (double c : counts)
-    if (c > 0) entropy -= c / static_cast<double>(indices.i32.size()) * std::log(c / static_cast<double>(indices.i32.size()));
-  return std::exp(entropy);
-}
-
-}  // namespace
 
 TEST_CASE("the codec config has the paper's numbers as defaults, per preset") {
   Expected<codec::CodecConfig> upper = codec::parse_codec_config("", "vq", 64, 18 * 6);
@@ -275,23 +199,7 @@ TEST_CASE("vqvae overfits the real Trinity clips to a low error, and re-tokenizi
 }
 
 TEST_CASE("EMA updates and dead-code reset keep perplexity up on data built to collapse a plain VQ") {
-  // SYNTHETIC: 48 distinct random patterns of 64 frames x 90 features, small deviations from one
-  // common window, each repeated with a little noise. Their latents lie close together, so a
-  // codebook drawn from N(0, 1) (plain VQ, no reset) sends them all to the few nearest codes and
-  // never moves the others; a codebook drawn from the latents covers them.
-  DatasetWindows w = trinity_windows();
-  std::mt19937 rng(5);
-  std::normal_distribution<float> normal(0, 1);
-  const std::size_t window_values = 64 * 90, patterns = 48;
-  std::vector<float> common_window(window_values), bank(patterns * window_values);
-  for (float& v : common_window) v = normal(rng);
-  for (std::size_t i = 0; i < bank.size(); ++i) bank[i] = common_window[i % window_values] + 0.1f * normal(rng);
-  w.train.assign(patterns * 8 * window_values, 0);
-  for (std::size_t i = 0; i < patterns * 8; ++i)
-    for (std::size_t k = 0; k < window_values; ++k) w.train[i * window_values + k] = bank[(i % patterns) * window_values + k] + 0.01f * normal(rng);
-  w.train_count = patterns * 8;
-  w.validation_count = 0;
-  w.validation.clear();
+  DatasetWindows w = collapse_prone_windows();
   const std::string common = "network: {width: 48, code_dim: 32}\ntraining: {batch_size: 16, learning_rate: 0.002}\n";
   std::unique_ptr<Codec> plain = make("vqvae", common + "vq: {codebook_size: 32, init: random, reset_dead_codes: false, ema_decay: 0.9}\n", w);
   std::unique_ptr<Codec> ours = make("vqvae", common + "vq: {codebook_size: 32, ema_decay: 0.9}\n", w);
@@ -358,7 +266,7 @@ TEST_CASE("the encoder's compiled inference pass gives the plain pass's result, 
   CHECK(y.requires_grad());
 }
 
-TEST_CASE("register_codecs registers vqvae and fsq by name, register_embedders fgd-conv") {
+TEST_CASE("register_codecs registers vqvae, fsq and rvq by name, register_embedders fgd-conv") {
   struct Collect : PluginRegistrar {
     std::vector<std::string> names;
     void add_codec(CodecEntry entry) override { names.push_back("codec " + entry.name); }
@@ -367,7 +275,7 @@ TEST_CASE("register_codecs registers vqvae and fsq by name, register_embedders f
   } collect;
   codec::register_codecs(collect);
   codec::register_embedders(collect);
-  CHECK(collect.names == std::vector<std::string>{"codec vqvae", "codec fsq", "embedder fgd-conv"});
+  CHECK(collect.names == std::vector<std::string>{"codec vqvae", "codec fsq", "codec rvq", "embedder fgd-conv"});
 }
 
 TEST_CASE("VqVae::forward: encoder -> quantize -> decoder with the paper's shapes and its losses") {

@@ -1,4 +1,4 @@
-// The configuration of the built-in torch codecs (`vqvae` and `fsq`): one struct holding every
+// The configuration of the built-in torch codecs (`vqvae`, `fsq` and `rvq`): one struct holding every
 // number of the seed paper's tokenizer (section 4.2) and of T2M-GPT's training recipe as a named
 // default, overridden key by key from YAML (schema: data-spec/codec-config.md). No torch here.
 #pragma once
@@ -40,6 +40,18 @@ struct FsqConfig {
   std::vector<int> levels;  ///< empty: [8, 5, 5, 5] (1000 codes) above 18 joints, else [5, 5, 5] (125)
 };
 
+/// Residual vector quantization (MoMask: C. Guo et al., "MoMask: Generative Masked Modeling of 3D
+/// Human Motions", CVPR 2024, arXiv:2312.00063; after N. Zeghidour et al., "SoundStream", 2021,
+/// arXiv:2107.03312): `layers` vector quantizers, each configured by `vq` (its own EMA codebook of
+/// vq.codebook_size codes with dead-code reset), the first quantizing the latent and each next one
+/// what the previous left (the residual). Each layer is a token stream; any first layers decode.
+struct ResidualConfig {
+  int layers = 6;                    ///< Q: quantizer layers (MoMask's 6)
+  /// Quantizer dropout: with this probability a training batch keeps only its first q layers, q drawn
+  /// uniformly from 1..Q (MoMask's 0.2), so that every prefix of the layers learns to decode.
+  double dropout_probability = 0.2;
+};
+
 /// The optimisation (AdamW with linear warm-up, the loss of the paper).
 struct TrainingConfig {
   int batch_size = 32;          ///< windows per step
@@ -51,16 +63,23 @@ struct TrainingConfig {
   long validate_every = 100;    ///< steps between validation measurements
 };
 
-/// Everything the built-in codecs are configured by. `quantizer` is "vq" (codec vqvae) or "fsq".
+/// Everything the built-in codecs are configured by. `quantizer` is "vq" (codec vqvae), "fsq" or
+/// "rvq" (codec rvq: `residual` layers of the `vq` quantizer).
 struct CodecConfig {
   std::string quantizer = "vq";
   NetworkConfig network;
   VectorQuantizerConfig vq;
   FsqConfig fsq;
+  ResidualConfig residual;
   TrainingConfig training;
 
-  int tokens_per_window(int window_frames) const { return window_frames >> network.downsample_steps; }
-  /// |V| (vq) or the product of the FSQ levels.
+  /// Latent positions per window: T / 2^downsample_steps (16 for 64 frames).
+  int token_positions(int window_frames) const { return window_frames >> network.downsample_steps; }
+  /// Token streams: the residual layers (rvq), else 1.
+  int streams() const { return quantizer == "rvq" ? residual.layers : 1; }
+  /// Tokens per window, every stream's: positions x streams.
+  int tokens_per_window(int window_frames) const { return token_positions(window_frames) * streams(); }
+  /// |V| (vq, and each rvq layer) or the product of the FSQ levels.
   int codebook_size() const;
 };
 
