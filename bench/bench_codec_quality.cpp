@@ -1,11 +1,16 @@
-// bench_codec_quality: reconstruction quality of the built-in codecs on real motion after a fixed
-// training time. Windows of 64 frames (step 10) from every clip, upper body (trinity-upper) at
-// 20 fps; every 5th window (20 %) is held out. Each codec (vqvae with |V| = 128, fsq with levels
-// [5, 5, 5] = 125 codes; otherwise the default config, W = 256) trains for --seconds on all cores,
-// then the held-out windows are encoded and decoded: mean geodesic angle (degrees), root-aligned FK
-// position error (cm), codes used and perplexity.
-// Usage: bench_codec_quality [--seconds 600] [--codecs vqvae,fsq] CLIP.bvh [CLIP.bvh ...]
-//   (the closing note's figures used the three Trinity-skeleton clips of the team's test data:
+// bench_codec_quality: the tokenizers side by side on real motion, after the same number of training
+// steps. The protocol of the tokenizer comparison (issue "Tokenizers past the paper"): each clip is
+// cleaned to the upper body (trinity-upper) at 20 fps; its last 20 % of frames is held out; training
+// windows of 64 frames every 4 frames from the first 80 %, held-out windows every 10 frames from the
+// rest (motion/clip_windows.hpp, TimeSplit). Every codec trains --steps steps on all cores at W = 256
+// (the default network) with batch 32, then the held-out and the training windows are encoded and
+// decoded: mean geodesic angle (degrees), root-aligned FK position error (cm), codes used and
+// perplexity per token stream; for rvq also every prefix of its layers. Training time per step is
+// reported against vqvae's of the same run.
+// Codecs: vqvae (|V| = 128), rvq (6 x 512), fsq ([5, 5, 5] = 125 codes), and any other registered name
+// with its default config (--codecs vqvae,rvq,fsq,parts).
+// Usage: bench_codec_quality [--steps 2200] [--codecs vqvae,rvq,fsq] CLIP.bvh [CLIP.bvh ...]
+//   (the closing notes' figures use the three Trinity-skeleton clips of the team's test data:
 //    rand_21.bvh, sampled_3_temp100_0k_2.bvh, gen_motion.bvh)
 #include <unistd.h>
 
@@ -30,6 +35,45 @@ bvhtok::TensorView view_of(const std::vector<float>& v, std::size_t n, int frame
   return t;
 }
 
+// The config each codec of the comparison is measured with.
+std::string config_of(const std::string& name) {
+  if (name == "vqvae") return "vq: {codebook_size: 128}\n";
+  if (name == "fsq") return "fsq: {levels: [5, 5, 5]}\n";
+  return "";  // rvq: 6 x 512; others: their defaults
+}
+
+bvhtok::ModelFile model_of(const bvhtok::DatasetWindows& w, const bvhtok::Codec& codec) {
+  bvhtok::ModelFile model;
+  model.codec = codec.name();
+  model.window_frames = w.frames;
+  model.feature_size = w.features;
+  model.tokens_per_window = codec.tokens_per_window();
+  model.codebook_size = codec.codebook_size();
+  model.streams = codec.streams();
+  model.joints = w.joints;
+  model.skeleton_bvh = w.skeleton_bvh;
+  model.mean = w.mean;
+  model.std = w.std;
+  return model;
+}
+
+// The errors of one set of windows decoded from the first `streams` streams (-1: all), as report lines.
+void report_errors(Report& report, const std::string& key, const std::string& label, const bvhtok::ModelFile& model,
+                   const bvhtok::Codec& codec, const std::vector<float>& windows, int streams, bool usage) {
+  bvhtok::Expected<bvhtok::CodecEvaluation> e = bvhtok::evaluate_codec_on_windows(model, codec, windows, streams);
+  if (!e) die(e.error().to_string());
+  report.add({key + "_degrees", label + ": mean geodesic angle", e->mean_angle_degrees, "deg"});
+  report.add({key + "_cm", label + ": root-aligned FK position error", e->mean_position_cm, "cm"});
+  if (!usage) return;
+  for (std::size_t s = 0; s < e->streams.size(); ++s) {
+    const bvhtok::CodecEvaluation::Stream& st = e->streams[s];
+    const std::string k = key + "_stream" + std::to_string(s + 1);
+    const std::string what = label + ": " + st.stream.name + " (" + std::to_string(st.stream.codebook_size) + " codes)";
+    report.add({k + "_codes_used", what + " codes used", static_cast<double>(st.codes_used), "codes"});
+    report.add({k + "_perplexity", what + " perplexity", st.perplexity, ""});
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -37,80 +81,67 @@ int main(int argc, char** argv) {
     setenv("OMP_WAIT_POLICY", "PASSIVE", 1);
     execv("/proc/self/exe", argv);
   }
-  double seconds = 600;
-  std::vector<std::string> codecs = {"vqvae", "fsq"}, clips;
+  long steps = 2200;
+  std::vector<std::string> codecs = {"vqvae", "rvq", "fsq"}, clips;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
-    if (a == "--seconds" && i + 1 < argc) seconds = std::atof(argv[++i]);
+    if (a == "--steps" && i + 1 < argc) steps = std::atol(argv[++i]);
     else if (a == "--codecs" && i + 1 < argc) {
       codecs.clear();
       std::stringstream list(argv[++i]);
       for (std::string c; std::getline(list, c, ',');) codecs.push_back(c);
     } else clips.push_back(a);
   }
-  if (clips.empty()) {
-    std::fprintf(stderr, "usage: bench_codec_quality [--seconds 600] [--codecs vqvae,fsq] CLIP.bvh [CLIP.bvh ...]\n");
+  if (clips.empty() || steps < 1) {
+    std::fprintf(stderr, "usage: bench_codec_quality [--steps 2200] [--codecs vqvae,rvq,fsq] CLIP.bvh [CLIP.bvh ...]\n");
     return 2;
   }
   bvhtok::DatasetOptions options;
   options.joints = *bvhtok::joint_subset_preset("trinity-upper");
-  bvhtok::Expected<bvhtok::DatasetWindows> w = bvhtok::windows_from_clips(clips, options, 5);
+  bvhtok::Expected<bvhtok::DatasetWindows> w = bvhtok::windows_from_clips(clips, options, bvhtok::TimeSplit{});
   if (!w) die(w.error().to_string());
+  if (w->validation_count == 0) die("no clip is long enough for a held-out window (its last 20 % must hold 64 frames)");
   const unsigned threads = std::max(1u, std::thread::hardware_concurrency());
 
   Report report;
   report.fact("cpu", cpu_name());
   report.fact("threads", std::to_string(threads));
   report.fact("clips", std::to_string(clips.size()));
-  report.fact("windows", std::to_string(w->train_count) + " train, " + std::to_string(w->validation_count) + " held out");
-  report.fact("training_seconds", format_number(seconds));
+  report.fact("windows", std::to_string(w->train_count) + " train (every 4 frames of each clip's first 80 %), " +
+                             std::to_string(w->validation_count) + " held out (every 10 frames of its last 20 %)");
+  report.fact("steps", std::to_string(steps));
+  double reference_seconds_per_step = 0;
   for (const std::string& name : codecs) {
-    const std::string yaml = name == "fsq" ? "fsq: {levels: [5, 5, 5]}\n" : "vq: {codebook_size: 128}\n";
-    bvhtok::Expected<std::unique_ptr<bvhtok::Codec>> made = bvhtok::codec::create_codec(name, yaml, w->frames, w->features);
+    bvhtok::Expected<std::unique_ptr<bvhtok::Codec>> made = bvhtok::codec::create_codec(name, config_of(name), w->frames, w->features);
     if (!made) die(made.error().to_string());
     bvhtok::Codec& codec = **made;
     bvhtok::TrainOptions train;
     train.threads = threads;
-    train.steps = 0;
+    train.steps = steps;
     const double start = now_seconds();
-    // Train in rounds of 100 steps until the time is spent: each round continues the same run.
-    // The warm-up length is fixed by the first round (a tenth of it), like any run of 100 steps.
-    double validation = -1;
-    while (now_seconds() - start < seconds) {
-      train.steps += 100;
-      if (bvhtok::Status s = codec.train({view_of(w->train, w->train_count, w->frames, w->features),
-                                          view_of(w->validation, w->validation_count, w->frames, w->features)},
-                                         train, [&](const bvhtok::CodecTrainProgress& p) {
-                                           if (p.validation_reconstruction >= 0) validation = p.validation_reconstruction;
-                                         });
-          !s)
-        die(s.error().to_string());
-    }
-    const double elapsed = now_seconds() - start;
-    bvhtok::ModelFile model;
-    model.codec = name;
-    model.window_frames = w->frames;
-    model.feature_size = w->features;
-    model.joints = w->joints;
-    model.skeleton_bvh = w->skeleton_bvh;
-    model.mean = w->mean;
-    model.std = w->std;
-    bvhtok::Expected<bvhtok::CodecEvaluation> held_out = bvhtok::evaluate_codec_on_windows(model, codec, w->validation);
-    bvhtok::Expected<bvhtok::CodecEvaluation> trained = bvhtok::evaluate_codec_on_windows(model, codec, w->train);
-    if (!held_out || !trained) die("evaluation failed");
-    const std::string k = name + "_";
-    report.add({k + "steps", name + " (" + std::to_string(codec.codebook_size()) + " codes): steps trained",
-                static_cast<double>(codec.trained_steps()), "steps"});
-    report.add({k + "seconds", "  training time", elapsed, "s"});
-    report.add({k + "val_loss", "  held-out reconstruction loss (L1 / variance)", validation, ""});
-    report.add({k + "heldout_degrees", "  held-out mean geodesic angle", held_out->mean_angle_degrees, "deg"});
-    report.add({k + "heldout_cm", "  held-out root-aligned FK position error", held_out->mean_position_cm, "cm"});
-    report.add({k + "heldout_codes_used", "  held-out codes used", static_cast<double>(held_out->codes_used), "codes"});
-    report.add({k + "heldout_perplexity", "  held-out perplexity", held_out->perplexity, ""});
-    report.add({k + "train_degrees", "  training windows: mean geodesic angle", trained->mean_angle_degrees, "deg"});
-    report.add({k + "train_cm", "  training windows: FK position error", trained->mean_position_cm, "cm"});
-    report.add({k + "train_codes_used", "  training windows: codes used", static_cast<double>(trained->codes_used), "codes"});
-    report.add({k + "train_perplexity", "  training windows: perplexity", trained->perplexity, ""});
+    if (bvhtok::Status s = codec.train({view_of(w->train, w->train_count, w->frames, w->features),
+                                        view_of(w->validation, w->validation_count, w->frames, w->features)},
+                                       train, {});
+        !s)
+      die(s.error().to_string());
+    const double per_step = (now_seconds() - start) / static_cast<double>(steps);
+    if (reference_seconds_per_step == 0) reference_seconds_per_step = per_step;
+    const bvhtok::ModelFile model = model_of(*w, codec);
+    const std::string k = name;
+    report.add({k + "_ms_per_step", name + " (" + bvhtok::describe_streams(codec.streams()) + "): training time per step",
+                per_step * 1e3, "ms"});
+    report.add({k + "_step_time_ratio", "  its time per step / " + codecs.front() + "'s", per_step / reference_seconds_per_step, "x"});
+    report_errors(report, k + "_heldout", "  held out", model, codec, w->validation, -1, true);
+    report_errors(report, k + "_train", "  training windows", model, codec, w->train, -1, true);
+    const int stream_count = static_cast<int>(codec.streams().size());
+    if (codec.decodes_stream_prefixes())
+      for (int s = 1; s < stream_count; ++s) {
+        const std::string prefix = std::to_string(s);
+        report_errors(report, k + "_prefix" + prefix + "_heldout", "  first " + prefix + " streams, held out", model, codec,
+                      w->validation, s, false);
+        report_errors(report, k + "_prefix" + prefix + "_train", "  first " + prefix + " streams, training windows", model, codec,
+                      w->train, s, false);
+      }
   }
   report.print();
   return 0;

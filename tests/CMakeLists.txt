@@ -55,6 +55,7 @@ bvhtok_test(motion_tests
   motion/captions_test.cpp
   motion/textgrid_test.cpp
   motion/window_test.cpp
+  motion/clip_windows_test.cpp
   motion/root_test.cpp
   motion/mirror_test.cpp
   motion/dataset_test.cpp

@@ -19,5 +19,21 @@ inline namespace motion {
 Expected<DatasetWindows> windows_from_clips(const std::vector<std::string>& bvh_paths, const DatasetOptions& options,
                                             int holdout = 5);
 
+/// How each clip is split in time for a held-out measurement (the protocol of the tokenizer
+/// comparisons): the last `held_out_fraction` of each clip's cleaned frames is held out; training
+/// windows are cut every `train_step` frames from the frames before it, held-out windows every
+/// `held_out_step` frames from the held-out part. No window crosses the boundary.
+struct TimeSplit {
+  double held_out_fraction = 0.2;
+  int train_step = 4;       ///< frames
+  int held_out_step = 10;   ///< frames
+};
+
+/// windows_from_clips with each clip's tail held out (TimeSplit) instead of every n-th window;
+/// options.windows.step is not used. Errors: a fraction outside [0, 1), a step below 1, clips too
+/// short for one training window.
+Expected<DatasetWindows> windows_from_clips(const std::vector<std::string>& bvh_paths, const DatasetOptions& options,
+                                            const TimeSplit& split);
+
 }  // namespace motion
 }  // namespace bvhtok
