@@ -7,9 +7,15 @@
 //     of gesture per second of compute (>= 50x), and the latency per window of a GestureStream fed
 //     100 ms chunks. The models are untrained (speed does not depend on the weights);
 //  3. with --codec, --prior and --audio (a trained pair, e.g. from `bvhtok prior train`): the seam jerk
-//     ratio of generated takes (mean jerk near the window seams / mean jerk elsewhere), paper and blend.
+//     ratio of generated takes (mean jerk near the window seams / mean jerk elsewhere), paper and blend;
+//  4. with --streams S: the prior's sampling over S aligned token streams of 16 tokens of 512 codes (an
+//     RVQ or body-part codec) against one stream of 16 tokens of 512 codes, as blend generation samples
+//     (6 positions of every stream given, one thread): seconds of gesture per second of sampling (>= 50x;
+//     the codec's decoding is not included: no multi-stream codec is built in yet).
+// --parts picks the parts to run (default: all that apply), e.g. --parts 4 for the streams alone.
 // Usage: bench_prior [--threads N] [--python /usr/bin/python3] [--steps 20] [--seconds 60]
 //                    [--codec MODEL --prior PRIOR --audio WAV [--transcript TSV] [--takes 8]]
+//                    [--streams S] [--parts 1234]
 #include <ATen/Parallel.h>
 
 #include <malloc.h>
@@ -54,6 +60,9 @@ struct Options {
   double seconds = 60;  // of synthetic speech for the generation speed
   std::string codec, prior, audio, transcript;  // part 3
   int takes = 8;                                // generated per stitch mode for the seam ratio
+  int streams = 0;                              // part 4: token streams (0: skipped)
+  std::string parts = "1234";                   // the parts to run
+  bool runs(char part) const { return parts.find(part) != std::string::npos; }
 };
 
 // The sizes of part 1: windows of 64 frames (3.2 s at 20 fps), 16 tokens of |V| = 128, 16 kHz audio.
@@ -343,6 +352,48 @@ std::vector<double> stream_latencies(const bvhtok::GestureModels& models, const 
 }
 
 // ---------------------------------------------------------------------------------------------
+// 4. Multi-stream sampling
+
+constexpr int kStreamCodebook = 512;  // codes per stream of part 4
+constexpr int kGivenPositions = 6;    // GenerateOptions::blend_tokens: the positions blend gives each window
+
+// The default prior over `streams` aligned streams of kTokens tokens of kStreamCodebook codes (1: the
+// seed paper's one stream, no streams listed); an untrained one (speed does not depend on the weights).
+std::unique_ptr<bvhtok::Prior> stream_prior(int streams) {
+  bvhtok::PriorShape shape = part_one_shape();
+  shape.codebook_size = kStreamCodebook;
+  shape.tokens_per_window = streams * kTokens;
+  if (streams > 1)
+    for (int s = 0; s < streams; ++s) shape.streams.push_back({"layer " + std::to_string(s + 1), kStreamCodebook, kTokens});
+  return value_or_die(bvhtok::prior::create_prior("gpt", "", shape));
+}
+
+// Seconds to sample one window (the fastest of 10 after a warm-up): all positions, and the
+// kTokens - kGivenPositions after kGivenPositions of every stream given (blend).
+struct StreamSampling {
+  double window = 0, given_window = 0;
+};
+StreamSampling stream_sampling(int streams) {
+  const std::unique_ptr<bvhtok::Prior> prior = stream_prior(streams);
+  Rng rng(5);
+  std::vector<float> audio(kSamples);
+  for (float& x : audio) x = static_cast<float>(0.3 * rng.uniform(-1, 1));
+  std::vector<std::int32_t> words(kFrames), given(static_cast<std::size_t>(streams * kGivenPositions));
+  for (std::int32_t& w : words) w = static_cast<std::int32_t>(rng.next() % (kVocabulary + 2));
+  for (std::int32_t& t : given) t = static_cast<std::int32_t>(rng.next() % kStreamCodebook);
+  bvhtok::PriorWindows condition;
+  condition.audio = {bvhtok::DType::Float32, {1, kSamples}, audio.data()};
+  condition.word_ids = {bvhtok::DType::Int32, {1, kFrames}, words.data()};
+  bvhtok::PriorSampleOptions all, blend;
+  all.threads = blend.threads = bvhtok::GenerateOptions{}.threads;  // as generation samples
+  blend.given = {bvhtok::DType::Int32, {1, streams * kGivenPositions}, given.data()};
+  StreamSampling out;
+  out.window = fastest([&] { (void)value_or_die(prior->sample(condition, all)); });
+  out.given_window = fastest([&] { (void)value_or_die(prior->sample(condition, blend)); });
+  return out;
+}
+
+// ---------------------------------------------------------------------------------------------
 // 3. Seam quality
 
 // Jerk near seams and elsewhere (metrics::seam_jerk_ratio_at, data-spec/metrics.md: jerk sample t,
@@ -400,7 +451,7 @@ SeamResult seam_quality(const bvhtok::GestureModels& models, const bvhtok::Audio
   options.seed = 1;
   const int window = models.codec_model->window_frames;
   const int overlap = stitch == bvhtok::StitchMode::Paper ? options.paper_overlap
-                                                          : options.blend_tokens * (window / models.codec->tokens_per_window());
+                                                          : options.blend_tokens * (window / models.codec->streams().front().tokens_per_window);
   const double start = now_seconds();
   const bvhtok::GeneratedGestures g = value_or_die(bvhtok::generate_gestures(models, audio, transcript, options));
   SeamResult r;
@@ -459,11 +510,16 @@ int run(int argc, char** argv) {
     else if (flag == "--audio") o.audio = value;
     else if (flag == "--transcript") o.transcript = value;
     else if (flag == "--takes") o.takes = std::atoi(value.c_str());
+    else if (flag == "--streams") o.streams = std::atoi(value.c_str());
+    else if (flag == "--parts") o.parts = value;
     else
       die("unknown flag " + flag +
-          " (--threads N, --python PATH, --steps N, --seconds S, --codec MODEL, --prior PRIOR, --audio WAV, --transcript TSV, --takes N)");
+          " (--threads N, --python PATH, --steps N, --seconds S, --codec MODEL, --prior PRIOR, --audio WAV, --transcript TSV, --takes N,"
+          " --streams S, --parts 1234)");
   }
   if (o.threads < 1 || o.steps < 1 || !(o.seconds >= 4) || o.takes < 1) die("--threads, --steps, --takes >= 1 and --seconds >= 4");
+  if (o.streams < 0 || o.streams > 64) die("--streams in [0, 64] (0: no multi-stream part)");
+  if (o.parts.empty() || o.parts.find_first_not_of("1234") != std::string::npos) die("--parts: some of 1234");
   at::set_num_threads(o.threads);  // for sampling and decoding (training sets it too)
   Report report;
   report.fact("cpu", cpu_name());
@@ -471,69 +527,73 @@ int run(int argc, char** argv) {
   report.fact("load_average_1min", format_number(load_average()));
   report.fact("prior", "gpt defaults: 4 layers x 8 heads, width 256, condition 16 x 256, 16 tokens of |V| 128, vocabulary 1000");
 
-  // 1. Training: bvhtok first (before any codec exists in this process: glibc's default malloc, as
-  // the reference has), then the reference, then both with freed memory kept in the heap.
-  std::fprintf(stderr, "training: %ld steps in bvhtok, then in PyTorch ...\n", o.steps);
-  const StepTiming cpp = cpp_step(o);
-  const StepTiming python = python_step(o);
-  // The reference again with glibc keeping freed memory in the heap (what bvhtok's codec sets for its
-  // process, torch_codec.cpp): how much of the difference is page faults on fresh activations.
-  const StepTiming heap = python_step(o, "GLIBC_TUNABLES=glibc.malloc.mmap_threshold=1073741824:glibc.malloc.trim_threshold=1073741824");
-  // bvhtok with the same settings, as `bvhtok prior train` runs (its codec sets them before the prior trains).
-  mallopt(M_MMAP_THRESHOLD, 1 << 30);
-  mallopt(M_TRIM_THRESHOLD, 1 << 30);
-  const StepTiming cpp_heap = cpp_step(o);
-  report.add({"train_steps_s", "training steps/s at batch 32, bvhtok", 1 / cpp.seconds, "steps/s"}, &cpp);
-  report.add({"train_steps_s_python", "  the same in PyTorch", 1 / python.seconds, "steps/s"}, &python);
-  report.add({"train_time_ratio", "  time per step, bvhtok / PyTorch", cpp.seconds / python.seconds, "x", Goal::AtMost, 1.0});
-  report.add({"train_cpu_ratio", "  CPU time per step, bvhtok / PyTorch", cpp.cpu / python.cpu, "x"});
-  report.add({"train_steps_s_python_heap", "  PyTorch, freed memory kept in the heap", 1 / heap.seconds, "steps/s"}, &heap);
-  report.add({"train_steps_s_heap", "  bvhtok, freed memory kept in the heap", 1 / cpp_heap.seconds, "steps/s"}, &cpp_heap);
-  report.add({"train_time_ratio_heap", "  time per step, both so: bvhtok / PyTorch", cpp_heap.seconds / heap.seconds, "x"});
-  report.add({"train_cpu_ratio_heap", "  CPU time per step, both so", cpp_heap.cpu / heap.cpu, "x"});
+  if (o.runs('1')) {
+    // 1. Training: bvhtok first (before any codec exists in this process: glibc's default malloc, as
+    // the reference has), then the reference, then both with freed memory kept in the heap.
+    std::fprintf(stderr, "training: %ld steps in bvhtok, then in PyTorch ...\n", o.steps);
+    const StepTiming cpp = cpp_step(o);
+    const StepTiming python = python_step(o);
+    // The reference again with glibc keeping freed memory in the heap (what bvhtok's codec sets for its
+    // process, torch_codec.cpp): how much of the difference is page faults on fresh activations.
+    const StepTiming heap = python_step(o, "GLIBC_TUNABLES=glibc.malloc.mmap_threshold=1073741824:glibc.malloc.trim_threshold=1073741824");
+    // bvhtok with the same settings, as `bvhtok prior train` runs (its codec sets them before the prior trains).
+    mallopt(M_MMAP_THRESHOLD, 1 << 30);
+    mallopt(M_TRIM_THRESHOLD, 1 << 30);
+    const StepTiming cpp_heap = cpp_step(o);
+    report.add({"train_steps_s", "training steps/s at batch 32, bvhtok", 1 / cpp.seconds, "steps/s"}, &cpp);
+    report.add({"train_steps_s_python", "  the same in PyTorch", 1 / python.seconds, "steps/s"}, &python);
+    report.add({"train_time_ratio", "  time per step, bvhtok / PyTorch", cpp.seconds / python.seconds, "x", Goal::AtMost, 1.0});
+    report.add({"train_cpu_ratio", "  CPU time per step, bvhtok / PyTorch", cpp.cpu / python.cpu, "x"});
+    report.add({"train_steps_s_python_heap", "  PyTorch, freed memory kept in the heap", 1 / heap.seconds, "steps/s"}, &heap);
+    report.add({"train_steps_s_heap", "  bvhtok, freed memory kept in the heap", 1 / cpp_heap.seconds, "steps/s"}, &cpp_heap);
+    report.add({"train_time_ratio_heap", "  time per step, both so: bvhtok / PyTorch", cpp_heap.seconds / heap.seconds, "x"});
+    report.add({"train_cpu_ratio_heap", "  CPU time per step, both so", cpp_heap.cpu / heap.cpu, "x"});
+  }
 
-  // 2. Generation speed with untrained models.
-  std::fprintf(stderr, "generation: %.0f s of synthetic speech ...\n", o.seconds);
-  const SyntheticModels synthetic = synthetic_models();
-  bvhtok::Audio audio;
-  bvhtok::Transcript transcript;
-  synthetic_speech(o.seconds, audio, transcript);
-  report.fact("codec", "vqvae defaults (width 256), 64 frames x 108 features (twh-upper), |V| " +
-                           std::to_string(synthetic.codec->codebook_size()) + ", untrained");
-  report.fact("speech", format_number(o.seconds) + " s synthetic noise bursts, " + std::to_string(transcript.word_count()) +
-                            " words; 1 take, top-k 10");
-  const Generation blend = time_generation(synthetic.models(), audio, transcript, bvhtok::StitchMode::Blend, 3);
-  const Generation paper = time_generation(synthetic.models(), audio, transcript, bvhtok::StitchMode::Paper, 3);
-  report.add({"generate_rtf_blend", "generation, blend: gesture s per compute s", o.seconds / blend.best_seconds, "x", Goal::AtLeast, 50});
-  report.add({"generate_rtf_blend_cpu", "  the same per CPU second (all threads)", o.seconds / blend.best_cpu, "x"});
-  report.add({"generate_window_ms_blend", "  compute per window (" + std::to_string(blend.windows) + " windows)",
-              1e3 * blend.best_seconds / static_cast<double>(blend.windows), "ms"});
-  report.add({"generate_rtf_paper", "generation, paper: gesture s per compute s", o.seconds / paper.best_seconds, "x", Goal::AtLeast, 50});
-  report.add({"generate_rtf_paper_cpu", "  the same per CPU second (all threads)", o.seconds / paper.best_cpu, "x"});
-  report.add({"generate_window_ms_paper", "  compute per window (" + std::to_string(paper.windows) + " windows)",
-              1e3 * paper.best_seconds / static_cast<double>(paper.windows), "ms"});
-  report.fact("generation_threads", std::to_string(at::get_num_threads()) + " (torch's setting after generate_gestures, the library's choice)");
-  const WindowParts parts = window_parts(synthetic);
-  report.add({"sample_window_ms", "  one window: prior samples 16 tokens", 1e3 * parts.sample16, "ms"});
-  report.add({"sample_window_given_ms", "  one window: 12 tokens after 4 given (blend)", 1e3 * parts.sample12, "ms"});
-  report.add({"sample_token_ms", "  per sampled token (16 vs 8 after 8 given)", 1e3 * (parts.sample16 - parts.sample8) / 8, "ms"});
-  report.add({"decode_window_ms", "  one window: codec decodes it", 1e3 * parts.decode, "ms"});
-  double window_step = 0;
-  const std::vector<double> latency = stream_latencies(synthetic.models(), audio, transcript, window_step);
-  double sum = 0, worst = 0;
-  for (double s : latency) {
-    sum += s;
-    worst = std::max(worst, s);
+  if (o.runs('2')) {
+    // 2. Generation speed with untrained models.
+    std::fprintf(stderr, "generation: %.0f s of synthetic speech ...\n", o.seconds);
+    const SyntheticModels synthetic = synthetic_models();
+    bvhtok::Audio audio;
+    bvhtok::Transcript transcript;
+    synthetic_speech(o.seconds, audio, transcript);
+    report.fact("codec", "vqvae defaults (width 256), 64 frames x 108 features (twh-upper), |V| " +
+                             std::to_string(synthetic.codec->codebook_size()) + ", untrained");
+    report.fact("speech", format_number(o.seconds) + " s synthetic noise bursts, " + std::to_string(transcript.word_count()) +
+                              " words; 1 take, top-k 10");
+    const Generation blend = time_generation(synthetic.models(), audio, transcript, bvhtok::StitchMode::Blend, 3);
+    const Generation paper = time_generation(synthetic.models(), audio, transcript, bvhtok::StitchMode::Paper, 3);
+    report.add({"generate_rtf_blend", "generation, blend: gesture s per compute s", o.seconds / blend.best_seconds, "x", Goal::AtLeast, 50});
+    report.add({"generate_rtf_blend_cpu", "  the same per CPU second (all threads)", o.seconds / blend.best_cpu, "x"});
+    report.add({"generate_window_ms_blend", "  compute per window (" + std::to_string(blend.windows) + " windows)",
+                1e3 * blend.best_seconds / static_cast<double>(blend.windows), "ms"});
+    report.add({"generate_rtf_paper", "generation, paper: gesture s per compute s", o.seconds / paper.best_seconds, "x", Goal::AtLeast, 50});
+    report.add({"generate_rtf_paper_cpu", "  the same per CPU second (all threads)", o.seconds / paper.best_cpu, "x"});
+    report.add({"generate_window_ms_paper", "  compute per window (" + std::to_string(paper.windows) + " windows)",
+                1e3 * paper.best_seconds / static_cast<double>(paper.windows), "ms"});
+    report.fact("generation_threads", std::to_string(at::get_num_threads()) + " (torch's setting after generate_gestures, the library's choice)");
+    const WindowParts parts = window_parts(synthetic);
+    report.add({"sample_window_ms", "  one window: prior samples 16 tokens", 1e3 * parts.sample16, "ms"});
+    report.add({"sample_window_given_ms", "  one window: 12 tokens after 4 given (blend)", 1e3 * parts.sample12, "ms"});
+    report.add({"sample_token_ms", "  per sampled token (16 vs 8 after 8 given)", 1e3 * (parts.sample16 - parts.sample8) / 8, "ms"});
+    report.add({"decode_window_ms", "  one window: codec decodes it", 1e3 * parts.decode, "ms"});
+    double window_step = 0;
+    const std::vector<double> latency = stream_latencies(synthetic.models(), audio, transcript, window_step);
+    double sum = 0, worst = 0;
+    for (double s : latency) {
+      sum += s;
+      worst = std::max(worst, s);
   }
   report.add({"stream_latency_mean_ms", "stream (100 ms chunks): latency/window, mean", 1e3 * sum / static_cast<double>(latency.size()), "ms"});
   report.add({"stream_latency_max_ms", "  max (a window adds " + format_number(window_step) + " s of motion)", 1e3 * worst, "ms"});
+  }
 
   // 3. Seam quality with a trained pair.
-  if (o.codec.empty() || o.prior.empty() || o.audio.empty()) {
+  if (o.runs('3') && (o.codec.empty() || o.prior.empty() || o.audio.empty())) {
     const char* message = "skipped (needs --codec MODEL --prior PRIOR --audio WAV [--transcript TSV]: a trained pair)";
     std::fprintf(stderr, "seam quality: %s\n", message);
     report.fact("seam_quality", message);
-  } else {
+  } else if (o.runs('3')) {
     std::fprintf(stderr, "seam quality: %d takes of %s per stitch mode ...\n", o.takes, o.audio.c_str());
     const TrainedModels trained = load_models(o);
     const bvhtok::Audio speech = value_or_die(bvhtok::read_audio_at(o.audio, trained.prior_file.audio_rate));
@@ -558,6 +618,24 @@ int run(int argc, char** argv) {
     report.add({"seam_jerk_ratio_blend_end", "  ratio after the fades' last frames only", b.blend_end.ratio(), "x"});
     report.add({"generate_rtf_trained_blend", "trained pair, blend, " + std::to_string(b.takes) + " takes at once: RTF",
                 speech.duration() * b.takes / b.seconds, "x"});
+  }
+  // 4. Multi-stream sampling.
+  if (o.runs('4') && o.streams > 0) {
+    std::fprintf(stderr, "multi-stream sampling: 1 and %d streams of %d tokens of %d codes ...\n", o.streams, kTokens, kStreamCodebook);
+    // A blend window adds the window less its given positions: (16 - 6) x 4 frames, 2 s at 20 fps.
+    const double window_adds = (kTokens - kGivenPositions) * (kFrames / kTokens) / kFps;
+    report.fact("stream_sampling", "gpt defaults, " + std::to_string(kTokens) + " positions of |V| " + std::to_string(kStreamCodebook) +
+                                       " per stream, 1 window, top-k 10, " + std::to_string(bvhtok::GenerateOptions{}.threads) +
+                                       " thread(s) as generation; a blend window adds " + format_number(window_adds) + " s");
+    const StreamSampling one = stream_sampling(1), many = stream_sampling(o.streams);
+    const std::string s = std::to_string(o.streams);
+    report.add({"stream1_sample_window_ms", "one stream x 16: prior samples a window", 1e3 * one.window, "ms"});
+    report.add({"stream1_sample_given_ms", "  10 positions after 6 given (blend)", 1e3 * one.given_window, "ms"});
+    report.add({"stream1_sample_rtf", "  blend: gesture s per sampling s", window_adds / one.given_window, "x", Goal::AtLeast, 50});
+    report.add({"streams_sample_window_ms", s + " streams x 16: prior samples a window", 1e3 * many.window, "ms"});
+    report.add({"streams_sample_given_ms", "  10 positions after 6 given (blend)", 1e3 * many.given_window, "ms"});
+    report.add({"streams_sample_rtf", "  blend: gesture s per sampling s", window_adds / many.given_window, "x", Goal::AtLeast, 50});
+    report.add({"streams_sample_cost", "  sampling time, " + s + " streams / 1", many.given_window / one.given_window, "x"});
   }
   report.print();
   return report.all_pass() ? 0 : 1;

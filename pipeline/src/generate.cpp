@@ -66,11 +66,20 @@ Status check_gesture_models(const GestureModels& m, const GenerateOptions& o) {
                                std::to_string(s.tokens_per_window) + " tokens of " + std::to_string(s.codebook_size) +
                                " codes; the codec has " + std::to_string(m.codec_model->window_frames) + ", " +
                                std::to_string(m.codec->tokens_per_window()) + " and " + std::to_string(m.codec->codebook_size()));
+  const TokenStreams prior_streams = s.streams.empty() ? single_stream(s.codebook_size, s.tokens_per_window) : s.streams;
+  const TokenStreams codec_streams = m.codec->streams();
+  if (prior_streams != codec_streams)
+    return general_error("the prior models the token streams " + describe_streams(prior_streams) + "; the codec has " +
+                         describe_streams(codec_streams));
+  if (!streams_aligned(prior_streams))  // blend carries the last positions of every stream
+    return general_error("generation needs token streams of equal length; the prior has " + describe_streams(prior_streams));
   if (s.audio_samples_per_window % s.window_frames != 0) return general_error("the prior's audio is not a whole number of samples per frame");
   if (o.stitch == StitchMode::Paper && (o.paper_overlap < 0 || o.paper_overlap >= s.window_frames))
     return general_error("the paper overlap must be in [0, " + std::to_string(s.window_frames) + ") frames");
-  if (o.stitch == StitchMode::Blend && (o.blend_tokens < 1 || o.blend_tokens * 2 > s.tokens_per_window))
-    return general_error("the blended tokens must be in [1, " + std::to_string(s.tokens_per_window / 2) + "]");
+  const int positions = prior_streams.front().tokens_per_window;  // tokens per stream
+  if (o.stitch == StitchMode::Blend && (o.blend_tokens < 1 || o.blend_tokens * 2 > positions))
+    return general_error("the blended tokens must be in [1, " + std::to_string(positions / 2) + "]" +
+                         (prior_streams.size() > 1 ? " (positions of each of the " + std::to_string(prior_streams.size()) + " streams)" : ""));
   if (o.samples < 1 || o.samples > 1024) return general_error("the number of samples must be in [1, 1024]");
   if (o.top_k < 1) return general_error("top-k must be at least 1");
   if (!(o.temperature > 0) || !std::isfinite(o.temperature)) return general_error("the temperature must be a positive number");
@@ -87,10 +96,11 @@ Expected<std::unique_ptr<GestureStream>> GestureStream::create(const GestureMode
   const PriorShape shape = models.prior->shape();
   g->frames_ = shape.window_frames;
   g->tokens_ = shape.tokens_per_window;
+  g->streams_ = std::max<int>(1, static_cast<int>(shape.streams.size()));
+  g->positions_ = g->tokens_ / g->streams_;
   g->features_ = models.codec_model->feature_size;
   g->samples_per_frame_ = shape.audio_samples_per_window / shape.window_frames;
-  g->overlap_ = options.stitch == StitchMode::Paper ? options.paper_overlap
-                                                    : options.blend_tokens * (shape.window_frames / shape.tokens_per_window);
+  g->overlap_ = options.stitch == StitchMode::Paper ? options.paper_overlap : options.blend_tokens * (shape.window_frames / g->positions_);
   g->hop_ = g->frames_ - g->overlap_;
   g->held_.resize(static_cast<std::size_t>(options.samples));
   if (transcript) g->transcript_ = *transcript;
@@ -145,7 +155,7 @@ Status GestureStream::generate_window(bool pad_with_silence) {
   sampling.threads = options_.threads;
   sampling.seed = mix(options_.seed ^ mix(static_cast<std::uint64_t>(w)));
   const bool carry = options_.stitch == StitchMode::Blend && w > 0;
-  if (carry) sampling.given = {DType::Int32, {n, options_.blend_tokens}, carried_.data()};
+  if (carry) sampling.given = {DType::Int32, {n, static_cast<std::int64_t>(streams_) * options_.blend_tokens}, carried_.data()};
   Expected<PriorSample> drawn = models_.prior->sample(condition, sampling);
   if (!drawn) return drawn.error();
   Expected<Tensor> decoded = models_.codec->decode(drawn->tokens.view());
@@ -181,8 +191,10 @@ Status GestureStream::generate_window(bool pad_with_silence) {
   emitted_ = options_.stitch == StitchMode::Paper ? start_frame + frames_ : start_frame + hop_;
   if (options_.stitch == StitchMode::Blend) {
     carried_.clear();
-    for (int k = 0; k < n; ++k)
-      for (int t = tokens_ - options_.blend_tokens; t < tokens_; ++t) carried_.push_back(drawn->tokens.i32[static_cast<std::size_t>(k * tokens_ + t)]);
+    for (int k = 0; k < n; ++k)  // the last blend_tokens positions of every stream, stream 0's first
+      for (int stream = 0; stream < streams_; ++stream)
+        for (int t = positions_ - options_.blend_tokens; t < positions_; ++t)
+          carried_.push_back(drawn->tokens.i32[static_cast<std::size_t>(k * tokens_ + stream * positions_ + t)]);
   }
   ++next_window_;
   // Audio before the next window's start is no longer needed.

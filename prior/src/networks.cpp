@@ -1,5 +1,6 @@
 #include "networks.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -97,15 +98,29 @@ torch::Tensor BlockImpl::forward(const torch::Tensor& x, const torch::Tensor& ma
   return h + dropout(contract(torch::gelu(expand(mlp_norm(h)))));              // (N, L, width)
 }
 
-GptImpl::GptImpl(const TransformerConfig& c, int condition_length_, int tokens, int codebook_size_)
-    : condition_length(condition_length_), codebook_size(codebook_size_) {
-  token_embedding = register_module("token_embedding", torch::nn::Embedding(codebook_size + 1, c.width));
-  position_embedding = register_module("position_embedding", torch::nn::Embedding(condition_length + tokens, c.width));
+GptImpl::GptImpl(const TransformerConfig& c, int condition_length_, int tokens, int codebook_size)
+    : GptImpl(c, condition_length_, tokens, std::vector<int>{codebook_size}) {}
+
+GptImpl::GptImpl(const TransformerConfig& c, int condition_length_, int positions, std::vector<int> codebooks_)
+    : condition_length(condition_length_), codebooks(std::move(codebooks_)) {
+  TORCH_CHECK(!codebooks.empty(), "a GPT prior needs at least one token stream");
+  token_embedding = register_module("token_embedding", torch::nn::Embedding(codebooks[0] + 1, c.width));
+  position_embedding = register_module("position_embedding", torch::nn::Embedding(condition_length + positions, c.width));
   dropout = register_module("dropout", torch::nn::Dropout(c.dropout));
   for (int i = 0; i < c.layers; ++i) blocks->push_back(Block(c));
   register_module("blocks", blocks);
   final_norm = register_module("final_norm", torch::nn::LayerNorm(torch::nn::LayerNormOptions({c.width})));
-  head = register_module("head", torch::nn::Linear(torch::nn::LinearOptions(c.width, codebook_size).bias(false)));
+  head = register_module("head", torch::nn::Linear(torch::nn::LinearOptions(c.width, codebooks[0]).bias(false)));
+  if (codebooks.size() > 1) {  // registered after the one-stream modules: a one-stream prior keeps its names and initial values
+    for (std::size_t s = 1; s < codebooks.size(); ++s) {
+      stream_embeddings->push_back(torch::nn::Embedding(codebooks[s] + 1, c.width));
+      depth_embeddings->push_back(torch::nn::Embedding(codebooks[s - 1], c.width));
+      stream_heads->push_back(torch::nn::Linear(torch::nn::LinearOptions(c.width, codebooks[s]).bias(false)));
+    }
+    register_module("stream_embeddings", stream_embeddings);
+    register_module("depth_embeddings", depth_embeddings);
+    register_module("stream_heads", stream_heads);
+  }
   // N(0, 0.02) weights and zero biases, as GPT-2 initialises, but without GPT-2's scaling of the
   // residual projections by 1 / sqrt(2 layers): a plain N(0, 0.02) initialisation.
   torch::NoGradGuard no_grad;
@@ -132,9 +147,28 @@ torch::Tensor GptImpl::start(const torch::Tensor& condition, const torch::Tensor
 }
 
 torch::Tensor GptImpl::run(const torch::Tensor& condition, const torch::Tensor& inputs, KeyValueCache* cache) {
-  const std::int64_t n = inputs.size(1), length = condition_length + n;
-  torch::Tensor x = torch::cat({condition, token_embedding(inputs)}, 1) + position_embedding->weight.slice(0, 0, length);  // (N, C + n, width)
-  x = dropout(x);                                                                                                         // (N, C + n, width)
+  TORCH_CHECK(codebooks.size() == 1, "GptImpl::forward is the one-stream pass; this decoder has ", codebooks.size(), " streams");
+  return head(hidden(condition, token_embedding(inputs), cache));  // (N, n, |V|)
+}
+
+torch::Tensor GptImpl::step(const torch::Tensor& token, std::int64_t index, KeyValueCache& cache) {
+  TORCH_CHECK(codebooks.size() == 1, "GptImpl::step is the one-stream step; this decoder has ", codebooks.size(), " streams");
+  return head(step_hidden(token_embedding(token), index, cache)).select(1, 0);  // (N, |V|)
+}
+
+torch::Tensor GptImpl::embed(const torch::Tensor& inputs) {
+  TORCH_CHECK(inputs.dim() == 3 && inputs.size(1) == static_cast<std::int64_t>(codebooks.size()), "decoder inputs: expected (N, ",
+              codebooks.size(), ", n), got ", inputs.sizes());
+  torch::Tensor x = token_embedding(inputs.select(1, 0));  // (N, n, width)
+  for (std::size_t s = 1; s < codebooks.size(); ++s)
+    x = x + stream_embeddings[s - 1]->as<torch::nn::EmbeddingImpl>()->forward(inputs.select(1, static_cast<std::int64_t>(s)));
+  return x;
+}
+
+torch::Tensor GptImpl::hidden(const torch::Tensor& condition, const torch::Tensor& embedded, KeyValueCache* cache) {
+  const std::int64_t n = embedded.size(1), length = condition_length + n;
+  torch::Tensor x = torch::cat({condition, embedded}, 1) + position_embedding->weight.slice(0, 0, length);  // (N, C + n, width)
+  x = dropout(x);                                                                                          // (N, C + n, width)
   const torch::Tensor attention_mask = mask(length);
   if (cache) {
     cache->keys.assign(blocks->size(), torch::Tensor());
@@ -143,37 +177,95 @@ torch::Tensor GptImpl::run(const torch::Tensor& condition, const torch::Tensor& 
   for (std::size_t i = 0; i < blocks->size(); ++i)
     x = blocks[i]->as<BlockImpl>()->forward(x, attention_mask, cache ? &cache->keys[i] : nullptr,
                                            cache ? &cache->values[i] : nullptr);
-  return head(final_norm(x.slice(1, condition_length, length)));  // (N, n, |V|): the token positions only
+  return final_norm(x.slice(1, condition_length, length));  // (N, n, width): the token positions only
 }
 
-torch::Tensor GptImpl::step(const torch::Tensor& token, std::int64_t index, KeyValueCache& cache) {
+torch::Tensor GptImpl::step_hidden(const torch::Tensor& embedded, std::int64_t index, KeyValueCache& cache) {
   // The newest position sees every earlier one: no mask.
-  torch::Tensor x = token_embedding(token) + position_embedding->weight.slice(0, condition_length + index, condition_length + index + 1);  // (N, 1, width)
+  torch::Tensor x = embedded + position_embedding->weight.slice(0, condition_length + index, condition_length + index + 1);  // (N, 1, width)
   for (std::size_t i = 0; i < blocks->size(); ++i)
     x = blocks[i]->as<BlockImpl>()->forward(x, torch::Tensor(), &cache.keys[i], &cache.values[i]);
-  return head(final_norm(x)).select(1, 0);  // (N, |V|)
+  return final_norm(x);  // (N, 1, width)
 }
 
-GptPriorImpl::GptPriorImpl(const PriorConfig& c, const PriorShape& shape) : bos(shape.codebook_size) {
+torch::Tensor GptImpl::stream_logits(const torch::Tensor& h, std::size_t stream, const torch::Tensor& depth) {
+  if (stream == 0) return head(h);                                                    // (..., codebooks[0])
+  return stream_heads[stream - 1]->as<torch::nn::LinearImpl>()->forward(h + depth);  // (..., codebooks[s])
+}
+
+torch::Tensor GptImpl::depth_embedding(std::size_t stream, const torch::Tensor& tokens) {
+  return depth_embeddings[stream]->as<torch::nn::EmbeddingImpl>()->forward(tokens);  // (..., width)
+}
+
+std::vector<torch::Tensor> GptImpl::stream_forward(const torch::Tensor& condition, const torch::Tensor& inputs,
+                                                   const torch::Tensor& tokens) {
+  const torch::Tensor h = hidden(condition, embed(inputs), nullptr);  // (N, n, width)
+  std::vector<torch::Tensor> logits;
+  torch::Tensor depth;  // (N, n, width): the earlier streams' true tokens at each position
+  for (std::size_t s = 0; s < codebooks.size(); ++s) {
+    logits.push_back(stream_logits(h, s, depth));  // (N, n, codebooks[s])
+    if (s + 1 < codebooks.size()) {
+      const torch::Tensor e = depth_embedding(s, tokens.select(1, static_cast<std::int64_t>(s)));  // (N, n, width)
+      depth = depth.defined() ? depth + e : e;
+    }
+  }
+  return logits;
+}
+
+std::vector<int> stream_codebooks(const PriorShape& shape) {
+  if (shape.streams.size() <= 1) return {shape.codebook_size};
+  std::vector<int> out;
+  for (const TokenStream& s : shape.streams) out.push_back(s.codebook_size);
+  return out;
+}
+
+GptPriorImpl::GptPriorImpl(const PriorConfig& c, const PriorShape& shape) : bos(stream_codebooks(shape)[0]) {
+  const std::vector<int> codebooks = stream_codebooks(shape);
+  positions = shape.tokens_per_window / static_cast<int>(codebooks.size());
   condition = register_module("condition", ConditionEncoder(c, shape.vocabulary_size + 2));
   gpt = register_module("gpt", Gpt(c.transformer, shape.window_frames / c.transformer.frames_per_condition,
-                                   shape.tokens_per_window, shape.codebook_size));
+                                   static_cast<int>(positions), codebooks));
 }
 
 torch::Tensor shifted_inputs(const torch::Tensor& tokens, std::int64_t bos) {
   return torch::cat({torch::full({tokens.size(0), 1}, bos, torch::kLong), tokens.slice(1, 0, tokens.size(1) - 1)}, 1);
 }
 
+torch::Tensor GptPriorImpl::inputs_for(const torch::Tensor& tokens) const {
+  const std::vector<int>& codebooks = gpt->codebooks;
+  if (codebooks.size() == 1) return shifted_inputs(tokens, bos);
+  const std::int64_t n = tokens.size(0), streams = static_cast<std::int64_t>(codebooks.size());
+  const torch::Tensor per_stream = tokens.reshape({n, streams, positions});                                             // (N, S, L)
+  const torch::Tensor bos_ids = torch::tensor(std::vector<std::int64_t>(codebooks.begin(), codebooks.end()), torch::kLong);  // (S)
+  const torch::Tensor first = bos_ids.view({1, streams, 1}).expand({n, streams, 1});                                     // (N, S, 1)
+  return torch::cat({first, per_stream.slice(2, 0, positions - 1)}, 2).reshape({n, streams * positions});               // (N, K)
+}
+
 GptPriorOutput GptPriorImpl::forward(const torch::Tensor& audio, const torch::Tensor& word_ids, const torch::Tensor& tokens,
                                      const torch::Tensor& inputs, double tokens_counted) {
-  const torch::Tensor prefix = condition(audio, word_ids);                                     // (N, C, width)
-  const torch::Tensor logits = gpt(prefix, inputs.defined() ? inputs : shifted_inputs(tokens, bos));  // (N, K, |V|)
+  const torch::Tensor prefix = condition(audio, word_ids);  // (N, C, width)
   const double count = tokens_counted > 0 ? tokens_counted : static_cast<double>(tokens.numel());
-  const torch::Tensor loss =
-      torch::nn::functional::cross_entropy(logits.reshape({-1, logits.size(2)}), tokens.reshape({-1}),
-                                           torch::nn::functional::CrossEntropyFuncOptions().reduction(torch::kSum)) /
-      count;  // scalar
-  return {logits, loss};
+  const auto summed = torch::nn::functional::CrossEntropyFuncOptions().reduction(torch::kSum);
+  const std::vector<int>& codebooks = gpt->codebooks;
+  if (codebooks.size() == 1) {
+    const torch::Tensor logits = gpt(prefix, inputs.defined() ? inputs : shifted_inputs(tokens, bos));  // (N, K, |V|)
+    const torch::Tensor loss =
+        torch::nn::functional::cross_entropy(logits.reshape({-1, logits.size(2)}), tokens.reshape({-1}), summed) / count;  // scalar
+    return {logits, loss};
+  }
+  const std::int64_t n = tokens.size(0), streams = static_cast<std::int64_t>(codebooks.size());
+  const int largest = *std::max_element(codebooks.begin(), codebooks.end());
+  const torch::Tensor targets = tokens.reshape({n, streams, positions});                                       // (N, S, L)
+  const torch::Tensor decoder_inputs = (inputs.defined() ? inputs : inputs_for(tokens)).reshape({n, streams, positions});  // (N, S, L)
+  const std::vector<torch::Tensor> per_stream = gpt->stream_forward(prefix, decoder_inputs, targets);  // S x (N, L, V_s)
+  std::vector<torch::Tensor> padded;
+  torch::Tensor loss = torch::zeros({}, prefix.options());
+  for (std::int64_t s = 0; s < streams; ++s) {
+    const torch::Tensor& l = per_stream[static_cast<std::size_t>(s)];
+    loss = loss + torch::nn::functional::cross_entropy(l.reshape({-1, l.size(2)}), targets.select(1, s).reshape({-1}), summed);
+    padded.push_back(torch::constant_pad_nd(l, {0, largest - l.size(2)}, -std::numeric_limits<double>::infinity()));  // (N, L, |V|)
+  }
+  return {torch::stack(padded, 1).reshape({n, streams * positions, largest}), loss / count};  // (N, K, |V|), scalar
 }
 
 }  // namespace bvhtok::prior

@@ -8,6 +8,8 @@
 
 #include <torch/torch.h>
 
+#include <vector>
+
 #include "bvhtok/prior/prior_config.hpp"
 
 namespace bvhtok::prior {
@@ -80,23 +82,60 @@ TORCH_MODULE(Block);
 
 /// The decoder: [condition prefix (C vectors), BOS, t_0, ..., t_{n-2}] -> logits (N, n, |V|) of
 /// t_0 .. t_{n-1}. Token id |V| is BOS.
+///
+/// With S > 1 aligned token streams (RVQ layers or body parts) of `positions` tokens each, the
+/// transformer still runs over `positions` positions, not S x positions (after MoMask, C. Guo et
+/// al., CVPR 2024, arXiv:2312.00063, and the RQ-Transformer, D. Lee et al., CVPR 2022,
+/// arXiv:2203.01941): position l's input is the sum of every stream's embedding of its token at
+/// position l - 1 (each stream's BOS, id codebooks[s], at position 0), and the hidden state h_l
+/// predicts position l's tokens, stream 0 from head(h_l), stream j > 0 from
+/// stream_heads[j-1](h_l + sum_{i<j} depth_embeddings[i](token_i at l)): a depth step conditioned
+/// on the earlier streams of the same position. With one stream only the seed paper's modules exist
+/// (their names are the archive's keys).
 struct GptImpl : torch::nn::Module {
+  /// One stream of `tokens` tokens in [0, codebook_size).
   GptImpl(const TransformerConfig& config, int condition_length, int tokens, int codebook_size);
-  /// `condition` (N, C, width); `inputs` (N, n) long, BOS first, n <= tokens.
+  /// S = codebooks.size() >= 1 aligned streams of `positions` tokens, stream s's in [0, codebooks[s]).
+  GptImpl(const TransformerConfig& config, int condition_length, int positions, std::vector<int> codebooks);
+  /// One stream: `condition` (N, C, width); `inputs` (N, n) long, BOS first, n <= tokens.
   torch::Tensor forward(const torch::Tensor& condition, const torch::Tensor& inputs);
   /// forward(), also filling `cache` with every layer's keys and values (for step()).
   torch::Tensor start(const torch::Tensor& condition, const torch::Tensor& inputs, KeyValueCache& cache);
   /// The logits (N, |V|) after one more input token (N, 1) at token index `index` (BOS is index 0),
   /// attending to the cached positions; extends `cache`. Equal to forward() on the whole sequence.
   torch::Tensor step(const torch::Tensor& token, std::int64_t index, KeyValueCache& cache);
+
+  /// Any S: the input embeddings (N, n, width) of `inputs` (N, S, n) long, stream s's inputs in
+  /// [0, codebooks[s]] (codebooks[s] is its BOS): the sum of the streams' token embeddings.
+  torch::Tensor embed(const torch::Tensor& inputs);
+  /// The final-normed hidden states (N, n, width) of the token positions after the `condition`
+  /// prefix (N, C, width), for embedded inputs (N, n, width); with `cache`, fills it (for step_hidden()).
+  torch::Tensor hidden(const torch::Tensor& condition, const torch::Tensor& embedded, KeyValueCache* cache);
+  /// The hidden state (N, 1, width) of one more embedded position (N, 1, width) at token index
+  /// `index`, attending to the cached positions; extends `cache`.
+  torch::Tensor step_hidden(const torch::Tensor& embedded, std::int64_t index, KeyValueCache& cache);
+  /// Stream s's logits (..., codebooks[s]) from hidden states (..., width) plus, for s > 0, `depth`
+  /// (..., width): the sum of depth_embedding(i, token i) over the streams i < s of the same position.
+  torch::Tensor stream_logits(const torch::Tensor& hidden, std::size_t stream, const torch::Tensor& depth);
+  /// What stream s's tokens (...) long add to the depth sum of the later streams: (..., width).
+  torch::Tensor depth_embedding(std::size_t stream, const torch::Tensor& tokens);
+  /// Teacher-forced, any S: each stream's logits (N, n, codebooks[s]) from `inputs` (N, S, n) long
+  /// (embed()) and the true tokens (N, S, n) long of the same positions (the depth steps' inputs).
+  std::vector<torch::Tensor> stream_forward(const torch::Tensor& condition, const torch::Tensor& inputs,
+                                            const torch::Tensor& tokens);
+
   /// The additive mask for C + n positions.
   torch::Tensor mask(std::int64_t length) const;
-  torch::nn::Embedding token_embedding{nullptr}, position_embedding{nullptr};
+  torch::nn::Embedding token_embedding{nullptr}, position_embedding{nullptr};  ///< stream 0's tokens (and BOS); positions
   torch::nn::Dropout dropout{nullptr};
   torch::nn::ModuleList blocks;
   torch::nn::LayerNorm final_norm{nullptr};
-  torch::nn::Linear head{nullptr};
-  int condition_length, codebook_size;
+  torch::nn::Linear head{nullptr};  ///< stream 0's logits
+  /// S > 1 only (not registered for one stream): the input embeddings of streams 1..S-1 (BOS
+  /// included), the depth embeddings of streams 0..S-2 and the heads of streams 1..S-1.
+  torch::nn::ModuleList stream_embeddings, depth_embeddings, stream_heads;
+  int condition_length;
+  std::vector<int> codebooks;  ///< per stream: its tokens are in [0, codebooks[s])
 
  private:
   torch::Tensor run(const torch::Tensor& condition, const torch::Tensor& inputs, KeyValueCache* cache);
@@ -105,28 +144,39 @@ TORCH_MODULE(Gpt);
 
 /// What one teacher-forced pass of the prior gives.
 struct GptPriorOutput {
-  torch::Tensor logits;  ///< (N, K, |V|): the predicted distribution of each token t_k
+  /// (N, K, |V|): the predicted distribution of each token t_k, in the window's layout (stream s's
+  /// token t at k = s L + t); |V| is the largest codebook, -inf beyond a smaller stream's
+  torch::Tensor logits;
   torch::Tensor loss;    ///< scalar: summed cross-entropy of the targets / `tokens_counted`, nats
 };
 
 /// The prior of the seed paper (S. Lu and A. Feng, "The DeepMotion entry to the GENEA Challenge
 /// 2022", ICMI '22, ACM, doi:10.1145/3536221.3558059, section 4.3): a window's audio and words make
-/// the condition prefix, and a GPT-2 decoder predicts the window's K codec tokens one after another.
+/// the condition prefix, and a GPT-2 decoder predicts the window's K codec tokens one after another
+/// (with S aligned token streams: L = K / S positions of S tokens each, GptImpl).
 /// Both halves are saved and loaded together (their names are the archive's keys).
 struct GptPriorImpl : torch::nn::Module {
   GptPriorImpl(const PriorConfig& config, const PriorShape& shape);
   /// audio (N, S) float in [-1, 1], word_ids (N, T) long, tokens (N, K) long targets; `inputs` (N, K)
-  /// long, the decoder's inputs [BOS, t_0, ..., t_{K-2}] (corrupted in training), undefined: from
-  /// `tokens`; `tokens_counted` normalises the loss (the whole batch's tokens; 0: N K).
+  /// long, the decoder's inputs [BOS, t_0, ..., t_{K-2}] (per stream, side by side, with several
+  /// streams; corrupted in training), undefined: from `tokens`; `tokens_counted` normalises the
+  /// loss (the whole batch's tokens; 0: N K).
   GptPriorOutput forward(const torch::Tensor& audio, const torch::Tensor& word_ids, const torch::Tensor& tokens,
                          const torch::Tensor& inputs = {}, double tokens_counted = 0);
+  /// The decoder's inputs (N, K) long for targets `tokens` (N, K) long: each stream's tokens
+  /// shifted right behind its BOS (shifted_inputs() for one stream).
+  torch::Tensor inputs_for(const torch::Tensor& tokens) const;
   ConditionEncoder condition{nullptr};
   Gpt gpt{nullptr};
-  std::int64_t bos = 0;  ///< the BOS token id: |V|
+  std::int64_t bos = 0;  ///< the BOS token id of stream 0: its codebook size
+  std::int64_t positions = 0;  ///< L: tokens per stream (K for one stream)
 };
 TORCH_MODULE(GptPrior);
 
 /// [BOS, t_0, ..., t_{K-2}]: the decoder's inputs for targets `tokens` (N, K) long.
 torch::Tensor shifted_inputs(const torch::Tensor& tokens, std::int64_t bos);
+
+/// The codebook of every stream of `shape` (one: shape.codebook_size, when shape.streams is empty).
+std::vector<int> stream_codebooks(const PriorShape& shape);
 
 }  // namespace bvhtok::prior

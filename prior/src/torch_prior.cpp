@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 namespace bvhtok::prior {
@@ -42,11 +43,50 @@ Status check_windows(const PriorWindows& w, const PriorShape& s, bool with_token
     return general_error(std::string(what) + ": " + st.error().message);
   if (w.tokens.shape[0] != w.audio.shape[0]) return general_error(std::string(what) + ": tokens and audio have different window counts");
   const std::int32_t* t = w.tokens.i32();
+  if (s.streams.size() > 1) {
+    if (Status st = check_stream_tokens(s.streams, t, w.tokens.shape[0], s.tokens_per_window); !st)
+      return general_error(std::string(what) + ": " + st.error().message);
+    return {};
+  }
   for (std::int64_t i = 0; i < w.tokens.numel(); ++i)
     if (t[i] < 0 || t[i] >= s.codebook_size)
       return general_error(std::string(what) + ": token " + std::to_string(t[i]) + " outside the codebook of " +
                                  std::to_string(s.codebook_size));
   return {};
+}
+
+// Checks `given` (PriorSampleOptions::given) for n windows of `streams` streams of `positions` tokens,
+// stream s's codes in [0, codebooks[s]): int32 (n, S x M), M < positions. Returns M.
+Expected<std::int64_t> given_positions(const TensorView& given, std::int64_t n, const std::vector<int>& codebooks,
+                                       std::int64_t positions, const PriorShape& shape) {
+  if (!given.data) return std::int64_t{0};
+  const std::int64_t streams = static_cast<std::int64_t>(codebooks.size());
+  const bool fits = given.dtype == DType::Int32 && given.shape.size() == 2 && given.shape[0] == n && given.shape[1] % streams == 0 &&
+                    given.shape[1] / streams < positions;
+  if (!fits && streams == 1)
+    return general_error("given tokens: expected int32 (" + std::to_string(n) + ", M < " + std::to_string(positions) + "), got " + given.describe());
+  if (!fits)
+    return general_error("given tokens: expected int32 (" + std::to_string(n) + ", " + std::to_string(streams) + " x M), M < " +
+                         std::to_string(positions) + ": the first M tokens of each stream of " + describe_streams(shape.streams) + "; got " +
+                         given.describe());
+  const std::int64_t m = given.shape[1] / streams;
+  for (std::int64_t i = 0; i < given.numel(); ++i) {
+    const std::int32_t token = given.i32()[i];
+    const std::size_t stream = m > 0 ? static_cast<std::size_t>((i % given.shape[1]) / m) : 0;
+    if (token < 0 || token >= codebooks[stream])
+      return general_error(streams == 1 ? std::string("given tokens: a token outside the codebook")
+                                        : "given tokens: token " + std::to_string(token) + " of stream '" + shape.streams[stream].name +
+                                              "' outside its codebook of " + std::to_string(codebooks[stream]));
+  }
+  return m;
+}
+
+// One token per row, (rows, 1) long: drawn with `generator` from the softmax of the `top_k` largest
+// of `logits` (rows, V) divided by `temperature`.
+torch::Tensor draw_top_k(const torch::Tensor& logits, double temperature, int top_k, at::Generator& generator) {
+  const auto [values, indices] = torch::topk(logits / temperature, top_k, 1);                       // (rows, k) each
+  const torch::Tensor choice = torch::multinomial(torch::softmax(values, 1), 1, false, generator);  // (rows, 1) in [0, k)
+  return indices.gather(1, choice);                                                                 // (rows, 1)
 }
 
 // Rows `index` of a 2-D view as a tensor of `type` (int16 audio scaled to [-1, 1]).
@@ -111,16 +151,18 @@ torch::Tensor TorchPrior::logits(const Batch& b) const {
 double TorchPrior::train_step(const Batch& b, torch_support::Collective& ranks) {
   const PriorTrainingConfig& t = config_.training;
   run_.apply_learning_rate(t.learning_rate);
-  torch::Tensor inputs = shifted_inputs(b.tokens, shape_.codebook_size);
-  const std::int64_t k = shape_.tokens_per_window, batch = config_.training.batch_size;
+  torch::Tensor inputs = net_->inputs_for(b.tokens);
+  const std::int64_t k = shape_.tokens_per_window, batch = config_.training.batch_size, positions = net_->positions;
   if (t.token_corruption > 0) {
-    // Corrupt input tokens (never BOS, never the targets) with codes drawn from the run's own
-    // generator, drawn for the whole batch so that every rank draws alike.
+    // Corrupt input tokens (never a stream's BOS, never the targets) with codes of the token's
+    // stream drawn from the run's own generator, drawn for the whole batch so that every rank draws alike.
     std::bernoulli_distribution corrupt(t.token_corruption);
-    std::uniform_int_distribution<std::int64_t> code(0, shape_.codebook_size - 1);
+    std::vector<std::uniform_int_distribution<std::int64_t>> code;
+    for (int codebook : net_->gpt->codebooks) code.emplace_back(0, codebook - 1);
     std::vector<std::int64_t> replacement(static_cast<std::size_t>(batch * k), -1);
     for (std::int64_t i = 0; i < batch * k; ++i)
-      if (i % k != 0 && corrupt(run_.rng)) replacement[static_cast<std::size_t>(i)] = code(run_.rng);
+      if (const std::int64_t column = i % k; column % positions != 0 && corrupt(run_.rng))
+        replacement[static_cast<std::size_t>(i)] = code[static_cast<std::size_t>(column / positions)](run_.rng);
     auto* in = inputs.data_ptr<std::int64_t>();
     for (std::size_t r = 0; r < b.positions.size(); ++r)
       for (std::int64_t j = 0; j < k; ++j)
@@ -211,48 +253,66 @@ Expected<PriorSample> TorchPrior::sample(const PriorWindows& condition, const Pr
   if (Status s = check_windows(condition, shape_, false, "sample"); !s) return s.error();
   if (o.top_k < 1) return general_error("top-k must be at least 1");
   if (!(o.temperature > 0) || !std::isfinite(o.temperature)) return general_error("the temperature must be a positive number");
+  const std::vector<int> codebooks = stream_codebooks(shape_);
   const std::int64_t n = condition.audio.shape[0], k_tokens = shape_.tokens_per_window;
-  std::int64_t given = 0;
-  if (o.given.data) {
-    if (o.given.dtype != DType::Int32 || o.given.shape.size() != 2 || o.given.shape[0] != n || o.given.shape[1] >= k_tokens)
-      return general_error("given tokens: expected int32 (" + std::to_string(n) + ", M < " + std::to_string(k_tokens) + "), got " + o.given.describe());
-    given = o.given.shape[1];
-    for (std::int64_t i = 0; i < o.given.numel(); ++i)
-      if (o.given.i32()[i] < 0 || o.given.i32()[i] >= shape_.codebook_size) return general_error("given tokens: a token outside the codebook");
-  }
+  const std::int64_t streams = static_cast<std::int64_t>(codebooks.size()), positions = k_tokens / streams;
+  const Expected<std::int64_t> given_or = given_positions(o.given, n, codebooks, positions, shape_);
+  if (!given_or) return given_or.error();
+  const std::int64_t given = *given_or;  // positions given in every stream
   return guarded("sampling the prior", [&]() -> Expected<PriorSample> {
     torch::InferenceMode inference;
     net_->eval();
     if (o.threads > 0) torch::set_num_threads(o.threads);
     at::Generator generator = at::make_generator<at::CPUGeneratorImpl>(o.seed);
-    const int top_k = std::min(o.top_k, shape_.codebook_size);
+    Gpt& gpt = net_->gpt;
     PriorSample out;
     out.tokens = Tensor::ints({n, k_tokens});
-    if (o.keep_logits) out.logits = Tensor::floats({n, k_tokens, shape_.codebook_size});
     const std::int64_t v = shape_.codebook_size;
+    if (o.keep_logits) {
+      out.logits = Tensor::floats({n, k_tokens, v});
+      for (std::int64_t token = 0; token < n * k_tokens; ++token)  // -inf beyond a smaller stream's codebook
+        std::fill(out.logits.f32.begin() + token * v + codebooks[static_cast<std::size_t>((token % k_tokens) / positions)],
+                  out.logits.f32.begin() + (token + 1) * v, -std::numeric_limits<float>::infinity());
+    }
+    const torch::Tensor bos = torch::tensor(std::vector<std::int64_t>(codebooks.begin(), codebooks.end()), torch::kLong).view({1, streams, 1});
     for (std::int64_t start = 0; start < n; start += kInferenceBatch) {
       const std::int64_t end = std::min(n, start + kInferenceBatch), rows_n = end - start;
       const Batch b = rows(condition, start, end);
       const torch::Tensor prefix = net_->condition(b.audio, b.word_ids);  // (rows, C, width)
-      torch::Tensor tokens = torch::full({rows_n, 1}, v, torch::kLong);  // (rows, 1): BOS
+      torch::Tensor tokens = bos.expand({rows_n, streams, 1}).clone();   // (rows, S, 1): every stream's BOS
       if (given > 0) {
-        const torch::Tensor forced = torch::from_blob(const_cast<void*>(o.given.data), {n, given}, torch::kInt).slice(0, start, end);  // (rows, M)
-        tokens = torch::cat({tokens, forced.to(torch::kLong)}, 1);  // (rows, 1 + M)
+        const torch::Tensor forced = torch::from_blob(const_cast<void*>(o.given.data), {n, streams, given}, torch::kInt).slice(0, start, end);  // (rows, S, M)
+        tokens = torch::cat({tokens, forced.to(torch::kLong)}, 2);  // (rows, S, 1 + M)
       }
       KeyValueCache cache;
-      torch::Tensor next_logits = net_->gpt->start(prefix, tokens, cache).select(1, given);  // (rows, V)
-      for (std::int64_t position = given; position < k_tokens; ++position) {
-        next_logits = next_logits.contiguous();
-        if (o.keep_logits)
-          for (std::int64_t r = 0; r < rows_n; ++r)
-            std::copy_n(next_logits[r].data_ptr<float>(), v, &out.logits.f32[static_cast<std::size_t>(((start + r) * k_tokens + position) * v)]);
-        const auto [values, indices] = torch::topk(next_logits / o.temperature, top_k, 1);  // (rows, k) each
-        const torch::Tensor choice = torch::multinomial(torch::softmax(values, 1), 1, false, generator);  // (rows, 1) in [0, k)
-        const torch::Tensor token = indices.gather(1, choice);  // (rows, 1)
-        tokens = torch::cat({tokens, token}, 1);  // (rows, 1 + position + 1)
-        if (position + 1 < k_tokens) next_logits = net_->gpt->step(token, position + 1, cache);
+      torch::Tensor hidden = gpt->hidden(prefix, gpt->embed(tokens), &cache);  // (rows, 1 + M, width)
+      std::int64_t at = given;  // the position of `hidden` whose tokens are drawn next
+      for (std::int64_t position = given; position < positions; ++position) {
+        std::vector<torch::Tensor> drawn;  // per stream (rows, 1)
+        torch::Tensor depth;               // (rows, width): the tokens drawn at this position so far
+        for (std::int64_t s = 0; s < streams; ++s) {
+          const std::size_t stream = static_cast<std::size_t>(s);
+          const torch::Tensor next_logits =
+              (s == 0 ? gpt->stream_logits(hidden, 0, {}).select(1, at) : gpt->stream_logits(hidden.select(1, at), stream, depth)).contiguous();  // (rows, V_s)
+          const std::int64_t codes = codebooks[stream];
+          if (o.keep_logits)
+            for (std::int64_t r = 0; r < rows_n; ++r)
+              std::copy_n(next_logits[r].data_ptr<float>(), codes,
+                          &out.logits.f32[static_cast<std::size_t>(((start + r) * k_tokens + s * positions + position) * v)]);
+          drawn.push_back(draw_top_k(next_logits, o.temperature, std::min(o.top_k, codebooks[stream]), generator));  // (rows, 1)
+          if (s + 1 < streams) {
+            const torch::Tensor e = gpt->depth_embedding(stream, drawn.back().select(1, 0));  // (rows, width)
+            depth = depth.defined() ? depth + e : e;
+          }
+        }
+        const torch::Tensor step_tokens = torch::stack(drawn, 1);  // (rows, S, 1)
+        tokens = torch::cat({tokens, step_tokens}, 2);            // (rows, S, 1 + position + 1)
+        if (position + 1 < positions) {
+          hidden = gpt->step_hidden(gpt->embed(step_tokens), position + 1, cache);  // (rows, 1, width)
+          at = 0;
+        }
       }
-      const torch::Tensor result = tokens.slice(1, 1, k_tokens + 1).to(torch::kInt).contiguous();  // (rows, K)
+      const torch::Tensor result = tokens.slice(2, 1, positions + 1).reshape({rows_n, k_tokens}).to(torch::kInt).contiguous();  // (rows, K)
       std::copy_n(result.data_ptr<std::int32_t>(), rows_n * k_tokens, out.tokens.i32.data() + start * k_tokens);
     }
     return out;

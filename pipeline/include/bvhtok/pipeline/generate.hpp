@@ -30,14 +30,16 @@ enum class StitchMode {
   Paper,
   /// Each window's first `blend_tokens` tokens are the previous window's last ones (the prior
   /// continues the motion rather than starting afresh) and the frames they span are cross-faded
-  /// with a smootherstep ramp (zero velocity and curvature at both ends).
+  /// with a smootherstep ramp (zero velocity and curvature at both ends). With several token
+  /// streams (RVQ layers, body parts), the first `blend_tokens` positions of every stream.
   Blend,
 };
 
 struct GenerateOptions {
   StitchMode stitch = StitchMode::Blend;
   int paper_overlap = 10;     ///< frames (Paper)
-  /// Tokens carried over (Blend); the frames they span (24 at 4 frames a token) are cross-faded.
+  /// Tokens carried over (Blend), per stream; the frames they span (24 at 4 frames a token:
+  /// window frames / tokens per stream) are cross-faded.
   /// Fewer make seams jerkier (the measured seam jerk ratio was 1.1 to 1.4 with 4), more make
   /// generation slower (each window adds T - 4 blend_tokens frames).
   int blend_tokens = 6;
@@ -56,8 +58,9 @@ struct GestureModels {
   const Prior* prior = nullptr;
 };
 
-/// An error unless the prior's shape fits the codec (window, tokens, codebook) and the options are
-/// valid for it (overlaps shorter than a window, samples >= 1, top-k >= 1, temperature > 0).
+/// An error unless the prior's shape fits the codec (window, tokens, codebook, token streams: the
+/// same, aligned) and the options are valid for it (overlaps shorter than a window, blend tokens at
+/// most half of a stream's, samples >= 1, top-k >= 1, temperature > 0).
 Status check_gesture_models(const GestureModels& models, const GenerateOptions& options);
 
 /// Emits frames of take `sample` starting at frame `first_frame`: `frames` rows of P denormalised
@@ -92,12 +95,13 @@ class GestureStream {
   Transcript transcript_;
   std::vector<std::int32_t> token_word_ids_;  // per transcript token: its word id (0 for markers)
   int frames_ = 0, tokens_ = 0, features_ = 0, samples_per_frame_ = 0, overlap_ = 0, hop_ = 0;
+  int streams_ = 1, positions_ = 0;  // token streams, tokens of each (tokens_ = streams_ x positions_)
   std::vector<float> audio_;       // samples from audio_start_ on
   std::int64_t audio_start_ = 0;   // sample index of audio_[0]
   std::int64_t total_samples_ = 0;
   int next_window_ = 0, emitted_ = 0, frame_limit_ = -1;
   std::vector<std::vector<float>> held_;  // per take, frames waiting for the next window's blend
-  std::vector<std::int32_t> carried_;     // samples x blend_tokens tokens for the next window
+  std::vector<std::int32_t> carried_;     // samples x streams x blend_tokens tokens for the next window
   std::vector<double> window_seconds_;
 };
 
