@@ -1,6 +1,7 @@
 // A Prior over libtorch: the GptPrior of networks.hpp (condition encoders and the GPT-2 decoder) behind
 // the plugin interface, trained with AdamW on next-token cross-entropy in the torch_support training
-// loop, sampled token by token with top-k.
+// loop, sampled token by token with top-k (with several token streams: position by position, stream by
+// stream within a position).
 #pragma once
 
 #include <torch/torch.h>
@@ -49,7 +50,7 @@ class TorchPrior final : public Prior {
   std::array<double, 3> score_sums(const PriorWindows& windows, std::int64_t limit) const;
   /// Rows [start, end) of `windows` as tensors.
   Batch rows(const PriorWindows& windows, std::int64_t start, std::int64_t end) const;
-  torch::Tensor logits(const Batch& batch) const;  // teacher-forced, (N, K, |V|)
+  torch::Tensor logits(const Batch& batch) const;  // teacher-forced, (N, K, |V|), -inf beyond a smaller stream's codebook
 
   std::string name_;
   PriorConfig config_;
