@@ -29,7 +29,7 @@ set(_allowed_metrics skeleton motion audio base)
 set(_allowed_plugins base)
 set(_allowed_pipeline plugins preview metrics motion skeleton audio base)
 set(_allowed_torch_support plugins base)
-set(_allowed_codec plugins torch_support base)
+set(_allowed_codec plugins torch_support skeleton base)
 set(_allowed_prior plugins torch_support base)
 set(_allowed_cli pipeline plugins preview video webplayer metrics motion interchange skeleton audio base)
 # plugins/examples holds plugins (built against the installed package): a layer of its own above plugins.

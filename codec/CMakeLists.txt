@@ -1,4 +1,4 @@
-# codec/: the built-in torch codecs (vqvae, fsq) and the FGD feature extractor (fgd-conv). bvhtok_codec_core is the code (tests link it);
+# codec/: the built-in codecs (vqvae, fsq, rvq on torch; parts over any of them) and the FGD feature extractor (fgd-conv). bvhtok_codec_core is the code (tests link it);
 # bvhtok_codecs is the plugin library the CLI loads on demand, so commands without a model never
 # load libtorch. Only this folder and prior/ include <torch/torch.h>.
 
@@ -12,13 +12,16 @@ add_library(bvhtok_codec_core STATIC
   src/quantizers.cpp
   src/torch_codec.cpp
   src/codecs.cpp
+  src/parts_config.cpp
+  src/parts_codec.cpp
   src/fgd_embedder.cpp
 )
 target_include_directories(bvhtok_codec_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(bvhtok_codec_core PUBLIC bvhtok::plugins PRIVATE torch bvhtok_torch_support yaml-cpp ${DNNL_LIBRARY})
+target_link_libraries(bvhtok_codec_core PUBLIC bvhtok::plugins PRIVATE bvhtok::skeleton torch bvhtok_torch_support yaml-cpp ${DNNL_LIBRARY})
 target_include_directories(bvhtok_codec_core PRIVATE ${DNNL_INCLUDE_DIR})
 target_precompile_headers(bvhtok_codec_core PRIVATE <torch/torch.h>)
-set_source_files_properties(src/codec_config.cpp src/inference/winograd.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
+set_source_files_properties(src/codec_config.cpp src/parts_config.cpp src/parts_codec.cpp src/inference/winograd.cpp
+                            PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
 
 add_library(bvhtok_codecs MODULE src/plugin.cpp)
 target_link_libraries(bvhtok_codecs PRIVATE bvhtok_codec_core)

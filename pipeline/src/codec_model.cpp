@@ -18,14 +18,6 @@ TensorView float_view(const std::vector<float>& data, std::size_t count, int fra
   return v;
 }
 
-Error unknown_codec(const std::string& name, const std::string& file) {
-  std::string known;
-  for (const CodecEntry& c : Registry::instance().codecs()) known += (known.empty() ? "" : ", ") + c.name;
-  const Status builtin = Registry::instance().load_builtin_plugins();
-  return file_error(file, "no codec named '" + name + "' is registered (known: " + (known.empty() ? "none" : known) +
-                               "); load the plugin library that provides it (by path, or from a folder on BVHTOK_PLUGIN_PATH)" +
-                               (builtin ? "" : " (the built-in plugins failed to load: " + builtin.error().to_string() + ")"));
-}
 }  // namespace
 
 namespace {
@@ -77,9 +69,7 @@ Expected<ModelFile> train_codec_model(const CodecTrainRequest& request,
     codec = resume_codec(request.resume, request, *data);
     if (codec) codec_name = (*codec)->name();
   } else {
-    const CodecEntry* entry = Registry::instance().find_codec(request.codec);
-    if (!entry) return unknown_codec(request.codec, "");
-    codec = entry->create(request.config_yaml, data->frames, data->features);
+    codec = Registry::instance().create_codec(request.codec, request.config_yaml, {data->frames, data->features, data->joints, {}});
   }
   if (!codec) return codec.error();
   const CodecTrainingData training{float_view(data->train, data->train_count, data->frames, data->features),
@@ -90,9 +80,8 @@ Expected<ModelFile> train_codec_model(const CodecTrainRequest& request,
 }
 
 Expected<std::unique_ptr<Codec>> codec_from_model(const ModelFile& model, const std::string& model_path) {
-  const CodecEntry* entry = Registry::instance().find_codec(model.codec);
-  if (!entry) return unknown_codec(model.codec, model_path);
-  Expected<std::unique_ptr<Codec>> codec = entry->create(model.codec_config, model.window_frames, model.feature_size);
+  Expected<std::unique_ptr<Codec>> codec =
+      Registry::instance().create_codec(model.codec, model.codec_config, {model.window_frames, model.feature_size, model.joints, {}});
   if (!codec) return file_error(model_path, codec.error().message);
   std::istringstream state(model.state);
   if (Status s = (*codec)->load(state); !s) return file_error(model_path, "cannot load the codec state: " + s.error().message);

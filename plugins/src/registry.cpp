@@ -89,6 +89,22 @@ const Entry* Registry::find_loading_builtins(const std::vector<Entry>& entries, 
 }
 
 const CodecEntry* Registry::find_codec(const std::string& name) { return find_loading_builtins(codecs_, name); }
+Expected<std::unique_ptr<Codec>> Registry::create_codec(const std::string& name, const std::string& config_yaml, CodecShape shape) {
+  const CodecEntry* entry = find_codec(name);
+  if (!entry) {
+    std::string known;
+    for (const CodecEntry& c : codecs_) known += (known.empty() ? "" : ", ") + c.name;
+    const Status builtin = load_builtin_plugins();
+    return general_error("no codec named '" + name + "' is registered (known: " + (known.empty() ? "none" : known) +
+                         "); load the plugin library that provides it (by path, or from a folder on BVHTOK_PLUGIN_PATH)" +
+                         (builtin ? "" : " (the built-in plugins failed to load: " + builtin.error().to_string() + ")"));
+  }
+  shape.create_codec = [this](const std::string& inner, const std::string& yaml, const CodecShape& inner_shape) {
+    return create_codec(inner, yaml, inner_shape);
+  };
+  return entry->create(config_yaml, shape);
+}
+
 const PriorEntry* Registry::find_prior(const std::string& name) { return find_loading_builtins(priors_, name); }
 const EmbedderEntry* Registry::find_embedder(const std::string& name) { return find_loading_builtins(embedders_, name); }
 

@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <regex>
 #include <fstream>
+#include <map>
 
 #include <nlohmann/json.hpp>
 
@@ -888,6 +889,50 @@ TEST_CASE("motion without speech: --motion-only builds windows a codec trains on
                                        "vocab.json), and a prior learns gestures from speech"),
                 prior.output);
   CHECK_FALSE(fs::exists(dir.file("p.prior")));
+}
+
+TEST_CASE("every built-in codec end to end: codec train, prior train over its token streams, generate with blending") {
+  test::TempDir dir;
+  const std::string takes = std::string(BVHTOK_REPO_DATA) + "/takes";
+  const std::string wav = takes + "/val/wav/demo_001.wav";
+  REQUIRE(run("dataset build " + takes + " -o " + dir.file("ds") + " --joints trinity-upper").code == 0);
+  const std::string network = "network: {width: 32, code_dim: 16}\ntraining: {batch_size: 8, warmup_steps: 0}\n";
+  const std::map<std::string, std::string> configs = {
+      {"fsq", network + "fsq: {levels: [4, 4]}\n"},
+      {"rvq", network + "vq: {codebook_size: 16}\nresidual: {layers: 3}\n"},
+      {"parts", "inner: vqvae\ninner_config: {network: {width: 32, code_dim: 16}, vq: {codebook_size: 16},"
+                " training: {batch_size: 8, warmup_steps: 0}}\n"}};
+  const std::map<std::string, std::string> streams = {
+      {"fsq", "16 tokens per window over codebook 16"}, {"rvq", "48 tokens per window over codebook 16"},
+      {"parts", "48 tokens per window over codebook 16"}};
+  REQUIRE(write_file_atomically(dir.file("prior.yaml"), "transformer: {layers: 1, heads: 2, width: 32}\n"
+                                                        "audio: {channels: [4, 4, 8, 8]}\n"
+                                                        "text: {embedding_dim: 8, channels: 8, output_dim: 8}\n"
+                                                        "training: {batch_size: 8, validate_every: 5, warmup_steps: 0}\n").ok());
+  for (const auto& [name, config] : configs) {
+    CAPTURE(name);
+    REQUIRE(write_file_atomically(dir.file(name + ".yaml"), config).ok());
+    const Run codec = run("codec train --dataset " + dir.file("ds") + " --codec " + name + " --config " + dir.file(name + ".yaml") +
+                          " --threads 1 --steps 10 --checkpoint-every 0 -o " + dir.file(name + ".model"));
+    REQUIRE_MESSAGE(codec.code == 0, codec.output);
+    const Run prior = run("prior train --dataset " + dir.file("ds") + " --codec " + dir.file(name + ".model") + " --config " +
+                          dir.file("prior.yaml") + " --threads 1 --steps 10 --checkpoint-every 0 -o " + dir.file(name + ".prior"));
+    REQUIRE_MESSAGE(prior.code == 0, prior.output);
+    CHECK(contains(prior.output, streams.at(name)));
+    const Run generate = run("generate --codec " + dir.file(name + ".model") + " --prior " + dir.file(name + ".prior") + " --audio " +
+                             wav + " --seed 3 -o " + dir.file(name + ".bvh"));
+    REQUIRE_MESSAGE(generate.code == 0, generate.output);
+    Expected<Bvh> bvh = read_bvh(dir.file(name + ".bvh"));
+    REQUIRE(bvh.ok());
+    Expected<Audio> audio = read_audio(wav);
+    REQUIRE(audio.ok());
+    CHECK(std::abs(bvh->frames * bvh->frame_time - audio->duration()) < 0.1);
+  }
+  // A prior over one codec's streams refuses a codec with other streams.
+  const Run other = run("generate --codec " + dir.file("rvq.model") + " --prior " + dir.file("fsq.prior") + " --audio " + wav +
+                        " -o " + dir.file("x.bvh"));
+  CHECK(other.code == 1);
+  CHECK(!fs::exists(dir.file("x.bvh")));
 }
 
 TEST_CASE("prior train and generate: checkpoints and resume, takes as long as the speech, seeds, samples, streaming") {

@@ -58,7 +58,7 @@ TEST_CASE("the example kmeans plugin loads, and its codec trains, encodes, decod
   CHECK(twice.error().message.find("already provides") != std::string::npos);
   CHECK(registry.codecs().size() == count);
 
-  Expected<std::unique_ptr<Codec>> codec = entry->create("codebook_size: 16\nchunk: 4\n", 64, 12);
+  Expected<std::unique_ptr<Codec>> codec = entry->create("codebook_size: 16\nchunk: 4\n", {64, 12, {}, {}});
   REQUIRE(codec.ok());
   CHECK((*codec)->tokens_per_window() == 16);
   CHECK((*codec)->codebook_size() == 16);
@@ -84,7 +84,7 @@ TEST_CASE("the example kmeans plugin loads, and its codec trains, encodes, decod
   // save -> load into a fresh codec gives identical outputs.
   std::stringstream state;
   REQUIRE((*codec)->save(state).ok());
-  Expected<std::unique_ptr<Codec>> copy = entry->create((*codec)->config_yaml(), 64, 12);
+  Expected<std::unique_ptr<Codec>> copy = entry->create((*codec)->config_yaml(), {64, 12, {}, {}});
   REQUIRE(copy.ok());
   REQUIRE((*copy)->load(state).ok());
   CHECK((*copy)->encode(train.view())->i32 == tokens->i32);
@@ -95,8 +95,8 @@ TEST_CASE("the example kmeans plugin loads, and its codec trains, encodes, decod
   Tensor bad = Tensor::ints({1, 16});
   bad.i32[3] = 99;
   CHECK_FALSE((*codec)->decode(bad.view()).ok());
-  CHECK_FALSE(entry->create("colours: 3\n", 64, 12).ok());
-  CHECK_FALSE(entry->create("", 30, 12).ok());  // 30 frames is not a multiple of the chunk
+  CHECK_FALSE(entry->create("colours: 3\n", {64, 12, {}, {}}).ok());
+  CHECK_FALSE(entry->create("", {30, 12, {}, {}}).ok());  // 30 frames is not a multiple of the chunk
 }
 
 TEST_CASE("plugins with another interface version, foreign libraries and missing files are refused") {

@@ -220,7 +220,9 @@ class KMeansCodec : public bvhtok::Codec {
   std::vector<float> codebook_;
 };
 
-Expected<std::unique_ptr<bvhtok::Codec>> create(const std::string& yaml, int frames, int features) {
+// The factory: windows of shape.window_frames x shape.feature_size (shape.joints names the joints, unused here).
+Expected<std::unique_ptr<bvhtok::Codec>> create(const std::string& yaml, const bvhtok::CodecShape& shape) {
+  const int frames = shape.window_frames, features = shape.feature_size;
   Expected<KMeansConfig> config = parse_config(yaml);
   if (!config) return config.error();
   if (frames % config->chunk != 0)

@@ -24,7 +24,7 @@ inline namespace plugins {
 /// Version of this interface (codec.hpp, prior.hpp, embedder.hpp, tensor.hpp, training.hpp, distributed.hpp,
 /// registry.hpp). A plugin built against another version is refused at load time, naming both versions. Bump
 /// on any change to these headers.
-constexpr int kPluginInterfaceVersion = 6;  // 3 added priors, 4 motion embedders, 5 one TrainOptions for all kinds, 6 token streams
+constexpr int kPluginInterfaceVersion = 6;  // 3 added priors, 4 motion embedders, 5 one TrainOptions for all kinds, 6 token streams and CodecShape
 
 /// Training data handed to a codec: normalised windows, split into training and validation sets.
 /// In a distributed run (options.distributed) each rank holds a shard: window t of the whole
@@ -101,9 +101,23 @@ class Codec {
   virtual long trained_steps() const { return 0; }
 };
 
-/// Creates a codec from its YAML config (empty: all defaults) for windows of T frames x P features.
-using CodecFactory =
-    std::function<Expected<std::unique_ptr<Codec>>(const std::string& config_yaml, int window_frames, int feature_size)>;
+struct CodecShape;
+/// Creates a codec from its YAML config (empty: all defaults) for windows of the given shape.
+using CodecFactory = std::function<Expected<std::unique_ptr<Codec>>(const std::string& config_yaml, const CodecShape& shape)>;
+
+/// What a codec is built for.
+struct CodecShape {
+  int window_frames = 0;  ///< T
+  int feature_size = 0;   ///< P
+  /// The feature joints in order (data-spec/dataset.md, windows.npy): joint j's 6D rotation is
+  /// features 6j .. 6j + 5, and the P - 6J features after the last joint's are the root's motion.
+  /// Empty where unknown; a codec that needs the names (a body-part codec) then refuses.
+  std::vector<std::string> joints;
+  /// Creates another registered codec by name (Registry::create_codec fills it in), for codecs built
+  /// of codecs; empty where there is no registry.
+  std::function<Expected<std::unique_ptr<Codec>>(const std::string& name, const std::string& config_yaml, const CodecShape& shape)>
+      create_codec;
+};
 
 }  // namespace plugins
 }  // namespace bvhtok

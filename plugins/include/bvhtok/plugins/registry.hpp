@@ -66,6 +66,10 @@ class Registry : public PluginRegistrar {
   /// load the built-in plugin libraries first (load_builtin_plugins), so torch-based codecs are
   /// loaded only by the commands that use them.
   const CodecEntry* find_codec(const std::string& name);
+  /// The codec `name` created for `shape` from `config_yaml`, with shape.create_codec set to this
+  /// registry's (so a codec made of codecs finds them). Errors: no such codec (naming the registered
+  /// ones), and the codec's own.
+  Expected<std::unique_ptr<Codec>> create_codec(const std::string& name, const std::string& config_yaml, CodecShape shape);
   /// The prior registered under `name`, or nullptr; loads the built-in plugins as find_codec does.
   const PriorEntry* find_prior(const std::string& name);
   /// The embedder registered under `name`, or nullptr; loads the built-in plugins as find_codec does.

@@ -1,0 +1,58 @@
+// The body-part codec `parts`: the feature joints split into groups (parts_config.hpp), each group's
+// columns tokenized by its own inner codec (any registered one), each part's tokens a token stream.
+// Decoding joins the parts' columns into one pose: the features are local rotations, so the arms'
+// rotations compose with the torso's decoded world transform in forward kinematics, as in the data.
+#pragma once
+
+#include <memory>
+#include <vector>
+
+#include "bvhtok/codec/parts_config.hpp"
+#include "bvhtok/plugins/codec.hpp"
+
+namespace bvhtok::codec {
+
+class PartsCodec final : public Codec {
+ public:
+  /// The codec for `shape` (which must name the feature joints and give a way to create the inner codec).
+  static Expected<std::unique_ptr<Codec>> create(const std::string& config_yaml, const CodecShape& shape);
+
+  std::string name() const override { return "parts"; }
+  std::string config_yaml() const override { return parts_config_yaml(config_); }
+  int window_frames() const override { return frames_; }
+  int feature_size() const override { return features_; }
+  int tokens_per_window() const override { return stream_tokens(streams_); }
+  int codebook_size() const override { return largest_codebook(streams_); }
+  /// Per part (in order) its inner codec's streams: "torso", or "torso layer 1" .. for a multi-stream inner codec.
+  TokenStreams streams() const override { return streams_; }
+
+  /// Trains the parts one after another, each for options.steps steps; progress counts every part's
+  /// steps (part k's step s is step k x steps + s of parts x steps) with each part's code usage.
+  Status train(const CodecTrainingData& data, const TrainOptions& options,
+               const std::function<void(const CodecTrainProgress&)>& progress) override;
+  Expected<Tensor> encode(const TensorView& windows) const override;
+  Expected<Tensor> decode(const TensorView& indices) const override;
+  Status save(std::ostream& out) const override;
+  Status load(std::istream& in) override;
+  Status save_training_state(std::ostream& out) const override;
+  Status load_training_state(std::istream& in) override;
+  /// The steps of the least trained part.
+  long trained_steps() const override;
+
+ private:
+  struct Part {
+    BodyPartGroup group;
+    std::vector<int> columns;  ///< its features' columns in the whole window
+    std::unique_ptr<Codec> codec;
+  };
+  PartsCodec() = default;
+  /// (N, T, P) windows -> part k's (N, T, P_k) columns.
+  std::vector<float> part_windows(const TensorView& windows, std::size_t k) const;
+
+  PartsConfig config_;
+  int frames_ = 0, features_ = 0;
+  std::vector<Part> parts_;
+  TokenStreams streams_;
+};
+
+}  // namespace bvhtok::codec

@@ -1,0 +1,211 @@
+// The body-part codec `parts`: its groups (the arms-torso preset on TWH, Trinity and full bodies,
+// explicit groups and their errors), a window split into parts and joined again, and training every
+// part with an inner vqvae.
+// libtorch defines a CHECK macro of its own: include it first and let doctest define CHECK last.
+#include <torch/torch.h>
+#undef CHECK
+
+#include <doctest/doctest.h>
+
+#include <cstring>
+#include <map>
+
+#include "bvhtok/codec/parts_config.hpp"
+#include "bvhtok/pipeline/codec_eval.hpp"
+#include "codec_test_support.hpp"
+
+using namespace bvhtok;
+using namespace bvhtok::test;
+
+namespace {
+
+// SYNTHETIC, lossless: a test-only inner codec that remembers every window it encoded and gives its
+// number as the window's one token, so a split and join through it must give the input back exactly.
+class RememberingCodec final : public Codec {
+ public:
+  RememberingCodec(int frames, int features) : frames_(frames), features_(features) {}
+  std::string name() const override { return "remember"; }
+  std::string config_yaml() const override { return ""; }
+  int window_frames() const override { return frames_; }
+  int feature_size() const override { return features_; }
+  int tokens_per_window() const override { return 1; }
+  int codebook_size() const override { return 1 << 20; }
+  Status train(const CodecTrainingData&, const TrainOptions&, const std::function<void(const CodecTrainProgress&)>&) override { return {}; }
+  Expected<Tensor> encode(const TensorView& windows) const override {
+    Tensor out = Tensor::ints({windows.shape[0], 1});
+    const std::size_t size = static_cast<std::size_t>(frames_) * static_cast<std::size_t>(features_);
+    for (std::int64_t w = 0; w < windows.shape[0]; ++w) {
+      out.i32[static_cast<std::size_t>(w)] = static_cast<std::int32_t>(seen_.size());
+      seen_.emplace_back(windows.f32() + static_cast<std::size_t>(w) * size, windows.f32() + static_cast<std::size_t>(w + 1) * size);
+    }
+    return out;
+  }
+  Expected<Tensor> decode(const TensorView& indices) const override {
+    Tensor out = Tensor::floats({indices.shape[0], frames_, features_});
+    const std::size_t size = static_cast<std::size_t>(frames_) * static_cast<std::size_t>(features_);
+    for (std::int64_t w = 0; w < indices.shape[0]; ++w) {
+      const auto& window = seen_.at(static_cast<std::size_t>(indices.i32()[w]));
+      std::copy(window.begin(), window.end(), out.f32.begin() + static_cast<std::ptrdiff_t>(static_cast<std::size_t>(w) * size));
+    }
+    return out;
+  }
+  Status save(std::ostream&) const override { return {}; }
+  Status load(std::istream&) override { return {}; }
+
+ private:
+  int frames_, features_;
+  mutable std::vector<std::vector<float>> seen_;
+};
+
+// How the parts codec builds its inner codecs here: the real built-in ones, or the remembering one.
+CodecShape shape_for(const DatasetWindows& w, bool remembering) {
+  CodecShape shape{w.frames, w.features, w.joints, {}};
+  shape.create_codec = [remembering](const std::string& name, const std::string& yaml,
+                                     const CodecShape& inner) -> Expected<std::unique_ptr<Codec>> {
+    if (remembering) return std::unique_ptr<Codec>(std::make_unique<RememberingCodec>(inner.window_frames, inner.feature_size));
+    return codec::create_codec(name, yaml, inner);
+  };
+  return shape;
+}
+
+std::unique_ptr<Codec> make_parts(const std::string& yaml, const DatasetWindows& w, bool remembering = false) {
+  Expected<std::unique_ptr<Codec>> codec = codec::create_codec("parts", yaml, shape_for(w, remembering));
+  REQUIRE_MESSAGE(codec.ok(), (codec.ok() ? "" : codec.error().to_string()));
+  return std::move(codec).value();
+}
+
+std::map<std::string, std::vector<std::string>> groups_of(const std::vector<std::string>& joints) {
+  Expected<std::vector<codec::BodyPartGroup>> groups = codec::resolve_parts(codec::PartsConfig{}, joints);
+  REQUIRE_MESSAGE(groups.ok(), (groups.ok() ? "" : groups.error().to_string()));
+  std::map<std::string, std::vector<std::string>> out;
+  for (const codec::BodyPartGroup& g : *groups) out[g.name + (g.root ? " (root)" : "")] = g.joints;
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("the arms-torso preset splits TWH, Trinity and full bodies into the torso and each arm with its hand") {
+  const auto trinity = groups_of(joint_subset_preset("trinity-upper")->joints);
+  REQUIRE(trinity.size() == 3);
+  CHECK(trinity.at("torso (root)") == std::vector<std::string>{"Spine", "Spine1", "Spine2", "Spine3", "Neck", "Neck1", "Head"});
+  CHECK(trinity.at("left_arm") == std::vector<std::string>{"LeftShoulder", "LeftArm", "LeftForeArm", "LeftHand"});
+  CHECK(trinity.at("right_arm") == std::vector<std::string>{"RightShoulder", "RightArm", "RightForeArm", "RightHand"});
+  const auto twh = groups_of(joint_subset_preset("twh-upper")->joints);
+  REQUIRE(twh.size() == 3);
+  CHECK(twh.at("left_arm") == std::vector<std::string>{"b_l_shoulder", "b_l_arm", "b_l_arm_twist", "b_l_forearm", "b_l_wrist_twist", "b_l_wrist"});
+  CHECK(twh.at("torso (root)").size() == 6);
+  const auto full = groups_of(joint_subset_preset("trinity-full")->joints);
+  REQUIRE(full.size() == 4);
+  CHECK(full.at("lower_body (root)") == std::vector<std::string>{"RightUpLeg", "RightLeg", "RightFoot", "LeftUpLeg", "LeftLeg", "LeftFoot"});
+  CHECK(full.at("torso").front() == "Hips");
+}
+
+TEST_CASE("explicit parts: read from YAML and written back; a missing, doubled or forgotten joint is an error naming it") {
+  const std::vector<std::string> joints = {"Spine", "Head", "LeftArm", "RightArm"};
+  const std::string yaml =
+      "inner: fsq\ninner_config: {fsq: {levels: [4, 4]}}\n"
+      "parts:\n  - {name: core, joints: [Head, Spine], root: true}\n  - {name: arms, joints: [LeftArm, RightArm]}\n";
+  Expected<codec::PartsConfig> c = codec::parse_parts_config(yaml);
+  REQUIRE(c.ok());
+  CHECK(c->inner == "fsq");
+  CHECK(c->inner_config.find("levels") != std::string::npos);
+  Expected<std::vector<codec::BodyPartGroup>> groups = codec::resolve_parts(*c, joints);
+  REQUIRE(groups.ok());
+  CHECK(groups->front().joints == std::vector<std::string>{"Spine", "Head"});  // in the features' order
+  Expected<codec::PartsConfig> back = codec::parse_parts_config(codec::parts_config_yaml(*c));
+  REQUIRE(back.ok());
+  CHECK(codec::parts_config_yaml(*back) == codec::parts_config_yaml(*c));
+
+  auto error_of = [&](const std::string& parts) {
+    Expected<codec::PartsConfig> config = codec::parse_parts_config(parts);
+    REQUIRE(config.ok());
+    Expected<std::vector<codec::BodyPartGroup>> resolved = codec::resolve_parts(*config, joints);
+    REQUIRE_FALSE(resolved.ok());
+    return resolved.error().message;
+  };
+  CHECK(error_of("parts:\n  - {name: core, joints: [Spine, Head, LeftHand], root: true}\n  - {name: arms, joints: [LeftArm, RightArm]}\n")
+            .find("part 'core' names joint 'LeftHand', which the features do not have") != std::string::npos);
+  CHECK(error_of("parts:\n  - {name: core, joints: [Spine, Head, LeftArm], root: true}\n  - {name: arms, joints: [LeftArm, RightArm]}\n")
+            .find("joint 'LeftArm' is in two parts, 'core' and 'arms'") != std::string::npos);
+  CHECK(error_of("parts:\n  - {name: core, joints: [Spine, Head], root: true}\n  - {name: arms, joints: [LeftArm]}\n")
+            .find("joint 'RightArm' is in no part") != std::string::npos);
+  CHECK(error_of("parts:\n  - {name: core, joints: [Spine, Head]}\n  - {name: arms, joints: [LeftArm, RightArm]}\n")
+            .find("exactly one part must take the root motion") != std::string::npos);
+  const Expected<codec::PartsConfig> unknown = codec::parse_parts_config("parts:\n  - {name: a, joint: [Spine]}\n");
+  REQUIRE_FALSE(unknown.ok());
+  CHECK(unknown.error().line == 2);
+  CHECK_FALSE(codec::parse_parts_config("preset: everything\n").ok());
+  CHECK_FALSE(codec::parse_parts_config("inner: parts\n").ok());
+}
+
+TEST_CASE("a window split into parts and joined again is the same window, and the same pose in forward kinematics") {
+  const DatasetWindows& w = trinity_windows();
+  std::unique_ptr<Codec> codec = make_parts("", w, true);
+  const TokenStreams streams = codec->streams();
+  REQUIRE(streams.size() == 3);
+  CHECK(streams[0].name == "torso");
+  CHECK(streams[1].name == "left_arm");
+  const TensorView windows = view_of(w.validation, w.validation_count, w.frames, w.features);
+  Expected<Tensor> tokens = codec->encode(windows);
+  REQUIRE(tokens.ok());
+  CHECK(tokens->shape == std::vector<std::int64_t>{static_cast<std::int64_t>(w.validation_count), 3});
+  Expected<Tensor> joined = codec->decode(tokens->view());
+  REQUIRE(joined.ok());
+  CHECK(std::memcmp(joined->f32.data(), w.validation.data(), w.validation.size() * sizeof(float)) == 0);
+  // The same through the evaluation's forward kinematics: no angle or position error at all.
+  Expected<std::unique_ptr<Codec>> again = codec::create_codec("parts", "", shape_for(w, true));
+  REQUIRE(again.ok());
+  Expected<CodecEvaluation> e = evaluate_codec_on_windows(model_for(w, **again), **again, w.validation);
+  REQUIRE(e.ok());
+  CHECK(e->mean_angle_degrees == doctest::Approx(0.0).epsilon(1e-9));
+  CHECK(e->mean_position_cm == doctest::Approx(0.0).epsilon(1e-9));
+}
+
+TEST_CASE("parts with vqvae inside: every part trains and reports its codes, decodes, and saves and loads") {
+  const DatasetWindows& w = trinity_windows();
+  const std::string yaml = "inner: vqvae\ninner_config: {network: {width: 48, code_dim: 32}, vq: {codebook_size: 32},"
+                           " training: {batch_size: 16, learning_rate: 0.002, validate_every: 25}}\n";
+  std::unique_ptr<Codec> codec = make_parts(yaml, w);
+  CHECK(codec->tokens_per_window() == 48);
+  CHECK(codec->codebook_size() == 32);
+  CHECK_FALSE(codec->decodes_stream_prefixes());
+  std::vector<CodecTrainProgress> seen;
+  REQUIRE(codec->train(training_data(w), steps(40), [&](const CodecTrainProgress& p) { seen.push_back(p); }).ok());
+  REQUIRE(seen.size() == 120);
+  CHECK(seen.back().step == 120);
+  CHECK(seen.back().steps == 120);
+  REQUIRE(seen.back().streams.size() == 3);
+  for (const StreamUsage& u : seen.back().streams) CHECK(u.codes_used >= 2);
+  CHECK(codec->trained_steps() == 40);
+
+  const TensorView windows = view_of(w.validation, w.validation_count, w.frames, w.features);
+  Expected<Tensor> tokens = codec->encode(windows);
+  REQUIRE(tokens.ok());
+  Expected<Tensor> decoded = codec->decode(tokens->view());
+  REQUIRE(decoded.ok());
+  std::unique_ptr<Codec> copy = make_parts(codec->config_yaml(), w);
+  std::istringstream state(saved(*codec));
+  REQUIRE(copy->load(state).ok());
+  Expected<Tensor> tokens2 = copy->encode(windows);
+  REQUIRE(tokens2.ok());
+  CHECK(tokens2->i32 == tokens->i32);
+  std::istringstream truncated(saved(*codec).substr(0, 100));
+  std::unique_ptr<Codec> other = make_parts(yaml, w);
+  const Status refused = other->load(truncated);
+  REQUIRE_FALSE(refused.ok());
+  CHECK(refused.error().message.find("part '") != std::string::npos);
+  Tensor bad = *tokens;
+  bad.i32[20] = 32;  // left_arm's codebook has 32 codes
+  const Expected<Tensor> out_of_range = codec->decode(bad.view());
+  REQUIRE_FALSE(out_of_range.ok());
+  CHECK(out_of_range.error().message.find("left_arm") != std::string::npos);
+}
+
+TEST_CASE("the parts codec refuses a shape without joint names or a registry, and an inner codec it cannot build") {
+  const DatasetWindows& w = trinity_windows();
+  CHECK_FALSE(codec::create_codec("parts", "", CodecShape{w.frames, w.features, {}, shape_for(w, false).create_codec}).ok());
+  CHECK_FALSE(codec::create_codec("parts", "", CodecShape{w.frames, w.features, w.joints, {}}).ok());
+  const Expected<std::unique_ptr<Codec>> bad_inner = codec::create_codec("parts", "inner_config: {vq: {codebook_size: 1}}\n", shape_for(w, false));
+  REQUIRE_FALSE(bad_inner.ok());
+  CHECK(bad_inner.error().message.find("part 'torso'") != std::string::npos);
+}
