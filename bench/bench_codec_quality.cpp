@@ -7,8 +7,9 @@
 // decoded: mean geodesic angle (degrees), root-aligned FK position error (cm), codes used and
 // perplexity per token stream; for rvq also every prefix of its layers. Training time per step is
 // reported against vqvae's of the same run.
-// Codecs: vqvae (|V| = 128), rvq (6 x 512), fsq ([5, 5, 5] = 125 codes), and any other registered name
-// with its default config (--codecs vqvae,rvq,fsq,parts).
+// Codecs: vqvae (|V| = 128), rvq (6 x 512), fsq ([5, 5, 5] = 125 codes), parts (arms-torso, vqvae
+// |V| = 128 inside; its steps are per part, so it trains 3 x --steps) (--codecs vqvae,rvq,fsq,parts).
+// Besides all joints, the arm joints' errors (clavicle to hand) are reported alone.
 // Usage: bench_codec_quality [--steps 2200] [--codecs vqvae,rvq,fsq] CLIP.bvh [CLIP.bvh ...]
 //   (the closing notes' figures use the three Trinity-skeleton clips of the team's test data:
 //    rand_21.bvh, sampled_3_temp100_0k_2.bvh, gen_motion.bvh)
@@ -23,6 +24,7 @@
 #include "bvhtok/codec/codecs.hpp"
 #include "bvhtok/motion/clip_windows.hpp"
 #include "bvhtok/pipeline/codec_eval.hpp"
+#include "bvhtok/skeleton/body_part.hpp"
 
 using namespace bench;
 
@@ -39,6 +41,7 @@ bvhtok::TensorView view_of(const std::vector<float>& v, std::size_t n, int frame
 std::string config_of(const std::string& name) {
   if (name == "vqvae") return "vq: {codebook_size: 128}\n";
   if (name == "fsq") return "fsq: {levels: [5, 5, 5]}\n";
+  if (name == "parts") return "inner: vqvae\ninner_config: {vq: {codebook_size: 128}}\n";  // vqvae |V| = 128 per part
   return "";  // rvq: 6 x 512; others: their defaults
 }
 
@@ -64,6 +67,21 @@ void report_errors(Report& report, const std::string& key, const std::string& la
   if (!e) die(e.error().to_string());
   report.add({key + "_degrees", label + ": mean geodesic angle", e->mean_angle_degrees, "deg"});
   report.add({key + "_cm", label + ": root-aligned FK position error", e->mean_position_cm, "cm"});
+  double arm_degrees = 0, arm_cm = 0;
+  int arms = 0;
+  for (std::size_t j = 0; j < e->joints.size(); ++j) {
+    const bvhtok::BodyPart part = bvhtok::body_part_of_name(e->joints[j]);
+    if (part != bvhtok::BodyPart::Clavicle && part != bvhtok::BodyPart::UpperArm && part != bvhtok::BodyPart::Forearm &&
+        part != bvhtok::BodyPart::Hand && part != bvhtok::BodyPart::Finger)
+      continue;
+    arm_degrees += e->angle_degrees[j];
+    arm_cm += e->position_cm[j];
+    ++arms;
+  }
+  if (arms > 0) {
+    report.add({key + "_arms_degrees", label + ": arm joints' mean geodesic angle", arm_degrees / arms, "deg"});
+    report.add({key + "_arms_cm", label + ": arm joints' FK position error", arm_cm / arms, "cm"});
+  }
   if (!usage) return;
   for (std::size_t s = 0; s < e->streams.size(); ++s) {
     const bvhtok::CodecEvaluation::Stream& st = e->streams[s];
@@ -112,7 +130,11 @@ int main(int argc, char** argv) {
   report.fact("steps", std::to_string(steps));
   double reference_seconds_per_step = 0;
   for (const std::string& name : codecs) {
-    bvhtok::Expected<std::unique_ptr<bvhtok::Codec>> made = bvhtok::codec::create_codec(name, config_of(name), w->frames, w->features);
+    bvhtok::CodecShape shape{w->frames, w->features, w->joints, {}};
+    shape.create_codec = [](const std::string& inner, const std::string& yaml, const bvhtok::CodecShape& s) {
+      return bvhtok::codec::create_codec(inner, yaml, s);
+    };
+    bvhtok::Expected<std::unique_ptr<bvhtok::Codec>> made = bvhtok::codec::create_codec(name, config_of(name), shape);
     if (!made) die(made.error().to_string());
     bvhtok::Codec& codec = **made;
     bvhtok::TrainOptions train;
