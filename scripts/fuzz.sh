@@ -29,9 +29,9 @@
 #   model       read_model_file, read_prior_file,  pipeline/src/{model_file,prior_file,fgd_model,      16384
 #               read_fgd_model_file (+ writers)    section_file}.cpp, metrics/src, plugins/src and the
 #                                                  tokens dependencies (+ -lz -ldl)
-#   config      config::read_sections,             codec/src/codec_config.cpp prior/src/prior_config.cpp 4096
-#               parse_codec_config,                skeleton/src/*.cpp
-#               parse_prior_config, load_joint_subset
+#   config      config::read_sections,             codec/src/{codec,parts}_config.cpp                 4096
+#               parse_codec_config,                prior/src/prior_config.cpp skeleton/src/*.cpp
+#               parse_parts_config, parse_prior_config, load_joint_subset
 #   vec         read_word_vectors                  motion/src/word_vectors.cpp                        4096
 #   index       read_dataset_index                 motion/src/dataset_index.cpp                       8192
 #   gltf        read_gltf_character (tinygltf)     interchange/src/*.cpp skeleton/src/*.cpp           16384
@@ -95,7 +95,7 @@ configure() {
   # cleaning of motion/, which reads audio, transcripts and .npy files, and the plugin Tensor.
   # Plain C++ all of it (no libtorch).
   local dataset_sources=(motion/src/{dataset,dataset_take,dataset_reader,dataset_index,npy,transcript,textgrid,root,window,model_features,mirror,resample}.cpp
-                         skeleton/src/*.cpp audio/src/audio.cpp plugins/src/tensor.cpp)
+                         skeleton/src/*.cpp audio/src/audio.cpp plugins/src/tensor.cpp plugins/src/token_streams.cpp)
   case "$1" in
     bvh)
       sources=(tests/fuzz/fuzz_bvh_reader.cpp skeleton/src/*.cpp base/src/*.cpp)
@@ -125,21 +125,21 @@ configure() {
       max_len=16384
       ;;
     tokens)
-      sources=(tests/fuzz/fuzz_tokens_reader.cpp pipeline/src/tokens.cpp "${dataset_sources[@]}" base/src/*.cpp)
+      sources=(tests/fuzz/fuzz_tokens_reader.cpp pipeline/src/tokens.cpp pipeline/src/stream_json.cpp "${dataset_sources[@]}" base/src/*.cpp)
       libs=(-lyaml-cpp -lsndfile -lsoxr -lz)
       seed_find=(-name '*.tokens')
       max_len=8192
       ;;
     model)
       sources=(tests/fuzz/fuzz_model_reader.cpp pipeline/src/model_file.cpp pipeline/src/prior_file.cpp
-               pipeline/src/fgd_model.cpp pipeline/src/section_file.cpp metrics/src/*.cpp plugins/src/*.cpp
+               pipeline/src/fgd_model.cpp pipeline/src/section_file.cpp pipeline/src/stream_json.cpp metrics/src/*.cpp plugins/src/*.cpp
                "${dataset_sources[@]}" base/src/*.cpp)
       libs=(-lyaml-cpp -lsndfile -lsoxr -lz -ldl)
       seed_find=(\( -name '*.model' -o -name '*.prior' -o -name '*.fgd' -o -name '*.ckpt' \))
       max_len=16384
       ;;
     config)
-      sources=(tests/fuzz/fuzz_config_reader.cpp codec/src/codec_config.cpp prior/src/prior_config.cpp
+      sources=(tests/fuzz/fuzz_config_reader.cpp codec/src/codec_config.cpp codec/src/parts_config.cpp prior/src/prior_config.cpp
                skeleton/src/*.cpp base/src/*.cpp)
       seed_find=(\( -name '*.yaml' -o -name '*.yml' \))
       ;;

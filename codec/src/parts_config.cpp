@@ -62,7 +62,7 @@ Expected<PartsConfig> parse_parts_config(const std::string& yaml) {
         c.inner = value.as<std::string>();
       } else if (key == "inner_config") {
         if (!value.IsMap() && !value.IsNull()) return config_error(value.Mark(), "inner_config must be a mapping (the inner codec's config)");
-        if (value.IsMap()) {
+        if (value.IsMap() && value.size() > 0) {  // an empty mapping is the defaults, as no inner_config
           YAML::Emitter out;
           out << value;
           c.inner_config = std::string(out.c_str()) + "\n";
@@ -101,8 +101,8 @@ std::string parts_config_yaml(const PartsConfig& c) {
   out << YAML::BeginMap << YAML::Key << "inner" << YAML::Value << c.inner;
   out << YAML::Key << "inner_config" << YAML::Value;
   const YAML::Node inner = YAML::Load(c.inner_config);
-  if (inner && inner.IsMap()) out << inner;
-  else out << YAML::BeginMap << YAML::EndMap;
+  if (inner && inner.IsMap() && inner.size() > 0) out << inner;
+  else out << YAML::Flow << YAML::BeginMap << YAML::EndMap;
   out << YAML::Key << "preset" << YAML::Value << c.preset;
   if (!c.parts.empty()) {
     out << YAML::Key << "parts" << YAML::Value << YAML::BeginSeq;

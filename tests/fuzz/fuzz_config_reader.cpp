@@ -10,14 +10,18 @@
 //   1. read_sections with a schema of every field type the configs use (int, long, double, bool,
 //      string, list of ints); on failure the error names the config and has a message and a line
 //      and column >= 0 (a column when it has a line).
-//   2. parse_codec_config for quantizers vq and fsq, windows of 64 x 90 and 30 x 498 features. On
+//   2. parse_codec_config for quantizers vq, fsq and rvq, windows of 64 x 90 and 30 x 498 features. On
 //      success: the promised ranges (codebook in [2, 65536], window a multiple of 2^downsample_steps,
 //      tokens per window >= 1); codec_config_yaml of it parses again (the header promises
 //      parse_codec_config reads it back) to the same config (its YAML text is compared).
 //   3. parse_prior_config for two shapes (learned embeddings; 300-d word vectors). On success:
 //      prior_config_yaml parses again to the same YAML text, and with word vectors the embedding
 //      dimension is theirs.
-//   4. load_joint_subset on the text written to an anonymous memfd ("/proc/self/fd/N", the reader
+//   4. parse_parts_config (codec/src/parts_config.cpp, the body-part codec). On success:
+//      parts_config_yaml parses again to the same YAML text, and resolve_parts on the trinity-upper
+//      joints either fails with a message or gives parts that hold every joint exactly once, one of
+//      them the root part.
+//   5. load_joint_subset on the text written to an anonymous memfd ("/proc/self/fd/N", the reader
 //      takes a path). On success: at least one joint, a name; on failure the error names the file.
 // Any violated check prints what differed and aborts, which libFuzzer reports as a crash.
 #include <cstddef>
@@ -30,6 +34,7 @@
 
 #include "bvhtok/base/yaml_config.hpp"
 #include "bvhtok/codec/codec_config.hpp"
+#include "bvhtok/codec/parts_config.hpp"
 #include "bvhtok/prior/prior_config.hpp"
 #include "bvhtok/skeleton/joint_subset.hpp"
 #include "fuzz_files.hpp"
@@ -105,12 +110,42 @@ void joint_subset(const std::uint8_t* data, std::size_t size) {
   if (subset->name.empty()) fail("joint subset without a name", std::to_string(subset->joints.size()) + " joints");
 }
 
+// 4. The body-part codec's config.
+void parts(const std::string& yaml) {
+  namespace c = bvhtok::codec;
+  const bvhtok::Expected<c::PartsConfig> config = c::parse_parts_config(yaml);
+  if (!config) {
+    if (config.error().message.empty()) fail("parse_parts_config failed without a message", yaml);
+    return;
+  }
+  const std::string written = c::parts_config_yaml(*config);
+  const bvhtok::Expected<c::PartsConfig> again = c::parse_parts_config(written);
+  if (!again) fail("parts_config_yaml does not parse again", written + "\n" + again.error().to_string());
+  if (c::parts_config_yaml(*again) != written) fail("parts_config_yaml changed on a second round", written);
+  static const std::vector<std::string> joints = bvhtok::joint_subset_preset("trinity-upper")->joints;
+  const bvhtok::Expected<std::vector<c::BodyPartGroup>> groups = c::resolve_parts(*config, joints);
+  if (!groups) {
+    if (groups.error().message.empty()) fail("resolve_parts failed without a message", yaml);
+    return;
+  }
+  std::map<std::string, int> seen;
+  int roots = 0;
+  for (const c::BodyPartGroup& g : *groups) {
+    roots += g.root;
+    for (const std::string& j : g.joints) ++seen[j];
+  }
+  if (roots != 1) fail("resolve_parts gave other than one root part", std::to_string(roots) + " in " + yaml);
+  for (const std::string& j : joints)
+    if (seen[j] != 1) fail("resolve_parts put a joint in other than one part", j + " in " + std::to_string(seen[j]) + ": " + yaml);
+  if (seen.size() != joints.size()) fail("resolve_parts gave joints the features do not have", yaml);
+}
+
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string yaml(reinterpret_cast<const char*>(data), size);
   sections(yaml);
-  for (const char* quantizer : {"vq", "fsq"}) {
+  for (const char* quantizer : {"vq", "fsq", "rvq"}) {
     codec(yaml, quantizer, 64, 90);
     codec(yaml, quantizer, 30, 498);
   }
@@ -123,6 +158,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   vectors.audio_samples_per_window = 60 * 640;
   vectors.word_vector_size = 300;
   prior(yaml, vectors, "parse_prior_config(word vectors)");
+  parts(yaml);
   joint_subset(data, size);
   return 0;
 }
