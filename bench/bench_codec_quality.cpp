@@ -24,6 +24,7 @@
 #include "bvhtok/codec/codecs.hpp"
 #include "bvhtok/motion/clip_windows.hpp"
 #include "bvhtok/pipeline/codec_eval.hpp"
+#include "bvhtok/pipeline/codec_model.hpp"
 #include "bvhtok/skeleton/body_part.hpp"
 
 using namespace bench;
@@ -43,21 +44,6 @@ std::string config_of(const std::string& name) {
   if (name == "fsq") return "fsq: {levels: [5, 5, 5]}\n";
   if (name == "parts") return "inner: vqvae\ninner_config: {vq: {codebook_size: 128}}\n";  // vqvae |V| = 128 per part
   return "";  // rvq: 6 x 512; others: their defaults
-}
-
-bvhtok::ModelFile model_of(const bvhtok::DatasetWindows& w, const bvhtok::Codec& codec) {
-  bvhtok::ModelFile model;
-  model.codec = codec.name();
-  model.window_frames = w.frames;
-  model.feature_size = w.features;
-  model.tokens_per_window = codec.tokens_per_window();
-  model.codebook_size = codec.codebook_size();
-  model.streams = codec.streams();
-  model.joints = w.joints;
-  model.skeleton_bvh = w.skeleton_bvh;
-  model.mean = w.mean;
-  model.std = w.std;
-  return model;
 }
 
 // The errors of one set of windows decoded from the first `streams` streams (-1: all), as report lines.
@@ -148,7 +134,7 @@ int main(int argc, char** argv) {
       die(s.error().to_string());
     const double per_step = (now_seconds() - start) / static_cast<double>(steps);
     if (reference_seconds_per_step == 0) reference_seconds_per_step = per_step;
-    const bvhtok::ModelFile model = model_of(*w, codec);
+    const bvhtok::ModelFile model = bvhtok::describe_model(name, codec, *w);
     const std::string k = name;
     report.add({k + "_ms_per_step", name + " (" + bvhtok::describe_streams(codec.streams()) + "): training time per step",
                 per_step * 1e3, "ms"});

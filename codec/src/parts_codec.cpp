@@ -172,45 +172,32 @@ Expected<Tensor> PartsCodec::decode(const TensorView& indices) const {
   return out;
 }
 
-Status PartsCodec::save(std::ostream& out) const {
+Status PartsCodec::save_parts(std::ostream& out, Status (Codec::*save_part)(std::ostream&) const, const char* what) const {
   for (const Part& part : parts_) {
     std::ostringstream state;
-    if (Status s = part.codec->save(state); !s) return general_error("part '" + part.group.name + "': " + s.error().message);
+    if (Status s = (part.codec.get()->*save_part)(state); !s) return general_error("part '" + part.group.name + "': " + s.error().message);
     write_chunk(out, state.str());
   }
-  return out ? Status{} : general_error("cannot write the parts codec's state");
+  return out ? Status{} : general_error(std::string("cannot write the parts codec's ") + what);
 }
 
-Status PartsCodec::load(std::istream& in) {
+Status PartsCodec::load_parts(std::istream& in, Status (Codec::*load_part)(std::istream&)) {
   for (Part& part : parts_) {
     Expected<std::string> bytes = read_chunk(in, part.group.name);
     if (!bytes) return bytes.error();
     std::istringstream state(*bytes);
-    if (Status s = part.codec->load(state); !s) return general_error("part '" + part.group.name + "': " + s.error().message);
+    if (Status s = (part.codec.get()->*load_part)(state); !s) return general_error("part '" + part.group.name + "': " + s.error().message);
   }
   if (in.peek() != std::char_traits<char>::eof()) return general_error("the parts codec's state has bytes after its last part");
   return {};
 }
 
+Status PartsCodec::save(std::ostream& out) const { return save_parts(out, &Codec::save, "state"); }
+Status PartsCodec::load(std::istream& in) { return load_parts(in, &Codec::load); }
 Status PartsCodec::save_training_state(std::ostream& out) const {
-  for (const Part& part : parts_) {
-    std::ostringstream state;
-    if (Status s = part.codec->save_training_state(state); !s) return general_error("part '" + part.group.name + "': " + s.error().message);
-    write_chunk(out, state.str());
-  }
-  return out ? Status{} : general_error("cannot write the parts codec's training state");
+  return save_parts(out, &Codec::save_training_state, "training state");
 }
-
-Status PartsCodec::load_training_state(std::istream& in) {
-  for (Part& part : parts_) {
-    Expected<std::string> bytes = read_chunk(in, part.group.name);
-    if (!bytes) return bytes.error();
-    std::istringstream state(*bytes);
-    if (Status s = part.codec->load_training_state(state); !s)
-      return general_error("part '" + part.group.name + "': " + s.error().message);
-  }
-  return {};
-}
+Status PartsCodec::load_training_state(std::istream& in) { return load_parts(in, &Codec::load_training_state); }
 
 long PartsCodec::trained_steps() const {
   long least = parts_.empty() ? 0 : parts_.front().codec->trained_steps();

@@ -46,6 +46,10 @@ class PartsCodec final : public Codec {
     std::unique_ptr<Codec> codec;
   };
   PartsCodec() = default;
+  /// Every part's state (save_part: Codec::save or save_training_state), each a u64 length and its bytes.
+  Status save_parts(std::ostream& out, Status (Codec::*save_part)(std::ostream&) const, const char* what) const;
+  /// Reads what save_parts wrote into every part (load_part: Codec::load or load_training_state).
+  Status load_parts(std::istream& in, Status (Codec::*load_part)(std::istream&));
   /// (N, T, P) windows -> part k's (N, T, P_k) columns.
   std::vector<float> part_windows(const TensorView& windows, std::size_t k) const;
 

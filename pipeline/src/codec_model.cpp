@@ -20,8 +20,6 @@ TensorView float_view(const std::vector<float>& data, std::size_t count, int fra
 
 }  // namespace
 
-namespace {
-// The header fields of the model a training run on `data` makes.
 ModelFile describe_model(const std::string& codec_name, const Codec& codec, const DatasetWindows& data) {
   ModelFile model;
   model.codec = codec_name;
@@ -38,6 +36,8 @@ ModelFile describe_model(const std::string& codec_name, const Codec& codec, cons
   model.std = data.std;
   return model;
 }
+
+namespace {
 
 // The codec of checkpoint `path`, ready to continue on `data`, or why it cannot.
 Expected<std::unique_ptr<Codec>> resume_codec(const std::string& path, const CodecTrainRequest& request,

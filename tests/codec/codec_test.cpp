@@ -266,7 +266,7 @@ TEST_CASE("the encoder's compiled inference pass gives the plain pass's result, 
   CHECK(y.requires_grad());
 }
 
-TEST_CASE("register_codecs registers vqvae, fsq and rvq by name, register_embedders fgd-conv") {
+TEST_CASE("register_codecs registers vqvae, fsq, rvq and parts by name, register_embedders fgd-conv") {
   struct Collect : PluginRegistrar {
     std::vector<std::string> names;
     void add_codec(CodecEntry entry) override { names.push_back("codec " + entry.name); }
@@ -275,7 +275,7 @@ TEST_CASE("register_codecs registers vqvae, fsq and rvq by name, register_embedd
   } collect;
   codec::register_codecs(collect);
   codec::register_embedders(collect);
-  CHECK(collect.names == std::vector<std::string>{"codec vqvae", "codec fsq", "codec rvq", "embedder fgd-conv"});
+  CHECK(collect.names == std::vector<std::string>{"codec vqvae", "codec fsq", "codec rvq", "codec parts", "embedder fgd-conv"});
 }
 
 TEST_CASE("VqVae::forward: encoder -> quantize -> decoder with the paper's shapes and its losses") {

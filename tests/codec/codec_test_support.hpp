@@ -10,7 +10,7 @@
 
 #include "bvhtok/codec/codecs.hpp"
 #include "bvhtok/motion/clip_windows.hpp"
-#include "bvhtok/pipeline/model_file.hpp"
+#include "bvhtok/pipeline/codec_model.hpp"
 #include "test_support.hpp"
 
 namespace bvhtok::test {
@@ -67,20 +67,8 @@ inline std::string saved(const Codec& codec) {
   return out.str();
 }
 
-inline ModelFile model_for(const DatasetWindows& w, const Codec& codec) {
-  ModelFile m;
-  m.codec = codec.name();
-  m.window_frames = w.frames;
-  m.feature_size = w.features;
-  m.tokens_per_window = codec.tokens_per_window();
-  m.codebook_size = codec.codebook_size();
-  m.streams = codec.streams();
-  m.joints = w.joints;
-  m.skeleton_bvh = w.skeleton_bvh;
-  m.mean = w.mean;
-  m.std = w.std;
-  return m;
-}
+/// The model file of `codec` trained on `w` (without its state), for the evaluation.
+inline ModelFile model_for(const DatasetWindows& w, const Codec& codec) { return describe_model(codec.name(), codec, w); }
 
 inline double perplexity(const Tensor& indices, int codebook) {
   std::vector<double> counts(static_cast<std::size_t>(codebook), 0.0);

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "bvhtok/plugins/codec.hpp"
+#include "bvhtok/motion/dataset_reader.hpp"
 #include "bvhtok/pipeline/model_file.hpp"
 #include "bvhtok/pipeline/train_request.hpp"
 
@@ -26,6 +27,10 @@ struct CodecTrainRequest : TrainRequest {
 /// writes checkpoints; every rank returns the same model.
 Expected<ModelFile> train_codec_model(const CodecTrainRequest& request,
                                       const std::function<void(const CodecTrainProgress&)>& progress);
+
+/// The model file of `codec` (registered as `codec_name`) trained on `data`, without its state: the
+/// codec's config, shape and streams and the windows' joints, skeleton, statistics and options.
+ModelFile describe_model(const std::string& codec_name, const Codec& codec, const DatasetWindows& data);
 
 /// The codec a model file describes, created through the registry and loaded with its state.
 Expected<std::unique_ptr<Codec>> codec_from_model(const ModelFile& model, const std::string& model_path);
