@@ -12,6 +12,7 @@
 #   cmake --build build --target bench_web_player && ./build/bench/bench_web_player  (`bvhtok view`: page size, load time in Chromium)
 #   cmake --build build --target bench_prior && ./build/bench/bench_prior    (needs python3-torch)
 #   cmake --build build --target bench_distributed                           (data-parallel, 1 and 2 ranks)
+#   bash bench/bench_generate_codecs.sh             (`bvhtok generate` speed per built-in codec: vqvae, rvq, parts)
 add_library(bvhtok_bench_support STATIC bench_support.cpp)
 target_link_libraries(bvhtok_bench_support PUBLIC bvhtok::skeleton)
 
