@@ -10,7 +10,8 @@
 // Codecs: vqvae (|V| = 128), rvq (6 x 512), fsq ([5, 5, 5] = 125 codes), parts (arms-torso, vqvae
 // |V| = 128 inside; its steps are per part, so it trains 3 x --steps) (--codecs vqvae,rvq,fsq,parts).
 // Besides all joints, the arm joints' errors (clavicle to hand) are reported alone.
-// Usage: bench_codec_quality [--steps 2200] [--codecs vqvae,rvq,fsq] CLIP.bvh [CLIP.bvh ...]
+// Usage: bench_codec_quality [--steps 2200] [--codecs vqvae,rvq,fsq] [--config YAML] CLIP.bvh [CLIP.bvh ...]
+//   (--config replaces every listed codec's config, e.g. --config 'vq: {codebook_size: 4096}')
 //   (the closing notes' figures use the three Trinity-skeleton clips of the team's test data:
 //    rand_21.bvh, sampled_3_temp100_0k_2.bvh, gen_motion.bvh)
 #include <unistd.h>
@@ -86,10 +87,12 @@ int main(int argc, char** argv) {
     execv("/proc/self/exe", argv);
   }
   long steps = 2200;
+  std::string config_override;  // --config YAML: replaces every codec's config (for experiments)
   std::vector<std::string> codecs = {"vqvae", "rvq", "fsq"}, clips;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--steps" && i + 1 < argc) steps = std::atol(argv[++i]);
+    else if (a == "--config" && i + 1 < argc) config_override = argv[++i];
     else if (a == "--codecs" && i + 1 < argc) {
       codecs.clear();
       std::stringstream list(argv[++i]);
@@ -97,7 +100,7 @@ int main(int argc, char** argv) {
     } else clips.push_back(a);
   }
   if (clips.empty() || steps < 1) {
-    std::fprintf(stderr, "usage: bench_codec_quality [--steps 2200] [--codecs vqvae,rvq,fsq] CLIP.bvh [CLIP.bvh ...]\n");
+    std::fprintf(stderr, "usage: bench_codec_quality [--steps 2200] [--codecs vqvae,rvq,fsq] [--config YAML] CLIP.bvh [CLIP.bvh ...]\n");
     return 2;
   }
   bvhtok::DatasetOptions options;
@@ -120,7 +123,7 @@ int main(int argc, char** argv) {
     shape.create_codec = [](const std::string& inner, const std::string& yaml, const bvhtok::CodecShape& s) {
       return bvhtok::codec::create_codec(inner, yaml, s);
     };
-    bvhtok::Expected<std::unique_ptr<bvhtok::Codec>> made = bvhtok::codec::create_codec(name, config_of(name), shape);
+    bvhtok::Expected<std::unique_ptr<bvhtok::Codec>> made = bvhtok::codec::create_codec(name, config_override.empty() ? config_of(name) : config_override, shape);
     if (!made) die(made.error().to_string());
     bvhtok::Codec& codec = **made;
     bvhtok::TrainOptions train;
