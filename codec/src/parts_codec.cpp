@@ -17,15 +17,20 @@ void write_chunk(std::ostream& out, const std::string& bytes) {
   out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
 }
 
+// One part's bytes. The length is a claim of the stream: the bytes are read a MiB at a time, so a
+// corrupt length never sizes an allocation beyond what the stream holds.
 Expected<std::string> read_chunk(std::istream& in, const std::string& part) {
   std::uint64_t size = 0;
   if (!in.read(reinterpret_cast<char*>(&size), sizeof size)) return general_error("the parts state ends before part '" + part + "'");
   std::string bytes;
-  constexpr std::uint64_t kMaxChunk = std::uint64_t(1) << 36;
-  if (size > kMaxChunk) return general_error("the parts state claims " + std::to_string(size) + " bytes for part '" + part + "'");
-  bytes.resize(static_cast<std::size_t>(size));
-  if (size > 0 && !in.read(&bytes[0], static_cast<std::streamsize>(size)))
-    return general_error("the parts state of part '" + part + "' is truncated");
+  constexpr std::uint64_t kPiece = 1 << 20;
+  while (bytes.size() < size) {
+    const std::size_t piece = static_cast<std::size_t>(std::min<std::uint64_t>(kPiece, size - bytes.size()));
+    const std::size_t at = bytes.size();
+    bytes.resize(at + piece);
+    if (!in.read(&bytes[at], static_cast<std::streamsize>(piece)))
+      return general_error("the parts state of part '" + part + "' is truncated: it claims " + std::to_string(size) + " bytes");
+  }
   return bytes;
 }
 

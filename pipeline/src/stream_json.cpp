@@ -20,15 +20,19 @@ Expected<TokenStreams> streams_from_header(const nlohmann::json& header, int cod
   const nlohmann::json& list = header.at("streams");
   if (!list.is_array() || list.empty() || list.size() > 4096) return general_error("'streams' must be a list of 1 to 4096 streams");
   TokenStreams streams;
+  long long total = 0;  // checked as it grows: 4096 streams of 2^20 tokens would overflow an int
   for (const nlohmann::json& item : list) {
     TokenStream s;
     s.name = item.at("name").get<std::string>();
     s.codebook_size = whole_number<int>(item.at("codebook_size"), 1);
     s.tokens_per_window = whole_number<int>(item.at("tokens_per_window"), 1, 1 << 20);
+    total += s.tokens_per_window;
+    if (total > tokens_per_window)
+      return general_error("the streams hold more than the " + std::to_string(tokens_per_window) + " tokens per window the header says");
     streams.push_back(std::move(s));
   }
-  if (stream_tokens(streams) != tokens_per_window)
-    return general_error("the streams hold " + std::to_string(stream_tokens(streams)) + " tokens per window, the header says " +
+  if (total != tokens_per_window)
+    return general_error("the streams hold " + std::to_string(total) + " tokens per window, the header says " +
                          std::to_string(tokens_per_window));
   if (codebook_size >= 0 && largest_codebook(streams) != codebook_size)
     return general_error("the largest stream's codebook is " + std::to_string(largest_codebook(streams)) + ", the header says " +

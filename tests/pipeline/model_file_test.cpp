@@ -83,3 +83,32 @@ TEST_CASE("truncated, corrupted, foreign and newer model files are refused, neve
   CHECK(read_model_file(dir.file("newer")).error().message.find("version 9 is newer") != std::string::npos);
   CHECK_FALSE(read_model_file(dir.file("missing")).ok());
 }
+
+TEST_CASE("model file token streams: written and read back; streams that disagree with the header are refused") {
+  test::TempDir dir;
+  ModelFile m = sample_model();
+  m.tokens_per_window = 48;
+  m.codebook_size = 16;
+  m.streams = {{"layer 1", 16, 16}, {"layer 2", 16, 16}, {"layer 3", 8, 16}};
+  REQUIRE(write_model_file(dir.file("r.model"), m).ok());
+  Expected<ModelFile> back = read_model_file(dir.file("r.model"));
+  REQUIRE_MESSAGE(back.ok(), (back.ok() ? "" : back.error().to_string()));
+  CHECK(back->streams == m.streams);
+  const ModelFile single = sample_model();  // no streams given: one stream of the header's shape
+  REQUIRE(write_model_file(dir.file("s.model"), single).ok());
+  CHECK(read_model_file(dir.file("s.model"))->streams == single_stream(16, 16));
+
+  auto refused = [&](TokenStreams streams, const std::string& why) {
+    ModelFile bad = m;
+    bad.streams = std::move(streams);
+    REQUIRE(write_model_file(dir.file("bad.model"), bad).ok());
+    Expected<ModelFile> read = read_model_file(dir.file("bad.model"));
+    REQUIRE_FALSE(read.ok());
+    CHECK(read.error().to_string().find(dir.file("bad.model")) != std::string::npos);
+    CHECK(read.error().message.find(why) != std::string::npos);
+  };
+  refused({{"layer 1", 16, 16}, {"layer 2", 16, 16}}, "the streams hold 32 tokens per window, the header says 48");
+  refused({{"layer 1", 32, 16}, {"layer 2", 16, 16}, {"layer 3", 8, 16}}, "the largest stream's codebook is 32");
+  // 4096 streams of 2^20 tokens add up past an int: refused as soon as they pass the header's count.
+  refused(TokenStreams(4096, TokenStream{"huge", 16, 1 << 20}), "more than the 48 tokens per window");
+}
