@@ -34,6 +34,8 @@ Expected<std::string> read_chunk(std::istream& in, const std::string& part) {
   return bytes;
 }
 
+}  // namespace
+
 Status check_windows(const TensorView& v, int frames, int features, const char* what) {
   if (v.dtype != DType::Float32 || v.shape.size() != 3 || v.shape[1] != frames || v.shape[2] != features)
     return general_error(std::string(what) + ": expected float32 (N, " + std::to_string(frames) + ", " + std::to_string(features) +
@@ -47,8 +49,6 @@ TensorView view_of(const std::vector<float>& values, std::int64_t n, int frames,
   v.data = values.data();
   return v;
 }
-
-}  // namespace
 
 Expected<std::unique_ptr<Codec>> PartsCodec::create(const std::string& config_yaml, const CodecShape& shape) {
   Expected<PartsConfig> config = parse_parts_config(config_yaml);
@@ -98,42 +98,6 @@ std::vector<float> PartsCodec::part_windows(const TensorView& windows, std::size
   return out;
 }
 
-Status PartsCodec::train(const CodecTrainingData& data, const TrainOptions& options,
-                         const std::function<void(const CodecTrainProgress&)>& progress) {
-  if (Status s = check_windows(data.train, frames_, features_, "training windows"); !s) return s;
-  const bool validate = data.validation.shape.size() == 3 && data.validation.shape[0] > 0;
-  if (validate)
-    if (Status s = check_windows(data.validation, frames_, features_, "validation windows"); !s) return s;
-  std::vector<StreamUsage> usage(streams_.size());
-  std::size_t first_stream = 0;
-  for (std::size_t k = 0; k < parts_.size(); ++k) {
-    Part& part = parts_[k];
-    const int width = static_cast<int>(part.columns.size());
-    const std::vector<float> train = part_windows(data.train, k);
-    const std::vector<float> validation = validate ? part_windows(data.validation, k) : std::vector<float>{};
-    const CodecTrainingData part_data{view_of(train, data.train.shape[0], frames_, width),
-                                      view_of(validation, validate ? data.validation.shape[0] : 0, frames_, width), data.train_total,
-                                      data.validation_total};
-    const long offset = static_cast<long>(k) * options.steps;
-    TrainOptions part_options = options;
-    if (options.checkpoint) part_options.checkpoint = [&options, offset](long step) { return options.checkpoint(offset + step); };
-    const std::size_t streams = part.codec->streams().size();
-    const Status trained = part.codec->train(part_data, part_options, [&](const CodecTrainProgress& p) {
-      if (!progress) return;
-      CodecTrainProgress outer = p;
-      outer.step = offset + p.step;
-      outer.steps = static_cast<long>(parts_.size()) * options.steps;
-      if (p.streams.size() == streams) std::copy(p.streams.begin(), p.streams.end(), usage.begin() + static_cast<std::ptrdiff_t>(first_stream));
-      else usage[first_stream] = {p.perplexity, p.codes_used};
-      outer.streams = usage;
-      progress(outer);
-    });
-    if (!trained) return general_error("part '" + part.group.name + "': " + trained.error().message);
-    first_stream += streams;
-  }
-  return {};
-}
-
 Expected<Tensor> PartsCodec::encode(const TensorView& windows) const {
   if (Status s = check_windows(windows, frames_, features_, "encode"); !s) return s.error();
   const std::int64_t n = windows.shape[0];
@@ -179,6 +143,10 @@ Expected<Tensor> PartsCodec::decode(const TensorView& indices) const {
 
 Status PartsCodec::save_parts(std::ostream& out, Status (Codec::*save_part)(std::ostream&) const, const char* what) const {
   for (const Part& part : parts_) {
+    if (!part.started) {  // nothing to keep: it starts from its seed when it trains
+      write_chunk(out, "");
+      continue;
+    }
     std::ostringstream state;
     if (Status s = (part.codec.get()->*save_part)(state); !s) return general_error("part '" + part.group.name + "': " + s.error().message);
     write_chunk(out, state.str());
@@ -190,6 +158,8 @@ Status PartsCodec::load_parts(std::istream& in, Status (Codec::*load_part)(std::
   for (Part& part : parts_) {
     Expected<std::string> bytes = read_chunk(in, part.group.name);
     if (!bytes) return bytes.error();
+    part.started = !bytes->empty();
+    if (!part.started) continue;  // saved before it began training: it stays fresh
     std::istringstream state(*bytes);
     if (Status s = (part.codec.get()->*load_part)(state); !s) return general_error("part '" + part.group.name + "': " + s.error().message);
   }

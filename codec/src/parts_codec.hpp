@@ -12,6 +12,11 @@
 
 namespace bvhtok::codec {
 
+/// Refuses windows `v` that are not float32 (N, frames, features); `what` names them in the error.
+Status check_windows(const TensorView& v, int frames, int features, const char* what);
+/// `values` as float32 (n, frames, features) windows (a view: `values` must outlive it).
+TensorView view_of(const std::vector<float>& values, std::int64_t n, int frames, int features);
+
 class PartsCodec final : public Codec {
  public:
   /// The codec for `shape` (which must name the feature joints and give a way to create the inner codec).
@@ -26,8 +31,11 @@ class PartsCodec final : public Codec {
   /// Per part (in order) its inner codec's streams: "torso", or "torso layer 1" .. for a multi-stream inner codec.
   TokenStreams streams() const override { return streams_; }
 
-  /// Trains the parts one after another, each for options.steps steps; progress counts every part's
-  /// steps (part k's step s is step k x steps + s of parts x steps) with each part's code usage.
+  /// Trains every part for options.steps steps: one after another (config training: sequential), or
+  /// all at once, each on its own thread with options.threads / parts compute threads ("together";
+  /// not data-parallel). Progress counts every part's steps (parts x steps in all: one after
+  /// another, part k's step s is step k x steps + s) with each part's code usage; a checkpoint is
+  /// taken when every part still training has reached one (together: they wait for each other).
   Status train(const CodecTrainingData& data, const TrainOptions& options,
                const std::function<void(const CodecTrainProgress&)>& progress) override;
   Expected<Tensor> encode(const TensorView& windows) const override;
@@ -44,14 +52,21 @@ class PartsCodec final : public Codec {
     BodyPartGroup group;
     std::vector<int> columns;  ///< its features' columns in the whole window
     std::unique_ptr<Codec> codec;
+    /// It has begun training (or was loaded trained). A checkpoint taken before keeps an empty
+    /// state for it, so that a resumed run builds it from the seed as the first run would have.
+    bool started = false;
   };
   PartsCodec() = default;
-  /// Every part's state (save_part: Codec::save or save_training_state), each a u64 length and its bytes.
+  /// Every part's state (save_part: Codec::save or save_training_state), each a u64 length and its
+  /// bytes (none for a part not started).
   Status save_parts(std::ostream& out, Status (Codec::*save_part)(std::ostream&) const, const char* what) const;
   /// Reads what save_parts wrote into every part (load_part: Codec::load or load_training_state).
   Status load_parts(std::istream& in, Status (Codec::*load_part)(std::istream&));
   /// (N, T, P) windows -> part k's (N, T, P_k) columns.
   std::vector<float> part_windows(const TensorView& windows, std::size_t k) const;
+  /// The parts trained together (train()); `data[k]` is part k's data.
+  Status train_together(const std::vector<CodecTrainingData>& data, const TrainOptions& options,
+                        const std::function<void(const CodecTrainProgress&)>& progress);
 
   PartsConfig config_;
   int frames_ = 0, features_ = 0;

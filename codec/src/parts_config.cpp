@@ -70,6 +70,10 @@ Expected<PartsConfig> parse_parts_config(const std::string& yaml) {
       } else if (key == "preset") {
         c.preset = value.as<std::string>();
         if (c.preset != "arms-torso") return config_error(value.Mark(), "unknown preset '" + c.preset + "' (known: arms-torso)");
+      } else if (key == "training") {
+        c.training = value.as<std::string>();
+        if (c.training != "sequential" && c.training != "together")
+          return config_error(value.Mark(), "training must be sequential or together, not '" + c.training + "'");
       } else if (key == "parts") {
         if (!value.IsSequence() || value.size() == 0) return config_error(value.Mark(), "parts must be a list of parts");
         for (const YAML::Node& node : value) {
@@ -86,7 +90,7 @@ Expected<PartsConfig> parse_parts_config(const std::string& yaml) {
           c.parts.push_back(std::move(g));
         }
       } else {
-        return config_error(item.first.Mark(), "unknown key '" + key + "' (known: inner, inner_config, preset, parts)");
+        return config_error(item.first.Mark(), "unknown key '" + key + "' (known: inner, inner_config, preset, parts, training)");
       }
     }
   } catch (const YAML::Exception& e) {
@@ -104,6 +108,7 @@ std::string parts_config_yaml(const PartsConfig& c) {
   if (inner && inner.IsMap() && inner.size() > 0) out << inner;
   else out << YAML::Flow << YAML::BeginMap << YAML::EndMap;
   out << YAML::Key << "preset" << YAML::Value << c.preset;
+  out << YAML::Key << "training" << YAML::Value << c.training;
   if (!c.parts.empty()) {
     out << YAML::Key << "parts" << YAML::Value << YAML::BeginSeq;
     for (const BodyPartGroup& g : c.parts)

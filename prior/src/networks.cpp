@@ -102,7 +102,7 @@ GptImpl::GptImpl(const TransformerConfig& c, int condition_length_, int tokens, 
     : GptImpl(c, condition_length_, tokens, std::vector<int>{codebook_size}) {}
 
 GptImpl::GptImpl(const TransformerConfig& c, int condition_length_, int positions, std::vector<int> codebooks_)
-    : condition_length(condition_length_), codebooks(std::move(codebooks_)) {
+    : condition_length(condition_length_), codebooks(std::move(codebooks_)), depth_steps(codebooks.size() > 1 && c.streams == "depth") {
   TORCH_CHECK(!codebooks.empty(), "a GPT prior needs at least one token stream");
   token_embedding = register_module("token_embedding", torch::nn::Embedding(codebooks[0] + 1, c.width));
   position_embedding = register_module("position_embedding", torch::nn::Embedding(condition_length + positions, c.width));
@@ -114,11 +114,11 @@ GptImpl::GptImpl(const TransformerConfig& c, int condition_length_, int position
   if (codebooks.size() > 1) {  // registered after the one-stream modules: a one-stream prior keeps its names and initial values
     for (std::size_t s = 1; s < codebooks.size(); ++s) {
       stream_embeddings->push_back(torch::nn::Embedding(codebooks[s] + 1, c.width));
-      depth_embeddings->push_back(torch::nn::Embedding(codebooks[s - 1], c.width));
+      if (depth_steps) depth_embeddings->push_back(torch::nn::Embedding(codebooks[s - 1], c.width));
       stream_heads->push_back(torch::nn::Linear(torch::nn::LinearOptions(c.width, codebooks[s]).bias(false)));
     }
     register_module("stream_embeddings", stream_embeddings);
-    register_module("depth_embeddings", depth_embeddings);
+    if (depth_steps) register_module("depth_embeddings", depth_embeddings);
     register_module("stream_heads", stream_heads);
   }
   // N(0, 0.02) weights and zero biases, as GPT-2 initialises, but without GPT-2's scaling of the
@@ -189,11 +189,12 @@ torch::Tensor GptImpl::step_hidden(const torch::Tensor& embedded, std::int64_t i
 }
 
 torch::Tensor GptImpl::stream_logits(const torch::Tensor& h, std::size_t stream, const torch::Tensor& depth) {
-  if (stream == 0) return head(h);                                                    // (..., codebooks[0])
-  return stream_heads[stream - 1]->as<torch::nn::LinearImpl>()->forward(h + depth);  // (..., codebooks[s])
+  if (stream == 0) return head(h);  // (..., codebooks[0])
+  return stream_heads[stream - 1]->as<torch::nn::LinearImpl>()->forward(depth.defined() ? h + depth : h);  // (..., codebooks[s])
 }
 
 torch::Tensor GptImpl::depth_embedding(std::size_t stream, const torch::Tensor& tokens) {
+  if (!depth_steps) return {};
   return depth_embeddings[stream]->as<torch::nn::EmbeddingImpl>()->forward(tokens);  // (..., width)
 }
 
@@ -204,7 +205,7 @@ std::vector<torch::Tensor> GptImpl::stream_forward(const torch::Tensor& conditio
   torch::Tensor depth;  // (N, n, width): the earlier streams' true tokens at each position
   for (std::size_t s = 0; s < codebooks.size(); ++s) {
     logits.push_back(stream_logits(h, s, depth));  // (N, n, codebooks[s])
-    if (s + 1 < codebooks.size()) {
+    if (depth_steps && s + 1 < codebooks.size()) {
       const torch::Tensor e = depth_embedding(s, tokens.select(1, static_cast<std::int64_t>(s)));  // (N, n, width)
       depth = depth.defined() ? depth + e : e;
     }
@@ -219,12 +220,32 @@ std::vector<int> stream_codebooks(const PriorShape& shape) {
   return out;
 }
 
-GptPriorImpl::GptPriorImpl(const PriorConfig& c, const PriorShape& shape) : bos(stream_codebooks(shape)[0]) {
-  const std::vector<int> codebooks = stream_codebooks(shape);
+GptPriorImpl::GptPriorImpl(const PriorConfig& c, const PriorShape& shape)
+    : bos(stream_codebooks(shape)[0]), codebooks(stream_codebooks(shape)),
+      interleaved(codebooks.size() > 1 && c.transformer.streams == "interleaved") {
   positions = shape.tokens_per_window / static_cast<int>(codebooks.size());
   condition = register_module("condition", ConditionEncoder(c, shape.vocabulary_size + 2));
-  gpt = register_module("gpt", Gpt(c.transformer, shape.window_frames / c.transformer.frames_per_condition,
-                                   static_cast<int>(positions), codebooks));
+  const int condition_length = shape.window_frames / c.transformer.frames_per_condition;
+  if (!interleaved) {
+    gpt = register_module("gpt", Gpt(c.transformer, condition_length, static_cast<int>(positions), codebooks));
+    return;
+  }
+  std::int64_t vocabulary = 0;
+  for (int codebook : codebooks) {
+    offsets.push_back(vocabulary);
+    vocabulary += codebook;
+  }
+  bos = vocabulary;
+  stream_masks = torch::full({static_cast<std::int64_t>(codebooks.size()), vocabulary}, -std::numeric_limits<float>::infinity());
+  for (std::size_t s = 0; s < codebooks.size(); ++s)
+    stream_masks[static_cast<std::int64_t>(s)].slice(0, offsets[s], offsets[s] + codebooks[s]).zero_();
+  gpt = register_module("gpt", Gpt(c.transformer, condition_length, shape.tokens_per_window, static_cast<int>(vocabulary)));
+}
+
+torch::Tensor GptPriorImpl::interleave(const torch::Tensor& tokens) const {
+  const std::int64_t n = tokens.size(0), streams = static_cast<std::int64_t>(codebooks.size());
+  const torch::Tensor offset = torch::tensor(offsets, torch::kLong).view({1, 1, streams});                       // (1, 1, S)
+  return (tokens.reshape({n, streams, positions}).transpose(1, 2) + offset).reshape({n, streams * positions});  // (N, K)
 }
 
 torch::Tensor shifted_inputs(const torch::Tensor& tokens, std::int64_t bos) {
@@ -232,8 +253,8 @@ torch::Tensor shifted_inputs(const torch::Tensor& tokens, std::int64_t bos) {
 }
 
 torch::Tensor GptPriorImpl::inputs_for(const torch::Tensor& tokens) const {
-  const std::vector<int>& codebooks = gpt->codebooks;
   if (codebooks.size() == 1) return shifted_inputs(tokens, bos);
+  if (interleaved) return shifted_inputs(interleave(tokens), bos);
   const std::int64_t n = tokens.size(0), streams = static_cast<std::int64_t>(codebooks.size());
   const torch::Tensor per_stream = tokens.reshape({n, streams, positions});                                             // (N, S, L)
   const torch::Tensor bos_ids = torch::tensor(std::vector<std::int64_t>(codebooks.begin(), codebooks.end()), torch::kLong);  // (S)
@@ -246,13 +267,13 @@ GptPriorOutput GptPriorImpl::forward(const torch::Tensor& audio, const torch::Te
   const torch::Tensor prefix = condition(audio, word_ids);  // (N, C, width)
   const double count = tokens_counted > 0 ? tokens_counted : static_cast<double>(tokens.numel());
   const auto summed = torch::nn::functional::CrossEntropyFuncOptions().reduction(torch::kSum);
-  const std::vector<int>& codebooks = gpt->codebooks;
   if (codebooks.size() == 1) {
     const torch::Tensor logits = gpt(prefix, inputs.defined() ? inputs : shifted_inputs(tokens, bos));  // (N, K, |V|)
     const torch::Tensor loss =
         torch::nn::functional::cross_entropy(logits.reshape({-1, logits.size(2)}), tokens.reshape({-1}), summed) / count;  // scalar
     return {logits, loss};
   }
+  if (interleaved) return interleaved_forward(prefix, tokens, inputs, count);
   const std::int64_t n = tokens.size(0), streams = static_cast<std::int64_t>(codebooks.size());
   const int largest = *std::max_element(codebooks.begin(), codebooks.end());
   const torch::Tensor targets = tokens.reshape({n, streams, positions});                                       // (N, S, L)
@@ -266,6 +287,25 @@ GptPriorOutput GptPriorImpl::forward(const torch::Tensor& audio, const torch::Te
     padded.push_back(torch::constant_pad_nd(l, {0, largest - l.size(2)}, -std::numeric_limits<double>::infinity()));  // (N, L, |V|)
   }
   return {torch::stack(padded, 1).reshape({n, streams * positions, largest}), loss / count};  // (N, K, |V|), scalar
+}
+
+GptPriorOutput GptPriorImpl::interleaved_forward(const torch::Tensor& prefix, const torch::Tensor& tokens,
+                                                 const torch::Tensor& inputs, double count) {
+  const std::int64_t n = tokens.size(0), streams = static_cast<std::int64_t>(codebooks.size());
+  const int largest = *std::max_element(codebooks.begin(), codebooks.end());
+  const torch::Tensor masks = stream_masks.repeat({positions, 1});                                 // (K, vocabulary): token i's stream i % S
+  const torch::Tensor logits = gpt(prefix, inputs.defined() ? inputs : inputs_for(tokens)) + masks;  // (N, K, vocabulary)
+  const auto summed = torch::nn::functional::CrossEntropyFuncOptions().reduction(torch::kSum);
+  const torch::Tensor loss =
+      torch::nn::functional::cross_entropy(logits.reshape({-1, logits.size(2)}), interleave(tokens).reshape({-1}), summed) / count;
+  const torch::Tensor by_stream = logits.view({n, positions, streams, logits.size(2)});  // (N, L, S, vocabulary)
+  std::vector<torch::Tensor> padded;
+  for (std::int64_t s = 0; s < streams; ++s) {
+    const std::int64_t first = offsets[static_cast<std::size_t>(s)], codes = codebooks[static_cast<std::size_t>(s)];
+    const torch::Tensor own = by_stream.select(2, s).slice(2, first, first + codes);                    // (N, L, V_s)
+    padded.push_back(torch::constant_pad_nd(own, {0, largest - codes}, -std::numeric_limits<double>::infinity()));  // (N, L, |V|)
+  }
+  return {torch::stack(padded, 1).reshape({n, streams * positions, largest}), loss};  // (N, K, |V|) in the window's layout, scalar
 }
 
 }  // namespace bvhtok::prior

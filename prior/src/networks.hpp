@@ -90,8 +90,10 @@ TORCH_MODULE(Block);
 /// position l - 1 (each stream's BOS, id codebooks[s], at position 0), and the hidden state h_l
 /// predicts position l's tokens, stream 0 from head(h_l), stream j > 0 from
 /// stream_heads[j-1](h_l + sum_{i<j} depth_embeddings[i](token_i at l)): a depth step conditioned
-/// on the earlier streams of the same position. With one stream only the seed paper's modules exist
-/// (their names are the archive's keys).
+/// on the earlier streams of the same position (transformer.streams "depth"), or from
+/// stream_heads[j-1](h_l) alone ("parallel": no depth embeddings). With one stream only the seed
+/// paper's modules exist (their names are the archive's keys). ("interleaved" is a one-stream
+/// decoder over every stream's tokens in turn: GptPriorImpl.)
 struct GptImpl : torch::nn::Module {
   /// One stream of `tokens` tokens in [0, codebook_size).
   GptImpl(const TransformerConfig& config, int condition_length, int tokens, int codebook_size);
@@ -115,9 +117,11 @@ struct GptImpl : torch::nn::Module {
   /// `index`, attending to the cached positions; extends `cache`.
   torch::Tensor step_hidden(const torch::Tensor& embedded, std::int64_t index, KeyValueCache& cache);
   /// Stream s's logits (..., codebooks[s]) from hidden states (..., width) plus, for s > 0, `depth`
-  /// (..., width): the sum of depth_embedding(i, token i) over the streams i < s of the same position.
+  /// (..., width): the sum of depth_embedding(i, token i) over the streams i < s of the same position
+  /// (undefined with parallel heads).
   torch::Tensor stream_logits(const torch::Tensor& hidden, std::size_t stream, const torch::Tensor& depth);
-  /// What stream s's tokens (...) long add to the depth sum of the later streams: (..., width).
+  /// What stream s's tokens (...) long add to the depth sum of the later streams: (..., width);
+  /// undefined with parallel heads.
   torch::Tensor depth_embedding(std::size_t stream, const torch::Tensor& tokens);
   /// Teacher-forced, any S: each stream's logits (N, n, codebooks[s]) from `inputs` (N, S, n) long
   /// (embed()) and the true tokens (N, S, n) long of the same positions (the depth steps' inputs).
@@ -136,6 +140,7 @@ struct GptImpl : torch::nn::Module {
   torch::nn::ModuleList stream_embeddings, depth_embeddings, stream_heads;
   int condition_length;
   std::vector<int> codebooks;  ///< per stream: its tokens are in [0, codebooks[s])
+  bool depth_steps = false;    ///< S > 1 with transformer.streams "depth": the heads see the earlier streams
 
  private:
   torch::Tensor run(const torch::Tensor& condition, const torch::Tensor& inputs, KeyValueCache* cache);
@@ -153,7 +158,10 @@ struct GptPriorOutput {
 /// The prior of the seed paper (S. Lu and A. Feng, "The DeepMotion entry to the GENEA Challenge
 /// 2022", ICMI '22, ACM, doi:10.1145/3536221.3558059, section 4.3): a window's audio and words make
 /// the condition prefix, and a GPT-2 decoder predicts the window's K codec tokens one after another
-/// (with S aligned token streams: L = K / S positions of S tokens each, GptImpl).
+/// (with S aligned token streams: L = K / S positions of S tokens each, GptImpl; or, with
+/// transformer.streams "interleaved", one decoder position per token in the order t(0, 0), t(1, 0),
+/// ..., t(S-1, 0), t(0, 1), ... (stream, position), over one vocabulary of every stream's codes,
+/// stream s's at offsets[s] + code, each token's logits masked to its stream's codes).
 /// Both halves are saved and loaded together (their names are the archive's keys).
 struct GptPriorImpl : torch::nn::Module {
   GptPriorImpl(const PriorConfig& config, const PriorShape& shape);
@@ -164,12 +172,25 @@ struct GptPriorImpl : torch::nn::Module {
   GptPriorOutput forward(const torch::Tensor& audio, const torch::Tensor& word_ids, const torch::Tensor& tokens,
                          const torch::Tensor& inputs = {}, double tokens_counted = 0);
   /// The decoder's inputs (N, K) long for targets `tokens` (N, K) long: each stream's tokens
-  /// shifted right behind its BOS (shifted_inputs() for one stream).
+  /// shifted right behind its BOS (shifted_inputs() for one stream); interleaved: the interleaved
+  /// tokens shifted right behind the one BOS.
   torch::Tensor inputs_for(const torch::Tensor& tokens) const;
+  /// Interleaved only: tokens (N, K) long in the window's layout (stream s's token l at s L + l) ->
+  /// (N, K) long in the decoder's order, each at its stream's offset.
+  torch::Tensor interleave(const torch::Tensor& tokens) const;
   ConditionEncoder condition{nullptr};
-  Gpt gpt{nullptr};
-  std::int64_t bos = 0;  ///< the BOS token id of stream 0: its codebook size
+  Gpt gpt{nullptr};  ///< interleaved: one stream of every stream's codes, K positions
+  std::int64_t bos = 0;  ///< the BOS token id of stream 0: its codebook size (interleaved: the vocabulary's)
   std::int64_t positions = 0;  ///< L: tokens per stream (K for one stream)
+  std::vector<int> codebooks;  ///< the token streams' codebooks (whatever the decoder's layout)
+  bool interleaved = false;    ///< S > 1 with transformer.streams "interleaved"
+  std::vector<std::int64_t> offsets;  ///< interleaved: stream s's first id in the one vocabulary
+  torch::Tensor stream_masks;  ///< interleaved: (S, vocabulary) additive, 0 on stream s's ids, -inf elsewhere
+
+ private:
+  /// forward() of the interleaved decoder for the condition `prefix` (N, C, width).
+  GptPriorOutput interleaved_forward(const torch::Tensor& prefix, const torch::Tensor& tokens, const torch::Tensor& inputs,
+                                     double count);
 };
 TORCH_MODULE(GptPrior);
 

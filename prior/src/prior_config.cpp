@@ -59,6 +59,8 @@ Status validate(const PriorConfig& c, const PriorShape& shape) {
               "transformer.width must be in [1, 8192] and a multiple of transformer.heads"),
         check(g.mlp_ratio >= 1 && g.mlp_ratio <= 16, "transformer.mlp_ratio must be in [1, 16]"),
         check(g.dropout >= 0 && g.dropout < 1, "transformer.dropout must be in [0, 1)"),
+        check(g.streams == "depth" || g.streams == "parallel" || g.streams == "interleaved",
+              "transformer.streams must be depth, parallel or interleaved"),
         check(g.frames_per_condition >= 1 && shape.window_frames % std::max(1, g.frames_per_condition) == 0,
               "transformer.frames_per_condition must divide the window of " + std::to_string(shape.window_frames) + " frames"),
         check(t.batch_size >= 1 && t.batch_size <= 65536, "training.batch_size must be in [1, 65536]"),
@@ -90,7 +92,7 @@ Expected<PriorConfig> parse_prior_config(const std::string& yaml, const PriorSha
                      {"dilations", into(x.dilations)}, {"output_dim", into(x.output_dim)}}},
            {"transformer", {{"layers", into(g.layers)}, {"heads", into(g.heads)}, {"width", into(g.width)},
                             {"mlp_ratio", into(g.mlp_ratio)}, {"dropout", into(g.dropout)},
-                            {"frames_per_condition", into(g.frames_per_condition)}}},
+                            {"frames_per_condition", into(g.frames_per_condition)}, {"streams", into(g.streams)}}},
            {"training", {{"batch_size", into(t.batch_size)}, {"learning_rate", into(t.learning_rate)}, {"beta1", into(t.beta1)},
                          {"beta2", into(t.beta2)}, {"weight_decay", into(t.weight_decay)}, {"warmup_steps", into(t.warmup_steps)},
                          {"gradient_clip", into(t.gradient_clip)}, {"token_corruption", into(t.token_corruption)},
@@ -118,7 +120,7 @@ std::string prior_config_yaml(const PriorConfig& c) {
       << "\n  dilations: " << list(x.dilations) << "\n  output_dim: " << x.output_dim << "\n"
       << "transformer:\n  layers: " << g.layers << "\n  heads: " << g.heads << "\n  width: " << g.width
       << "\n  mlp_ratio: " << g.mlp_ratio << "\n  dropout: " << number(g.dropout)
-      << "\n  frames_per_condition: " << g.frames_per_condition << "\n"
+      << "\n  frames_per_condition: " << g.frames_per_condition << "\n  streams: " << g.streams << "\n"
       << "training:\n  batch_size: " << t.batch_size << "\n  learning_rate: " << number(t.learning_rate)
       << "\n  beta1: " << number(t.beta1) << "\n  beta2: " << number(t.beta2) << "\n  weight_decay: " << number(t.weight_decay)
       << "\n  warmup_steps: " << t.warmup_steps << "\n  gradient_clip: " << number(t.gradient_clip)

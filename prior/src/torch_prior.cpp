@@ -90,6 +90,13 @@ torch::Tensor draw_top_k(const torch::Tensor& logits, double temperature, int to
 }
 
 // Rows `index` of a 2-D view as a tensor of `type` (int16 audio scaled to [-1, 1]).
+// Copies one drawn token's logits (rows, codes) into PriorSample::logits at rows first_row.., window column `column`.
+void keep_logits(PriorSample& out, const torch::Tensor& logits, std::int64_t rows, std::int64_t first_row, std::int64_t column,
+                 std::int64_t k_tokens, std::int64_t vocabulary, std::int64_t codes) {
+  for (std::int64_t r = 0; r < rows; ++r)
+    std::copy_n(logits[r].data_ptr<float>(), codes, &out.logits.f32[static_cast<std::size_t>(((first_row + r) * k_tokens + column) * vocabulary)]);
+}
+
 torch::Tensor gather_rows(const TensorView& v, const torch::Tensor& index) {
   const torch::ScalarType type = v.dtype == DType::Float32 ? torch::kFloat : v.dtype == DType::Int32 ? torch::kInt : torch::kShort;
   const torch::Tensor all = torch::from_blob(const_cast<void*>(v.data), {v.shape[0], v.shape[1]}, type);
@@ -151,23 +158,28 @@ torch::Tensor TorchPrior::logits(const Batch& b) const {
 double TorchPrior::train_step(const Batch& b, torch_support::Collective& ranks) {
   const PriorTrainingConfig& t = config_.training;
   run_.apply_learning_rate(t.learning_rate);
-  torch::Tensor inputs = net_->inputs_for(b.tokens);
   const std::int64_t k = shape_.tokens_per_window, batch = config_.training.batch_size, positions = net_->positions;
+  torch::Tensor input_tokens = b.tokens;  // the tokens the decoder reads (corrupted), in the window's layout
   if (t.token_corruption > 0) {
-    // Corrupt input tokens (never a stream's BOS, never the targets) with codes of the token's
-    // stream drawn from the run's own generator, drawn for the whole batch so that every rank draws alike.
+    // Corrupt the tokens that are inputs (never the targets) with codes of the token's stream, drawn
+    // from the run's own generator for the whole batch, so that every rank draws alike.
     std::bernoulli_distribution corrupt(t.token_corruption);
     std::vector<std::uniform_int_distribution<std::int64_t>> code;
-    for (int codebook : net_->gpt->codebooks) code.emplace_back(0, codebook - 1);
+    for (int codebook : net_->codebooks) code.emplace_back(0, codebook - 1);
+    const auto is_input = [&](std::int64_t column) {  // the last token (of each stream, when aligned) is read by no one
+      return net_->interleaved ? column != k - 1 : column % positions != positions - 1;
+    };
     std::vector<std::int64_t> replacement(static_cast<std::size_t>(batch * k), -1);
     for (std::int64_t i = 0; i < batch * k; ++i)
-      if (const std::int64_t column = i % k; column % positions != 0 && corrupt(run_.rng))
+      if (const std::int64_t column = i % k; is_input(column) && corrupt(run_.rng))
         replacement[static_cast<std::size_t>(i)] = code[static_cast<std::size_t>(column / positions)](run_.rng);
-    auto* in = inputs.data_ptr<std::int64_t>();
+    input_tokens = b.tokens.clone();
+    auto* in = input_tokens.data_ptr<std::int64_t>();
     for (std::size_t r = 0; r < b.positions.size(); ++r)
       for (std::int64_t j = 0; j < k; ++j)
         if (const std::int64_t c = replacement[static_cast<std::size_t>(b.positions[r] * k + j)]; c >= 0) in[r * k + j] = c;
   }
+  const torch::Tensor inputs = net_->inputs_for(input_tokens);
   run_.optimizer->zero_grad();
   torch::Tensor loss = torch::zeros({});
   if (!b.positions.empty()) {  // a rank may hold none of a batch's windows: it adds nothing
@@ -264,7 +276,6 @@ Expected<PriorSample> TorchPrior::sample(const PriorWindows& condition, const Pr
     net_->eval();
     if (o.threads > 0) torch::set_num_threads(o.threads);
     at::Generator generator = at::make_generator<at::CPUGeneratorImpl>(o.seed);
-    Gpt& gpt = net_->gpt;
     PriorSample out;
     out.tokens = Tensor::ints({n, k_tokens});
     const std::int64_t v = shape_.codebook_size;
@@ -274,49 +285,82 @@ Expected<PriorSample> TorchPrior::sample(const PriorWindows& condition, const Pr
         std::fill(out.logits.f32.begin() + token * v + codebooks[static_cast<std::size_t>((token % k_tokens) / positions)],
                   out.logits.f32.begin() + (token + 1) * v, -std::numeric_limits<float>::infinity());
     }
-    const torch::Tensor bos = torch::tensor(std::vector<std::int64_t>(codebooks.begin(), codebooks.end()), torch::kLong).view({1, streams, 1});
     for (std::int64_t start = 0; start < n; start += kInferenceBatch) {
-      const std::int64_t end = std::min(n, start + kInferenceBatch), rows_n = end - start;
+      const std::int64_t end = std::min(n, start + kInferenceBatch);
       const Batch b = rows(condition, start, end);
       const torch::Tensor prefix = net_->condition(b.audio, b.word_ids);  // (rows, C, width)
-      torch::Tensor tokens = bos.expand({rows_n, streams, 1}).clone();   // (rows, S, 1): every stream's BOS
-      if (given > 0) {
-        const torch::Tensor forced = torch::from_blob(const_cast<void*>(o.given.data), {n, streams, given}, torch::kInt).slice(0, start, end);  // (rows, S, M)
-        tokens = torch::cat({tokens, forced.to(torch::kLong)}, 2);  // (rows, S, 1 + M)
-      }
-      KeyValueCache cache;
-      torch::Tensor hidden = gpt->hidden(prefix, gpt->embed(tokens), &cache);  // (rows, 1 + M, width)
-      std::int64_t at = given;  // the position of `hidden` whose tokens are drawn next
-      for (std::int64_t position = given; position < positions; ++position) {
-        std::vector<torch::Tensor> drawn;  // per stream (rows, 1)
-        torch::Tensor depth;               // (rows, width): the tokens drawn at this position so far
-        for (std::int64_t s = 0; s < streams; ++s) {
-          const std::size_t stream = static_cast<std::size_t>(s);
-          const torch::Tensor next_logits =
-              (s == 0 ? gpt->stream_logits(hidden, 0, {}).select(1, at) : gpt->stream_logits(hidden.select(1, at), stream, depth)).contiguous();  // (rows, V_s)
-          const std::int64_t codes = codebooks[stream];
-          if (o.keep_logits)
-            for (std::int64_t r = 0; r < rows_n; ++r)
-              std::copy_n(next_logits[r].data_ptr<float>(), codes,
-                          &out.logits.f32[static_cast<std::size_t>(((start + r) * k_tokens + s * positions + position) * v)]);
-          drawn.push_back(draw_top_k(next_logits, o.temperature, std::min(o.top_k, codebooks[stream]), generator));  // (rows, 1)
-          if (s + 1 < streams) {
-            const torch::Tensor e = gpt->depth_embedding(stream, drawn.back().select(1, 0));  // (rows, width)
-            depth = depth.defined() ? depth + e : e;
-          }
-        }
-        const torch::Tensor step_tokens = torch::stack(drawn, 1);  // (rows, S, 1)
-        tokens = torch::cat({tokens, step_tokens}, 2);            // (rows, S, 1 + position + 1)
-        if (position + 1 < positions) {
-          hidden = gpt->step_hidden(gpt->embed(step_tokens), position + 1, cache);  // (rows, 1, width)
-          at = 0;
-        }
-      }
-      const torch::Tensor result = tokens.slice(2, 1, positions + 1).reshape({rows_n, k_tokens}).to(torch::kInt).contiguous();  // (rows, K)
-      std::copy_n(result.data_ptr<std::int32_t>(), rows_n * k_tokens, out.tokens.i32.data() + start * k_tokens);
+      torch::Tensor forced;  // (rows, S, M) long: the given tokens
+      if (given > 0)
+        forced = torch::from_blob(const_cast<void*>(o.given.data), {n, streams, given}, torch::kInt).slice(0, start, end).to(torch::kLong);
+      const torch::Tensor result = (net_->interleaved ? sample_interleaved(prefix, forced, o, generator, start, out)
+                                                      : sample_aligned(prefix, forced, o, generator, start, out))
+                                       .to(torch::kInt).contiguous();  // (rows, K)
+      std::copy_n(result.data_ptr<std::int32_t>(), (end - start) * k_tokens, out.tokens.i32.data() + start * k_tokens);
     }
     return out;
   });
+}
+
+torch::Tensor TorchPrior::sample_aligned(const torch::Tensor& prefix, const torch::Tensor& forced, const PriorSampleOptions& o,
+                                         at::Generator& generator, std::int64_t first_row, PriorSample& out) const {
+  Gpt& gpt = net_->gpt;
+  const std::vector<int>& codebooks = net_->codebooks;
+  const std::int64_t rows_n = prefix.size(0), streams = static_cast<std::int64_t>(codebooks.size()), positions = net_->positions;
+  const std::int64_t k_tokens = shape_.tokens_per_window, given = forced.defined() ? forced.size(2) : 0;
+  const torch::Tensor bos = torch::tensor(std::vector<std::int64_t>(codebooks.begin(), codebooks.end()), torch::kLong).view({1, streams, 1});
+  torch::Tensor tokens = bos.expand({rows_n, streams, 1}).clone();  // (rows, S, 1): every stream's BOS
+  if (given > 0) tokens = torch::cat({tokens, forced}, 2);         // (rows, S, 1 + M)
+  KeyValueCache cache;
+  torch::Tensor hidden = gpt->hidden(prefix, gpt->embed(tokens), &cache);  // (rows, 1 + M, width)
+  std::int64_t at = given;  // the position of `hidden` whose tokens are drawn next
+  for (std::int64_t position = given; position < positions; ++position) {
+    std::vector<torch::Tensor> drawn;  // per stream (rows, 1)
+    torch::Tensor depth;               // (rows, width): the tokens drawn at this position so far (depth heads)
+    for (std::int64_t s = 0; s < streams; ++s) {
+      const std::size_t stream = static_cast<std::size_t>(s);
+      const torch::Tensor next_logits =
+          (s == 0 ? gpt->stream_logits(hidden, 0, {}).select(1, at) : gpt->stream_logits(hidden.select(1, at), stream, depth)).contiguous();  // (rows, V_s)
+      if (o.keep_logits) keep_logits(out, next_logits, rows_n, first_row, s * positions + position, k_tokens, shape_.codebook_size, codebooks[stream]);
+      drawn.push_back(draw_top_k(next_logits, o.temperature, std::min(o.top_k, codebooks[stream]), generator));  // (rows, 1)
+      if (gpt->depth_steps && s + 1 < streams) {
+        const torch::Tensor e = gpt->depth_embedding(stream, drawn.back().select(1, 0));  // (rows, width)
+        depth = depth.defined() ? depth + e : e;
+      }
+    }
+    const torch::Tensor step_tokens = torch::stack(drawn, 1);  // (rows, S, 1)
+    tokens = torch::cat({tokens, step_tokens}, 2);            // (rows, S, 1 + position + 1)
+    if (position + 1 < positions) {
+      hidden = gpt->step_hidden(gpt->embed(step_tokens), position + 1, cache);  // (rows, 1, width)
+      at = 0;
+    }
+  }
+  return tokens.slice(2, 1, positions + 1).reshape({rows_n, k_tokens});  // (rows, K) long
+}
+
+torch::Tensor TorchPrior::sample_interleaved(const torch::Tensor& prefix, const torch::Tensor& forced, const PriorSampleOptions& o,
+                                             at::Generator& generator, std::int64_t first_row, PriorSample& out) const {
+  Gpt& gpt = net_->gpt;
+  const std::vector<int>& codebooks = net_->codebooks;
+  const std::int64_t rows_n = prefix.size(0), streams = static_cast<std::int64_t>(codebooks.size()), positions = net_->positions;
+  const std::int64_t k_tokens = shape_.tokens_per_window, given = forced.defined() ? forced.size(2) : 0;
+  torch::Tensor sequence = torch::full({rows_n, 1}, net_->bos, torch::kLong);  // (rows, 1 + i): BOS, then tokens in decoder order
+  if (given > 0) {
+    const torch::Tensor offset = torch::tensor(net_->offsets, torch::kLong).view({1, 1, streams});
+    sequence = torch::cat({sequence, (forced.transpose(1, 2) + offset).reshape({rows_n, streams * given})}, 1);  // (rows, 1 + S M)
+  }
+  KeyValueCache cache;
+  torch::Tensor logits = gpt->start(prefix, sequence, cache).select(1, sequence.size(1) - 1);  // (rows, vocabulary)
+  for (std::int64_t i = streams * given; i < k_tokens; ++i) {
+    const std::int64_t s = i % streams, position = i / streams, first = net_->offsets[static_cast<std::size_t>(s)];
+    const int codes = codebooks[static_cast<std::size_t>(s)];
+    const torch::Tensor own = logits.slice(1, first, first + codes).contiguous();  // (rows, V_s)
+    if (o.keep_logits) keep_logits(out, own, rows_n, first_row, s * positions + position, k_tokens, shape_.codebook_size, codes);
+    const torch::Tensor token = draw_top_k(own, o.temperature, std::min(o.top_k, codes), generator) + first;  // (rows, 1)
+    sequence = torch::cat({sequence, token}, 1);
+    if (i + 1 < k_tokens) logits = gpt->step(token, i + 1, cache);  // (rows, vocabulary)
+  }
+  const torch::Tensor offset = torch::tensor(net_->offsets, torch::kLong).view({1, 1, streams});
+  return (sequence.slice(1, 1).reshape({rows_n, positions, streams}) - offset).transpose(1, 2).reshape({rows_n, k_tokens});  // (rows, K) long
 }
 
 Status TorchPrior::save(std::ostream& out) const {

@@ -51,6 +51,14 @@ class TorchPrior final : public Prior {
   /// Rows [start, end) of `windows` as tensors.
   Batch rows(const PriorWindows& windows, std::int64_t start, std::int64_t end) const;
   torch::Tensor logits(const Batch& batch) const;  // teacher-forced, (N, K, |V|), -inf beyond a smaller stream's codebook
+  /// The tokens (rows, K) long sampled for the condition `prefix` (rows, C, width) after the given
+  /// tokens `forced` (rows, S, M) long (undefined: none), position by position with one decoder step
+  /// per position (depth or parallel heads) or token by token (interleaved); with
+  /// options.keep_logits each drawn token's logits go to out.logits, rows from `first_row` on.
+  torch::Tensor sample_aligned(const torch::Tensor& prefix, const torch::Tensor& forced, const PriorSampleOptions& options,
+                               at::Generator& generator, std::int64_t first_row, PriorSample& out) const;
+  torch::Tensor sample_interleaved(const torch::Tensor& prefix, const torch::Tensor& forced, const PriorSampleOptions& options,
+                                   at::Generator& generator, std::int64_t first_row, PriorSample& out) const;
 
   std::string name_;
   PriorConfig config_;

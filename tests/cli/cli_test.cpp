@@ -928,6 +928,33 @@ TEST_CASE("every built-in codec end to end: codec train, prior train over its to
     REQUIRE(audio.ok());
     CHECK(std::abs(bvh->frames * bvh->frame_time - audio->duration()) < 0.1);
   }
+  // The prior's other ways of predicting several streams, on the body parts.
+  for (const std::string mode : {"parallel", "interleaved"}) {
+    CAPTURE(mode);
+    REQUIRE(write_file_atomically(dir.file(mode + ".yaml"), "transformer: {layers: 1, heads: 2, width: 32, streams: " + mode + "}\n"
+                                                             "audio: {channels: [4, 4, 8, 8]}\n"
+                                                             "text: {embedding_dim: 8, channels: 8, output_dim: 8}\n"
+                                                             "training: {batch_size: 8, validate_every: 5, warmup_steps: 0}\n").ok());
+    const Run prior = run("prior train --dataset " + dir.file("ds") + " --codec " + dir.file("parts.model") + " --config " +
+                          dir.file(mode + ".yaml") + " --threads 1 --steps 10 --checkpoint-every 0 -o " + dir.file(mode + ".prior"));
+    REQUIRE_MESSAGE(prior.code == 0, prior.output);
+    const Run generate = run("generate --codec " + dir.file("parts.model") + " --prior " + dir.file(mode + ".prior") + " --audio " + wav +
+                             " --seed 3 -o " + dir.file(mode + ".bvh"));
+    REQUIRE_MESSAGE(generate.code == 0, generate.output);
+    Expected<Bvh> bvh = read_bvh(dir.file(mode + ".bvh"));
+    REQUIRE(bvh.ok());
+    CHECK(bvh->frames > 300);
+  }
+  // The parts trained together, with checkpoints (the parts meet at each), then resumed further.
+  REQUIRE(write_file_atomically(dir.file("together.yaml"), configs.at("parts") + "training: together\n").ok());
+  const std::string together = "codec train --dataset " + dir.file("ds") + " --threads 2 --checkpoint-every 5 ";
+  const Run trained =
+      run(together + "--codec parts --config " + dir.file("together.yaml") + " --steps 10 -o " + dir.file("together.model"));
+  REQUIRE_MESSAGE(trained.code == 0, trained.output);
+  CHECK(fs::exists(dir.file("together.model.ckpt")));
+  const Run extended = run(together + "--steps 15 --resume " + dir.file("together.model.ckpt") + " -o " + dir.file("longer.model"));
+  REQUIRE_MESSAGE(extended.code == 0, extended.output);
+  CHECK(contains(extended.output, "15 steps"));
   // A prior over one codec's streams refuses a codec with other streams.
   const Run other = run("generate --codec " + dir.file("rvq.model") + " --prior " + dir.file("fsq.prior") + " --audio " + wav +
                         " -o " + dir.file("x.bvh"));

@@ -9,6 +9,8 @@
 
 #include <cstring>
 #include <map>
+#include <numeric>
+#include <sstream>
 
 #include "bvhtok/codec/parts_config.hpp"
 #include "bvhtok/pipeline/codec_eval.hpp"
@@ -208,4 +210,120 @@ TEST_CASE("the parts codec refuses a shape without joint names or a registry, an
   const Expected<std::unique_ptr<Codec>> bad_inner = codec::create_codec("parts", "inner_config: {vq: {codebook_size: 1}}\n", shape_for(w, false));
   REQUIRE_FALSE(bad_inner.ok());
   CHECK(bad_inner.error().message.find("part 'torso'") != std::string::npos);
+}
+
+namespace {
+
+const std::string kSmallInner = "inner: vqvae\ninner_config: {network: {width: 48, code_dim: 32}, vq: {codebook_size: 32},"
+                                " training: {batch_size: 16, learning_rate: 0.002, validate_every: 25}}\n";
+
+// The tokens of the validation windows.
+std::vector<std::int32_t> tokens_of(const Codec& codec, const DatasetWindows& w) {
+  Expected<Tensor> tokens = codec.encode(view_of(w.validation, w.validation_count, w.frames, w.features));
+  REQUIRE_MESSAGE(tokens.ok(), (tokens.ok() ? "" : tokens.error().to_string()));
+  return tokens->i32;
+}
+
+// A codec of `yaml` with the weights and training state saved in `state` (a checkpoint's halves).
+std::unique_ptr<Codec> resumed(const std::string& yaml, const DatasetWindows& w, const std::pair<std::string, std::string>& state) {
+  std::unique_ptr<Codec> codec = make_parts(yaml, w);
+  std::istringstream weights(state.first), training(state.second);
+  REQUIRE(codec->load(weights).ok());
+  REQUIRE(codec->load_training_state(training).ok());
+  return codec;
+}
+
+}  // namespace
+
+TEST_CASE("parts trained together: all at once, as reproducible as one after another; checkpoints hold every part; resumes mid-part") {
+  const DatasetWindows& w = trinity_windows();
+  const std::string together = kSmallInner + "training: together\n";
+  // One after another, with a checkpoint every 10 steps of a part: at 10, 20, then 40, 50, then 70, 80 of 90.
+  std::unique_ptr<Codec> sequential = make_parts(kSmallInner, w);
+  std::map<long, std::pair<std::string, std::string>> sequential_states;
+  TrainOptions options = steps(30);
+  options.checkpoint_every = 10;
+  options.checkpoint = [&](long step) -> Status {
+    std::ostringstream weights, training;
+    if (Status s = sequential->save(weights); !s) return s;
+    if (Status s = sequential->save_training_state(training); !s) return s;
+    sequential_states[step] = {weights.str(), training.str()};
+    return {};
+  };
+  REQUIRE(sequential->train(training_data(w), options, nullptr).ok());
+  std::vector<long> taken;
+  for (const auto& entry : sequential_states) taken.push_back(entry.first);
+  CHECK(taken == std::vector<long>{10, 20, 40, 50, 70, 80});
+  const std::vector<std::int32_t> expected = tokens_of(*sequential, w);
+
+  // Together: the same tokens (each part on one thread, from the same seed), every step reported once.
+  std::unique_ptr<Codec> parallel = make_parts(together, w);
+  CHECK(parallel->config_yaml().find("training: together") != std::string::npos);
+  std::vector<long> reported;
+  std::vector<std::pair<long, long>> meetings;  // (step, least trained part's steps) at each checkpoint
+  std::vector<std::string> together_states;
+  options.checkpoint = [&](long step) -> Status {
+    meetings.emplace_back(step, parallel->trained_steps());
+    std::ostringstream training;
+    if (Status s = parallel->save_training_state(training); !s) return s;
+    together_states.push_back(training.str());
+    return {};
+  };
+  REQUIRE(parallel->train(training_data(w), options, [&](const CodecTrainProgress& p) {
+                    reported.push_back(p.step);
+                    CHECK(p.steps == 90);
+                    CHECK(p.streams.size() == 3);
+                  }).ok());
+  std::vector<long> every(90);
+  std::iota(every.begin(), every.end(), 1L);
+  CHECK(reported == every);  // the steps of all parts, counted as they come
+  // Every part waits at each checkpoint, so each is taken with all three at 10, then at 20 steps.
+  CHECK(meetings == std::vector<std::pair<long, long>>{{30, 10}, {60, 20}});
+  CHECK(parallel->trained_steps() == 30);
+  CHECK(tokens_of(*parallel, w) == expected);
+
+  // Resumed from the middle of part 2's training (part 1 done, part 3 untouched), in either mode:
+  // the same model as the run that was never stopped.
+  const std::pair<std::string, std::string>& middle = sequential_states.at(50);
+  std::unique_ptr<Codec> continued = resumed(kSmallInner, w, middle);
+  CHECK(continued->trained_steps() == 0);  // the least trained part
+  REQUIRE(continued->train(training_data(w), steps(30), nullptr).ok());
+  CHECK(continued->trained_steps() == 30);
+  CHECK(tokens_of(*continued, w) == expected);
+  std::unique_ptr<Codec> continued_together = resumed(together, w, middle);
+  options.checkpoint = [&](long step) -> Status {  // parts at different steps still meet
+    meetings.emplace_back(step, continued_together->trained_steps());
+    return {};
+  };
+  meetings.clear();
+  REQUIRE(continued_together->train(training_data(w), options, nullptr).ok());
+  CHECK(!meetings.empty());
+  CHECK(tokens_of(*continued_together, w) == expected);
+}
+
+TEST_CASE("parts trained together: a failing checkpoint stops every part with its error; data-parallel runs are refused") {
+  const DatasetWindows& w = trinity_windows();
+  const std::string together = kSmallInner + "training: together\n";
+  std::unique_ptr<Codec> codec = make_parts(together, w);
+  TrainOptions options = steps(30);
+  options.checkpoint_every = 10;
+  int calls = 0;
+  options.checkpoint = [&](long) -> Status {
+    ++calls;
+    return general_error("disk full");
+  };
+  const Status stopped = codec->train(training_data(w), options, nullptr);
+  REQUIRE_FALSE(stopped.ok());
+  CHECK(stopped.error().message.find("disk full") != std::string::npos);
+  CHECK(calls == 1);
+  CHECK(codec->trained_steps() == 10);  // every part stopped at the checkpoint
+
+  TrainOptions distributed = steps(30);
+  distributed.distributed.world_size = 2;
+  const Status refused = make_parts(together, w)->train(training_data(w), distributed, nullptr);
+  REQUIRE_FALSE(refused.ok());
+  CHECK(refused.error().message.find("training: sequential") != std::string::npos);
+  const Expected<codec::PartsConfig> bad = codec::parse_parts_config("training: braided\n");
+  REQUIRE_FALSE(bad.ok());
+  CHECK(bad.error().to_string().find("sequential or together") != std::string::npos);
 }

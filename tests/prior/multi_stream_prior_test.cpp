@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <random>
 #include <set>
 #include <sstream>
@@ -39,15 +40,18 @@ PriorShape three_streams() {
   return s;
 }
 
-// As prior_test.cpp's tiny config: trains in seconds on one thread.
-const char* kTinyConfig =
-    "transformer: {layers: 2, heads: 4, width: 64, dropout: 0.0}\n"
-    "audio: {channels: [8, 8, 16, 16]}\n"
-    "text: {embedding_dim: 16, channels: 16, output_dim: 16}\n"
-    "training: {batch_size: 16, learning_rate: 0.003, warmup_steps: 0, token_corruption: 0.1, validate_every: 25}\n";
+// As prior_test.cpp's tiny config: trains in seconds on one thread; `streams` is transformer.streams.
+std::string tiny_config(const std::string& streams = "depth") {
+  return "transformer: {layers: 2, heads: 4, width: 64, dropout: 0.0, streams: " + streams + "}\n"
+         "audio: {channels: [8, 8, 16, 16]}\n"
+         "text: {embedding_dim: 16, channels: 16, output_dim: 16}\n"
+         "training: {batch_size: 16, learning_rate: 0.003, warmup_steps: 0, token_corruption: 0.1, validate_every: 25}\n";
+}
+const std::string kTinyConfig = tiny_config();
+const char* const kStreamModes[] = {"depth", "parallel", "interleaved"};
 
-std::unique_ptr<Prior> make_prior(const PriorShape& shape = three_streams()) {
-  Expected<std::unique_ptr<Prior>> p = prior::create_prior("gpt", kTinyConfig, shape);
+std::unique_ptr<Prior> make_prior(const PriorShape& shape = three_streams(), const std::string& streams = "depth") {
+  Expected<std::unique_ptr<Prior>> p = prior::create_prior("gpt", tiny_config(streams), shape);
   REQUIRE_MESSAGE(p.ok(), (p.ok() ? "" : p.error().to_string()));
   return std::move(p).value();
 }
@@ -206,9 +210,14 @@ TEST_CASE("multi-stream GptPrior: one stream keeps the paper's modules; S stream
   CHECK(by_stream2.slice(1, 2, kPositions).all().item<bool>());
 }
 
-TEST_CASE("multi-stream sampling: each stream's codebook and top-k; the teacher-forced logits; seeds; given positions") {
+namespace {
+
+// Sampling with transformer.streams `mode`: each stream's codebook and top-k, the teacher-forced
+// logits, seeds, given positions, refused given tokens.
+void check_sampling(const std::string& mode) {
+  CAPTURE(mode);
   const PriorShape shape = three_streams();
-  auto prior = make_prior();
+  auto prior = make_prior(shape, mode);
   const Windows w = make_windows(5, shape, 2);
   for (int k : {1, 3, 7}) {  // 7: more than stream 2's 6 codes, clamped to them
     const PriorSample s = draw(*prior, w, k, 4, true);
@@ -276,6 +285,114 @@ TEST_CASE("multi-stream sampling: each stream's codebook and top-k; the teacher-
   Expected<PriorScore> refused = prior->evaluate(bad.view(shape));
   REQUIRE(!refused.ok());
   CHECK(refused.error().message.find("stream 'layer 3'") != std::string::npos);
+}
+
+}  // namespace
+
+TEST_CASE("multi-stream GptPrior, parallel and interleaved: their modules, and what each token's logits see") {
+  const PriorShape shape = three_streams();
+  const Windows w = make_windows(3, shape, 1);
+  const torch::Tensor audio = torch::from_blob(const_cast<float*>(w.audio.data()), {3, shape.audio_samples_per_window}, torch::kFloat);
+  const torch::Tensor words = long_tensor(w.words, 3), tokens = long_tensor(w.tokens, 3);
+  torch::NoGradGuard no_grad;
+  // Which (stream, position)'s logits move when stream `stream`'s token at `position` changes.
+  const auto changed_where = [&](prior::GptPrior& net, int stream, int position) {
+    const torch::Tensor base = net->forward(audio, words, tokens).logits;
+    torch::Tensor other = tokens.clone();
+    other[0][stream * kPositions + position] = (other[0][stream * kPositions + position].item<std::int64_t>() + 1) % 6;
+    const torch::Tensor moved = (net->forward(audio, words, other).logits - base).abs().nan_to_num(0).amax(2)[0];  // (K)
+    return moved.gt(1e-6).reshape({3, kPositions});
+  };
+  for (const char* mode : {"parallel", "interleaved"}) {
+    CAPTURE(mode);
+    Expected<prior::PriorConfig> config = prior::parse_prior_config(tiny_config(mode), shape);
+    REQUIRE(config.ok());
+    CHECK(config->transformer.streams == mode);
+    prior::GptPrior net(*config, shape);
+    net->eval();
+    std::set<std::string> names;
+    for (const auto& p : net->named_parameters()) names.insert(p.key());
+    CHECK(names.count("gpt.depth_embeddings.0.weight") == 0);
+    const prior::GptPriorOutput out = net->forward(audio, words, tokens);
+    REQUIRE(out.logits.sizes() == torch::IntArrayRef({3, 12, 8}));
+    CHECK(out.logits.isinf().slice(1, 8, 12).slice(2, 6, 8).all().item<bool>());
+    CHECK(out.logits.isinf().sum().item<std::int64_t>() == 3 * 4 * 2);
+    const double mean = torch::nn::functional::cross_entropy(out.logits.reshape({-1, 8}), tokens.reshape({-1})).item<double>();
+    CHECK(out.loss.item<double>() == doctest::Approx(mean).epsilon(1e-5));
+    const torch::Tensor by_stream0 = changed_where(net, 0, 1);
+    CHECK(!by_stream0.select(1, 0).any().item<bool>());
+    CHECK(!by_stream0[0][1].item<bool>());
+    CHECK(by_stream0.slice(1, 2, kPositions).all().item<bool>());
+    if (std::string(mode) == "parallel") {
+      // Each stream from the position's hidden state alone: stream 0's token at 1 reaches no other stream at 1.
+      CHECK(names.count("gpt.stream_heads.1.weight") == 1);
+      CHECK(!by_stream0[1][1].item<bool>());
+      CHECK(!by_stream0[2][1].item<bool>());
+      CHECK(net->gpt->position_embedding->weight.size(0) == 4 + kPositions);
+    } else {
+      // One decoder position per token, one vocabulary of 8 + 8 + 6 codes (and BOS), no stream modules.
+      CHECK(names.count("gpt.stream_heads.0.weight") == 0);
+      CHECK(net->gpt->position_embedding->weight.size(0) == 4 + 12);
+      CHECK(net->gpt->token_embedding->weight.size(0) == 8 + 8 + 6 + 1);
+      CHECK(net->offsets == std::vector<std::int64_t>{0, 8, 16});
+      // Interleaved order: stream 0's token at 1 comes before streams 1 and 2 at 1; stream 2's at 1 before position 2.
+      CHECK(by_stream0[1][1].item<bool>());
+      CHECK(by_stream0[2][1].item<bool>());
+      const torch::Tensor by_stream1 = changed_where(net, 1, 1);
+      CHECK(!by_stream1[0][1].item<bool>());
+      CHECK(!by_stream1[1][1].item<bool>());
+      CHECK(by_stream1[2][1].item<bool>());
+      const torch::Tensor by_stream2 = changed_where(net, 2, 1);
+      CHECK(!by_stream2.slice(1, 0, 2).any().item<bool>());
+      CHECK(by_stream2.slice(1, 2, kPositions).all().item<bool>());
+      // The decoder's inputs: BOS (22), then the tokens interleaved at their streams' offsets.
+      const torch::Tensor inputs = net->inputs_for(tokens);
+      CHECK(inputs[0][0].item<std::int64_t>() == 22);
+      CHECK(inputs[0][1].item<std::int64_t>() == tokens[0][0].item<std::int64_t>());
+      CHECK(inputs[0][2].item<std::int64_t>() == tokens[0][kPositions].item<std::int64_t>() + 8);
+      CHECK(inputs[0][3].item<std::int64_t>() == tokens[0][2 * kPositions].item<std::int64_t>() + 16);
+      CHECK(inputs[0][4].item<std::int64_t>() == tokens[0][1].item<std::int64_t>());
+    }
+  }
+  CHECK(!prior::parse_prior_config("transformer: {streams: braided}\n", shape).ok());
+}
+
+TEST_CASE("multi-stream prior, parallel and interleaved: what each can learn; a state saved in one mode is refused by another") {
+  const PriorShape shape = three_streams();
+  const Windows train = make_windows(512, shape, 11), validation = make_windows(32, shape, 12);
+  TrainOptions options;
+  options.steps = 300;
+  options.seed = 5;
+  options.threads = 1;
+  std::map<std::string, double> nll;
+  std::map<std::string, std::string> states;
+  for (const char* mode : {"parallel", "interleaved"}) {
+    auto prior = make_prior(shape, mode);
+    REQUIRE(prior->train({train.view(shape), validation.view(shape), {}, {}}, options, nullptr).ok());
+    Expected<PriorScore> after = prior->evaluate(validation.view(shape));
+    REQUIRE(after.ok());
+    nll[mode] = after->nll;
+    std::stringstream state;
+    REQUIRE(prior->save(state).ok());
+    states[mode] = state.str();
+  }
+  MESSAGE("validation NLL: parallel " << nll["parallel"] << ", interleaved " << nll["interleaved"]
+                                      << " (best 0.69 with the earlier streams seen, 1.39 without)");
+  // Interleaved sees stream 0's token before stream 1's at a position: it learns the +1 mapping.
+  CHECK(nll["interleaved"] < 0.85);
+  // Parallel heads cannot: stream 1 stays at chance, the mean no lower than 2 ln 8 / 3 = 1.39 (less a margin).
+  CHECK(nll["parallel"] > 1.25);
+  CHECK(nll["parallel"] < 1.7);  // yet the condition's stream 2 is learned
+  for (const auto& [mode, state] : states)
+    for (const char* other : kStreamModes)
+      if (mode != other) {
+        std::istringstream in(state);
+        CHECK_MESSAGE(!make_prior(shape, other)->load(in).ok(), mode << " into " << other);
+      }
+}
+
+TEST_CASE("multi-stream sampling, every stream mode: each stream's codebook and top-k; the teacher-forced logits; seeds; given positions") {
+  for (const char* mode : kStreamModes) check_sampling(mode);
 }
 
 TEST_CASE("multi-stream prior learns: the condition and the depth steps; save, load and the prior file give the same samples") {

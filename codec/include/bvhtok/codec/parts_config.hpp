@@ -29,6 +29,9 @@ struct PartsConfig {
   /// skeleton/body_part.hpp, so TWH, Trinity/Mixamo, CMU and BEAT skeletons all split.
   std::string preset = "arms-torso";
   std::vector<BodyPartGroup> parts;  ///< explicit groups: every feature joint in exactly one
+  /// "sequential": the parts train one after another, on all compute threads; "together": all at
+  /// once, each on its own thread with threads / parts compute threads (faster on many cores).
+  std::string training = "sequential";
 };
 
 /// Parses `yaml` (empty: all defaults). Unknown keys and malformed values are errors naming the key and line.

@@ -44,6 +44,12 @@ struct TransformerConfig {
   int mlp_ratio = 4;
   double dropout = 0.1;
   int frames_per_condition = 4;  ///< 64 frames -> 16 condition vectors; 1: one per frame (the paper's T x (d1 + d2))
+  /// How several token streams (RVQ layers, body parts) are predicted; one stream ignores it.
+  /// "depth": one transformer position per window position, stream 0 from its hidden state and each
+  /// later stream from it plus the embeddings of the earlier streams' tokens there (RQ-Transformer);
+  /// "parallel": every stream from the hidden state alone, independent given the past;
+  /// "interleaved": one transformer position per token, position l's streams one after another.
+  std::string streams = "depth";
 };
 
 /// The optimisation: AdamW with linear warm-up and gradient clipping, next-token cross-entropy.
