@@ -67,6 +67,13 @@ if(BVHTOK_WITH_TORCH)
   target_link_libraries(bench_codec_quality PRIVATE bvhtok_bench_support bvhtok_codec_core bvhtok::pipeline bvhtok::motion)
 endif()
 
+# The prior's transformer.streams modes (depth, parallel, interleaved) on body-part tokens of real clips:
+#   ./build/bench/bench_prior_stream_modes [--codec-steps 600] [--prior-steps 600] CLIP.bvh ...
+if(BVHTOK_WITH_TORCH)
+  add_executable(bench_prior_stream_modes bench_prior_stream_modes.cpp)
+  target_link_libraries(bench_prior_stream_modes PRIVATE bvhtok_bench_support bvhtok_prior_core bvhtok_codec_core bvhtok::motion)
+endif()
+
 # The torch GPT prior: training against its PyTorch reference (bench/prior_reference.py, python3-torch),
 # generation speed and streaming latency, and (with a trained --codec/--prior/--audio) the seam jerk ratio:
 #   cmake --build build --target bench_prior && ./build/bench/bench_prior [--codec M --prior P --audio WAV]

@@ -8,7 +8,8 @@
 // perplexity per token stream; for rvq also every prefix of its layers. Training time per step is
 // reported against vqvae's of the same run.
 // Codecs: vqvae (|V| = 128), rvq (6 x 512), fsq ([5, 5, 5] = 125 codes), parts (arms-torso, vqvae
-// |V| = 128 inside; its steps are per part, so it trains 3 x --steps) (--codecs vqvae,rvq,fsq,parts).
+// |V| = 128 inside; its steps are per part, so it trains 3 x --steps) (--codecs vqvae,rvq,fsq,parts), and
+// parts-together (the same, its parts trained at once, each on threads / 3 compute threads).
 // Besides all joints, the arm joints' errors (clavicle to hand) are reported alone.
 // Usage: bench_codec_quality [--steps 2200] [--codecs vqvae,rvq,fsq] [--config YAML] CLIP.bvh [CLIP.bvh ...]
 //   (--config replaces every listed codec's config, e.g. --config 'vq: {codebook_size: 4096}')
@@ -44,8 +45,12 @@ std::string config_of(const std::string& name) {
   if (name == "vqvae") return "vq: {codebook_size: 128}\n";
   if (name == "fsq") return "fsq: {levels: [5, 5, 5]}\n";
   if (name == "parts") return "inner: vqvae\ninner_config: {vq: {codebook_size: 128}}\n";  // vqvae |V| = 128 per part
+  if (name == "parts-together") return config_of("parts") + "training: together\n";       // every part at once
   return "";  // rvq: 6 x 512; others: their defaults
 }
+
+// The registered codec an entry of --codecs names.
+std::string codec_of(const std::string& name) { return name == "parts-together" ? "parts" : name; }
 
 // The errors of one set of windows decoded from the first `streams` streams (-1: all), as report lines.
 void report_errors(Report& report, const std::string& key, const std::string& label, const bvhtok::ModelFile& model,
@@ -123,7 +128,7 @@ int main(int argc, char** argv) {
     shape.create_codec = [](const std::string& inner, const std::string& yaml, const bvhtok::CodecShape& s) {
       return bvhtok::codec::create_codec(inner, yaml, s);
     };
-    bvhtok::Expected<std::unique_ptr<bvhtok::Codec>> made = bvhtok::codec::create_codec(name, config_override.empty() ? config_of(name) : config_override, shape);
+    bvhtok::Expected<std::unique_ptr<bvhtok::Codec>> made = bvhtok::codec::create_codec(codec_of(name), config_override.empty() ? config_of(name) : config_override, shape);
     if (!made) die(made.error().to_string());
     bvhtok::Codec& codec = **made;
     bvhtok::TrainOptions train;
@@ -137,7 +142,7 @@ int main(int argc, char** argv) {
       die(s.error().to_string());
     const double per_step = (now_seconds() - start) / static_cast<double>(steps);
     if (reference_seconds_per_step == 0) reference_seconds_per_step = per_step;
-    const bvhtok::ModelFile model = bvhtok::describe_model(name, codec, *w);
+    const bvhtok::ModelFile model = bvhtok::describe_model(codec.name(), codec, *w);
     const std::string k = name;
     report.add({k + "_ms_per_step", name + " (" + bvhtok::describe_streams(codec.streams()) + "): training time per step",
                 per_step * 1e3, "ms"});

@@ -16,6 +16,7 @@ transformer:
   mlp_ratio: 4
   dropout: 0.1
   frames_per_condition: 4
+  streams: interleaved
 training:
   batch_size: 32
   learning_rate: 0.0003
