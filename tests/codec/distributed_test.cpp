@@ -8,6 +8,7 @@
 #include <doctest/doctest.h>
 
 #include <chrono>
+#include <cmath>
 #include <sstream>
 
 #include "bvhtok/codec/codec_config.hpp"
@@ -129,4 +130,43 @@ TEST_CASE("data-parallel codec training: a rank that dies or never connects stop
   CHECK(bad.code == 2);
   CHECK(contains(bad.output, "RANK=5"));
   CHECK(test::run_bvhtok("WORLD_SIZE=2", job.train + "--steps 5 --nproc 2 -o " + job.dir.file("b.model")).code == 2);
+}
+
+namespace {
+
+// The last "val nll X" of a training run's progress output.
+double last_validation_nll(const std::string& output) {
+  const std::size_t at = output.rfind("val nll ");
+  REQUIRE(at != std::string::npos);
+  return std::stod(output.substr(at + 8));
+}
+
+}  // namespace
+
+TEST_CASE("data-parallel prior training over several token streams: 2 ranks reach the validation NLL of 1 rank") {
+  Job job;
+  // An rvq codec of 3 layers: the prior learns 3 token streams.
+  REQUIRE(write_file_atomically(job.dir.file("rvq.yaml"), "network: {width: 32, code_dim: 16}\nvq: {codebook_size: 16}\n"
+                                                          "residual: {layers: 3}\ntraining: {batch_size: 8, warmup_steps: 0}\n").ok());
+  const test::CliRun codec = test::run_bvhtok("", job.resume + "--codec rvq --config " + job.dir.file("rvq.yaml") +
+                                                      " --steps 10 --checkpoint-every 0 -o " + job.dir.file("rvq.model"));
+  REQUIRE_MESSAGE(codec.code == 0, codec.output);
+  // No dropout: the ranks' shares of a batch then see what one rank sees.
+  REQUIRE(write_file_atomically(job.dir.file("p.yaml"), "transformer: {layers: 1, heads: 2, width: 32, dropout: 0}\n"
+                                                        "audio: {channels: [4, 4, 8, 8]}\n"
+                                                        "text: {embedding_dim: 8, channels: 8, output_dim: 8}\n"
+                                                        "training: {batch_size: 8, validate_every: 20, warmup_steps: 0}\n").ok());
+  const std::string prior = "prior train --dataset " + job.dir.file("ds") + " --codec " + job.dir.file("rvq.model") + " --config " +
+                            job.dir.file("p.yaml") + " --threads 1 --seed 4 --steps 20 --checkpoint-every 0 ";
+  const test::CliRun one = test::run_bvhtok("", prior + "-o " + job.dir.file("one.prior"));
+  REQUIRE_MESSAGE(one.code == 0, one.output);
+  CHECK(contains(one.output, "48 tokens per window"));
+  const test::CliRun two = test::run_bvhtok("", prior + "--nproc 2 -o " + job.dir.file("two.prior"));
+  REQUIRE_MESSAGE(two.code == 0, two.output);
+  CHECK(contains(two.output, "started 2 ranks"));
+  const double a = last_validation_nll(one.output), b = last_validation_nll(two.output);
+  CAPTURE(a);
+  CAPTURE(b);
+  CHECK(a < std::log(16.0));  // it learned something
+  CHECK(std::abs(a - b) < 2e-3 * a);
 }
