@@ -154,7 +154,14 @@ Status PartsCodec::train_together(const std::vector<CodecTrainingData>& data, co
       TrainOptions part_options = options;
       part_options.threads = std::max(1u, options.threads / static_cast<unsigned>(n));
       part_options.checkpoint = nullptr;
-      if (options.checkpoint) part_options.checkpoint = [&, k](long step) { return meeting.arrive(k, step); };
+      if (options.checkpoint)
+        part_options.checkpoint = [&, k](long step) {
+          {
+            std::lock_guard<std::mutex> lock(mutex);
+            mark_started(k);  // a codec may reach a checkpoint before it reports progress: the next part must start
+          }
+          return meeting.arrive(k, step);
+        };
       const std::size_t streams = parts_[k].codec->streams().size();
       const Status trained = parts_[k].codec->train(data[k], part_options, [&](const CodecTrainProgress& p) {
         std::lock_guard<std::mutex> lock(mutex);
