@@ -59,6 +59,38 @@ class RememberingCodec final : public Codec {
   mutable std::vector<std::vector<float>> seen_;
 };
 
+// SYNTHETIC: a test-only inner codec whose training takes `options.steps` steps, reaches every
+// checkpoint, and never reports progress (a plugin may report rarely or never).
+class SilentTrainingCodec final : public Codec {
+ public:
+  SilentTrainingCodec(int frames, int features) : frames_(frames), features_(features) {}
+  std::string name() const override { return "silent"; }
+  std::string config_yaml() const override { return ""; }
+  int window_frames() const override { return frames_; }
+  int feature_size() const override { return features_; }
+  int tokens_per_window() const override { return 1; }
+  int codebook_size() const override { return 2; }
+  Status train(const CodecTrainingData&, const TrainOptions& options, const std::function<void(const CodecTrainProgress&)>&) override {
+    while (steps_ < options.steps) {
+      ++steps_;
+      if (options.checkpoint && options.checkpoint_every > 0 && steps_ % options.checkpoint_every == 0 && steps_ < options.steps)
+        if (Status s = options.checkpoint(steps_); !s) return s;
+    }
+    return {};
+  }
+  Expected<Tensor> encode(const TensorView& windows) const override { return Tensor::ints({windows.shape[0], 1}); }
+  Expected<Tensor> decode(const TensorView& indices) const override { return Tensor::floats({indices.shape[0], frames_, features_}); }
+  Status save(std::ostream&) const override { return {}; }
+  Status load(std::istream&) override { return {}; }
+  Status save_training_state(std::ostream&) const override { return {}; }
+  Status load_training_state(std::istream&) override { return {}; }
+  long trained_steps() const override { return steps_; }
+
+ private:
+  int frames_, features_;
+  long steps_ = 0;
+};
+
 // How the parts codec builds its inner codecs here: the real built-in ones, or the remembering one.
 CodecShape shape_for(const DatasetWindows& w, bool remembering) {
   CodecShape shape{w.frames, w.features, w.joints, {}};
@@ -326,4 +358,24 @@ TEST_CASE("parts trained together: a failing checkpoint stops every part with it
   const Expected<codec::PartsConfig> bad = codec::parse_parts_config("training: braided\n");
   REQUIRE_FALSE(bad.ok());
   CHECK(bad.error().to_string().find("sequential or together") != std::string::npos);
+}
+
+TEST_CASE("parts trained together: inner codecs that never report progress still start one after another and meet") {
+  const DatasetWindows& w = trinity_windows();
+  CodecShape shape{w.frames, w.features, w.joints, {}};
+  shape.create_codec = [](const std::string&, const std::string&, const CodecShape& inner) -> Expected<std::unique_ptr<Codec>> {
+    return std::unique_ptr<Codec>(std::make_unique<SilentTrainingCodec>(inner.window_frames, inner.feature_size));
+  };
+  Expected<std::unique_ptr<Codec>> codec = codec::create_codec("parts", "training: together\n", shape);
+  REQUIRE(codec.ok());
+  TrainOptions options = steps(30);
+  options.checkpoint_every = 10;
+  std::vector<long> meetings;
+  options.checkpoint = [&](long step) -> Status {
+    meetings.push_back(step);
+    return {};
+  };
+  REQUIRE((*codec)->train(training_data(w), options, nullptr).ok());
+  CHECK(meetings == std::vector<long>{30, 60});
+  CHECK((*codec)->trained_steps() == 30);
 }
