@@ -13,7 +13,6 @@
 //   (the closing notes' figures use the three Trinity-skeleton clips of bench_codec_quality)
 #include <unistd.h>
 
-#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <thread>

@@ -64,6 +64,8 @@ class PartsCodec final : public Codec {
   Status load_parts(std::istream& in, Status (Codec::*load_part)(std::istream&));
   /// (N, T, P) windows -> part k's (N, T, P_k) columns.
   std::vector<float> part_windows(const TensorView& windows, std::size_t k) const;
+  /// Per part, the index of its first token stream among the codec's.
+  std::vector<std::size_t> first_streams() const;
   /// The parts trained together (train()); `data[k]` is part k's data.
   Status train_together(const std::vector<CodecTrainingData>& data, const TrainOptions& options,
                         const std::function<void(const CodecTrainProgress&)>& progress);

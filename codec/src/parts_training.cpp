@@ -89,6 +89,12 @@ class CheckpointMeeting {
 
 }  // namespace
 
+std::vector<std::size_t> PartsCodec::first_streams() const {
+  std::vector<std::size_t> out;
+  for (std::size_t k = 0, first = 0; k < parts_.size(); first += parts_[k].codec->streams().size(), ++k) out.push_back(first);
+  return out;
+}
+
 Status PartsCodec::train(const CodecTrainingData& data, const TrainOptions& options,
                          const std::function<void(const CodecTrainProgress&)>& progress) {
   if (Status s = check_windows(data.train, frames_, features_, "training windows"); !s) return s;
@@ -111,9 +117,7 @@ Status PartsCodec::train(const CodecTrainingData& data, const TrainOptions& opti
                          data.validation_total});
   }
   if (together) return train_together(part_data, options, progress);
-  std::vector<std::size_t> first_streams;
-  for (std::size_t k = 0, first = 0; k < parts_.size(); first += parts_[k].codec->streams().size(), ++k) first_streams.push_back(first);
-  PartsProgress report(streams_.size(), first_streams, static_cast<long>(parts_.size()) * options.steps, progress);
+  PartsProgress report(streams_.size(), first_streams(), static_cast<long>(parts_.size()) * options.steps, progress);
   for (std::size_t k = 0; k < parts_.size(); ++k) {
     const long offset = static_cast<long>(k) * options.steps;
     TrainOptions part_options = options;
@@ -131,9 +135,7 @@ Status PartsCodec::train(const CodecTrainingData& data, const TrainOptions& opti
 Status PartsCodec::train_together(const std::vector<CodecTrainingData>& data, const TrainOptions& options,
                                   const std::function<void(const CodecTrainProgress&)>& progress) {
   const std::size_t n = parts_.size();
-  std::vector<std::size_t> first_streams;
-  for (std::size_t k = 0, first = 0; k < n; first += parts_[k].codec->streams().size(), ++k) first_streams.push_back(first);
-  PartsProgress report(streams_.size(), first_streams, static_cast<long>(n) * options.steps, progress);
+  PartsProgress report(streams_.size(), first_streams(), static_cast<long>(n) * options.steps, progress);
   CheckpointMeeting meeting(n, options.checkpoint ? options.checkpoint : std::function<Status(long)>([](long) { return Status{}; }));
   std::mutex mutex;  // guards the report and the start
   std::condition_variable started_changed;

@@ -244,8 +244,14 @@ GptPriorImpl::GptPriorImpl(const PriorConfig& c, const PriorShape& shape)
 
 torch::Tensor GptPriorImpl::interleave(const torch::Tensor& tokens) const {
   const std::int64_t n = tokens.size(0), streams = static_cast<std::int64_t>(codebooks.size());
-  const torch::Tensor offset = torch::tensor(offsets, torch::kLong).view({1, 1, streams});                       // (1, 1, S)
-  return (tokens.reshape({n, streams, positions}).transpose(1, 2) + offset).reshape({n, streams * positions});  // (N, K)
+  const torch::Tensor offset = torch::tensor(offsets, torch::kLong).view({1, 1, streams});          // (1, 1, S)
+  return (tokens.reshape({n, streams, -1}).transpose(1, 2) + offset).reshape({n, tokens.size(1)});  // (N, S m)
+}
+
+torch::Tensor GptPriorImpl::deinterleave(const torch::Tensor& sequence) const {
+  const std::int64_t n = sequence.size(0), streams = static_cast<std::int64_t>(codebooks.size());
+  const torch::Tensor offset = torch::tensor(offsets, torch::kLong).view({1, 1, streams});               // (1, 1, S)
+  return (sequence.reshape({n, -1, streams}) - offset).transpose(1, 2).reshape({n, sequence.size(1)});  // (N, S m)
 }
 
 torch::Tensor shifted_inputs(const torch::Tensor& tokens, std::int64_t bos) {

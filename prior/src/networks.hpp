@@ -175,9 +175,12 @@ struct GptPriorImpl : torch::nn::Module {
   /// shifted right behind its BOS (shifted_inputs() for one stream); interleaved: the interleaved
   /// tokens shifted right behind the one BOS.
   torch::Tensor inputs_for(const torch::Tensor& tokens) const;
-  /// Interleaved only: tokens (N, K) long in the window's layout (stream s's token l at s L + l) ->
-  /// (N, K) long in the decoder's order, each at its stream's offset.
+  /// Interleaved only: tokens (N, S m) long in the window's layout (stream s's token l at s m + l;
+  /// m = L for whole windows, fewer for given first positions) -> (N, S m) long in the decoder's
+  /// order, each at its stream's offset.
   torch::Tensor interleave(const torch::Tensor& tokens) const;
+  /// The inverse of interleave(): decoder-order ids (N, S m) long -> the window's layout.
+  torch::Tensor deinterleave(const torch::Tensor& sequence) const;
   ConditionEncoder condition{nullptr};
   Gpt gpt{nullptr};  ///< interleaved: one stream of every stream's codes, K positions
   std::int64_t bos = 0;  ///< the BOS token id of stream 0: its codebook size (interleaved: the vocabulary's)

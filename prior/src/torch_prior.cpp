@@ -89,7 +89,6 @@ torch::Tensor draw_top_k(const torch::Tensor& logits, double temperature, int to
   return indices.gather(1, choice);                                                                 // (rows, 1)
 }
 
-// Rows `index` of a 2-D view as a tensor of `type` (int16 audio scaled to [-1, 1]).
 // Copies one drawn token's logits (rows, codes) into PriorSample::logits at rows first_row.., window column `column`.
 void keep_logits(PriorSample& out, const torch::Tensor& logits, std::int64_t rows, std::int64_t first_row, std::int64_t column,
                  std::int64_t k_tokens, std::int64_t vocabulary, std::int64_t codes) {
@@ -344,10 +343,7 @@ torch::Tensor TorchPrior::sample_interleaved(const torch::Tensor& prefix, const 
   const std::int64_t rows_n = prefix.size(0), streams = static_cast<std::int64_t>(codebooks.size()), positions = net_->positions;
   const std::int64_t k_tokens = shape_.tokens_per_window, given = forced.defined() ? forced.size(2) : 0;
   torch::Tensor sequence = torch::full({rows_n, 1}, net_->bos, torch::kLong);  // (rows, 1 + i): BOS, then tokens in decoder order
-  if (given > 0) {
-    const torch::Tensor offset = torch::tensor(net_->offsets, torch::kLong).view({1, 1, streams});
-    sequence = torch::cat({sequence, (forced.transpose(1, 2) + offset).reshape({rows_n, streams * given})}, 1);  // (rows, 1 + S M)
-  }
+  if (given > 0) sequence = torch::cat({sequence, net_->interleave(forced.reshape({rows_n, streams * given}))}, 1);  // (rows, 1 + S M)
   KeyValueCache cache;
   torch::Tensor logits = gpt->start(prefix, sequence, cache).select(1, sequence.size(1) - 1);  // (rows, vocabulary)
   for (std::int64_t i = streams * given; i < k_tokens; ++i) {
@@ -359,8 +355,7 @@ torch::Tensor TorchPrior::sample_interleaved(const torch::Tensor& prefix, const 
     sequence = torch::cat({sequence, token}, 1);
     if (i + 1 < k_tokens) logits = gpt->step(token, i + 1, cache);  // (rows, vocabulary)
   }
-  const torch::Tensor offset = torch::tensor(net_->offsets, torch::kLong).view({1, 1, streams});
-  return (sequence.slice(1, 1).reshape({rows_n, positions, streams}) - offset).transpose(1, 2).reshape({rows_n, k_tokens});  // (rows, K) long
+  return net_->deinterleave(sequence.slice(1, 1));  // (rows, K) long
 }
 
 Status TorchPrior::save(std::ostream& out) const {
