@@ -10,6 +10,7 @@ bvhtok_module(base
   src/limits.cpp
   src/utf8.cpp
   src/base64.cpp
+  src/cpu_features.cpp
   src/yaml_config.cpp
 )
 target_link_libraries(bvhtok_base PUBLIC yaml-cpp)

@@ -2,6 +2,8 @@
 // (bench/codec_reference.py, Debian's python3-torch), measured in the same run with the same threads:
 // training steps/s at batch 32 for W = 256 and 512, tokenize (encode) and decode windows/s, and the
 // fraction of the machine's matrix-multiply peak (measured here with torch::mm) that they reach.
+// Where the processor has bfloat16 instructions, also the same figures with `precision: bf16` (mixed
+// precision) against float32's of the same run.
 // Usage: bench_codec [--threads N] [--python /usr/bin/python3] [--steps 10] [--windows 1024] [--repeats 7]
 #include <torch/torch.h>
 
@@ -15,6 +17,7 @@
 #include <thread>
 
 #include "bench_support.hpp"
+#include "bvhtok/base/cpu_features.hpp"
 #include "bvhtok/codec/codecs.hpp"
 #include "networks.hpp"
 
@@ -91,25 +94,31 @@ Executed executed_gflop(int width) {
 }
 
 // Windows/s of the fastest of `repeats` runs of `run` after a warm-up (the reference does the same):
-// the fastest is the least disturbed by the rest of a shared machine.
+// the fastest is the least disturbed by the rest of a shared machine. `timing` gets that run's time
+// and minor page faults.
 template <class Run>
-double best_rate(int windows, int repeats, Run&& run) {
+double best_rate(int windows, int repeats, Run&& run, Timing* timing = nullptr) {
   run();
-  double best = 1e300;
+  Timing best;
   for (int i = 0; i < repeats; ++i) {
+    const long faults = minor_faults();
     const double start = now_seconds();
     run();
-    best = std::min(best, now_seconds() - start);
+    const double seconds = now_seconds() - start;
+    if (seconds < best.seconds) best = {seconds, minor_faults() - faults};
   }
-  return windows / best;
+  if (timing) *timing = best;
+  return windows / best.seconds;
 }
 
 struct Rates {
   double train = 0, encode = 0, decode = 0;
+  Timing train_timing, encode_timing, decode_timing;  // bvhtok's: with the page faults of the timed runs
 };
 
-Rates measure_cpp(int width, const Options& o) {
-  const std::string yaml = "network: {width: " + std::to_string(width) + "}\nvq: {codebook_size: " +
+// `precision`: the codec config's (fp32 or bf16).
+Rates measure_cpp(int width, const Options& o, const std::string& precision = "fp32") {
+  const std::string yaml = "precision: " + precision + "\nnetwork: {width: " + std::to_string(width) + "}\nvq: {codebook_size: " +
                            std::to_string(kCodebook) + "}\ntraining: {batch_size: " + std::to_string(kBatch) + "}\n";
   bvhtok::Expected<std::unique_ptr<bvhtok::Codec>> made = bvhtok::codec::create_codec("vqvae", yaml, kFrames, kFeatures);
   if (!made) die(made.error().to_string());
@@ -123,10 +132,12 @@ Rates measure_cpp(int width, const Options& o) {
   options.steps = 2;  // untimed warm-up steps, then the timed ones continue the same run
   if (bvhtok::Status s = codec.train({train, {}}, options, {}); !s) die(s.error().to_string());
   options.steps = 2 + o.steps;
+  const long faults = minor_faults();
   const double start = now_seconds();
   if (bvhtok::Status s = codec.train({train, {}}, options, {}); !s) die(s.error().to_string());
   Rates r;
-  r.train = static_cast<double>(o.steps) / (now_seconds() - start);
+  r.train_timing = {now_seconds() - start, minor_faults() - faults};
+  r.train = static_cast<double>(o.steps) / r.train_timing.seconds;
 
   const torch::Tensor windows = torch::randn({o.windows, kFrames, kFeatures});
   bvhtok::TensorView view;
@@ -134,8 +145,8 @@ Rates measure_cpp(int width, const Options& o) {
   view.data = windows.data_ptr<float>();
   bvhtok::Expected<bvhtok::Tensor> tokens = codec.encode(view);
   if (!tokens) die(tokens.error().to_string());
-  r.encode = best_rate(o.windows, o.repeats, [&] { (void)codec.encode(view); });
-  r.decode = best_rate(o.windows, o.repeats, [&] { (void)codec.decode(tokens->view()); });
+  r.encode = best_rate(o.windows, o.repeats, [&] { (void)codec.encode(view); }, &r.encode_timing);
+  r.decode = best_rate(o.windows, o.repeats, [&] { (void)codec.decode(tokens->view()); }, &r.decode_timing);
   return r;
 }
 
@@ -187,6 +198,8 @@ int main(int argc, char** argv) {
   report.fact("threads", std::to_string(o.threads));
   report.fact("load_average_1min", format_number(load_average()));
   report.fact("model", "vqvae, 64 frames x 108 features (18 joints), code dim 128, |V| 128, batch 32");
+  report.fact("bf16", bvhtok::cpu_has_bf16() ? "measured (this processor has bfloat16 instructions)"
+                                             : "not measured: this processor has no bfloat16 instructions");
   std::vector<std::pair<std::string, double>> achieved;  // (key, GFLOP/s), compared with the peak at the end
   for (int width : {256, 512}) {
     const std::string w = std::to_string(width);
@@ -201,15 +214,17 @@ int main(int argc, char** argv) {
         "OPENBLAS_THREAD_TIMEOUT=4");
     const double gflop = encoder_gflop(width) + decoder_gflop(width);
     report.add({"w" + w + "_forward_gflop", "W=" + w + ": forward GFLOP per window", gflop, "GFLOP"});
-    report.add({"w" + w + "_train_steps_s", "W=" + w + ": training steps/s, bvhtok", cpp.train, "steps/s"});
+    report.add({"w" + w + "_train_steps_s", "W=" + w + ": training steps/s, bvhtok", cpp.train, "steps/s"}, &cpp.train_timing);
     report.add({"w" + w + "_train_steps_s_python", "  the same in PyTorch", python.train, "steps/s"});
     report.add({"w" + w + "_train_time_ratio", "  time per step, bvhtok / PyTorch", python.train / cpp.train, "x", Goal::AtMost, 1.0});
     report.add({"w" + w + "_train_time_ratio_heap", "  ... / PyTorch with bvhtok's malloc+BLAS env", tuned.train / cpp.train, "x"});
-    report.add({"w" + w + "_encode_windows_s", "W=" + w + ": tokenize (encode) windows/s, bvhtok", cpp.encode, "windows/s"});
+    report.add({"w" + w + "_encode_windows_s", "W=" + w + ": tokenize (encode) windows/s, bvhtok", cpp.encode, "windows/s"},
+               &cpp.encode_timing);
     report.add({"w" + w + "_encode_ratio", "  speed vs PyTorch (" + format_number(python.encode) + " windows/s)",
                 cpp.encode / python.encode, "x", Goal::AtLeast, 1.2});
     report.add({"w" + w + "_encode_ratio_heap", "  ... vs PyTorch with bvhtok's malloc+BLAS env", cpp.encode / tuned.encode, "x"});
-    report.add({"w" + w + "_decode_windows_s", "W=" + w + ": decode windows/s, bvhtok", cpp.decode, "windows/s"});
+    report.add({"w" + w + "_decode_windows_s", "W=" + w + ": decode windows/s, bvhtok", cpp.decode, "windows/s"},
+               &cpp.decode_timing);
     report.add({"w" + w + "_decode_ratio", "  speed vs PyTorch (" + format_number(python.decode) + " windows/s)",
                 cpp.decode / python.decode, "x", Goal::AtLeast, 1.2});
     report.add({"w" + w + "_decode_ratio_heap", "  ... vs PyTorch with bvhtok's malloc+BLAS env", cpp.decode / tuned.decode, "x"});
@@ -223,6 +238,18 @@ int main(int argc, char** argv) {
     achieved.emplace_back("w" + w + "_decode", decode_gflops);
     achieved.emplace_back("w" + w + "_encode_executed", cpp.encode * executed.encode);
     achieved.emplace_back("w" + w + "_decode_executed", cpp.decode * executed.decode);
+    if (!bvhtok::cpu_has_bf16()) continue;
+    // Mixed precision (precision: bf16) against float32 of the same run (issue 20's goals: 1.6x).
+    const Rates bf16 = measure_cpp(width, o, "bf16");
+    report.add({"w" + w + "_train_steps_s_bf16", "W=" + w + ": training steps/s, bvhtok bf16", bf16.train, "steps/s"},
+               &bf16.train_timing);
+    report.add({"w" + w + "_train_bf16_speedup", "  bf16 speed / fp32's", bf16.train / cpp.train, "x", Goal::AtLeast, 1.6});
+    report.add({"w" + w + "_encode_windows_s_bf16", "W=" + w + ": tokenize windows/s, bvhtok bf16", bf16.encode, "windows/s"},
+               &bf16.encode_timing);
+    report.add({"w" + w + "_encode_bf16_speedup", "  bf16 speed / fp32's", bf16.encode / cpp.encode, "x", Goal::AtLeast, 1.6});
+    report.add({"w" + w + "_decode_windows_s_bf16", "W=" + w + ": decode windows/s, bvhtok bf16", bf16.decode, "windows/s"},
+               &bf16.decode_timing);
+    report.add({"w" + w + "_decode_bf16_speedup", "  bf16 speed / fp32's", bf16.decode / cpp.decode, "x", Goal::AtLeast, 1.6});
   }
   // After the codec exists, so the peak runs with the same allocator settings (warm pages).
   const Peak measured = matmul_peak();

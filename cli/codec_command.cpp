@@ -18,7 +18,7 @@ namespace bvhtok::cli {
 namespace {
 
 struct TrainFlags {
-  std::string dataset, codec;
+  std::string dataset, codec, precision;
   TrainingFlags training;
 };
 
@@ -60,6 +60,7 @@ int run_train(const TrainFlags& flags) {
   CodecTrainRequest request;
   request.dataset = flags.dataset;
   request.codec = flags.codec;
+  request.precision = precision_flag(flags.precision);
   return run_training_command<ModelFile, CodecTrainRequest>(
       flags.training, request, {}, "codec config",
       [&](const CodecTrainRequest& r, bool lead) {
@@ -81,13 +82,14 @@ struct ModelFlags {
   std::string streams;       ///< tokenize: "0..K" or "all"
   std::string template_bvh;  ///< decode: put the motion onto this file's full skeleton
   std::string target;        ///< decode: then retarget it onto this character
+  std::string precision;     ///< --precision: fp32, bf16 or empty (the model's)
 };
 
 // The model file and its codec, or the exit code after reporting why not.
 int open_model(const ModelFlags& flags, ModelFile& model, std::unique_ptr<Codec>& codec) {
   if (int code = load_requested_plugins(flags.plugins); code != kExitOk) return code;
   if (!value_or_report(read_model_file(flags.model), model)) return kExitInputError;
-  if (!value_or_report(codec_from_model(model, flags.model), codec)) return kExitInputError;
+  if (!value_or_report(codec_from_model(model, flags.model, precision_flag(flags.precision)), codec)) return kExitInputError;
   return kExitOk;
 }
 
@@ -182,11 +184,13 @@ void add_codec_commands(CLI::App& app, Runner& run) {
             "Examples:\n  bvhtok codec train --dataset data/upper --codec vqvae -o upper.model --steps 20000\n"
             "  bvhtok codec train --dataset data/upper --codec vqvae -o upper.model --nproc 2 --threads 1\n"
             "  bvhtok codec train --dataset data/upper --codec fsq --config small.yaml -o upper_fsq.model\n"
+            "  bvhtok codec train --dataset data/upper --codec vqvae -o upper.model --precision bf16   (mixed precision)\n"
             "  bvhtok codec train --dataset data/upper --resume upper.model.ckpt -o upper.model --steps 20000\n"
             "  bvhtok codec train --dataset data/upper --codec kmeans --plugin ./libbvhtok_kmeans_codec.so -o upper.model");
   t->add_option("--dataset", train->dataset, "Dataset directory (bvhtok dataset build)")->required()->check(kInputFolder);
   t->add_option("--codec", train->codec, "Registered codec name: vqvae, fsq or a plugin's");
   add_training_flags(t, train->training, "Model file", "The codec's YAML config", 1000);
+  add_precision_flag(t, train->precision, "training (and of the model's later tokenize and decode)");
   t->callback([&run, train] { run = [train] { return run_train(*train); }; });
 
   auto eval = std::make_shared<EvalFlags>();
@@ -199,6 +203,7 @@ void add_codec_commands(CLI::App& app, Runner& run) {
   e->add_option("--split", eval->split, "val (default), trn or all")->check(CLI::IsMember({"val", "trn", "all"}));
   e->add_option("--json", eval->json, "Also write the report as JSON here");
   e->add_option("--streams", eval->streams, "Decode only token streams 0..K (residual layers of rvq: coarser motion), or all (default)");
+  add_precision_flag(e, eval->model.precision, "encoding and decoding");
   add_plugin_flag(e, eval->model.plugins);
   e->callback([&run, eval] { run = [eval] { return run_eval(*eval); }; });
 
@@ -213,6 +218,7 @@ void add_codec_commands(CLI::App& app, Runner& run) {
   k->add_option("--model", tokenize->model, "Model file")->required()->check(kInputFile);
   k->add_option("-o,--output", tokenize->output, "Token file to write")->required();
   k->add_option("--streams", tokenize->streams, "Keep only token streams 0..K (the first residual layers of rvq), or all (default)");
+  add_precision_flag(k, tokenize->precision, "encoding");
   add_plugin_flag(k, tokenize->plugins);
   k->callback([&run, tokenize] { run = [tokenize] { return run_tokenize(*tokenize); }; });
 
@@ -235,6 +241,7 @@ void add_codec_commands(CLI::App& app, Runner& run) {
                 "character, .glb/.gltf, or FBX/Collada, .fbx/.dae: the BVH is then on its skeleton (for bvhtok retarget --to it -o .glb); joints "
                 "matched by name, as bvhtok retarget does), after --template")
       ->check(kInputFile);
+  add_precision_flag(d, decode->precision, "decoding");
   add_plugin_flag(d, decode->plugins);
   d->callback([&run, decode] { run = [decode] { return run_decode(*decode); }; });
 }

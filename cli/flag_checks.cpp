@@ -62,4 +62,18 @@ bool parse_size_flag(const std::string& text, int& width, int& height) {
          text[x + 1] != '-';
 }
 
+void add_precision_flag(CLI::App* command, std::string& precision, const std::string& what) {
+  command->add_option("--precision", precision,
+                      "fp32 or bf16: the arithmetic of " + what +
+                          ". bf16 (bfloat16 convolutions with float32 sums; weights and codebook statistics stay float32) "
+                          "needs a processor with AVX512_BF16 or AMX and is refused elsewhere. Default: the model's config "
+                          "(fp32 unless it was trained in bf16)")
+      ->check(CLI::IsMember({"fp32", "bf16"}));
+}
+
+std::optional<Precision> precision_flag(const std::string& precision) {
+  if (precision.empty()) return std::nullopt;
+  return precision == "bf16" ? Precision::BFloat16 : Precision::Float32;
+}
+
 }  // namespace bvhtok::cli

@@ -5,7 +5,10 @@
 
 #include <CLI/CLI.hpp>
 
+#include <optional>
 #include <string>
+
+#include "bvhtok/plugins/precision.hpp"
 
 namespace bvhtok::cli {
 
@@ -26,6 +29,11 @@ std::string joint_preset_list();
 
 /// Parses "WxH" (each side 1 to 5 digits, no sign) into width and height; false otherwise.
 bool parse_size_flag(const std::string& text, int& width, int& height);
+
+/// Adds --precision (fp32 or bf16) to `command`, stored in `precision`; `what` says what it computes.
+void add_precision_flag(CLI::App* command, std::string& precision, const std::string& what);
+/// The --precision value; unset when the flag was not given.
+std::optional<Precision> precision_flag(const std::string& precision);
 
 /// True once one of the validators above refused a path (main() then exits 1 instead of 2).
 bool input_was_refused();

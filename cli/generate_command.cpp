@@ -23,6 +23,7 @@ namespace {
 
 struct GenerateFlags {
   std::string codec, prior, audio, transcript, output, template_bvh, target, stitch = "blend";
+  std::string precision;  ///< --precision of the codec's decoding: fp32, bf16 or empty (the model's)
   std::vector<std::string> plugins;
   GenerateOptions options;
   bool stream = false;
@@ -66,7 +67,7 @@ int load(const GenerateFlags& f, Loaded& l) {
   if (!value_or_report(read_prior_file(f.prior), l.prior_file)) return kExitInputError;
   if (!ok_or_report(check_prior_codec(l.prior_file, f.prior, f.codec))) return kExitInputError;
   if (!value_or_report(read_model_file(f.codec), l.codec_model)) return kExitInputError;
-  if (!value_or_report(codec_from_model(l.codec_model, f.codec), l.codec)) return kExitInputError;
+  if (!value_or_report(codec_from_model(l.codec_model, f.codec, precision_flag(f.precision)), l.codec)) return kExitInputError;
   if (!value_or_report(prior_from_file(l.prior_file, f.prior), l.prior)) return kExitInputError;
   if (!value_or_report(read_audio_at(f.audio, l.prior_file.audio_rate), l.audio)) return kExitInputError;
   if (!f.transcript.empty()) {
@@ -213,6 +214,7 @@ void add_generate_command(CLI::App& app, Runner& run) {
                 "matched by name, as bvhtok retarget does), after --template")
       ->check(kInputFile)
       ->excludes(stream);
+  add_precision_flag(g, flags->precision, "the codec's decoding (the prior samples in float32)");
   g->add_option("--plugin", flags->plugins, "A plugin library to load first (repeatable; also BVHTOK_PLUGIN_PATH)")
       ->check(kInputFile);
   g->callback([&run, flags] { run = [flags] { return run_generate(*flags); }; });

@@ -7,6 +7,7 @@ bvhtok_module(plugins
   src/registry.cpp
   src/library_file.cpp
   src/distributed.cpp
+  src/precision.cpp
 )
 target_link_libraries(bvhtok_plugins PUBLIC bvhtok::base PRIVATE ${CMAKE_DL_LIBS})
 file(RELATIVE_PATH _plugin_dir_from_bindir ${CMAKE_INSTALL_FULL_BINDIR}

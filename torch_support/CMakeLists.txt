@@ -6,6 +6,7 @@ add_library(bvhtok_torch_support STATIC
   src/torch_support.cpp
   src/collective.cpp
   src/training_run.cpp
+  src/mixed_precision.cpp
 )
 target_include_directories(bvhtok_torch_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(bvhtok_torch_support PUBLIC torch bvhtok::plugins bvhtok::base)

@@ -94,6 +94,12 @@ Expected<CodecConfig> parse_codec_config(const std::string& yaml, const std::str
                         {"velocity_weight", into(t.velocity_weight)}, {"validate_every", into(t.validate_every)}}}};
       for (const auto& item : root) {
         const std::string key = item.first.as<std::string>();
+        if (key == "precision") {
+          Expected<Precision> precision = parse_precision(item.second.as<std::string>());
+          if (!precision) return config_error(item.second.Mark(), precision.error().message);
+          c.precision = *precision;
+          continue;
+        }
         if (key == "quantizer") {
           named_quantizer = item.second.as<std::string>();
           if (named_quantizer != quantizer)
@@ -103,7 +109,7 @@ Expected<CodecConfig> parse_codec_config(const std::string& yaml, const std::str
         }
         const auto section = sections.find(key);
         if (section == sections.end())
-          return config_error(item.first.Mark(), "unknown key '" + key + "' (known: quantizer, network, vq, fsq, residual, training)");
+          return config_error(item.first.Mark(), "unknown key '" + key + "' (known: quantizer, precision, network, vq, fsq, residual, training)");
         if (Status s = config::read_section(kConfigName, item.second, key, section->second); !s) return s.error();
       }
     }
@@ -117,6 +123,7 @@ Expected<CodecConfig> parse_codec_config(const std::string& yaml, const std::str
 std::string codec_config_yaml(const CodecConfig& c) {
   std::ostringstream out;
   out << "quantizer: " << c.quantizer << "\n"
+      << "precision: " << precision_name(c.precision) << "\n"
       << "network:\n  width: " << c.network.width << "\n  code_dim: " << c.network.code_dim
       << "\n  downsample_steps: " << c.network.downsample_steps << "\n  residual_depth: " << c.network.residual_depth
       << "\n  dilation_growth: " << c.network.dilation_growth << "\n";

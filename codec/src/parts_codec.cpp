@@ -167,6 +167,13 @@ Status PartsCodec::load_parts(std::istream& in, Status (Codec::*load_part)(std::
   return {};
 }
 
+Status PartsCodec::set_precision(Precision precision) {
+  for (Part& part : parts_)
+    if (Status s = part.codec->set_precision(precision); !s) return general_error("part '" + part.group.name + "': " + s.error().message);
+  if (!parts_.empty()) config_.inner_config = parts_.front().codec->config_yaml();
+  return {};
+}
+
 Status PartsCodec::save(std::ostream& out) const { return save_parts(out, &Codec::save, "state"); }
 Status PartsCodec::load(std::istream& in) { return load_parts(in, &Codec::load); }
 Status PartsCodec::save_training_state(std::ostream& out) const {

@@ -40,6 +40,8 @@ class PartsCodec final : public Codec {
                const std::function<void(const CodecTrainProgress&)>& progress) override;
   Expected<Tensor> encode(const TensorView& windows) const override;
   Expected<Tensor> decode(const TensorView& indices) const override;
+  /// Every part's codec in `precision` (the inner config then records it); a part's refusal is the error.
+  Status set_precision(Precision precision) override;
   Status save(std::ostream& out) const override;
   Status load(std::istream& in) override;
   Status save_training_state(std::ostream& out) const override;

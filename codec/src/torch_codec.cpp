@@ -1,5 +1,6 @@
 #include "torch_codec.hpp"
 
+#include "bvhtok/torch_support/mixed_precision.hpp"
 #include "bvhtok/torch_support/torch_support.hpp"
 #include "bvhtok/torch_support/training_loop.hpp"
 
@@ -14,7 +15,9 @@ namespace {
 constexpr std::int64_t kInferenceBatch = 256;  // windows per forward pass in encode/decode/validation
 constexpr std::int64_t kValidationWindows = 2048;
 
+using torch_support::check_precision;
 using torch_support::guarded;
+using torch_support::MixedPrecision;
 
 // Windows (N, T, P) as a tensor sharing the caller's memory.
 torch::Tensor window_tensor(const TensorView& v) {
@@ -68,7 +71,10 @@ TorchCodec::StepResult TorchCodec::train_step(const BatchPart& batch, double var
     }
     return context;
   };
-  const VqVaeOutput out = net_->forward(batch.windows, {batch.batch_size, variance}, run_.rng, whole_batch);
+  const VqVaeOutput out = [&] {
+    MixedPrecision mixed(config_.precision);  // the backward pass follows the forward's types
+    return net_->forward(batch.windows, {batch.batch_size, variance}, run_.rng, whole_batch);
+  }();
   const torch::Tensor& loss = out.loss;
   run_.optimizer->zero_grad();
   loss.backward();
@@ -87,6 +93,7 @@ TorchCodec::StepResult TorchCodec::train_step(const BatchPart& batch, double var
 
 double TorchCodec::validation_loss(const TensorView& windows, double variance, torch_support::Collective& ranks) const {
   torch::InferenceMode inference;
+  MixedPrecision mixed(config_.precision);
   const std::int64_t n = std::min<std::int64_t>(windows.shape[0], kValidationWindows / ranks.world_size());
   const torch::Tensor all = window_tensor(windows);
   double sum = 0;
@@ -115,6 +122,7 @@ double training_variance(const torch::Tensor& windows, torch_support::Collective
 Status TorchCodec::train(const CodecTrainingData& data, const TrainOptions& options,
                          const std::function<void(const CodecTrainProgress&)>& progress) {
   if (Status s = check_windows(data.train, window_frames_, feature_size_, "training windows"); !s) return s;
+  if (Status s = check_precision(config_.precision, "codec train"); !s) return s;
   const std::int64_t train_total = data.train_total >= 0 ? data.train_total : data.train.shape[0];
   if (train_total == 0) return general_error("no training windows");
   const bool validate = data.validation.shape.size() == 3 &&
@@ -162,8 +170,10 @@ Status TorchCodec::train(const CodecTrainingData& data, const TrainOptions& opti
 
 Expected<Tensor> TorchCodec::encode(const TensorView& windows) const {
   if (Status s = check_windows(windows, window_frames_, feature_size_, "encode"); !s) return s.error();
+  if (Status s = check_precision(config_.precision, "encode"); !s) return s.error();
   return guarded("encode", [&]() -> Expected<Tensor> {
     torch::InferenceMode inference;
+    MixedPrecision mixed(config_.precision);
     const std::int64_t n = windows.shape[0], tokens = tokens_per_window();
     Tensor out = Tensor::ints({n, tokens});
     const torch::Tensor all = window_tensor(windows);
@@ -197,8 +207,10 @@ Expected<Tensor> TorchCodec::decode(const TensorView& indices) const {
   if (Status s = check_stream_tokens(all_streams, indices.i32(), n, static_cast<int>(tokens)); !s)
     return general_error("decode: " + s.error().message);
   const std::int64_t layers = *stream_count, positions = config_.token_positions(window_frames_);
+  if (Status s = check_precision(config_.precision, "decode"); !s) return s.error();
   return guarded("decode", [&]() -> Expected<Tensor> {
     torch::InferenceMode inference;
+    MixedPrecision mixed(config_.precision);
     Tensor out = Tensor::floats({n, window_frames_, feature_size_});
     const torch::Tensor all =
         torch::from_blob(const_cast<std::int32_t*>(indices.i32()), {n, tokens}, torch::kInt).to(torch::kLong);
@@ -211,6 +223,11 @@ Expected<Tensor> TorchCodec::decode(const TensorView& indices) const {
     }
     return out;
   });
+}
+
+Status TorchCodec::set_precision(Precision precision) {
+  config_.precision = precision;
+  return {};
 }
 
 Status TorchCodec::save(std::ostream& out) const {

@@ -33,6 +33,8 @@ class TorchCodec final : public Codec {
                const std::function<void(const CodecTrainProgress&)>& progress) override;
   Expected<Tensor> encode(const TensorView& windows) const override;
   Expected<Tensor> decode(const TensorView& indices) const override;
+  /// Sets the config's `precision`: bf16 trains and runs the convolutions in bfloat16 (mixed precision).
+  Status set_precision(Precision precision) override;
   Status save(std::ostream& out) const override;
   Status load(std::istream& in) override;
   Status save_training_state(std::ostream& out) const override;

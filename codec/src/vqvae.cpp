@@ -1,5 +1,7 @@
 #include "vqvae.hpp"
 
+#include "bvhtok/torch_support/mixed_precision.hpp"
+
 namespace bvhtok::codec {
 
 VqVaeImpl::VqVaeImpl(const CodecConfig& config, int feature_size)
@@ -17,9 +19,10 @@ VqVaeImpl::VqVaeImpl(const CodecConfig& config, int feature_size)
 VqVaeOutput VqVaeImpl::forward(const torch::Tensor& x, const LossScale& scale, std::mt19937_64& rng,
                                const BatchContextOf& batch) {
   const std::int64_t frames = x.size(2), features = x.size(1);
-  const torch::Tensor z = encoder(x);                                      // (n, d, T / 4)
-  const Quantized q = quantizer->quantize(z, true, rng, batch);            // latents (n, d, T / 4), indices (n, [Q,] T / 4)
-  const torch::Tensor x_hat = decoder(q.latents);                          // (n, P, T)
+  // Under mixed precision the convolutions give bfloat16; the quantizer and the losses run in float32.
+  const torch::Tensor z = encoder(x).to(torch::kFloat);                    // (n, d, T / 4)
+  const Quantized q = quantize_in_float32(z, rng, batch);                  // latents (n, d, T / 4), indices (n, [Q,] T / 4)
+  const torch::Tensor x_hat = decoder(q.latents).to(torch::kFloat);        // (n, P, T)
   const double values = static_cast<double>(scale.batch_size) * frames * features;
   const torch::Tensor reconstruction = (x_hat - x).abs().sum() / values / scale.variance;  // scalar
   torch::Tensor loss = reconstruction + commitment_weight * q.commitment;                // scalar
@@ -31,12 +34,24 @@ VqVaeOutput VqVaeImpl::forward(const torch::Tensor& x, const LossScale& scale, s
   return {x_hat, q.indices, reconstruction, loss, q.resets, q.layers_used};
 }
 
+Quantized VqVaeImpl::quantize_in_float32(const torch::Tensor& z, std::mt19937_64& rng, const BatchContextOf& batch) {
+  torch_support::FullPrecision full;
+  return quantizer->quantize(z, true, rng, batch);
+}
+
 torch::Tensor VqVaeImpl::encode(const torch::Tensor& x) {
-  return quantizer->indices(encoder->infer(x));  // (N, P, T) -> (N, d, T / 4) -> (N, [Q,] T / 4)
+  const torch::Tensor z = encoder->infer(x).to(torch::kFloat);  // (N, P, T) -> (N, d, T / 4)
+  torch_support::FullPrecision full;
+  return quantizer->indices(z);  // -> (N, [Q,] T / 4)
 }
 
 torch::Tensor VqVaeImpl::decode(const torch::Tensor& indices) {
-  return decoder->infer(quantizer->dequantize(indices));  // (N, [q,] T / 4) -> (N, d, T / 4) -> (N, P, T)
+  torch::Tensor latents;
+  {
+    torch_support::FullPrecision full;
+    latents = quantizer->dequantize(indices);  // (N, [q,] T / 4) -> (N, d, T / 4)
+  }
+  return decoder->infer(latents).to(torch::kFloat);  // -> (N, P, T)
 }
 
 }  // namespace bvhtok::codec

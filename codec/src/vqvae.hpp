@@ -44,11 +44,15 @@ struct VqVaeImpl : torch::nn::Module {
   VqVaeOutput forward(const torch::Tensor& x, const LossScale& scale, std::mt19937_64& rng,
                       const BatchContextOf& batch);
   /// Inference: features (N, P, T) -> indices (N, T / 4) int64 ((N, Q, T / 4) for residual VQ),
-  /// through the encoder's inference pass.
+  /// through the encoder's inference pass. Within a torch_support::MixedPrecision scope the
+  /// convolutions of forward, encode and decode run in bfloat16, the quantizer always in float32.
   torch::Tensor encode(const torch::Tensor& x);
   /// Inference: indices (N, T / 4) int64 ((N, q, T / 4), the first q residual layers) -> features
   /// (N, P, T), through the decoder's inference pass.
   torch::Tensor decode(const torch::Tensor& indices);
+
+  /// quantizer->quantize in training, with autocast off.
+  Quantized quantize_in_float32(const torch::Tensor& z, std::mt19937_64& rng, const BatchContextOf& batch);
 
   Encoder encoder{nullptr};
   std::shared_ptr<QuantizerImpl> quantizer;

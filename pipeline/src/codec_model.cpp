@@ -72,6 +72,8 @@ Expected<ModelFile> train_codec_model(const CodecTrainRequest& request,
     codec = Registry::instance().create_codec(request.codec, request.config_yaml, {data->frames, data->features, data->joints, {}});
   }
   if (!codec) return codec.error();
+  if (request.precision)
+    if (Status s = (*codec)->set_precision(*request.precision); !s) return s.error();
   const CodecTrainingData training{float_view(data->train, data->train_count, data->frames, data->features),
                                    float_view(data->validation, data->validation_count, data->frames, data->features),
                                    static_cast<std::int64_t>(data->train_total),
@@ -79,7 +81,8 @@ Expected<ModelFile> train_codec_model(const CodecTrainRequest& request,
   return train_into_file(request, **codec, describe_model(codec_name, **codec, *data), training, progress, &write_model_file);
 }
 
-Expected<std::unique_ptr<Codec>> codec_from_model(const ModelFile& model, const std::string& model_path) {
+Expected<std::unique_ptr<Codec>> codec_from_model(const ModelFile& model, const std::string& model_path,
+                                                  std::optional<Precision> precision) {
   Expected<std::unique_ptr<Codec>> codec =
       Registry::instance().create_codec(model.codec, model.codec_config, {model.window_frames, model.feature_size, model.joints, {}});
   if (!codec) return file_error(model_path, codec.error().message);
@@ -88,6 +91,8 @@ Expected<std::unique_ptr<Codec>> codec_from_model(const ModelFile& model, const 
   if ((*codec)->tokens_per_window() != model.tokens_per_window || (*codec)->codebook_size() != model.codebook_size ||
       (*codec)->streams() != model.streams)
     return file_error(model_path, "the codec's shape does not match the model file's header");
+  if (precision)
+    if (Status s = (*codec)->set_precision(*precision); !s) return file_error(model_path, s.error().message);
   return codec;
 }
 

@@ -14,6 +14,7 @@
 #include <nlohmann/json.hpp>
 
 #include "bvhtok/audio/audio.hpp"
+#include "bvhtok/base/cpu_features.hpp"
 #include "bvhtok/base/files.hpp"
 #include "bvhtok/skeleton/bvh_reader.hpp"
 #include "bvhtok/skeleton/bvh_writer.hpp"
@@ -1106,4 +1107,46 @@ TEST_CASE("prior train and generate: checkpoints and resume, takes as long as th
   for (const char* help : {"prior train --help", "generate --help"}) CHECK(run(help).code == 0);
   CHECK(contains(run("generate --help").output, "--stitch"));
 }
+TEST_CASE("--precision bf16: codec train records it, tokenize and decode use it; refused without bfloat16 instructions; fp32 overrides") {
+  test::TempDir dir;
+  const std::string takes = std::string(BVHTOK_REPO_DATA) + "/takes";
+  const std::string clip = takes + "/trn/bvh/demo_000.bvh";
+  REQUIRE(run("dataset build " + takes + " -o " + dir.file("ds") + " --joints trinity-upper").code == 0);
+  REQUIRE(write_file_atomically(dir.file("tiny.yaml"), "network: {width: 32, code_dim: 16}\nvq: {codebook_size: 16}\n"
+                                                       "training: {batch_size: 8, warmup_steps: 0}\n").ok());
+  const std::string train = "codec train --dataset " + dir.file("ds") + " --codec vqvae --config " + dir.file("tiny.yaml") +
+                            " --threads 1 --steps 10 ";
+  const std::string no_bf16 = "BVHTOK_CPU_BF16=0";
+  REQUIRE(run(train + "-o " + dir.file("fp32.model")).code == 0);
+  // A processor without bfloat16 instructions: refused, naming the way out; nothing written.
+  const Run refused = run_with(no_bf16, train + "--precision bf16 -o " + dir.file("refused.model"));
+  CHECK(refused.code == 1);
+  CHECK(contains(refused.output, "codec train: precision bf16 needs a processor with bfloat16 instructions"));
+  CHECK(contains(refused.output, "use --precision fp32"));
+  CHECK(!fs::exists(dir.file("refused.model")));
+  const Run tokenize_refused =
+      run_with(no_bf16, "tokenize " + clip + " --model " + dir.file("fp32.model") + " --precision bf16 -o " + dir.file("r.tokens"));
+  CHECK(tokenize_refused.code == 1);
+  CHECK(contains(tokenize_refused.output, "encode: precision bf16 needs"));
+  CHECK(!fs::exists(dir.file("r.tokens")));
+  const Run typo = run("tokenize " + clip + " --model " + dir.file("fp32.model") + " --precision fp16 -o " + dir.file("r.tokens"));
+  CHECK(typo.code == 2);
+  CHECK(contains(typo.output, "--precision"));
+  if (!cpu_has_bf16()) return;  // the rest needs the instructions (this machine's processor lacks them: refused above)
+  const Run bf16 = run(train + "--precision bf16 -o " + dir.file("bf16.model"));
+  REQUIRE_MESSAGE(bf16.code == 0, bf16.output);
+  std::string model;  // its header holds the codec's config as text
+  REQUIRE(read_file(dir.file("bf16.model"), model).ok());
+  CHECK(contains(model, "precision: bf16"));
+  const Run tokenize = run("tokenize " + clip + " --model " + dir.file("bf16.model") + " -o " + dir.file("t.tokens"));
+  REQUIRE_MESSAGE(tokenize.code == 0, tokenize.output);
+  const Run decode = run("decode " + dir.file("t.tokens") + " --model " + dir.file("bf16.model") + " -o " + dir.file("d.bvh"));
+  REQUIRE_MESSAGE(decode.code == 0, decode.output);
+  CHECK(read_bvh(dir.file("d.bvh")).ok());
+  // The model says bf16; without the instructions it is refused unless --precision fp32 is given.
+  CHECK(run_with(no_bf16, "tokenize " + clip + " --model " + dir.file("bf16.model") + " -o " + dir.file("u.tokens")).code == 1);
+  const Run fp32 = run_with(no_bf16, "tokenize " + clip + " --model " + dir.file("bf16.model") + " --precision fp32 -o " + dir.file("u.tokens"));
+  CHECK_MESSAGE(fp32.code == 0, fp32.output);
+}
+
 #endif

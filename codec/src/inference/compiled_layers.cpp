@@ -1,9 +1,12 @@
 #include "inference/compiled_layers.hpp"
 
+#include <ATen/autocast_mode.h>
+
 namespace bvhtok::codec {
 
 bool is_inference_pass(const torch::nn::Module& module, const torch::Tensor& x) {
-  return !module.is_training() && !torch::GradMode::is_enabled() && x.scalar_type() == torch::kFloat && x.dim() == 3;
+  return !module.is_training() && !torch::GradMode::is_enabled() && x.scalar_type() == torch::kFloat && x.dim() == 3 &&
+         !at::autocast::is_cpu_enabled();  // mixed precision runs torch's bfloat16 convolutions instead
 }
 
 ConvProgram* CompiledLayers::current(const torch::nn::Sequential& layers) {

@@ -12,7 +12,8 @@
 
 namespace bvhtok::codec {
 
-/// Whether `x` may take the compiled inference pass of `module`: eval mode, no gradients, float32 (N, C, T).
+/// Whether `x` may take the compiled inference pass of `module`: eval mode, no gradients, float32 (N, C, T),
+/// autocast (mixed precision) off.
 bool is_inference_pass(const torch::nn::Module& module, const torch::Tensor& x);
 
 /// A ConvProgram of a layer stack, compiled on first use and again when the weights change; one

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "bvhtok/base/error.hpp"
+#include "bvhtok/plugins/precision.hpp"
 
 namespace bvhtok::codec {
 
@@ -67,6 +68,11 @@ struct TrainingConfig {
 /// "rvq" (codec rvq: `residual` layers of the `vq` quantizer).
 struct CodecConfig {
   std::string quantizer = "vq";
+  /// The arithmetic of training and, unless --precision says otherwise, of encode and decode:
+  /// fp32, or bf16 (mixed precision: the convolutions in bfloat16 with float32 sums; weights, Adam's
+  /// moments and the codebook's statistics in float32). `codec train --precision` overrides it and
+  /// the trained model records the precision it was trained in.
+  Precision precision = Precision::Float32;
   NetworkConfig network;
   VectorQuantizerConfig vq;
   FsqConfig fsq;

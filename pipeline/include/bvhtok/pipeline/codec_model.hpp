@@ -3,6 +3,7 @@
 
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "bvhtok/plugins/codec.hpp"
@@ -16,6 +17,9 @@ inline namespace pipeline {
 /// A codec training run: the shared request (the dataset, the codec's config, ...) and which codec.
 struct CodecTrainRequest : TrainRequest {
   std::string codec;  ///< registered codec name
+  /// --precision: the codec computes in this (Codec::set_precision) instead of its config's; the
+  /// model records it. A resumed run may change it (the weights are float32 either way).
+  std::optional<Precision> precision;
 };
 
 /// Loads the dataset (normalised; validation = split `val`, or every 10th window), creates the codec
@@ -32,8 +36,10 @@ Expected<ModelFile> train_codec_model(const CodecTrainRequest& request,
 /// codec's config, shape and streams and the windows' joints, skeleton, statistics and options.
 ModelFile describe_model(const std::string& codec_name, const Codec& codec, const DatasetWindows& data);
 
-/// The codec a model file describes, created through the registry and loaded with its state.
-Expected<std::unique_ptr<Codec>> codec_from_model(const ModelFile& model, const std::string& model_path);
+/// The codec a model file describes, created through the registry and loaded with its state; with
+/// `precision`, set to compute in it (Codec::set_precision; a codec's refusal names the model file).
+Expected<std::unique_ptr<Codec>> codec_from_model(const ModelFile& model, const std::string& model_path,
+                                                  std::optional<Precision> precision = std::nullopt);
 
 }  // namespace pipeline
 }  // namespace bvhtok

@@ -15,6 +15,7 @@
 
 #include "bvhtok/plugins/tensor.hpp"
 #include "bvhtok/plugins/token_streams.hpp"
+#include "bvhtok/plugins/precision.hpp"
 #include "bvhtok/plugins/training.hpp"
 #include "bvhtok/base/error.hpp"
 
@@ -24,7 +25,7 @@ inline namespace plugins {
 /// Version of this interface (codec.hpp, prior.hpp, embedder.hpp, tensor.hpp, training.hpp, distributed.hpp,
 /// registry.hpp). A plugin built against another version is refused at load time, naming both versions. Bump
 /// on any change to these headers.
-constexpr int kPluginInterfaceVersion = 6;  // 3 added priors, 4 motion embedders, 5 one TrainOptions for all kinds, 6 token streams and CodecShape
+constexpr int kPluginInterfaceVersion = 7;  // 3 added priors, 4 motion embedders, 5 one TrainOptions for all kinds, 6 token streams and CodecShape, 7 precision
 
 /// Training data handed to a codec: normalised windows, split into training and validation sets.
 /// In a distributed run (options.distributed) each rank holds a shard: window t of the whole
@@ -83,6 +84,15 @@ class Codec {
   /// int32 (N, tokens_per_window()) -> float32 (N, T, P); where decodes_stream_prefixes(), also
   /// int32 (N, stream_tokens(streams(), s)) for the first s streams.
   virtual Expected<Tensor> decode(const TensorView& indices) const = 0;
+  /// The arithmetic of train(), encode() and decode() from now on (--precision of codec train,
+  /// tokenize, decode and generate; without it the codec's own default, its config's `precision` for
+  /// the built-in codecs). config_yaml() then records it. Errors: a codec that computes in float32
+  /// only refuses bf16 (this default). A processor without bfloat16 instructions makes train(),
+  /// encode() and decode() in bf16 return an error (require_bf16 in base/cpu_features.hpp).
+  virtual Status set_precision(Precision precision) {
+    if (precision == Precision::Float32) return {};
+    return general_error("codec '" + name() + "' computes in float32 only (precision bf16 is not available for it)");
+  }
 
   /// The learned state (weights), written after the config by the model file (data-spec/model.md).
   virtual Status save(std::ostream& out) const = 0;
