@@ -171,7 +171,11 @@ Rates measure_python(int width, const Options& o, const std::string& environment
   std::size_t n;
   while ((n = std::fread(buffer, 1, sizeof buffer, pipe)) > 0) out.append(buffer, n);
   if (pclose(pipe) != 0) die("the PyTorch reference failed (is python3-torch installed?): " + command + "\n" + out);
-  return {json_number(out, "train_steps_per_s"), json_number(out, "encode_windows_per_s"), json_number(out, "decode_windows_per_s")};
+  Rates r;
+  r.train = json_number(out, "train_steps_per_s");
+  r.encode = json_number(out, "encode_windows_per_s");
+  r.decode = json_number(out, "decode_windows_per_s");
+  return r;
 }
 
 }  // namespace

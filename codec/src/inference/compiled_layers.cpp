@@ -5,27 +5,27 @@
 namespace bvhtok::codec {
 
 bool is_inference_pass(const torch::nn::Module& module, const torch::Tensor& x) {
-  return !module.is_training() && !torch::GradMode::is_enabled() && x.scalar_type() == torch::kFloat && x.dim() == 3 &&
-         !at::autocast::is_cpu_enabled();  // mixed precision runs torch's bfloat16 convolutions instead
+  return !module.is_training() && !torch::GradMode::is_enabled() && x.scalar_type() == torch::kFloat && x.dim() == 3;
 }
 
-ConvProgram* CompiledLayers::current(const torch::nn::Sequential& layers) {
+ConvProgram* CompiledLayers::current(const torch::nn::Sequential& layers, bool bfloat16) {
   if (unsupported_) return nullptr;
-  if (!program_ || !program_->current(layers)) {
-    program_ = ConvProgram::compile(layers, input_channels_);
-    unsupported_ = !program_;
+  std::unique_ptr<ConvProgram>& program = bfloat16 ? bfloat16_program_ : program_;
+  if (!program || !program->current(layers)) {
+    program = ConvProgram::compile(layers, input_channels_, bfloat16);
+    unsupported_ = !program;
   }
-  return program_.get();
+  return program.get();
 }
 
 ConvProgram* CompiledLayers::get(const torch::nn::Sequential& layers) {
   std::lock_guard<std::mutex> lock(mutex_);
-  return current(layers);
+  return current(layers, at::autocast::is_cpu_enabled());
 }
 
 torch::Tensor CompiledLayers::run(const torch::nn::Sequential& layers, const torch::Tensor& x) {
   std::lock_guard<std::mutex> lock(mutex_);  // one caller at a time compiles and runs the program
-  ConvProgram* program = current(layers);
+  ConvProgram* program = current(layers, at::autocast::is_cpu_enabled());
   if (!program) return {};
   try {
     return program->run(x);

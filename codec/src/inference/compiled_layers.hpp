@@ -12,12 +12,12 @@
 
 namespace bvhtok::codec {
 
-/// Whether `x` may take the compiled inference pass of `module`: eval mode, no gradients, float32 (N, C, T),
-/// autocast (mixed precision) off.
+/// Whether `x` may take the compiled inference pass of `module`: eval mode, no gradients, float32 (N, C, T).
 bool is_inference_pass(const torch::nn::Module& module, const torch::Tensor& x);
 
 /// A ConvProgram of a layer stack, compiled on first use and again when the weights change; one
-/// caller at a time runs it.
+/// caller at a time runs it. Within a torch_support::MixedPrecision scope (libtorch's CPU autocast)
+/// the program compiled for bfloat16 runs instead.
 class CompiledLayers {
  public:
   explicit CompiledLayers(int input_channels) : input_channels_(input_channels) {}
@@ -27,10 +27,10 @@ class CompiledLayers {
   torch::Tensor run(const torch::nn::Sequential& layers, const torch::Tensor& x);
 
  private:
-  ConvProgram* current(const torch::nn::Sequential& layers);  // with mutex_ held
+  ConvProgram* current(const torch::nn::Sequential& layers, bool bfloat16);  // with mutex_ held
   int input_channels_;
   bool unsupported_ = false;
-  std::unique_ptr<ConvProgram> program_;
+  std::unique_ptr<ConvProgram> program_, bfloat16_program_;
   std::mutex mutex_;
 };
 

@@ -9,6 +9,7 @@
 #include <utility>
 
 #include "networks.hpp"
+#include "inference/bfloat16.hpp"
 #include "inference/winograd.hpp"
 
 namespace bvhtok::codec {
@@ -19,6 +20,7 @@ using winograd::kTileInputs;
 using Dims = dnnl::memory::dims;
 using Tag = dnnl::memory::format_tag;
 constexpr auto kF32 = dnnl::memory::data_type::f32;
+constexpr auto kBF16 = dnnl::memory::data_type::bf16;
 
 int padded(int channels) { return (channels + kLanes - 1) / kLanes * kLanes; }
 
@@ -105,12 +107,15 @@ struct ConvProgram::Plan {
     WinogradShape shape;  // Winograd schemes
     dnnl::primitive primitive;
     dnnl::memory weights, bias, upsampled;
+    dnnl::memory rounded;  // bfloat16 program: the primitive's input, over the plan's `rounded` buffer
+    std::int64_t rounded_count = 0;
   };
   std::int64_t windows = 0;
   std::vector<Value> values;
   std::vector<Executable> executables;  // per step (empty for ReLU steps)
   std::vector<dnnl::memory> buffers;    // the storage the values share
   dnnl::memory u, m;                    // Winograd scratch, sized for the largest convolution
+  dnnl::memory rounded;                 // bfloat16 program: the convolutions' inputs in bfloat16, sized for the largest
   dnnl::stream stream{cpu_engine()};
   int output = 0;
 };
@@ -146,8 +151,9 @@ bool is_nearest_x2(const torch::nn::UpsampleImpl& up) {
 }
 }  // namespace
 
-std::unique_ptr<ConvProgram> ConvProgram::compile(const torch::nn::Sequential& layers, int input_channels) {
+std::unique_ptr<ConvProgram> ConvProgram::compile(const torch::nn::Sequential& layers, int input_channels, bool bfloat16) {
   std::unique_ptr<ConvProgram> p(new ConvProgram());
+  p->bfloat16_ = bfloat16;
   p->input_channels_ = input_channels;
   int current = 0, channels = input_channels;
   bool upsample = false;
@@ -234,8 +240,9 @@ std::vector<std::int64_t> ConvProgram::value_lengths(std::int64_t length) const 
 }
 
 namespace {
-dnnl::memory::desc blocked(std::int64_t windows, int channels, std::int64_t length) {
-  return dnnl::memory::desc(Dims{windows, channels, length}, kF32, Tag::nCw16c);
+dnnl::memory::desc blocked(std::int64_t windows, int channels, std::int64_t length,
+                           dnnl::memory::data_type type = kF32) {
+  return dnnl::memory::desc(Dims{windows, channels, length}, type, Tag::nCw16c);
 }
 
 dnnl::memory reordered(dnnl::memory::desc plain, std::vector<float>& values, const dnnl::memory::desc& wanted,
@@ -335,6 +342,8 @@ ConvProgram::Plan& ConvProgram::plan(std::int64_t windows, std::int64_t length) 
     plan->m = dnnl::memory(dnnl::memory::desc(Dims{scratch_m}, kF32, Tag::x), cpu_engine());
   }
   // Primitives and their weights.
+  const auto input_type = bfloat16_ ? kBF16 : kF32;
+  std::int64_t rounded_size = 0;
   for (std::size_t s = 0; s < steps_.size(); ++s) {
     const Step& step = steps_[s];
     if (step.kind != Step::Kind::Convolve) continue;
@@ -353,10 +362,12 @@ ConvProgram::Plan& ConvProgram::plan(std::int64_t windows, std::int64_t length) 
         winograd::halving::transform_weights(c.weight.data(), c.out, c.in, out, in, transformed.data());
       const std::int64_t columns = e.shape.tiling.columns(windows);
       const Dims weight_dims{e.shape.rows, out, e.shape.group_in, 1};
-      const auto pd = convolution_desc(blocked(1, e.shape.rows * e.shape.group_in, columns),
-                                       dnnl::memory::desc(weight_dims, kF32, Tag::any), nullptr,
+      const auto pd = convolution_desc(blocked(1, e.shape.rows * e.shape.group_in, columns, input_type),
+                                       dnnl::memory::desc(weight_dims, input_type, Tag::any), nullptr,
                                        blocked(1, e.shape.rows * out, columns), 1, 1, 0, 0, false, false);
       e.primitive = dnnl::convolution_forward(pd);
+      if (bfloat16_) e.rounded_count = e.shape.input_size(windows);
+      rounded_size = std::max(rounded_size, e.rounded_count);
       e.weights = reordered(dnnl::memory::desc(weight_dims, kF32, Tag::goiw), transformed, pd.weights_desc(), plan->stream);
       continue;
     }
@@ -369,13 +380,29 @@ ConvProgram::Plan& ConvProgram::plan(std::int64_t windows, std::int64_t length) 
     const std::int64_t pad_right = (dst.length - 1) * c.stride + c.dilation * (c.kernel - 1) + 1 - source - c.padding;
     if (c.upsample) e.upsampled = dnnl::memory(blocked(windows, in, source), cpu_engine());
     const dnnl::memory::desc bias(Dims{out}, kF32, Tag::x);
-    const auto pd = convolution_desc(blocked(windows, in, source), dnnl::memory::desc(Dims{out, in, c.kernel}, kF32, Tag::any),
-                                     &bias, dst.memory.get_desc(), c.stride, c.dilation, c.padding, pad_right, c.relu,
-                                     c.accumulate);
+    const auto pd = convolution_desc(blocked(windows, in, source, input_type),
+                                     dnnl::memory::desc(Dims{out, in, c.kernel}, input_type, Tag::any), &bias,
+                                     dst.memory.get_desc(), c.stride, c.dilation, c.padding, pad_right, c.relu, c.accumulate);
     e.primitive = dnnl::convolution_forward(pd);
+    if (bfloat16_) e.rounded_count = windows * in * source;
+    rounded_size = std::max(rounded_size, e.rounded_count);
     e.weights = reordered(dnnl::memory::desc(Dims{out, in, c.kernel}, kF32, Tag::oiw), weight, pd.weights_desc(), plan->stream);
     e.bias = dnnl::memory(bias, cpu_engine());
     std::copy(c.bias.begin(), c.bias.end(), static_cast<float*>(e.bias.get_data_handle()));
+  }
+  if (rounded_size > 0) {  // every bfloat16 input views the one buffer (the steps run one after another)
+    plan->rounded = dnnl::memory(dnnl::memory::desc(Dims{rounded_size}, kBF16, Tag::x), cpu_engine());
+    for (std::size_t s = 0; s < steps_.size(); ++s) {
+      Plan::Executable& e = plan->executables[s];
+      if (e.rounded_count == 0) continue;
+      const Plan::Value& src = plan->values[steps_[s].src];
+      const Convolution& c = convolutions_[steps_[s].convolution];
+      const dnnl::memory::desc desc =
+          e.scheme != Scheme::Direct
+              ? blocked(1, e.shape.rows * e.shape.group_in, e.shape.tiling.columns(windows), kBF16)
+              : blocked(windows, c.in_padded(), c.upsample ? 2 * src.length : src.length, kBF16);
+      e.rounded = dnnl::memory(desc, cpu_engine(), plan->rounded.get_data_handle());
+    }
   }
   slot = std::move(plan);
   return *slot;
@@ -481,6 +508,11 @@ void ConvProgram::run_steps(Plan& p) {
         upsample(src.data, n * src.channels / kLanes, src.length, static_cast<float*>(e.upsampled.get_data_handle()));
         source = e.upsampled;
       }
+      if (bfloat16_) {
+        to_bfloat16(static_cast<const float*>(source.get_data_handle()), e.rounded_count,
+                    static_cast<std::uint16_t*>(e.rounded.get_data_handle()));
+        source = e.rounded;
+      }
       e.primitive.execute(p.stream, {{DNNL_ARG_SRC, source}, {DNNL_ARG_WEIGHTS, e.weights}, {DNNL_ARG_BIAS, e.bias},
                                      {DNNL_ARG_DST, dst.memory}});
       p.stream.wait();
@@ -502,6 +534,10 @@ void ConvProgram::run_steps(Plan& p) {
                                           tiling, columns, u);
     });
     dnnl::memory u_view(blocked(1, e.shape.rows * e.shape.group_in, columns), cpu_engine(), u);
+    if (bfloat16_) {
+      to_bfloat16(u, e.rounded_count, static_cast<std::uint16_t*>(e.rounded.get_data_handle()));
+      u_view = e.rounded;
+    }
     dnnl::memory m_view(blocked(1, e.shape.rows * c.out_padded(), columns), cpu_engine(), m);
     e.primitive.execute(p.stream, {{DNNL_ARG_SRC, u_view}, {DNNL_ARG_WEIGHTS, e.weights}, {DNNL_ARG_DST, m_view}});
     p.stream.wait();

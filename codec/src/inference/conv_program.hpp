@@ -4,6 +4,9 @@
 // and stride-1 kernel-3 convolutions with enough frames per phase run as Winograd F(4,3)
 // (winograd.hpp: half the multiply-adds). Windows run in chunks that keep a chunk's activations in
 // the processor's caches. The same function as the layers up to float32 round-off (tested).
+// Compiled for bfloat16, every convolution (a Winograd scheme's products included) reads its input
+// rounded to bfloat16 with bfloat16 weights (oneDNN's AVX512_BF16 kernels) and sums in float32;
+// the activations between layers, biases, ReLUs and residual sums stay float32.
 #pragma once
 
 #include <torch/torch.h>
@@ -20,7 +23,10 @@ class ConvProgram {
  public:
   /// Compiles `layers` for input of `input_channels` channels; nullptr when a layer is one the
   /// program does not know (another module, padding mode or stride pattern): use the layers.
-  static std::unique_ptr<ConvProgram> compile(const torch::nn::Sequential& layers, int input_channels);
+  /// With `bfloat16`, the convolutions run in bfloat16 (see above; only on processors with bfloat16
+  /// instructions: run() throws where oneDNN has no such kernel).
+  static std::unique_ptr<ConvProgram> compile(const torch::nn::Sequential& layers, int input_channels,
+                                              bool bfloat16 = false);
   ~ConvProgram();
 
   /// Whether `layers` (those compiled) still hold the weights the program was compiled from.
@@ -57,6 +63,7 @@ class ConvProgram {
 
   std::vector<Convolution> convolutions_;
   std::vector<Step> steps_;
+  bool bfloat16_ = false;
   int input_channels_ = 0;
   int output_channels_ = 0;
   int value_count_ = 1;  // value 0 is the input

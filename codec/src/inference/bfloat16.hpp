@@ -1,0 +1,12 @@
+// float32 -> bfloat16 conversion of activations for the bf16 convolution program: round to nearest
+// even, 16 values per AVX512_BF16 instruction (the program only runs in bf16 on such processors).
+#pragma once
+
+#include <cstdint>
+
+namespace bvhtok::codec {
+
+/// out[i] = bfloat16(in[i]) for i < count (round to nearest even; NaN stays NaN), on the compute threads.
+void to_bfloat16(const float* in, std::int64_t count, std::uint16_t* out);
+
+}  // namespace bvhtok::codec
