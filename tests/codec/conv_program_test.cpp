@@ -1,8 +1,14 @@
 // The compiled inference pass of the codec's convolution stacks (conv_program.hpp, winograd.hpp)
 // against libtorch running the same layers.
-#include <doctest/doctest.h>
 #include <torch/torch.h>
+#undef CHECK  // libtorch's (glog's) CHECK: doctest's below
 
+#include <doctest/doctest.h>
+
+#include <cstring>
+#include <limits>
+
+#include "inference/bfloat16.hpp"
 #include "inference/conv_program.hpp"
 #include "networks.hpp"
 #include "inference/winograd.hpp"
@@ -146,4 +152,58 @@ TEST_CASE("a compiled program notices changed weights") {
   CHECK_FALSE(program->current(layers));
   torch::nn::Sequential other(conv(8, 16, 3, 1, 1, 1), codec::ResidualBlock(16, 1));
   CHECK_FALSE(ConvProgram::compile(other, 8)->current(layers));
+}
+
+TEST_CASE("to_bfloat16 rounds as libtorch does (to nearest even, ties, infinities, NaN, any length), subnormals to zero") {
+  torch::manual_seed(17);
+  torch::Tensor x = torch::randn({100003}) * torch::pow(10.0, torch::randint(-40, 39, {100003}).to(torch::kFloat));
+  float* v = x.data_ptr<float>();
+  const float specials[] = {0.f, -0.f, 1.f + 1.f / 256, 1.f + 3.f / 256, 1.f + 1.f / 512, 1.f + 3.f / 512,  // exact ties
+                            std::numeric_limits<float>::infinity(), -std::numeric_limits<float>::infinity(),
+                            std::numeric_limits<float>::denorm_min(), 3.3895e38f /* rounds up to infinity */};
+  std::copy(std::begin(specials), std::end(specials), v + 40);  // inside the vector part
+  std::copy(std::begin(specials), std::end(specials), v + x.numel() - 10);  // in the scalar tail
+  std::vector<std::uint16_t> out(static_cast<std::size_t>(x.numel()));
+  codec::to_bfloat16(v, x.numel(), out.data());
+  // libtorch rounds subnormal floats; AVX512_BF16 (and so to_bfloat16 everywhere) makes them zero of their sign.
+  const torch::Tensor expected = torch::where(x.abs() < std::numeric_limits<float>::min(), x * 0, x).to(torch::kBFloat16);
+  CHECK((x.abs() < std::numeric_limits<float>::min()).logical_and(x != 0).sum().item<std::int64_t>() > 100);
+  const auto* reference = static_cast<const std::uint16_t*>(expected.data_ptr());
+  std::size_t differ = 0, first = 0;
+  for (std::size_t i = 0; i < out.size(); ++i)
+    if (out[i] != reference[i] && differ++ == 0) first = i;
+  CAPTURE(first);
+  CAPTURE(v[first]);
+  CAPTURE(out[first]);
+  CAPTURE(reference[first]);
+  CHECK(differ == 0);
+  v[7] = std::numeric_limits<float>::quiet_NaN();
+  codec::to_bfloat16(v, 31, out.data());  // all in the scalar tail
+  CHECK((out[7] & 0x7f80) == 0x7f80);
+  CHECK((out[7] & 0x7f) != 0);  // still a NaN
+}
+
+TEST_CASE("the encoder and decoder compiled for bfloat16: float32's result to bfloat16's precision, across chunks") {
+  torch::manual_seed(19);
+  codec::NetworkConfig config;
+  config.width = 64;
+  config.code_dim = 32;
+  codec::Encoder encoder(config, 108);
+  codec::Decoder decoder(config, 108);
+  encoder->eval();
+  decoder->eval();
+  torch::NoGradGuard no_grad;
+  for (std::int64_t n : {std::int64_t{1}, std::int64_t{257}}) {
+    CAPTURE(n);
+    for (auto [layers, x] : {std::pair{encoder->layers, torch::randn({n, 108, 64})}, std::pair{decoder->layers, torch::randn({n, 32, 16})}}) {
+      std::unique_ptr<ConvProgram> program = ConvProgram::compile(layers, static_cast<int>(x.size(1)), true);
+      REQUIRE(program);
+      const torch::Tensor expected = layers->forward(x), got = program->run(x);
+      const double error = relative_error(got, expected);
+      MESSAGE("relative error " << error);
+      CHECK(error < 3e-2);   // bfloat16 keeps 8 significant bits (0.4 %) of each convolution's inputs (measured 0.9-1.2 %)
+      CHECK(error > 1e-5);   // and it did round them (float32 programs agree to 2e-5)
+      CHECK(program->winograd_convolutions() > 0);
+    }
+  }
 }
