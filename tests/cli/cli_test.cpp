@@ -929,6 +929,26 @@ TEST_CASE("every built-in codec end to end: codec train, prior train over its to
     REQUIRE(audio.ok());
     CHECK(std::abs(bvh->frames * bvh->frame_time - audio->duration()) < 0.1);
   }
+  // generate --precision bf16 decodes with every part's codec in bfloat16 (refused without the instructions).
+  const std::string parts_generate = "generate --codec " + dir.file("parts.model") + " --prior " + dir.file("parts.prior") +
+                                     " --audio " + wav + " --seed 3 --precision bf16 -o " + dir.file("parts_bf16.bvh");
+  const Run no_bf16 = run_with("BVHTOK_CPU_BF16=0", parts_generate);
+  CHECK(no_bf16.code == 1);
+  CHECK(contains(no_bf16.output, "decode: precision bf16 needs a processor with bfloat16 instructions"));
+  CHECK(!fs::exists(dir.file("parts_bf16.bvh")));
+  if (cpu_has_bf16()) {
+    const Run bf16 = run(parts_generate);
+    REQUIRE_MESSAGE(bf16.code == 0, bf16.output);
+    Expected<Bvh> a = read_bvh(dir.file("parts.bvh")), b = read_bvh(dir.file("parts_bf16.bvh"));
+    REQUIRE(a.ok());
+    REQUIRE(b.ok());
+    CHECK(a->frames == b->frames);
+    CHECK(a->values != b->values);  // decoded in bfloat16: not bit-identical, but close (degrees and cm)
+    double largest = 0;
+    for (std::size_t i = 0; i < a->values.size() && i < b->values.size(); ++i)
+      largest = std::max(largest, std::abs(a->values[i] - b->values[i]));
+    CHECK(largest < 5);
+  }
   // The prior's other ways of predicting several streams, on the body parts.
   for (const std::string mode : {"parallel", "interleaved"}) {
     CAPTURE(mode);
