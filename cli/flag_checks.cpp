@@ -66,8 +66,8 @@ void add_precision_flag(CLI::App* command, std::string& precision, const std::st
   command->add_option("--precision", precision,
                       "fp32 or bf16: the arithmetic of " + what +
                           ". bf16 (bfloat16 convolutions with float32 sums; weights and codebook statistics stay float32) "
-                          "needs a processor with AVX512_BF16 or AMX and is refused elsewhere. Default: the model's config "
-                          "(fp32 unless it was trained in bf16)")
+                          "needs a processor with AVX512_BF16 or AMX and is refused elsewhere. Default: the config's precision "
+                          "(a model's or prior's own: fp32 unless it was trained in bf16)")
       ->check(CLI::IsMember({"fp32", "bf16"}));
 }
 

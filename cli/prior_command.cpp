@@ -11,7 +11,7 @@ namespace bvhtok::cli {
 namespace {
 
 struct PriorTrainFlags {
-  std::string dataset, codec, prior = "gpt", word_vectors, cache;
+  std::string dataset, codec, prior = "gpt", word_vectors, cache, precision;
   TrainingFlags training;
 };
 
@@ -45,6 +45,7 @@ int run_prior_train(const PriorTrainFlags& flags) {
   request.prior = flags.prior;
   request.word_vectors = flags.word_vectors;
   request.cache_dir = flags.cache;
+  request.precision = precision_flag(flags.precision);
   return run_training_command<PriorFile, PriorTrainRequest>(
       flags.training, request, {flags.codec, flags.word_vectors}, "prior config",
       [&](const PriorTrainRequest& r, bool lead) {
@@ -91,6 +92,7 @@ void add_prior_commands(CLI::App& app, Runner& run) {
                                                       "(data-spec/word-vectors.md)")->check(kInputFile);
   t->add_option("--cache", train->cache, "Directory for the tokenized dataset (default DATASET/cache)");
   add_training_flags(t, train->training, "Prior file", "The prior's YAML config", 2000);
+  add_precision_flag(t, train->precision, "training (sampling in generate is float32)");
   t->callback([&run, train] { run = [train] { return run_prior_train(*train); }; });
 }
 

@@ -311,6 +311,8 @@ Expected<PriorFile> train_prior_model(const PriorTrainRequest& request,
     prior = entry->create(request.config_yaml, shape);
   }
   if (!prior) return prior.error();
+  if (request.precision)
+    if (Status s = (*prior)->set_precision(*request.precision); !s) return s.error();
   file.prior_config = (*prior)->config_yaml();
   file.shape = (*prior)->shape();
 

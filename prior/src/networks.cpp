@@ -78,7 +78,7 @@ torch::Tensor SelfAttentionImpl::forward(const torch::Tensor& x, const torch::Te
   }
   torch::Tensor scores = torch::matmul(q, k.transpose(-2, -1)) * (1.0 / std::sqrt(static_cast<double>(head)));  // (N, h, L, L')
   if (mask.defined()) scores = scores + mask;
-  const torch::Tensor weights = attention_dropout(torch::softmax(scores, -1));                    // (N, h, L, L')
+  const torch::Tensor weights = attention_dropout(torch::softmax(scores, -1, torch::kFloat));     // (N, h, L, L'), float32 under autocast too
   const torch::Tensor y = torch::matmul(weights, v).transpose(1, 2).reshape({n, length, width});  // (N, L, width)
   return output_dropout(projection(y));                                                          // (N, L, width)
 }
@@ -148,7 +148,7 @@ torch::Tensor GptImpl::start(const torch::Tensor& condition, const torch::Tensor
 
 torch::Tensor GptImpl::run(const torch::Tensor& condition, const torch::Tensor& inputs, KeyValueCache* cache) {
   TORCH_CHECK(codebooks.size() == 1, "GptImpl::forward is the one-stream pass; this decoder has ", codebooks.size(), " streams");
-  return head(hidden(condition, token_embedding(inputs), cache));  // (N, n, |V|)
+  return head(hidden(condition, token_embedding(inputs), cache)).to(torch::kFloat);  // (N, n, |V|); float32 under autocast too
 }
 
 torch::Tensor GptImpl::step(const torch::Tensor& token, std::int64_t index, KeyValueCache& cache) {
@@ -189,8 +189,8 @@ torch::Tensor GptImpl::step_hidden(const torch::Tensor& embedded, std::int64_t i
 }
 
 torch::Tensor GptImpl::stream_logits(const torch::Tensor& h, std::size_t stream, const torch::Tensor& depth) {
-  if (stream == 0) return head(h);  // (..., codebooks[0])
-  return stream_heads[stream - 1]->as<torch::nn::LinearImpl>()->forward(depth.defined() ? h + depth : h);  // (..., codebooks[s])
+  if (stream == 0) return head(h).to(torch::kFloat);  // (..., codebooks[0]); float32 under autocast too
+  return stream_heads[stream - 1]->as<torch::nn::LinearImpl>()->forward(depth.defined() ? h + depth : h).to(torch::kFloat);  // (..., codebooks[s])
 }
 
 torch::Tensor GptImpl::depth_embedding(std::size_t stream, const torch::Tensor& tokens) {

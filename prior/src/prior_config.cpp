@@ -70,7 +70,8 @@ Status validate(const PriorConfig& c, const PriorShape& shape) {
         check(t.warmup_steps >= 0, "training.warmup_steps must be >= 0"),
         check(t.gradient_clip >= 0, "training.gradient_clip must be >= 0"),
         check(t.token_corruption >= 0 && t.token_corruption < 1, "training.token_corruption must be in [0, 1)"),
-        check(t.validate_every >= 1, "training.validate_every must be >= 1")})
+        check(t.validate_every >= 1, "training.validate_every must be >= 1"),
+        check(t.precision == "fp32" || t.precision == "bf16", "training.precision must be fp32 or bf16")})
     if (!s) return s;
   return {};
 }
@@ -96,7 +97,7 @@ Expected<PriorConfig> parse_prior_config(const std::string& yaml, const PriorSha
            {"training", {{"batch_size", into(t.batch_size)}, {"learning_rate", into(t.learning_rate)}, {"beta1", into(t.beta1)},
                          {"beta2", into(t.beta2)}, {"weight_decay", into(t.weight_decay)}, {"warmup_steps", into(t.warmup_steps)},
                          {"gradient_clip", into(t.gradient_clip)}, {"token_corruption", into(t.token_corruption)},
-                         {"validate_every", into(t.validate_every)}}}});
+                         {"validate_every", into(t.validate_every)}, {"precision", into(t.precision)}}}});
       !s)
     return s.error();
   if (shape.word_vector_size > 4096)  // the word vectors' size, not the config's: say so
@@ -124,7 +125,8 @@ std::string prior_config_yaml(const PriorConfig& c) {
       << "training:\n  batch_size: " << t.batch_size << "\n  learning_rate: " << number(t.learning_rate)
       << "\n  beta1: " << number(t.beta1) << "\n  beta2: " << number(t.beta2) << "\n  weight_decay: " << number(t.weight_decay)
       << "\n  warmup_steps: " << t.warmup_steps << "\n  gradient_clip: " << number(t.gradient_clip)
-      << "\n  token_corruption: " << number(t.token_corruption) << "\n  validate_every: " << t.validate_every << "\n";
+      << "\n  token_corruption: " << number(t.token_corruption) << "\n  validate_every: " << t.validate_every
+      << "\n  precision: " << t.precision << "\n";
   return out.str();
 }
 

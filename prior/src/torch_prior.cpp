@@ -1,5 +1,6 @@
 #include "torch_prior.hpp"
 
+#include "bvhtok/torch_support/mixed_precision.hpp"
 #include "bvhtok/torch_support/torch_support.hpp"
 #include "bvhtok/torch_support/training_loop.hpp"
 
@@ -183,7 +184,10 @@ double TorchPrior::train_step(const Batch& b, torch_support::Collective& ranks) 
   torch::Tensor loss = torch::zeros({});
   if (!b.positions.empty()) {  // a rank may hold none of a batch's windows: it adds nothing
     // The mean over the whole batch's tokens (this rank's share of it): the ranks' gradients add up.
-    loss = net_->forward(b.audio, b.word_ids, b.tokens, inputs, static_cast<double>(batch * k)).loss;
+    {
+      torch_support::MixedPrecision mixed(training_precision());  // the backward pass follows the forward's types
+      loss = net_->forward(b.audio, b.word_ids, b.tokens, inputs, static_cast<double>(batch * k)).loss;
+    }
     loss.backward();
   }
   torch_support::sum_gradients(ranks, *net_);
@@ -198,6 +202,7 @@ double TorchPrior::train_step(const Batch& b, torch_support::Collective& ranks) 
 Status TorchPrior::train(const PriorTrainingData& data, const TrainOptions& options,
                          const std::function<void(const PriorTrainProgress&)>& progress) {
   if (Status s = check_windows(data.train, shape_, true, "training windows"); !s) return s;
+  if (Status s = torch_support::check_precision(training_precision(), "prior train"); !s) return s;
   if ((data.train_total >= 0 ? data.train_total : data.train.audio.shape[0]) == 0) return general_error("no training windows");
   const bool validate = data.validation.audio.shape.size() == 2 &&
                         (data.validation_total >= 0 ? data.validation_total : data.validation.audio.shape[0]) > 0;
@@ -356,6 +361,15 @@ torch::Tensor TorchPrior::sample_interleaved(const torch::Tensor& prefix, const 
     if (i + 1 < k_tokens) logits = gpt->step(token, i + 1, cache);  // (rows, vocabulary)
   }
   return net_->deinterleave(sequence.slice(1, 1));  // (rows, K) long
+}
+
+Status TorchPrior::set_precision(Precision precision) {
+  config_.training.precision = precision_name(precision);
+  return {};
+}
+
+Precision TorchPrior::training_precision() const {
+  return config_.training.precision == "bf16" ? Precision::BFloat16 : Precision::Float32;
 }
 
 Status TorchPrior::save(std::ostream& out) const {

@@ -30,6 +30,8 @@ class TorchPrior final : public Prior {
                const std::function<void(const PriorTrainProgress&)>& progress) override;
   Expected<PriorSample> sample(const PriorWindows& condition, const PriorSampleOptions& options) const override;
   Expected<PriorScore> evaluate(const PriorWindows& windows) const override;
+  /// Sets training.precision: bf16 trains in mixed precision.
+  Status set_precision(Precision precision) override;
   Status save(std::ostream& out) const override;
   Status load(std::istream& in) override;
   Status save_training_state(std::ostream& out) const override;
@@ -37,6 +39,7 @@ class TorchPrior final : public Prior {
   long trained_steps() const override { return run_.step; }
 
  private:
+  Precision training_precision() const;  // config_.training.precision
   struct Batch {
     torch::Tensor audio, word_ids, tokens;  // float (N, S), long (N, T), long (N, K)
     std::vector<std::int64_t> positions;    // in training: each row's place in the whole batch

@@ -20,6 +20,7 @@
 #include "bvhtok/prior/prior_config.hpp"
 #include "bvhtok/prior/priors.hpp"
 #include "networks.hpp"  // prior/src: the key-value cache is checked against the full pass
+#include "bvhtok/base/cpu_features.hpp"
 #include "bvhtok/base/files.hpp"
 #include "bvhtok/base/limits.hpp"
 #include "bvhtok/skeleton/bvh_writer.hpp"
@@ -535,4 +536,57 @@ TEST_CASE("GptPrior::forward: condition encoders -> GPT-2 over [BOS, t_0 .. t_K-
   // Normalised by another count (the whole batch of a data-parallel step): the same sum over that count.
   CHECK(net->forward(audio, words, tokens, {}, 2.0 * out.logits.size(0) * out.logits.size(1)).loss.item<double>() ==
         doctest::Approx(mean / 2).epsilon(1e-5));
+}
+
+TEST_CASE("prior training in bf16: the same learning as float32 within 0.1 nats, float32 weights; refused without the instructions") {
+  const PriorShape shape = tiny_shape();
+  const Windows data = make_windows(8, shape, 3);
+  const PriorTrainingData training{data.view(shape), data.view(shape), {}, {}};
+  TrainOptions options;
+  options.steps = 150;
+  options.seed = 2;
+  options.threads = 1;
+  Expected<prior::PriorConfig> parsed = prior::parse_prior_config("training: {precision: bf16}\n", shape);
+  REQUIRE(parsed.ok());
+  CHECK(prior::prior_config_yaml(*parsed).find("  precision: bf16\n") != std::string::npos);
+  Expected<prior::PriorConfig> bad = prior::parse_prior_config("training: {precision: half}\n", shape);
+  REQUIRE_FALSE(bad.ok());
+  CHECK(bad.error().message.find("training.precision must be fp32 or bf16") != std::string::npos);
+  {
+    ::setenv("BVHTOK_CPU_BF16", "0", 1);  // as a processor without bfloat16 instructions answers
+    auto refused = make_prior();
+    REQUIRE(refused->set_precision(Precision::BFloat16).ok());
+    const Status s = refused->train(training, options, {});
+    ::unsetenv("BVHTOK_CPU_BF16");
+    REQUIRE_FALSE(s.ok());
+    CHECK(s.error().message.find("prior train: precision bf16 needs a processor with bfloat16 instructions") != std::string::npos);
+    CHECK(refused->trained_steps() == 0);
+  }
+  if (!cpu_has_bf16()) return;  // this processor lacks them: refused above, nothing more to run
+  std::vector<double> curve[2];  // validation NLL every 20 steps
+  std::string states[2];
+  for (int bf16 = 0; bf16 < 2; ++bf16) {
+    auto prior = make_prior();
+    if (bf16) REQUIRE(prior->set_precision(Precision::BFloat16).ok());
+    CHECK((prior->config_yaml().find("precision: bf16") != std::string::npos) == (bf16 == 1));
+    REQUIRE(prior->train(training, options, [&](const PriorTrainProgress& p) {
+                    if (p.validation_nll >= 0) curve[bf16].push_back(p.validation_nll);
+                  }).ok());
+    std::ostringstream out;
+    REQUIRE(prior->save(out).ok());
+    states[bf16] = out.str();
+  }
+  REQUIRE(curve[0].size() == curve[1].size());
+  REQUIRE(curve[0].size() >= 7);
+  double largest = 0;
+  for (std::size_t i = 0; i < curve[0].size(); ++i) {
+    MESSAGE("step " << 20 * (i + 1) << ": validation NLL fp32 " << curve[0][i] << ", bf16 " << curve[1][i]);
+    largest = std::max(largest, std::abs(curve[1][i] - curve[0][i]));
+  }
+  CHECK(curve[0][0] > 1.0);        // steps 20 to 60: still learning, where a difference would show
+  CHECK(curve[0][2] > 0.05);
+  CHECK(curve[0].back() < 0.3);    // and both learn the windows
+  CHECK(largest < 0.1);            // the same curve within 0.1 nats at every measurement (measured: 0.041)
+  CHECK(states[1].size() == states[0].size());  // float32 weights (bfloat16 ones would halve the state)
+  CHECK(states[1] != states[0]);                // and it did compute in bfloat16
 }

@@ -4,6 +4,7 @@
 
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "bvhtok/plugins/prior.hpp"
@@ -18,6 +19,9 @@ inline namespace pipeline {
 struct PriorTrainRequest : TrainRequest {
   std::string codec_model;   ///< the codec model file whose tokens the prior learns
   std::string prior = "gpt"; ///< registered prior name
+  /// --precision: the prior trains in this (Prior::set_precision) instead of its config's; the
+  /// prior file records it. A resumed run may change it.
+  std::optional<Precision> precision;
   std::string word_vectors;  ///< optional .vec file initialising the word embeddings
   /// Where tokenized datasets are cached (one .npy per codec and dataset content); empty: DATASET/cache.
   /// An unwritable cache is a note, not an error.

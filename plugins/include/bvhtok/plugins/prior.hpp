@@ -18,6 +18,7 @@
 
 #include "bvhtok/plugins/tensor.hpp"
 #include "bvhtok/plugins/token_streams.hpp"
+#include "bvhtok/plugins/precision.hpp"
 #include "bvhtok/plugins/training.hpp"
 #include "bvhtok/base/error.hpp"
 
@@ -105,6 +106,13 @@ class Prior {
   /// The tokens of each window, drawn autoregressively (condition.tokens is not read).
   virtual Expected<PriorSample> sample(const PriorWindows& condition, const PriorSampleOptions& options) const = 0;
   virtual Expected<PriorScore> evaluate(const PriorWindows& windows) const = 0;
+  /// The arithmetic of train() from now on (prior train --precision; without it the prior's own
+  /// default, `training.precision` of the built-in gpt's config); config_yaml() then records it.
+  /// Sampling and evaluation stay float32. The default accepts fp32 and refuses bf16.
+  virtual Status set_precision(Precision precision) {
+    if (precision == Precision::Float32) return {};
+    return general_error("prior '" + name() + "' trains in float32 only (precision bf16 is not available for it)");
+  }
 
   /// The learned state (weights), written by the prior file (data-spec/prior.md).
   virtual Status save(std::ostream& out) const = 0;

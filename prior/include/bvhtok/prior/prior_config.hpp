@@ -64,6 +64,10 @@ struct PriorTrainingConfig {
   /// prior to continue sensibly after its own mistakes. Targets are never corrupted.
   double token_corruption = 0.1;
   long validate_every = 100;      ///< steps between validation measurements
+  /// fp32, or bf16: mixed precision training (the linear layers and attention products in
+  /// bfloat16 with float32 sums; weights, Adam's moments, layer norms, softmax and the loss in
+  /// float32). Sampling and validation are float32 either way.
+  std::string precision = "fp32";
 };
 
 struct PriorConfig {
