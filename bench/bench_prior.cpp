@@ -35,6 +35,7 @@
 #include <vector>
 
 #include "bench_support.hpp"
+#include "bvhtok/base/cpu_features.hpp"
 #include "bvhtok/audio/audio.hpp"
 #include "bvhtok/codec/codecs.hpp"
 #include "bvhtok/metrics/metrics.hpp"
@@ -108,9 +109,11 @@ struct StepTiming : Timing {
 };
 
 // The default prior's steps: 2 untimed warm-up steps, then `steps` timed ones of the same run.
-StepTiming cpp_step(const Options& o) {
+// `precision`: training.precision (fp32 or bf16).
+StepTiming cpp_step(const Options& o, const std::string& precision = "fp32") {
   const bvhtok::PriorShape shape = part_one_shape();
-  std::unique_ptr<bvhtok::Prior> prior = value_or_die(bvhtok::prior::create_prior("gpt", "", shape));
+  std::unique_ptr<bvhtok::Prior> prior =
+      value_or_die(bvhtok::prior::create_prior("gpt", "training: {precision: " + precision + "}\n", shape));
   Rng rng(1);
   std::vector<float> audio(static_cast<std::size_t>(kWindows) * kSamples);
   for (float& x : audio) x = static_cast<float>(rng.uniform(-1, 1));
@@ -548,6 +551,13 @@ int run(int argc, char** argv) {
     report.add({"train_steps_s_heap", "  bvhtok, freed memory kept in the heap", 1 / cpp_heap.seconds, "steps/s"}, &cpp_heap);
     report.add({"train_time_ratio_heap", "  time per step, both so: bvhtok / PyTorch", cpp_heap.seconds / heap.seconds, "x"});
     report.add({"train_cpu_ratio_heap", "  CPU time per step, both so", cpp_heap.cpu / heap.cpu, "x"});
+    if (bvhtok::cpu_has_bf16()) {  // mixed precision against float32 of the same settings (issue 20: 1.6x)
+      const StepTiming bf16 = cpp_step(o, "bf16");
+      report.add({"train_steps_s_bf16", "  bvhtok bf16 (training.precision), heap kept", 1 / bf16.seconds, "steps/s"}, &bf16);
+      report.add({"train_bf16_speedup", "  bf16 speed / fp32's", cpp_heap.seconds / bf16.seconds, "x", Goal::AtLeast, 1.6});
+    } else {
+      report.fact("bf16", "not measured: this processor has no bfloat16 instructions");
+    }
   }
 
   if (o.runs('2')) {

@@ -1,4 +1,5 @@
 quantizer: vq
+precision: bf16
 network:
   width: 96
   code_dim: 64

@@ -18,6 +18,7 @@ transformer:
   frames_per_condition: 4
   streams: interleaved
 training:
+  precision: bf16
   batch_size: 32
   learning_rate: 0.0003
   beta1: 0.9
