@@ -11,7 +11,9 @@
 // |V| = 128 inside; its steps are per part, so it trains 3 x --steps) (--codecs vqvae,rvq,fsq,parts), and
 // parts-together (the same, its parts trained at once, each on threads / 3 compute threads).
 // Besides all joints, the arm joints' errors (clavicle to hand) are reported alone.
-// Usage: bench_codec_quality [--steps 2200] [--codecs vqvae,rvq,fsq] [--config YAML] CLIP.bvh [CLIP.bvh ...]
+// Usage: bench_codec_quality [--steps 2200] [--codecs vqvae,rvq,fsq] [--config YAML] [--seed N] [--threads N]
+//                            [--precision fp32|bf16] CLIP.bvh [CLIP.bvh ...]
+// (--precision bf16: mixed precision, issue 20: held-out error within 3 % of fp32's; --seed shows the spread of runs)
 //   (--config replaces every listed codec's config, e.g. --config 'vq: {codebook_size: 4096}')
 //   (the closing notes' figures use the three Trinity-skeleton clips of the team's test data:
 //    rand_21.bvh, sampled_3_temp100_0k_2.bvh, gen_motion.bvh)
@@ -92,12 +94,17 @@ int main(int argc, char** argv) {
     execv("/proc/self/exe", argv);
   }
   long steps = 2200;
+  unsigned seed = 0, threads = std::max(1u, std::thread::hardware_concurrency());
+  std::string precision = "fp32";  // --precision: every codec's (set_precision), fp32 or bf16
   std::string config_override;  // --config YAML: replaces every codec's config (for experiments)
   std::vector<std::string> codecs = {"vqvae", "rvq", "fsq"}, clips;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--steps" && i + 1 < argc) steps = std::atol(argv[++i]);
     else if (a == "--config" && i + 1 < argc) config_override = argv[++i];
+    else if (a == "--seed" && i + 1 < argc) seed = static_cast<unsigned>(std::atol(argv[++i]));
+    else if (a == "--threads" && i + 1 < argc) threads = static_cast<unsigned>(std::max(1L, std::atol(argv[++i])));
+    else if (a == "--precision" && i + 1 < argc) precision = argv[++i];
     else if (a == "--codecs" && i + 1 < argc) {
       codecs.clear();
       std::stringstream list(argv[++i]);
@@ -105,7 +112,8 @@ int main(int argc, char** argv) {
     } else clips.push_back(a);
   }
   if (clips.empty() || steps < 1) {
-    std::fprintf(stderr, "usage: bench_codec_quality [--steps 2200] [--codecs vqvae,rvq,fsq] [--config YAML] CLIP.bvh [CLIP.bvh ...]\n");
+    std::fprintf(stderr, "usage: bench_codec_quality [--steps 2200] [--codecs vqvae,rvq,fsq] [--config YAML] [--seed N] [--threads N]\n"
+                         "                           [--precision fp32|bf16] CLIP.bvh [CLIP.bvh ...]\n");
     return 2;
   }
   bvhtok::DatasetOptions options;
@@ -113,7 +121,8 @@ int main(int argc, char** argv) {
   bvhtok::Expected<bvhtok::DatasetWindows> w = bvhtok::windows_from_clips(clips, options, bvhtok::TimeSplit{});
   if (!w) die(w.error().to_string());
   if (w->validation_count == 0) die("no clip is long enough for a held-out window (its last 20 % must hold 64 frames)");
-  const unsigned threads = std::max(1u, std::thread::hardware_concurrency());
+  const bvhtok::Expected<bvhtok::Precision> arithmetic = bvhtok::parse_precision(precision);
+  if (!arithmetic) die(arithmetic.error().message);
 
   Report report;
   report.fact("cpu", cpu_name());
@@ -122,6 +131,8 @@ int main(int argc, char** argv) {
   report.fact("windows", std::to_string(w->train_count) + " train (every 4 frames of each clip's first 80 %), " +
                              std::to_string(w->validation_count) + " held out (every 10 frames of its last 20 %)");
   report.fact("steps", std::to_string(steps));
+  report.fact("seed", std::to_string(seed));
+  report.fact("precision", precision);
   double reference_seconds_per_step = 0;
   for (const std::string& name : codecs) {
     bvhtok::CodecShape shape{w->frames, w->features, w->joints, {}};
@@ -131,9 +142,11 @@ int main(int argc, char** argv) {
     bvhtok::Expected<std::unique_ptr<bvhtok::Codec>> made = bvhtok::codec::create_codec(codec_of(name), config_override.empty() ? config_of(name) : config_override, shape);
     if (!made) die(made.error().to_string());
     bvhtok::Codec& codec = **made;
+    if (bvhtok::Status s = codec.set_precision(*arithmetic); !s) die(s.error().to_string());
     bvhtok::TrainOptions train;
     train.threads = threads;
     train.steps = steps;
+    train.seed = seed;
     const double start = now_seconds();
     if (bvhtok::Status s = codec.train({view_of(w->train, w->train_count, w->frames, w->features),
                                         view_of(w->validation, w->validation_count, w->frames, w->features)},

@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "bvhtok/base/files.hpp"
+#include "bvhtok/base/large_buffer.hpp"
 #include "bvhtok/base/limits.hpp"
 
 namespace bvhtok {
@@ -88,6 +89,7 @@ Expected<std::vector<float>> read_mono(SNDFILE* file, const SF_INFO& info, const
   // 48 kHz: a 258-byte FLAC header may announce half a billion frames; longer audio grows as read.
   constexpr sf_count_t kMaxReserve = 10 * 60 * 48000;
   if (info.frames > 0) mono.reserve(static_cast<std::size_t>(std::min(info.frames, kMaxReserve)));
+  advise_huge_pages(mono.data(), mono.capacity() * sizeof(float));  // ten minutes at 48 kHz: 55 faults, not 28,000
   sf_count_t total = 0;
   while (total < info.frames) {
     const sf_count_t want = std::min(kReadChunkFrames, info.frames - total);
@@ -172,7 +174,10 @@ std::vector<float> resample_audio(const std::vector<float>& samples, int from_ra
     throw std::invalid_argument("resample_audio: sample rates must be positive, got " + std::to_string(from_rate) +
                                 " -> " + std::to_string(to_rate));
   if (from_rate == to_rate) return samples;
-  std::vector<float> out(resampled_length(samples.size(), from_rate, to_rate), 0.0f);
+  std::vector<float> out;
+  out.reserve(resampled_length(samples.size(), from_rate, to_rate));
+  advise_huge_pages(out.data(), out.capacity() * sizeof(float));
+  out.resize(out.capacity(), 0.0f);
   if (samples.empty() || out.empty()) return out;
   // Streamed through one soxr object in chunks straight into the sized output: soxr_oneshot grows an
   // internal buffer step by step (thousands of mremap calls for ten minutes of audio).

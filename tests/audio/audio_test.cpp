@@ -2,6 +2,7 @@
 // libsoxr (length, accuracy, anti-aliasing), the real TTS clip in ../shared/data, errors, write_wav.
 #include <doctest/doctest.h>
 #include <sndfile.h>
+#include <sys/resource.h>
 
 #include <cmath>
 #include <cstdint>
@@ -417,4 +418,37 @@ TEST_CASE("write_wav is atomic and its errors name the path") {
   CHECK(file_size(dir.file("empty.wav")) == 44);
   CHECK(read_pcm16(dir.file("empty.wav")).empty());
   CHECK(read_audio(dir.file("empty.wav")).error().message == "no audio samples");
+}
+
+TEST_CASE("read_audio and resample_audio fill long recordings on huge pages where the kernel has them") {
+  std::ifstream setting("/sys/kernel/mm/transparent_hugepage/enabled");
+  std::string thp;
+  std::getline(setting, thp);
+  const bool huge = !thp.empty() && thp.find("[never]") == std::string::npos;
+  test::TempDir dir;
+  Audio minutes{48000, std::vector<float>(48000 * 120)};  // two minutes: 23 MB of float samples, 5,625 pages of 4 KiB
+  for (std::size_t i = 0; i < minutes.samples.size(); ++i) minutes.samples[i] = 0.5f * std::sin(0.01f * static_cast<float>(i));
+  REQUIRE(write_wav(dir.file("long.wav"), minutes).ok());
+  auto faults = [] {
+    rusage u{};
+    getrusage(RUSAGE_SELF, &u);
+    return u.ru_minflt;
+  };
+  long before = faults();
+  Expected<Audio> read = read_audio(dir.file("long.wav"));
+  const long read_faults = faults() - before;
+  REQUIRE(read.ok());
+  REQUIRE(read->samples.size() == minutes.samples.size());
+  CHECK(std::abs(read->samples[12345] - minutes.samples[12345]) < 1e-4);
+  before = faults();
+  const std::vector<float> resampled = resample_audio(read->samples, 48000, 44100);
+  const long resample_faults = faults() - before;
+  MESSAGE("page faults: read " << read_faults << ", resample " << resample_faults << " (4 KiB pages would be 5,625 and 5,168)");
+  CHECK(resampled.size() == 44100 * 120);
+  if (huge) {
+    CHECK(read_faults < 2000);
+    CHECK(resample_faults < 2000);
+  } else {
+    CHECK(read_faults > 5000);
+  }
 }

@@ -44,5 +44,11 @@ struct LargeAllocator {
 template <class T>
 using LargeVector = std::vector<T, LargeAllocator<T>>;
 
+/// Marks the whole 2 MiB pages inside [data, data + bytes) of memory this process owns (a big
+/// std::vector's reserved storage, say, before it is filled) for transparent huge pages, so that
+/// filling it costs one page fault per 2 MiB instead of one per 4 KiB. Advice only: nothing for
+/// less than two huge pages, nor where the kernel has no THP.
+void advise_huge_pages(void* data, std::size_t bytes);
+
 }  // namespace base
 }  // namespace bvhtok
