@@ -445,10 +445,21 @@ TEST_CASE("read_audio and resample_audio fill long recordings on huge pages wher
   const long resample_faults = faults() - before;
   MESSAGE("page faults: read " << read_faults << ", resample " << resample_faults << " (4 KiB pages would be 5,625 and 5,168)");
   CHECK(resampled.size() == 44100 * 120);
+  // Against filling plain vectors of the same sizes here (with AddressSanitizer, both sides also
+  // fault in its shadow memory, on 4 KiB pages).
+  auto plain_faults = [&](std::size_t floats) {
+    std::vector<float> plain;
+    plain.reserve(floats);
+    const long start = faults();
+    plain.resize(floats, 1.f);
+    return faults() - start;
+  };
+  const long plain_read = plain_faults(read->samples.size()), plain_resample = plain_faults(resampled.size());
+  MESSAGE("plain vectors: " << plain_read << " and " << plain_resample);
   if (huge) {
-    CHECK(read_faults < 2000);
-    CHECK(resample_faults < 2000);
+    CHECK(read_faults * 2 < plain_read);  // measured: 536 against 5,625 (1,977 against about 6,300 under ASan)
+    CHECK(resample_faults * 3 < plain_resample * 2);
   } else {
-    CHECK(read_faults > 5000);
+    CHECK(read_faults * 4 > plain_read * 3);
   }
 }

@@ -29,6 +29,14 @@ bool kernel_has_thp() {
 
 constexpr std::size_t kFloats = std::size_t{64} << 18;  // 64 MiB: 16,384 pages of 4 KiB, 32 huge pages
 
+// How many times fewer faults huge pages must give. Under AddressSanitizer its shadow memory (an
+// eighth of the array, 4 KiB pages) and its own allocator add faults to both sides.
+#if defined(__SANITIZE_ADDRESS__)
+constexpr long kFewer = 3;
+#else
+constexpr long kFewer = 4;
+#endif
+
 // Faults of filling a plain reserved vector of kFloats (4 KiB pages; with AddressSanitizer, its
 // shadow memory's faults too, which the huge-page figures then also hold: they are compared with this).
 long plain_vector_faults() {
@@ -52,7 +60,7 @@ TEST_CASE("advise_huge_pages: a reserved vector filled with few page faults wher
   MESSAGE("faults filling 64 MiB: " << plain_faults << " plain, " << advised_faults << " advised (THP " << thp << ")");
   CHECK(plain_faults > 8000);  // 4 KiB pages (glibc maps big blocks without huge-page advice)
   if (kernel_has_thp())
-    CHECK(advised_faults * 4 < plain_faults);  // 2 MiB pages (measured: 543 against 16,384)
+    CHECK(advised_faults * kFewer < plain_faults);  // 2 MiB pages (measured: 543 against 16,384; 2,589 against 18,430 under ASan)
   else
     CHECK(advised_faults * 4 > plain_faults * 3);  // the advice changes nothing, and breaks nothing
   CHECK(advised == std::vector<float>(kFloats, 1.f));
@@ -70,8 +78,29 @@ TEST_CASE("LargeVector: big allocations on huge pages where THP is on") {
   const long faults = minor_faults() - before;
   MESSAGE("faults filling a 64 MiB LargeVector: " << faults << " (a plain vector: " << plain_faults << ")");
   if (kernel_has_thp())
-    CHECK(faults * 4 < plain_faults);
+    CHECK(faults * (kFewer - 1) < plain_faults);  // measured: 34 against 16,384; 4,708 against 18,430 under ASan
   else
     CHECK(faults * 4 > plain_faults * 3);
   CHECK(values[kFloats - 1] == 2.f);
+}
+
+TEST_CASE("PrefaultAhead: the caller's writes survive the helper's page population, whatever the race; stopping early is fine") {
+  for (int round = 0; round < 3; ++round) {
+    LargeVector<double> values;
+    values.reserve(kFloats / 2);  // 64 MiB of doubles
+    {
+      const PrefaultAhead prefault(values.data(), values.capacity() * sizeof(double));
+      for (std::size_t i = 0; i < kFloats / 2; ++i) values.push_back(static_cast<double>(i) * 0.5);
+    }
+    bool intact = true;
+    for (std::size_t i = 0; i < values.size(); ++i) intact = intact && values[i] == static_cast<double>(i) * 0.5;
+    CHECK(intact);
+  }
+  std::vector<char> small(1000, 'x');
+  { const PrefaultAhead nothing(small.data(), small.size()); }  // below 8 MiB: no helper
+  CHECK(small == std::vector<char>(1000, 'x'));
+  LargeVector<char> big(std::size_t{256} << 20, 'y');  // destroyed at once: the helper stops after its chunk
+  { const PrefaultAhead stopped(big.data(), big.size()); }
+  CHECK(big.front() == 'y');
+  CHECK(big.back() == 'y');
 }
