@@ -4,7 +4,6 @@
 #include "bvhtok/base/files.hpp"
 #include "bvhtok/skeleton/bvh_reader.hpp"
 
-#include "bvhtok/base/large_buffer.hpp"
 #include "bvhtok/base/limits.hpp"
 #include "bvhtok/base/utf8.hpp"
 
@@ -275,8 +274,6 @@ Status Parser::parse_rows(long long frames_declared, std::size_t frames_pos) {
   // Never trust the header for the allocation: a value takes at least 2 bytes of text.
   const std::size_t bound = static_cast<std::size_t>(end - p) / 2 + 1;
   bvh_.values.reserve(std::min<std::size_t>(static_cast<std::size_t>(frames_declared) * channels, bound));
-  // The kernel zeroes the array's fresh pages on another core while the rows are parsed into it.
-  const PrefaultAhead prefault(bvh_.values.data(), bvh_.values.capacity() * sizeof(double));
   long long rows = 0;
   while (p < end) {
     while (p < end && is_row_space(*p)) ++p;

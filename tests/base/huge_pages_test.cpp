@@ -83,24 +83,3 @@ TEST_CASE("LargeVector: big allocations on huge pages where THP is on") {
     CHECK(faults * 4 > plain_faults * 3);
   CHECK(values[kFloats - 1] == 2.f);
 }
-
-TEST_CASE("PrefaultAhead: the caller's writes survive the helper's page population, whatever the race; stopping early is fine") {
-  for (int round = 0; round < 3; ++round) {
-    LargeVector<double> values;
-    values.reserve(kFloats / 2);  // 64 MiB of doubles
-    {
-      const PrefaultAhead prefault(values.data(), values.capacity() * sizeof(double));
-      for (std::size_t i = 0; i < kFloats / 2; ++i) values.push_back(static_cast<double>(i) * 0.5);
-    }
-    bool intact = true;
-    for (std::size_t i = 0; i < values.size(); ++i) intact = intact && values[i] == static_cast<double>(i) * 0.5;
-    CHECK(intact);
-  }
-  std::vector<char> small(1000, 'x');
-  { const PrefaultAhead nothing(small.data(), small.size()); }  // below 8 MiB: no helper
-  CHECK(small == std::vector<char>(1000, 'x'));
-  LargeVector<char> big(std::size_t{256} << 20, 'y');  // destroyed at once: the helper stops after its chunk
-  { const PrefaultAhead stopped(big.data(), big.size()); }
-  CHECK(big.front() == 'y');
-  CHECK(big.back() == 'y');
-}

@@ -44,24 +44,6 @@ struct LargeAllocator {
 template <class T>
 using LargeVector = std::vector<T, LargeAllocator<T>>;
 
-/// Faults in the pages of [data, data + bytes) (memory this process owns, about to be filled front to
-/// back) on a helper thread, 2 MiB at a time from the front, while the caller fills them: the
-/// kernel's zeroing of fresh pages then runs on another core instead of in the caller's first
-/// touches. madvise(MADV_POPULATE_WRITE) (Linux 5.14 and later; elsewhere nothing) writes no data,
-/// so the caller may write any page at any time. Nothing below 8 MiB or on a one-core machine.
-/// The destructor stops the helper and waits for it.
-class PrefaultAhead {
- public:
-  PrefaultAhead(void* data, std::size_t bytes);
-  ~PrefaultAhead();
-  PrefaultAhead(const PrefaultAhead&) = delete;
-  PrefaultAhead& operator=(const PrefaultAhead&) = delete;
-
- private:
-  struct Helper;
-  std::unique_ptr<Helper> helper_;
-};
-
 /// Marks the whole 2 MiB pages inside [data, data + bytes) of memory this process owns (a big
 /// std::vector's reserved storage, say, before it is filled) for transparent huge pages, so that
 /// filling it costs one page fault per 2 MiB instead of one per 4 KiB. Advice only: nothing for
