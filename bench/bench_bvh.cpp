@@ -216,7 +216,7 @@ bvhtok::Bvh bench_parse(const Clip& clip, Report& report) {
   report.add({"parse_frames_s", "parse_bvh frames", clip.frames / parse.seconds, "frames/s"});
   report.add({"from_chars_mb_s", "from_chars baseline throughput", mb / base.seconds, "MB/s"}, &base);
   report.add({"parse_vs_from_chars", "parse_bvh speed / from_chars speed", base.seconds / parse.seconds, "ratio",
-              Goal::AtLeast, 0.8});
+              Goal::AtLeast, 0.9});  // issue 20
   char sum_text[64];
   std::snprintf(sum_text, sizeof sum_text, "%.17g", checksum);
   report.fact("from_chars_checksum", sum_text);
