@@ -30,7 +30,7 @@
 #               read_fgd_model_file (+ writers)    section_file}.cpp, metrics/src, plugins/src and the
 #                                                  tokens dependencies (+ -lz -ldl)
 #   config      config::read_sections,             codec/src/{codec,parts}_config.cpp                 4096
-#               parse_codec_config,                prior/src/prior_config.cpp skeleton/src/*.cpp
+#               parse_codec_config,                prior/src/prior_config.cpp plugins/src/precision.cpp skeleton/src/*.cpp
 #               parse_parts_config, parse_prior_config, load_joint_subset
 #   vec         read_word_vectors                  motion/src/word_vectors.cpp                        4096
 #   index       read_dataset_index                 motion/src/dataset_index.cpp                       8192
@@ -140,7 +140,7 @@ configure() {
       ;;
     config)
       sources=(tests/fuzz/fuzz_config_reader.cpp codec/src/codec_config.cpp codec/src/parts_config.cpp prior/src/prior_config.cpp
-               skeleton/src/*.cpp base/src/*.cpp)
+               plugins/src/precision.cpp skeleton/src/*.cpp base/src/*.cpp)
       seed_find=(\( -name '*.yaml' -o -name '*.yml' \))
       ;;
     vec)

@@ -12,7 +12,7 @@ bool cpu_has_bf16() {
   if (forced && std::strcmp(forced, "0") == 0) return false;
 #if defined(__x86_64__) || defined(__i386__)
   __builtin_cpu_init();
-  return __builtin_cpu_supports("avx512bf16") || __builtin_cpu_supports("amx-bf16");
+  return __builtin_cpu_supports("avx512bf16");  // every processor with AMX-BF16 has it too
 #else
   return false;
 #endif
