@@ -89,7 +89,7 @@ Expected<std::vector<float>> read_mono(SNDFILE* file, const SF_INFO& info, const
   // 48 kHz: a 258-byte FLAC header may announce half a billion frames; longer audio grows as read.
   constexpr sf_count_t kMaxReserve = 10 * 60 * 48000;
   if (info.frames > 0) mono.reserve(static_cast<std::size_t>(std::min(info.frames, kMaxReserve)));
-  advise_huge_pages(mono.data(), mono.capacity() * sizeof(float));  // ten minutes at 48 kHz: 55 faults, not 28,000
+  advise_huge_pages(mono.data(), mono.capacity() * sizeof(float));  // ten minutes at 48 kHz: 570 faults, not 28,165
   sf_count_t total = 0;
   while (total < info.frames) {
     const sf_count_t want = std::min(kReadChunkFrames, info.frames - total);
@@ -174,10 +174,11 @@ std::vector<float> resample_audio(const std::vector<float>& samples, int from_ra
     throw std::invalid_argument("resample_audio: sample rates must be positive, got " + std::to_string(from_rate) +
                                 " -> " + std::to_string(to_rate));
   if (from_rate == to_rate) return samples;
+  const std::size_t length = resampled_length(samples.size(), from_rate, to_rate);
   std::vector<float> out;
-  out.reserve(resampled_length(samples.size(), from_rate, to_rate));
+  out.reserve(length);
   advise_huge_pages(out.data(), out.capacity() * sizeof(float));
-  out.resize(out.capacity(), 0.0f);
+  out.resize(length, 0.0f);
   if (samples.empty() || out.empty()) return out;
   // Streamed through one soxr object in chunks straight into the sized output: soxr_oneshot grows an
   // internal buffer step by step (thousands of mremap calls for ten minutes of audio).

@@ -1,5 +1,5 @@
 // float32 -> bfloat16 conversion of activations for the bf16 convolution program: round to nearest
-// even, 16 values per AVX512_BF16 instruction (the program only runs in bf16 on such processors).
+// even, 32 values per AVX512_BF16 instruction (the program only runs in bf16 on such processors).
 #pragma once
 
 #include <cstdint>

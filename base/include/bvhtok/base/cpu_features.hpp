@@ -9,8 +9,7 @@ namespace bvhtok {
 inline namespace base {
 
 /// Whether this processor has bfloat16 dot-product instructions (AVX512_BF16; processors with AMX-BF16
-/// have it too), which
-/// oneDNN uses for bf16 convolutions and matrix products. The environment variable
+/// have it too), which oneDNN uses for bf16 convolutions and matrix products. The environment variable
 /// BVHTOK_CPU_BF16=0 makes it answer false (to see, on a machine that has them, what a machine
 /// without them does); BVHTOK_CPU_BF16=1 does not make it answer true.
 bool cpu_has_bf16();
