@@ -1,9 +1,11 @@
 // The BVH reader: a hand-written tokenizer for the small HIERARCHY grammar, then one tight loop of
-// std::from_chars over the MOTION rows. Line and column of a diagnostic are computed only when one
-// is reported, so the hot loop tracks nothing but a pointer.
+// parse_decimal (std::from_chars's results, with a fast path for short decimals) over the MOTION
+// rows. Line and column of a diagnostic are computed only when one is reported, so the hot loop
+// tracks nothing but a pointer.
 #include "bvhtok/base/files.hpp"
 #include "bvhtok/skeleton/bvh_reader.hpp"
 
+#include "bvhtok/base/decimal.hpp"
 #include "bvhtok/base/limits.hpp"
 #include "bvhtok/base/utf8.hpp"
 
@@ -40,7 +42,7 @@ std::string quote(std::string_view token) { return quoted_excerpt(token); }
 // Parses a finite double from [first, last); accepts a leading '+'. Returns the end or nullptr.
 const char* parse_double(const char* first, const char* last, double& value) {
   if (first < last && *first == '+') ++first;
-  auto [ptr, ec] = std::from_chars(first, last, value);
+  auto [ptr, ec] = parse_decimal(first, last, value);
   if (ec != std::errc() || !std::isfinite(value)) return nullptr;
   return ptr;
 }
