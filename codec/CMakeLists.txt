@@ -5,6 +5,7 @@
 add_library(bvhtok_codec_core STATIC
   src/codec_config.cpp
   src/networks.cpp
+  src/channels_last_pass.cpp
   src/vqvae.cpp
   src/inference/compiled_layers.cpp
   src/inference/conv_program.cpp

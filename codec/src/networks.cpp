@@ -1,5 +1,7 @@
 #include "networks.hpp"
 
+#include "channels_last_pass.hpp"
+
 namespace bvhtok::codec {
 
 namespace {
@@ -35,6 +37,8 @@ EncoderImpl::EncoderImpl(const NetworkConfig& c, int feature_size) : compiled_(f
   register_module("layers", layers);
 }
 
+torch::Tensor EncoderImpl::forward(const torch::Tensor& x) { return forward_channels_last(layers, x); }
+
 ConvProgram* EncoderImpl::program() { return compiled_.get(layers); }
 
 torch::Tensor EncoderImpl::infer(const torch::Tensor& x) {
@@ -56,6 +60,8 @@ DecoderImpl::DecoderImpl(const NetworkConfig& c, int feature_size) : compiled_(c
   layers->push_back(conv(c.width, feature_size, 3, 1, 1));
   register_module("layers", layers);
 }
+
+torch::Tensor DecoderImpl::forward(const torch::Tensor& z) { return forward_channels_last(layers, z); }
 
 ConvProgram* DecoderImpl::program() { return compiled_.get(layers); }
 

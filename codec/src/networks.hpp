@@ -28,8 +28,8 @@ void append_residual_stack(torch::nn::Sequential& layers, int width, int depth, 
 /// Window of features (N, P, T) -> latents (N, code_dim, T / 2^downsample_steps).
 struct EncoderImpl : torch::nn::Module {
   EncoderImpl(const NetworkConfig& config, int feature_size);
-  /// The plain layer-by-layer pass (training and gradients).
-  torch::Tensor forward(const torch::Tensor& x) { return layers->forward(x); }
+  /// The layer-by-layer pass of training (and gradients): forward_channels_last.
+  torch::Tensor forward(const torch::Tensor& x);
   /// The inference pass: in eval mode without gradients a ConvProgram (conv_program.hpp: oneDNN's
   /// blocked layout throughout, fused ReLUs and residual sums, Winograd F(4,3)), compiled once and
   /// again after the weights change; the same result as forward() up to float32 round-off. Elsewhere,
@@ -47,8 +47,8 @@ TORCH_MODULE(Encoder);
 /// Latents (N, code_dim, T / 2^downsample_steps) -> window of features (N, P, T).
 struct DecoderImpl : torch::nn::Module {
   DecoderImpl(const NetworkConfig& config, int feature_size);
-  /// The plain layer-by-layer pass (training and gradients).
-  torch::Tensor forward(const torch::Tensor& z) { return layers->forward(z); }
+  /// The layer-by-layer pass of training (and gradients): forward_channels_last.
+  torch::Tensor forward(const torch::Tensor& z);
   /// The inference pass: in eval mode without gradients a ConvProgram like the encoder's (the
   /// upsampling folded into the next convolution's Winograd input transform); in eval mode with
   /// gradients, or where the program cannot run, forward_polyphase (the same result with a third fewer

@@ -52,7 +52,7 @@ TorchCodec::BatchPart TorchCodec::sample_batch(const TensorView& windows, std::i
                                                const torch_support::Collective& ranks) {
   const torch_support::BatchShare share = torch_support::draw_batch_share(run_.rng, total, config_.training.batch_size, ranks);
   const torch::Tensor x =
-      window_tensor(windows).index_select(0, torch::tensor(share.rows, torch::kLong)).permute({0, 2, 1}).contiguous();
+      window_tensor(windows).index_select(0, torch::tensor(share.rows, torch::kLong)).permute({0, 2, 1});  // channels-last strides, as the network wants them
   return {x, torch::tensor(share.positions, torch::kLong), config_.training.batch_size};
 }
 

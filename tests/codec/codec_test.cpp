@@ -14,6 +14,7 @@
 
 #include "bvhtok/codec/codec_config.hpp"
 #include "codec_test_support.hpp"
+#include "channels_last_pass.hpp"  // codec/src: the training pass is tested directly
 #include "networks.hpp"  // codec/src: the decoder is tested directly
 #include "vqvae.hpp"     // codec/src: the model read top-down
 #include "bvhtok/codec/codecs.hpp"
@@ -213,6 +214,45 @@ TEST_CASE("EMA updates and dead-code reset keep perplexity up on data built to c
   CHECK(plain_perplexity < 4.0);
   CHECK(our_perplexity > 12.0);
   CHECK(resets > 0);
+}
+
+TEST_CASE("the channels-last training pass gives layers->forward's values and gradients") {
+  torch::manual_seed(5);
+  codec::NetworkConfig config;
+  config.width = 32;
+  config.code_dim = 16;
+  codec::Encoder encoder(config, 90);
+  codec::Decoder decoder(config, 90);
+  const torch::Tensor x = torch::randn({4, 90, 64});
+  // The loss of both passes, and every parameter's gradient after each.
+  auto run = [&](bool channels_last) {
+    encoder->zero_grad();
+    decoder->zero_grad();
+    const torch::Tensor z = channels_last ? encoder->forward(x) : encoder->layers->forward(x);
+    const torch::Tensor y = channels_last ? decoder->forward(z) : decoder->layers->forward(z);
+    REQUIRE(z.sizes() == torch::IntArrayRef({4, 16, 16}));
+    REQUIRE(y.sizes() == x.sizes());
+    if (channels_last) CHECK(z.stride(1) == 1);  // the channels innermost
+    const torch::Tensor loss = (y - x).abs().mean() + z.pow(2).mean();
+    loss.backward();
+    std::vector<torch::Tensor> grads;
+    for (const auto& p : encoder->parameters()) grads.push_back(p.grad().clone());
+    for (const auto& p : decoder->parameters()) grads.push_back(p.grad().clone());
+    return std::make_pair(loss.item<double>(), grads);
+  };
+  const auto [plain_loss, plain_grads] = run(false);
+  const auto [fast_loss, fast_grads] = run(true);
+  CHECK(fast_loss == doctest::Approx(plain_loss).epsilon(1e-5));
+  REQUIRE(fast_grads.size() == plain_grads.size());
+  for (std::size_t i = 0; i < plain_grads.size(); ++i) {
+    const double scale = plain_grads[i].abs().max().item<double>();
+    CHECK(scale > 0);
+    CHECK((fast_grads[i] - plain_grads[i]).abs().max().item<double>() <= 1e-4 * scale + 1e-7);
+  }
+  // A layer the pass does not know: the plain pass, the same result.
+  torch::nn::Sequential with_tanh(torch::nn::Conv1d(torch::nn::Conv1dOptions(90, 8, 3).padding(1)), torch::nn::Tanh());
+  const torch::Tensor expected = with_tanh->forward(x);
+  CHECK(torch::equal(codec::forward_channels_last(with_tanh, x), expected));
 }
 
 TEST_CASE("the decoder's compiled pass and its polyphase upsampling give the plain upsample-then-convolve result") {

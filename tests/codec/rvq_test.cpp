@@ -165,7 +165,10 @@ TEST_CASE("rvq trains bit-reproducibly with a seed, and resumes bit-identically"
 
 TEST_CASE("quantizer dropout is what lets the first layers decode alone") {
   // Small codebooks make the first layer alone a coarse code: without dropout the decoder only ever
-  // sees the sum of all three layers; with it, also the first layer alone.
+  // sees the sum of all three layers; with it, also the first layer alone. What dropout buys is the
+  // first layer's decoding close to all layers' (its error over theirs): the absolute errors of two
+  // 300-step runs differ by round-off-sized luck (measured 7.06 against 7.27 degrees, and 7.18
+  // against 6.90 after a change of convolution layout), the ratios by 1.11 against 1.28-1.31.
   const DatasetWindows& w = trinity_windows();
   const std::string common = "network: {width: 48, code_dim: 32}\nvq: {codebook_size: 8}\n"
                              "training: {batch_size: 16, learning_rate: 0.002}\n";
@@ -173,11 +176,11 @@ TEST_CASE("quantizer dropout is what lets the first layers decode alone") {
   std::unique_ptr<Codec> none = make("rvq", common + "residual: {layers: 3, dropout_probability: 0}\n", w);
   REQUIRE(dropout->train(training_data(w), steps(300), {}).ok());
   REQUIRE(none->train(training_data(w), steps(300), {}).ok());
-  const double with = prefix_error(*dropout, w, w.train, 1), without = prefix_error(*none, w, w.train, 1);
-  MESSAGE("layer 1 alone, degrees: trained with dropout " << with << " (all layers " << prefix_error(*dropout, w, w.train, 3)
-                                                           << "), without " << without << " (all layers "
-                                                           << prefix_error(*none, w, w.train, 3) << ")");
-  CHECK(with < without);
+  const double with = prefix_error(*dropout, w, w.train, 1), with_all = prefix_error(*dropout, w, w.train, 3);
+  const double without = prefix_error(*none, w, w.train, 1), without_all = prefix_error(*none, w, w.train, 3);
+  MESSAGE("layer 1 alone, degrees: trained with dropout " << with << " (all layers " << with_all << "), without "
+                                                           << without << " (all layers " << without_all << ")");
+  CHECK(with / with_all < 0.95 * (without / without_all));
 }
 
 TEST_CASE("on data built to collapse a codebook, every residual layer keeps its codes in use") {

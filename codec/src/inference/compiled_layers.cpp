@@ -34,14 +34,31 @@ torch::Tensor CompiledLayers::run(const torch::nn::Sequential& layers, const tor
   }
 }
 
+const torch::nn::Conv1dImpl* polyphase_pair(const torch::nn::Module& layer, const torch::nn::Module* next) {
+  const auto* conv = next ? next->as<torch::nn::Conv1dImpl>() : nullptr;
+  const auto* padding = conv ? c10::get_if<torch::ExpandingArray<1>>(&conv->options.padding()) : nullptr;
+  const bool pair = is_nearest_upsample_x2(layer) && padding && (**padding)[0] == 1 &&
+                    (*conv->options.kernel_size())[0] == 3 && (*conv->options.stride())[0] == 1 &&
+                    (*conv->options.dilation())[0] == 1;
+  return pair ? conv : nullptr;
+}
+
 torch::Tensor upsample_then_conv(const torch::Tensor& x, const torch::nn::Conv1dImpl& conv) {
   // With u = upsample(x): out[2t] = w0 x[t-1] + (w1 + w2) x[t], out[2t+1] = (w0 + w1) x[t] + w2 x[t+1].
   const torch::Tensor& w = conv.weight;  // (out, in, 3)
   const torch::Tensor w0 = w.select(2, 0), w1 = w.select(2, 1), w2 = w.select(2, 2);
   const torch::Tensor even = torch::stack({w0, w1 + w2}, 2), odd = torch::stack({w0 + w1, w2}, 2);
-  const std::int64_t out = w.size(0), length = x.size(2);
+  const torch::Tensor both = torch::cat({even, odd}, 0);  // (2 out, in, 2)
+  const std::int64_t out = w.size(0), length = x.size(-1);
   const torch::Tensor bias = conv.bias.defined() ? torch::cat({conv.bias, conv.bias}) : torch::Tensor();
-  const torch::Tensor y = torch::conv1d(x, torch::cat({even, odd}, 0), bias, 1, 1);  // (N, 2 out, L + 1)
+  if (x.dim() == 4) {  // (N, C, 1, L) channels-last: interleave in the (N, 1, L, C) order of its memory
+    const std::vector<std::int64_t> stride{1, 1}, padding{0, 1};
+    const torch::Tensor y = torch::conv2d(x, both.unsqueeze(2), bias, stride, padding).permute({0, 2, 3, 1});  // (N, 1, L + 1, 2 out)
+    return torch::stack({y.slice(2, 0, length).slice(3, 0, out), y.slice(2, 1, length + 1).slice(3, out, 2 * out)}, 3)
+        .reshape({x.size(0), 1, 2 * length, out})
+        .permute({0, 3, 1, 2});  // (N, out, 1, 2 L) channels-last
+  }
+  const torch::Tensor y = torch::conv1d(x, both, bias, 1, 1);  // (N, 2 out, L + 1)
   return torch::stack({y.slice(1, 0, out).slice(2, 0, length), y.slice(1, out, 2 * out).slice(2, 1, length + 1)}, 3)
       .reshape({x.size(0), out, 2 * length});
 }
@@ -51,11 +68,7 @@ torch::Tensor forward_polyphase(torch::nn::Sequential layers, const torch::Tenso
   auto layer = layers->begin();
   while (layer != layers->end()) {
     const auto next = std::next(layer);
-    const auto* conv = next != layers->end() ? next->ptr()->as<torch::nn::Conv1dImpl>() : nullptr;
-    const auto* padding = conv ? c10::get_if<torch::ExpandingArray<1>>(&conv->options.padding()) : nullptr;
-    if (layer->ptr()->as<torch::nn::UpsampleImpl>() && conv && padding && (**padding)[0] == 1 &&
-        (*conv->options.kernel_size())[0] == 3 && (*conv->options.stride())[0] == 1 &&
-        (*conv->options.dilation())[0] == 1) {
+    if (const auto* conv = polyphase_pair(*layer->ptr(), next != layers->end() ? next->ptr().get() : nullptr)) {
       x = upsample_then_conv(x, *conv);
       layer = std::next(next);
       continue;

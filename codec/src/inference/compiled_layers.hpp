@@ -34,8 +34,13 @@ class CompiledLayers {
   std::mutex mutex_;
 };
 
-/// conv(upsample_nearest_x2(x)) for a k3, stride 1, padding 1 convolution, computed at x's rate:
-/// x (N, C, L) -> (N, out, 2 L).
+/// next's Conv1d where `layer` is a nearest x2 Upsample and `next` a Conv1d(k3, stride 1, padding 1,
+/// dilation 1): a pair upsample_then_conv computes; nullptr otherwise (or where next is nullptr).
+const torch::nn::Conv1dImpl* polyphase_pair(const torch::nn::Module& layer, const torch::nn::Module* next);
+
+/// conv(upsample_nearest_x2(x)) for a k3, stride 1, padding 1 convolution, computed at x's rate as two
+/// k2 convolutions (a third fewer multiply-adds), with gradients: x (N, C, L) -> (N, out, 2 L), or
+/// x (N, C, 1, L) in the channels-last layout -> (N, out, 1, 2 L) channels-last.
 torch::Tensor upsample_then_conv(const torch::Tensor& x, const torch::nn::Conv1dImpl& conv);
 
 /// `layers` applied to `x` with every "Upsample x2 nearest, then Conv1d(k3, stride 1, padding 1)" pair

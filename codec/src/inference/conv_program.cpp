@@ -144,12 +144,15 @@ bool read_convolution(const torch::nn::Conv1dImpl& conv, ConvProgram::Convolutio
   return true;
 }
 
-bool is_nearest_x2(const torch::nn::UpsampleImpl& up) {
-  const auto& o = up.options;
+}  // namespace
+
+bool is_nearest_upsample_x2(const torch::nn::Module& layer) {
+  const auto* up = layer.as<torch::nn::UpsampleImpl>();
+  if (!up) return false;
+  const auto& o = up->options;
   return c10::get_if<torch::enumtype::kNearest>(&o.mode()) && o.scale_factor() && o.scale_factor()->size() == 1 &&
          (*o.scale_factor())[0] == 2.0 && !o.size();
 }
-}  // namespace
 
 std::unique_ptr<ConvProgram> ConvProgram::compile(const torch::nn::Sequential& layers, int input_channels, bool bfloat16) {
   std::unique_ptr<ConvProgram> p(new ConvProgram());
@@ -180,8 +183,8 @@ std::unique_ptr<ConvProgram> ConvProgram::compile(const torch::nn::Sequential& l
     } else if (module->as<torch::nn::ReLUImpl>()) {
       if (upsample) return nullptr;
       p->steps_.push_back({Step::Kind::Relu, -1, current, current});
-    } else if (const auto* up = module->as<torch::nn::UpsampleImpl>()) {
-      if (upsample || !is_nearest_x2(*up)) return nullptr;
+    } else if (module->as<torch::nn::UpsampleImpl>()) {
+      if (upsample || !is_nearest_upsample_x2(*module)) return nullptr;
       upsample = true;
     } else if (const auto* block = module->as<ResidualBlockImpl>()) {
       if (upsample) return nullptr;

@@ -18,6 +18,10 @@
 
 namespace bvhtok::codec {
 
+/// Whether `layer` is a torch::nn::Upsample by 2 (one scale_factor of 2, no fixed size) in mode nearest:
+/// the only upsampling a ConvProgram (and the polyphase passes) take.
+bool is_nearest_upsample_x2(const torch::nn::Module& layer);
+
 /// A compiled stack of Conv1d, ReLU, Upsample(x2, nearest) and ResidualBlock layers.
 class ConvProgram {
  public:
