@@ -1,10 +1,14 @@
 #include "networks.hpp"
 
+#include "bvhtok/torch_support/onednn_linear.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
 
 namespace bvhtok::prior {
+
+using torch_support::linear;  // the linear layers' products on oneDNN's sgemm
 
 AudioEncoderImpl::AudioEncoderImpl(const AudioEncoderConfig& c) {
   int in = 1;
@@ -40,7 +44,7 @@ torch::Tensor TextEncoderImpl::forward(const torch::Tensor& word_ids) {
     const std::int64_t reach = (conv.options.kernel_size()->front() - 1) * dilations[i];  // frames the kernel spans beyond one
     x = torch::relu(conv.forward(torch::constant_pad_nd(x, {reach / 2, reach - reach / 2})));  // same length, centred
   }
-  return output(x.transpose(1, 2));  // (N, T, d2)
+  return linear(*output, x.transpose(1, 2));  // (N, T, d2)
 }
 
 ConditionEncoderImpl::ConditionEncoderImpl(const PriorConfig& c, int word_ids)
@@ -53,7 +57,7 @@ ConditionEncoderImpl::ConditionEncoderImpl(const PriorConfig& c, int word_ids)
 torch::Tensor ConditionEncoderImpl::forward(const torch::Tensor& waveform, const torch::Tensor& word_ids) {
   const torch::Tensor frames = torch::cat({audio(waveform), text(word_ids)}, 2);  // (N, T, d1 + d2)
   const std::int64_t n = frames.size(0), t = frames.size(1);
-  return pool(frames.reshape({n, t / frames_per_condition, -1}));  // (N, C = T / frames_per_condition, width)
+  return linear(*pool, frames.reshape({n, t / frames_per_condition, -1}));  // (N, C = T / frames_per_condition, width)
 }
 
 SelfAttentionImpl::SelfAttentionImpl(int width, int heads_, double dropout) : heads(heads_) {
@@ -66,7 +70,7 @@ SelfAttentionImpl::SelfAttentionImpl(int width, int heads_, double dropout) : he
 torch::Tensor SelfAttentionImpl::forward(const torch::Tensor& x, const torch::Tensor& mask, torch::Tensor* keys,
                                          torch::Tensor* values) {
   const std::int64_t n = x.size(0), length = x.size(1), width = x.size(2), head = width / heads;
-  const torch::Tensor qkv_heads = qkv(x).view({n, length, 3, heads, head}).permute({2, 0, 3, 1, 4});  // (3, N, h, L, dh)
+  const torch::Tensor qkv_heads = linear(*qkv, x).view({n, length, 3, heads, head}).permute({2, 0, 3, 1, 4});  // (3, N, h, L, dh)
   torch::Tensor q = qkv_heads[0], k = qkv_heads[1], v = qkv_heads[2];  // (N, h, L, dh) each
   if (keys && values) {
     if (keys->defined()) {
@@ -80,7 +84,7 @@ torch::Tensor SelfAttentionImpl::forward(const torch::Tensor& x, const torch::Te
   if (mask.defined()) scores = scores + mask;
   const torch::Tensor weights = attention_dropout(torch::softmax(scores, -1, torch::kFloat));     // (N, h, L, L'), float32 under autocast too
   const torch::Tensor y = torch::matmul(weights, v).transpose(1, 2).reshape({n, length, width});  // (N, L, width)
-  return output_dropout(projection(y));                                                          // (N, L, width)
+  return output_dropout(linear(*projection, y));                                                          // (N, L, width)
 }
 
 BlockImpl::BlockImpl(const TransformerConfig& c) {
@@ -95,7 +99,7 @@ BlockImpl::BlockImpl(const TransformerConfig& c) {
 torch::Tensor BlockImpl::forward(const torch::Tensor& x, const torch::Tensor& mask, torch::Tensor* keys,
                                  torch::Tensor* values) {
   const torch::Tensor h = x + attention(attention_norm(x), mask, keys, values);  // (N, L, width)
-  return h + dropout(contract(torch::gelu(expand(mlp_norm(h)))));              // (N, L, width)
+  return h + dropout(linear(*contract, torch::gelu(linear(*expand, mlp_norm(h)))));              // (N, L, width)
 }
 
 GptImpl::GptImpl(const TransformerConfig& c, int condition_length_, int tokens, int codebook_size)
@@ -148,12 +152,12 @@ torch::Tensor GptImpl::start(const torch::Tensor& condition, const torch::Tensor
 
 torch::Tensor GptImpl::run(const torch::Tensor& condition, const torch::Tensor& inputs, KeyValueCache* cache) {
   TORCH_CHECK(codebooks.size() == 1, "GptImpl::forward is the one-stream pass; this decoder has ", codebooks.size(), " streams");
-  return head(hidden(condition, token_embedding(inputs), cache)).to(torch::kFloat);  // (N, n, |V|); float32 under autocast too
+  return linear(*head, hidden(condition, token_embedding(inputs), cache)).to(torch::kFloat);  // (N, n, |V|); float32 under autocast too
 }
 
 torch::Tensor GptImpl::step(const torch::Tensor& token, std::int64_t index, KeyValueCache& cache) {
   TORCH_CHECK(codebooks.size() == 1, "GptImpl::step is the one-stream step; this decoder has ", codebooks.size(), " streams");
-  return head(step_hidden(token_embedding(token), index, cache)).select(1, 0);  // (N, |V|)
+  return linear(*head, step_hidden(token_embedding(token), index, cache)).select(1, 0);  // (N, |V|)
 }
 
 torch::Tensor GptImpl::embed(const torch::Tensor& inputs) {
@@ -189,8 +193,8 @@ torch::Tensor GptImpl::step_hidden(const torch::Tensor& embedded, std::int64_t i
 }
 
 torch::Tensor GptImpl::stream_logits(const torch::Tensor& h, std::size_t stream, const torch::Tensor& depth) {
-  if (stream == 0) return head(h).to(torch::kFloat);  // (..., codebooks[0]); float32 under autocast too
-  return stream_heads[stream - 1]->as<torch::nn::LinearImpl>()->forward(depth.defined() ? h + depth : h).to(torch::kFloat);  // (..., codebooks[s])
+  if (stream == 0) return linear(*head, h).to(torch::kFloat);  // (..., codebooks[0]); float32 under autocast too
+  return linear(*stream_heads[stream - 1]->as<torch::nn::LinearImpl>(), depth.defined() ? h + depth : h).to(torch::kFloat);  // (..., codebooks[s])
 }
 
 torch::Tensor GptImpl::depth_embedding(std::size_t stream, const torch::Tensor& tokens) {

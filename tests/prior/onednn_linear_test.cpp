@@ -1,0 +1,85 @@
+// torch_support::linear: oneDNN's sgemm for the products of a linear layer gives torch::nn::Linear's
+// values and gradients, and steps aside where it does not apply.
+// libtorch defines a CHECK macro of its own: include it first and let doctest define CHECK last.
+#include <torch/torch.h>
+#undef CHECK
+#include <doctest/doctest.h>
+
+#include "bvhtok/torch_support/mixed_precision.hpp"
+#include "bvhtok/torch_support/onednn_linear.hpp"
+
+using namespace bvhtok;
+
+namespace {
+
+double max_difference(const torch::Tensor& a, const torch::Tensor& b) { return (a - b).abs().max().item<double>(); }
+
+// The output and the gradients of x, W and b of `layer` on `x` for a fixed random upstream gradient,
+// through torch_support::linear (fast) or the layer's own forward.
+struct Pass {
+  torch::Tensor y, dx, dw, db;
+};
+Pass run(torch::nn::Linear& layer, const torch::Tensor& input, bool fast) {
+  layer->zero_grad();
+  const torch::Tensor x = input.detach().clone().requires_grad_(true);
+  const torch::Tensor y = fast ? torch_support::linear(*layer, x) : layer->forward(x);
+  torch::manual_seed(11);
+  y.backward(torch::randn_like(y));
+  return {y.detach(), x.grad(), layer->weight.grad().clone(), layer->bias.defined() ? layer->bias.grad().clone() : torch::Tensor()};
+}
+
+}  // namespace
+
+TEST_CASE("linear on oneDNN's sgemm gives nn::Linear's values and gradients") {
+  torch::manual_seed(3);
+  for (const bool bias : {true, false}) {
+    torch::nn::Linear layer(torch::nn::LinearOptions(48, 40).bias(bias));
+    for (const auto& shape : std::vector<std::vector<std::int64_t>>{{7, 48}, {3, 5, 48}, {2, 3, 4, 48}, {0, 48}}) {
+      CAPTURE(bias);
+      CAPTURE(shape.size());
+      const torch::Tensor x = torch::randn(shape);
+      const Pass fast = run(layer, x, true), plain = run(layer, x, false);
+      REQUIRE(fast.y.sizes() == plain.y.sizes());
+      if (x.numel() == 0) {
+        CHECK(fast.dw.abs().max().item<double>() == 0);
+        continue;
+      }
+      CHECK(max_difference(fast.y, plain.y) < 1e-4);
+      CHECK(max_difference(fast.dx, plain.dx) < 1e-4);
+      CHECK(max_difference(fast.dw, plain.dw) < 1e-4);
+      CHECK(plain.dw.abs().max().item<double>() > 0.1);  // not trivially zero
+      if (bias) CHECK(max_difference(fast.db, plain.db) < 1e-4);
+    }
+  }
+}
+
+TEST_CASE("linear on oneDNN's sgemm reads non-contiguous inputs and leaves frozen weights alone") {
+  torch::manual_seed(4);
+  torch::nn::Linear layer(16, 8);
+  const torch::Tensor x = torch::randn({16, 6}).t();  // (6, 16), transposed strides
+  CHECK(max_difference(torch_support::linear(*layer, x), layer->forward(x)) < 1e-5);
+  layer->weight.requires_grad_(false);
+  const torch::Tensor xg = x.detach().clone().requires_grad_(true);
+  torch_support::linear(*layer, xg).sum().backward();
+  CHECK(!layer->weight.grad().defined());
+  REQUIRE(xg.grad().defined());
+  CHECK(max_difference(xg.grad(), layer->weight.sum(0).expand({6, 16})) < 1e-5);
+}
+
+TEST_CASE("linear steps aside without gradients, under bfloat16 autocast and for other types") {
+  torch::manual_seed(5);
+  torch::nn::Linear layer(16, 8);
+  const torch::Tensor x = torch::randn({4, 16});
+  {
+    torch::NoGradGuard no_grad;  // the layer's own forward: bit for bit
+    CHECK(torch::equal(torch_support::linear(*layer, x), layer->forward(x)));
+  }
+  {
+    torch_support::MixedPrecision mixed(Precision::BFloat16);
+    const torch::Tensor y = torch_support::linear(*layer, x);
+    CHECK((y.scalar_type() == torch::kBFloat16));  // autocast's linear, as before
+  }
+  layer->to(torch::kDouble);
+  const torch::Tensor xd = x.to(torch::kDouble);
+  CHECK(torch::equal(torch_support::linear(*layer, xd), layer->forward(xd)));
+}
