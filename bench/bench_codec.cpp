@@ -221,7 +221,8 @@ int main(int argc, char** argv) {
     report.add({"w" + w + "_train_steps_s", "W=" + w + ": training steps/s, bvhtok", cpp.train, "steps/s"}, &cpp.train_timing);
     report.add({"w" + w + "_train_steps_s_python", "  the same in PyTorch", python.train, "steps/s"});
     report.add({"w" + w + "_train_time_ratio", "  time per step, bvhtok / PyTorch", python.train / cpp.train, "x", Goal::AtMost, 1.0});
-    report.add({"w" + w + "_train_time_ratio_heap", "  ... / PyTorch with bvhtok's malloc+BLAS env", tuned.train / cpp.train, "x"});
+    report.add({"w" + w + "_train_time_ratio_heap", "  ... / PyTorch with bvhtok's malloc+BLAS env", tuned.train / cpp.train, "x",
+                Goal::AtMost, 0.8});  // issue 20: 1.25x PyTorch's steps/s on equal terms
     report.add({"w" + w + "_encode_windows_s", "W=" + w + ": tokenize (encode) windows/s, bvhtok", cpp.encode, "windows/s"},
                &cpp.encode_timing);
     report.add({"w" + w + "_encode_ratio", "  speed vs PyTorch (" + format_number(python.encode) + " windows/s)",

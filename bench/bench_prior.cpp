@@ -549,7 +549,8 @@ int run(int argc, char** argv) {
     report.add({"train_cpu_ratio", "  CPU time per step, bvhtok / PyTorch", cpp.cpu / python.cpu, "x"});
     report.add({"train_steps_s_python_heap", "  PyTorch, freed memory kept in the heap", 1 / heap.seconds, "steps/s"}, &heap);
     report.add({"train_steps_s_heap", "  bvhtok, freed memory kept in the heap", 1 / cpp_heap.seconds, "steps/s"}, &cpp_heap);
-    report.add({"train_time_ratio_heap", "  time per step, both so: bvhtok / PyTorch", cpp_heap.seconds / heap.seconds, "x"});
+    report.add({"train_time_ratio_heap", "  time per step, both so: bvhtok / PyTorch", cpp_heap.seconds / heap.seconds, "x",
+                Goal::AtMost, 0.8});  // issue 20: 1.25x PyTorch's steps/s on equal terms
     report.add({"train_cpu_ratio_heap", "  CPU time per step, both so", cpp_heap.cpu / heap.cpu, "x"});
     if (bvhtok::cpu_has_bf16()) {  // mixed precision against float32 of the same settings (issue 20: 1.6x)
       const StepTiming bf16 = cpp_step(o, "bf16");
