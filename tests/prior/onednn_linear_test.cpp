@@ -24,7 +24,7 @@ Pass run(torch::nn::Linear& layer, const torch::Tensor& input, bool fast) {
   const torch::Tensor x = input.detach().clone().requires_grad_(true);
   const torch::Tensor y = fast ? torch_support::linear(*layer, x) : layer->forward(x);
   torch::manual_seed(11);
-  y.backward(torch::randn_like(y));
+  y.backward(torch::randn(y.sizes()).to(y.scalar_type()));  // the same draws whatever y's type
   return {y.detach(), x.grad(), layer->weight.grad().clone(), layer->bias.defined() ? layer->bias.grad().clone() : torch::Tensor()};
 }
 
@@ -66,18 +66,40 @@ TEST_CASE("linear on oneDNN's sgemm reads non-contiguous inputs and leaves froze
   CHECK(max_difference(xg.grad(), layer->weight.sum(0).expand({6, 16})) < 1e-5);
 }
 
-TEST_CASE("linear steps aside without gradients, under bfloat16 autocast and for other types") {
+TEST_CASE("linear under bfloat16 autocast: bfloat16 products, float32 results, autocast's values") {
+  torch::manual_seed(6);
+  torch::nn::Linear layer(64, 48);
+  const torch::Tensor x = torch::randn({3, 10, 64});
+  Pass fast, plain;
+  {
+    torch_support::MixedPrecision mixed(Precision::BFloat16);
+    fast = run(layer, x, true);
+    plain = run(layer, x, false);
+  }
+  CHECK((fast.y.scalar_type() == torch::kFloat));    // the sums kept in float32
+  CHECK((plain.y.scalar_type() == torch::kBFloat16));  // autocast's linear rounds them
+  CHECK((fast.dw.scalar_type() == torch::kFloat));
+  // Both read bfloat16 operands: they differ by the rounding of the results (2^-8 relative).
+  auto relative = [](const torch::Tensor& a, const torch::Tensor& b) {
+    return ((a.to(torch::kFloat) - b.to(torch::kFloat)).abs().max() / b.to(torch::kFloat).abs().max()).item<double>();
+  };
+  CHECK(relative(fast.y, plain.y) < 1e-2);
+  CHECK(relative(fast.dx, plain.dx) < 1e-2);
+  CHECK(relative(fast.dw, plain.dw) < 1e-2);
+  CHECK(relative(fast.db, plain.db) < 1e-2);
+  // Against float32 arithmetic, within bfloat16's precision of the operands.
+  const Pass exact = run(layer, x, false);
+  CHECK(relative(fast.y, exact.y) < 2e-2);
+  CHECK(relative(fast.dw, exact.dw) < 2e-2);
+}
+
+TEST_CASE("linear steps aside without gradients and for other types") {
   torch::manual_seed(5);
   torch::nn::Linear layer(16, 8);
   const torch::Tensor x = torch::randn({4, 16});
   {
     torch::NoGradGuard no_grad;  // the layer's own forward: bit for bit
     CHECK(torch::equal(torch_support::linear(*layer, x), layer->forward(x)));
-  }
-  {
-    torch_support::MixedPrecision mixed(Precision::BFloat16);
-    const torch::Tensor y = torch_support::linear(*layer, x);
-    CHECK((y.scalar_type() == torch::kBFloat16));  // autocast's linear, as before
   }
   layer->to(torch::kDouble);
   const torch::Tensor xd = x.to(torch::kDouble);

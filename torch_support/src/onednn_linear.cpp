@@ -1,7 +1,7 @@
 #include "bvhtok/torch_support/onednn_linear.hpp"
 
 #include <ATen/autocast_mode.h>
-#include <oneapi/dnnl/dnnl.h>
+#include <oneapi/dnnl/dnnl.hpp>
 
 #include <stdexcept>
 #include <string>
@@ -17,6 +17,51 @@ void sgemm(bool transpose_a, bool transpose_b, std::int64_t m, std::int64_t n, s
       dnnl_sgemm(transpose_a ? 'T' : 'N', transpose_b ? 'T' : 'N', m, n, k, 1.0f, a, lda, b, ldb, 0.0f, c, ldc);
   if (status != dnnl_success) throw std::runtime_error("oneDNN sgemm failed (status " + std::to_string(status) + ")");
 }
+
+// C (m, n) float32 = A B for bfloat16 matrices given with their strides (in elements), on oneDNN's
+// matmul primitive (created once per shape and kept in oneDNN's primitive cache).
+void bf16_matmul(const torch::Tensor& a, const torch::Tensor& b, torch::Tensor& c) {
+  static const dnnl::engine engine(dnnl::engine::kind::cpu, 0);
+  using dt = dnnl::memory::data_type;
+  const dnnl::memory::desc a_md({a.size(0), a.size(1)}, dt::bf16, {a.stride(0), a.stride(1)});
+  const dnnl::memory::desc b_md({b.size(0), b.size(1)}, dt::bf16, {b.stride(0), b.stride(1)});
+  const dnnl::memory::desc c_md({c.size(0), c.size(1)}, dt::f32, {c.stride(0), c.stride(1)});
+  const dnnl::matmul::primitive_desc pd(dnnl::matmul::desc(a_md, b_md, c_md), engine);
+  dnnl::memory a_mem(a_md, engine, a.data_ptr()), b_mem(b_md, engine, b.data_ptr()), c_mem(c_md, engine, c.data_ptr());
+  dnnl::stream stream(engine);
+  dnnl::matmul(pd).execute(stream, {{DNNL_ARG_SRC, a_mem}, {DNNL_ARG_WEIGHTS, b_mem}, {DNNL_ARG_DST, c_mem}});
+  stream.wait();
+}
+
+// x W^T with bfloat16 products and float32 sums and result, as autocast's linear but with the
+// gradients too in float32: x (rows, in) and W (out, in) are read as bfloat16; the weight's gradient
+// comes out in float32 for its float32 master copy.
+struct Bf16LinearFunction : torch::autograd::Function<Bf16LinearFunction> {
+  static torch::Tensor forward(torch::autograd::AutogradContext* ctx, const torch::Tensor& x, const torch::Tensor& weight) {
+    const torch::Tensor xb = x.to(torch::kBFloat16).contiguous(), wb = weight.to(torch::kBFloat16).contiguous();
+    ctx->save_for_backward({xb, wb});
+    torch::Tensor y = torch::empty({x.size(0), weight.size(0)}, x.options().dtype(torch::kFloat));
+    if (x.size(0) > 0) bf16_matmul(xb, wb.t(), y);
+    return y;
+  }
+
+  static torch::autograd::variable_list backward(torch::autograd::AutogradContext* ctx, torch::autograd::variable_list grads) {
+    const auto saved = ctx->get_saved_variables();
+    const torch::Tensor &xb = saved[0], &wb = saved[1];
+    const torch::Tensor gb = grads[0].to(torch::kBFloat16).contiguous();  // (rows, out)
+    torch::Tensor dx, dw;
+    if (ctx->needs_input_grad(0)) {  // dx = g W: (rows, in)
+      dx = torch::empty({xb.size(0), xb.size(1)}, xb.options().dtype(torch::kFloat));
+      if (xb.size(0) > 0) bf16_matmul(gb, wb, dx);
+    }
+    if (ctx->needs_input_grad(1)) {  // dW = g^T x: (out, in), float32
+      dw = torch::empty({wb.size(0), wb.size(1)}, wb.options().dtype(torch::kFloat));
+      if (xb.size(0) > 0) bf16_matmul(gb.t(), xb, dw);
+      else dw.zero_();
+    }
+    return {dx, dw};
+  }
+};
 
 struct LinearFunction : torch::autograd::Function<LinearFunction> {
   // x (rows, in) contiguous, weight (out, in) contiguous -> x W^T (rows, out). (The bias is added
@@ -51,14 +96,17 @@ struct LinearFunction : torch::autograd::Function<LinearFunction> {
 }  // namespace
 
 torch::Tensor linear(torch::nn::LinearImpl& layer, const torch::Tensor& x) {
-  const bool float32 = x.scalar_type() == torch::kFloat && layer.weight.scalar_type() == torch::kFloat && x.device().is_cpu();
-  if (!float32 || at::autocast::is_cpu_enabled() || !torch::GradMode::is_enabled() || x.dim() == 0) return layer.forward(x);
+  const bool float32_weights = layer.weight.scalar_type() == torch::kFloat && x.device().is_cpu();
+  const bool bfloat16 = at::autocast::is_cpu_enabled() && at::autocast::get_autocast_cpu_dtype() == torch::kBFloat16;
+  const bool input_ok = x.scalar_type() == torch::kFloat || (bfloat16 && x.scalar_type() == torch::kBFloat16);
+  if (!float32_weights || !input_ok || (at::autocast::is_cpu_enabled() && !bfloat16) || !torch::GradMode::is_enabled() || x.dim() == 0)
+    return layer.forward(x);
   const std::int64_t in = layer.weight.size(1);
   if (x.size(-1) != in) return layer.forward(x);  // libtorch's own error message
   std::vector<std::int64_t> shape = x.sizes().vec();
   shape.back() = layer.weight.size(0);
   const torch::Tensor rows = x.reshape({-1, in}).contiguous();
-  torch::Tensor y = LinearFunction::apply(rows, layer.weight.contiguous());
+  torch::Tensor y = bfloat16 ? Bf16LinearFunction::apply(rows, layer.weight) : LinearFunction::apply(rows, layer.weight.contiguous());
   if (layer.bias.defined()) y.add_(layer.bias);
   return y.view(shape);
 }

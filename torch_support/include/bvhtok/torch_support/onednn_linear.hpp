@@ -9,10 +9,15 @@
 
 namespace bvhtok::torch_support {
 
-/// layer(x) for x (..., in_features): x W^T + b, with gradients for x, W and b, the same values as
-/// torch::nn::Linear's up to float32 round-off. For float32 tensors with gradients on (training) and
-/// outside autocast the products run on oneDNN's sgemm; otherwise (sampling, evaluation, bfloat16
-/// autocast, other types) this is layer.forward(x).
+/// layer(x) for x (..., in_features): x W^T + b, with gradients for x, W and b, with gradients on
+/// (training):
+/// - float32 outside autocast: the products on oneDNN's sgemm, torch::nn::Linear's values up to
+///   float32 round-off;
+/// - under bfloat16 autocast: the products on oneDNN's bf16 matmul (x and W read as bfloat16, sums
+///   and the result in float32, where autocast's linear rounds its result to bfloat16), and W's
+///   gradient in float32 for its float32 master copy.
+/// Otherwise (sampling and evaluation without gradients, other types or autocast types) it is
+/// layer.forward(x).
 torch::Tensor linear(torch::nn::LinearImpl& layer, const torch::Tensor& x);
 
 }  // namespace bvhtok::torch_support
