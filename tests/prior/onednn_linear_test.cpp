@@ -5,6 +5,9 @@
 #undef CHECK
 #include <doctest/doctest.h>
 
+#include <cstdlib>
+
+#include "bvhtok/base/cpu_features.hpp"
 #include "bvhtok/torch_support/mixed_precision.hpp"
 #include "bvhtok/torch_support/onednn_linear.hpp"
 
@@ -67,6 +70,7 @@ TEST_CASE("linear on oneDNN's sgemm reads non-contiguous inputs and leaves froze
 }
 
 TEST_CASE("linear under bfloat16 autocast: bfloat16 products, float32 results, autocast's values") {
+  REQUIRE_MESSAGE(cpu_has_bf16(), "this processor has no bfloat16 instructions: the next test covers it");
   torch::manual_seed(6);
   torch::nn::Linear layer(64, 48);
   const torch::Tensor x = torch::randn({3, 10, 64});
@@ -91,6 +95,22 @@ TEST_CASE("linear under bfloat16 autocast: bfloat16 products, float32 results, a
   const Pass exact = run(layer, x, false);
   CHECK(relative(fast.y, exact.y) < 2e-2);
   CHECK(relative(fast.dw, exact.dw) < 2e-2);
+}
+
+TEST_CASE("linear under bfloat16 autocast on a processor without bfloat16 instructions is autocast's linear") {
+  setenv("BVHTOK_CPU_BF16", "0", 1);  // cpu_has_bf16() answers false (base/cpu_features.hpp)
+  torch::manual_seed(6);
+  torch::nn::Linear layer(64, 48);
+  const torch::Tensor x = torch::randn({3, 10, 64});
+  torch::Tensor fast, plain;
+  {
+    torch_support::MixedPrecision mixed(Precision::BFloat16);
+    fast = torch_support::linear(*layer, x);
+    plain = layer->forward(x);
+  }
+  unsetenv("BVHTOK_CPU_BF16");
+  CHECK((fast.scalar_type() == torch::kBFloat16));
+  CHECK(torch::equal(fast, plain));
 }
 
 TEST_CASE("linear steps aside without gradients and for other types") {

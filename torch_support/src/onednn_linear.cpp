@@ -3,6 +3,8 @@
 #include <ATen/autocast_mode.h>
 #include <oneapi/dnnl/dnnl.hpp>
 
+#include "bvhtok/base/cpu_features.hpp"
+
 #include <stdexcept>
 #include <string>
 
@@ -93,20 +95,28 @@ struct LinearFunction : torch::autograd::Function<LinearFunction> {
   }
 };
 
+// Which products linear() runs for `x` on `layer` now.
+enum class Products { Libtorch, Float32, BFloat16 };
+Products products_for(const torch::nn::LinearImpl& layer, const torch::Tensor& x) {
+  if (!torch::GradMode::is_enabled() || x.dim() == 0 || !x.device().is_cpu() || layer.weight.scalar_type() != torch::kFloat ||
+      x.size(-1) != layer.weight.size(1))  // a wrong width gets libtorch's own error message
+    return Products::Libtorch;
+  if (!at::autocast::is_cpu_enabled()) return x.scalar_type() == torch::kFloat ? Products::Float32 : Products::Libtorch;
+  const bool bfloat16 = at::autocast::get_autocast_cpu_dtype() == torch::kBFloat16 && cpu_has_bf16() &&
+                        (x.scalar_type() == torch::kFloat || x.scalar_type() == torch::kBFloat16);
+  return bfloat16 ? Products::BFloat16 : Products::Libtorch;
+}
+
 }  // namespace
 
 torch::Tensor linear(torch::nn::LinearImpl& layer, const torch::Tensor& x) {
-  const bool float32_weights = layer.weight.scalar_type() == torch::kFloat && x.device().is_cpu();
-  const bool bfloat16 = at::autocast::is_cpu_enabled() && at::autocast::get_autocast_cpu_dtype() == torch::kBFloat16;
-  const bool input_ok = x.scalar_type() == torch::kFloat || (bfloat16 && x.scalar_type() == torch::kBFloat16);
-  if (!float32_weights || !input_ok || (at::autocast::is_cpu_enabled() && !bfloat16) || !torch::GradMode::is_enabled() || x.dim() == 0)
-    return layer.forward(x);
-  const std::int64_t in = layer.weight.size(1);
-  if (x.size(-1) != in) return layer.forward(x);  // libtorch's own error message
+  const Products products = products_for(layer, x);
+  if (products == Products::Libtorch) return layer.forward(x);
   std::vector<std::int64_t> shape = x.sizes().vec();
   shape.back() = layer.weight.size(0);
-  const torch::Tensor rows = x.reshape({-1, in}).contiguous();
-  torch::Tensor y = bfloat16 ? Bf16LinearFunction::apply(rows, layer.weight) : LinearFunction::apply(rows, layer.weight.contiguous());
+  const torch::Tensor rows = x.reshape({-1, layer.weight.size(1)}).contiguous();
+  torch::Tensor y = products == Products::BFloat16 ? Bf16LinearFunction::apply(rows, layer.weight)
+                                                   : LinearFunction::apply(rows, layer.weight.contiguous());
   if (layer.bias.defined()) y.add_(layer.bias);
   return y.view(shape);
 }

@@ -13,7 +13,7 @@ namespace bvhtok::torch_support {
 /// (training):
 /// - float32 outside autocast: the products on oneDNN's sgemm, torch::nn::Linear's values up to
 ///   float32 round-off;
-/// - under bfloat16 autocast: the products on oneDNN's bf16 matmul (x and W read as bfloat16, sums
+/// - under bfloat16 autocast, on a processor with bfloat16 instructions (cpu_has_bf16): the products on oneDNN's bf16 matmul (x and W read as bfloat16, sums
 ///   and the result in float32, where autocast's linear rounds its result to bfloat16), and W's
 ///   gradient in float32 for its float32 master copy.
 /// Otherwise (sampling and evaluation without gradients, other types or autocast types) it is
