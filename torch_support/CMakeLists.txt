@@ -1,6 +1,6 @@
 # bvhtok_torch_support: what the torch plugins (codec/, prior/) share: torch errors as Errors, state layout
 # checks, training-state archives, the data-parallel collectives (c10d over Gloo, behind collective.hpp), and
-# linear layers on oneDNN's sgemm (onednn_linear.hpp).
+# linear layers on oneDNN (onednn_linear.hpp) and the codec training pass's convolutions (onednn_conv.hpp).
 # Static, position-independent and hidden, so each plugin library carries its own copy; only codec/, prior/
 # and their tests link it.
 add_library(bvhtok_torch_support STATIC
@@ -8,7 +8,9 @@ add_library(bvhtok_torch_support STATIC
   src/collective.cpp
   src/training_run.cpp
   src/mixed_precision.cpp
+  src/onednn_products.cpp
   src/onednn_linear.cpp
+  src/onednn_conv.cpp
 )
 target_include_directories(bvhtok_torch_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(bvhtok_torch_support PUBLIC torch bvhtok::plugins bvhtok::base PRIVATE ${DNNL_LIBRARY})

@@ -3,6 +3,8 @@
 #include "inference/compiled_layers.hpp"
 #include "networks.hpp"
 
+#include "bvhtok/torch_support/onednn_conv.hpp"
+
 namespace bvhtok::codec {
 
 namespace {
@@ -10,8 +12,8 @@ namespace {
 // `c` applied to x (N, C, 1, L) channels-last, as a 2D convolution of height 1.
 torch::Tensor conv_channels_last(const torch::nn::Conv1dImpl& c, const torch::Tensor& x) {
   const std::int64_t padding = (*c10::get<torch::ExpandingArray<1>>(c.options.padding()))[0];
-  const std::vector<std::int64_t> stride{1, (*c.options.stride())[0]}, pad{0, padding}, dilation{1, (*c.options.dilation())[0]};
-  return torch::conv2d(x, c.weight.unsqueeze(2), c.bias, stride, pad, dilation);
+  return torch_support::conv_along_length(x, c.weight.unsqueeze(2), c.bias,
+                                         {(*c.options.stride())[0], padding, (*c.options.dilation())[0]});
 }
 
 // One layer on x (N, C, 1, L) channels-last; an undefined tensor for a layer of another kind.

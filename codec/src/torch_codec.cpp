@@ -76,8 +76,9 @@ TorchCodec::StepResult TorchCodec::train_step(const BatchPart& batch, double var
     return net_->forward(batch.windows, {batch.batch_size, variance}, run_.rng, whole_batch);
   }();
   const torch::Tensor& loss = out.loss;
-  run_.optimizer->zero_grad();
+  torch_support::drop_gradients(*net_);
   loss.backward();
+  torch_support::zero_missing_gradients(*net_);
   torch_support::sum_gradients(ranks, *net_);
   run_.optimizer->step();
   ++run_.step;

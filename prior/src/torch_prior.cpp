@@ -180,7 +180,7 @@ double TorchPrior::train_step(const Batch& b, torch_support::Collective& ranks) 
         if (const std::int64_t c = replacement[static_cast<std::size_t>(b.positions[r] * k + j)]; c >= 0) in[r * k + j] = c;
   }
   const torch::Tensor inputs = net_->inputs_for(input_tokens);
-  run_.optimizer->zero_grad();
+  torch_support::drop_gradients(*net_);
   torch::Tensor loss = torch::zeros({});
   if (!b.positions.empty()) {  // a rank may hold none of a batch's windows: it adds nothing
     // The mean over the whole batch's tokens (this rank's share of it): the ranks' gradients add up.
@@ -190,6 +190,7 @@ double TorchPrior::train_step(const Batch& b, torch_support::Collective& ranks) 
     }
     loss.backward();
   }
+  torch_support::zero_missing_gradients(*net_);
   torch_support::sum_gradients(ranks, *net_);
   if (t.gradient_clip > 0) torch::nn::utils::clip_grad_norm_(net_->parameters(), t.gradient_clip);
   run_.optimizer->step();

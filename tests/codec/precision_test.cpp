@@ -143,17 +143,24 @@ TEST_CASE("training in bf16 reaches float32's validation loss within 5 %, with f
     CHECK_FALSE(c->train(training_data(trinity_windows()), steps(10), {}).ok());
     return;
   }
+  // One run's loss after 300 steps moves by up to 10 % with the seed (the codebook resets differ),
+  // in either precision: the means over six seeds are compared (measured: fp32 0.385, bf16 0.394,
+  // +2.3 %; single runs 0.358-0.414 and 0.378-0.431).
   const DatasetWindows& w = trinity_windows();
-  double validation[2] = {-1, -1};
-  for (int bf16 = 0; bf16 < 2; ++bf16) {
-    std::unique_ptr<Codec> c = make("vqvae", std::string(kTinyConfig) + (bf16 ? "precision: bf16\n" : ""), w);
-    REQUIRE(c->train(training_data(w), steps(300), [&](const CodecTrainProgress& p) {
-                       if (p.validation_reconstruction >= 0) validation[bf16] = p.validation_reconstruction;
-                     }).ok());
-    // Float32 weights and codebook: the state is as large as an untrained float32 codec's (bfloat16 would halve it).
-    CHECK(saved(*c).size() == saved(*make("vqvae", kTinyConfig, w)).size());
-  }
-  MESSAGE("validation loss fp32 " << validation[0] << ", bf16 " << validation[1]);
-  REQUIRE(validation[0] > 0);
-  CHECK(std::abs(validation[1] - validation[0]) <= 0.05 * validation[0]);  // measured: 3.7 % (0.3752 against 0.3618)
+  double mean[2] = {0, 0};
+  for (int bf16 = 0; bf16 < 2; ++bf16)
+    for (unsigned seed = 1; seed <= 6; ++seed) {
+      std::unique_ptr<Codec> c = make("vqvae", std::string(kTinyConfig) + (bf16 ? "precision: bf16\n" : ""), w);
+      double validation = -1;
+      REQUIRE(c->train(training_data(w), steps(300, seed), [&](const CodecTrainProgress& p) {
+                         if (p.validation_reconstruction >= 0) validation = p.validation_reconstruction;
+                       }).ok());
+      MESSAGE((bf16 ? "bf16" : "fp32") << " seed " << seed << ": validation loss " << validation);
+      REQUIRE(validation > 0);
+      mean[bf16] += validation / 6;
+      // Float32 weights and codebook: the state is as large as an untrained float32 codec's (bfloat16 would halve it).
+      if (seed == 1) CHECK(saved(*c).size() == saved(*make("vqvae", kTinyConfig, w)).size());
+    }
+  MESSAGE("mean validation loss fp32 " << mean[0] << ", bf16 " << mean[1]);
+  CHECK(std::abs(mean[1] - mean[0]) <= 0.05 * mean[0]);
 }

@@ -1,4 +1,5 @@
 #include "bvhtok/torch_support/collective.hpp"
+#include "bvhtok/torch_support/torch_support.hpp"
 
 #include <torch/csrc/distributed/c10d/ProcessGroupGloo.hpp>
 #include <torch/csrc/distributed/c10d/TCPStore.hpp>
@@ -106,10 +107,8 @@ BatchShare draw_batch_share(std::mt19937_64& rng, std::int64_t total, int batch_
 void sum_gradients(Collective& ranks, torch::nn::Module& module) {
   if (!ranks.distributed()) return;
   std::vector<torch::Tensor> gradients;
-  for (torch::Tensor& p : module.parameters()) {
-    if (!p.mutable_grad().defined()) p.mutable_grad() = torch::zeros_like(p);
-    gradients.push_back(p.mutable_grad());
-  }
+  zero_missing_gradients(module);
+  for (torch::Tensor& p : module.parameters()) gradients.push_back(p.mutable_grad());
   ranks.sum(gradients);
 }
 

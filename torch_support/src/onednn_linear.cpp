@@ -1,39 +1,13 @@
 #include "bvhtok/torch_support/onednn_linear.hpp"
 
 #include <ATen/autocast_mode.h>
-#include <oneapi/dnnl/dnnl.hpp>
 
 #include "bvhtok/base/cpu_features.hpp"
-
-#include <stdexcept>
-#include <string>
+#include "onednn_products.hpp"
 
 namespace bvhtok::torch_support {
 
 namespace {
-
-// C (m, n) = op(A) op(B) for row-major float32 matrices, on oneDNN's sgemm (beta 0).
-void sgemm(bool transpose_a, bool transpose_b, std::int64_t m, std::int64_t n, std::int64_t k, const float* a,
-           std::int64_t lda, const float* b, std::int64_t ldb, float* c, std::int64_t ldc) {
-  const dnnl_status_t status =
-      dnnl_sgemm(transpose_a ? 'T' : 'N', transpose_b ? 'T' : 'N', m, n, k, 1.0f, a, lda, b, ldb, 0.0f, c, ldc);
-  if (status != dnnl_success) throw std::runtime_error("oneDNN sgemm failed (status " + std::to_string(status) + ")");
-}
-
-// C (m, n) float32 = A B for bfloat16 matrices given with their strides (in elements), on oneDNN's
-// matmul primitive (created once per shape and kept in oneDNN's primitive cache).
-void bf16_matmul(const torch::Tensor& a, const torch::Tensor& b, torch::Tensor& c) {
-  static const dnnl::engine engine(dnnl::engine::kind::cpu, 0);
-  using dt = dnnl::memory::data_type;
-  const dnnl::memory::desc a_md({a.size(0), a.size(1)}, dt::bf16, {a.stride(0), a.stride(1)});
-  const dnnl::memory::desc b_md({b.size(0), b.size(1)}, dt::bf16, {b.stride(0), b.stride(1)});
-  const dnnl::memory::desc c_md({c.size(0), c.size(1)}, dt::f32, {c.stride(0), c.stride(1)});
-  const dnnl::matmul::primitive_desc pd(dnnl::matmul::desc(a_md, b_md, c_md), engine);
-  dnnl::memory a_mem(a_md, engine, a.data_ptr()), b_mem(b_md, engine, b.data_ptr()), c_mem(c_md, engine, c.data_ptr());
-  dnnl::stream stream(engine);
-  dnnl::matmul(pd).execute(stream, {{DNNL_ARG_SRC, a_mem}, {DNNL_ARG_WEIGHTS, b_mem}, {DNNL_ARG_DST, c_mem}});
-  stream.wait();
-}
 
 // x W^T with bfloat16 products and float32 sums and result, as autocast's linear but with the
 // gradients too in float32: x (rows, in) and W (out, in) are read as bfloat16; the weight's gradient

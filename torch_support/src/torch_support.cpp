@@ -16,6 +16,15 @@ void keep_freed_memory_in_heap() {
   });
 }
 
+void drop_gradients(torch::nn::Module& module) {
+  for (torch::Tensor& p : module.parameters()) p.mutable_grad().reset();
+}
+
+void zero_missing_gradients(torch::nn::Module& module) {
+  for (torch::Tensor& p : module.parameters())
+    if (!p.mutable_grad().defined()) p.mutable_grad() = torch::zeros_like(p);
+}
+
 std::vector<std::pair<std::string, std::vector<std::int64_t>>> layout(const torch::nn::Module& module) {
   std::vector<std::pair<std::string, std::vector<std::int64_t>>> out;
   for (const auto& p : module.named_parameters()) out.emplace_back(p.key(), p.value().sizes().vec());

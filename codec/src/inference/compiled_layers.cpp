@@ -2,6 +2,8 @@
 
 #include <ATen/autocast_mode.h>
 
+#include "bvhtok/torch_support/onednn_conv.hpp"
+
 namespace bvhtok::codec {
 
 bool is_inference_pass(const torch::nn::Module& module, const torch::Tensor& x) {
@@ -52,8 +54,8 @@ torch::Tensor upsample_then_conv(const torch::Tensor& x, const torch::nn::Conv1d
   const std::int64_t out = w.size(0), length = x.size(-1);
   const torch::Tensor bias = conv.bias.defined() ? torch::cat({conv.bias, conv.bias}) : torch::Tensor();
   if (x.dim() == 4) {  // (N, C, 1, L) channels-last: interleave in the (N, 1, L, C) order of its memory
-    const std::vector<std::int64_t> stride{1, 1}, padding{0, 1};
-    const torch::Tensor y = torch::conv2d(x, both.unsqueeze(2), bias, stride, padding).permute({0, 2, 3, 1});  // (N, 1, L + 1, 2 out)
+    const torch::Tensor y =
+        torch_support::conv_along_length(x, both.unsqueeze(2), bias, {1, 1, 1}).permute({0, 2, 3, 1});  // (N, 1, L + 1, 2 out)
     return torch::stack({y.slice(2, 0, length).slice(3, 0, out), y.slice(2, 1, length + 1).slice(3, out, 2 * out)}, 3)
         .reshape({x.size(0), 1, 2 * length, out})
         .permute({0, 3, 1, 2});  // (N, out, 1, 2 L) channels-last

@@ -35,6 +35,15 @@ auto guarded(const char* what, F&& body) -> decltype(body()) {
 /// the heap (for this process, once) lets the passes reuse warm pages.
 void keep_freed_memory_in_heap();
 
+/// Before a backward pass: drops every parameter's gradient, so that the pass stores its gradients
+/// rather than adding them to zeros (what optimizer.zero_grad() leaves): two passes over every
+/// parameter less per step. Call zero_missing_gradients after the pass.
+void drop_gradients(torch::nn::Module& module);
+
+/// After a backward pass: zeros for every parameter it gave no gradient, so that the optimizer steps
+/// every parameter as after zero_grad().
+void zero_missing_gradients(torch::nn::Module& module);
+
 /// Name and shape of every parameter and buffer: libtorch's Module::load replaces tensors whatever
 /// their shape, so a state saved with another config is caught by comparing these before and after.
 std::vector<std::pair<std::string, std::vector<std::int64_t>>> layout(const torch::nn::Module& module);

@@ -1,0 +1,151 @@
+// torch_support::conv_along_length: the codec training pass's convolutions of (N, C, 1, L)
+// channels-last tensors. Under bfloat16 autocast the weight gradient is one bfloat16 matrix product
+// with float32 sums: its values and gradients are autocast's convolution's, within bfloat16's
+// precision, for every kind of convolution the codec has.
+// libtorch defines a CHECK macro of its own: include it first and let doctest define CHECK last.
+#include <torch/torch.h>
+#undef CHECK
+#include <doctest/doctest.h>
+
+#include <cstdlib>
+#include <vector>
+
+#include "bvhtok/base/cpu_features.hpp"
+#include "bvhtok/torch_support/mixed_precision.hpp"
+#include "bvhtok/torch_support/onednn_conv.hpp"
+#include "bvhtok/torch_support/torch_support.hpp"
+
+using namespace bvhtok;
+using torch_support::ConvAlongLength;
+
+namespace {
+
+// A convolution of the codec: channels in and out, taps, and its geometry.
+struct Case {
+  std::int64_t in, out, taps;
+  ConvAlongLength geometry;
+  std::int64_t length;
+};
+
+// The codec's convolutions (codec/src/networks.cpp): k3 at dilations 1, 3 and 9, the pointwise mix,
+// the k4 stride-2 downsampling, the polyphase k2 pair, and the first and last layers (90 features).
+const std::vector<Case> kCases{{64, 48, 3, {1, 1, 1}, 32}, {64, 64, 3, {1, 3, 3}, 32},  {64, 64, 3, {1, 9, 9}, 16},
+                               {64, 64, 1, {1, 0, 1}, 32}, {64, 64, 4, {2, 1, 1}, 32},  {64, 128, 2, {1, 1, 1}, 16},
+                               {90, 64, 3, {1, 1, 1}, 64}, {64, 90, 3, {1, 1, 1}, 64}, {48, 48, 3, {1, 3, 3}, 32},
+                               {48, 32, 3, {1, 1, 1}, 16}, {32, 48, 1, {1, 0, 1}, 16},  {48, 96, 2, {1, 1, 1}, 16}};
+
+struct Pass {
+  torch::Tensor y, dx, dw, db;
+};
+
+// Output and gradients for a fixed upstream gradient, through conv_along_length (fast) or torch::conv2d.
+Pass run(const Case& c, const torch::Tensor& input, const torch::Tensor& weight, const torch::Tensor& bias, bool fast) {
+  const torch::Tensor x = input.detach().clone().contiguous(at::MemoryFormat::ChannelsLast).requires_grad_(true);
+  const torch::Tensor w = weight.detach().clone().requires_grad_(true), b = bias.detach().clone().requires_grad_(true);
+  const ConvAlongLength& g = c.geometry;
+  const torch::Tensor y = fast ? torch_support::conv_along_length(x, w, b, g)
+                               : torch::conv2d(x, w, b, std::vector<std::int64_t>{1, g.stride},
+                                               std::vector<std::int64_t>{0, g.padding}, std::vector<std::int64_t>{1, g.dilation});
+  torch::manual_seed(11);
+  y.backward(torch::randn(y.sizes()).to(y.scalar_type()));
+  return {y.detach(), x.grad(), w.grad(), b.grad()};
+}
+
+// max |a - b| / max |b|, in float32.
+double relative(const torch::Tensor& a, const torch::Tensor& b) {
+  const torch::Tensor fa = a.to(torch::kFloat), fb = b.to(torch::kFloat);
+  return ((fa - fb).abs().max() / fb.abs().max()).item<double>();
+}
+
+}  // namespace
+
+TEST_CASE("conv_along_length under bfloat16 autocast: autocast's values, float32 weight gradients") {
+  REQUIRE_MESSAGE(cpu_has_bf16(), "this processor has no bfloat16 instructions: the next test covers it");
+  torch::manual_seed(7);
+  for (const Case& c : kCases) {
+    CAPTURE(c.in);
+    CAPTURE(c.taps);
+    CAPTURE(c.geometry.stride);
+    CAPTURE(c.geometry.dilation);
+    const torch::Tensor x = torch::randn({5, c.in, 1, c.length}), w = torch::randn({c.out, c.in, 1, c.taps}) * 0.1,
+                        b = torch::randn({c.out});
+    Pass fast, autocast;
+    {
+      torch_support::MixedPrecision mixed(Precision::BFloat16);
+      fast = run(c, x, w, b, true);
+      autocast = run(c, x, w, b, false);
+    }
+    const Pass exact = run(c, x, w, b, false);  // float32 arithmetic
+    REQUIRE(fast.y.sizes() == exact.y.sizes());
+    CHECK((fast.y.scalar_type() == torch::kBFloat16));  // as autocast's convolution gives it
+    CHECK(torch::equal(fast.y, autocast.y));            // the same bfloat16 convolution
+    CHECK(torch::equal(fast.dx, autocast.dx));          // the same input-gradient kernel
+    CHECK((fast.dw.scalar_type() == torch::kFloat));
+    REQUIRE(fast.dw.sizes() == exact.dw.sizes());
+    // bfloat16 operands (2^-9 relative rounding each), float32 sums: close to float32 arithmetic,
+    // and no further from it than autocast's own weight gradient.
+    CHECK(relative(fast.dw, exact.dw) < 1e-2);
+    CHECK(relative(fast.dw, exact.dw) <= relative(autocast.dw, exact.dw) * 1.5 + 1e-3);
+    CHECK(relative(fast.db, exact.db) < 1e-2);
+    CHECK(exact.dw.abs().max().item<double>() > 0.1);  // not trivially zero
+  }
+}
+
+TEST_CASE("conv_along_length's weight gradient is a wrong answer when a tap is misplaced") {
+  // The check above would catch a gradient taken from the wrong frames: shifting x by one frame
+  // moves the float32 reference's weight gradient well past the tolerance.
+  REQUIRE(cpu_has_bf16());
+  torch::manual_seed(8);
+  const Case& c = kCases[1];
+  const torch::Tensor x = torch::randn({5, c.in, 1, c.length}), w = torch::randn({c.out, c.in, 1, c.taps}) * 0.1,
+                      b = torch::randn({c.out});
+  Pass fast;
+  {
+    torch_support::MixedPrecision mixed(Precision::BFloat16);
+    fast = run(c, x, w, b, true);
+  }
+  const Pass shifted = run(c, torch::roll(x, 1, 3), w, b, false);
+  CHECK(relative(fast.dw, shifted.dw) > 0.1);
+}
+
+TEST_CASE("conv_along_length is torch::conv2d in float32, without gradients, and without bfloat16 instructions") {
+  torch::manual_seed(9);
+  const Case& c = kCases[4];
+  const torch::Tensor x = torch::randn({3, c.in, 1, c.length}).contiguous(at::MemoryFormat::ChannelsLast),
+                      w = torch::randn({c.out, c.in, 1, c.taps}), b = torch::randn({c.out});
+  const Pass fast = run(c, x, w, b, true), plain = run(c, x, w, b, false);
+  CHECK(torch::equal(fast.y, plain.y));
+  CHECK(torch::equal(fast.dw, plain.dw));
+  setenv("BVHTOK_CPU_BF16", "0", 1);  // cpu_has_bf16() answers false (base/cpu_features.hpp)
+  Pass fast_bf16, plain_bf16;
+  {
+    torch_support::MixedPrecision mixed(Precision::BFloat16);
+    fast_bf16 = run(c, x, w, b, true);
+    plain_bf16 = run(c, x, w, b, false);
+  }
+  unsetenv("BVHTOK_CPU_BF16");
+  CHECK(torch::equal(fast_bf16.dw, plain_bf16.dw));
+  CHECK((fast_bf16.dw.scalar_type() == plain_bf16.dw.scalar_type()));
+  torch::NoGradGuard no_grad;
+  torch_support::MixedPrecision mixed(Precision::BFloat16);
+  CHECK(torch::equal(torch_support::conv_along_length(x, w, b, c.geometry),
+                     torch::conv2d(x, w, b, std::vector<std::int64_t>{1, 2}, std::vector<std::int64_t>{0, 1})));
+}
+
+TEST_CASE("drop_gradients: the backward pass stores its gradients; zero_missing_gradients zeros the rest") {
+  torch::nn::Linear first(4, 3), second(3, 2);
+  torch::nn::Sequential net(first, second);
+  for (torch::Tensor& p : net->parameters()) p.mutable_grad() = torch::full_like(p, 7.0);  // a previous step's
+  torch_support::drop_gradients(*net);
+  for (const torch::Tensor& p : net->parameters()) CHECK_FALSE(p.grad().defined());
+  // Only the first layer takes part: the second gets no gradient from this pass.
+  const torch::Tensor x = torch::randn({5, 4});
+  first->forward(x).sum().backward();
+  torch_support::zero_missing_gradients(*net);
+  CHECK(torch::allclose(first->weight.grad(), torch::ones({3, 1}) * x.sum(0).unsqueeze(0)));  // not 7 + it
+  CHECK(torch::allclose(first->bias.grad(), torch::full({3}, 5.0)));
+  for (const torch::Tensor& p : second->parameters()) {
+    REQUIRE(p.grad().defined());
+    CHECK(p.grad().abs().max().item<double>() == 0);
+  }
+}

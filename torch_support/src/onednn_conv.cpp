@@ -1,0 +1,109 @@
+#include "bvhtok/torch_support/onednn_conv.hpp"
+
+#include <ATen/Parallel.h>
+#include <ATen/autocast_mode.h>
+
+#include <cstring>
+#include <vector>
+
+#include "bvhtok/base/cpu_features.hpp"
+#include "onednn_products.hpp"
+
+namespace bvhtok::torch_support {
+
+namespace {
+
+using Sizes = std::vector<std::int64_t>;
+
+std::int64_t output_length(std::int64_t length, std::int64_t taps, ConvAlongLength g) {
+  return (length + 2 * g.padding - g.dilation * (taps - 1) - 1) / g.stride + 1;
+}
+
+// x (N, C, 1, L) channels-last bfloat16 -> (N L_out, K C): row (n, t) holds the K input frames that
+// output frame t reads, t s + k d - p for k = 0..K-1, zeros outside the clip.
+torch::Tensor unfold_taps(const torch::Tensor& x, std::int64_t taps, ConvAlongLength g) {
+  const std::int64_t n = x.size(0), channels = x.size(1), length = x.size(3);
+  const std::int64_t out_length = output_length(length, taps, g);
+  torch::Tensor columns = torch::empty({n * out_length, taps * channels}, x.options().memory_format(at::MemoryFormat::Contiguous));
+  const auto* source = x.data_ptr<at::BFloat16>();
+  auto* target = columns.data_ptr<at::BFloat16>();
+  const std::size_t row_bytes = static_cast<std::size_t>(channels) * sizeof(at::BFloat16);
+  at::parallel_for(0, n * out_length, 16, [&](std::int64_t begin, std::int64_t end) {
+    for (std::int64_t row = begin; row < end; ++row) {
+      const std::int64_t clip = row / out_length, t = row % out_length;
+      for (std::int64_t k = 0; k < taps; ++k) {
+        const std::int64_t frame = t * g.stride + k * g.dilation - g.padding;
+        at::BFloat16* to = target + (row * taps + k) * channels;
+        if (frame >= 0 && frame < length) std::memcpy(to, source + (clip * length + frame) * channels, row_bytes);
+        else std::memset(to, 0, row_bytes);
+      }
+    }
+  });
+  return columns;
+}
+
+// (N, C, 1, L) channels-last -> the (N L, C) matrix of its memory.
+torch::Tensor frames_by_channels(const torch::Tensor& x) { return x.permute({0, 2, 3, 1}).reshape({-1, x.size(1)}); }
+
+struct Bf16ConvFunction : torch::autograd::Function<Bf16ConvFunction> {
+  static torch::Tensor forward(torch::autograd::AutogradContext* ctx, const torch::Tensor& x, const torch::Tensor& weight,
+                               const torch::Tensor& bias, std::int64_t stride, std::int64_t padding, std::int64_t dilation) {
+    const torch::Tensor xb = x.to(torch::kBFloat16).contiguous(at::MemoryFormat::ChannelsLast);
+    // In the layout of x, as oneDNN's convolutions take it (else libtorch copies it there, in both passes).
+    const torch::Tensor wb = weight.to(torch::kBFloat16, false, false, at::MemoryFormat::ChannelsLast);
+    ctx->save_for_backward({xb, wb});
+    ctx->saved_data["stride"] = stride;
+    ctx->saved_data["padding"] = padding;
+    ctx->saved_data["dilation"] = dilation;
+    return torch::conv2d(xb, wb, bias.to(torch::kBFloat16), Sizes{1, stride}, Sizes{0, padding}, Sizes{1, dilation});
+  }
+
+  static torch::autograd::variable_list backward(torch::autograd::AutogradContext* ctx, torch::autograd::variable_list grads) {
+    const auto saved = ctx->get_saved_variables();
+    const torch::Tensor &xb = saved[0], &wb = saved[1];
+    const ConvAlongLength g{ctx->saved_data["stride"].toInt(), ctx->saved_data["padding"].toInt(),
+                            ctx->saved_data["dilation"].toInt()};
+    const torch::Tensor gb = grads[0].to(torch::kBFloat16).contiguous(at::MemoryFormat::ChannelsLast);  // (N, out, 1, L_out)
+    torch::Tensor dx, dw, db;
+    if (ctx->needs_input_grad(0))
+      dx = std::get<0>(at::convolution_backward(gb, xb, wb, c10::nullopt, Sizes{1, g.stride}, Sizes{0, g.padding},
+                                                Sizes{1, g.dilation}, false, Sizes{0, 0}, 1, {true, false, false}));
+    const torch::Tensor rows = frames_by_channels(gb);  // (N L_out, out)
+    if (ctx->needs_input_grad(1)) {  // dW (out, K in) = g^T columns, then (out, in, 1, K)
+      const std::int64_t out = wb.size(0), in = wb.size(1), taps = wb.size(3);
+      const bool pointwise = taps == 1 && g.stride == 1 && g.padding == 0;
+      const torch::Tensor columns = pointwise ? frames_by_channels(xb) : unfold_taps(xb, taps, g);
+      torch::Tensor product = torch::empty({out, taps * in}, wb.options().dtype(torch::kFloat));
+      if (rows.size(0) > 0) bf16_matmul(rows.t(), columns, product);
+      else product.zero_();
+      dw = product.view({out, taps, in}).permute({0, 2, 1}).unsqueeze(2);
+    }
+    if (ctx->needs_input_grad(2)) {  // db (1, out) = 1^T g, the sums in float32 (summing g itself would widen it first)
+      db = torch::empty({1, rows.size(1)}, wb.options().dtype(torch::kFloat));
+      const torch::Tensor ones = torch::ones({1, rows.size(0)}, rows.options().memory_format(at::MemoryFormat::Contiguous));
+      if (rows.size(0) > 0) bf16_matmul(ones, rows, db);
+      else db.zero_();
+      db = db.view({-1});
+    }
+    return {dx, dw, db, {}, {}, {}};
+  }
+};
+
+bool bf16_products(const torch::Tensor& x, const torch::Tensor& weight, const torch::Tensor& bias) {
+  return torch::GradMode::is_enabled() && at::autocast::is_cpu_enabled() &&
+         at::autocast::get_autocast_cpu_dtype() == torch::kBFloat16 && cpu_has_bf16() && x.device().is_cpu() &&
+         x.dim() == 4 && x.size(2) == 1 && weight.dim() == 4 && weight.size(2) == 1 && x.size(1) == weight.size(1) &&
+         (x.scalar_type() == torch::kFloat || x.scalar_type() == torch::kBFloat16) &&
+         weight.scalar_type() == torch::kFloat && bias.defined() && bias.scalar_type() == torch::kFloat;
+}
+
+}  // namespace
+
+torch::Tensor conv_along_length(const torch::Tensor& x, const torch::Tensor& weight, const torch::Tensor& bias,
+                                ConvAlongLength geometry) {
+  if (!bf16_products(x, weight, bias))
+    return torch::conv2d(x, weight, bias, Sizes{1, geometry.stride}, Sizes{0, geometry.padding}, Sizes{1, geometry.dilation});
+  return Bf16ConvFunction::apply(x, weight, bias, geometry.stride, geometry.padding, geometry.dilation);
+}
+
+}  // namespace bvhtok::torch_support

@@ -1,0 +1,20 @@
+// The matrix products that onednn_linear.cpp and onednn_conv.cpp run on oneDNN (internal to
+// torch_support).
+#pragma once
+
+#include <torch/torch.h>
+
+#include <cstdint>
+
+namespace bvhtok::torch_support {
+
+/// C (m, n) = op(A) op(B) for row-major float32 matrices, on oneDNN's sgemm (beta 0); throws
+/// std::runtime_error when oneDNN fails.
+void sgemm(bool transpose_a, bool transpose_b, std::int64_t m, std::int64_t n, std::int64_t k, const float* a,
+           std::int64_t lda, const float* b, std::int64_t ldb, float* c, std::int64_t ldc);
+
+/// c (m, n) float32 = a (m, k) b (k, n) for bfloat16 matrices given with their strides (in elements),
+/// on oneDNN's matmul primitive (sums in float32; the primitive is kept in oneDNN's cache per shape).
+void bf16_matmul(const torch::Tensor& a, const torch::Tensor& b, torch::Tensor& c);
+
+}  // namespace bvhtok::torch_support
