@@ -1,5 +1,6 @@
 #include "networks.hpp"
 
+#include "bvhtok/torch_support/onednn_conv.hpp"
 #include "bvhtok/torch_support/onednn_linear.hpp"
 
 #include <algorithm>
@@ -23,7 +24,20 @@ AudioEncoderImpl::AudioEncoderImpl(const AudioEncoderConfig& c) {
 }
 
 torch::Tensor AudioEncoderImpl::forward(const torch::Tensor& audio) {
-  return layers->forward(audio.unsqueeze(1)).transpose(1, 2);  // (N, T, d1)
+  if (!torch_support::bf16_training_products()) return layers->forward(audio.unsqueeze(1)).transpose(1, 2);  // (N, T, d1)
+  // bf16 training: the layers on (N, C, 1, L) channels-last tensors, the convolutions' weight gradients as
+  // bf16 matrix products (oneDNN's bf16 kernels reorder these long, narrow activations around each
+  // convolution and take their weight gradients on a slow GEMM path).
+  torch::Tensor x = audio.unsqueeze(1).unsqueeze(2);  // (N, 1, 1, samples): one channel, channels-last as it is
+  for (const auto& layer : layers->children()) {
+    if (const auto* conv = layer->as<torch::nn::Conv1dImpl>()) {
+      const std::int64_t padding = (*c10::get<torch::ExpandingArray<1>>(conv->options.padding()))[0];
+      x = torch_support::conv_along_length(x, conv->weight.unsqueeze(2), conv->bias, {(*conv->options.stride())[0], padding, 1});
+    } else {
+      x = layer->as<torch::nn::LeakyReLUImpl>()->forward(x);
+    }
+  }
+  return x.squeeze(2).transpose(1, 2);  // (N, T, d1), contiguous from the channels-last layout
 }
 
 TextEncoderImpl::TextEncoderImpl(const TextEncoderConfig& c, int word_ids) : dilations(c.dilations) {

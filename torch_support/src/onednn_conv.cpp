@@ -90,14 +90,18 @@ struct Bf16ConvFunction : torch::autograd::Function<Bf16ConvFunction> {
 };
 
 bool bf16_products(const torch::Tensor& x, const torch::Tensor& weight, const torch::Tensor& bias) {
-  return torch::GradMode::is_enabled() && at::autocast::is_cpu_enabled() &&
-         at::autocast::get_autocast_cpu_dtype() == torch::kBFloat16 && cpu_has_bf16() && x.device().is_cpu() &&
-         x.dim() == 4 && x.size(2) == 1 && weight.dim() == 4 && weight.size(2) == 1 && x.size(1) == weight.size(1) &&
+  return bf16_training_products() && x.device().is_cpu() && x.dim() == 4 && x.size(2) == 1 && weight.dim() == 4 &&
+         weight.size(2) == 1 && x.size(1) == weight.size(1) &&
          (x.scalar_type() == torch::kFloat || x.scalar_type() == torch::kBFloat16) &&
          weight.scalar_type() == torch::kFloat && bias.defined() && bias.scalar_type() == torch::kFloat;
 }
 
 }  // namespace
+
+bool bf16_training_products() {
+  return torch::GradMode::is_enabled() && at::autocast::is_cpu_enabled() &&
+         at::autocast::get_autocast_cpu_dtype() == torch::kBFloat16 && cpu_has_bf16();
+}
 
 torch::Tensor conv_along_length(const torch::Tensor& x, const torch::Tensor& weight, const torch::Tensor& bias,
                                 ConvAlongLength geometry) {

@@ -18,6 +18,10 @@ struct ConvAlongLength {
   std::int64_t dilation = 1;
 };
 
+/// Whether conv_along_length runs its bfloat16 products now: gradients on, bfloat16 autocast on this
+/// thread, and a processor with bfloat16 instructions.
+bool bf16_training_products();
+
 /// conv2d(x, weight, bias, (1, stride), (0, padding), (1, dilation)) for x (N, C_in, 1, L) and weight
 /// (C_out, C_in, 1, K), the result (N, C_out, 1, L_out):
 /// - under bfloat16 autocast with gradients, on a processor with bfloat16 instructions (cpu_has_bf16),
