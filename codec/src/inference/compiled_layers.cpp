@@ -45,6 +45,34 @@ const torch::nn::Conv1dImpl* polyphase_pair(const torch::nn::Module& layer, cons
   return pair ? conv : nullptr;
 }
 
+namespace {
+// y (N, 2 out, 1, L + 1) channels-last, the two phases side by side (even outputs in channels [0, out)
+// at frames 0..L-1, odd ones in [out, 2 out) at frames 1..L) -> (N, out, 1, 2 L) channels-last, the
+// frames interleaved. Its backward writes the phases' gradients into one tensor (slicing and stacking
+// would allocate and zero a full-size gradient per slice).
+struct InterleavePhases : torch::autograd::Function<InterleavePhases> {
+  static torch::Tensor forward(torch::autograd::AutogradContext*, const torch::Tensor& y) {
+    const std::int64_t out = y.size(1) / 2, length = y.size(3) - 1;
+    const torch::Tensor frames = y.permute({0, 2, 3, 1});  // (N, 1, L + 1, 2 out), the order of its memory
+    return torch::stack({frames.slice(2, 0, length).slice(3, 0, out), frames.slice(2, 1, length + 1).slice(3, out, 2 * out)}, 3)
+        .reshape({y.size(0), 1, 2 * length, out})
+        .permute({0, 3, 1, 2});
+  }
+
+  static torch::autograd::variable_list backward(torch::autograd::AutogradContext*, torch::autograd::variable_list grads) {
+    const torch::Tensor& g = grads[0];  // (N, out, 1, 2 L)
+    const std::int64_t n = g.size(0), out = g.size(1), length = g.size(3) / 2;
+    const torch::Tensor phases = g.permute({0, 2, 3, 1}).reshape({n, 1, length, 2, out});
+    torch::Tensor frames = torch::empty({n, 1, length + 1, 2 * out}, g.options().memory_format(at::MemoryFormat::Contiguous));
+    frames.slice(2, 0, length).slice(3, 0, out).copy_(phases.select(3, 0));
+    frames.slice(2, 1, length + 1).slice(3, out, 2 * out).copy_(phases.select(3, 1));
+    frames.slice(2, length, length + 1).slice(3, 0, out).zero_();  // the frames no output reads
+    frames.slice(2, 0, 1).slice(3, out, 2 * out).zero_();
+    return {frames.permute({0, 3, 1, 2})};  // (N, 2 out, 1, L + 1) channels-last
+  }
+};
+}  // namespace
+
 torch::Tensor upsample_then_conv(const torch::Tensor& x, const torch::nn::Conv1dImpl& conv) {
   // With u = upsample(x): out[2t] = w0 x[t-1] + (w1 + w2) x[t], out[2t+1] = (w0 + w1) x[t] + w2 x[t+1].
   const torch::Tensor& w = conv.weight;  // (out, in, 3)
@@ -53,13 +81,8 @@ torch::Tensor upsample_then_conv(const torch::Tensor& x, const torch::nn::Conv1d
   const torch::Tensor both = torch::cat({even, odd}, 0);  // (2 out, in, 2)
   const std::int64_t out = w.size(0), length = x.size(-1);
   const torch::Tensor bias = conv.bias.defined() ? torch::cat({conv.bias, conv.bias}) : torch::Tensor();
-  if (x.dim() == 4) {  // (N, C, 1, L) channels-last: interleave in the (N, 1, L, C) order of its memory
-    const torch::Tensor y =
-        torch_support::conv_along_length(x, both.unsqueeze(2), bias, {1, 1, 1}).permute({0, 2, 3, 1});  // (N, 1, L + 1, 2 out)
-    return torch::stack({y.slice(2, 0, length).slice(3, 0, out), y.slice(2, 1, length + 1).slice(3, out, 2 * out)}, 3)
-        .reshape({x.size(0), 1, 2 * length, out})
-        .permute({0, 3, 1, 2});  // (N, out, 1, 2 L) channels-last
-  }
+  if (x.dim() == 4)  // (N, C, 1, L) channels-last
+    return InterleavePhases::apply(torch_support::conv_along_length(x, both.unsqueeze(2), bias, {1, 1, 1}));
   const torch::Tensor y = torch::conv1d(x, both, bias, 1, 1);  // (N, 2 out, L + 1)
   return torch::stack({y.slice(1, 0, out).slice(2, 0, length), y.slice(1, out, 2 * out).slice(2, 1, length + 1)}, 3)
       .reshape({x.size(0), out, 2 * length});
