@@ -12,7 +12,9 @@ namespace bvhtok::codec {
 ///   every activation and gradient to and from oneDNN's blocked layout around each of them (5999
 ///   reorders in 30 steps at width 256, a fifth of the convolutions' time);
 /// - with each "nearest x2 Upsample, then Conv1d(k3, stride 1, padding 1)" as upsample_then_conv (a
-///   third fewer multiply-adds there).
+///   third fewer multiply-adds there);
+/// - through torch_support::conv_along_length (under bf16 autocast: the weight gradients as bf16
+///   matrix products with float32 sums).
 /// The same values up to float32 round-off; the result is (N, C', L') with channels-last strides
 /// (stride 1 along C'). A layer it does not know (anything but Conv1d, ReLU, ResidualBlock and nearest
 /// x2 Upsample) makes it the plain layers->forward(x).

@@ -45,6 +45,29 @@ torch::Tensor unfold_taps(const torch::Tensor& x, std::int64_t taps, ConvAlongLe
 // (N, C, 1, L) channels-last -> the (N L, C) matrix of its memory.
 torch::Tensor frames_by_channels(const torch::Tensor& x) { return x.permute({0, 2, 3, 1}).reshape({-1, x.size(1)}); }
 
+// dW (out, in, 1, K) float32 = g^T (x's unfolded taps), for `rows` (N L_out, out) the output gradient
+// and xb (N, in, 1, L) the input, both bfloat16.
+torch::Tensor weight_gradient(const torch::Tensor& rows, const torch::Tensor& xb, torch::IntArrayRef weight_sizes,
+                              ConvAlongLength g) {
+  const std::int64_t out = weight_sizes[0], in = weight_sizes[1], taps = weight_sizes[3];
+  const bool pointwise = taps == 1 && g.stride == 1 && g.padding == 0;
+  const torch::Tensor columns = pointwise ? frames_by_channels(xb) : unfold_taps(xb, taps, g);  // (N L_out, K in)
+  torch::Tensor product = torch::empty({out, taps * in}, rows.options().dtype(torch::kFloat));
+  if (rows.size(0) > 0) bf16_matmul(rows.t(), columns, product);
+  else product.zero_();
+  return product.view({out, taps, in}).permute({0, 2, 1}).unsqueeze(2);
+}
+
+// db (out) float32 = 1^T g for `rows` (N L_out, out) bfloat16: a product, since summing g with
+// libtorch would first widen all of it to float32.
+torch::Tensor bias_gradient(const torch::Tensor& rows) {
+  torch::Tensor db = torch::empty({1, rows.size(1)}, rows.options().dtype(torch::kFloat));
+  const torch::Tensor ones = torch::ones({1, rows.size(0)}, rows.options().memory_format(at::MemoryFormat::Contiguous));
+  if (rows.size(0) > 0) bf16_matmul(ones, rows, db);
+  else db.zero_();
+  return db.view({-1});
+}
+
 struct Bf16ConvFunction : torch::autograd::Function<Bf16ConvFunction> {
   static torch::Tensor forward(torch::autograd::AutogradContext* ctx, const torch::Tensor& x, const torch::Tensor& weight,
                                const torch::Tensor& bias, std::int64_t stride, std::int64_t padding, std::int64_t dilation) {
@@ -69,22 +92,8 @@ struct Bf16ConvFunction : torch::autograd::Function<Bf16ConvFunction> {
       dx = std::get<0>(at::convolution_backward(gb, xb, wb, c10::nullopt, Sizes{1, g.stride}, Sizes{0, g.padding},
                                                 Sizes{1, g.dilation}, false, Sizes{0, 0}, 1, {true, false, false}));
     const torch::Tensor rows = frames_by_channels(gb);  // (N L_out, out)
-    if (ctx->needs_input_grad(1)) {  // dW (out, K in) = g^T columns, then (out, in, 1, K)
-      const std::int64_t out = wb.size(0), in = wb.size(1), taps = wb.size(3);
-      const bool pointwise = taps == 1 && g.stride == 1 && g.padding == 0;
-      const torch::Tensor columns = pointwise ? frames_by_channels(xb) : unfold_taps(xb, taps, g);
-      torch::Tensor product = torch::empty({out, taps * in}, wb.options().dtype(torch::kFloat));
-      if (rows.size(0) > 0) bf16_matmul(rows.t(), columns, product);
-      else product.zero_();
-      dw = product.view({out, taps, in}).permute({0, 2, 1}).unsqueeze(2);
-    }
-    if (ctx->needs_input_grad(2)) {  // db (1, out) = 1^T g, the sums in float32 (summing g itself would widen it first)
-      db = torch::empty({1, rows.size(1)}, wb.options().dtype(torch::kFloat));
-      const torch::Tensor ones = torch::ones({1, rows.size(0)}, rows.options().memory_format(at::MemoryFormat::Contiguous));
-      if (rows.size(0) > 0) bf16_matmul(ones, rows, db);
-      else db.zero_();
-      db = db.view({-1});
-    }
+    if (ctx->needs_input_grad(1)) dw = weight_gradient(rows, xb, wb.sizes(), g);
+    if (ctx->needs_input_grad(2)) db = bias_gradient(rows);
     return {dx, dw, db, {}, {}, {}};
   }
 };
