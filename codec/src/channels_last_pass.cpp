@@ -9,19 +9,12 @@ namespace bvhtok::codec {
 
 namespace {
 
-// `c` applied to x (N, C, 1, L) channels-last, as a 2D convolution of height 1.
-torch::Tensor conv_channels_last(const torch::nn::Conv1dImpl& c, const torch::Tensor& x) {
-  const std::int64_t padding = (*c10::get<torch::ExpandingArray<1>>(c.options.padding()))[0];
-  return torch_support::conv_along_length(x, c.weight.unsqueeze(2), c.bias,
-                                         {(*c.options.stride())[0], padding, (*c.options.dilation())[0]});
-}
-
 // One layer on x (N, C, 1, L) channels-last; an undefined tensor for a layer of another kind.
 torch::Tensor layer_channels_last(const torch::nn::Module& layer, const torch::Tensor& x) {
-  if (const auto* c = layer.as<torch::nn::Conv1dImpl>()) return conv_channels_last(*c, x);
+  if (const auto* c = layer.as<torch::nn::Conv1dImpl>()) return torch_support::conv_along_length(*c, x);
   if (layer.as<torch::nn::ReLUImpl>()) return torch::relu(x);
   if (const auto* block = layer.as<ResidualBlockImpl>())
-    return x + conv_channels_last(*block->mix, torch::relu(conv_channels_last(*block->dilated, torch::relu(x))));
+    return x + torch_support::conv_along_length(*block->mix, torch::relu(torch_support::conv_along_length(*block->dilated, torch::relu(x))));
   if (is_nearest_upsample_x2(layer)) return torch::upsample_nearest2d(x, std::vector<std::int64_t>{1, 2 * x.size(3)});
   return {};
 }

@@ -30,12 +30,8 @@ torch::Tensor AudioEncoderImpl::forward(const torch::Tensor& audio) {
   // convolution and take their weight gradients on a slow GEMM path).
   torch::Tensor x = audio.unsqueeze(1).unsqueeze(2);  // (N, 1, 1, samples): one channel, channels-last as it is
   for (const auto& layer : layers->children()) {
-    if (const auto* conv = layer->as<torch::nn::Conv1dImpl>()) {
-      const std::int64_t padding = (*c10::get<torch::ExpandingArray<1>>(conv->options.padding()))[0];
-      x = torch_support::conv_along_length(x, conv->weight.unsqueeze(2), conv->bias, {(*conv->options.stride())[0], padding, 1});
-    } else {
-      x = layer->as<torch::nn::LeakyReLUImpl>()->forward(x);
-    }
+    if (const auto* conv = layer->as<torch::nn::Conv1dImpl>()) x = torch_support::conv_along_length(*conv, x);
+    else x = layer->as<torch::nn::LeakyReLUImpl>()->forward(x);
   }
   return x.squeeze(2).transpose(1, 2);  // (N, T, d1), contiguous from the channels-last layout
 }

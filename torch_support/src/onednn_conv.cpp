@@ -119,4 +119,10 @@ torch::Tensor conv_along_length(const torch::Tensor& x, const torch::Tensor& wei
   return Bf16ConvFunction::apply(x, weight, bias, geometry.stride, geometry.padding, geometry.dilation);
 }
 
+torch::Tensor conv_along_length(const torch::nn::Conv1dImpl& conv, const torch::Tensor& x) {
+  const std::int64_t padding = (*c10::get<torch::ExpandingArray<1>>(conv.options.padding()))[0];
+  return conv_along_length(x, conv.weight.unsqueeze(2), conv.bias,
+                           {(*conv.options.stride())[0], padding, (*conv.options.dilation())[0]});
+}
+
 }  // namespace bvhtok::torch_support

@@ -33,4 +33,7 @@ bool bf16_training_products();
 torch::Tensor conv_along_length(const torch::Tensor& x, const torch::Tensor& weight, const torch::Tensor& bias,
                                 ConvAlongLength geometry);
 
+/// `conv` (a Conv1d with numeric padding) applied to x (N, C_in, 1, L) channels-last, as above.
+torch::Tensor conv_along_length(const torch::nn::Conv1dImpl& conv, const torch::Tensor& x);
+
 }  // namespace bvhtok::torch_support
