@@ -43,7 +43,7 @@ void TorchCodec::build(unsigned seed) {
   run_.reseed(seed);
   net_ = VqVae(config_, feature_size_);
   const TrainingConfig& t = config_.training;
-  run_.optimizer = std::make_unique<torch::optim::AdamW>(
+  run_.optimizer = std::make_unique<torch_support::FusedAdamW>(
       net_->parameters(),
       torch::optim::AdamWOptions(t.learning_rate).betas({t.beta1, t.beta2}).weight_decay(t.weight_decay));
 }

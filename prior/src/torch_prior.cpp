@@ -121,7 +121,7 @@ void TorchPrior::build(unsigned seed) {
   run_.reseed(seed);
   net_ = GptPrior(config_, shape_);
   const PriorTrainingConfig& t = config_.training;
-  run_.optimizer = std::make_unique<torch::optim::AdamW>(
+  run_.optimizer = std::make_unique<torch_support::FusedAdamW>(
       net_->parameters(), torch::optim::AdamWOptions(t.learning_rate).betas({t.beta1, t.beta2}).weight_decay(t.weight_decay));
   net_->eval();
 }

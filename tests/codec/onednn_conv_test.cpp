@@ -8,6 +8,8 @@
 #include <doctest/doctest.h>
 
 #include <cstdlib>
+#include <string>
+#include <tuple>
 #include <vector>
 
 #include "bvhtok/base/cpu_features.hpp"
@@ -51,6 +53,18 @@ Pass run(const Case& c, const torch::Tensor& input, const torch::Tensor& weight,
   return {y.detach(), x.grad(), w.grad(), b.grad()};
 }
 
+// "in -> out, K taps, stride s, dilation d": which case failed.
+std::string describe(const Case& c) {
+  return std::to_string(c.in) + " -> " + std::to_string(c.out) + ", " + std::to_string(c.taps) + " taps, stride " +
+         std::to_string(c.geometry.stride) + ", dilation " + std::to_string(c.geometry.dilation);
+}
+
+// x (5, in, 1, L), a weight of about 0.1 and a bias for case c, from torch's generator.
+std::tuple<torch::Tensor, torch::Tensor, torch::Tensor> random_operands(const Case& c) {
+  torch::Tensor x = torch::randn({5, c.in, 1, c.length}), w = torch::randn({c.out, c.in, 1, c.taps}) * 0.1;
+  return {x, w, torch::randn({c.out})};
+}
+
 // max |a - b| / max |b|, in float32.
 double relative(const torch::Tensor& a, const torch::Tensor& b) {
   const torch::Tensor fa = a.to(torch::kFloat), fb = b.to(torch::kFloat);
@@ -63,12 +77,9 @@ TEST_CASE("conv_along_length under bfloat16 autocast: autocast's values, float32
   REQUIRE_MESSAGE(cpu_has_bf16(), "this processor has no bfloat16 instructions: the next test covers it");
   torch::manual_seed(7);
   for (const Case& c : kCases) {
-    CAPTURE(c.in);
-    CAPTURE(c.taps);
-    CAPTURE(c.geometry.stride);
-    CAPTURE(c.geometry.dilation);
-    const torch::Tensor x = torch::randn({5, c.in, 1, c.length}), w = torch::randn({c.out, c.in, 1, c.taps}) * 0.1,
-                        b = torch::randn({c.out});
+    const std::string shape = describe(c);
+    CAPTURE(shape);
+    const auto [x, w, b] = random_operands(c);
     Pass fast, autocast;
     {
       torch_support::MixedPrecision mixed(Precision::BFloat16);
@@ -108,14 +119,53 @@ TEST_CASE("conv_along_length's weight gradient is a wrong answer when a tap is m
   CHECK(relative(fast.dw, shifted.dw) > 0.1);
 }
 
-TEST_CASE("conv_along_length is torch::conv2d in float32, without gradients, and without bfloat16 instructions") {
+TEST_CASE("conv_along_length in float32 training: torch::conv2d's values, weight gradients as products") {
+  torch::manual_seed(6);
+  for (const Case& c : kCases) {
+    const std::string shape = describe(c);
+    CAPTURE(shape);
+    const auto [x, w, b] = random_operands(c);
+    const Pass fast = run(c, x, w, b, true), plain = run(c, x, w, b, false);
+    CHECK(torch::equal(fast.y, plain.y));    // the same oneDNN convolution
+    CHECK(torch::equal(fast.dx, plain.dx));  // the same input-gradient kernel
+    REQUIRE(fast.dw.sizes() == plain.dw.sizes());
+    CHECK((fast.dw.scalar_type() == torch::kFloat));
+    // Float32 sums in another order: rounding only (measured up to 9e-7 of the largest value).
+    CHECK(relative(fast.dw, plain.dw) < 1e-5);
+    CHECK(relative(fast.db, plain.db) < 1e-5);
+    CHECK(plain.dw.abs().max().item<double>() > 0.1);
+  }
+  // A tap taken one frame off is caught by that tolerance.
+  const Case& c = kCases[1];
+  const torch::Tensor x = torch::randn({5, c.in, 1, c.length}), w = torch::randn({c.out, c.in, 1, c.taps}) * 0.1,
+                      b = torch::randn({c.out});
+  CHECK(relative(run(c, x, w, b, true).dw, run(c, torch::roll(x, 1, 3), w, b, false).dw) > 0.1);
+}
+
+TEST_CASE("conv_along_length takes an empty batch in training, as conv2d does") {
+  // A rank's share of a data-parallel step can hold no windows.
+  const Case& c = kCases[0];
+  const torch::Tensor x = torch::randn({0, c.in, 1, c.length}), w = torch::randn({c.out, c.in, 1, c.taps}), b = torch::randn({c.out});
+  for (bool bf16 : {false, true}) {
+    CAPTURE(bf16);
+    if (bf16 && !cpu_has_bf16()) continue;
+    Pass fast;
+    {
+      c10::optional<torch_support::MixedPrecision> mixed;
+      if (bf16) mixed.emplace(Precision::BFloat16);
+      fast = run(c, x, w, b, true);
+    }
+    CHECK(fast.y.sizes() == torch::IntArrayRef{0, c.out, 1, c.length});
+    REQUIRE(fast.dw.defined());
+    CHECK(fast.dw.abs().max().item<double>() == 0);
+  }
+}
+
+TEST_CASE("conv_along_length is torch::conv2d without gradients and without bfloat16 instructions") {
   torch::manual_seed(9);
   const Case& c = kCases[4];
   const torch::Tensor x = torch::randn({3, c.in, 1, c.length}).contiguous(at::MemoryFormat::ChannelsLast),
                       w = torch::randn({c.out, c.in, 1, c.taps}), b = torch::randn({c.out});
-  const Pass fast = run(c, x, w, b, true), plain = run(c, x, w, b, false);
-  CHECK(torch::equal(fast.y, plain.y));
-  CHECK(torch::equal(fast.dw, plain.dw));
   setenv("BVHTOK_CPU_BF16", "0", 1);  // cpu_has_bf16() answers false (base/cpu_features.hpp)
   Pass fast_bf16, plain_bf16;
   {
@@ -127,6 +177,8 @@ TEST_CASE("conv_along_length is torch::conv2d in float32, without gradients, and
   CHECK(torch::equal(fast_bf16.dw, plain_bf16.dw));
   CHECK((fast_bf16.dw.scalar_type() == plain_bf16.dw.scalar_type()));
   torch::NoGradGuard no_grad;
+  CHECK(torch::equal(torch_support::conv_along_length(x, w, b, c.geometry),
+                     torch::conv2d(x, w, b, std::vector<std::int64_t>{1, 2}, std::vector<std::int64_t>{0, 1})));
   torch_support::MixedPrecision mixed(Precision::BFloat16);
   CHECK(torch::equal(torch_support::conv_along_length(x, w, b, c.geometry),
                      torch::conv2d(x, w, b, std::vector<std::int64_t>{1, 2}, std::vector<std::int64_t>{0, 1})));

@@ -19,22 +19,24 @@ std::int64_t output_length(std::int64_t length, std::int64_t taps, ConvAlongLeng
   return (length + 2 * g.padding - g.dilation * (taps - 1) - 1) / g.stride + 1;
 }
 
-// x (N, C, 1, L) channels-last bfloat16 -> (N L_out, K C): row (n, t) holds the K input frames that
-// output frame t reads, t s + k d - p for k = 0..K-1, zeros outside the clip.
+// x (N, C, 1, L) channels-last (bfloat16 or float32) -> (N L_out, K C): row (n, t) holds the K input
+// frames that output frame t reads, t s + k d - p for k = 0..K-1, zeros outside the clip.
 torch::Tensor unfold_taps(const torch::Tensor& x, std::int64_t taps, ConvAlongLength g) {
   const std::int64_t n = x.size(0), channels = x.size(1), length = x.size(3);
   const std::int64_t out_length = output_length(length, taps, g);
   torch::Tensor columns = torch::empty({n * out_length, taps * channels}, x.options().memory_format(at::MemoryFormat::Contiguous));
-  const auto* source = x.data_ptr<at::BFloat16>();
-  auto* target = columns.data_ptr<at::BFloat16>();
-  const std::size_t row_bytes = static_cast<std::size_t>(channels) * sizeof(at::BFloat16);
+  const std::size_t element = x.element_size();
+  const auto* source = static_cast<const char*>(x.data_ptr());
+  auto* target = static_cast<char*>(columns.data_ptr());
+  const std::size_t row_bytes = static_cast<std::size_t>(channels) * element;
   at::parallel_for(0, n * out_length, 16, [&](std::int64_t begin, std::int64_t end) {
     for (std::int64_t row = begin; row < end; ++row) {
       const std::int64_t clip = row / out_length, t = row % out_length;
       for (std::int64_t k = 0; k < taps; ++k) {
         const std::int64_t frame = t * g.stride + k * g.dilation - g.padding;
-        at::BFloat16* to = target + (row * taps + k) * channels;
-        if (frame >= 0 && frame < length) std::memcpy(to, source + (clip * length + frame) * channels, row_bytes);
+        char* to = target + static_cast<std::size_t>(row * taps + k) * row_bytes;
+        if (frame >= 0 && frame < length)
+          std::memcpy(to, source + static_cast<std::size_t>(clip * length + frame) * row_bytes, row_bytes);
         else std::memset(to, 0, row_bytes);
       }
     }
@@ -46,39 +48,43 @@ torch::Tensor unfold_taps(const torch::Tensor& x, std::int64_t taps, ConvAlongLe
 torch::Tensor frames_by_channels(const torch::Tensor& x) { return x.permute({0, 2, 3, 1}).reshape({-1, x.size(1)}); }
 
 // dW (out, in, 1, K) float32 = g^T (x's unfolded taps), for `rows` (N L_out, out) the output gradient
-// and xb (N, in, 1, L) the input, both bfloat16.
+// and xb (N, in, 1, L) the input, both bfloat16 or both float32.
 torch::Tensor weight_gradient(const torch::Tensor& rows, const torch::Tensor& xb, torch::IntArrayRef weight_sizes,
                               ConvAlongLength g) {
   const std::int64_t out = weight_sizes[0], in = weight_sizes[1], taps = weight_sizes[3];
   const bool pointwise = taps == 1 && g.stride == 1 && g.padding == 0;
   const torch::Tensor columns = pointwise ? frames_by_channels(xb) : unfold_taps(xb, taps, g);  // (N L_out, K in)
   torch::Tensor product = torch::empty({out, taps * in}, rows.options().dtype(torch::kFloat));
-  if (rows.size(0) > 0) bf16_matmul(rows.t(), columns, product);
+  if (rows.size(0) > 0) onednn_matmul(rows.t(), columns, product);
   else product.zero_();
-  return product.view({out, taps, in}).permute({0, 2, 1}).unsqueeze(2);
+  return product.view({out, taps, in}).permute({0, 2, 1}).contiguous().unsqueeze(2);  // in the weight's own layout
 }
 
-// db (out) float32 = 1^T g for `rows` (N L_out, out) bfloat16: a product, since summing g with
-// libtorch would first widen all of it to float32.
+// db (out) float32 = 1^T g for `rows` (N L_out, out) bfloat16 or float32: a product, since summing a
+// bfloat16 g with libtorch would first widen all of it to float32.
 torch::Tensor bias_gradient(const torch::Tensor& rows) {
+  if (rows.scalar_type() == torch::kFloat) return rows.sum(0);
   torch::Tensor db = torch::empty({1, rows.size(1)}, rows.options().dtype(torch::kFloat));
   const torch::Tensor ones = torch::ones({1, rows.size(0)}, rows.options().memory_format(at::MemoryFormat::Contiguous));
-  if (rows.size(0) > 0) bf16_matmul(ones, rows, db);
+  if (rows.size(0) > 0) onednn_matmul(ones, rows, db);
   else db.zero_();
   return db.view({-1});
 }
 
-struct Bf16ConvFunction : torch::autograd::Function<Bf16ConvFunction> {
+// The training convolution in `precision` (bfloat16 or float32): oneDNN's convolution forward and
+// input gradient, the weight and bias gradients as matrix products.
+struct ConvFunction : torch::autograd::Function<ConvFunction> {
   static torch::Tensor forward(torch::autograd::AutogradContext* ctx, const torch::Tensor& x, const torch::Tensor& weight,
-                               const torch::Tensor& bias, std::int64_t stride, std::int64_t padding, std::int64_t dilation) {
-    const torch::Tensor xb = x.to(torch::kBFloat16).contiguous(at::MemoryFormat::ChannelsLast);
+                               const torch::Tensor& bias, std::int64_t stride, std::int64_t padding, std::int64_t dilation,
+                               c10::ScalarType precision) {
+    const torch::Tensor xb = x.to(precision).contiguous(at::MemoryFormat::ChannelsLast);
     // In the layout of x, as oneDNN's convolutions take it (else libtorch copies it there, in both passes).
-    const torch::Tensor wb = weight.to(torch::kBFloat16, false, false, at::MemoryFormat::ChannelsLast);
+    const torch::Tensor wb = weight.to(precision, false, false, at::MemoryFormat::ChannelsLast);
     ctx->save_for_backward({xb, wb});
     ctx->saved_data["stride"] = stride;
     ctx->saved_data["padding"] = padding;
     ctx->saved_data["dilation"] = dilation;
-    return torch::conv2d(xb, wb, bias.to(torch::kBFloat16), Sizes{1, stride}, Sizes{0, padding}, Sizes{1, dilation});
+    return torch::conv2d(xb, wb, bias.to(precision), Sizes{1, stride}, Sizes{0, padding}, Sizes{1, dilation});
   }
 
   static torch::autograd::variable_list backward(torch::autograd::AutogradContext* ctx, torch::autograd::variable_list grads) {
@@ -86,7 +92,7 @@ struct Bf16ConvFunction : torch::autograd::Function<Bf16ConvFunction> {
     const torch::Tensor &xb = saved[0], &wb = saved[1];
     const ConvAlongLength g{ctx->saved_data["stride"].toInt(), ctx->saved_data["padding"].toInt(),
                             ctx->saved_data["dilation"].toInt()};
-    const torch::Tensor gb = grads[0].to(torch::kBFloat16).contiguous(at::MemoryFormat::ChannelsLast);  // (N, out, 1, L_out)
+    const torch::Tensor gb = grads[0].to(xb.scalar_type()).contiguous(at::MemoryFormat::ChannelsLast);  // (N, out, 1, L_out)
     torch::Tensor dx, dw, db;
     if (ctx->needs_input_grad(0))
       dx = std::get<0>(at::convolution_backward(gb, xb, wb, c10::nullopt, Sizes{1, g.stride}, Sizes{0, g.padding},
@@ -94,15 +100,21 @@ struct Bf16ConvFunction : torch::autograd::Function<Bf16ConvFunction> {
     const torch::Tensor rows = frames_by_channels(gb);  // (N L_out, out)
     if (ctx->needs_input_grad(1)) dw = weight_gradient(rows, xb, wb.sizes(), g);
     if (ctx->needs_input_grad(2)) db = bias_gradient(rows);
-    return {dx, dw, db, {}, {}, {}};
+    return {dx, dw, db, {}, {}, {}, {}};
   }
 };
 
-bool bf16_products(const torch::Tensor& x, const torch::Tensor& weight, const torch::Tensor& bias) {
-  return bf16_training_products() && x.device().is_cpu() && x.dim() == 4 && x.size(2) == 1 && weight.dim() == 4 &&
-         weight.size(2) == 1 && x.size(1) == weight.size(1) &&
-         (x.scalar_type() == torch::kFloat || x.scalar_type() == torch::kBFloat16) &&
-         weight.scalar_type() == torch::kFloat && bias.defined() && bias.scalar_type() == torch::kFloat;
+// The precision ConvFunction runs in for these operands now, or nullopt for torch::conv2d.
+c10::optional<c10::ScalarType> product_precision(const torch::Tensor& x, const torch::Tensor& weight, const torch::Tensor& bias) {
+  // An empty batch (a rank's share of a step can be empty) is conv2d's: its channels-last kernels take none.
+  const bool shapes = x.device().is_cpu() && x.dim() == 4 && x.size(0) > 0 && x.size(2) == 1 && weight.dim() == 4 && weight.size(2) == 1 &&
+                      x.size(1) == weight.size(1) && weight.scalar_type() == torch::kFloat && bias.defined() &&
+                      bias.scalar_type() == torch::kFloat;
+  if (!shapes || !torch::GradMode::is_enabled()) return c10::nullopt;
+  if (bf16_training_products() && (x.scalar_type() == torch::kFloat || x.scalar_type() == torch::kBFloat16))
+    return torch::kBFloat16;
+  if (!at::autocast::is_cpu_enabled() && x.scalar_type() == torch::kFloat) return torch::kFloat;
+  return c10::nullopt;
 }
 
 }  // namespace
@@ -114,9 +126,10 @@ bool bf16_training_products() {
 
 torch::Tensor conv_along_length(const torch::Tensor& x, const torch::Tensor& weight, const torch::Tensor& bias,
                                 ConvAlongLength geometry) {
-  if (!bf16_products(x, weight, bias))
+  const c10::optional<c10::ScalarType> precision = product_precision(x, weight, bias);
+  if (!precision)
     return torch::conv2d(x, weight, bias, Sizes{1, geometry.stride}, Sizes{0, geometry.padding}, Sizes{1, geometry.dilation});
-  return Bf16ConvFunction::apply(x, weight, bias, geometry.stride, geometry.padding, geometry.dilation);
+  return ConvFunction::apply(x, weight, bias, geometry.stride, geometry.padding, geometry.dilation, *precision);
 }
 
 torch::Tensor conv_along_length(const torch::nn::Conv1dImpl& conv, const torch::Tensor& x) {

@@ -17,7 +17,7 @@ struct Bf16LinearFunction : torch::autograd::Function<Bf16LinearFunction> {
     const torch::Tensor xb = x.to(torch::kBFloat16).contiguous(), wb = weight.to(torch::kBFloat16).contiguous();
     ctx->save_for_backward({xb, wb});
     torch::Tensor y = torch::empty({x.size(0), weight.size(0)}, x.options().dtype(torch::kFloat));
-    if (x.size(0) > 0) bf16_matmul(xb, wb.t(), y);
+    if (x.size(0) > 0) onednn_matmul(xb, wb.t(), y);
     return y;
   }
 
@@ -28,11 +28,11 @@ struct Bf16LinearFunction : torch::autograd::Function<Bf16LinearFunction> {
     torch::Tensor dx, dw;
     if (ctx->needs_input_grad(0)) {  // dx = g W: (rows, in)
       dx = torch::empty({xb.size(0), xb.size(1)}, xb.options().dtype(torch::kFloat));
-      if (xb.size(0) > 0) bf16_matmul(gb, wb, dx);
+      if (xb.size(0) > 0) onednn_matmul(gb, wb, dx);
     }
     if (ctx->needs_input_grad(1)) {  // dW = g^T x: (out, in), float32
       dw = torch::empty({wb.size(0), wb.size(1)}, wb.options().dtype(torch::kFloat));
-      if (xb.size(0) > 0) bf16_matmul(gb.t(), xb, dw);
+      if (xb.size(0) > 0) onednn_matmul(gb.t(), xb, dw);
       else dw.zero_();
     }
     return {dx, dw};

@@ -1,8 +1,10 @@
 // Convolutions along the length of (N, C, 1, L) tensors in the channels-last layout, as the codec's
 // training pass runs its Conv1d layers (codec/src/channels_last_pass.cpp), with the weight gradient of
-// bfloat16 training as one matrix product. oneDNN 2.6's bfloat16 backward-weights kernel runs these
-// shapes (16 to 64 frames, 256 to 512 channels) at about a third of its float32 kernel's speed, so
-// under autocast it took as long as in float32 while the forward and input-gradient passes halved.
+// training as one matrix product. oneDNN 2.6's bfloat16 backward-weights kernel runs these shapes (16
+// to 64 frames, 256 to 512 channels) at about a third of its float32 kernel's speed, so under autocast
+// it took as long as in float32 while the forward and input-gradient passes halved; in float32 the
+// product is also faster than its backward-weights kernel, and the weight is put in the channels-last
+// layout once for both passes rather than by libtorch in each.
 #pragma once
 
 #include <torch/torch.h>
@@ -29,6 +31,8 @@ bool bf16_training_products();
 ///   the weight's gradient as one product of bfloat16 matrices (the output gradient against x's
 ///   unfolded taps) with float32 sums and result, for the weight's float32 master copy; the bias's
 ///   gradient summed in float32;
+/// - with gradients, without autocast, all float32 with a bias: torch::conv2d's forward and input
+///   gradient (the same values), the weight gradient as the same product in float32;
 /// - otherwise torch::conv2d itself.
 torch::Tensor conv_along_length(const torch::Tensor& x, const torch::Tensor& weight, const torch::Tensor& bias,
                                 ConvAlongLength geometry);

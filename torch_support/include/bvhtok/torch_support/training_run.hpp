@@ -1,5 +1,5 @@
 // What a torch model's training keeps between steps and across checkpoints (the codec's and the
-// prior's alike): the AdamW optimizer, the step counter, the warm-up length, the run's own random
+// prior's alike): the AdamW optimizer (a FusedAdamW), the step counter, the warm-up length, the run's own random
 // generator, and whether the weights are still fresh.
 #pragma once
 
@@ -12,11 +12,12 @@
 #include <string>
 
 #include "bvhtok/base/error.hpp"
+#include "bvhtok/torch_support/fused_adamw.hpp"
 
 namespace bvhtok::torch_support {
 
 struct TrainingRun {
-  std::unique_ptr<torch::optim::AdamW> optimizer;
+  std::unique_ptr<torch::optim::AdamW> optimizer;  ///< a FusedAdamW in training; libtorch's AdamW reads its archives
   long step = 0;       ///< optimisation steps done
   long warmup = 0;     ///< steps of linear warm-up, fixed when a run starts
   bool fresh = true;   ///< weights neither trained nor loaded yet: the next training run initialises them

@@ -1,0 +1,33 @@
+// AdamW as one pass over memory: libtorch's AdamW::step runs six to nine tensor operations per
+// parameter (each a pass over its moments, some allocating), about a tenth of a codec training step.
+#pragma once
+
+#include <torch/torch.h>
+
+#include <vector>
+
+namespace bvhtok::torch_support {
+
+/// torch::optim::AdamW with the same options, state (AdamWParamState: step, exp_avg, exp_avg_sq) and
+/// archives, so checkpoints move freely between the two, whose step() updates every float32
+/// parameter, with its two moments, in one parallel pass:
+///   p <- p (1 - lr wd);  m <- b1 m + (1 - b1) g;  v <- b2 v + (1 - b2) g^2;
+///   p <- p - lr / (1 - b1^t) * m / (sqrt(v) / sqrt(1 - b2^t) + eps)
+/// in float32, in the order of libtorch's operations (a gradient in another layout is copied first).
+/// Each stepped parameter's version counter moves on, as after libtorch's in-place operations (the
+/// codec's compiled inference program rebuilds itself on that).
+/// With amsgrad, a closure, or a parameter that is not a contiguous float32 tensor, it is libtorch's
+/// own step.
+class FusedAdamW : public torch::optim::AdamW {
+ public:
+  using torch::optim::AdamW::AdamW;
+
+  /// One optimisation step over every parameter that has a gradient; returns an undefined tensor.
+  torch::Tensor step(LossClosure closure = nullptr) override;
+
+ private:
+  /// Whether every parameter with a gradient can take the fused pass.
+  bool fusable(const LossClosure& closure) const;
+};
+
+}  // namespace bvhtok::torch_support

@@ -1,0 +1,86 @@
+#include "bvhtok/torch_support/fused_adamw.hpp"
+
+#include "adamw_update.hpp"
+
+#include <ATen/Parallel.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+
+namespace bvhtok::torch_support {
+
+namespace {
+
+constexpr std::int64_t kSpan = 1 << 14;  // elements per work item: 64 KiB of each array
+
+std::string state_key(const torch::Tensor& p) { return c10::guts::to_string(p.unsafeGetTensorImpl()); }
+
+}  // namespace
+
+bool FusedAdamW::fusable(const LossClosure& closure) const {
+  if (closure) return false;
+  for (const auto& group : param_groups_) {
+    if (static_cast<const torch::optim::AdamWOptions&>(group.options()).amsgrad()) return false;
+    for (const auto& p : group.params()) {
+      if (!p.grad().defined()) continue;
+      const torch::Tensor& g = p.grad();
+      if (p.scalar_type() != torch::kFloat || g.scalar_type() != torch::kFloat || !p.is_contiguous() || g.is_sparse() ||
+          g.sizes() != p.sizes())
+        return false;
+    }
+  }
+  return true;
+}
+
+torch::Tensor FusedAdamW::step(LossClosure closure) {
+  if (!fusable(closure)) return torch::optim::AdamW::step(closure);
+  torch::NoGradGuard no_grad;
+  std::vector<AdamWTerms> terms;
+  std::vector<AdamWSpan> spans;
+  std::vector<torch::Tensor> gradients;  // contiguous copies of gradients in other layouts, alive until the pass
+  std::size_t parameters = 0;
+  for (const auto& group : param_groups_) parameters += group.params().size();
+  terms.reserve(parameters);  // spans point into it
+  for (auto& group : param_groups_) {
+    const auto& options = static_cast<const torch::optim::AdamWOptions&>(group.options());
+    const double beta1 = std::get<0>(options.betas()), beta2 = std::get<1>(options.betas());
+    for (auto& p : group.params()) {
+      if (!p.grad().defined()) continue;
+      std::unique_ptr<torch::optim::OptimizerParamState>& slot = state_[state_key(p)];
+      if (!slot) {
+        auto fresh = std::make_unique<torch::optim::AdamWParamState>();
+        fresh->step(0);
+        fresh->exp_avg(torch::zeros_like(p, torch::MemoryFormat::Contiguous));
+        fresh->exp_avg_sq(torch::zeros_like(p, torch::MemoryFormat::Contiguous));
+        slot = std::move(fresh);
+      }
+      auto& state = static_cast<torch::optim::AdamWParamState&>(*slot);
+      if (!state.exp_avg().is_contiguous() || !state.exp_avg_sq().is_contiguous()) {
+        state.exp_avg(state.exp_avg().contiguous());
+        state.exp_avg_sq(state.exp_avg_sq().contiguous());
+      }
+      state.step(state.step() + 1);
+      const double correction1 = 1 - std::pow(beta1, static_cast<double>(state.step()));
+      const double correction2 = 1 - std::pow(beta2, static_cast<double>(state.step()));
+      terms.push_back({static_cast<float>(1 - options.lr() * options.weight_decay()), static_cast<float>(beta1),
+                       static_cast<float>(1 - beta1), static_cast<float>(beta2), static_cast<float>(1 - beta2),
+                       static_cast<float>(std::sqrt(correction2)), static_cast<float>(options.eps()),
+                       static_cast<float>(-options.lr() / correction1)});
+      p.unsafeGetTensorImpl()->bump_version();  // written below through its pointer: what caches its values sees the change
+      float* param = p.data_ptr<float>();
+      const torch::Tensor& g = p.grad().is_contiguous() ? p.grad() : gradients.emplace_back(p.grad().contiguous());
+      const float* grad = g.data_ptr<float>();
+      float* m = state.exp_avg().data_ptr<float>();
+      float* v = state.exp_avg_sq().data_ptr<float>();
+      for (std::int64_t at = 0; at < p.numel(); at += kSpan)
+        spans.push_back({param + at, grad + at, m + at, v + at, std::min(kSpan, p.numel() - at), &terms.back()});
+    }
+  }
+  at::parallel_for(0, static_cast<std::int64_t>(spans.size()), 1, [&](std::int64_t begin, std::int64_t end) {
+    for (std::int64_t i = begin; i < end; ++i) adamw_update(spans[static_cast<std::size_t>(i)]);
+  });
+  return {};
+}
+
+}  // namespace bvhtok::torch_support
