@@ -5,8 +5,15 @@
 namespace bvhtok::codec {
 
 namespace {
+// A Conv1d whose weight (out, in, K) is stored taps-major (strides K in, 1, in): the channels-last layout
+// that the training pass's convolutions read (torch_support::conv_along_length), so that neither pass
+// copies the weight there and its gradient arrives in the same layout. The values are the usual
+// initialisation's.
 torch::nn::Conv1d conv(int in, int out, int kernel, int stride = 1, int padding = 0, int dilation = 1) {
-  return torch::nn::Conv1d(torch::nn::Conv1dOptions(in, out, kernel).stride(stride).padding(padding).dilation(dilation));
+  torch::nn::Conv1d c(torch::nn::Conv1dOptions(in, out, kernel).stride(stride).padding(padding).dilation(dilation));
+  torch::NoGradGuard no_grad;
+  c->weight.set_data(c->weight.unsqueeze(2).contiguous(at::MemoryFormat::ChannelsLast).squeeze(2));
+  return c;
 }
 }  // namespace
 

@@ -249,6 +249,20 @@ TEST_CASE("the channels-last training pass gives layers->forward's values and gr
     CHECK(scale > 0);
     CHECK((fast_grads[i] - plain_grads[i]).abs().max().item<double>() <= 1e-4 * scale + 1e-7);
   }
+  // The networks store convolution weights channels-last, as conv_along_length reads them: neither pass
+  // copies them, and the weight gradients (products in that layout) arrive in it.
+  int weights = 0;
+  for (const torch::nn::Module* m : {static_cast<torch::nn::Module*>(encoder.get()), static_cast<torch::nn::Module*>(decoder.get())})
+    for (const auto& named : m->named_parameters()) {
+      if (named.value().dim() != 3) continue;  // biases
+      CAPTURE(named.key());
+      ++weights;
+      CHECK(named.value().unsqueeze(2).is_contiguous(at::MemoryFormat::ChannelsLast));
+      CHECK(named.value().grad().unsqueeze(2).is_contiguous(at::MemoryFormat::ChannelsLast));
+      if (named.value().size(2) > 1) CHECK_FALSE(named.value().is_contiguous());  // really not the default layout
+    }
+  // Encoder: first, 2 steps of (downsampling + 3 blocks of 2), last; the decoder the same and one more before its last.
+  CHECK(weights == (1 + 2 * (1 + 3 * 2) + 1) + (1 + 2 * (3 * 2 + 1) + 2));
   // A layer the pass does not know: the plain pass, the same result.
   torch::nn::Sequential with_tanh(torch::nn::Conv1d(torch::nn::Conv1dOptions(90, 8, 3).padding(1)), torch::nn::Tanh());
   const torch::Tensor expected = with_tanh->forward(x);

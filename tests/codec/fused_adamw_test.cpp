@@ -76,6 +76,33 @@ TEST_CASE("FusedAdamW steps as libtorch's AdamW, for every parameter size and gr
   }
 }
 
+TEST_CASE("FusedAdamW steps a channels-last parameter, whatever its gradient's layout") {
+  // The codec's convolution weights are stored taps-major (strides K in, 1, in).
+  for (bool gradient_in_own_layout : {true, false}) {
+    CAPTURE(gradient_in_own_layout);
+    torch::manual_seed(3);
+    const torch::Tensor start = torch::randn({64, 48, 3});
+    torch::Tensor fused_p = start.unsqueeze(2).contiguous(at::MemoryFormat::ChannelsLast).squeeze(2).requires_grad_(true);
+    torch::Tensor plain_p = start.clone().requires_grad_(true);
+    REQUIRE_FALSE(fused_p.is_contiguous());
+    FusedAdamW fused(std::vector<torch::Tensor>{fused_p}, options());
+    torch::optim::AdamW plain(std::vector<torch::Tensor>{plain_p}, options());
+    for (int k = 0; k < 20; ++k) {
+      torch::manual_seed(50 + k);
+      const torch::Tensor g = torch::randn({64, 48, 3});
+      fused_p.mutable_grad() = gradient_in_own_layout ? torch::empty_like(fused_p).copy_(g) : g.clone();
+      plain_p.mutable_grad() = g.clone();
+      fused.step();
+      plain.step();
+    }
+    CHECK(fused_p.strides() == torch::IntArrayRef{144, 1, 48});  // stepped in place, in its own layout
+    CHECK(max_relative_difference(fused_p, plain_p) < 1e-6);
+    const auto& state = static_cast<const torch::optim::AdamWParamState&>(
+        *fused.state().at(c10::guts::to_string(fused_p.unsafeGetTensorImpl())));
+    CHECK(state.exp_avg().strides() == fused_p.strides());
+  }
+}
+
 TEST_CASE("FusedAdamW moves each stepped parameter's version on, as in-place operations do") {
   // What caches a parameter's values (the codec's compiled inference program) rebuilds on a new version.
   std::vector<torch::Tensor> p = make_parameters();

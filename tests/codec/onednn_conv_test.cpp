@@ -145,9 +145,13 @@ TEST_CASE("conv_along_length in float32 training: torch::conv2d's values, weight
 TEST_CASE("conv_along_length takes an empty batch in training, as conv2d does") {
   // A rank's share of a data-parallel step can hold no windows.
   const Case& c = kCases[0];
-  const torch::Tensor x = torch::randn({0, c.in, 1, c.length}), w = torch::randn({c.out, c.in, 1, c.taps}), b = torch::randn({c.out});
-  for (bool bf16 : {false, true}) {
+  const torch::Tensor x = torch::randn({0, c.in, 1, c.length}), b = torch::randn({c.out});
+  for (bool bf16 : {false, true})
+  for (bool channels_last_weight : {false, true}) {  // the codec stores its weights channels-last
     CAPTURE(bf16);
+    CAPTURE(channels_last_weight);
+    torch::Tensor w = torch::randn({c.out, c.in, 1, c.taps});
+    if (channels_last_weight) w = w.contiguous(at::MemoryFormat::ChannelsLast);
     if (bf16 && !cpu_has_bf16()) continue;
     Pass fast;
     {

@@ -67,6 +67,13 @@ void Collective::sum(const std::vector<torch::Tensor>& tensors) {
 
 void Collective::broadcast(torch::Tensor& tensor, int root) {
   if (!distributed()) return;
+  if (!tensor.is_contiguous()) {  // Gloo sends contiguous tensors only (the codec's weights are channels-last)
+    torch::Tensor own = tensor.contiguous();
+    broadcast(own, root);
+    torch::NoGradGuard no_grad;
+    tensor.copy_(own);
+    return;
+  }
   const auto start = std::chrono::steady_clock::now();
   std::vector<torch::Tensor> tensors{tensor};
   c10d::BroadcastOptions options;

@@ -16,6 +16,19 @@ constexpr std::int64_t kSpan = 1 << 14;  // elements per work item: 64 KiB of ea
 
 std::string state_key(const torch::Tensor& p) { return c10::guts::to_string(p.unsafeGetTensorImpl()); }
 
+// Whether t has p's sizes and its elements in the same memory order (strides equal where a size is not 1).
+bool same_layout(const torch::Tensor& p, const torch::Tensor& t) {
+  if (t.sizes() != p.sizes()) return false;
+  for (std::int64_t d = 0; d < p.dim(); ++d)
+    if (p.size(d) > 1 && p.stride(d) != t.stride(d)) return false;
+  return true;
+}
+
+// The values of t in a new tensor with p's strides (p dense).
+torch::Tensor in_layout_of(const torch::Tensor& p, const torch::Tensor& t) {
+  return torch::empty_like(p, torch::MemoryFormat::Preserve).copy_(t);
+}
+
 }  // namespace
 
 bool FusedAdamW::fusable(const LossClosure& closure) const {
@@ -25,8 +38,8 @@ bool FusedAdamW::fusable(const LossClosure& closure) const {
     for (const auto& p : group.params()) {
       if (!p.grad().defined()) continue;
       const torch::Tensor& g = p.grad();
-      if (p.scalar_type() != torch::kFloat || g.scalar_type() != torch::kFloat || !p.is_contiguous() || g.is_sparse() ||
-          g.sizes() != p.sizes())
+      if (p.scalar_type() != torch::kFloat || g.scalar_type() != torch::kFloat || !p.is_non_overlapping_and_dense() ||
+          g.is_sparse() || g.sizes() != p.sizes())
         return false;
     }
   }
@@ -38,7 +51,7 @@ torch::Tensor FusedAdamW::step(LossClosure closure) {
   torch::NoGradGuard no_grad;
   std::vector<AdamWTerms> terms;
   std::vector<AdamWSpan> spans;
-  std::vector<torch::Tensor> gradients;  // contiguous copies of gradients in other layouts, alive until the pass
+  std::vector<torch::Tensor> gradients;  // copies of gradients in other layouts than their parameter's, alive until the pass
   std::size_t parameters = 0;
   for (const auto& group : param_groups_) parameters += group.params().size();
   terms.reserve(parameters);  // spans point into it
@@ -51,15 +64,14 @@ torch::Tensor FusedAdamW::step(LossClosure closure) {
       if (!slot) {
         auto fresh = std::make_unique<torch::optim::AdamWParamState>();
         fresh->step(0);
-        fresh->exp_avg(torch::zeros_like(p, torch::MemoryFormat::Contiguous));
-        fresh->exp_avg_sq(torch::zeros_like(p, torch::MemoryFormat::Contiguous));
+        fresh->exp_avg(torch::zeros_like(p, torch::MemoryFormat::Preserve));  // p's strides
+        fresh->exp_avg_sq(torch::zeros_like(p, torch::MemoryFormat::Preserve));
         slot = std::move(fresh);
       }
       auto& state = static_cast<torch::optim::AdamWParamState&>(*slot);
-      if (!state.exp_avg().is_contiguous() || !state.exp_avg_sq().is_contiguous()) {
-        state.exp_avg(state.exp_avg().contiguous());
-        state.exp_avg_sq(state.exp_avg_sq().contiguous());
-      }
+      // The pass reads p, its gradient and its moments as flat arrays in one order: p's strides.
+      if (!same_layout(p, state.exp_avg())) state.exp_avg(in_layout_of(p, state.exp_avg()));
+      if (!same_layout(p, state.exp_avg_sq())) state.exp_avg_sq(in_layout_of(p, state.exp_avg_sq()));
       state.step(state.step() + 1);
       const double correction1 = 1 - std::pow(beta1, static_cast<double>(state.step()));
       const double correction2 = 1 - std::pow(beta2, static_cast<double>(state.step()));
@@ -69,7 +81,7 @@ torch::Tensor FusedAdamW::step(LossClosure closure) {
                        static_cast<float>(-options.lr() / correction1)});
       p.unsafeGetTensorImpl()->bump_version();  // written below through its pointer: what caches its values sees the change
       float* param = p.data_ptr<float>();
-      const torch::Tensor& g = p.grad().is_contiguous() ? p.grad() : gradients.emplace_back(p.grad().contiguous());
+      const torch::Tensor& g = same_layout(p, p.grad()) ? p.grad() : gradients.emplace_back(in_layout_of(p, p.grad()));
       const float* grad = g.data_ptr<float>();
       float* m = state.exp_avg().data_ptr<float>();
       float* v = state.exp_avg_sq().data_ptr<float>();

@@ -57,7 +57,8 @@ torch::Tensor weight_gradient(const torch::Tensor& rows, const torch::Tensor& xb
   torch::Tensor product = torch::empty({out, taps * in}, rows.options().dtype(torch::kFloat));
   if (rows.size(0) > 0) onednn_matmul(rows.t(), columns, product);
   else product.zero_();
-  return product.view({out, taps, in}).permute({0, 2, 1}).contiguous().unsqueeze(2);  // in the weight's own layout
+  // Channels-last (out, in, 1, K): the codec stores its weights so; libtorch copies it into any other layout.
+  return product.view({out, taps, in}).permute({0, 2, 1}).unsqueeze(2);
 }
 
 // db (out) float32 = 1^T g for `rows` (N L_out, out) bfloat16 or float32: a product, since summing a
@@ -127,8 +128,11 @@ bool bf16_training_products() {
 torch::Tensor conv_along_length(const torch::Tensor& x, const torch::Tensor& weight, const torch::Tensor& bias,
                                 ConvAlongLength geometry) {
   const c10::optional<c10::ScalarType> precision = product_precision(x, weight, bias);
-  if (!precision)
-    return torch::conv2d(x, weight, bias, Sizes{1, geometry.stride}, Sizes{0, geometry.padding}, Sizes{1, geometry.dilation});
+  if (!precision) {
+    // libtorch 1.13 fails on an empty batch with a weight in another layout than the contiguous one.
+    const torch::Tensor w = x.size(0) == 0 ? weight.contiguous() : weight;
+    return torch::conv2d(x, w, bias, Sizes{1, geometry.stride}, Sizes{0, geometry.padding}, Sizes{1, geometry.dilation});
+  }
   return ConvFunction::apply(x, weight, bias, geometry.stride, geometry.padding, geometry.dilation, *precision);
 }
 

@@ -13,11 +13,13 @@ namespace bvhtok::torch_support {
 /// parameter, with its two moments, in one parallel pass:
 ///   p <- p (1 - lr wd);  m <- b1 m + (1 - b1) g;  v <- b2 v + (1 - b2) g^2;
 ///   p <- p - lr / (1 - b1^t) * m / (sqrt(v) / sqrt(1 - b2^t) + eps)
-/// in float32, in the order of libtorch's operations (a gradient in another layout is copied first).
+/// in float32, in the order of libtorch's operations. A parameter may have any dense layout (the
+/// codec's convolution weights are channels-last); its moments take the same, and a gradient in
+/// another layout is copied into it first.
 /// Each stepped parameter's version counter moves on, as after libtorch's in-place operations (the
 /// codec's compiled inference program rebuilds itself on that).
-/// With amsgrad, a closure, or a parameter that is not a contiguous float32 tensor, it is libtorch's
-/// own step.
+/// With amsgrad, a closure, or a parameter that is not a dense float32 tensor, it is libtorch's own
+/// step.
 class FusedAdamW : public torch::optim::AdamW {
  public:
   using torch::optim::AdamW::AdamW;
