@@ -4,6 +4,7 @@
 // fraction of the machine's matrix-multiply peak (measured here with torch::mm) that they reach.
 // Where the processor has bfloat16 instructions, also the same figures with `precision: bf16` (mixed
 // precision) against float32's of the same run.
+// float32 and bfloat16 run in turns in this process, so that the machine's drift falls on both alike.
 // Usage: bench_codec [--threads N] [--python /usr/bin/python3] [--steps 10] [--windows 1024] [--repeats 7]
 #include <torch/torch.h>
 
@@ -93,61 +94,96 @@ Executed executed_gflop(int width) {
           2.0 * static_cast<double>(decoder->program()->multiply_adds(kFrames / 4)) / 1e9};
 }
 
-// Windows/s of the fastest of `repeats` runs of `run` after a warm-up (the reference does the same):
-// the fastest is the least disturbed by the rest of a shared machine. `timing` gets that run's time
-// and minor page faults.
-template <class Run>
-double best_rate(int windows, int repeats, Run&& run, Timing* timing = nullptr) {
-  run();
-  Timing best;
-  for (int i = 0; i < repeats; ++i) {
-    const long faults = minor_faults();
-    const double start = now_seconds();
-    run();
-    const double seconds = now_seconds() - start;
-    if (seconds < best.seconds) best = {seconds, minor_faults() - faults};
-  }
-  if (timing) *timing = best;
-  return windows / best.seconds;
-}
-
 struct Rates {
   double train = 0, encode = 0, decode = 0;
   Timing train_timing, encode_timing, decode_timing;  // bvhtok's: with the page faults of the timed runs
 };
 
-// `precision`: the codec config's (fp32 or bf16).
-Rates measure_cpp(int width, const Options& o, const std::string& precision = "fp32") {
+// One codec of the bench in `precision` (fp32 or bf16, the codec config's), with its training data and
+// the windows it tokenizes and decodes.
+struct Subject {
+  std::unique_ptr<bvhtok::Codec> codec;
+  torch::Tensor data, windows;
+  bvhtok::TensorView train_view, windows_view;
+  bvhtok::Tensor tokens;
+  long steps_done = 0;
+  Rates rates;
+};
+
+Subject make_subject(int width, const Options& o, const std::string& precision) {
   const std::string yaml = "precision: " + precision + "\nnetwork: {width: " + std::to_string(width) + "}\nvq: {codebook_size: " +
                            std::to_string(kCodebook) + "}\ntraining: {batch_size: " + std::to_string(kBatch) + "}\n";
   bvhtok::Expected<std::unique_ptr<bvhtok::Codec>> made = bvhtok::codec::create_codec("vqvae", yaml, kFrames, kFeatures);
   if (!made) die(made.error().to_string());
-  bvhtok::Codec& codec = **made;
-  const torch::Tensor data = torch::randn({512, kFrames, kFeatures});
-  bvhtok::TensorView train;
-  train.shape = {512, kFrames, kFeatures};
-  train.data = data.data_ptr<float>();
+  Subject s;
+  s.codec = std::move(*made);
+  s.data = torch::randn({512, kFrames, kFeatures});
+  s.train_view.shape = {512, kFrames, kFeatures};
+  s.train_view.data = s.data.data_ptr<float>();
+  s.windows = torch::randn({o.windows, kFrames, kFeatures});
+  s.windows_view.shape = {o.windows, kFrames, kFeatures};
+  s.windows_view.data = s.windows.data_ptr<float>();
+  return s;
+}
+
+// Trains `steps` more steps of the subject's run; returns their time and page faults.
+Timing train_more(Subject& s, const Options& o, long steps) {
   bvhtok::TrainOptions options;
   options.threads = static_cast<unsigned>(o.threads);
-  options.steps = 2;  // untimed warm-up steps, then the timed ones continue the same run
-  if (bvhtok::Status s = codec.train({train, {}}, options, {}); !s) die(s.error().to_string());
-  options.steps = 2 + o.steps;
+  options.steps = s.steps_done + steps;  // the timed steps continue the same run
   const long faults = minor_faults();
   const double start = now_seconds();
-  if (bvhtok::Status s = codec.train({train, {}}, options, {}); !s) die(s.error().to_string());
-  Rates r;
-  r.train_timing = {now_seconds() - start, minor_faults() - faults};
-  r.train = static_cast<double>(o.steps) / r.train_timing.seconds;
+  if (bvhtok::Status st = s.codec->train({s.train_view, {}}, options, {}); !st) die(st.error().to_string());
+  s.steps_done += steps;
+  return {now_seconds() - start, minor_faults() - faults};
+}
 
-  const torch::Tensor windows = torch::randn({o.windows, kFrames, kFeatures});
-  bvhtok::TensorView view;
-  view.shape = {o.windows, kFrames, kFeatures};
-  view.data = windows.data_ptr<float>();
-  bvhtok::Expected<bvhtok::Tensor> tokens = codec.encode(view);
-  if (!tokens) die(tokens.error().to_string());
-  r.encode = best_rate(o.windows, o.repeats, [&] { (void)codec.encode(view); }, &r.encode_timing);
-  r.decode = best_rate(o.windows, o.repeats, [&] { (void)codec.decode(tokens->view()); }, &r.decode_timing);
-  return r;
+// Times `run` once; keeps it in `best` when faster.
+template <class Run>
+void keep_faster(Timing& best, Run&& run) {
+  const long faults = minor_faults();
+  const double start = now_seconds();
+  run();
+  const double seconds = now_seconds() - start;
+  if (seconds < best.seconds) best = {seconds, minor_faults() - faults};
+}
+
+// The codec in each of `precisions`, measured in turns so that a drift of the machine's speed (up
+// to 15 % between minutes on these VMs) falls on every precision alike:
+// - training: 2 untimed warm-up steps each, then 2 turns of o.steps timed steps each; the rate is
+//   over both turns (as the reference's one run of o.steps, no choosing);
+// - encode and decode: a warm-up each, then o.repeats turns; the fastest run counts (the reference
+//   does the same): the least disturbed by the rest of a shared machine.
+std::vector<Rates> measure_cpp(int width, const Options& o, const std::vector<std::string>& precisions) {
+  std::vector<Subject> subjects;
+  for (const std::string& precision : precisions) subjects.push_back(make_subject(width, o, precision));
+  for (Subject& s : subjects) train_more(s, o, 2);
+  for (int turn = 0; turn < 2; ++turn)
+    for (Subject& s : subjects) {
+      const Timing t = train_more(s, o, o.steps);
+      s.rates.train_timing.seconds = (turn == 0 ? 0 : s.rates.train_timing.seconds) + t.seconds;
+      s.rates.train_timing.faults = (turn == 0 ? 0 : s.rates.train_timing.faults) + t.faults;
+    }
+  for (Subject& s : subjects) {
+    bvhtok::Expected<bvhtok::Tensor> tokens = s.codec->encode(s.windows_view);
+    if (!tokens) die(tokens.error().to_string());
+    s.tokens = std::move(*tokens);
+    (void)s.codec->decode(s.tokens.view());
+  }
+  for (int i = 0; i < o.repeats; ++i)
+    for (Subject& s : subjects) {
+      keep_faster(s.rates.encode_timing, [&] { (void)s.codec->encode(s.windows_view); });
+      keep_faster(s.rates.decode_timing, [&] { (void)s.codec->decode(s.tokens.view()); });
+    }
+  std::vector<Rates> out;
+  for (Subject& s : subjects) {
+    Rates r = s.rates;
+    r.train = static_cast<double>(2 * o.steps) / r.train_timing.seconds;
+    r.encode = o.windows / r.encode_timing.seconds;
+    r.decode = o.windows / r.decode_timing.seconds;
+    out.push_back(r);
+  }
+  return out;
 }
 
 // A number from the reference's one-line JSON output ("key": value).
@@ -208,7 +244,11 @@ int main(int argc, char** argv) {
   for (int width : {256, 512}) {
     const std::string w = std::to_string(width);
     // The reference as a user runs it: without the OpenBLAS setting this process has.
-    const Rates cpp = measure_cpp(width, o), python = measure_python(width, o, "env -u OPENBLAS_THREAD_TIMEOUT");
+    // float32 and (where the processor has it) bfloat16 in turns, in this process.
+    const std::vector<Rates> rates = measure_cpp(width, o, bvhtok::cpu_has_bf16() ? std::vector<std::string>{"fp32", "bf16"}
+                                                                                   : std::vector<std::string>{"fp32"});
+    const Rates& cpp = rates[0];
+    const Rates python = measure_python(width, o, "env -u OPENBLAS_THREAD_TIMEOUT");
     // The reference again with glibc keeping freed memory in the heap, as bvhtok's codec does
     // (torch_codec.cpp), and OpenBLAS's idle threads sleeping soon, as bvhtok sets it
     // (registry.cpp): how much of the difference those settings explain.
@@ -245,7 +285,7 @@ int main(int argc, char** argv) {
     achieved.emplace_back("w" + w + "_decode_executed", cpp.decode * executed.decode);
     if (!bvhtok::cpu_has_bf16()) continue;
     // Mixed precision (precision: bf16) against float32 of the same run (issue 20's goals: 1.6x).
-    const Rates bf16 = measure_cpp(width, o, "bf16");
+    const Rates& bf16 = rates[1];
     report.add({"w" + w + "_train_steps_s_bf16", "W=" + w + ": training steps/s, bvhtok bf16", bf16.train, "steps/s"},
                &bf16.train_timing);
     report.add({"w" + w + "_train_bf16_speedup", "  bf16 speed / fp32's", bf16.train / cpp.train, "x", Goal::AtLeast, 1.6});
