@@ -263,6 +263,21 @@ TEST_CASE("the channels-last training pass gives layers->forward's values and gr
     }
   // Encoder: first, 2 steps of (downsampling + 3 blocks of 2), last; the decoder the same and one more before its last.
   CHECK(weights == (1 + 2 * (1 + 3 * 2) + 1) + (1 + 2 * (3 * 2 + 1) + 2));
+  // Weights in the contiguous layout (as in model files written before they were stored channels-last)
+  // train the same: the same loss and gradients, which arrive in their layout.
+  {
+    torch::NoGradGuard no_grad;
+    for (torch::nn::Module* m : {static_cast<torch::nn::Module*>(encoder.get()), static_cast<torch::nn::Module*>(decoder.get())})
+      for (torch::Tensor& p : m->parameters()) {
+        p.set_data(p.contiguous());
+        p.mutable_grad() = torch::Tensor();  // zero_grad() would keep the old gradients' layout
+      }
+  }
+  const auto [contiguous_loss, contiguous_grads] = run(true);
+  CHECK(contiguous_loss == doctest::Approx(fast_loss).epsilon(1e-6));
+  for (std::size_t i = 0; i < fast_grads.size(); ++i)
+    CHECK((contiguous_grads[i] - fast_grads[i]).abs().max().item<double>() <= 1e-5 * fast_grads[i].abs().max().item<double>());
+  for (const auto& p : encoder->parameters()) CHECK(p.grad().is_contiguous());
   // A layer the pass does not know: the plain pass, the same result.
   torch::nn::Sequential with_tanh(torch::nn::Conv1d(torch::nn::Conv1dOptions(90, 8, 3).padding(1)), torch::nn::Tanh());
   const torch::Tensor expected = with_tanh->forward(x);
