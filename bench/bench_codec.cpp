@@ -216,20 +216,33 @@ Rates measure_python(int width, const Options& o, const std::string& environment
 
 }  // namespace
 
+int run(int argc, char** argv);
+
 int main(int argc, char** argv) {
   if (!std::getenv("OMP_WAIT_POLICY")) {  // libgomp and OpenBLAS read these at load time: re-run with them set
     setenv("OMP_WAIT_POLICY", "PASSIVE", 1);
     setenv("OPENBLAS_THREAD_TIMEOUT", "4", 0);  // as bvhtok's plugin loading sets it (registry.cpp)
     execv("/proc/self/exe", argv);
   }
+  try {
+    return run(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "bench_codec: error: %s\n", e.what());
+    return 2;
+  }
+}
+
+int run(int argc, char** argv) {
   Options o;
-  for (int i = 1; i + 1 < argc; i += 2) {
-    const std::string flag = argv[i], value = argv[i + 1];
-    if (flag == "--threads") o.threads = std::atoi(value.c_str());
+  for (int i = 1; i < argc; i += 2) {
+    const std::string flag = argv[i];
+    if (i + 1 >= argc) die("flag " + flag + " needs a value");
+    const std::string value = argv[i + 1];
+    if (flag == "--threads") o.threads = static_cast<int>(count_flag(flag, value, 1, 1024));
     else if (flag == "--python") o.python = value;
-    else if (flag == "--steps") o.steps = std::atol(value.c_str());
-    else if (flag == "--windows") o.windows = std::atoi(value.c_str());
-    else if (flag == "--repeats") o.repeats = std::max(1, std::atoi(value.c_str()));
+    else if (flag == "--steps") o.steps = count_flag(flag, value, 1, 1000000);
+    else if (flag == "--windows") o.windows = static_cast<int>(count_flag(flag, value, 1, 1 << 20));
+    else if (flag == "--repeats") o.repeats = static_cast<int>(count_flag(flag, value, 1, 1000));
     else die("unknown flag " + flag + " (--threads N, --python PATH, --steps N, --windows N, --repeats N)");
   }
   torch::set_num_threads(o.threads);

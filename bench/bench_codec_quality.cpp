@@ -88,11 +88,22 @@ void report_errors(Report& report, const std::string& key, const std::string& la
 
 }  // namespace
 
+int run(int argc, char** argv);
+
 int main(int argc, char** argv) {
   if (!std::getenv("OMP_WAIT_POLICY")) {  // libgomp reads it at load time: re-run with it set
     setenv("OMP_WAIT_POLICY", "PASSIVE", 1);
     execv("/proc/self/exe", argv);
   }
+  try {
+    return run(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "bench_codec_quality: error: %s\n", e.what());
+    return 2;
+  }
+}
+
+int run(int argc, char** argv) {
   long steps = 2200;
   unsigned seed = 0, threads = std::max(1u, std::thread::hardware_concurrency());
   std::string precision = "fp32";  // --precision: every codec's (set_precision), fp32 or bf16
@@ -100,10 +111,10 @@ int main(int argc, char** argv) {
   std::vector<std::string> codecs = {"vqvae", "rvq", "fsq"}, clips;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
-    if (a == "--steps" && i + 1 < argc) steps = std::atol(argv[++i]);
+    if (a == "--steps" && i + 1 < argc) steps = count_flag(a, argv[++i], 1, 10000000);
     else if (a == "--config" && i + 1 < argc) config_override = argv[++i];
     else if (a == "--seed" && i + 1 < argc) seed = static_cast<unsigned>(std::atol(argv[++i]));
-    else if (a == "--threads" && i + 1 < argc) threads = static_cast<unsigned>(std::max(1L, std::atol(argv[++i])));
+    else if (a == "--threads" && i + 1 < argc) threads = static_cast<unsigned>(count_flag(a, argv[++i], 1, 1024));
     else if (a == "--precision" && i + 1 < argc) precision = argv[++i];
     else if (a == "--codecs" && i + 1 < argc) {
       codecs.clear();

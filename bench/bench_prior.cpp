@@ -504,16 +504,16 @@ int run(int argc, char** argv) {
     const std::string flag = argv[i];
     if (i + 1 >= argc) die("flag " + flag + " needs a value");
     const std::string value = argv[i + 1];
-    if (flag == "--threads") o.threads = std::atoi(value.c_str());
+    if (flag == "--threads") o.threads = static_cast<int>(count_flag(flag, value, 1, 1024));
     else if (flag == "--python") o.python = value;
-    else if (flag == "--steps") o.steps = std::atol(value.c_str());
+    else if (flag == "--steps") o.steps = count_flag(flag, value, 1, 1000000);
     else if (flag == "--seconds") o.seconds = std::atof(value.c_str());
     else if (flag == "--codec") o.codec = value;
     else if (flag == "--prior") o.prior = value;
     else if (flag == "--audio") o.audio = value;
     else if (flag == "--transcript") o.transcript = value;
-    else if (flag == "--takes") o.takes = std::atoi(value.c_str());
-    else if (flag == "--streams") o.streams = std::atoi(value.c_str());
+    else if (flag == "--takes") o.takes = static_cast<int>(count_flag(flag, value, 1, 10000));
+    else if (flag == "--streams") o.streams = static_cast<int>(count_flag(flag, value, 0, 64));
     else if (flag == "--parts") o.parts = value;
     else
       die("unknown flag " + flag +

@@ -24,6 +24,14 @@ namespace bench {
 
 void die(const std::string& message) { throw BenchError(message); }
 
+long count_flag(const std::string& flag, const std::string& value, long min, long max) {
+  long n = 0;
+  const auto [end, ec] = std::from_chars(value.data(), value.data() + value.size(), n);
+  if (ec != std::errc() || end != value.data() + value.size() || n < min || n > max)
+    die(flag + " wants a whole number from " + std::to_string(min) + " to " + std::to_string(max) + ", got '" + value + "'");
+  return n;
+}
+
 void append_g6(std::string& out, double value) {
   char buffer[32];
   auto [end, ec] = std::to_chars(buffer, buffer + sizeof buffer, value, std::chars_format::general, 6);

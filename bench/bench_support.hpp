@@ -26,6 +26,10 @@ struct BenchError : std::runtime_error {
 
 [[noreturn]] void die(const std::string& message);
 
+// The whole number `value` of command-line flag `flag`, which must lie in [min, max]; dies otherwise
+// (so that a bad flag is an error message, not a tensor of negative size).
+long count_flag(const std::string& flag, const std::string& value, long min, long max);
+
 // ---------------------------------------------------------------------------------------------
 // Deterministic random numbers (splitmix64: the same stream on every platform and library)
 
