@@ -1,7 +1,9 @@
 // bench_prior: the built-in GPT prior (`gpt`, its default config), measured in one run:
 //  1. training steps/s at batch 32 against the same model and step in PyTorch (bench/prior_reference.py,
 //     Debian's python3-torch) with the same threads: time per step, bvhtok / PyTorch, must be <= 1 (and,
-//     for information, both again with glibc keeping freed memory in the heap, as bvhtok's codec sets it);
+//     for information, both again with glibc keeping freed memory in the heap, as bvhtok's codec sets it;
+//     on processors with bfloat16 instructions, bvhtok's float32 and bf16 steps of these settings in
+//     turns, and the bf16 speed-up, >= 1.6);
 //  2. generation speed with the default vqvae codec (width 256, 64 frames x 108 features, the GENEA 2022
 //     upper body): generate_gestures on 60 s of synthetic speech, blend and paper stitching, as seconds
 //     of gesture per second of compute (>= 50x), and the latency per window of a GestureStream fed
@@ -31,6 +33,7 @@
 #include <sstream>
 #include <string>
 #include <thread>
+#include <tuple>
 #include <utility>
 #include <vector>
 
@@ -108,35 +111,66 @@ struct StepTiming : Timing {
   double cpu = 0;
 };
 
-// The default prior's steps: 2 untimed warm-up steps, then `steps` timed ones of the same run.
-// `precision`: training.precision (fp32 or bf16).
-StepTiming cpp_step(const Options& o, const std::string& precision = "fp32") {
-  const bvhtok::PriorShape shape = part_one_shape();
-  std::unique_ptr<bvhtok::Prior> prior =
-      value_or_die(bvhtok::prior::create_prior("gpt", "training: {precision: " + precision + "}\n", shape));
-  Rng rng(1);
-  std::vector<float> audio(static_cast<std::size_t>(kWindows) * kSamples);
-  for (float& x : audio) x = static_cast<float>(rng.uniform(-1, 1));
-  std::vector<std::int32_t> words(static_cast<std::size_t>(kWindows) * kFrames), tokens(static_cast<std::size_t>(kWindows) * kTokens);
-  for (std::int32_t& w : words) w = static_cast<std::int32_t>(rng.next() % (kVocabulary + 2));
-  for (std::int32_t& t : tokens) t = static_cast<std::int32_t>(rng.next() % kCodebook);
+// The default prior in training on fixed random data, after 2 untimed warm-up steps (a tenth of 2
+// steps: no learning-rate warm-up). `precision`: training.precision (fp32 or bf16).
+struct TrainingSubject {
+  std::vector<float> audio;
+  std::vector<std::int32_t> words, tokens;
   bvhtok::PriorTrainingData data;
-  data.train.audio = {bvhtok::DType::Float32, {kWindows, kSamples}, audio.data()};
-  data.train.word_ids = {bvhtok::DType::Int32, {kWindows, kFrames}, words.data()};
-  data.train.tokens = {bvhtok::DType::Int32, {kWindows, kTokens}, tokens.data()};
+  std::unique_ptr<bvhtok::Prior> prior;
   bvhtok::TrainOptions options;
-  options.threads = static_cast<unsigned>(o.threads);
-  options.steps = 2;  // untimed warm-up steps (a tenth of 2 steps: no learning-rate warm-up), then the timed ones
-  ok_or_die(prior->train(data, options, {}));
-  options.steps = 2 + o.steps;
+};
+
+std::unique_ptr<TrainingSubject> training_subject(const Options& o, const std::string& precision) {
+  auto s = std::make_unique<TrainingSubject>();
+  s->prior = value_or_die(bvhtok::prior::create_prior("gpt", "training: {precision: " + precision + "}\n", part_one_shape()));
+  Rng rng(1);
+  s->audio.resize(static_cast<std::size_t>(kWindows) * kSamples);
+  for (float& x : s->audio) x = static_cast<float>(rng.uniform(-1, 1));
+  s->words.resize(static_cast<std::size_t>(kWindows) * kFrames);
+  s->tokens.resize(static_cast<std::size_t>(kWindows) * kTokens);
+  for (std::int32_t& w : s->words) w = static_cast<std::int32_t>(rng.next() % (kVocabulary + 2));
+  for (std::int32_t& t : s->tokens) t = static_cast<std::int32_t>(rng.next() % kCodebook);
+  s->data.train.audio = {bvhtok::DType::Float32, {kWindows, kSamples}, s->audio.data()};
+  s->data.train.word_ids = {bvhtok::DType::Int32, {kWindows, kFrames}, s->words.data()};
+  s->data.train.tokens = {bvhtok::DType::Int32, {kWindows, kTokens}, s->tokens.data()};
+  s->options.threads = static_cast<unsigned>(o.threads);
+  s->options.steps = 2;
+  ok_or_die(s->prior->train(s->data, s->options, {}));
+  return s;
+}
+
+// Trains `steps` more steps of the subject's run; returns their wall and CPU seconds and page faults
+// per step.
+StepTiming train_more(TrainingSubject& s, long steps) {
+  s.options.steps += steps;
   const long faults = minor_faults();
   const double start = now_seconds(), cpu = cpu_seconds();
-  ok_or_die(prior->train(data, options, {}));
+  ok_or_die(s.prior->train(s.data, s.options, {}));
   StepTiming t;
-  t.seconds = (now_seconds() - start) / static_cast<double>(o.steps);
-  t.cpu = (cpu_seconds() - cpu) / static_cast<double>(o.steps);
-  t.faults = (minor_faults() - faults) / o.steps;
+  t.seconds = (now_seconds() - start) / static_cast<double>(steps);
+  t.cpu = (cpu_seconds() - cpu) / static_cast<double>(steps);
+  t.faults = (minor_faults() - faults) / steps;
   return t;
+}
+
+// The default prior's float32 steps: `steps` timed ones after the warm-up.
+StepTiming cpp_step(const Options& o) { return train_more(*training_subject(o, "fp32"), o.steps); }
+
+// float32 and bfloat16 in turns (2 turns of o.steps steps each, per step over both), so that a drift
+// of the machine's speed falls on both alike.
+std::pair<StepTiming, StepTiming> precisions_in_turns(const Options& o) {
+  const std::unique_ptr<TrainingSubject> fp32 = training_subject(o, "fp32"), bf16 = training_subject(o, "bf16");
+  StepTiming sums[2];
+  for (auto& sum : sums) sum.seconds = sum.cpu = 0;
+  for (int turn = 0; turn < 2; ++turn)
+    for (int i = 0; i < 2; ++i) {
+      const StepTiming t = train_more(i == 0 ? *fp32 : *bf16, o.steps);
+      sums[i].seconds += t.seconds / 2;
+      sums[i].cpu += t.cpu / 2;
+      sums[i].faults += t.faults / 2;
+    }
+  return {sums[0], sums[1]};
 }
 
 // A number from the reference's one-line JSON output ("key": value).
@@ -533,7 +567,7 @@ int run(int argc, char** argv) {
   if (o.runs('1')) {
     // 1. Training: bvhtok first (before any codec exists in this process: glibc's default malloc, as
     // the reference has), then the reference, then both with freed memory kept in the heap.
-    std::fprintf(stderr, "training: %ld steps in bvhtok, then in PyTorch ...\n", o.steps);
+    std::fprintf(stderr, "training: %ld steps in bvhtok, then in PyTorch, then both with the heap kept ...\n", o.steps);
     const StepTiming cpp = cpp_step(o);
     const StepTiming python = python_step(o);
     // The reference again with glibc keeping freed memory in the heap (what bvhtok's codec sets for its
@@ -542,7 +576,10 @@ int run(int argc, char** argv) {
     // bvhtok with the same settings, as `bvhtok prior train` runs (its codec sets them before the prior trains).
     mallopt(M_MMAP_THRESHOLD, 1 << 30);
     mallopt(M_TRIM_THRESHOLD, 1 << 30);
-    const StepTiming cpp_heap = cpp_step(o);
+    // With a bf16 processor, float32 and bf16 then run in turns (the speed-up is their ratio).
+    StepTiming cpp_heap, bf16;
+    if (bvhtok::cpu_has_bf16()) std::tie(cpp_heap, bf16) = precisions_in_turns(o);
+    else cpp_heap = cpp_step(o);
     report.add({"train_steps_s", "training steps/s at batch 32, bvhtok", 1 / cpp.seconds, "steps/s"}, &cpp);
     report.add({"train_steps_s_python", "  the same in PyTorch", 1 / python.seconds, "steps/s"}, &python);
     report.add({"train_time_ratio", "  time per step, bvhtok / PyTorch", cpp.seconds / python.seconds, "x", Goal::AtMost, 1.0});
@@ -553,7 +590,6 @@ int run(int argc, char** argv) {
                 Goal::AtMost, 0.8});  // issue 20: 1.25x PyTorch's steps/s on equal terms
     report.add({"train_cpu_ratio_heap", "  CPU time per step, both so", cpp_heap.cpu / heap.cpu, "x"});
     if (bvhtok::cpu_has_bf16()) {  // mixed precision against float32 of the same settings (issue 20: 1.6x)
-      const StepTiming bf16 = cpp_step(o, "bf16");
       report.add({"train_steps_s_bf16", "  bvhtok bf16 (training.precision), heap kept", 1 / bf16.seconds, "steps/s"}, &bf16);
       report.add({"train_bf16_speedup", "  bf16 speed / fp32's", cpp_heap.seconds / bf16.seconds, "x", Goal::AtLeast, 1.6});
     } else {
