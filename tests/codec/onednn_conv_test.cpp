@@ -1,7 +1,7 @@
 // torch_support::conv_along_length: the codec training pass's convolutions of (N, C, 1, L)
-// channels-last tensors. Under bfloat16 autocast the weight gradient is one bfloat16 matrix product
-// with float32 sums: its values and gradients are autocast's convolution's, within bfloat16's
-// precision, for every kind of convolution the codec has.
+// channels-last tensors, all three passes as matrix products (float32 sums): in float32 they are
+// torch::conv2d's values up to the order of the sums; under bfloat16 autocast, as near float32
+// arithmetic as autocast's convolution, for every kind of convolution the codec has.
 // libtorch defines a CHECK macro of its own: include it first and let doctest define CHECK last.
 #include <torch/torch.h>
 #undef CHECK
@@ -89,8 +89,13 @@ TEST_CASE("conv_along_length under bfloat16 autocast: autocast's values, float32
     const Pass exact = run(c, x, w, b, false);  // float32 arithmetic
     REQUIRE(fast.y.sizes() == exact.y.sizes());
     CHECK((fast.y.scalar_type() == torch::kBFloat16));  // as autocast's convolution gives it
-    CHECK(torch::equal(fast.y, autocast.y));            // the same bfloat16 convolution
-    CHECK(torch::equal(fast.dx, autocast.dx));          // the same input-gradient kernel
+    CHECK((fast.dx.scalar_type() == autocast.dx.scalar_type()));
+    // Products of bfloat16 operands with float32 sums, the output rounded to bfloat16 (2^-9 relative):
+    // as near float32 arithmetic as autocast's convolution, whose kernels sum in another order.
+    CHECK(relative(fast.y, exact.y) < 1e-2);
+    CHECK(relative(fast.y, exact.y) <= relative(autocast.y, exact.y) * 1.5 + 1e-3);
+    CHECK(relative(fast.dx, exact.dx) < 1e-2);
+    CHECK(relative(fast.dx, exact.dx) <= relative(autocast.dx, exact.dx) * 1.5 + 1e-3);
     CHECK((fast.dw.scalar_type() == torch::kFloat));
     REQUIRE(fast.dw.sizes() == exact.dw.sizes());
     // bfloat16 operands (2^-9 relative rounding each), float32 sums: close to float32 arithmetic,
@@ -119,27 +124,37 @@ TEST_CASE("conv_along_length's weight gradient is a wrong answer when a tap is m
   CHECK(relative(fast.dw, shifted.dw) > 0.1);
 }
 
-TEST_CASE("conv_along_length in float32 training: torch::conv2d's values, weight gradients as products") {
+TEST_CASE("conv_along_length in float32 training: torch::conv2d's values and gradients, all as products") {
   torch::manual_seed(6);
   for (const Case& c : kCases) {
     const std::string shape = describe(c);
     CAPTURE(shape);
     const auto [x, w, b] = random_operands(c);
     const Pass fast = run(c, x, w, b, true), plain = run(c, x, w, b, false);
-    CHECK(torch::equal(fast.y, plain.y));    // the same oneDNN convolution
-    CHECK(torch::equal(fast.dx, plain.dx));  // the same input-gradient kernel
+    REQUIRE(fast.y.sizes() == plain.y.sizes());
+    REQUIRE(fast.dx.sizes() == plain.dx.sizes());
     REQUIRE(fast.dw.sizes() == plain.dw.sizes());
+    CHECK((fast.y.scalar_type() == torch::kFloat));
     CHECK((fast.dw.scalar_type() == torch::kFloat));
+    CHECK(fast.y.is_contiguous(at::MemoryFormat::ChannelsLast));  // as the next layer reads it
+    CHECK(fast.dx.is_contiguous(at::MemoryFormat::ChannelsLast));
     // Float32 sums in another order: rounding only (measured up to 9e-7 of the largest value).
+    CHECK(relative(fast.y, plain.y) < 1e-5);
+    CHECK(relative(fast.dx, plain.dx) < 1e-5);
     CHECK(relative(fast.dw, plain.dw) < 1e-5);
     CHECK(relative(fast.db, plain.db) < 1e-5);
     CHECK(plain.dw.abs().max().item<double>() > 0.1);
   }
-  // A tap taken one frame off is caught by that tolerance.
+  // A tap taken one frame off is caught by that tolerance, in the output, the input gradient (whose
+  // upstream gradient is the same) and the weight gradient.
   const Case& c = kCases[1];
   const torch::Tensor x = torch::randn({5, c.in, 1, c.length}), w = torch::randn({c.out, c.in, 1, c.taps}) * 0.1,
                       b = torch::randn({c.out});
-  CHECK(relative(run(c, x, w, b, true).dw, run(c, torch::roll(x, 1, 3), w, b, false).dw) > 0.1);
+  const Pass fast = run(c, x, w, b, true), shifted = run(c, torch::roll(x, 1, 3), w, b, false);
+  CHECK(relative(fast.dw, shifted.dw) > 0.1);
+  CHECK(relative(fast.y, shifted.y) > 0.1);
+  const Pass flipped = run(c, x, w.flip(3), b, false);  // taps in the other order: a different dx
+  CHECK(relative(fast.dx, flipped.dx) > 0.1);
 }
 
 TEST_CASE("conv_along_length takes an empty batch in training, as conv2d does") {

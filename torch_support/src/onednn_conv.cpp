@@ -47,13 +47,69 @@ torch::Tensor unfold_taps(const torch::Tensor& x, std::int64_t taps, ConvAlongLe
 // (N, C, 1, L) channels-last -> the (N L, C) matrix of its memory.
 torch::Tensor frames_by_channels(const torch::Tensor& x) { return x.permute({0, 2, 3, 1}).reshape({-1, x.size(1)}); }
 
+// A weight (out, in, 1, K) channels-last -> the (out, K in) matrix of its memory (column k in + c).
+torch::Tensor taps_by_channels(const torch::Tensor& w) { return w.permute({0, 2, 3, 1}).reshape({w.size(0), -1}); }
+
+bool is_pointwise(std::int64_t taps, ConvAlongLength g) { return taps == 1 && g.stride == 1 && g.padding == 0; }
+
+// The transpose of unfold_taps: (N L_out, K C) float32 -> dx (N, C, 1, L) float32 channels-last, each
+// input frame the sum of the rows' taps that read it.
+torch::Tensor fold_taps(const torch::Tensor& columns, std::int64_t n, std::int64_t channels, std::int64_t length,
+                        std::int64_t taps, ConvAlongLength g) {
+  const std::int64_t out_length = output_length(length, taps, g);
+  torch::Tensor dx = torch::empty({n, channels, 1, length}, columns.options().memory_format(at::MemoryFormat::ChannelsLast));
+  const float* source = columns.data_ptr<float>();
+  float* target = dx.data_ptr<float>();
+  at::parallel_for(0, n * length, 16, [&](std::int64_t begin, std::int64_t end) {
+    for (std::int64_t row = begin; row < end; ++row) {
+      const std::int64_t clip = row / length, frame = row % length;
+      float* to = target + row * channels;
+      std::fill_n(to, channels, 0.f);
+      for (std::int64_t k = 0; k < taps; ++k) {
+        const std::int64_t reach = frame + g.padding - k * g.dilation;  // t s for the output frame t reading this one
+        if (reach < 0 || reach % g.stride != 0 || reach / g.stride >= out_length) continue;
+        const float* from = source + ((clip * out_length + reach / g.stride) * taps + k) * channels;
+        for (std::int64_t c = 0; c < channels; ++c) to[c] += from[c];
+      }
+    }
+  });
+  return dx;
+}
+
+// y (N, out, 1, L_out) channels-last, in xb's type: xb's unfolded taps (N L_out, K in) times the
+// weight's matrix, plus the bias (float32), as one product with float32 sums.
+torch::Tensor forward_product(const torch::Tensor& xb, const torch::Tensor& wb, const torch::Tensor& bias, ConvAlongLength g) {
+  const std::int64_t taps = wb.size(3);
+  const torch::Tensor columns = is_pointwise(taps, g) ? frames_by_channels(xb) : unfold_taps(xb, taps, g);
+  torch::Tensor y = torch::empty({xb.size(0), wb.size(0), 1, output_length(xb.size(3), taps, g)},
+                                 xb.options().memory_format(at::MemoryFormat::ChannelsLast));
+  torch::Tensor rows = frames_by_channels(y);  // a view of y's memory
+  onednn_matmul(columns, taps_by_channels(wb).t(), rows, bias.to(torch::kFloat).contiguous());
+  return y;
+}
+
+// dx (N, in, 1, L) channels-last in `type`: the output gradient's rows (N L_out, out) times the
+// weight's matrix, each tap's share then added to the input frame it read (fold_taps).
+torch::Tensor input_gradient(const torch::Tensor& rows, const torch::Tensor& wb, torch::IntArrayRef x_sizes, c10::ScalarType type,
+                             ConvAlongLength g) {
+  const std::int64_t taps = wb.size(3);
+  if (is_pointwise(taps, g)) {
+    torch::Tensor dx = torch::empty(x_sizes, rows.options().dtype(type).memory_format(at::MemoryFormat::ChannelsLast));
+    torch::Tensor dx_rows = frames_by_channels(dx);
+    onednn_matmul(rows, taps_by_channels(wb), dx_rows);
+    return dx;
+  }
+  torch::Tensor columns = torch::empty({rows.size(0), taps * wb.size(1)}, rows.options().dtype(torch::kFloat));
+  onednn_matmul(rows, taps_by_channels(wb), columns);
+  return fold_taps(columns, x_sizes[0], x_sizes[1], x_sizes[3], taps, g).to(type);
+}
+
 // dW (out, in, 1, K) float32 = g^T (x's unfolded taps), for `rows` (N L_out, out) the output gradient
 // and xb (N, in, 1, L) the input, both bfloat16 or both float32.
 torch::Tensor weight_gradient(const torch::Tensor& rows, const torch::Tensor& xb, torch::IntArrayRef weight_sizes,
                               ConvAlongLength g) {
   const std::int64_t out = weight_sizes[0], in = weight_sizes[1], taps = weight_sizes[3];
-  const bool pointwise = taps == 1 && g.stride == 1 && g.padding == 0;
-  const torch::Tensor columns = pointwise ? frames_by_channels(xb) : unfold_taps(xb, taps, g);  // (N L_out, K in)
+  const torch::Tensor columns = is_pointwise(taps, g) ? frames_by_channels(xb) : unfold_taps(xb, taps, g);  // (N L_out, K in)
   torch::Tensor product = torch::empty({out, taps * in}, rows.options().dtype(torch::kFloat));
   if (rows.size(0) > 0) onednn_matmul(rows.t(), columns, product);
   else product.zero_();
@@ -85,7 +141,7 @@ struct ConvFunction : torch::autograd::Function<ConvFunction> {
     ctx->saved_data["stride"] = stride;
     ctx->saved_data["padding"] = padding;
     ctx->saved_data["dilation"] = dilation;
-    return torch::conv2d(xb, wb, bias.to(precision), Sizes{1, stride}, Sizes{0, padding}, Sizes{1, dilation});
+    return forward_product(xb, wb, bias, {stride, padding, dilation});
   }
 
   static torch::autograd::variable_list backward(torch::autograd::AutogradContext* ctx, torch::autograd::variable_list grads) {
@@ -95,10 +151,8 @@ struct ConvFunction : torch::autograd::Function<ConvFunction> {
                             ctx->saved_data["dilation"].toInt()};
     const torch::Tensor gb = grads[0].to(xb.scalar_type()).contiguous(at::MemoryFormat::ChannelsLast);  // (N, out, 1, L_out)
     torch::Tensor dx, dw, db;
-    if (ctx->needs_input_grad(0))
-      dx = std::get<0>(at::convolution_backward(gb, xb, wb, c10::nullopt, Sizes{1, g.stride}, Sizes{0, g.padding},
-                                                Sizes{1, g.dilation}, false, Sizes{0, 0}, 1, {true, false, false}));
     const torch::Tensor rows = frames_by_channels(gb);  // (N L_out, out)
+    if (ctx->needs_input_grad(0)) dx = input_gradient(rows, wb, xb.sizes(), xb.scalar_type(), g);
     if (ctx->needs_input_grad(1)) dw = weight_gradient(rows, xb, wb.sizes(), g);
     if (ctx->needs_input_grad(2)) db = bias_gradient(rows);
     return {dx, dw, db, {}, {}, {}, {}};

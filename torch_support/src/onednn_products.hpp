@@ -13,9 +13,9 @@ namespace bvhtok::torch_support {
 void sgemm(bool transpose_a, bool transpose_b, std::int64_t m, std::int64_t n, std::int64_t k, const float* a,
            std::int64_t lda, const float* b, std::int64_t ldb, float* c, std::int64_t ldc);
 
-/// c (m, n) float32 = a (m, k) b (k, n) for matrices given with their strides (in elements), both
-/// bfloat16 or both float32, on oneDNN's matmul primitive (sums in float32; the primitive is kept in
-/// oneDNN's cache per shape).
-void onednn_matmul(const torch::Tensor& a, const torch::Tensor& b, torch::Tensor& c);
+/// c (m, n) = a (m, k) b (k, n) [+ bias (n), float32, when defined] for matrices given with their
+/// strides (in elements), a and b both bfloat16 or both float32, c float32 or bfloat16, on oneDNN's
+/// matmul primitive (sums in float32; the primitive is kept in oneDNN's cache per shape).
+void onednn_matmul(const torch::Tensor& a, const torch::Tensor& b, torch::Tensor& c, const torch::Tensor& bias = {});
 
 }  // namespace bvhtok::torch_support
