@@ -122,11 +122,11 @@ add_dependencies(cli_tests test_kmeans_plugin)
 
 # The built-in torch codecs, linked directly (the CLI loads them as a plugin library).
 if(BVHTOK_WITH_TORCH)
-  bvhtok_test(codec_tests codec/codec_test.cpp codec/rvq_test.cpp codec/parts_test.cpp codec/conv_program_test.cpp codec/onednn_conv_test.cpp codec/fused_adamw_test.cpp codec/fgd_test.cpp codec/distributed_test.cpp
+  bvhtok_test(codec_tests codec/codec_test.cpp codec/rvq_test.cpp codec/parts_test.cpp codec/conv_program_test.cpp codec/onednn_conv_test.cpp codec/winograd_training_test.cpp codec/fused_adamw_test.cpp codec/fgd_test.cpp codec/distributed_test.cpp
               codec/precision_test.cpp)
   add_dependencies(codec_tests bvhtok bvhtok_codecs)
   target_link_libraries(codec_tests PRIVATE bvhtok_codec_core bvhtok::pipeline torch bvhtok_torch_support)
-  target_include_directories(codec_tests PRIVATE ${PROJECT_SOURCE_DIR}/codec/src ${DNNL_INCLUDE_DIR})
+  target_include_directories(codec_tests PRIVATE ${PROJECT_SOURCE_DIR}/codec/src ${PROJECT_SOURCE_DIR}/torch_support/src ${DNNL_INCLUDE_DIR})
   set_tests_properties(codec_tests PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE;OPENBLAS_THREAD_TIMEOUT=4")
   bvhtok_test(prior_tests prior/prior_test.cpp prior/multi_stream_prior_test.cpp prior/onednn_linear_test.cpp prior/audio_encoder_test.cpp)
   target_link_libraries(prior_tests PRIVATE bvhtok_prior_core bvhtok_codec_core bvhtok::pipeline torch bvhtok_torch_support)

@@ -11,11 +11,14 @@ add_library(bvhtok_torch_support STATIC
   src/onednn_products.cpp
   src/onednn_linear.cpp
   src/onednn_conv.cpp
+  src/winograd_conv.cpp
+  src/winograd_transforms.cpp
   src/fused_adamw.cpp
   src/adamw_update.cpp
 )
 # The update's square root vectorises only without errno (which the precompiled header must not see).
 set_source_files_properties(src/adamw_update.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno" SKIP_PRECOMPILE_HEADERS ON)
+set_source_files_properties(src/winograd_transforms.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
 target_include_directories(bvhtok_torch_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(bvhtok_torch_support PUBLIC torch bvhtok::plugins bvhtok::base PRIVATE ${DNNL_LIBRARY})
 target_include_directories(bvhtok_torch_support PRIVATE ${DNNL_INCLUDE_DIR})

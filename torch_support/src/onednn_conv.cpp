@@ -8,6 +8,7 @@
 
 #include "bvhtok/base/cpu_features.hpp"
 #include "onednn_products.hpp"
+#include "winograd_conv.hpp"
 
 namespace bvhtok::torch_support {
 
@@ -43,9 +44,6 @@ torch::Tensor unfold_taps(const torch::Tensor& x, std::int64_t taps, ConvAlongLe
   });
   return columns;
 }
-
-// (N, C, 1, L) channels-last -> the (N L, C) matrix of its memory.
-torch::Tensor frames_by_channels(const torch::Tensor& x) { return x.permute({0, 2, 3, 1}).reshape({-1, x.size(1)}); }
 
 // A weight (out, in, 1, K) channels-last -> the (out, K in) matrix of its memory (column k in + c).
 torch::Tensor taps_by_channels(const torch::Tensor& w) { return w.permute({0, 2, 3, 1}).reshape({w.size(0), -1}); }
@@ -117,17 +115,6 @@ torch::Tensor weight_gradient(const torch::Tensor& rows, const torch::Tensor& xb
   return product.view({out, taps, in}).permute({0, 2, 1}).unsqueeze(2);
 }
 
-// db (out) float32 = 1^T g for `rows` (N L_out, out) bfloat16 or float32: a product, since summing a
-// bfloat16 g with libtorch would first widen all of it to float32.
-torch::Tensor bias_gradient(const torch::Tensor& rows) {
-  if (rows.scalar_type() == torch::kFloat) return rows.sum(0);
-  torch::Tensor db = torch::empty({1, rows.size(1)}, rows.options().dtype(torch::kFloat));
-  const torch::Tensor ones = torch::ones({1, rows.size(0)}, rows.options().memory_format(at::MemoryFormat::Contiguous));
-  if (rows.size(0) > 0) onednn_matmul(ones, rows, db);
-  else db.zero_();
-  return db.view({-1});
-}
-
 // The training convolution in `precision` (bfloat16 or float32): oneDNN's convolution forward and
 // input gradient, the weight and bias gradients as matrix products.
 struct ConvFunction : torch::autograd::Function<ConvFunction> {
@@ -154,7 +141,7 @@ struct ConvFunction : torch::autograd::Function<ConvFunction> {
     const torch::Tensor rows = frames_by_channels(gb);  // (N L_out, out)
     if (ctx->needs_input_grad(0)) dx = input_gradient(rows, wb, xb.sizes(), xb.scalar_type(), g);
     if (ctx->needs_input_grad(1)) dw = weight_gradient(rows, xb, wb.sizes(), g);
-    if (ctx->needs_input_grad(2)) db = bias_gradient(rows);
+    if (ctx->needs_input_grad(2)) db = column_sums(rows);
     return {dx, dw, db, {}, {}, {}, {}};
   }
 };
@@ -187,6 +174,7 @@ torch::Tensor conv_along_length(const torch::Tensor& x, const torch::Tensor& wei
     const torch::Tensor w = x.size(0) == 0 ? weight.contiguous() : weight;
     return torch::conv2d(x, w, bias, Sizes{1, geometry.stride}, Sizes{0, geometry.padding}, Sizes{1, geometry.dilation});
   }
+  if (winograd_pays(x.size(3), weight, geometry, *precision)) return winograd_conv(x, weight, bias, geometry.dilation, *precision);
   return ConvFunction::apply(x, weight, bias, geometry.stride, geometry.padding, geometry.dilation, *precision);
 }
 

@@ -15,15 +15,25 @@ void sgemm(bool transpose_a, bool transpose_b, std::int64_t m, std::int64_t n, s
   if (status != dnnl_success) throw std::runtime_error("oneDNN sgemm failed (status " + std::to_string(status) + ")");
 }
 
+namespace {
+// A tensor's shape and strides (in elements) as a oneDNN memory descriptor of its element type.
+dnnl::memory::desc describe(const torch::Tensor& t) {
+  using dt = dnnl::memory::data_type;
+  return dnnl::memory::desc(dnnl::memory::dims(t.sizes().begin(), t.sizes().end()), t.scalar_type() == torch::kBFloat16 ? dt::bf16 : dt::f32,
+                            dnnl::memory::dims(t.strides().begin(), t.strides().end()));
+}
+}  // namespace
+
 void onednn_matmul(const torch::Tensor& a, const torch::Tensor& b, torch::Tensor& c, const torch::Tensor& bias) {
   static const dnnl::engine engine(dnnl::engine::kind::cpu, 0);
-  using dt = dnnl::memory::data_type;
-  const auto type = [](const torch::Tensor& t) { return t.scalar_type() == torch::kBFloat16 ? dt::bf16 : dt::f32; };
-  const dnnl::memory::desc a_md({a.size(0), a.size(1)}, type(a), {a.stride(0), a.stride(1)});
-  const dnnl::memory::desc b_md({b.size(0), b.size(1)}, type(b), {b.stride(0), b.stride(1)});
-  const dnnl::memory::desc c_md({c.size(0), c.size(1)}, type(c), {c.stride(0), c.stride(1)});
+  const dnnl::memory::desc a_md = describe(a), b_md = describe(b), c_md = describe(c);
   dnnl::memory::desc bias_md;
-  if (bias.defined()) bias_md = dnnl::memory::desc({1, bias.size(0)}, dt::f32, {bias.size(0), 1});
+  if (bias.defined()) {  // (1, n) or (1, 1, n)
+    dnnl::memory::dims dims(static_cast<std::size_t>(c.dim()), 1), strides(static_cast<std::size_t>(c.dim()), bias.size(0));
+    dims.back() = bias.size(0);
+    strides.back() = 1;
+    bias_md = dnnl::memory::desc(dims, dnnl::memory::data_type::f32, strides);
+  }
   const dnnl::matmul::primitive_desc pd(dnnl::matmul::desc(a_md, b_md, bias_md, c_md), engine);
   dnnl::memory a_mem(a_md, engine, a.data_ptr()), b_mem(b_md, engine, b.data_ptr()), c_mem(c_md, engine, c.data_ptr());
   std::unordered_map<int, dnnl::memory> arguments{{DNNL_ARG_SRC, a_mem}, {DNNL_ARG_WEIGHTS, b_mem}, {DNNL_ARG_DST, c_mem}};
@@ -31,6 +41,17 @@ void onednn_matmul(const torch::Tensor& a, const torch::Tensor& b, torch::Tensor
   dnnl::stream stream(engine);
   dnnl::matmul(pd).execute(stream, arguments);
   stream.wait();
+}
+
+torch::Tensor frames_by_channels(const torch::Tensor& x) { return x.permute({0, 2, 3, 1}).reshape({-1, x.size(1)}); }
+
+torch::Tensor column_sums(const torch::Tensor& rows) {
+  if (rows.scalar_type() == torch::kFloat) return rows.sum(0);
+  torch::Tensor sums = torch::empty({1, rows.size(1)}, rows.options().dtype(torch::kFloat));
+  const torch::Tensor ones = torch::ones({1, rows.size(0)}, rows.options().memory_format(at::MemoryFormat::Contiguous));
+  if (rows.size(0) > 0) onednn_matmul(ones, rows, sums);
+  else sums.zero_();
+  return sums.view({-1});
 }
 
 }  // namespace bvhtok::torch_support

@@ -15,7 +15,15 @@ void sgemm(bool transpose_a, bool transpose_b, std::int64_t m, std::int64_t n, s
 
 /// c (m, n) = a (m, k) b (k, n) [+ bias (n), float32, when defined] for matrices given with their
 /// strides (in elements), a and b both bfloat16 or both float32, c float32 or bfloat16, on oneDNN's
-/// matmul primitive (sums in float32; the primitive is kept in oneDNN's cache per shape).
+/// matmul primitive (sums in float32; the primitive is kept in oneDNN's cache per shape). With
+/// tensors of three dimensions, the batch of products c[i] = a[i] b[i] (+ bias).
 void onednn_matmul(const torch::Tensor& a, const torch::Tensor& b, torch::Tensor& c, const torch::Tensor& bias = {});
+
+/// (N, C, 1, L) channels-last -> the (N L, C) matrix of its memory (a view).
+torch::Tensor frames_by_channels(const torch::Tensor& x);
+
+/// The float32 sums (n) of the columns of `rows` (m, n), bfloat16 or float32; for bfloat16 a product
+/// with ones, since summing with libtorch would first widen all of it to float32.
+torch::Tensor column_sums(const torch::Tensor& rows);
 
 }  // namespace bvhtok::torch_support

@@ -3,9 +3,12 @@
 // training as matrix products on oneDNN's matmul (which runs these shapes near the processor's peak):
 // the output is the input's unfolded taps (N L_out, K C_in) times the weight's (K C_in, C_out), the
 // input gradient the output gradient times the weight, folded back onto the frames, and the weight
-// gradient the output gradient against the unfolded taps. oneDNN 2.6's bfloat16 backward-weights
-// kernel runs these shapes (16 to 64 frames, 256 to 512 channels) at about a third of its float32
-// kernel's speed, and libtorch's convolutions reorder their operands around every call.
+// gradient the output gradient against the unfolded taps. The stride-1 kernel-3 convolutions run as
+// Winograd F(4,3) where that pays: half the multiply-adds (src/winograd_conv.hpp says where: float32
+// at any width, bfloat16 from 512 channels, not at dilations that leave mostly padding). oneDNN 2.6's
+// bfloat16 backward-weights kernel runs these shapes (16 to 64 frames, 256 to 512 channels) at about a
+// third of its float32 kernel's speed, and libtorch's convolutions reorder their operands around every
+// call.
 #pragma once
 
 #include <torch/torch.h>
@@ -32,6 +35,8 @@ bool bf16_training_products();
 ///   rounded to bfloat16 as autocast's convolution gives them, the weight's gradient float32 for its
 ///   float32 master copy, the bias's gradient summed in float32;
 /// - with gradients, without autocast, all float32 with a bias: the same products in float32;
+/// - in both, a stride-1 kernel-3 "same" convolution where Winograd pays is its F(4,3) form, within
+///   float32 round-off (about 1e-6 of the largest value) of the direct one;
 /// - otherwise (no gradients, an empty batch) torch::conv2d itself.
 torch::Tensor conv_along_length(const torch::Tensor& x, const torch::Tensor& weight, const torch::Tensor& bias,
                                 ConvAlongLength geometry);
