@@ -1,6 +1,7 @@
 // The prior's audio encoder in bf16 training runs its layers channels-last through
-// torch_support::conv_along_length; its output and weight gradients are those of the plain pass
-// (autocast's bf16 convolutions) within bfloat16's precision.
+// torch_support::conv_along_length (its weight gradients bf16 products with float32 sums); its output
+// and weight gradients are as near float32 arithmetic as the plain pass's (autocast's bf16
+// convolutions).
 // libtorch defines a CHECK macro of its own: include it first and let doctest define CHECK last.
 #include <torch/torch.h>
 #undef CHECK
@@ -22,12 +23,14 @@ struct Pass {
   std::vector<torch::Tensor> weight_gradients;
 };
 
-// The encoder on `audio` under bf16 autocast, with the gradients of a fixed upstream gradient.
-Pass run(prior::AudioEncoder& encoder, const torch::Tensor& audio) {
+// The encoder on `audio` under bf16 autocast (or in float32), with the gradients of a fixed upstream
+// gradient.
+Pass run(prior::AudioEncoder& encoder, const torch::Tensor& audio, bool bf16 = true) {
   encoder->zero_grad();
   Pass pass;
   {
-    torch_support::MixedPrecision mixed(Precision::BFloat16);
+    c10::optional<torch_support::MixedPrecision> mixed;
+    if (bf16) mixed.emplace(Precision::BFloat16);
     pass.y = encoder->forward(audio);
   }
   torch::manual_seed(5);
@@ -53,17 +56,24 @@ TEST_CASE("the audio encoder's bf16 training pass gives the plain pass's values 
   setenv("BVHTOK_CPU_BF16", "0", 1);  // the plain pass (torch_support::bf16_training_products() is false)
   const Pass plain = run(encoder, audio);
   unsetenv("BVHTOK_CPU_BF16");
-  REQUIRE(fast.y.sizes() == plain.y.sizes());
+  const Pass exact = run(encoder, audio, false);  // float32 arithmetic
+  REQUIRE(fast.y.sizes() == exact.y.sizes());
   CHECK(fast.y.size(1) == 40);
   CHECK(fast.y.is_contiguous());
-  CHECK(relative(fast.y, plain.y) < 1e-3);  // the same bf16 convolutions (measured 1e-6)
-  REQUIRE(fast.weight_gradients.size() == plain.weight_gradients.size());
+  // bf16 operands (2^-9 relative rounding each) through 4 layers, relative to the largest value:
+  // outputs measured 0.46 % in both passes, weight gradients 5.3-8.4 % in both (the gradient crosses
+  // every layer's bf16 activations; float32 sums of the products do not remove that); this pass
+  // never much further from float32 than the plain one.
+  CHECK(relative(fast.y, exact.y) < 2e-2);
+  CHECK(relative(fast.y, exact.y) <= relative(plain.y, exact.y) * 1.5 + 1e-3);
+  REQUIRE(fast.weight_gradients.size() == exact.weight_gradients.size());
   for (std::size_t i = 0; i < fast.weight_gradients.size(); ++i) {
     CAPTURE(i);
     CHECK((fast.weight_gradients[i].scalar_type() == torch::kFloat));
-    // float32 sums against autocast's bf16 gradients (measured 0.13-0.33 %)
-    CHECK(relative(fast.weight_gradients[i], plain.weight_gradients[i]) < 1e-2);
-    CHECK(plain.weight_gradients[i].abs().max().item<double>() > 0);
+    CHECK(relative(fast.weight_gradients[i], exact.weight_gradients[i]) < 0.12);
+    CHECK(relative(fast.weight_gradients[i], exact.weight_gradients[i]) <=
+          relative(plain.weight_gradients[i], exact.weight_gradients[i]) * 1.5 + 1e-3);
+    CHECK(exact.weight_gradients[i].abs().max().item<double>() > 0);
   }
   CHECK(relative(fast.weight_gradients[0], plain.weight_gradients[0]) > 0);  // the two passes did differ
 }

@@ -3,6 +3,7 @@
 #include <ATen/Parallel.h>
 #include <ATen/autocast_mode.h>
 
+#include <algorithm>
 #include <cstring>
 #include <vector>
 
@@ -74,40 +75,49 @@ torch::Tensor fold_taps(const torch::Tensor& columns, std::int64_t n, std::int64
   return dx;
 }
 
-// y (N, out, 1, L_out) channels-last, in xb's type: xb's unfolded taps (N L_out, K in) times the
-// weight's matrix, plus the bias (float32), as one product with float32 sums.
-torch::Tensor forward_product(const torch::Tensor& xb, const torch::Tensor& wb, const torch::Tensor& bias, ConvAlongLength g) {
-  const std::int64_t taps = wb.size(3);
-  const torch::Tensor columns = is_pointwise(taps, g) ? frames_by_channels(xb) : unfold_taps(xb, taps, g);
-  torch::Tensor y = torch::empty({xb.size(0), wb.size(0), 1, output_length(xb.size(3), taps, g)},
-                                 xb.options().memory_format(at::MemoryFormat::ChannelsLast));
+// xb's unfolded taps (N L_out, K in): for a pointwise convolution, xb's own memory.
+torch::Tensor taps_of(const torch::Tensor& xb, std::int64_t taps, ConvAlongLength g) {
+  return is_pointwise(taps, g) ? frames_by_channels(xb) : unfold_taps(xb, taps, g);
+}
+
+// y (N, out, 1, L_out) channels-last, in the type of `columns` (xb's unfolded taps): the columns times
+// the weight's matrix, plus the bias (float32), as one product with float32 sums.
+torch::Tensor forward_product(const torch::Tensor& columns, std::int64_t n, const torch::Tensor& wb, const torch::Tensor& bias) {
+  torch::Tensor y = torch::empty({n, wb.size(0), 1, columns.size(0) / n}, columns.options().memory_format(at::MemoryFormat::ChannelsLast));
   torch::Tensor rows = frames_by_channels(y);  // a view of y's memory
   onednn_matmul(columns, taps_by_channels(wb).t(), rows, bias.to(torch::kFloat).contiguous());
   return y;
 }
 
-// dx (N, in, 1, L) channels-last in `type`: the output gradient's rows (N L_out, out) times the
-// weight's matrix, each tap's share then added to the input frame it read (fold_taps).
-torch::Tensor input_gradient(const torch::Tensor& rows, const torch::Tensor& wb, torch::IntArrayRef x_sizes, c10::ScalarType type,
-                             ConvAlongLength g) {
-  const std::int64_t taps = wb.size(3);
-  if (is_pointwise(taps, g)) {
-    torch::Tensor dx = torch::empty(x_sizes, rows.options().dtype(type).memory_format(at::MemoryFormat::ChannelsLast));
+// dx (N, in, 1, L) channels-last in gb's type for the output gradient gb (N, out, 1, L_out):
+// - stride 1: dx[t] = sum_k W_k^T g[t + p - k d], a convolution of g with the weight's taps reversed
+//   and transposed: g's unfolded taps times that matrix, written straight into dx;
+// - otherwise g's rows times the weight's matrix, each tap's share then added to the input frame it
+//   read (fold_taps).
+torch::Tensor input_gradient(const torch::Tensor& gb, const torch::Tensor& wb, torch::IntArrayRef x_sizes, ConvAlongLength g) {
+  const std::int64_t taps = wb.size(3), out = wb.size(0), in = wb.size(1);
+  const torch::Tensor rows = frames_by_channels(gb);  // (N L_out, out)
+  if (g.stride == 1) {
+    torch::Tensor dx = torch::empty(x_sizes, gb.options().memory_format(at::MemoryFormat::ChannelsLast));
     torch::Tensor dx_rows = frames_by_channels(dx);
-    onednn_matmul(rows, taps_by_channels(wb), dx_rows);
+    if (is_pointwise(taps, g)) {
+      onednn_matmul(rows, taps_by_channels(wb), dx_rows);
+      return dx;
+    }
+    const ConvAlongLength back{1, (taps - 1) * g.dilation - g.padding, g.dilation};
+    const torch::Tensor reversed = wb.flip(3).permute({3, 0, 1, 2}).reshape({taps * out, in});  // row k out + o: W[o][.][K-1-k]
+    onednn_matmul(unfold_taps(gb, taps, back), reversed, dx_rows);
     return dx;
   }
-  torch::Tensor columns = torch::empty({rows.size(0), taps * wb.size(1)}, rows.options().dtype(torch::kFloat));
+  torch::Tensor columns = torch::empty({rows.size(0), taps * in}, rows.options().dtype(torch::kFloat));
   onednn_matmul(rows, taps_by_channels(wb), columns);
-  return fold_taps(columns, x_sizes[0], x_sizes[1], x_sizes[3], taps, g).to(type);
+  return fold_taps(columns, x_sizes[0], x_sizes[1], x_sizes[3], taps, g).to(gb.scalar_type());
 }
 
 // dW (out, in, 1, K) float32 = g^T (x's unfolded taps), for `rows` (N L_out, out) the output gradient
-// and xb (N, in, 1, L) the input, both bfloat16 or both float32.
-torch::Tensor weight_gradient(const torch::Tensor& rows, const torch::Tensor& xb, torch::IntArrayRef weight_sizes,
-                              ConvAlongLength g) {
+// and `columns` (N L_out, K in) the taps, both bfloat16 or both float32.
+torch::Tensor weight_gradient(const torch::Tensor& rows, const torch::Tensor& columns, torch::IntArrayRef weight_sizes) {
   const std::int64_t out = weight_sizes[0], in = weight_sizes[1], taps = weight_sizes[3];
-  const torch::Tensor columns = is_pointwise(taps, g) ? frames_by_channels(xb) : unfold_taps(xb, taps, g);  // (N L_out, K in)
   torch::Tensor product = torch::empty({out, taps * in}, rows.options().dtype(torch::kFloat));
   if (rows.size(0) > 0) onednn_matmul(rows.t(), columns, product);
   else product.zero_();
@@ -115,8 +125,15 @@ torch::Tensor weight_gradient(const torch::Tensor& rows, const torch::Tensor& xb
   return product.view({out, taps, in}).permute({0, 2, 1}).unsqueeze(2);
 }
 
-// The training convolution in `precision` (bfloat16 or float32): oneDNN's convolution forward and
-// input gradient, the weight and bias gradients as matrix products.
+// Whether the forward pass and input gradient run as products: with at least 64 channels in and out.
+// Narrower layers (the prior's audio encoder: 1 to 64 channels, kernel 15, strides 4 to 8) make
+// products too thin for oneDNN's matmul, and oneDNN's convolutions are faster there.
+bool products_pay(const torch::Tensor& weight) { return std::min(weight.size(0), weight.size(1)) >= 64; }
+
+// The training convolution in `precision` (bfloat16 or float32): the weight and bias gradients as
+// products, and where products_pay the forward pass and input gradient too, the forward pass's
+// unfolded taps then kept for the weight gradient; elsewhere oneDNN's convolution and its input
+// gradient.
 struct ConvFunction : torch::autograd::Function<ConvFunction> {
   static torch::Tensor forward(torch::autograd::AutogradContext* ctx, const torch::Tensor& x, const torch::Tensor& weight,
                                const torch::Tensor& bias, std::int64_t stride, std::int64_t padding, std::int64_t dilation,
@@ -124,23 +141,37 @@ struct ConvFunction : torch::autograd::Function<ConvFunction> {
     const torch::Tensor xb = x.to(precision).contiguous(at::MemoryFormat::ChannelsLast);
     // In the layout of x, as oneDNN's convolutions take it (else libtorch copies it there, in both passes).
     const torch::Tensor wb = weight.to(precision, false, false, at::MemoryFormat::ChannelsLast);
-    ctx->save_for_backward({xb, wb});
+    const ConvAlongLength g{stride, padding, dilation};
+    const bool products = products_pay(weight);
     ctx->saved_data["stride"] = stride;
     ctx->saved_data["padding"] = padding;
     ctx->saved_data["dilation"] = dilation;
-    return forward_product(xb, wb, bias, {stride, padding, dilation});
+    ctx->saved_data["products"] = products;
+    ctx->saved_data["x_sizes"] = xb.sizes();
+    if (!products) {
+      ctx->save_for_backward({xb, wb});
+      return torch::conv2d(xb, wb, bias.to(precision), Sizes{1, stride}, Sizes{0, padding}, Sizes{1, dilation});
+    }
+    const torch::Tensor columns = taps_of(xb, wb.size(3), g);
+    ctx->save_for_backward({columns, wb});
+    return forward_product(columns, xb.size(0), wb, bias);
   }
 
   static torch::autograd::variable_list backward(torch::autograd::AutogradContext* ctx, torch::autograd::variable_list grads) {
     const auto saved = ctx->get_saved_variables();
-    const torch::Tensor &xb = saved[0], &wb = saved[1];
+    const torch::Tensor &kept = saved[0], &wb = saved[1];  // the unfolded taps, or (without products) x
     const ConvAlongLength g{ctx->saved_data["stride"].toInt(), ctx->saved_data["padding"].toInt(),
                             ctx->saved_data["dilation"].toInt()};
-    const torch::Tensor gb = grads[0].to(xb.scalar_type()).contiguous(at::MemoryFormat::ChannelsLast);  // (N, out, 1, L_out)
+    const bool products = ctx->saved_data["products"].toBool();
+    const std::vector<std::int64_t> x_sizes = ctx->saved_data["x_sizes"].toIntVector();
+    const torch::Tensor gb = grads[0].to(kept.scalar_type()).contiguous(at::MemoryFormat::ChannelsLast);  // (N, out, 1, L_out)
     torch::Tensor dx, dw, db;
     const torch::Tensor rows = frames_by_channels(gb);  // (N L_out, out)
-    if (ctx->needs_input_grad(0)) dx = input_gradient(rows, wb, xb.sizes(), xb.scalar_type(), g);
-    if (ctx->needs_input_grad(1)) dw = weight_gradient(rows, xb, wb.sizes(), g);
+    if (ctx->needs_input_grad(0))
+      dx = products ? input_gradient(gb, wb, x_sizes, g)
+                    : std::get<0>(at::convolution_backward(gb, kept, wb, c10::nullopt, Sizes{1, g.stride}, Sizes{0, g.padding},
+                                                           Sizes{1, g.dilation}, false, Sizes{0, 0}, 1, {true, false, false}));
+    if (ctx->needs_input_grad(1)) dw = weight_gradient(rows, products ? kept : taps_of(kept, wb.size(3), g), wb.sizes());
     if (ctx->needs_input_grad(2)) db = column_sums(rows);
     return {dx, dw, db, {}, {}, {}, {}};
   }

@@ -1,6 +1,8 @@
 // Convolutions along the length of (N, C, 1, L) tensors in the channels-last layout, as the codec's
-// training pass runs its Conv1d layers (codec/src/channels_last_pass.cpp), with all three passes of
-// training as matrix products on oneDNN's matmul (which runs these shapes near the processor's peak):
+// training pass runs its Conv1d layers (codec/src/channels_last_pass.cpp), with the three passes of
+// training as matrix products on oneDNN's matmul (which runs these shapes near the processor's peak;
+// for layers of fewer than 64 channels in or out only the weight gradient, the rest on oneDNN's
+// convolutions):
 // the output is the input's unfolded taps (N L_out, K C_in) times the weight's (K C_in, C_out), the
 // input gradient the output gradient times the weight, folded back onto the frames, and the weight
 // gradient the output gradient against the unfolded taps. The stride-1 kernel-3 convolutions run as
