@@ -91,8 +91,9 @@ void report_errors(Report& report, const std::string& key, const std::string& la
 int run(int argc, char** argv);
 
 int main(int argc, char** argv) {
-  if (!std::getenv("OMP_WAIT_POLICY")) {  // libgomp reads it at load time: re-run with it set
+  if (!std::getenv("OMP_WAIT_POLICY")) {  // libgomp and OpenBLAS read these at load time: re-run with them set
     setenv("OMP_WAIT_POLICY", "PASSIVE", 1);
+    setenv("OPENBLAS_THREAD_TIMEOUT", "4", 0);  // as bvhtok's plugin loading sets it (registry.cpp)
     execv("/proc/self/exe", argv);
   }
   try {

@@ -18,17 +18,21 @@ torch::Tensor weight_transform() {
   return torch::from_blob(const_cast<float*>(wg::kWeightTransform), {wg::kInputs, 3}, torch::kFloat).clone();
 }
 
-// (G g) (6, C_out, C_in) float32 for a weight (C_out, C_in, 1, 3).
+// (G g) (6, C_out, C_in) float32 for a weight (C_out, C_in, 1, 3) float32. (On oneDNN's matmul, whose
+// threads are the OpenMP ones: libtorch's would wake OpenBLAS's own threads, which then spin against them.)
 torch::Tensor transformed_weight(const torch::Tensor& weight) {
   const std::int64_t out = weight.size(0), in = weight.size(1);
-  const torch::Tensor taps = weight.squeeze(2).permute({2, 0, 1}).reshape({3, out * in});  // (3, out in)
-  return torch::matmul(weight_transform(), taps).view({wg::kInputs, out, in});
+  const torch::Tensor taps = weight.squeeze(2).permute({2, 0, 1}).contiguous().view({3, out * in});
+  torch::Tensor transformed = torch::empty({wg::kInputs, out * in}, taps.options());
+  onednn_matmul(weight_transform(), taps, transformed);
+  return transformed.view({wg::kInputs, out, in});
 }
 
 // The weight's gradient (C_out, C_in, 1, 3) channels-last from that of (G g), (6, C_out, C_in).
 torch::Tensor weight_gradient(const torch::Tensor& transformed_gradient) {
   const std::int64_t out = transformed_gradient.size(1), in = transformed_gradient.size(2);
-  const torch::Tensor taps = torch::matmul(weight_transform().t(), transformed_gradient.view({wg::kInputs, out * in}));
+  torch::Tensor taps = torch::empty({3, out * in}, transformed_gradient.options());
+  onednn_matmul(weight_transform().t(), transformed_gradient.view({wg::kInputs, out * in}), taps);
   return taps.view({3, out, in}).permute({1, 0, 2}).contiguous().view({out, 1, 3, in}).permute({0, 3, 1, 2});
 }
 
