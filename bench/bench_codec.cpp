@@ -219,17 +219,8 @@ Rates measure_python(int width, const Options& o, const std::string& environment
 int run(int argc, char** argv);
 
 int main(int argc, char** argv) {
-  if (!std::getenv("OMP_WAIT_POLICY")) {  // libgomp and OpenBLAS read these at load time: re-run with them set
-    setenv("OMP_WAIT_POLICY", "PASSIVE", 1);
-    setenv("OPENBLAS_THREAD_TIMEOUT", "4", 0);  // as bvhtok's plugin loading sets it (registry.cpp)
-    execv("/proc/self/exe", argv);
-  }
-  try {
-    return run(argc, argv);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "bench_codec: error: %s\n", e.what());
-    return 2;
-  }
+  reexec_with_passive_openmp(argv, true);
+  return run_reporting_errors("bench_codec", run, argc, argv);
 }
 
 int run(int argc, char** argv) {

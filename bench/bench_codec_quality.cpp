@@ -91,17 +91,8 @@ void report_errors(Report& report, const std::string& key, const std::string& la
 int run(int argc, char** argv);
 
 int main(int argc, char** argv) {
-  if (!std::getenv("OMP_WAIT_POLICY")) {  // libgomp and OpenBLAS read these at load time: re-run with them set
-    setenv("OMP_WAIT_POLICY", "PASSIVE", 1);
-    setenv("OPENBLAS_THREAD_TIMEOUT", "4", 0);  // as bvhtok's plugin loading sets it (registry.cpp)
-    execv("/proc/self/exe", argv);
-  }
-  try {
-    return run(argc, argv);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "bench_codec_quality: error: %s\n", e.what());
-    return 2;
-  }
+  reexec_with_passive_openmp(argv, true);
+  return run_reporting_errors("bench_codec_quality", run, argc, argv);
 }
 
 int run(int argc, char** argv) {

@@ -691,14 +691,6 @@ int run(int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (!std::getenv("OMP_WAIT_POLICY")) {  // libgomp reads it at load time: re-run with it set
-    setenv("OMP_WAIT_POLICY", "PASSIVE", 1);
-    execv("/proc/self/exe", argv);
-  }
-  try {
-    return run(argc, argv);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "bench_prior: error: %s\n", e.what());
-    return 2;
-  }
+  reexec_with_passive_openmp(argv, false);
+  return run_reporting_errors("bench_prior", run, argc, argv);
 }

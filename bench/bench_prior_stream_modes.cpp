@@ -59,10 +59,7 @@ bvhtok::Tensor encode(const bvhtok::Codec& codec, const std::vector<float>& wind
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (!std::getenv("OMP_WAIT_POLICY")) {  // libgomp reads it at load time: re-run with it set
-    setenv("OMP_WAIT_POLICY", "PASSIVE", 1);
-    execv("/proc/self/exe", argv);
-  }
+  reexec_with_passive_openmp(argv, false);
   long codec_steps = 600, prior_steps = 600;
   std::vector<std::string> clips;
   for (int i = 1; i < argc; ++i) {

@@ -30,6 +30,15 @@ struct BenchError : std::runtime_error {
 // (so that a bad flag is an error message, not a tensor of negative size).
 long count_flag(const std::string& flag, const std::string& value, long min, long max);
 
+// For the torch benches' main(): re-executes this program once with OMP_WAIT_POLICY=PASSIVE unless the
+// environment already sets a policy (libgomp reads it when it is loaded, before main), and with
+// `openblas_timeout` also OPENBLAS_THREAD_TIMEOUT=4 unless set, as bvhtok's plugin loading sets both
+// (plugins/src/registry.cpp). Returns only when no re-execution was needed (or it failed).
+void reexec_with_passive_openmp(char** argv, bool openblas_timeout);
+
+// run(argc, argv), with an exception reported as "NAME: error: WHAT" and exit status 2.
+int run_reporting_errors(const char* name, int (*run)(int, char**), int argc, char** argv);
+
 // ---------------------------------------------------------------------------------------------
 // Deterministic random numbers (splitmix64: the same stream on every platform and library)
 
