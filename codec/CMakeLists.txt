@@ -10,6 +10,7 @@ add_library(bvhtok_codec_core STATIC
   src/inference/compiled_layers.cpp
   src/inference/conv_program.cpp
   src/inference/winograd.cpp
+  src/inference/winograd_bf16.cpp
   src/inference/bfloat16.cpp
   src/quantizers.cpp
   src/torch_codec.cpp
@@ -23,7 +24,7 @@ target_include_directories(bvhtok_codec_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/
 target_link_libraries(bvhtok_codec_core PUBLIC bvhtok::plugins PRIVATE bvhtok::skeleton torch bvhtok_torch_support yaml-cpp ${DNNL_LIBRARY})
 target_include_directories(bvhtok_codec_core PRIVATE ${DNNL_INCLUDE_DIR})
 target_precompile_headers(bvhtok_codec_core PRIVATE <torch/torch.h>)
-set_source_files_properties(src/codec_config.cpp src/parts_config.cpp src/parts_codec.cpp src/parts_training.cpp src/inference/winograd.cpp src/inference/bfloat16.cpp
+set_source_files_properties(src/codec_config.cpp src/parts_config.cpp src/parts_codec.cpp src/parts_training.cpp src/inference/winograd.cpp src/inference/winograd_bf16.cpp src/inference/bfloat16.cpp
                             PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
 
 add_library(bvhtok_codecs MODULE src/plugin.cpp)

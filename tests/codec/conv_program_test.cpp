@@ -5,8 +5,13 @@
 
 #include <doctest/doctest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <limits>
+#include <vector>
+
+#include "bvhtok/base/cpu_features.hpp"
 
 #include "inference/bfloat16.hpp"
 #include "inference/conv_program.hpp"
@@ -206,4 +211,40 @@ TEST_CASE("the encoder and decoder compiled for bfloat16: float32's result to bf
       CHECK(program->winograd_convolutions() > 0);
     }
   }
+}
+
+TEST_CASE("the bfloat16 Winograd input transforms write float32's U rounded as to_bfloat16, bit for bit") {
+  REQUIRE_MESSAGE(cpu_has_bf16(), "this processor has no bfloat16 instructions: a bfloat16 program is refused on it");
+  namespace wg = codec::winograd;
+  torch::manual_seed(23);
+  constexpr std::int64_t kWindows = 2, kBlocks = 3, kLength = 37;  // 37: partial tiles at every dilation
+  const torch::Tensor src = torch::randn({kWindows, kBlocks, kLength, wg::kLanes}) * 3;
+  // U as float32 rounded afterwards, against U written in bfloat16 by the transform itself.
+  const auto compare = [&](std::int64_t size, auto&& transform) {
+    std::vector<float> wide(static_cast<std::size_t>(size), std::nanf(""));
+    std::vector<std::uint16_t> expected(wide.size()), got(wide.size(), 0xffff);
+    for (std::int64_t w = 0; w < kWindows; ++w)
+      for (std::int64_t b = 0; b < kBlocks; ++b) transform(w, b, wide.data(), got.data());
+    codec::to_bfloat16(wide.data(), size, expected.data());
+    CHECK(std::count(wide.begin(), wide.end(), 0.f) < size / 2);  // mostly nonzero values, every one written (no NaN left)
+    CHECK(std::none_of(wide.begin(), wide.end(), [](float v) { return std::isnan(v); }));
+    CHECK(got == expected);
+  };
+  for (std::int64_t dilation : {1, 3, 9})
+    for (bool upsample : {false, true}) {
+      CAPTURE(dilation);
+      CAPTURE(upsample);
+      const wg::Tiling t = wg::tiling(upsample ? 2 * kLength : kLength, dilation);
+      const std::int64_t columns = t.columns(kWindows);
+      compare(wg::kTileInputs * kBlocks * columns * wg::kLanes, [&](std::int64_t w, std::int64_t b, float* wide, std::uint16_t* narrow) {
+        wg::transform_input_block(src.data_ptr<float>(), w, b, kBlocks, kLength, upsample, t, columns, wide);
+        wg::transform_input_block(src.data_ptr<float>(), w, b, kBlocks, kLength, upsample, t, columns, narrow);
+      });
+    }
+  const wg::Tiling t = wg::halving::tiling(kLength / 2);
+  const std::int64_t columns = t.columns(kWindows);
+  compare(wg::halving::kRows * 2 * kBlocks * columns * wg::kLanes, [&](std::int64_t w, std::int64_t b, float* wide, std::uint16_t* narrow) {
+    wg::halving::transform_input_block(src.data_ptr<float>(), w, b, kBlocks, kLength, t, columns, wide);
+    wg::halving::transform_input_block(src.data_ptr<float>(), w, b, kBlocks, kLength, t, columns, narrow);
+  });
 }

@@ -4,6 +4,8 @@
 #include <cstring>
 #include <vector>
 
+#include "bvhtok/base/bfloat16.hpp"
+
 // The transforms are cloned for AVX-512 and AVX2 (chosen at load time, the default for other
 // machines): their channel loops are then vector instructions.
 #if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && !defined(__SANITIZE_ADDRESS__)
@@ -22,21 +24,6 @@ const float kWeightTransform[kInputs * 3] = {1.f / 4,  0,        0,       -1.f /
 namespace {
 
 std::int64_t ceil_div(std::int64_t a, std::int64_t b) { return (a + b - 1) / b; }
-
-inline float from_bfloat16(std::uint16_t bits) {
-  const std::uint32_t wide = static_cast<std::uint32_t>(bits) << 16;
-  float f;
-  std::memcpy(&f, &wide, sizeof f);
-  return f;
-}
-
-// Round to nearest even; NaN stays NaN.
-inline std::uint16_t to_bfloat16(float f) {
-  std::uint32_t u;
-  std::memcpy(&u, &f, sizeof u);
-  if ((u & 0x7fffffffu) > 0x7f800000u) return static_cast<std::uint16_t>((u >> 16) | 0x40);
-  return static_cast<std::uint16_t>((u + 0x7fffu + ((u >> 16) & 1u)) >> 16);
-}
 
 // Where column `column` sits: its window, phase and tile.
 struct Column {
@@ -60,7 +47,7 @@ const float* load_row(const void* x, bool bfloat16, std::int64_t channels, const
   const std::int64_t at = (window * t.length + frame) * channels;
   if (!bfloat16) return static_cast<const float*>(x) + at;
   const auto* bits = static_cast<const std::uint16_t*>(x) + at;
-  for (std::int64_t c = 0; c < channels; ++c) scratch[c] = from_bfloat16(bits[c]);
+  for (std::int64_t c = 0; c < channels; ++c) scratch[c] = float_from_bfloat16(bits[c]);
   return scratch;
 }
 
@@ -70,8 +57,7 @@ inline void store_row(const float* from, std::int64_t count, void* to, std::int6
     std::copy_n(from, count, static_cast<float*>(to) + offset);
     return;
   }
-  std::uint16_t* out = static_cast<std::uint16_t*>(to) + offset;
-  for (std::int64_t c = 0; c < count; ++c) out[c] = to_bfloat16(from[c]);
+  round_to_bfloat16(from, count, static_cast<std::uint16_t*>(to) + offset);
 }
 
 }  // namespace

@@ -7,8 +7,8 @@
 namespace bvhtok::codec {
 
 /// out[i] = bfloat16(in[i]) for i < count (round to nearest even; NaN stays NaN; a subnormal input,
-/// below 1.18e-38 in magnitude, becomes zero of its sign), on the compute threads; AVX512_BF16's
-/// conversion where the processor has it, the same rounding in scalar code elsewhere.
+/// below 1.18e-38 in magnitude, becomes zero of its sign), on the compute threads: base's
+/// round_to_bfloat16 (bvhtok/base/bfloat16.hpp) over chunks of the array.
 void to_bfloat16(const float* in, std::int64_t count, std::uint16_t* out);
 
 }  // namespace bvhtok::codec

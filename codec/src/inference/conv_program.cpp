@@ -340,8 +340,8 @@ ConvProgram::Plan& ConvProgram::plan(std::int64_t windows, std::int64_t length) 
         buffer_of[v] = -2;  // released (a value is never used again after its last step)
       }
   }
-  if (scratch_u > 0) {
-    plan->u = dnnl::memory(dnnl::memory::desc(Dims{scratch_u}, kF32, Tag::x), cpu_engine());
+  if (scratch_u > 0) {  // a bfloat16 program's transforms write U into `rounded` instead
+    if (!bfloat16_) plan->u = dnnl::memory(dnnl::memory::desc(Dims{scratch_u}, kF32, Tag::x), cpu_engine());
     plan->m = dnnl::memory(dnnl::memory::desc(Dims{scratch_m}, kF32, Tag::x), cpu_engine());
   }
   // Primitives and their weights.
@@ -525,21 +525,25 @@ void ConvProgram::run_steps(Plan& p) {
     const winograd::Tiling& tiling = e.shape.tiling;
     const std::int64_t columns = tiling.columns(n), in_blocks = c.in_padded() / kLanes,
                        out_blocks = c.out_padded() / kLanes;
-    float* u = static_cast<float*>(p.u.get_data_handle());
     float* m = static_cast<float*>(p.m.get_data_handle());
-    at::parallel_for(0, n * in_blocks, 1, [&](std::int64_t begin, std::int64_t end) {
-      for (std::int64_t wb = begin; wb < end; ++wb)
-        if (halving)
-          winograd::halving::transform_input_block(src.data, wb / in_blocks, wb % in_blocks, in_blocks, src.length,
-                                                   tiling, columns, u);
-        else
-          winograd::transform_input_block(src.data, wb / in_blocks, wb % in_blocks, in_blocks, src.length, c.upsample,
-                                          tiling, columns, u);
-    });
-    dnnl::memory u_view(blocked(1, e.shape.rows * e.shape.group_in, columns), cpu_engine(), u);
+    // U = B^T x, written in the products' input type (a bfloat16 program rounds it as it goes).
+    const auto transform_input = [&](auto* u) {
+      at::parallel_for(0, n * in_blocks, 1, [&](std::int64_t begin, std::int64_t end) {
+        for (std::int64_t wb = begin; wb < end; ++wb)
+          if (halving)
+            winograd::halving::transform_input_block(src.data, wb / in_blocks, wb % in_blocks, in_blocks, src.length,
+                                                     tiling, columns, u);
+          else
+            winograd::transform_input_block(src.data, wb / in_blocks, wb % in_blocks, in_blocks, src.length, c.upsample,
+                                            tiling, columns, u);
+      });
+    };
+    dnnl::memory u_view = e.rounded;
     if (bfloat16_) {
-      to_bfloat16(u, e.rounded_count, static_cast<std::uint16_t*>(e.rounded.get_data_handle()));
-      u_view = e.rounded;
+      transform_input(static_cast<std::uint16_t*>(e.rounded.get_data_handle()));
+    } else {
+      transform_input(static_cast<float*>(p.u.get_data_handle()));
+      u_view = dnnl::memory(blocked(1, e.shape.rows * e.shape.group_in, columns), cpu_engine(), p.u.get_data_handle());
     }
     dnnl::memory m_view(blocked(1, e.shape.rows * c.out_padded(), columns), cpu_engine(), m);
     e.primitive.execute(p.stream, {{DNNL_ARG_SRC, u_view}, {DNNL_ARG_WEIGHTS, e.weights}, {DNNL_ARG_DST, m_view}});

@@ -5,8 +5,9 @@
 // (winograd.hpp: half the multiply-adds). Windows run in chunks that keep a chunk's activations in
 // the processor's caches. The same function as the layers up to float32 round-off (tested).
 // Compiled for bfloat16, every convolution (a Winograd scheme's products included) reads its input
-// rounded to bfloat16 with bfloat16 weights (oneDNN's AVX512_BF16 kernels) and sums in float32;
-// the activations between layers, biases, ReLUs and residual sums stay float32.
+// rounded to bfloat16 with bfloat16 weights (oneDNN's AVX512_BF16 kernels) and sums in float32
+// (a Winograd input transform writes its U in bfloat16 directly); the activations between layers,
+// biases, ReLUs and residual sums stay float32.
 #pragma once
 
 #include <torch/torch.h>

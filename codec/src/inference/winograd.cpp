@@ -2,6 +2,8 @@
 
 #include <algorithm>
 
+#include "inference/winograd_input.hpp"
+
 // The block transforms are cloned for AVX-512 and AVX2 (chosen at load time, the default for
 // other machines): their 16-lane loops are then one or two vector instructions per term.
 #if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && !defined(__SANITIZE_ADDRESS__)
@@ -16,9 +18,11 @@ namespace {
 // F(4,3) at the points 0, 1, -1, 2, -2 and infinity.
 constexpr float kG[kTileInputs][3] = {{1.f / 4, 0, 0},          {-1.f / 6, -1.f / 6, -1.f / 6}, {-1.f / 6, 1.f / 6, -1.f / 6},
                                       {1.f / 24, 1.f / 12, 1.f / 6}, {1.f / 24, -1.f / 12, 1.f / 6}, {0, 0, 1}};
-alignas(64) constexpr float kZeros[kLanes] = {};
 
 std::int64_t ceil_div(std::int64_t a, std::int64_t b) { return (a + b - 1) / b; }
+
+// Writes 16 lanes of a transformed input in float32.
+inline void copy_lanes(const float* v, float* out) { std::copy_n(v, kLanes, out); }
 
 // Writes one output frame: bias, ReLU and accumulation as `options` say.
 inline void store_output(const float* y, const float* bias, const OutputOptions& options, float* out) {
@@ -50,38 +54,18 @@ void transform_weights(const float* weights, int out, int in, int out_padded, in
       }
 }
 
+
 BVHTOK_VECTOR_CLONES
 void transform_input_block(const float* src, std::int64_t window, std::int64_t block, std::int64_t blocks,
                            std::int64_t source_length, bool upsample, const Tiling& t, std::int64_t columns, float* u) {
-  const float* channel = src + (window * blocks + block) * source_length * kLanes;
-  const std::int64_t row_stride = blocks * columns * kLanes;  // from one of the 6 rows of U to the next
-  for (std::int64_t p = 0; p < t.dilation; ++p)
-    for (std::int64_t j = 0; j < t.tiles; ++j) {
-      const float* x[kTileInputs];
-      for (int r = 0; r < kTileInputs; ++r) {
-        const std::int64_t l = kTile * j - 1 + r, frame = l * t.dilation + p;
-        x[r] = (l < 0 || frame >= t.length) ? kZeros : channel + (upsample ? frame / 2 : frame) * kLanes;
-      }
-      float d[kTileInputs][kLanes], v[kTileInputs][kLanes];  // local copies: no aliasing, so the lanes vectorise
-      for (int r = 0; r < kTileInputs; ++r) std::copy_n(x[r], kLanes, d[r]);
-      for (int k = 0; k < kLanes; ++k) {
-        v[0][k] = 4 * d[0][k] - 5 * d[2][k] + d[4][k];
-        v[1][k] = -4 * (d[1][k] + d[2][k]) + d[3][k] + d[4][k];
-        v[2][k] = 4 * (d[1][k] - d[2][k]) - d[3][k] + d[4][k];
-        v[3][k] = 2 * (d[3][k] - d[1][k]) - d[2][k] + d[4][k];
-        v[4][k] = 2 * (d[1][k] - d[3][k]) - d[2][k] + d[4][k];
-        v[5][k] = 4 * d[1][k] - 5 * d[3][k] + d[5][k];
-      }
-      float* out = u + (block * columns + (window * t.dilation + p) * t.tiles + j) * kLanes;
-      for (int r = 0; r < kTileInputs; ++r) std::copy_n(v[r], kLanes, out + r * row_stride);
-    }
+  input_tiles(src, window, block, blocks, source_length, upsample, t, columns, u, copy_lanes);
 }
 
 BVHTOK_VECTOR_CLONES
 void transform_output_block(const float* m, std::int64_t window, std::int64_t block, std::int64_t blocks,
                             const Tiling& t, std::int64_t columns, const OutputOptions& options, float* dst) {
   float* channel = dst + (window * blocks + block) * t.length * kLanes;
-  const float* bias = options.bias ? options.bias + block * kLanes : kZeros;
+  const float* bias = options.bias ? options.bias + block * kLanes : kZeroLanes;
   const std::int64_t row_stride = blocks * columns * kLanes;
   for (std::int64_t p = 0; p < t.dilation; ++p)
     for (std::int64_t j = 0; j < t.tiles; ++j) {
@@ -122,34 +106,18 @@ void transform_weights(const float* weights, int out, int in, int out_padded, in
         }
 }
 
+
 BVHTOK_VECTOR_CLONES
 void transform_input_block(const float* src, std::int64_t window, std::int64_t block, std::int64_t blocks,
                            std::int64_t source_length, const Tiling& t, std::int64_t columns, float* u) {
-  const float* channel = src + (window * blocks + block) * source_length * kLanes;
-  const std::int64_t row_stride = 2 * blocks * columns * kLanes;
-  for (int half = 0; half < 2; ++half)  // s[j] = [x[2j - 1]; x[2j]]
-    for (std::int64_t q = 0; q < t.tiles; ++q) {
-      float d[kRows][kLanes], v[kRows][kLanes];
-      for (int r = 0; r < kRows; ++r) {
-        const std::int64_t frame = 2 * (kTile * q + r) - 1 + half;
-        std::copy_n(frame < 0 || frame >= source_length ? kZeros : channel + frame * kLanes, kLanes, d[r]);
-      }
-      for (int k = 0; k < kLanes; ++k) {
-        v[0][k] = d[0][k] - d[2][k];
-        v[1][k] = d[1][k] + d[2][k];
-        v[2][k] = d[2][k] - d[1][k];
-        v[3][k] = d[3][k] - d[1][k];
-      }
-      float* out = u + ((half * blocks + block) * columns + window * t.tiles + q) * kLanes;
-      for (int r = 0; r < kRows; ++r) std::copy_n(v[r], kLanes, out + r * row_stride);
-    }
+  input_tiles(src, window, block, blocks, source_length, t, columns, u, copy_lanes);
 }
 
 BVHTOK_VECTOR_CLONES
 void transform_output_block(const float* m, std::int64_t window, std::int64_t block, std::int64_t blocks,
                             const Tiling& t, std::int64_t columns, const OutputOptions& options, float* dst) {
   float* channel = dst + (window * blocks + block) * t.length * kLanes;
-  const float* bias = options.bias ? options.bias + block * kLanes : kZeros;
+  const float* bias = options.bias ? options.bias + block * kLanes : kZeroLanes;
   const std::int64_t row_stride = blocks * columns * kLanes;
   for (std::int64_t q = 0; q < t.tiles; ++q) {
     const float* in = m + (block * columns + window * t.tiles + q) * kLanes;

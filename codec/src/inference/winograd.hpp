@@ -45,9 +45,13 @@ void transform_weights(const float* weights, int out, int in, int out_padded, in
 
 /// B^T x for every tile of window `window`, channel block `block`: reads `src` (nCw16c, `blocks`
 /// channel blocks, `source_length` frames; `upsample`: frame t of the input is source frame t / 2)
-/// and writes the 6 rows of the tiles' columns in `u`.
+/// and writes the 6 rows of the tiles' columns in `u`: float32, or bfloat16 (raw bits, rounded to
+/// nearest even as bfloat16_from_float) for a bfloat16 program's products.
 void transform_input_block(const float* src, std::int64_t window, std::int64_t block, std::int64_t blocks,
                            std::int64_t source_length, bool upsample, const Tiling& t, std::int64_t columns, float* u);
+void transform_input_block(const float* src, std::int64_t window, std::int64_t block, std::int64_t blocks,
+                           std::int64_t source_length, bool upsample, const Tiling& t, std::int64_t columns,
+                           std::uint16_t* u);
 
 /// What to do with each output of a convolution.
 struct OutputOptions {
@@ -70,9 +74,11 @@ Tiling tiling(std::int64_t output_length);
 /// Weights (out, in, 4) -> the 4 transformed matrices, written (4, out_padded, 2 in_padded).
 void transform_weights(const float* weights, int out, int in, int out_padded, int in_padded, float* transformed);
 /// As winograd::transform_input_block: `src` has `blocks` channel blocks and `source_length` frames;
-/// writes both halves of the stacked signal for channel block `block`.
+/// writes both halves of the stacked signal for channel block `block` (float32 or bfloat16).
 void transform_input_block(const float* src, std::int64_t window, std::int64_t block, std::int64_t blocks,
                            std::int64_t source_length, const Tiling& t, std::int64_t columns, float* u);
+void transform_input_block(const float* src, std::int64_t window, std::int64_t block, std::int64_t blocks,
+                           std::int64_t source_length, const Tiling& t, std::int64_t columns, std::uint16_t* u);
 /// As winograd::transform_output_block, for 3 outputs per tile.
 void transform_output_block(const float* m, std::int64_t window, std::int64_t block, std::int64_t blocks,
                             const Tiling& t, std::int64_t columns, const OutputOptions& options, float* dst);
