@@ -28,7 +28,8 @@ bvhtok_test(base_tests
   base/input_reader_test.cpp
   base/text_and_limits_test.cpp
   base/huge_pages_test.cpp
-  base/decimal_test.cpp)
+  base/decimal_test.cpp
+  base/bfloat16_test.cpp)
 target_link_libraries(base_tests PRIVATE nlohmann_json::nlohmann_json)
 
 bvhtok_test(skeleton_tests

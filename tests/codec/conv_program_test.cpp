@@ -165,7 +165,7 @@ TEST_CASE("to_bfloat16 rounds as libtorch does (to nearest even, ties, infinitie
   float* v = x.data_ptr<float>();
   const float specials[] = {0.f, -0.f, 1.f + 1.f / 256, 1.f + 3.f / 256, 1.f + 1.f / 512, 1.f + 3.f / 512,  // exact ties
                             std::numeric_limits<float>::infinity(), -std::numeric_limits<float>::infinity(),
-                            std::numeric_limits<float>::denorm_min(), 3.3895e38f /* rounds up to infinity */};
+                            std::numeric_limits<float>::denorm_min(), 3.3895e38f /* about the largest finite bfloat16 */};
   std::copy(std::begin(specials), std::end(specials), v + 40);  // inside the vector part
   std::copy(std::begin(specials), std::end(specials), v + x.numel() - 10);  // in the scalar tail
   std::vector<std::uint16_t> out(static_cast<std::size_t>(x.numel()));
