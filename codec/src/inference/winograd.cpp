@@ -54,7 +54,6 @@ void transform_weights(const float* weights, int out, int in, int out_padded, in
       }
 }
 
-
 BVHTOK_VECTOR_CLONES
 void transform_input_block(const float* src, std::int64_t window, std::int64_t block, std::int64_t blocks,
                            std::int64_t source_length, bool upsample, const Tiling& t, std::int64_t columns, float* u) {
@@ -105,7 +104,6 @@ void transform_weights(const float* weights, int out, int in, int out_padded, in
               kA[r] * w[half] + kB[r] * w[2 + half];
         }
 }
-
 
 BVHTOK_VECTOR_CLONES
 void transform_input_block(const float* src, std::int64_t window, std::int64_t block, std::int64_t blocks,

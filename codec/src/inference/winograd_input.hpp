@@ -13,9 +13,9 @@ alignas(64) inline constexpr float kZeroLanes[kLanes] = {};
 
 /// B^T x for every tile of window `window`, channel block `block` (see transform_input_block).
 template <class Out, class Store>
-[[gnu::always_inline]] inline void input_tiles(const float* src, std::int64_t window, std::int64_t block, std::int64_t blocks,
-                           std::int64_t source_length, bool upsample, const Tiling& t, std::int64_t columns, Out* u,
-                                                Store store) {
+[[gnu::always_inline]] inline void input_tiles(const float* src, std::int64_t window, std::int64_t block,
+                                               std::int64_t blocks, std::int64_t source_length, bool upsample,
+                                               const Tiling& t, std::int64_t columns, Out* u, Store store) {
   const float* channel = src + (window * blocks + block) * source_length * kLanes;
   const std::int64_t row_stride = blocks * columns * kLanes;  // from one of the 6 rows of U to the next
   for (std::int64_t p = 0; p < t.dilation; ++p)
@@ -43,9 +43,9 @@ template <class Out, class Store>
 namespace halving {
 /// Both halves of the stacked signal for channel block `block` (see halving::transform_input_block).
 template <class Out, class Store>
-[[gnu::always_inline]] inline void input_tiles(const float* src, std::int64_t window, std::int64_t block, std::int64_t blocks,
-                           std::int64_t source_length, const Tiling& t, std::int64_t columns, Out* u,
-                                                Store store) {
+[[gnu::always_inline]] inline void input_tiles(const float* src, std::int64_t window, std::int64_t block,
+                                               std::int64_t blocks, std::int64_t source_length, const Tiling& t,
+                                               std::int64_t columns, Out* u, Store store) {
   const float* channel = src + (window * blocks + block) * source_length * kLanes;
   const std::int64_t row_stride = 2 * blocks * columns * kLanes;
   for (int half = 0; half < 2; ++half)  // s[j] = [x[2j - 1]; x[2j]]
