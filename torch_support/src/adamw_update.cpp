@@ -2,8 +2,11 @@
 
 #include <cmath>
 
+#include "bvhtok/base/cpu_features.hpp"
+
 namespace bvhtok::torch_support {
 
+BVHTOK_VECTOR_CLONES
 void adamw_update(const AdamWSpan& s) {
   const AdamWTerms t = *s.terms;
   float* __restrict p = s.parameter;

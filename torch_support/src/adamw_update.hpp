@@ -1,6 +1,6 @@
 // The arithmetic of one AdamW update over contiguous float32 arrays, apart from torch, so that its
 // file compiles with -fno-math-errno (the square root then vectorises) and without the torch
-// precompiled header.
+// precompiled header; cloned for AVX-512 and AVX2 (BVHTOK_VECTOR_CLONES).
 #pragma once
 
 #include <cstdint>

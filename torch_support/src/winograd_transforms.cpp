@@ -5,14 +5,7 @@
 #include <vector>
 
 #include "bvhtok/base/bfloat16.hpp"
-
-// The transforms are cloned for AVX-512 and AVX2 (chosen at load time, the default for other
-// machines): their channel loops are then vector instructions.
-#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && !defined(__SANITIZE_ADDRESS__)
-#define BVHTOK_VECTOR_CLONES __attribute__((target_clones("avx512f", "avx2", "default")))
-#else
-#define BVHTOK_VECTOR_CLONES
-#endif
+#include "bvhtok/base/cpu_features.hpp"
 
 namespace bvhtok::torch_support::winograd {
 

@@ -3,14 +3,7 @@
 #include <algorithm>
 
 #include "inference/winograd_input.hpp"
-
-// The block transforms are cloned for AVX-512 and AVX2 (chosen at load time, the default for
-// other machines): their 16-lane loops are then one or two vector instructions per term.
-#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && !defined(__SANITIZE_ADDRESS__)
-#define BVHTOK_VECTOR_CLONES __attribute__((target_clones("avx512f", "avx2", "default")))
-#else
-#define BVHTOK_VECTOR_CLONES
-#endif
+#include "bvhtok/base/cpu_features.hpp"
 
 namespace bvhtok::codec::winograd {
 

@@ -5,6 +5,15 @@
 
 #include "bvhtok/base/error.hpp"
 
+/// Put before a function whose loops should run as AVX-512 or AVX2 vector code where the processor
+/// has it: GCC compiles the function three times (AVX-512, AVX2, the build's baseline) and picks one
+/// at load time. Empty for other compilers and in AddressSanitizer builds.
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && !defined(__SANITIZE_ADDRESS__)
+#define BVHTOK_VECTOR_CLONES __attribute__((target_clones("avx512f", "avx2", "default")))
+#else
+#define BVHTOK_VECTOR_CLONES
+#endif
+
 namespace bvhtok {
 inline namespace base {
 
