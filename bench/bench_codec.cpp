@@ -126,15 +126,23 @@ Subject make_subject(int width, const Options& o, const std::string& precision) 
   return s;
 }
 
-// Trains `steps` more steps of the subject's run; returns their time and page faults.
-Timing train_more(Subject& s, const Options& o, long steps) {
+// Trains `untimed` + `steps` more steps of the subject's run in one training call; returns the time
+// and page faults of the last `steps` (from the progress report of the step before them). The untimed
+// first steps of a call are those in which it starts its thread ranks and their heaps take shape.
+Timing train_more(Subject& s, const Options& o, long steps, long untimed = 0) {
   bvhtok::TrainOptions options;
   options.threads = static_cast<unsigned>(o.threads);
-  options.steps = s.steps_done + steps;  // the timed steps continue the same run
-  const long faults = minor_faults();
-  const double start = now_seconds();
-  if (bvhtok::Status st = s.codec->train({s.train_view, {}}, options, {}); !st) die(st.error().to_string());
-  s.steps_done += steps;
+  options.steps = s.steps_done + untimed + steps;  // the timed steps continue the same run
+  const long timed_from = s.steps_done + untimed;
+  long faults = minor_faults();
+  double start = now_seconds();
+  const auto progress = [&](const bvhtok::CodecTrainProgress& p) {
+    if (p.step != timed_from) return;
+    faults = minor_faults();
+    start = now_seconds();
+  };
+  if (bvhtok::Status st = s.codec->train({s.train_view, {}}, options, progress); !st) die(st.error().to_string());
+  s.steps_done += untimed + steps;
   return {now_seconds() - start, minor_faults() - faults};
 }
 
@@ -150,8 +158,9 @@ void keep_faster(Timing& best, Run&& run) {
 
 // The codec in each of `precisions`, measured in turns so that a drift of the machine's speed (up
 // to 15 % between minutes on these VMs) falls on every precision alike:
-// - training: 2 untimed warm-up steps each, then 2 turns of o.steps timed steps each; the rate is
-//   over both turns (as the reference's one run of o.steps, no choosing);
+// - training: 2 untimed warm-up steps each, then 2 turns of 2 untimed and o.steps timed steps each
+//   (each turn one training call); the rate is over both turns' timed steps (as the reference's one
+//   run of o.steps after 2 warm-up steps, no choosing);
 // - encode and decode: a warm-up each, then o.repeats turns; the fastest run counts (the reference
 //   does the same): the least disturbed by the rest of a shared machine.
 std::vector<Rates> measure_cpp(int width, const Options& o, const std::vector<std::string>& precisions) {
@@ -160,7 +169,7 @@ std::vector<Rates> measure_cpp(int width, const Options& o, const std::vector<st
   for (Subject& s : subjects) train_more(s, o, 2);
   for (int turn = 0; turn < 2; ++turn)
     for (Subject& s : subjects) {
-      const Timing t = train_more(s, o, o.steps);
+      const Timing t = train_more(s, o, o.steps, 2);
       s.rates.train_timing.seconds = (turn == 0 ? 0 : s.rates.train_timing.seconds) + t.seconds;
       s.rates.train_timing.faults = (turn == 0 ? 0 : s.rates.train_timing.faults) + t.faults;
     }

@@ -6,6 +6,7 @@
 add_library(bvhtok_torch_support STATIC
   src/torch_support.cpp
   src/collective.cpp
+  src/thread_group.cpp
   src/training_run.cpp
   src/mixed_precision.cpp
   src/onednn_products.cpp

@@ -4,8 +4,11 @@
 #include "bvhtok/torch_support/torch_support.hpp"
 #include "bvhtok/torch_support/training_loop.hpp"
 
+#include <ATen/Parallel.h>
+
 #include <algorithm>
 #include <cmath>
+#include <numeric>
 #include <sstream>
 
 namespace bvhtok::codec {
@@ -48,11 +51,11 @@ void TorchCodec::build(unsigned seed) {
       torch::optim::AdamWOptions(t.learning_rate).betas({t.beta1, t.beta2}).weight_decay(t.weight_decay));
 }
 
-TorchCodec::BatchPart TorchCodec::sample_batch(const TensorView& windows, std::int64_t total,
+TorchCodec::BatchPart TorchCodec::sample_batch(const torch::Tensor& windows, std::int64_t total,
                                                const torch_support::Collective& ranks) {
   const torch_support::BatchShare share = torch_support::draw_batch_share(run_.rng, total, config_.training.batch_size, ranks);
   const torch::Tensor x =
-      window_tensor(windows).index_select(0, torch::tensor(share.rows, torch::kLong)).permute({0, 2, 1});  // channels-last strides, as the network wants them
+      windows.index_select(0, torch::tensor(share.rows, torch::kLong)).permute({0, 2, 1});  // channels-last strides, as the network wants them
   return {x, torch::tensor(share.positions, torch::kLong), config_.training.batch_size};
 }
 
@@ -92,11 +95,10 @@ TorchCodec::StepResult TorchCodec::train_step(const BatchPart& batch, double var
   return {totals[0].item<double>(), totals[1].item<double>(), counts, out.resets};
 }
 
-double TorchCodec::validation_loss(const TensorView& windows, double variance, torch_support::Collective& ranks) const {
+double TorchCodec::validation_loss(const torch::Tensor& all, double variance, torch_support::Collective& ranks) const {
   torch::InferenceMode inference;
   MixedPrecision mixed(config_.precision);
-  const std::int64_t n = std::min<std::int64_t>(windows.shape[0], kValidationWindows / ranks.world_size());
-  const torch::Tensor all = window_tensor(windows);
+  const std::int64_t n = std::min<std::int64_t>(all.size(0), kValidationWindows / ranks.world_size());
   double sum = 0;
   for (std::int64_t start = 0; start < n; start += kInferenceBatch) {
     const torch::Tensor x = all.slice(0, start, std::min(n, start + kInferenceBatch)).permute({0, 2, 1});  // (n, P, T)
@@ -110,14 +112,44 @@ double TorchCodec::validation_loss(const TensorView& windows, double variance, t
 }
 
 namespace {
-// The variance of every value of the training set (all ranks' shards).
+// The variance of every value of the training set (all ranks' shards) in double precision, from
+// windows (N, T, P) each contiguous (a shard may be a strided view of the whole set): the sums of each
+// window run in parallel and are added in window order, so the result does not depend on the thread
+// count, and no double copy of the set (which can be gigabytes) is made.
 double training_variance(const torch::Tensor& windows, torch_support::Collective& ranks) {
-  const torch::Tensor values = windows.to(torch::kDouble);
-  torch::Tensor moments = torch::stack({values.sum(), values.pow(2).sum(), torch::tensor(static_cast<double>(values.numel()), torch::kDouble)});
+  const std::int64_t n = windows.size(0), values = windows.numel() / std::max<std::int64_t>(1, n);
+  const float* first = windows.data_ptr<float>();
+  const std::int64_t stride = windows.stride(0);
+  std::vector<double> sums(static_cast<std::size_t>(n)), squares(static_cast<std::size_t>(n));
+  at::parallel_for(0, n, 16, [&](std::int64_t begin, std::int64_t end) {
+    for (std::int64_t w = begin; w < end; ++w) {
+      const float* v = first + w * stride;
+      double sum = 0, square = 0;
+      for (std::int64_t i = 0; i < values; ++i) {
+        sum += v[i];
+        square += static_cast<double>(v[i]) * v[i];
+      }
+      sums[static_cast<std::size_t>(w)] = sum;
+      squares[static_cast<std::size_t>(w)] = square;
+    }
+  });
+  torch::Tensor moments = torch::tensor({std::accumulate(sums.begin(), sums.end(), 0.0),
+                                         std::accumulate(squares.begin(), squares.end(), 0.0),
+                                         static_cast<double>(windows.numel())},
+                                        torch::kDouble);
   ranks.sum(moments);
-  const double sum = moments[0].item<double>(), squares = moments[1].item<double>(), n = moments[2].item<double>();
-  return n > 1 ? (squares - sum * sum / n) / (n - 1) : 0;
+  const double sum = moments[0].item<double>(), square_sum = moments[1].item<double>(), count = moments[2].item<double>();
+  return count > 1 ? (square_sum - sum * sum / count) / (count - 1) : 0;
 }
+
+// The ranks of a run on this process: with two or more compute threads, one rank per thread, each
+// taking its share of every batch (at most one rank per window of a batch); one otherwise, and in a
+// job of processes (whose ranks each use their compute threads inside each operation).
+int thread_ranks(const TrainOptions& options, int batch_size) {
+  if (options.distributed.distributed()) return 1;
+  return static_cast<int>(std::max(1u, std::min(options.threads, static_cast<unsigned>(std::max(1, batch_size)))));
+}
+
 }  // namespace
 
 Status TorchCodec::train(const CodecTrainingData& data, const TrainOptions& options,
@@ -130,6 +162,55 @@ Status TorchCodec::train(const CodecTrainingData& data, const TrainOptions& opti
                         (data.validation_total >= 0 ? data.validation_total : data.validation.shape[0]) > 0;
   if (validate)
     if (Status s = check_windows(data.validation, window_frames_, feature_size_, "validation windows"); !s) return s;
+  const int ranks = thread_ranks(options, config_.training.batch_size);
+  if (ranks == 1) return train_rank(data, options, progress, nullptr);
+  return train_on_threads(data, options, progress, ranks);
+}
+
+Status TorchCodec::train_on_threads(const CodecTrainingData& data, const TrainOptions& options,
+                                    const std::function<void(const CodecTrainProgress&)>& progress, int ranks) {
+  std::vector<std::unique_ptr<TorchCodec>> others;  // ranks 1.., each a copy of this codec (rank 0)
+  if (Status s = guarded("training", [&]() -> Status {
+        run_.begin(config_.training.warmup_steps, options.steps, [&] { build(options.seed); });
+        // Building a network reseeds libtorch's generator: the copies leave it as this run set it.
+        at::Generator generator = at::detail::getDefaultCPUGenerator();
+        const at::Tensor generator_state = generator.get_state();
+        for (int r = 1; r < ranks; ++r) {
+          others.push_back(std::make_unique<TorchCodec>(name_, config_, window_frames_, feature_size_));
+          others.back()->take_training_state_of(*this);
+        }
+        generator.set_state(generator_state);
+        return {};
+      });
+      !s)
+    return s;
+  TrainOptions rank_options = options;
+  rank_options.threads = 1;
+  TrainOptions other_options = rank_options;
+  if (other_options.checkpoint)  // rank 0 writes checkpoints; the others only join its same-weights check
+    other_options.checkpoint = [](long) { return Status{}; };
+  const Status s = torch_support::run_on_thread_ranks(ranks, [&](torch_support::Collective& rank) {
+    if (rank.rank() == 0) return train_rank(data, rank_options, progress, &rank);
+    return others[static_cast<std::size_t>(rank.rank() - 1)]->train_rank(data, other_options, {}, &rank);
+  });
+  torch::set_num_threads(static_cast<int>(std::max(1u, options.threads)));
+  return s;
+}
+
+void TorchCodec::take_training_state_of(const TorchCodec& rank0) {
+  torch::NoGradGuard no_grad;
+  const std::vector<torch::Tensor> mine = torch_support::state_tensors(*net_), theirs = torch_support::state_tensors(*rank0.net_);
+  for (std::size_t i = 0; i < mine.size(); ++i) mine[i].copy_(theirs[i]);
+  run_.copy_from(rank0.run_, rank0.net_->parameters(), net_->parameters());
+}
+
+Status TorchCodec::train_rank(const CodecTrainingData& data, const TrainOptions& options,
+                              const std::function<void(const CodecTrainProgress&)>& progress,
+                              torch_support::Collective* thread_ranks) {
+  const std::int64_t train_total = data.train_total >= 0 ? data.train_total : data.train.shape[0];
+  const bool validate = data.validation.shape.size() == 3 &&
+                        (data.validation_total >= 0 ? data.validation_total : data.validation.shape[0]) > 0;
+  torch::Tensor train_windows, validation_windows;  // what this rank reads of them (thread ranks: all training windows)
   double variance = 1;  // of the (normalised) training data, all ranks': the reconstruction loss is L1 / variance
   std::vector<StreamUsage> usage(static_cast<std::size_t>(config_.streams()));
   torch_support::TrainingHooks<CodecTrainProgress> hooks;
@@ -137,12 +218,14 @@ Status TorchCodec::train(const CodecTrainingData& data, const TrainOptions& opti
   hooks.weights = "codec (and codebook)";
   hooks.prepare = [&](torch_support::Collective& ranks) {
     run_.begin(config_.training.warmup_steps, options.steps, [&] { build(options.seed); });
-    variance = std::max(1e-8, training_variance(window_tensor(data.train), ranks));
+    train_windows = window_tensor(data.train);
+    if (validate) validation_windows = torch_support::shard(window_tensor(data.validation), ranks);
+    variance = std::max(1e-8, training_variance(torch_support::shard(train_windows, ranks), ranks));
   };
   hooks.network = [&]() -> torch::nn::Module& { return *net_; };
   hooks.steps_done = [&] { return run_.step; };
   hooks.step = [&](torch_support::Collective& ranks) {
-    const StepResult r = train_step(sample_batch(data.train, train_total, ranks), variance, ranks);
+    const StepResult r = train_step(sample_batch(train_windows, train_total, ranks), variance, ranks);
     CodecTrainProgress p;
     p.loss = r.loss;
     p.reconstruction = r.reconstruction;
@@ -163,10 +246,10 @@ Status TorchCodec::train(const CodecTrainingData& data, const TrainOptions& opti
   hooks.validate_every = config_.training.validate_every;
   if (validate)
     hooks.validate = [&](CodecTrainProgress& p, torch_support::Collective& ranks) {
-      p.validation_reconstruction = validation_loss(data.validation, variance, ranks);
+      p.validation_reconstruction = validation_loss(validation_windows, variance, ranks);
     };
   hooks.progress = progress;
-  return torch_support::run_training(options, hooks);
+  return torch_support::run_training(options, hooks, thread_ranks);
 }
 
 Expected<Tensor> TorchCodec::encode(const TensorView& windows) const {

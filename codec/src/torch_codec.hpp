@@ -53,9 +53,19 @@ class TorchCodec final : public Codec {
     std::int64_t batch_size;
   };
   void build(unsigned seed);
+  // One rank's training run: on one process, in a job of processes, or (given `thread_ranks`) as a
+  // thread of this process.
+  Status train_rank(const CodecTrainingData& data, const TrainOptions& options,
+                    const std::function<void(const CodecTrainProgress&)>& progress, torch_support::Collective* thread_ranks);
+  // The run on `ranks` threads: this codec is rank 0, each other rank a copy of it.
+  Status train_on_threads(const CodecTrainingData& data, const TrainOptions& options,
+                          const std::function<void(const CodecTrainProgress&)>& progress, int ranks);
+  // This codec's weights, optimizer state, step and generator become `rank0`'s (same config).
+  void take_training_state_of(const TorchCodec& rank0);
   StepResult train_step(const BatchPart& batch, double variance, torch_support::Collective& ranks);
-  double validation_loss(const TensorView& windows, double variance, torch_support::Collective& ranks) const;
-  BatchPart sample_batch(const TensorView& windows, std::int64_t total, const torch_support::Collective& ranks);
+  // The mean L1 error over (at most kValidationWindows of) `windows`, this rank's shard, all ranks'.
+  double validation_loss(const torch::Tensor& windows, double variance, torch_support::Collective& ranks) const;
+  BatchPart sample_batch(const torch::Tensor& windows, std::int64_t total, const torch_support::Collective& ranks);
 
   std::string name_;
   CodecConfig config_;

@@ -4,8 +4,12 @@
 #include <torch/csrc/distributed/c10d/ProcessGroupGloo.hpp>
 #include <torch/csrc/distributed/c10d/TCPStore.hpp>
 
+#include <atomic>
 #include <chrono>
 #include <cstdio>
+#include <thread>
+
+#include "thread_group.hpp"
 
 namespace bvhtok::torch_support {
 
@@ -31,10 +35,38 @@ Collective::Collective(const DistributedOptions& options) : options_(options) {
   group_->gloo = c10::make_intrusive<c10d::ProcessGroupGloo>(group_->store, options.rank, options.world_size, group);
 }
 
+Collective::Collective(std::shared_ptr<ThreadGroup> group, int rank) : threads_(std::move(group)) {
+  options_.rank = rank;
+  options_.world_size = threads_->world_size();
+}
+
 Collective::~Collective() = default;
+
+namespace {
+// Whether thread ranks can sum `t` in its own memory: its elements a dense block from data_ptr() on.
+bool dense_block(const torch::Tensor& t) {
+  if (!t.is_non_overlapping_and_dense()) return false;
+  for (std::int64_t d = 0; d < t.dim(); ++d)
+    if (t.stride(d) < 0) return false;
+  return true;
+}
+}  // namespace
+
+void Collective::exchange_between_threads(const std::vector<torch::Tensor>& tensors, int root) {
+  const auto start = std::chrono::steady_clock::now();
+  std::vector<torch::Tensor> own;  // the tensors in memory the group can use, copies where needed
+  for (const torch::Tensor& t : tensors) own.push_back(dense_block(t) ? t : t.contiguous());
+  if (root < 0) threads_->sum(rank(), own);
+  else threads_->broadcast(rank(), own, root);
+  torch::NoGradGuard no_grad;
+  for (std::size_t i = 0; i < tensors.size(); ++i)
+    if (!own[i].is_same(tensors[i])) tensors[i].copy_(own[i]);
+  seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
 
 void Collective::sum(torch::Tensor& tensor) {
   if (!distributed()) return;
+  if (threads_) return exchange_between_threads({tensor}, -1);
   const auto start = std::chrono::steady_clock::now();
   std::vector<torch::Tensor> tensors{tensor};
   group_->gloo->allreduce(tensors)->wait();
@@ -43,6 +75,7 @@ void Collective::sum(torch::Tensor& tensor) {
 
 void Collective::sum(const std::vector<torch::Tensor>& tensors) {
   if (!distributed() || tensors.empty()) return;
+  if (threads_) return exchange_between_threads(tensors, -1);
   std::vector<torch::Tensor> floats, flat;
   for (const torch::Tensor& t : tensors) {
     if (t.scalar_type() == torch::kFloat) {
@@ -67,6 +100,7 @@ void Collective::sum(const std::vector<torch::Tensor>& tensors) {
 
 void Collective::broadcast(torch::Tensor& tensor, int root) {
   if (!distributed()) return;
+  if (threads_) return exchange_between_threads({tensor}, root);
   if (!tensor.is_contiguous()) {  // Gloo sends contiguous tensors only (the codec's weights are channels-last)
     torch::Tensor own = tensor.contiguous();
     broadcast(own, root);
@@ -83,6 +117,7 @@ void Collective::broadcast(torch::Tensor& tensor, int root) {
 }
 
 void Collective::broadcast(const std::vector<torch::Tensor>& tensors) {
+  if (threads_ && distributed()) return exchange_between_threads(tensors, 0);
   for (torch::Tensor t : tensors) broadcast(t);
 }
 
@@ -99,13 +134,54 @@ bool Collective::same_everywhere(const std::vector<torch::Tensor>& tensors) {
   return flag.item<double>() == 0;
 }
 
+Status run_on_thread_ranks(int world_size, const std::function<Status(Collective&)>& rank_main) {
+  auto group = std::make_shared<ThreadGroup>(world_size);
+  std::vector<Status> results(static_cast<std::size_t>(world_size));
+  std::atomic<int> first_failed{-1};
+  const auto run_rank = [&](int rank) {
+    Status& result = results[static_cast<std::size_t>(rank)];
+    try {
+      at::set_num_threads(1);  // this thread's, and the count libtorch gives threads it has not seen yet
+      Collective ranks(group, rank);
+      result = rank_main(ranks);
+    } catch (const std::exception& e) {
+      result = general_error(e.what());
+    }
+    if (result.ok()) return;
+    int none = -1;
+    first_failed.compare_exchange_strong(none, rank);
+    group->fail();
+  };
+  std::vector<std::thread> threads;
+  try {
+    for (int rank = 1; rank < world_size; ++rank) threads.emplace_back(run_rank, rank);
+  } catch (const std::exception& e) {  // no thread to be had: the started ranks stop at their first collective
+    group->fail();
+    for (std::thread& t : threads) t.join();
+    return general_error(std::string("cannot start the training threads: ") + e.what());
+  }
+  run_rank(0);
+  for (std::thread& t : threads) t.join();
+  return first_failed < 0 ? Status{} : results[static_cast<std::size_t>(first_failed.load())];
+}
+
+torch::Tensor shard(const torch::Tensor& windows, const Collective& ranks) {
+  if (!ranks.shares_data() || ranks.world_size() == 1) return windows;
+  return windows.slice(0, ranks.rank(), windows.size(0), ranks.world_size());
+}
+
 BatchShare draw_batch_share(std::mt19937_64& rng, std::int64_t total, int batch_size, const Collective& ranks) {
   std::uniform_int_distribution<std::int64_t> pick(0, total - 1);
   BatchShare share;
   for (int b = 0; b < batch_size; ++b) {
     const std::int64_t t = pick(rng);
-    if (t % ranks.world_size() != ranks.rank()) continue;
-    share.rows.push_back(t / ranks.world_size());
+    if (ranks.shares_data()) {  // every rank can read every window: equal shares of the batch
+      if (b % ranks.world_size() != ranks.rank()) continue;
+      share.rows.push_back(t);
+    } else {
+      if (t % ranks.world_size() != ranks.rank()) continue;
+      share.rows.push_back(t / ranks.world_size());
+    }
     share.positions.push_back(b);
   }
   return share;

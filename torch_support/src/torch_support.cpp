@@ -10,9 +10,10 @@ namespace bvhtok::torch_support {
 void keep_freed_memory_in_heap() {
   static std::once_flag once;
   std::call_once(once, [] {
-    constexpr int kOneGiB = 1 << 30;
+    constexpr int kOneGiB = 1 << 30, kThreadHeap = 64 << 20;  // glibc's HEAP_MAX_SIZE on 64-bit machines
     mallopt(M_MMAP_THRESHOLD, kOneGiB);
     mallopt(M_TRIM_THRESHOLD, kOneGiB);
+    mallopt(M_TOP_PAD, kThreadHeap);
   });
 }
 

@@ -25,6 +25,30 @@ void TrainingRun::apply_learning_rate(double base) {
   for (auto& group : optimizer->param_groups()) static_cast<torch::optim::AdamWOptions&>(group.options()).lr(lr);
 }
 
+void TrainingRun::copy_from(const TrainingRun& other, const std::vector<torch::Tensor>& other_parameters,
+                            const std::vector<torch::Tensor>& parameters) {
+  step = other.step;
+  warmup = other.warmup;
+  fresh = false;
+  rng = other.rng;
+  torch_generator = other.torch_generator;
+  const auto key = [](const torch::Tensor& p) { return c10::guts::to_string(p.unsafeGetTensorImpl()); };
+  auto& mine = optimizer->state();
+  mine.clear();
+  const auto& theirs = other.optimizer->state();
+  for (std::size_t i = 0; i < parameters.size() && i < other_parameters.size(); ++i) {
+    const auto found = theirs.find(key(other_parameters[i]));
+    if (found == theirs.end()) continue;
+    const auto& state = static_cast<const torch::optim::AdamWParamState&>(*found->second);
+    auto copy = std::make_unique<torch::optim::AdamWParamState>();
+    copy->step(state.step());
+    copy->exp_avg(state.exp_avg().clone());
+    copy->exp_avg_sq(state.exp_avg_sq().clone());
+    if (state.max_exp_avg_sq().defined()) copy->max_exp_avg_sq(state.max_exp_avg_sq().clone());
+    mine[key(parameters[i])] = std::move(copy);
+  }
+}
+
 Status TrainingRun::save(std::ostream& out) const {
   return save_training_state(out, *optimizer, step, warmup, rng, torch_generator);
 }

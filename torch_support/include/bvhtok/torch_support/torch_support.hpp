@@ -32,7 +32,9 @@ auto guarded(const char* what, F&& body) -> decltype(body()) {
 /// Every forward pass allocates activations of several MiB. glibc hands such blocks to mmap and
 /// back to the kernel when freed, so each pass touches fresh pages, and on the VMs measured here a
 /// first touch costs about 10 us a page: half the time of a forward pass. Keeping freed memory in
-/// the heap (for this process, once) lets the passes reuse warm pages.
+/// the heap (for this process, once) lets the passes reuse warm pages. That holds for the heaps of
+/// other threads too (thread ranks' training): glibc gives each such thread heaps of 64 MiB and
+/// unmaps a heap whose blocks are all free unless the top pad is at least that large.
 void keep_freed_memory_in_heap();
 
 /// Before a backward pass: drops every parameter's gradient, so that the pass stores its gradients

@@ -38,12 +38,14 @@ struct TrainingHooks {
 };
 
 /// Runs the loop of `hooks` with `options`; errors (torch's too) come back as an Error starting with
-/// hooks.label.
+/// hooks.label. `given_ranks`: the ranks to train with (thread ranks of run_on_thread_ranks, whose
+/// options.threads is then 1); null: those of options.distributed (one process, or a job of processes).
 template <class Progress>
-Status run_training(const TrainOptions& options, const TrainingHooks<Progress>& hooks) {
+Status run_training(const TrainOptions& options, const TrainingHooks<Progress>& hooks, Collective* given_ranks = nullptr) {
   return guarded(hooks.label.c_str(), [&]() -> Status {
     torch::set_num_threads(static_cast<int>(std::max(1u, options.threads)));
-    Collective ranks(options.distributed);
+    Collective process_ranks(options.distributed);
+    Collective& ranks = given_ranks ? *given_ranks : process_ranks;
     hooks.prepare(ranks);
     torch::nn::Module& network = hooks.network();
     ranks.broadcast(state_tensors(network));  // every rank starts from rank 0's weights
