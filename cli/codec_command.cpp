@@ -179,7 +179,7 @@ void add_codec_commands(CLI::App& app, Runner& run) {
             "stops, or to train longer, continue it with --resume OUTPUT.ckpt (same dataset; --steps is the total). One\n"
             "thread and a fixed --seed give bit-identical models, resumed or not; so does any fixed --threads count for the\n"
             "built-in codecs, which train one rank per thread (each on an equal share of every batch, gradients summed in rank\n"
-            "order: the batches of one thread, the weights the same up to rounding).\n"
+            "order: the batches one thread would train on).\n"
             "Data-parallel (vqvae, fsq): --nproc N starts N ranks here; on several machines start the same command on\n"
             "each with WORLD_SIZE, RANK, MASTER_ADDR, MASTER_PORT set (data-spec/distributed.md). Each rank reads its\n"
             "shard of the windows, gradients and codebook statistics are summed, rank 0 writes; training.batch_size is the whole batch.\n\n"
