@@ -143,11 +143,14 @@ double training_variance(const torch::Tensor& windows, torch_support::Collective
 }
 
 // The ranks of a run on this process: with two or more compute threads, one rank per thread, each
-// taking its share of every batch (at most one rank per window of a batch); one otherwise, and in a
-// job of processes (whose ranks each use their compute threads inside each operation).
+// taking its share of every batch (at most one rank per window of a batch, and at most kMaxThreadRanks,
+// as many as --nproc allows: each rank holds a copy of the codec); one otherwise, and in a job of
+// processes (whose ranks each use their compute threads inside each operation).
+constexpr unsigned kMaxThreadRanks = 256;
 int thread_ranks(const TrainOptions& options, int batch_size) {
   if (options.distributed.distributed()) return 1;
-  return static_cast<int>(std::max(1u, std::min(options.threads, static_cast<unsigned>(std::max(1, batch_size)))));
+  const unsigned batch = static_cast<unsigned>(std::max(1, batch_size));
+  return static_cast<int>(std::max(1u, std::min({options.threads, batch, kMaxThreadRanks})));
 }
 
 }  // namespace

@@ -146,6 +146,8 @@ Status run_on_thread_ranks(int world_size, const std::function<Status(Collective
       result = rank_main(ranks);
     } catch (const std::exception& e) {
       result = general_error(e.what());
+    } catch (...) {  // nothing may leave a thread's function
+      result = general_error("an unknown exception in a training thread");
     }
     if (result.ok()) return;
     int none = -1;
@@ -166,7 +168,7 @@ Status run_on_thread_ranks(int world_size, const std::function<Status(Collective
 }
 
 torch::Tensor shard(const torch::Tensor& windows, const Collective& ranks) {
-  if (!ranks.shares_data() || ranks.world_size() == 1) return windows;
+  if (!ranks.shares_data()) return windows;
   return windows.slice(0, ranks.rank(), windows.size(0), ranks.world_size());
 }
 

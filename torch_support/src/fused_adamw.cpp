@@ -14,8 +14,6 @@ namespace {
 
 constexpr std::int64_t kSpan = 1 << 14;  // elements per work item: 64 KiB of each array
 
-std::string state_key(const torch::Tensor& p) { return c10::guts::to_string(p.unsafeGetTensorImpl()); }
-
 // Whether t has p's sizes and its elements in the same memory order (strides equal where a size is not 1).
 bool same_layout(const torch::Tensor& p, const torch::Tensor& t) {
   if (t.sizes() != p.sizes()) return false;
@@ -60,7 +58,7 @@ torch::Tensor FusedAdamW::step(LossClosure closure) {
     const double beta1 = std::get<0>(options.betas()), beta2 = std::get<1>(options.betas());
     for (auto& p : group.params()) {
       if (!p.grad().defined()) continue;
-      std::unique_ptr<torch::optim::OptimizerParamState>& slot = state_[state_key(p)];
+      std::unique_ptr<torch::optim::OptimizerParamState>& slot = state_[optimizer_state_key(p)];
       if (!slot) {
         auto fresh = std::make_unique<torch::optim::AdamWParamState>();
         fresh->step(0);

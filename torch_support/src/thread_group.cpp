@@ -55,6 +55,12 @@ void ThreadGroup::arrive_and_wait() {
 }
 
 void ThreadGroup::sum(int rank, const std::vector<torch::Tensor>& tensors) {
+  // Refused before the ranks meet (every rank holds the same types, so all refuse): once they have,
+  // a rank that left would leave the others writing into its freed tensors.
+  for (const torch::Tensor& t : tensors)
+    if (t.scalar_type() != torch::kFloat && t.scalar_type() != torch::kDouble && t.scalar_type() != torch::kLong &&
+        t.scalar_type() != torch::kInt)
+      throw std::invalid_argument("ThreadGroup::sum: unsupported tensor type");
   slots_[static_cast<std::size_t>(rank)] = &tensors;
   arrive_and_wait();
   for (std::size_t i = 0; i < tensors.size(); ++i) {
@@ -65,7 +71,7 @@ void ThreadGroup::sum(int rank, const std::vector<torch::Tensor>& tensors) {
       case torch::kDouble: sum_slice<double>(slots_, i, begin, end); break;
       case torch::kLong: sum_slice<std::int64_t>(slots_, i, begin, end); break;
       case torch::kInt: sum_slice<std::int32_t>(slots_, i, begin, end); break;
-      default: throw std::invalid_argument("ThreadGroup::sum: unsupported tensor type");
+      default: break;  // refused above
     }
   }
   arrive_and_wait();  // every rank's slices are written before any rank goes on

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 
+#include "bvhtok/torch_support/fused_adamw.hpp"
 #include "bvhtok/torch_support/torch_support.hpp"
 
 namespace bvhtok::torch_support {
@@ -32,12 +33,11 @@ void TrainingRun::copy_from(const TrainingRun& other, const std::vector<torch::T
   fresh = false;
   rng = other.rng;
   torch_generator = other.torch_generator;
-  const auto key = [](const torch::Tensor& p) { return c10::guts::to_string(p.unsafeGetTensorImpl()); };
   auto& mine = optimizer->state();
   mine.clear();
   const auto& theirs = other.optimizer->state();
   for (std::size_t i = 0; i < parameters.size() && i < other_parameters.size(); ++i) {
-    const auto found = theirs.find(key(other_parameters[i]));
+    const auto found = theirs.find(optimizer_state_key(other_parameters[i]));
     if (found == theirs.end()) continue;
     const auto& state = static_cast<const torch::optim::AdamWParamState&>(*found->second);
     auto copy = std::make_unique<torch::optim::AdamWParamState>();
@@ -45,7 +45,7 @@ void TrainingRun::copy_from(const TrainingRun& other, const std::vector<torch::T
     copy->exp_avg(state.exp_avg().clone());
     copy->exp_avg_sq(state.exp_avg_sq().clone());
     if (state.max_exp_avg_sq().defined()) copy->max_exp_avg_sq(state.max_exp_avg_sq().clone());
-    mine[key(parameters[i])] = std::move(copy);
+    mine[optimizer_state_key(parameters[i])] = std::move(copy);
   }
 }
 

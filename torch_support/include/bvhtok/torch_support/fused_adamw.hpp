@@ -4,6 +4,7 @@
 
 #include <torch/torch.h>
 
+#include <string>
 #include <vector>
 
 namespace bvhtok::torch_support {
@@ -20,6 +21,10 @@ namespace bvhtok::torch_support {
 /// codec's compiled inference program rebuilds itself on that).
 /// With amsgrad, a closure, or a parameter that is not a dense float32 tensor, it is libtorch's own
 /// step.
+/// The key of parameter `p`'s state in a libtorch optimizer's state() map (its TensorImpl's address),
+/// as libtorch's optimizers and FusedAdamW file it.
+inline std::string optimizer_state_key(const torch::Tensor& p) { return c10::guts::to_string(p.unsafeGetTensorImpl()); }
+
 class FusedAdamW : public torch::optim::AdamW {
  public:
   using torch::optim::AdamW::AdamW;
