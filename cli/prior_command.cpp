@@ -80,7 +80,10 @@ void add_prior_commands(CLI::App& app, Runner& run) {
             "before it. The progress line shows the training loss and, every 100 steps, the validation negative\n"
             "log-likelihood (nats per token) and top-1 accuracy. The prior file records the codec file's checksum;\n"
             "`bvhtok generate` refuses it with any other codec. Checkpoints, --resume and data-parallel runs (--nproc N,\n"
-            "or WORLD_SIZE/RANK/MASTER_ADDR/MASTER_PORT: data-spec/distributed.md) work as in `codec train`.\n\n"
+            "or WORLD_SIZE/RANK/MASTER_ADDR/MASTER_PORT: data-spec/distributed.md) work as in `codec train`; so do\n"
+            "thread ranks: with --threads N >= 2 the prior trains one rank per thread on equal shares of every batch.\n"
+            "A fixed --seed and --threads give bit-identical priors, resumed or not (each rank's dropout masks are\n"
+            "drawn from its own seed; another --threads count draws other masks).\n\n"
             "Examples:\n  bvhtok prior train --dataset data/upper --codec upper.model -o upper.prior --steps 20000\n"
             "  bvhtok prior train --dataset data/upper --codec upper.model -o upper.prior --word-vectors crawl-300d-2M.vec\n"
             "  bvhtok prior train --dataset data/upper --codec upper.model --resume upper.prior.ckpt -o upper.prior --steps 40000");

@@ -8,6 +8,7 @@ add_library(bvhtok_torch_support STATIC
   src/collective.cpp
   src/thread_group.cpp
   src/training_run.cpp
+  src/dropout.cpp
   src/mixed_precision.cpp
   src/onednn_products.cpp
   src/onednn_linear.cpp

@@ -142,17 +142,6 @@ double training_variance(const torch::Tensor& windows, torch_support::Collective
   return count > 1 ? (square_sum - sum * sum / count) / (count - 1) : 0;
 }
 
-// The ranks of a run on this process: with two or more compute threads, one rank per thread, each
-// taking its share of every batch (at most one rank per window of a batch, and at most kMaxThreadRanks,
-// as many as --nproc allows: each rank holds a copy of the codec); one otherwise, and in a job of
-// processes (whose ranks each use their compute threads inside each operation).
-constexpr unsigned kMaxThreadRanks = 256;
-int thread_ranks(const TrainOptions& options, int batch_size) {
-  if (options.distributed.distributed()) return 1;
-  const unsigned batch = static_cast<unsigned>(std::max(1, batch_size));
-  return static_cast<int>(std::max(1u, std::min({options.threads, batch, kMaxThreadRanks})));
-}
-
 }  // namespace
 
 Status TorchCodec::train(const CodecTrainingData& data, const TrainOptions& options,
@@ -165,47 +154,26 @@ Status TorchCodec::train(const CodecTrainingData& data, const TrainOptions& opti
                         (data.validation_total >= 0 ? data.validation_total : data.validation.shape[0]) > 0;
   if (validate)
     if (Status s = check_windows(data.validation, window_frames_, feature_size_, "validation windows"); !s) return s;
-  const int ranks = thread_ranks(options, config_.training.batch_size);
+  const int ranks = torch_support::thread_rank_count(options, config_.training.batch_size);
   if (ranks == 1) return train_rank(data, options, progress, nullptr);
   return train_on_threads(data, options, progress, ranks);
 }
 
 Status TorchCodec::train_on_threads(const CodecTrainingData& data, const TrainOptions& options,
                                     const std::function<void(const CodecTrainProgress&)>& progress, int ranks) {
-  std::vector<std::unique_ptr<TorchCodec>> others;  // ranks 1.., each a copy of this codec (rank 0)
-  if (Status s = guarded("training", [&]() -> Status {
-        run_.begin(config_.training.warmup_steps, options.steps, [&] { build(options.seed); });
-        // Building a network reseeds libtorch's generator: the copies leave it as this run set it.
-        at::Generator generator = at::detail::getDefaultCPUGenerator();
-        const at::Tensor generator_state = generator.get_state();
-        for (int r = 1; r < ranks; ++r) {
-          others.push_back(std::make_unique<TorchCodec>(name_, config_, window_frames_, feature_size_));
-          others.back()->take_training_state_of(*this);
-        }
-        generator.set_state(generator_state);
-        return {};
-      });
-      !s)
-    return s;
-  TrainOptions rank_options = options;
-  rank_options.threads = 1;
-  TrainOptions other_options = rank_options;
-  if (other_options.checkpoint)  // rank 0 writes checkpoints; the others only join its same-weights check
-    other_options.checkpoint = [](long) { return Status{}; };
-  const Status s = torch_support::run_on_thread_ranks(ranks, [&](torch_support::Collective& rank) {
-    if (rank.rank() == 0) return train_rank(data, rank_options, progress, &rank);
-    return others[static_cast<std::size_t>(rank.rank() - 1)]->train_rank(data, other_options, {}, &rank);
-  });
-  torch::set_num_threads(static_cast<int>(std::max(1u, options.threads)));
-  return s;
+  return torch_support::train_on_thread_ranks(
+      *this, ranks, options, progress, "training",
+      [&] { run_.begin(config_.training.warmup_steps, options.steps, [&] { build(options.seed); }); },
+      [&] {
+        auto copy = std::make_unique<TorchCodec>(name_, config_, window_frames_, feature_size_);
+        copy->take_training_state_of(*this);
+        return copy;
+      },
+      [&](TorchCodec& rank_model, const TrainOptions& rank_options, const std::function<void(const CodecTrainProgress&)>& rank_progress,
+          torch_support::Collective& rank) { return rank_model.train_rank(data, rank_options, rank_progress, &rank); });
 }
 
-void TorchCodec::take_training_state_of(const TorchCodec& rank0) {
-  torch::NoGradGuard no_grad;
-  const std::vector<torch::Tensor> mine = torch_support::state_tensors(*net_), theirs = torch_support::state_tensors(*rank0.net_);
-  for (std::size_t i = 0; i < mine.size(); ++i) mine[i].copy_(theirs[i]);
-  run_.copy_from(rank0.run_, rank0.net_->parameters(), net_->parameters());
-}
+void TorchCodec::take_training_state_of(const TorchCodec& rank0) { run_.copy_from(rank0.run_, *rank0.net_, *net_); }
 
 Status TorchCodec::train_rank(const CodecTrainingData& data, const TrainOptions& options,
                               const std::function<void(const CodecTrainProgress&)>& progress,

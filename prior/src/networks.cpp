@@ -73,8 +73,8 @@ torch::Tensor ConditionEncoderImpl::forward(const torch::Tensor& waveform, const
 SelfAttentionImpl::SelfAttentionImpl(int width, int heads_, double dropout) : heads(heads_) {
   qkv = register_module("qkv", torch::nn::Linear(width, 3 * width));
   projection = register_module("projection", torch::nn::Linear(width, width));
-  attention_dropout = register_module("attention_dropout", torch::nn::Dropout(dropout));
-  output_dropout = register_module("output_dropout", torch::nn::Dropout(dropout));
+  attention_dropout = register_module("attention_dropout", torch_support::Dropout(dropout));
+  output_dropout = register_module("output_dropout", torch_support::Dropout(dropout));
 }
 
 torch::Tensor SelfAttentionImpl::forward(const torch::Tensor& x, const torch::Tensor& mask, torch::Tensor* keys,
@@ -103,7 +103,7 @@ BlockImpl::BlockImpl(const TransformerConfig& c) {
   mlp_norm = register_module("mlp_norm", torch::nn::LayerNorm(torch::nn::LayerNormOptions({c.width})));
   expand = register_module("expand", torch::nn::Linear(c.width, c.mlp_ratio * c.width));
   contract = register_module("contract", torch::nn::Linear(c.mlp_ratio * c.width, c.width));
-  dropout = register_module("dropout", torch::nn::Dropout(c.dropout));
+  dropout = register_module("dropout", torch_support::Dropout(c.dropout));
 }
 
 torch::Tensor BlockImpl::forward(const torch::Tensor& x, const torch::Tensor& mask, torch::Tensor* keys,
@@ -120,7 +120,7 @@ GptImpl::GptImpl(const TransformerConfig& c, int condition_length_, int position
   TORCH_CHECK(!codebooks.empty(), "a GPT prior needs at least one token stream");
   token_embedding = register_module("token_embedding", torch::nn::Embedding(codebooks[0] + 1, c.width));
   position_embedding = register_module("position_embedding", torch::nn::Embedding(condition_length + positions, c.width));
-  dropout = register_module("dropout", torch::nn::Dropout(c.dropout));
+  dropout = register_module("dropout", torch_support::Dropout(c.dropout));
   for (int i = 0; i < c.layers; ++i) blocks->push_back(Block(c));
   register_module("blocks", blocks);
   final_norm = register_module("final_norm", torch::nn::LayerNorm(torch::nn::LayerNormOptions({c.width})));

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "bvhtok/prior/prior_config.hpp"
+#include "bvhtok/torch_support/dropout.hpp"
 
 namespace bvhtok::prior {
 
@@ -63,7 +64,7 @@ struct SelfAttentionImpl : torch::nn::Module {
   torch::Tensor forward(const torch::Tensor& x, const torch::Tensor& mask, torch::Tensor* keys = nullptr,
                         torch::Tensor* values = nullptr);
   torch::nn::Linear qkv{nullptr}, projection{nullptr};
-  torch::nn::Dropout attention_dropout{nullptr}, output_dropout{nullptr};
+  torch_support::Dropout attention_dropout{nullptr}, output_dropout{nullptr};
   int heads;
 };
 TORCH_MODULE(SelfAttention);
@@ -76,7 +77,7 @@ struct BlockImpl : torch::nn::Module {
   torch::nn::LayerNorm attention_norm{nullptr}, mlp_norm{nullptr};
   SelfAttention attention{nullptr};
   torch::nn::Linear expand{nullptr}, contract{nullptr};
-  torch::nn::Dropout dropout{nullptr};
+  torch_support::Dropout dropout{nullptr};
 };
 TORCH_MODULE(Block);
 
@@ -131,7 +132,7 @@ struct GptImpl : torch::nn::Module {
   /// The additive mask for C + n positions.
   torch::Tensor mask(std::int64_t length) const;
   torch::nn::Embedding token_embedding{nullptr}, position_embedding{nullptr};  ///< stream 0's tokens (and BOS); positions
-  torch::nn::Dropout dropout{nullptr};
+  torch_support::Dropout dropout{nullptr};
   torch::nn::ModuleList blocks;
   torch::nn::LayerNorm final_norm{nullptr};
   torch::nn::Linear head{nullptr};  ///< stream 0's logits

@@ -1,5 +1,6 @@
 #include "torch_prior.hpp"
 
+#include "bvhtok/torch_support/dropout.hpp"
 #include "bvhtok/torch_support/mixed_precision.hpp"
 #include "bvhtok/torch_support/torch_support.hpp"
 #include "bvhtok/torch_support/training_loop.hpp"
@@ -113,7 +114,8 @@ torch::Tensor audio_rows(const TensorView& v, const torch::Tensor& index) {
 TorchPrior::TorchPrior(std::string name, PriorConfig config, PriorShape shape)
     : name_(std::move(name)), config_(std::move(config)), shape_(shape) {
   torch_support::keep_freed_memory_in_heap();
-  run_.torch_generator = true;  // dropout draws from torch's default generator: checkpoints keep its state too
+  // Checkpoints keep torch's default generator too (as they always have; dropout now draws from its own, DropoutSeed).
+  run_.torch_generator = true;
   build(0);
 }
 
@@ -135,8 +137,8 @@ void TorchPrior::load_word_vectors(const PriorTrainingData& data) {
   table.index_copy_(0, found.nonzero().squeeze(1), vectors.index({found}));
 }
 
-TorchPrior::Batch TorchPrior::rows(const PriorWindows& w, std::int64_t start, std::int64_t end) const {
-  const torch::Tensor index = torch::arange(start, end, torch::kLong);
+TorchPrior::Batch TorchPrior::rows(const PriorWindows& w, std::int64_t start, std::int64_t end, std::int64_t stride) const {
+  const torch::Tensor index = torch::arange(start, end, stride, torch::kLong);
   Batch b;
   b.audio = audio_rows(w.audio, index);
   b.word_ids = gather_rows(w.word_ids, index).to(torch::kLong);
@@ -159,6 +161,8 @@ double TorchPrior::train_step(const Batch& b, torch_support::Collective& ranks) 
   const PriorTrainingConfig& t = config_.training;
   run_.apply_learning_rate(t.learning_rate);
   const std::int64_t k = shape_.tokens_per_window, batch = config_.training.batch_size, positions = net_->positions;
+  // Every rank draws the step's seed alike; its dropout masks then depend on that and its rank only.
+  const torch_support::DropoutSeed dropout_seed(torch_support::rank_dropout_seed(run_.rng(), ranks.rank()));
   torch::Tensor input_tokens = b.tokens;  // the tokens the decoder reads (corrupted), in the window's layout
   if (t.token_corruption > 0) {
     // Corrupt the tokens that are inputs (never the targets) with codes of the token's stream, drawn
@@ -205,20 +209,46 @@ Status TorchPrior::train(const PriorTrainingData& data, const TrainOptions& opti
   if (Status s = check_windows(data.train, shape_, true, "training windows"); !s) return s;
   if (Status s = torch_support::check_precision(training_precision(), "prior train"); !s) return s;
   if ((data.train_total >= 0 ? data.train_total : data.train.audio.shape[0]) == 0) return general_error("no training windows");
-  const bool validate = data.validation.audio.shape.size() == 2 &&
-                        (data.validation_total >= 0 ? data.validation_total : data.validation.audio.shape[0]) > 0;
-  if (validate)
+  if (has_validation(data))
     if (Status s = check_windows(data.validation, shape_, true, "validation windows"); !s) return s;
+  const int ranks = torch_support::thread_rank_count(options, config_.training.batch_size);
+  if (ranks == 1) return train_rank(data, options, progress, nullptr);
+  return train_on_threads(data, options, progress, ranks);
+}
+
+bool TorchPrior::has_validation(const PriorTrainingData& data) {
+  return data.validation.audio.shape.size() == 2 && (data.validation_total >= 0 ? data.validation_total : data.validation.audio.shape[0]) > 0;
+}
+
+Status TorchPrior::train_on_threads(const PriorTrainingData& data, const TrainOptions& options,
+                                    const std::function<void(const PriorTrainProgress&)>& progress, int ranks) {
+  return torch_support::train_on_thread_ranks(
+      *this, ranks, options, progress, "training the prior", [&] { begin_run(data, options); },
+      [&] {
+        auto copy = std::make_unique<TorchPrior>(name_, config_, shape_);
+        copy->take_training_state_of(*this);
+        return copy;
+      },
+      [&](TorchPrior& rank_model, const TrainOptions& rank_options, const std::function<void(const PriorTrainProgress&)>& rank_progress,
+          torch_support::Collective& rank) { return rank_model.train_rank(data, rank_options, rank_progress, &rank); });
+}
+
+void TorchPrior::take_training_state_of(const TorchPrior& rank0) { run_.copy_from(rank0.run_, *rank0.net_, *net_); }
+
+void TorchPrior::begin_run(const PriorTrainingData& data, const TrainOptions& options) {
+  run_.begin(config_.training.warmup_steps, options.steps, [&] {
+    build(options.seed);
+    load_word_vectors(data);
+  });
+}
+
+Status TorchPrior::train_rank(const PriorTrainingData& data, const TrainOptions& options,
+                              const std::function<void(const PriorTrainProgress&)>& progress, torch_support::Collective* thread_ranks) {
   const std::int64_t train_total = data.train_total >= 0 ? data.train_total : data.train.audio.shape[0];
   torch_support::TrainingHooks<PriorTrainProgress> hooks;
   hooks.label = torch_support::training_label("training the prior", options.distributed);
   hooks.weights = "prior";
-  hooks.prepare = [&](torch_support::Collective&) {
-    run_.begin(config_.training.warmup_steps, options.steps, [&] {
-      build(options.seed);
-      load_word_vectors(data);
-    });
-  };
+  hooks.prepare = [&](torch_support::Collective&) { begin_run(data, options); };
   hooks.network = [&]() -> torch::nn::Module& { return *net_; };
   hooks.steps_done = [&] { return run_.step; };
   hooks.step = [&](torch_support::Collective& ranks) {
@@ -227,9 +257,12 @@ Status TorchPrior::train(const PriorTrainingData& data, const TrainOptions& opti
     return p;
   };
   hooks.validate_every = config_.training.validate_every;
-  if (validate)
+  if (has_validation(data))
     hooks.validate = [&](PriorTrainProgress& p, torch_support::Collective& ranks) {
-      const std::array<double, 3> v = score_sums(data.validation, kValidationWindows / ranks.world_size());
+      // Thread ranks share the validation set: each scores its shard, rows rank, rank + W, ...
+      const bool shared = ranks.shares_data();
+      const std::array<double, 3> v = score_sums(data.validation, kValidationWindows / ranks.world_size(),
+                                                 shared ? ranks.rank() : 0, shared ? ranks.world_size() : 1);
       torch::Tensor sums = torch::tensor({v[0], v[1], v[2]}, torch::kDouble);
       ranks.sum(sums);
       const double count = std::max(1.0, sums[2].item<double>());
@@ -237,17 +270,20 @@ Status TorchPrior::train(const PriorTrainingData& data, const TrainOptions& opti
       p.validation_accuracy = sums[1].item<double>() / count;
     };
   hooks.progress = progress;
-  return torch_support::run_training(options, hooks);
+  return torch_support::run_training(options, hooks, thread_ranks);
 }
 
-std::array<double, 3> TorchPrior::score_sums(const PriorWindows& windows, std::int64_t limit) const {
+std::array<double, 3> TorchPrior::score_sums(const PriorWindows& windows, std::int64_t limit, std::int64_t first,
+                                             std::int64_t stride) const {
   torch::InferenceMode inference;
   const bool was_training = net_->is_training();
   net_->eval();
-  const std::int64_t n = std::min<std::int64_t>(windows.audio.shape[0], limit);
+  const std::int64_t available = std::max<std::int64_t>(0, (windows.audio.shape[0] - first + stride - 1) / stride);
+  const std::int64_t n = std::min<std::int64_t>(available, limit);  // rows first + stride j, j < n
   double nll = 0, correct = 0;
   for (std::int64_t start = 0; start < n; start += kInferenceBatch) {
-    const Batch b = rows(windows, start, std::min(n, start + kInferenceBatch));
+    const std::int64_t end = std::min(n, start + kInferenceBatch);
+    const Batch b = rows(windows, first + stride * start, first + stride * end, stride);
     const torch::Tensor out = logits(b).reshape({-1, shape_.codebook_size});
     const torch::Tensor targets = b.tokens.reshape({-1});
     nll += torch::nn::functional::cross_entropy(out, targets, torch::nn::functional::CrossEntropyFuncOptions().reduction(torch::kSum)).item<double>();

@@ -45,14 +45,28 @@ class TorchPrior final : public Prior {
     std::vector<std::int64_t> positions;    // in training: each row's place in the whole batch
   };
   void build(unsigned seed);
+  /// Whether `data` has validation windows.
+  static bool has_validation(const PriorTrainingData& data);
+  /// The start of a training run: fresh weights built (and the word vectors loaded) unless trained or loaded.
+  void begin_run(const PriorTrainingData& data, const TrainOptions& options);
+  /// train() on `ranks` thread ranks: this prior is rank 0, copies of it (take_training_state_of) the others.
+  Status train_on_threads(const PriorTrainingData& data, const TrainOptions& options,
+                          const std::function<void(const PriorTrainProgress&)>& progress, int ranks);
+  /// Becomes a copy of `rank0` for training: weights, optimizer state, step and generators.
+  void take_training_state_of(const TorchPrior& rank0);
+  /// One rank's training loop: on `thread_ranks` (a thread rank), else on options.distributed's ranks.
+  Status train_rank(const PriorTrainingData& data, const TrainOptions& options,
+                    const std::function<void(const PriorTrainProgress&)>& progress, torch_support::Collective* thread_ranks);
   void load_word_vectors(const PriorTrainingData& data);
   /// This rank's rows of a batch drawn from the whole training set of `total` windows.
   Batch sample_batch(const PriorWindows& windows, std::int64_t total, const torch_support::Collective& ranks);
   double train_step(const Batch& batch, torch_support::Collective& ranks);
-  /// Summed NLL, correct predictions and tokens over (at most kValidationWindows of) `windows`.
-  std::array<double, 3> score_sums(const PriorWindows& windows, std::int64_t limit) const;
-  /// Rows [start, end) of `windows` as tensors.
-  Batch rows(const PriorWindows& windows, std::int64_t start, std::int64_t end) const;
+  /// Summed NLL, correct predictions and tokens over at most `limit` of the rows first, first + stride,
+  /// ... of `windows`.
+  std::array<double, 3> score_sums(const PriorWindows& windows, std::int64_t limit, std::int64_t first = 0,
+                                   std::int64_t stride = 1) const;
+  /// Rows start, start + stride, ... (before end) of `windows` as tensors.
+  Batch rows(const PriorWindows& windows, std::int64_t start, std::int64_t end, std::int64_t stride = 1) const;
   torch::Tensor logits(const Batch& batch) const;  // teacher-forced, (N, K, |V|), -inf beyond a smaller stream's codebook
   /// The tokens (rows, K) long sampled for the condition `prefix` (rows, C, width) after the given
   /// tokens `forced` (rows, S, M) long (undefined: none), position by position with one decoder step

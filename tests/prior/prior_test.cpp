@@ -251,6 +251,83 @@ TEST_CASE("prior state: save and load give the same samples; a resumed run equal
   CHECK(!other->load(junk).ok());
 }
 
+namespace {
+std::string saved_prior(const Prior& p) {
+  std::ostringstream out;
+  REQUIRE(p.save(out).ok());
+  return out.str();
+}
+
+// kTinyConfig with transformer.dropout `dropout`.
+std::string with_dropout(double dropout) {
+  std::string yaml = kTinyConfig;
+  const std::string off = "dropout: 0.0";
+  yaml.replace(yaml.find(off), off.size(), "dropout: " + std::to_string(dropout));
+  return yaml;
+}
+}  // namespace
+
+TEST_CASE("prior training on 2 thread ranks: reproducible with dropout, resumable bit for bit, near one thread's weights") {
+  const PriorShape shape = tiny_shape();
+  const Windows data = make_windows(40, shape, 6), held_out = make_windows(11, shape, 7);
+  const PriorTrainingData training{data.view(shape), held_out.view(shape), {}, {}};
+  TrainOptions options;
+  options.seed = 4;
+  options.steps = 20;
+  options.threads = 2;
+
+  // With dropout: the same run twice gives the same weights (each rank's masks from its own seed).
+  auto a = make_prior(with_dropout(0.2)), b = make_prior(with_dropout(0.2));
+  double communication = 0, last_validation = -1;
+  REQUIRE(a->train(training, options, [&](const PriorTrainProgress& p) {
+               communication = p.communication_seconds;
+               if (p.validation_nll >= 0) last_validation = p.validation_nll;
+             }).ok());
+  CHECK(communication > 0);  // the ranks exchanged gradients: this ran on thread ranks
+  REQUIRE(b->train(training, options, {}).ok());
+  CHECK(saved_prior(*a) == saved_prior(*b));
+  // The ranks' validation shards cover every held-out window once: the final figure is evaluate()'s.
+  Expected<PriorScore> score = a->evaluate(held_out.view(shape));
+  REQUIRE(score.ok());
+  CHECK(last_validation == doctest::Approx(score->nll).epsilon(1e-5));
+
+  // Stopped at a checkpoint after 10 steps and resumed on 2 thread ranks: the uninterrupted run.
+  auto first = make_prior(with_dropout(0.2));
+  std::string state, training_state;
+  TrainOptions stopping = options;
+  stopping.checkpoint_every = 10;
+  stopping.checkpoint = [&](long step) -> Status {
+    CHECK(step == 10);
+    state = saved_prior(*first);
+    std::ostringstream out;
+    if (Status s = first->save_training_state(out); !s) return s;
+    training_state = out.str();
+    return general_error("stop here");
+  };
+  const Status stopped = first->train(training, stopping, {});
+  REQUIRE(!stopped.ok());
+  CHECK(stopped.error().message.find("stop here") != std::string::npos);
+  auto resumed = make_prior(with_dropout(0.2));
+  std::istringstream state_in(state), training_in(training_state);
+  REQUIRE(resumed->load(state_in).ok());
+  REQUIRE(resumed->load_training_state(training_in).ok());
+  REQUIRE(resumed->train(training, options, {}).ok());
+  CHECK(resumed->trained_steps() == 20);
+  CHECK(saved_prior(*resumed) == saved_prior(*a));
+
+  // Without dropout, one thread trains on the same whole batches: the weights differ by rounding only.
+  auto two = make_prior(with_dropout(0)), one = make_prior(with_dropout(0));
+  REQUIRE(two->train(training, options, {}).ok());
+  TrainOptions single = options;
+  single.threads = 1;
+  REQUIRE(one->train(training, single, {}).ok());
+  Expected<PriorScore> s1 = one->evaluate(held_out.view(shape)), s2 = two->evaluate(held_out.view(shape));
+  REQUIRE(s1.ok());
+  REQUIRE(s2.ok());
+  CHECK(saved_prior(*one) != saved_prior(*two));  // the batch was split: sums in another order
+  CHECK(s1->nll == doctest::Approx(s2->nll).epsilon(1e-4));
+}
+
 TEST_CASE("prior file: round trip, truncation and corruption refused, a codec file checked by fingerprint") {
   test::TempDir dir;
   PriorFile f;

@@ -134,7 +134,9 @@ bool Collective::same_everywhere(const std::vector<torch::Tensor>& tensors) {
   return flag.item<double>() == 0;
 }
 
-Status run_on_thread_ranks(int world_size, const std::function<Status(Collective&)>& rank_main) {
+namespace {
+// run_on_thread_ranks without restoring the caller's thread count.
+Status run_ranks(int world_size, const std::function<Status(Collective&)>& rank_main) {
   auto group = std::make_shared<ThreadGroup>(world_size);
   std::vector<Status> results(static_cast<std::size_t>(world_size));
   std::atomic<int> first_failed{-1};
@@ -165,6 +167,27 @@ Status run_on_thread_ranks(int world_size, const std::function<Status(Collective
   run_rank(0);
   for (std::thread& t : threads) t.join();
   return first_failed < 0 ? Status{} : results[static_cast<std::size_t>(first_failed.load())];
+}
+}  // namespace
+
+Status run_on_thread_ranks(int world_size, const std::function<Status(Collective&)>& rank_main) {
+  const int caller_threads = at::get_num_threads();
+  const Status s = run_ranks(world_size, rank_main);
+  at::set_num_threads(caller_threads);
+  return s;
+}
+
+int thread_rank_count(const TrainOptions& options, int batch_size) {
+  if (options.distributed.distributed()) return 1;
+  const unsigned batch = static_cast<unsigned>(std::max(1, batch_size));
+  return static_cast<int>(std::max(1u, std::min({options.threads, batch, static_cast<unsigned>(kMaxThreadRanks)})));
+}
+
+TrainOptions thread_rank_options(const TrainOptions& options, int rank) {
+  TrainOptions o = options;
+  o.threads = 1;
+  if (rank > 0 && o.checkpoint) o.checkpoint = [](long) { return Status{}; };
+  return o;
 }
 
 torch::Tensor shard(const torch::Tensor& windows, const Collective& ranks) {

@@ -1,5 +1,7 @@
 #include "bvhtok/torch_support/torch_support.hpp"
 
+#include <ATen/CPUGeneratorImpl.h>
+
 #include <malloc.h>
 
 #include <mutex>
@@ -15,6 +17,13 @@ void keep_freed_memory_in_heap() {
     mallopt(M_TRIM_THRESHOLD, kOneGiB);
     mallopt(M_TOP_PAD, kThreadHeap);
   });
+}
+
+void keeping_torch_generator(const std::function<void()>& work) {
+  at::Generator generator = at::detail::getDefaultCPUGenerator();
+  const at::Tensor state = generator.get_state();
+  work();
+  generator.set_state(state);
 }
 
 void drop_gradients(torch::nn::Module& module) {

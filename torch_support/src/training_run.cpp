@@ -2,6 +2,7 @@
 
 #include <algorithm>
 
+#include "bvhtok/torch_support/collective.hpp"
 #include "bvhtok/torch_support/fused_adamw.hpp"
 #include "bvhtok/torch_support/torch_support.hpp"
 
@@ -26,8 +27,13 @@ void TrainingRun::apply_learning_rate(double base) {
   for (auto& group : optimizer->param_groups()) static_cast<torch::optim::AdamWOptions&>(group.options()).lr(lr);
 }
 
-void TrainingRun::copy_from(const TrainingRun& other, const std::vector<torch::Tensor>& other_parameters,
-                            const std::vector<torch::Tensor>& parameters) {
+void TrainingRun::copy_from(const TrainingRun& other, torch::nn::Module& other_network, torch::nn::Module& network) {
+  {
+    torch::NoGradGuard no_grad;
+    const std::vector<torch::Tensor> mine = state_tensors(network), theirs = state_tensors(other_network);
+    for (std::size_t i = 0; i < mine.size() && i < theirs.size(); ++i) mine[i].copy_(theirs[i]);
+  }
+  const std::vector<torch::Tensor> other_parameters = other_network.parameters(), parameters = network.parameters();
   step = other.step;
   warmup = other.warmup;
   fresh = false;

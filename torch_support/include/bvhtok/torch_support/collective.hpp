@@ -19,6 +19,7 @@
 
 #include "bvhtok/base/error.hpp"
 #include "bvhtok/plugins/distributed.hpp"
+#include "bvhtok/plugins/training.hpp"
 
 namespace bvhtok::torch_support {
 
@@ -69,9 +70,21 @@ class Collective {
 
 /// Runs `rank_main` on `world_size` ranks that are threads of this process (rank 0 on the calling
 /// thread), each computing with one libtorch thread; returns the error of the first rank that
-/// failed (the others then stop at their next collective), else OK. The calling thread computes with
-/// one thread afterwards too: set the count it needs again.
+/// failed (the others then stop at their next collective), else OK. The calling thread's libtorch
+/// thread count is restored afterwards.
 Status run_on_thread_ranks(int world_size, const std::function<Status(Collective&)>& rank_main);
+
+/// The most thread ranks a training run uses (each holds a copy of the model and its optimizer).
+constexpr int kMaxThreadRanks = 256;
+
+/// How many thread ranks a training run of batches of `batch_size` windows uses on this process: one
+/// per compute thread (options.threads), at most one per window of a batch and kMaxThreadRanks; 1
+/// with one thread and in a job of processes (whose ranks use their threads inside each operation).
+int thread_rank_count(const TrainOptions& options, int batch_size);
+
+/// The options thread rank `rank` trains with: one compute thread; ranks past 0 write no checkpoint
+/// (they only join rank 0's check that every rank holds the same weights).
+TrainOptions thread_rank_options(const TrainOptions& options, int rank);
 
 /// This rank's shard of windows (N, ...) that every rank sees (validation windows, the training set
 /// when measuring it): for thread ranks the rows rank, rank + W, rank + 2W, ... (a strided view, no

@@ -7,6 +7,7 @@
 #include <torch/torch.h>
 
 #include <cstdint>
+#include <functional>
 #include <iosfwd>
 #include <random>
 #include <string>
@@ -36,6 +37,11 @@ auto guarded(const char* what, F&& body) -> decltype(body()) {
 /// other threads too (thread ranks' training): glibc gives each such thread heaps of 64 MiB and
 /// unmaps a heap whose blocks are all free unless the top pad is at least that large.
 void keep_freed_memory_in_heap();
+
+/// Runs `work` (which may build networks: building one reseeds libtorch's default generator), then
+/// gives that generator back the state it had before: copies of a model for thread ranks leave the
+/// run's random draws as they were.
+void keeping_torch_generator(const std::function<void()>& work);
 
 /// Before a backward pass: drops every parameter's gradient, so that the pass stores its gradients
 /// rather than adding them to zeros (what optimizer.zero_grad() leaves): two passes over every

@@ -9,7 +9,9 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
+#include <memory>
 #include <string>
+#include <vector>
 
 #include "bvhtok/base/error.hpp"
 #include "bvhtok/plugins/training.hpp"
@@ -73,6 +75,32 @@ Status run_training(const TrainOptions& options, const TrainingHooks<Progress>& 
     }
     network.eval();
     return check_same_everywhere(ranks, network, hooks.weights);
+  });
+}
+
+/// A model's training on `ranks` thread ranks (thread_rank_count): rank 0 is `model`, on the calling
+/// thread; `begin()` first starts its run (fresh weights built), then `copy()` makes each other rank's
+/// copy of it (weights, optimizer state, step and generators; libtorch's default generator is left as
+/// it was). Each rank then runs `train_rank(its model, thread_rank_options(options, rank), progress,
+/// its Collective)`, rank 0 with `progress`, the others with none. Errors start with `what`.
+template <class Model, class Progress, class Begin, class Copy, class TrainRank>
+Status train_on_thread_ranks(Model& model, int ranks, const TrainOptions& options,
+                             const std::function<void(const Progress&)>& progress, const char* what, Begin begin, Copy copy,
+                             TrainRank train_rank) {
+  std::vector<std::unique_ptr<Model>> others;  // ranks 1..
+  if (Status s = guarded(what, [&]() -> Status {
+        begin();
+        keeping_torch_generator([&] {
+          for (int r = 1; r < ranks; ++r) others.push_back(copy());
+        });
+        return {};
+      });
+      !s)
+    return s;
+  return run_on_thread_ranks(ranks, [&](Collective& rank) -> Status {
+    const TrainOptions rank_options = thread_rank_options(options, rank.rank());
+    if (rank.rank() == 0) return train_rank(model, rank_options, progress, rank);
+    return train_rank(*others[static_cast<std::size_t>(rank.rank() - 1)], rank_options, std::function<void(const Progress&)>{}, rank);
   });
 }
 

@@ -33,11 +33,11 @@ struct TrainingRun {
   void apply_learning_rate(double base);
   /// The optimizer, counters and generators as one libtorch archive.
   Status save(std::ostream& out) const;
-  /// Becomes a copy of `other` (a run of the same network on another rank): counters, generator and
-  /// the optimizer's state of each of `parameters` (their moments copied from those of
-  /// `other_parameters`, in the same order); the weights are then not fresh.
-  void copy_from(const TrainingRun& other, const std::vector<torch::Tensor>& other_parameters,
-                 const std::vector<torch::Tensor>& parameters);
+  /// Becomes a copy of `other` (a run of the same network on another rank), and `network` of
+  /// `other_network`: counters, generator, every parameter and buffer, and the optimizer's state of
+  /// each parameter (copied from that of the other's parameter in the same place); the weights are
+  /// then not fresh.
+  void copy_from(const TrainingRun& other, torch::nn::Module& other_network, torch::nn::Module& network);
   /// Reads what save() wrote (`what` names the model in errors); the weights are then not fresh.
   Status load(std::istream& in, const std::string& what);
   /// Loads `module`'s weights (torch_support::load_module); on failure `rebuild` makes a whole network
