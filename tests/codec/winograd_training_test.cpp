@@ -82,9 +82,11 @@ TEST_CASE("Winograd F(4,3) training convolution: conv2d's output and gradients i
 TEST_CASE("Winograd F(4,3) training convolution in bfloat16: within bfloat16's rounding of float32 arithmetic") {
   REQUIRE_MESSAGE(cpu_has_bf16(), "this processor has no bfloat16 instructions: bf16 training is refused on it");
   torch::manual_seed(4);
-  for (std::int64_t d : {1, 3}) {
+  for (const auto& [channels, d] : {std::pair<std::int64_t, std::int64_t>{512, 1}, {512, 3}, {256, 1}, {256, 9}}) {
+    CAPTURE(channels);
     CAPTURE(d);
-    const torch::Tensor x = torch::randn({2, 512, 1, 32}), w = torch::randn({512, 512, 1, 3}) * 0.03, b = torch::randn({512});
+    const torch::Tensor x = torch::randn({2, channels, 1, 32}), w = torch::randn({channels, channels, 1, 3}) * 0.03,
+                        b = torch::randn({channels});
     const Pass fast = run(x, w, b, d, true, torch::kBFloat16), exact = run(x, w, b, d, false);
     CHECK((fast.y.scalar_type() == torch::kBFloat16));
     CHECK((fast.dw.scalar_type() == torch::kFloat));  // for the float32 master weight
@@ -105,7 +107,8 @@ TEST_CASE("conv_along_length runs Winograd where it pays, direct products elsewh
   CHECK_FALSE(winograd_pays(32, w256, {2, 1, 1}, torch::kFloat));  // strided
   CHECK_FALSE(winograd_pays(32, torch::zeros({256, 256, 1, 4}), {1, 1, 1}, torch::kFloat));
   CHECK_FALSE(winograd_pays(32, w256, {1, 0, 1}, torch::kFloat));  // not "same" padding
-  CHECK_FALSE(winograd_pays(32, w256, {1, 1, 1}, torch::kBFloat16));
+  CHECK_FALSE(winograd_pays(32, torch::zeros({128, 256, 1, 3}), {1, 1, 1}, torch::kBFloat16));  // bf16: from 256 channels
+  CHECK(winograd_pays(32, w256, {1, 1, 1}, torch::kBFloat16));
   CHECK(winograd_pays(32, w512, {1, 1, 1}, torch::kBFloat16));
 
   torch::manual_seed(5);

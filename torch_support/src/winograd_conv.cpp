@@ -13,27 +13,27 @@ namespace {
 
 namespace wg = winograd;
 
-// G (6, 3) float32.
-torch::Tensor weight_transform() {
-  return torch::from_blob(const_cast<float*>(wg::kWeightTransform), {wg::kInputs, 3}, torch::kFloat).clone();
-}
-
-// (G g) (6, C_out, C_in) float32 for a weight (C_out, C_in, 1, 3) float32. (On oneDNN's matmul, whose
-// threads are the OpenMP ones: libtorch's would wake OpenBLAS's own threads, which then spin against them.)
-torch::Tensor transformed_weight(const torch::Tensor& weight) {
+// (G g) (6, C_out, C_in) in `precision` for a weight (C_out, C_in, 1, 3) float32: one pass over the
+// weight, rounded once (no float32 copy of the 6 rows).
+torch::Tensor transformed_weight(const torch::Tensor& weight, c10::ScalarType precision) {
   const std::int64_t out = weight.size(0), in = weight.size(1);
-  const torch::Tensor taps = weight.squeeze(2).permute({2, 0, 1}).contiguous().view({3, out * in});
-  torch::Tensor transformed = torch::empty({wg::kInputs, out * in}, taps.options());
-  onednn_matmul(weight_transform(), taps, transformed);
-  return transformed.view({wg::kInputs, out, in});
+  const torch::Tensor taps = weight.squeeze(2).permute({0, 2, 1}).contiguous();  // (out, 3, in): the codec stores its weights so
+  torch::Tensor transformed = torch::empty({wg::kInputs, out, in}, taps.options().dtype(precision));
+  at::parallel_for(0, out, 16, [&](std::int64_t begin, std::int64_t end) {
+    wg::transform_weight(taps.data_ptr<float>(), out, in, begin, end, transformed.data_ptr(), precision == torch::kBFloat16);
+  });
+  return transformed;
 }
 
-// The weight's gradient (C_out, C_in, 1, 3) channels-last from that of (G g), (6, C_out, C_in).
+// The weight's gradient (C_out, C_in, 1, 3) channels-last from that of (G g), (6, C_out, C_in) float32.
 torch::Tensor weight_gradient(const torch::Tensor& transformed_gradient) {
   const std::int64_t out = transformed_gradient.size(1), in = transformed_gradient.size(2);
-  torch::Tensor taps = torch::empty({3, out * in}, transformed_gradient.options());
-  onednn_matmul(weight_transform().t(), transformed_gradient.view({wg::kInputs, out * in}), taps);
-  return taps.view({3, out, in}).permute({1, 0, 2}).contiguous().view({out, 1, 3, in}).permute({0, 3, 1, 2});
+  const torch::Tensor dgw = transformed_gradient.contiguous();
+  torch::Tensor taps = torch::empty({out, 1, 3, in}, dgw.options());  // the channels-last memory of (out, in, 1, 3)
+  at::parallel_for(0, out, 16, [&](std::int64_t begin, std::int64_t end) {
+    wg::transform_weight_gradient(dgw.data_ptr<float>(), out, in, begin, end, taps.data_ptr<float>());
+  });
+  return taps.permute({0, 3, 1, 2});
 }
 
 bool is_bfloat16(const torch::Tensor& t) { return t.scalar_type() == torch::kBFloat16; }
@@ -48,7 +48,7 @@ struct WinogradFunction : torch::autograd::Function<WinogradFunction> {
     at::parallel_for(0, t.columns(), 4, [&](std::int64_t begin, std::int64_t end) {
       wg::transform_input(xb.data_ptr(), is_bfloat16(xb), in, t, begin, end, ub.data_ptr(), is_bfloat16(ub));
     });
-    const torch::Tensor gw = transformed_weight(weight).to(precision);  // (6, out, in)
+    const torch::Tensor gw = transformed_weight(weight, precision);  // (6, out, in)
     torch::Tensor m = torch::empty({wg::kInputs, t.columns(), out}, ub.options().dtype(torch::kFloat));
     onednn_matmul(ub, gw.transpose(1, 2), m);
     torch::Tensor y = torch::empty({x.size(0), out, 1, x.size(3)}, xb.options().memory_format(at::MemoryFormat::ChannelsLast));
@@ -77,11 +77,10 @@ struct WinogradFunction : torch::autograd::Function<WinogradFunction> {
     if (ctx->needs_input_grad(0)) {
       torch::Tensor du = torch::empty({wg::kInputs, t.columns(), in}, sums);
       onednn_matmul(dmb, gw, du);
-      torch::Tensor dx32 = torch::empty({dy.size(0), in, 1, dy.size(3)}, sums.memory_format(at::MemoryFormat::ChannelsLast));
+      dx = torch::empty({dy.size(0), in, 1, dy.size(3)}, ub.options().memory_format(at::MemoryFormat::ChannelsLast));
       at::parallel_for(0, t.windows * t.dilation, 1, [&](std::int64_t begin, std::int64_t end) {
-        wg::transform_input_gradient(du.data_ptr<float>(), in, t, begin, end, dx32.data_ptr<float>());
+        wg::transform_input_gradient(du.data_ptr<float>(), in, t, begin, end, dx.data_ptr(), is_bfloat16(dx));
       });
-      dx = dx32.to(ub.scalar_type());
     }
     if (ctx->needs_input_grad(1)) {
       torch::Tensor dgw = torch::empty({wg::kInputs, out, in}, sums);
@@ -97,7 +96,7 @@ struct WinogradFunction : torch::autograd::Function<WinogradFunction> {
 
 bool winograd_pays(std::int64_t length, const torch::Tensor& weight, ConvAlongLength g, c10::ScalarType precision) {
   if (weight.size(3) != 3 || g.stride != 1 || g.padding != g.dilation || g.dilation < 1 || length < 1) return false;
-  if (precision == torch::kBFloat16 && std::min(weight.size(0), weight.size(1)) < 512) return false;
+  if (precision == torch::kBFloat16 && std::min(weight.size(0), weight.size(1)) < 256) return false;
   const wg::Tiling t = wg::tiling(1, length, g.dilation);
   return 5 * wg::kInputs * t.dilation * t.tiles <= 4 * 3 * length;
 }

@@ -15,8 +15,9 @@ namespace bvhtok::torch_support {
 /// in `precision` is one Winograd runs (3 taps, stride 1, padding = dilation) and one where it pays:
 /// - its products at most 80 % of the direct ones' (3 per output frame): short windows at a large
 ///   dilation are mostly padding, and stay direct;
-/// - in bfloat16, at least 512 channels in and out: bfloat16 products run twice as fast as float32's
-///   while the transforms cost the same, so below that (measured at 256) Winograd is slower.
+/// - in bfloat16, at least 256 channels in and out: bfloat16 products run twice as fast as float32's
+///   while the transforms cost the same, so their share grows as the channels shrink (at 256 a codec
+///   training step is 6 % faster with Winograd; narrower layers stay direct).
 bool winograd_pays(std::int64_t length, const torch::Tensor& weight, ConvAlongLength g, c10::ScalarType precision);
 
 /// conv2d(x, weight, bias, 1, (0, d), (1, d)) in training for x (N, C_in, 1, L) and weight

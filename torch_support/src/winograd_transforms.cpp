@@ -60,6 +60,36 @@ Tiling tiling(std::int64_t windows, std::int64_t length, std::int64_t dilation) 
 }
 
 BVHTOK_VECTOR_CLONES
+void transform_weight(const float* g, std::int64_t out, std::int64_t in, std::int64_t begin, std::int64_t end, void* gw,
+                      bool bfloat16_output) {
+  std::vector<float> row(static_cast<std::size_t>(in));
+  for (std::int64_t o = begin; o < end; ++o) {
+    const float *g0 = g + o * 3 * in, *g1 = g0 + in, *g2 = g1 + in;
+    for (int r = 0; r < kInputs; ++r) {
+      const float a = kWeightTransform[r * 3], b = kWeightTransform[r * 3 + 1], c = kWeightTransform[r * 3 + 2];
+      for (std::int64_t i = 0; i < in; ++i) row[static_cast<std::size_t>(i)] = a * g0[i] + b * g1[i] + c * g2[i];
+      store_row(row.data(), in, gw, (r * out + o) * in, bfloat16_output);
+    }
+  }
+}
+
+BVHTOK_VECTOR_CLONES
+void transform_weight_gradient(const float* dgw, std::int64_t out, std::int64_t in, std::int64_t begin, std::int64_t end,
+                               float* dg) {
+  for (std::int64_t o = begin; o < end; ++o)
+    for (int k = 0; k < 3; ++k) {
+      float* to = dg + (o * 3 + k) * in;
+      std::fill_n(to, in, 0.f);
+      for (int r = 0; r < kInputs; ++r) {
+        const float weight = kWeightTransform[r * 3 + k];
+        if (weight == 0) continue;
+        const float* from = dgw + (r * out + o) * in;
+        for (std::int64_t i = 0; i < in; ++i) to[i] += weight * from[i];
+      }
+    }
+}
+
+BVHTOK_VECTOR_CLONES
 void transform_input(const void* x, bool bfloat16_input, std::int64_t channels, const Tiling& t, std::int64_t begin,
                      std::int64_t end, void* u, bool bfloat16_output) {
   const std::vector<float> zeros(static_cast<std::size_t>(channels), 0.f);
@@ -141,18 +171,24 @@ void transform_output_gradient(const void* dy, bool bfloat16_input, std::int64_t
 
 BVHTOK_VECTOR_CLONES
 void transform_input_gradient(const float* du, std::int64_t channels, const Tiling& t, std::int64_t begin,
-                              std::int64_t end, float* dx) {
+                              std::int64_t end, void* dx, bool bfloat16_output) {
   const std::int64_t row_stride = t.columns() * channels;
+  const std::int64_t phase_frames = ceil_div(t.length, t.dilation);  // the most frames a phase has
+  // float32 sums of one phase's frames: dx itself in float32, else a scratch rounded into dx at the end.
+  std::vector<float> scratch(bfloat16_output ? static_cast<std::size_t>(phase_frames * channels) : 0);
   for (std::int64_t pair = begin; pair < end; ++pair) {
     const std::int64_t window = pair / t.dilation, phase = pair % t.dilation;
-    for (std::int64_t l = 0; frame_of(t, phase, l) >= 0; ++l)
-      std::fill_n(dx + (window * t.length + frame_of(t, phase, l)) * channels, channels, 0.f);
+    const auto sums_of = [&](std::int64_t l) {  // frame l of the phase
+      return bfloat16_output ? scratch.data() + l * channels
+                             : static_cast<float*>(dx) + (window * t.length + frame_of(t, phase, l)) * channels;
+    };
+    for (std::int64_t l = 0; frame_of(t, phase, l) >= 0; ++l) std::fill_n(sums_of(l), channels, 0.f);
     for (std::int64_t j = 0; j < t.tiles; ++j) {  // in order: a tile's first two frames are the last tile's last two
       const float* v = du + (pair * t.tiles + j) * channels;
       float* d[kInputs];
       for (int r = 0; r < kInputs; ++r) {
-        const std::int64_t frame = frame_of(t, phase, kTile * j - 1 + r);
-        d[r] = frame < 0 ? nullptr : dx + (window * t.length + frame) * channels;
+        const std::int64_t l = kTile * j - 1 + r;
+        d[r] = frame_of(t, phase, l) < 0 ? nullptr : sums_of(l);
       }
       for (std::int64_t c = 0; c < channels; ++c) {  // B (6 x 6) times the tile's 6 products' gradients
         const float u0 = v[c], u1 = v[row_stride + c], u2 = v[2 * row_stride + c], u3 = v[3 * row_stride + c],
@@ -168,6 +204,9 @@ void transform_input_gradient(const float* du, std::int64_t channels, const Tili
           if (d[r]) d[r][c] += g[r];
       }
     }
+    if (bfloat16_output)
+      for (std::int64_t l = 0; frame_of(t, phase, l) >= 0; ++l)
+        store_row(sums_of(l), channels, dx, (window * t.length + frame_of(t, phase, l)) * channels, true);
   }
 }
 

@@ -32,6 +32,17 @@ Tiling tiling(std::int64_t windows, std::int64_t length, std::int64_t dilation);
 /// G (6 x 3), row-major: the weight transform, (G g)_r = sum_k G[r][k] g_k.
 extern const float kWeightTransform[kInputs * 3];
 
+/// (G g) for the output channels [begin, end) of a weight g (out, 3, in) float32 (tap k of output
+/// channel o at (o * 3 + k) * in, input channels innermost): gw (6, out, in), row r of output o at
+/// (r * out + o) * in, float32 or bfloat16 (rounded to nearest even, `bfloat16_output`).
+void transform_weight(const float* g, std::int64_t out, std::int64_t in, std::int64_t begin, std::int64_t end, void* gw,
+                      bool bfloat16_output);
+
+/// The weight's gradient dg = G^T d(G g) for the output channels [begin, end): d(G g) (6, out, in)
+/// float32, dg (out, 3, in) float32, the layouts of transform_weight.
+void transform_weight_gradient(const float* dgw, std::int64_t out, std::int64_t in, std::int64_t begin, std::int64_t end,
+                               float* dg);
+
 /// u = B^T x for the columns [begin, end): x (windows, length, channels) float32 or bfloat16 (the
 /// raw 16 bits, `bfloat16_input`), u (6, columns, channels) float32 or bfloat16 (rounded to nearest
 /// even, `bfloat16_output`), computed in float32.
@@ -50,8 +61,9 @@ void transform_output_gradient(const void* dy, bool bfloat16_input, std::int64_t
                                std::int64_t begin, std::int64_t end, void* dm, bool bfloat16_output);
 
 /// dx = B du for the phases [begin, end) of (window, phase) pairs n d + p: du (6, columns,
-/// channels) float32, dx (windows, length, channels) float32, every frame of those phases written.
+/// channels) float32, dx (windows, length, channels) float32 or bfloat16 (each frame's sum rounded once
+/// to nearest even, `bfloat16_output`), every frame of those phases written.
 void transform_input_gradient(const float* du, std::int64_t channels, const Tiling& t, std::int64_t begin,
-                              std::int64_t end, float* dx);
+                              std::int64_t end, void* dx, bool bfloat16_output);
 
 }  // namespace bvhtok::torch_support::winograd
