@@ -169,8 +169,7 @@ Status TorchCodec::train_on_threads(const CodecTrainingData& data, const TrainOp
         copy->take_training_state_of(*this);
         return copy;
       },
-      [&](TorchCodec& rank_model, const TrainOptions& rank_options, const std::function<void(const CodecTrainProgress&)>& rank_progress,
-          torch_support::Collective& rank) { return rank_model.train_rank(data, rank_options, rank_progress, &rank); });
+      [&](auto& model, const TrainOptions& o, const auto& shown, auto& rank) { return model.train_rank(data, o, shown, &rank); });
 }
 
 void TorchCodec::take_training_state_of(const TorchCodec& rank0) { run_.copy_from(rank0.run_, *rank0.net_, *net_); }

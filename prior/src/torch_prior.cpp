@@ -229,8 +229,7 @@ Status TorchPrior::train_on_threads(const PriorTrainingData& data, const TrainOp
         copy->take_training_state_of(*this);
         return copy;
       },
-      [&](TorchPrior& rank_model, const TrainOptions& rank_options, const std::function<void(const PriorTrainProgress&)>& rank_progress,
-          torch_support::Collective& rank) { return rank_model.train_rank(data, rank_options, rank_progress, &rank); });
+      [&](auto& model, const TrainOptions& o, const auto& shown, auto& rank) { return model.train_rank(data, o, shown, &rank); });
 }
 
 void TorchPrior::take_training_state_of(const TorchPrior& rank0) { run_.copy_from(rank0.run_, *rank0.net_, *net_); }
