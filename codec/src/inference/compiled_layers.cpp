@@ -1,6 +1,9 @@
 #include "inference/compiled_layers.hpp"
 
+#include <ATen/Parallel.h>
 #include <ATen/autocast_mode.h>
+
+#include <cstring>
 
 #include "bvhtok/torch_support/onednn_conv.hpp"
 
@@ -48,15 +51,27 @@ const torch::nn::Conv1dImpl* polyphase_pair(const torch::nn::Module& layer, cons
 namespace {
 // y (N, 2 out, 1, L + 1) channels-last, the two phases side by side (even outputs in channels [0, out)
 // at frames 0..L-1, odd ones in [out, 2 out) at frames 1..L) -> (N, out, 1, 2 L) channels-last, the
-// frames interleaved. Its backward writes the phases' gradients into one tensor (slicing and stacking
-// would allocate and zero a full-size gradient per slice).
+// frames interleaved. The forward copies rows of `out` channels (libtorch's stack of the two strided
+// slices takes its element-wise path, slower still for bfloat16 than for float32); its backward
+// writes the phases' gradients into one tensor (slicing and stacking would allocate and zero a
+// full-size gradient per slice).
 struct InterleavePhases : torch::autograd::Function<InterleavePhases> {
-  static torch::Tensor forward(torch::autograd::AutogradContext*, const torch::Tensor& y) {
-    const std::int64_t out = y.size(1) / 2, length = y.size(3) - 1;
-    const torch::Tensor frames = y.permute({0, 2, 3, 1});  // (N, 1, L + 1, 2 out), the order of its memory
-    return torch::stack({frames.slice(2, 0, length).slice(3, 0, out), frames.slice(2, 1, length + 1).slice(3, out, 2 * out)}, 3)
-        .reshape({y.size(0), 1, 2 * length, out})
-        .permute({0, 3, 1, 2});
+  static torch::Tensor forward(torch::autograd::AutogradContext*, const torch::Tensor& phases) {
+    const torch::Tensor y = phases.contiguous(at::MemoryFormat::ChannelsLast);
+    const std::int64_t n = y.size(0), out = y.size(1) / 2, length = y.size(3) - 1;
+    torch::Tensor frames = torch::empty({n, out, 1, 2 * length}, y.options().memory_format(at::MemoryFormat::ChannelsLast));
+    const std::size_t row = static_cast<std::size_t>(out) * y.element_size();
+    const auto* from = static_cast<const char*>(y.data_ptr());  // (N, L + 1, 2 out) in memory
+    auto* to = static_cast<char*>(frames.data_ptr());            // (N, 2 L, out) in memory
+    at::parallel_for(0, n * length, 16, [&](std::int64_t begin, std::int64_t end) {
+      for (std::int64_t i = begin; i < end; ++i) {
+        const std::int64_t clip = i / length, t = i % length;
+        const char* source = from + static_cast<std::size_t>(clip * (length + 1) + t) * 2 * row;
+        std::memcpy(to + static_cast<std::size_t>(2 * i) * row, source, row);                   // even: frame t, channels [0, out)
+        std::memcpy(to + static_cast<std::size_t>(2 * i + 1) * row, source + 3 * row, row);      // odd: frame t + 1, [out, 2 out)
+      }
+    });
+    return frames;
   }
 
   static torch::autograd::variable_list backward(torch::autograd::AutogradContext*, torch::autograd::variable_list grads) {
@@ -71,15 +86,59 @@ struct InterleavePhases : torch::autograd::Function<InterleavePhases> {
     return {frames.permute({0, 3, 1, 2})};  // (N, 2 out, 1, L + 1) channels-last
   }
 };
+
+// The two k2 phases' weights (2 out, in, 2) of a k3 weight w (out, in, 3) applied after a nearest x2
+// upsampling: with u = upsample(x), out[2t] = w0 x[t-1] + (w1 + w2) x[t] (rows [0, out)) and
+// out[2t+1] = (w0 + w1) x[t] + w2 x[t+1] (rows [out, 2 out)). The result's memory is (2 out, 2, in),
+// the channels-last layout the training convolutions take. One pass over the weight each way, where
+// stacking and concatenating the taps' strided views ran six tensor operations and their backward.
+struct PolyphaseWeights : torch::autograd::Function<PolyphaseWeights> {
+  static torch::Tensor forward(torch::autograd::AutogradContext*, const torch::Tensor& weight) {
+    const torch::Tensor w = weight.permute({0, 2, 1}).contiguous();  // (out, 3, in)
+    const std::int64_t out = w.size(0), in = w.size(2);
+    torch::Tensor both = torch::empty({2 * out, 2, in}, w.options());
+    const float* taps = w.data_ptr<float>();
+    float* phases = both.data_ptr<float>();
+    at::parallel_for(0, out, 16, [&](std::int64_t begin, std::int64_t end) {
+      for (std::int64_t o = begin; o < end; ++o) {
+        const float *w0 = taps + o * 3 * in, *w1 = w0 + in, *w2 = w1 + in;
+        float *even = phases + o * 2 * in, *odd = phases + (out + o) * 2 * in;
+        for (std::int64_t c = 0; c < in; ++c) {
+          even[c] = w0[c];
+          even[in + c] = w1[c] + w2[c];
+          odd[c] = w0[c] + w1[c];
+          odd[in + c] = w2[c];
+        }
+      }
+    });
+    return both.permute({0, 2, 1});
+  }
+
+  static torch::autograd::variable_list backward(torch::autograd::AutogradContext*, torch::autograd::variable_list grads) {
+    const torch::Tensor g = grads[0].permute({0, 2, 1}).to(torch::kFloat).contiguous();  // (2 out, 2, in)
+    const std::int64_t out = g.size(0) / 2, in = g.size(2);
+    torch::Tensor dw = torch::empty({out, 3, in}, g.options());
+    const float* phases = g.data_ptr<float>();
+    float* taps = dw.data_ptr<float>();
+    at::parallel_for(0, out, 16, [&](std::int64_t begin, std::int64_t end) {
+      for (std::int64_t o = begin; o < end; ++o) {
+        const float *even = phases + o * 2 * in, *odd = phases + (out + o) * 2 * in;
+        float *w0 = taps + o * 3 * in, *w1 = w0 + in, *w2 = w1 + in;
+        for (std::int64_t c = 0; c < in; ++c) {
+          w0[c] = even[c] + odd[c];
+          w1[c] = even[in + c] + odd[c];
+          w2[c] = even[in + c] + odd[in + c];
+        }
+      }
+    });
+    return {dw.permute({0, 2, 1})};
+  }
+};
 }  // namespace
 
 torch::Tensor upsample_then_conv(const torch::Tensor& x, const torch::nn::Conv1dImpl& conv) {
-  // With u = upsample(x): out[2t] = w0 x[t-1] + (w1 + w2) x[t], out[2t+1] = (w0 + w1) x[t] + w2 x[t+1].
-  const torch::Tensor& w = conv.weight;  // (out, in, 3)
-  const torch::Tensor w0 = w.select(2, 0), w1 = w.select(2, 1), w2 = w.select(2, 2);
-  const torch::Tensor even = torch::stack({w0, w1 + w2}, 2), odd = torch::stack({w0 + w1, w2}, 2);
-  const torch::Tensor both = torch::cat({even, odd}, 0);  // (2 out, in, 2)
-  const std::int64_t out = w.size(0), length = x.size(-1);
+  const torch::Tensor both = PolyphaseWeights::apply(conv.weight);  // (2 out, in, 2)
+  const std::int64_t out = conv.weight.size(0), length = x.size(-1);
   const torch::Tensor bias = conv.bias.defined() ? torch::cat({conv.bias, conv.bias}) : torch::Tensor();
   if (x.dim() == 4)  // (N, C, 1, L) channels-last
     return InterleavePhases::apply(torch_support::conv_along_length(x, both.unsqueeze(2), bias, {1, 1, 1}));
