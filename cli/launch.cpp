@@ -77,7 +77,7 @@ std::optional<DistributedOptions> this_rank(const LaunchFlags& flags) {
   return *options;
 }
 
-std::optional<int> spawn_local_ranks(const LaunchFlags& flags) {
+std::optional<int> spawn_local_ranks(const LaunchFlags& flags, unsigned threads_each) {
   if (flags.nproc <= 1) return std::nullopt;
   if (const char* world = std::getenv("WORLD_SIZE"); world && std::string(world) != "1") {
     std::cerr << "error: --nproc starts its own ranks; leave it out when WORLD_SIZE is set (WORLD_SIZE=" << world << ")\n";
@@ -97,6 +97,7 @@ std::optional<int> spawn_local_ranks(const LaunchFlags& flags) {
       ::setenv("WORLD_SIZE", std::to_string(flags.nproc).c_str(), 1);
       ::setenv("RANK", std::to_string(rank).c_str(), 1);
       ::setenv("LOCAL_RANK", std::to_string(rank).c_str(), 1);
+      ::setenv("LOCAL_WORLD_SIZE", std::to_string(flags.nproc).c_str(), 1);
       ::setenv("MASTER_ADDR", "127.0.0.1", 0);
       ::setenv("MASTER_PORT", port.c_str(), 1);
       std::vector<char*> argv;
@@ -108,7 +109,8 @@ std::optional<int> spawn_local_ranks(const LaunchFlags& flags) {
     }
     ranks.push_back(pid);
   }
-  std::fprintf(stderr, "started %d ranks on 127.0.0.1:%s\n", flags.nproc, port.c_str());
+  std::fprintf(stderr, "started %d ranks on 127.0.0.1:%s, %u compute thread%s each\n", flags.nproc, port.c_str(), threads_each,
+               threads_each == 1 ? "" : "s");
   int result = kExitOk, running = flags.nproc;
   std::optional<std::chrono::steady_clock::time_point> failed_at;
   while (running > 0) {

@@ -26,9 +26,10 @@ void set_command_line(int argc, char** argv);
 std::optional<DistributedOptions> this_rank(const LaunchFlags& flags);
 
 /// With --nproc N > 1: starts N copies of this command line (without --nproc) as ranks 0 .. N-1 on
-/// 127.0.0.1 (a free port unless MASTER_PORT is set), forwards their output, and returns the job's
+/// 127.0.0.1 (a free port unless MASTER_PORT is set; LOCAL_WORLD_SIZE=N), says so with the
+/// `threads_each` compute threads each rank will use, forwards their output, and returns the job's
 /// exit code: 0 when every rank succeeded, else the first failing rank's (the others then stop
 /// within the timeout, or are terminated). nullopt when this process should train by itself.
-std::optional<int> spawn_local_ranks(const LaunchFlags& flags);
+std::optional<int> spawn_local_ranks(const LaunchFlags& flags, unsigned threads_each);
 
 }  // namespace bvhtok::cli

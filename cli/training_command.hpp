@@ -21,7 +21,8 @@ struct TrainingFlags {
   std::string config, output, resume;
   std::vector<std::string> plugins;
   long steps = 1000, checkpoint_every = 500;
-  unsigned seed = 0, threads = std::max(1u, std::thread::hardware_concurrency());
+  unsigned seed = 0;
+  unsigned threads = 0;  ///< compute threads per process; 0 (no --threads): the cores, shared by this machine's ranks
   LaunchFlags launch;
   std::string checkpoint() const { return output + ".ckpt"; }
 };
@@ -30,6 +31,15 @@ struct TrainingFlags {
 /// `config_help` the --config flag, `steps` is the default of --steps.
 void add_training_flags(CLI::App* command, TrainingFlags& flags, const std::string& what, const std::string& config_help,
                         long steps);
+
+/// The compute threads of each training process: --threads, or without it this machine's cores
+/// divided by its ranks (--nproc, or LOCAL_WORLD_SIZE in a launched rank), at least 1.
+unsigned threads_per_process(const TrainingFlags& flags);
+
+/// Warns on stderr when --threads times --nproc asks for more compute threads than this machine has
+/// cores (threads beyond the cores share them: every step gets slower, not faster). Silent in a rank
+/// started by a launcher (WORLD_SIZE set), so that a job warns once.
+void warn_if_more_threads_than_cores(const TrainingFlags& flags);
 
 /// Runs a training command: checks that the output may be written and is none of `inputs` (nor the
 /// config or the resumed checkpoint), fills the shared part of `request` (a CodecTrainRequest or PriorTrainRequest)
@@ -45,7 +55,8 @@ int run_training_command(const TrainingFlags& flags, Request request, std::vecto
   // be the --resume input: it is this run's own file).
   inputs.insert(inputs.end(), {flags.config, flags.resume});
   if (!outputs_writable({flags.output}, inputs) || !outputs_writable({flags.checkpoint()}, {flags.config})) return kExitOutputError;
-  if (std::optional<int> job = spawn_local_ranks(flags.launch)) return *job;
+  warn_if_more_threads_than_cores(flags);
+  if (std::optional<int> job = spawn_local_ranks(flags.launch, threads_per_process(flags))) return *job;
   const std::optional<DistributedOptions> rank = this_rank(flags.launch);
   if (!rank) return kExitUsage;
   if (int code = load_requested_plugins(flags.plugins); code != kExitOk) return code;
@@ -53,7 +64,7 @@ int run_training_command(const TrainingFlags& flags, Request request, std::vecto
   request.options.distributed = *rank;
   request.options.steps = flags.steps;
   request.options.seed = flags.seed;
-  request.options.threads = flags.threads;
+  request.options.threads = threads_per_process(flags);
   request.options.checkpoint_every = flags.checkpoint_every;
   request.checkpoint = flags.checkpoint();
   request.resume = flags.resume;

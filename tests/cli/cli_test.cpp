@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <regex>
+#include <thread>
 #include <fstream>
 #include <map>
 
@@ -459,6 +460,20 @@ TEST_CASE("codec train, tokenize and decode through a plugin; clear errors witho
   CHECK(contains(parallel.output, "kmeans trains on one process only (started as rank"));
   CHECK(contains(parallel.output, "exited with code 1"));
   CHECK_FALSE(fs::exists(dir.file("p.model")));
+  // Without --threads the ranks share the cores; a --threads beyond them runs as asked, with a warning.
+  const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
+  const unsigned shared = std::max(1u, cores / 2);
+  CHECK(contains(parallel.output, ", " + std::to_string(shared) + " compute thread" + (shared == 1 ? " each" : "s each")));
+  CHECK_FALSE(contains(train.output, "warning: --threads"));
+  const Run crowded = run("codec train --dataset " + dir.file("ds") + " --codec kmeans --steps 10 --threads " +
+                          std::to_string(cores + 1) + " -o " + dir.file("c.model") + plugin);
+  CHECK(crowded.code == 0);
+  CHECK(contains(crowded.output, "warning: --threads " + std::to_string(cores + 1) + " asks for more compute threads than the " +
+                                     std::to_string(cores) + " cores here"));
+  const Run crowded_ranks = run("codec train --dataset " + dir.file("ds") + " --codec kmeans --steps 10 --nproc 2 --threads " +
+                                std::to_string(cores) + " -o " + dir.file("q.model") + plugin);
+  CHECK(contains(crowded_ranks.output, "warning: --threads " + std::to_string(cores) + " x --nproc 2 asks for more"));
+  CHECK(contains(crowded_ranks.output, ", " + std::to_string(cores) + " compute thread"));
   const Run tokenize = run("tokenize " + clip + " --model " + dir.file("m.model") + " -o " + dir.file("t.tokens") + plugin);
   REQUIRE_MESSAGE(tokenize.code == 0, tokenize.output);
   CHECK(contains(tokenize.output, "15 windows x 16 tokens (200 frames at 20 fps)"));
