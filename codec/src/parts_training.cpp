@@ -42,7 +42,7 @@ class PartsProgress {
 
 // The parts' threads meet here for checkpoints: a checkpoint is taken when every part still training
 // waits at one; a part that ends leaves (and may complete a meeting). After an error every part
-// stops at its next checkpoint.
+// stops at its next step (through TrainOptions::stop_check), or at its next checkpoint.
 class CheckpointMeeting {
  public:
   CheckpointMeeting(std::size_t parts, std::function<Status(long)> save) : steps_(parts, 0), running_(parts), save_(std::move(save)) {}
@@ -69,6 +69,11 @@ class CheckpointMeeting {
   }
   /// Steps done by all parts together when they last reported.
   long steps() const { return std::accumulate(steps_.begin(), steps_.end(), 0L); }
+  /// The first failure of a part or a checkpoint so far (OK while there is none).
+  Status failure() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return failure_;
+  }
 
  private:
   void hold_meeting() {  // with the lock held, every running part waiting
@@ -78,7 +83,7 @@ class CheckpointMeeting {
     changed_.notify_all();
   }
 
-  std::mutex mutex_;
+  mutable std::mutex mutex_;
   std::condition_variable changed_;
   std::vector<long> steps_;
   std::size_t running_, waiting_ = 0;
@@ -143,6 +148,7 @@ Status PartsCodec::train_together(const std::vector<CodecTrainingData>& data, co
   std::vector<long> steps(n);
   for (std::size_t k = 0; k < n; ++k) steps[k] = parts_[k].codec->trained_steps();
   std::vector<Status> results(n);
+  std::vector<char> stopped_by_others(n, 0);  // each written by its own part's thread only
   const auto mark_started = [&](std::size_t k) {  // with `mutex` held
     if (!started[k]) {
       started[k] = true;
@@ -155,6 +161,13 @@ Status PartsCodec::train_together(const std::vector<CodecTrainingData>& data, co
     threads.emplace_back([&, k] {
       TrainOptions part_options = options;
       part_options.threads = std::max(1u, options.threads / static_cast<unsigned>(n));
+      part_options.stop_check = [&, k]() -> Status {
+        if (options.stop_check)
+          if (Status s = options.stop_check(); !s) return s;
+        if (meeting.failure().ok()) return {};
+        stopped_by_others[k] = true;
+        return general_error("stopped: another part failed");
+      };
       part_options.checkpoint = nullptr;
       if (options.checkpoint)
         part_options.checkpoint = [&, k](long step) {
@@ -182,6 +195,8 @@ Status PartsCodec::train_together(const std::vector<CodecTrainingData>& data, co
     started_changed.wait(lock, [&] { return started[k]; });
   }
   for (std::thread& t : threads) t.join();
+  for (std::size_t k = 0; k < n; ++k)  // the failure itself, not a part it stopped
+    if (!results[k] && !stopped_by_others[k]) return results[k];
   for (const Status& s : results)
     if (!s) return s;
   return {};

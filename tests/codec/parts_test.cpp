@@ -7,10 +7,12 @@
 
 #include <doctest/doctest.h>
 
+#include <chrono>
 #include <cstring>
 #include <map>
 #include <numeric>
 #include <sstream>
+#include <thread>
 
 #include "bvhtok/codec/parts_config.hpp"
 #include "bvhtok/pipeline/codec_eval.hpp"
@@ -378,4 +380,68 @@ TEST_CASE("parts trained together: inner codecs that never report progress still
   REQUIRE((*codec)->train(training_data(w), options, nullptr).ok());
   CHECK(meetings == std::vector<long>{30, 60});
   CHECK((*codec)->trained_steps() == 30);
+}
+
+namespace {
+// SYNTHETIC: test-only inner codecs for a parts codec trained together. A patient one takes up to
+// options.steps steps of 1 ms each, reporting each and asking the stop check after each; a failing
+// one fails at once.
+class PatientCodec final : public Codec {
+ public:
+  PatientCodec(int frames, int features, bool fails) : frames_(frames), features_(features), fails_(fails) {}
+  std::string name() const override { return fails_ ? "failing" : "patient"; }
+  std::string config_yaml() const override { return ""; }
+  int window_frames() const override { return frames_; }
+  int feature_size() const override { return features_; }
+  int tokens_per_window() const override { return 1; }
+  int codebook_size() const override { return 2; }
+  Status train(const CodecTrainingData&, const TrainOptions& options, const std::function<void(const CodecTrainProgress&)>& progress) override {
+    if (fails_) return general_error("the arms broke");
+    while (steps_ < options.steps) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+      ++steps_;
+      CodecTrainProgress p;
+      p.step = steps_;
+      p.steps = options.steps;
+      if (progress) progress(p);
+      if (options.stop_check)
+        if (Status s = options.stop_check(); !s) return s;
+    }
+    return {};
+  }
+  Expected<Tensor> encode(const TensorView& windows) const override { return Tensor::ints({windows.shape[0], 1}); }
+  Expected<Tensor> decode(const TensorView& indices) const override { return Tensor::floats({indices.shape[0], frames_, features_}); }
+  Status save(std::ostream&) const override { return {}; }
+  Status load(std::istream&) override { return {}; }
+  long trained_steps() const override { return steps_; }
+
+ private:
+  int frames_, features_;
+  bool fails_;
+  long steps_ = 0;
+};
+}  // namespace
+
+TEST_CASE("parts trained together: a failing part stops the others at their next step, with its own error") {
+  const DatasetWindows& w = trinity_windows();
+  CodecShape shape{w.frames, w.features, w.joints, {}};
+  int made = 0;
+  std::vector<const PatientCodec*> patient;
+  shape.create_codec = [&](const std::string&, const std::string&, const CodecShape& inner) -> Expected<std::unique_ptr<Codec>> {
+    auto codec = std::make_unique<PatientCodec>(inner.window_frames, inner.feature_size, ++made == 2);  // the second part fails
+    if (made != 2) patient.push_back(codec.get());
+    return std::unique_ptr<Codec>(std::move(codec));
+  };
+  Expected<std::unique_ptr<Codec>> codec = codec::create_codec("parts", "training: together\n", shape);
+  REQUIRE(codec.ok());
+  REQUIRE(made >= 2);
+  const auto start = std::chrono::steady_clock::now();
+  const Status stopped = (*codec)->train(training_data(w), steps(20000), nullptr);  // 20 s a part, unless stopped
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  REQUIRE_FALSE(stopped.ok());
+  CHECK(stopped.error().message.find("the arms broke") != std::string::npos);
+  CHECK(stopped.error().message.find("another part failed") == std::string::npos);
+  CAPTURE(seconds);
+  CHECK(seconds < 10);
+  for (const PatientCodec* p : patient) CHECK(p->trained_steps() < 20000);
 }

@@ -199,3 +199,24 @@ TEST_CASE("codec training on 2 thread ranks: reproducible, resumable bit for bit
     CHECK(test::saved(*resumed) == test::saved(*a));
   }
 }
+
+TEST_CASE("a stop check that fails stops codec training after that step, on one thread and on 2 thread ranks") {
+  const DatasetWindows& w = test::trinity_windows();
+  for (unsigned threads : {1u, 2u}) {
+    CAPTURE(threads);
+    std::unique_ptr<Codec> codec = test::make("vqvae", test::kTinyConfig, w);
+    TrainOptions options = on_threads(1000, 5, threads);
+    int checks = 0;
+    options.stop_check = [&]() -> Status {
+      ++checks;  // rank 0 alone asks
+      return checks < 3 ? Status{} : general_error("asked to stop");
+    };
+    long reported = 0;
+    const Status stopped = codec->train(test::training_data(w), options, [&](const CodecTrainProgress& p) { reported = p.step; });
+    REQUIRE_FALSE(stopped.ok());
+    CHECK(stopped.error().message.find("asked to stop") != std::string::npos);
+    CHECK(checks == 3);
+    CHECK(reported == 3);
+    CHECK(codec->trained_steps() == 3);
+  }
+}

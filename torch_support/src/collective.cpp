@@ -187,6 +187,7 @@ TrainOptions thread_rank_options(const TrainOptions& options, int rank) {
   TrainOptions o = options;
   o.threads = 1;
   if (rank > 0 && o.checkpoint) o.checkpoint = [](long) { return Status{}; };
+  if (rank > 0) o.stop_check = nullptr;  // rank 0 asks; when it stops, the others stop at their next collective
   return o;
 }
 

@@ -86,6 +86,9 @@ class KMeansCodec : public bvhtok::Codec {
         p.perplexity = perplexity(assignment);
         progress(p);
       }
+      // Between steps: the caller may want training to end now (e.g. a body-part codec whose other part failed).
+      if (options.stop_check && step < options.steps)
+        if (Status s = options.stop_check(); !s) return s;
     }
     return {};
   }

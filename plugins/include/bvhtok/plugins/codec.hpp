@@ -25,7 +25,7 @@ inline namespace plugins {
 /// Version of this interface (codec.hpp, prior.hpp, embedder.hpp, tensor.hpp, training.hpp, distributed.hpp,
 /// registry.hpp). A plugin built against another version is refused at load time, naming both versions. Bump
 /// on any change to these headers.
-constexpr int kPluginInterfaceVersion = 7;  // 3 added priors, 4 motion embedders, 5 one TrainOptions for all kinds, 6 token streams and CodecShape, 7 precision (Codec and Prior set_precision)
+constexpr int kPluginInterfaceVersion = 8;  // 3 added priors, 4 motion embedders, 5 one TrainOptions for all kinds, 6 token streams and CodecShape, 7 precision (Codec and Prior set_precision), 8 TrainOptions::stop_check
 
 /// Training data handed to a codec: normalised windows, split into training and validation sets.
 /// In a distributed run (options.distributed) each rank holds a shard: window t of the whole

@@ -19,6 +19,10 @@ struct TrainOptions {
   /// Called by the plugin after step `step` every `checkpoint_every` steps (the caller saves the
   /// plugin's state and training state then); an error stops training with that error. May be empty.
   std::function<Status(long step)> checkpoint;
+  /// Called by the plugin between steps (the built-in ones: after every step); an error stops training
+  /// at once with that error, e.g. when another part of a `parts` codec trained alongside has failed.
+  /// May be empty; a plugin that never calls it stops at its next checkpoint or at the end instead.
+  std::function<Status()> stop_check;
   /// Data-parallel training: every rank calls train() with its own shard of the data and the same
   /// options; the ranks end with identical weights. A plugin that cannot train on several processes
   /// refuses a distributed job with an error (embedders always train on one process).

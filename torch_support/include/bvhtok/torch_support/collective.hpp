@@ -83,7 +83,7 @@ constexpr int kMaxThreadRanks = 256;
 int thread_rank_count(const TrainOptions& options, int batch_size);
 
 /// The options thread rank `rank` trains with: one compute thread; ranks past 0 write no checkpoint
-/// (they only join rank 0's check that every rank holds the same weights).
+/// (they only join rank 0's check that every rank holds the same weights) and ask no stop check.
 TrainOptions thread_rank_options(const TrainOptions& options, int rank);
 
 /// This rank's shard of windows (N, ...) that every rank sees (validation windows, the training set

@@ -1,7 +1,8 @@
 // The one training loop of the torch plugins (the codec and the prior): compute threads, the ranks of a
 // data-parallel job, every rank starting from rank 0's weights, then step after step up to
-// options.steps with validation now and then, a progress report after every step, checkpoints, and
-// the check that every rank still holds the same weights before each checkpoint and at the end.
+// options.steps with validation now and then, a progress report after every step, checkpoints, the
+// caller's stop check after every step, and the check that every rank still holds the same weights
+// before each checkpoint and at the end.
 #pragma once
 
 #include <torch/torch.h>
@@ -72,6 +73,8 @@ Status run_training(const TrainOptions& options, const TrainingHooks<Progress>& 
         if (Status s = check_same_everywhere(ranks, network, hooks.weights); !s) return s;
         if (Status s = options.checkpoint(step); !s) return s;
       }
+      if (options.stop_check && step < options.steps)
+        if (Status s = options.stop_check(); !s) return s;  // thread ranks past 0 have none: they stop at their next collective
     }
     network.eval();
     return check_same_everywhere(ranks, network, hooks.weights);
