@@ -3,11 +3,9 @@
 // itself (start the local ranks, find this rank, load plugins, read the config; rank 0 writes the result).
 #pragma once
 
-#include <algorithm>
 #include <cstdio>
 #include <functional>
 #include <string>
-#include <thread>
 #include <vector>
 
 #include "bvhtok/pipeline/train_request.hpp"
