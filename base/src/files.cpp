@@ -141,24 +141,22 @@ Expected<OutputFile> OutputFile::create(const std::string& path) {
     out.direct_ = is_stream(info);
     if (!out.direct_ && is_remembered_input(out.target_)) return refused_input(path);
   }
-  std::string temp;
+  std::string prefix;
   if (out.direct_) {
     // A device or pipe is written into on commit; until then the bytes wait in the temporary folder.
     const char* tmpdir = std::getenv("TMPDIR");
-    temp = std::string(tmpdir && *tmpdir ? tmpdir : "/tmp") + "/bvhtok.tmp-" + temporary_tag() + "XXXXXX";
+    prefix = std::string(tmpdir && *tmpdir ? tmpdir : "/tmp") + "/bvhtok.tmp-";
   } else {
     const auto [dir, name] = split_path(out.target_);
-    const std::string prefix = "." + name + ".tmp-";
-    for (const std::string& stale : remove_stale_temporaries(dir, prefix))
+    for (const std::string& stale : remove_stale_temporaries(dir, "." + name + ".tmp-"))
       notice("removed " + stale + ", a temporary left by an interrupted earlier run");
-    temp = join(dir, prefix + temporary_tag() + "XXXXXX");
+    prefix = join(dir, "." + name + ".tmp-");
   }
-  std::vector<char> buffer(temp.begin(), temp.end());
-  buffer.push_back('\0');
-  out.fd_ = ::mkostemp(buffer.data(), O_CLOEXEC);
-  if (out.fd_ < 0) return io_error(path, "cannot create a temporary file beside it");
-  out.temp_.assign(buffer.data());
-  out.registration_ = TemporaryRegistration(out.temp_, false);
+  CreatedTemporary temp;
+  if (!create_temporary(prefix, false, temp)) return io_error(path, "cannot create a temporary file beside it");
+  out.fd_ = temp.fd;
+  out.temp_ = std::move(temp.path);
+  out.registration_ = std::move(temp.registration);
   return out;
 }
 

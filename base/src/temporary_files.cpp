@@ -3,14 +3,18 @@
 #include <dirent.h>
 #include <fcntl.h>
 #include <signal.h>
+#include <sys/stat.h>
 #include <sys/syscall.h>
 #include <sys/types.h>
 #include <unistd.h>
 
 #include <atomic>
+#include <chrono>
 #include <cerrno>
+#include <cstdint>
 #include <cstring>
 #include <filesystem>
+#include <random>
 #include <system_error>
 
 namespace bvhtok {
@@ -66,9 +70,30 @@ void remove_entry_at(int dir_fd, const char* name, bool is_directory, int depth)
   ::close(fd);
 }
 
+// Removes a registered folder. Other threads go on running while the handler does (a dataset build's
+// writer creating files in it), so the folder is first renamed aside: their paths into it then fail,
+// and what is inside can only shrink. The new name keeps the "NAME.tmp-PID-" prefix, so a run killed
+// in the middle leaves something the next run's stale sweep recognises.
+void remove_registered_folder(const char* path) {
+  static constexpr char kSuffix[] = ".removing";
+  char aside[kPathBytes + sizeof kSuffix];
+  const std::size_t length = std::strlen(path);
+  std::memcpy(aside, path, length);
+  std::memcpy(aside + length, kSuffix, sizeof kSuffix);
+  if (::rename(path, aside) == 0)
+    remove_entry_at(AT_FDCWD, aside, true, 0);
+  else
+    remove_entry_at(AT_FDCWD, path, true, 0);
+}
+
 void remove_registered_temporaries() {
-  for (Slot& slot : slots)
-    if (slot.state.load(std::memory_order_acquire) == 2) remove_entry_at(AT_FDCWD, slot.path, slot.directory, 0);
+  for (Slot& slot : slots) {
+    if (slot.state.load(std::memory_order_acquire) != 2) continue;
+    if (slot.directory)
+      remove_registered_folder(slot.path);
+    else
+      remove_entry_at(AT_FDCWD, slot.path, false, 0);
+  }
 }
 
 extern "C" void on_terminating_signal(int signal_number) {
@@ -134,6 +159,33 @@ void TemporaryRegistration::release() {
 }
 
 std::string temporary_tag() { return std::to_string(::getpid()) + "-"; }
+
+bool create_temporary(const std::string& prefix, bool directory, CreatedTemporary& out) {
+  static constexpr char kLetters[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789";
+  thread_local std::mt19937_64 random(std::random_device{}() ^ (static_cast<std::uint64_t>(::getpid()) << 32) ^
+                                      static_cast<std::uint64_t>(std::chrono::steady_clock::now().time_since_epoch().count()));
+  const std::string base = prefix + temporary_tag();
+  for (int attempt = 0; attempt < 100; ++attempt) {
+    std::string path = base;
+    for (int i = 0; i < 6; ++i) path += kLetters[random() % (sizeof kLetters - 1)];
+    TemporaryRegistration registration(path, directory);
+    const int fd = directory ? ::mkdir(path.c_str(), 0700)
+                             : ::open(path.c_str(), O_RDWR | O_CREAT | O_EXCL | O_CLOEXEC, 0600);
+    if (fd < 0) {
+      const int why = errno;
+      registration.release();
+      errno = why;
+      if (why == EEXIST) continue;
+      return false;
+    }
+    out.path = std::move(path);
+    out.fd = directory ? -1 : fd;
+    out.registration = std::move(registration);
+    return true;
+  }
+  errno = EEXIST;
+  return false;
+}
 
 std::vector<std::string> remove_stale_temporaries(const std::string& dir, const std::string& prefix) {
   std::vector<std::string> removed;

@@ -43,9 +43,8 @@ using dataset_internal::TakeData;
 
 // A directory removed (with everything in it) on destruction and on a terminating signal.
 struct TempDirectory {
+  CreatedTemporary created;
   fs::path path;
-  TemporaryRegistration registration;
-  explicit TempDirectory(const std::string& p) : path(p), registration(p, true) {}
   ~TempDirectory() {
     std::error_code ec;
     if (!path.empty()) fs::remove_all(path, ec);
@@ -173,9 +172,10 @@ Expected<DatasetReport> build_dataset(const std::vector<TakeFiles>& takes, const
   if (Status s = check_dataset_options(options); !s) return s.error();
   fs::create_directories(target.parent_path(), ec);
   remove_stale_builds(target);
-  std::string pattern = target.string() + ".tmp-" + temporary_tag() + "XXXXXX";
-  if (!mkdtemp(pattern.data())) return file_error(out_dir, std::string("cannot create a temporary directory beside it: ") + std::strerror(errno));
-  TempDirectory temp{pattern};
+  TempDirectory temp;
+  if (!create_temporary(target.string() + ".tmp-", true, temp.created))
+    return file_error(out_dir, std::string("cannot create a temporary directory beside it: ") + std::strerror(errno));
+  temp.path = temp.created.path;
   fs::create_directory(temp.path / "skeletons", ec);
 
   struct Task {

@@ -6,11 +6,15 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <atomic>
+#include <cerrno>
 #include <csignal>
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "bvhtok/base/files.hpp"
 #include "bvhtok/base/notice.hpp"
@@ -197,6 +201,88 @@ TEST_CASE("SIGINT and SIGTERM remove the registered temporaries and end the proc
     CHECK_FALSE(fs::exists(file));
     CHECK_FALSE(fs::exists(folder));
   }
+}
+
+TEST_CASE("a registered folder that other threads keep writing into is removed on a signal") {
+  // A dataset build's writer goes on creating files in its temporary folder while the signal handler
+  // removes it: the handler must win, whichever thread the signal reaches.
+  for (int round = 0; round < 5; ++round) {
+    CAPTURE(round);
+    ScratchFolder dir;
+    const std::string folder = dir / "ds.tmp-1";
+    fs::create_directories(folder);
+    const pid_t child = ::fork();
+    REQUIRE(child >= 0);
+    if (child == 0) {
+      remove_temporaries_on_signal();
+      TemporaryRegistration d(folder, true);
+      std::atomic<long> written{0};
+      std::vector<std::thread> writers;
+      for (int w = 0; w < 2; ++w)
+        writers.emplace_back([&, w] {
+          for (long i = 0;; ++i) {
+            const std::string name = folder + "/w" + std::to_string(w) + "-" + std::to_string(i);
+            const int fd = ::open(name.c_str(), O_WRONLY | O_CREAT | O_CLOEXEC, 0644);
+            if (fd >= 0) ::close(fd), ++written;
+            if (i % 64 == 0) ::mkdir((name + ".d").c_str(), 0755);
+          }
+        });
+      while (written.load() < 2000) std::this_thread::yield();
+      ::raise(SIGTERM);  // handled on this thread while the writers run on
+      ::_exit(0);        // not reached
+    }
+    int status = 0;
+    REQUIRE(::waitpid(child, &status, 0) == child);
+    CHECK(WIFSIGNALED(status));
+    CHECK(WTERMSIG(status) == SIGTERM);
+    std::vector<std::string> left;
+    for (const auto& e : fs::directory_iterator(dir.path)) left.push_back(e.path().filename().string());
+    CHECK_MESSAGE(left.empty(), "left: " << (left.empty() ? "" : left.front()));
+  }
+}
+
+TEST_CASE("create_temporary makes a registered file or folder under a fresh name, or says why not") {
+  ScratchFolder dir;
+  const std::string prefix = dir / "out.tmp-";
+  std::set<std::string> names;
+  for (int i = 0; i < 50; ++i) {
+    CreatedTemporary file;
+    REQUIRE(create_temporary(prefix, false, file));
+    CHECK(file.fd >= 0);
+    CHECK(file.path.rfind(prefix + temporary_tag(), 0) == 0);
+    CHECK(file.path.size() == prefix.size() + temporary_tag().size() + 6);
+    CHECK(::write(file.fd, "x", 1) == 1);
+    ::close(file.fd);
+    names.insert(file.path);
+  }
+  CHECK(names.size() == 50);
+  CreatedTemporary folder;
+  REQUIRE(create_temporary(prefix, true, folder));
+  CHECK(folder.fd == -1);
+  CHECK(fs::is_directory(folder.path));
+  CreatedTemporary missing;
+  errno = 0;
+  CHECK_FALSE(create_temporary(dir / "no-such-folder/out.tmp-", false, missing));
+  CHECK(errno == ENOENT);
+  CHECK(missing.path.empty());
+
+  // Registered: a signal removes both kinds.
+  const pid_t child = ::fork();
+  REQUIRE(child >= 0);
+  if (child == 0) {
+    remove_temporaries_on_signal();
+    CreatedTemporary f, d;
+    if (!create_temporary(prefix, false, f) || !create_temporary(prefix, true, d)) ::_exit(3);
+    std::ofstream(d.path + "/inside") << "y";
+    ::raise(SIGTERM);
+    ::_exit(0);
+  }
+  int status = 0;
+  REQUIRE(::waitpid(child, &status, 0) == child);
+  CHECK(WIFSIGNALED(status));
+  int left = 0;
+  for (const auto& e : fs::directory_iterator(dir.path)) left += e.path().string().find(std::to_string(child) + "-") != std::string::npos;
+  CHECK(left == 0);
 }
 
 TEST_CASE("a released registration is not removed on a signal") {

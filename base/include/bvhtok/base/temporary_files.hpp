@@ -39,6 +39,20 @@ class TemporaryRegistration {
 /// "PID-": the part of a temporary's name after ".tmp-" that identifies this process.
 std::string temporary_tag();
 
+/// A temporary made by create_temporary: its path, its descriptor (a file's, open for writing; -1 for
+/// a folder) and its registration.
+struct CreatedTemporary {
+  std::string path;
+  int fd = -1;
+  TemporaryRegistration registration;
+};
+
+/// Creates `prefix` + temporary_tag() + six random letters or digits: a folder (mode 0700) when
+/// `directory`, else a file opened for writing (mode 0600, close-on-exec). The name is registered
+/// before it is created, so a terminating signal at any moment finds the temporary registered (one
+/// arriving in between finds nothing there yet). False, with errno set, when it cannot be created.
+bool create_temporary(const std::string& prefix, bool directory, CreatedTemporary& out);
+
 /// Removes the entries of folder `dir` named `prefix` + "PID-" + anything whose process PID no longer
 /// runs (temporaries of a killed run), folders with everything in them; returns the paths removed.
 std::vector<std::string> remove_stale_temporaries(const std::string& dir, const std::string& prefix);
