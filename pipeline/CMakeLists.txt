@@ -7,6 +7,7 @@ bvhtok_module(pipeline
   src/prior_model.cpp
   src/generate.cpp
   src/codec_model.cpp
+  src/training_driver.cpp
   src/tokens.cpp
   src/stream_json.cpp
   src/codec_eval.cpp

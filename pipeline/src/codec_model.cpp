@@ -44,9 +44,14 @@ Expected<std::unique_ptr<Codec>> resume_codec(const std::string& path, const Cod
                                               const DatasetWindows& data) {
   Expected<ModelFile> checkpoint = read_model_file(path);
   if (!checkpoint) return checkpoint.error();
-  if (Status s = check_resumable(*checkpoint, checkpoint->codec_config, request, "a finished model"); !s) return s.error();
   if (!request.codec.empty() && checkpoint->codec != request.codec)
     return cannot_resume(path, "it is a checkpoint of codec '" + checkpoint->codec + "', not '" + request.codec + "'");
+  const auto resolve = [&](const std::string& yaml) {
+    return resolved_config(Registry::instance().create_codec(checkpoint->codec, yaml,
+                                                             {checkpoint->window_frames, checkpoint->feature_size, checkpoint->joints, {}}),
+                           request.precision, request);
+  };
+  if (Status s = check_resumable(*checkpoint, checkpoint->codec_config, request, "a finished model", resolve); !s) return s.error();
   if (checkpoint->feature_size != data.features || checkpoint->window_frames != data.frames ||
       checkpoint->joints != data.joints || checkpoint->dataset_options != data.options)
     return cannot_resume(path, "the dataset's windows, joints or cleaning options differ from those it was trained on");

@@ -237,8 +237,13 @@ Expected<std::unique_ptr<Prior>> resume_prior(const PriorTrainRequest& request, 
   Expected<PriorFile> checkpoint = read_prior_file(request.resume);
   if (!checkpoint) return checkpoint.error();
   auto refuse = [&](const std::string& why) { return cannot_resume(request.resume, why); };
-  if (Status s = check_resumable(*checkpoint, checkpoint->prior_config, request, "a finished prior"); !s) return s.error();
   if (checkpoint->prior != request.prior) return refuse("it is a checkpoint of prior '" + checkpoint->prior + "'");
+  const PriorEntry* entry = Registry::instance().find_prior(checkpoint->prior);
+  if (!entry) return unknown_prior(checkpoint->prior, request.resume);
+  const auto resolve = [&](const std::string& yaml) {
+    return resolved_config(entry->create(yaml, checkpoint->shape), request.precision, request);
+  };
+  if (Status s = check_resumable(*checkpoint, checkpoint->prior_config, request, "a finished prior", resolve); !s) return s.error();
   if (!(checkpoint->codec_file == expected.codec_file)) return refuse("it was trained with another codec model");
   if (checkpoint->vocabulary != expected.vocabulary || checkpoint->shape.audio_samples_per_window != expected.shape.audio_samples_per_window)
     return refuse("the dataset's vocabulary or audio differ from those it was trained on");

@@ -5,10 +5,13 @@
 #pragma once
 
 #include <functional>
+#include <memory>
+#include <optional>
 #include <sstream>
 #include <string>
 
 #include "bvhtok/base/error.hpp"
+#include "bvhtok/plugins/precision.hpp"
 #include "bvhtok/pipeline/train_request.hpp"
 
 namespace bvhtok {
@@ -33,16 +36,40 @@ Status store_state(const Plugin& plugin, File& file, bool with_training_state, l
 /// "PATH: cannot resume: why".
 inline Error cannot_resume(const std::string& path, const std::string& why) { return file_error(path, "cannot resume: " + why); }
 
+/// The first line where the resolved configs `given` and `stored` differ, as "`given line` where the
+/// checkpoint has `stored line`" (a line missing on one side reads "nothing").
+std::string first_config_difference(const std::string& given, const std::string& stored);
+
+/// A config resolved as a resumed run will use it: `fresh` is the plugin created from it for the
+/// checkpoint's shape, `precision` the --precision the run will compute in; its config_yaml() writes
+/// every value out, as a checkpoint's does. A config the plugin refuses is its error, as for a new run
+/// (the CLI names the config file and line).
+template <class Plugin>
+Expected<std::string> resolved_config(Expected<std::unique_ptr<Plugin>> fresh, const std::optional<Precision>& precision,
+                                      const TrainRequest& request) {
+  if (!fresh) return fresh.error();
+  if (precision)
+    if (Status s = (*fresh)->set_precision(*precision); !s) return cannot_resume(request.resume, s.error().message);
+  return (*fresh)->config_yaml();
+}
+
 /// Why `checkpoint` (read from request.resume, of a plugin whose config is `checkpoint_config`) cannot be
 /// resumed as `request` asks, whatever its kind: no training state (`finished` names what it is then),
-/// or a config other than the checkpoint's.
-template <class File>
+/// or a given config other than the checkpoint's. Both configs are compared resolved by `resolve`
+/// (YAML -> Expected<std::string>, resolved_config with --precision applied to both, as the run will
+/// apply it), so the YAML a run was started with is accepted again, written any way.
+template <class File, class Resolve>
 Status check_resumable(const File& checkpoint, const std::string& checkpoint_config, const TrainRequest& request,
-                       const std::string& finished) {
+                       const std::string& finished, const Resolve& resolve) {
   if (checkpoint.training_state.empty())
     return cannot_resume(request.resume, "it holds no training state (" + finished + ", not a checkpoint)");
-  if (!request.config_yaml.empty() && request.config_yaml != checkpoint_config)
-    return cannot_resume(request.resume, "the given config differs from the checkpoint's (give none to continue with the checkpoint's)");
+  if (request.config_yaml.empty()) return {};
+  const Expected<std::string> given = resolve(request.config_yaml), stored = resolve(checkpoint_config);
+  if (!given) return given.error();
+  if (!stored) return cannot_resume(request.resume, "its own config: " + stored.error().message);
+  if (*given != *stored)
+    return cannot_resume(request.resume, "the given config differs from the checkpoint's: " +
+                                             first_config_difference(*given, *stored) + " (give the run's own config or none)");
   return {};
 }
 

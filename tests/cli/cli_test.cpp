@@ -757,6 +757,23 @@ TEST_CASE("codec train --codec vqvae: checkpoints, --resume to the same model, t
   REQUIRE(read_file(dir.file("straight.model"), a).ok());
   REQUIRE(read_file(dir.file("resumed.model"), b).ok());
   CHECK(a == b);
+  // The run's own command with --resume (its --config again, written another way) continues it too;
+  // another config is refused, naming the first value that differs.
+  REQUIRE(write_file_atomically(dir.file("same.yaml"), "vq:\n  codebook_size: 16\nnetwork: {code_dim: 16, width: 32}\n"
+                                                       "training: {warmup_steps: 0, batch_size: 8}\n").ok());
+  const Run again = run("codec train --dataset " + dir.file("ds") + " --codec vqvae --config " + dir.file("same.yaml") +
+                        " --threads 1 --seed 4 --resume " + dir.file("half.model.ckpt") + " --steps 20 -o " + dir.file("again.model"));
+  REQUIRE_MESSAGE(again.code == 0, again.output);
+  std::string c;
+  REQUIRE(read_file(dir.file("again.model"), c).ok());
+  CHECK(a == c);
+  REQUIRE(write_file_atomically(dir.file("other.yaml"), "network: {width: 32, code_dim: 16}\nvq: {codebook_size: 32}\n").ok());
+  const Run changed = run("codec train --dataset " + dir.file("ds") + " --config " + dir.file("other.yaml") + " --resume " +
+                          dir.file("half.model.ckpt") + " --steps 20 -o " + dir.file("x.model"));
+  CHECK(changed.code == 1);
+  CHECK(contains(changed.output, "the given config differs from the checkpoint's: `vq.codebook_size: 32` where the checkpoint has "
+                                 "`vq.codebook_size: 16`"));
+  CHECK(!std::filesystem::exists(dir.file("x.model")));
   const Run finished = run("codec train --dataset " + dir.file("ds") + " --resume " + dir.file("straight.model") + " -o " +
                            dir.file("x.model"));
   CHECK(finished.code == 1);
@@ -991,6 +1008,11 @@ TEST_CASE("every built-in codec end to end: codec train, prior train over its to
   const Run extended = run(together + "--steps 15 --resume " + dir.file("together.model.ckpt") + " -o " + dir.file("longer.model"));
   REQUIRE_MESSAGE(extended.code == 0, extended.output);
   CHECK(contains(extended.output, "15 steps"));
+  // With the run's own config again (the checkpoint stores it with the parts written out).
+  const Run same_config = run(together + "--config " + dir.file("together.yaml") + " --steps 20 --resume " +
+                              dir.file("longer.model.ckpt") + " -o " + dir.file("longest.model"));
+  REQUIRE_MESSAGE(same_config.code == 0, same_config.output);
+  CHECK(contains(same_config.output, "20 steps"));
   // A prior over one codec's streams refuses a codec with other streams.
   const Run other = run("generate --codec " + dir.file("rvq.model") + " --prior " + dir.file("fsq.prior") + " --audio " + wav +
                         " -o " + dir.file("x.bvh"));
@@ -1040,6 +1062,18 @@ TEST_CASE("prior train and generate: checkpoints and resume, takes as long as th
   REQUIRE(read_file(dir.file("straight.prior"), a).ok());
   REQUIRE(read_file(dir.file("resumed.prior"), b).ok());
   CHECK(a == b);
+  // The run's own command with --resume (its --config given again) continues it to the same prior;
+  // another config is refused.
+  const Run again = run(train + "--resume " + dir.file("half.prior.ckpt") + " --steps 10 -o " + dir.file("again.prior"));
+  REQUIRE_MESSAGE(again.code == 0, again.output);
+  std::string c;
+  REQUIRE(read_file(dir.file("again.prior"), c).ok());
+  CHECK(a == c);
+  const Run changed = run("prior train --dataset " + dir.file("ds") + " --codec " + dir.file("a.model") + " --config " +
+                          dir.file("early.yaml") + " --resume " + dir.file("half.prior.ckpt") + " --steps 10 -o " + dir.file("x.prior"));
+  CHECK(changed.code == 1);
+  CHECK(contains(changed.output, "early.yaml:2"));
+  CHECK(!fs::exists(dir.file("x.prior")));
   // Word vectors from a .vec file: their dimension replaces the embedding's; words not in it are learned.
   REQUIRE(write_file_atomically(dir.file("words.vec"), "3 4\nwhen 0.1 0.2 0.3 0.4\nExplain 1 2 3 4\nunused 0 0 0 1\n").ok());
   const Run vectors = run(train + "--steps 2 --word-vectors " + dir.file("words.vec") + " -o " + dir.file("vec.prior"));
