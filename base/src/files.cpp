@@ -148,9 +148,10 @@ Expected<OutputFile> OutputFile::create(const std::string& path) {
     prefix = std::string(tmpdir && *tmpdir ? tmpdir : "/tmp") + "/bvhtok.tmp-";
   } else {
     const auto [dir, name] = split_path(out.target_);
-    for (const std::string& stale : remove_stale_temporaries(dir, "." + name + ".tmp-"))
+    const std::string beside = "." + name + ".tmp-";
+    for (const std::string& stale : remove_stale_temporaries(dir, beside))
       notice("removed " + stale + ", a temporary left by an interrupted earlier run");
-    prefix = join(dir, "." + name + ".tmp-");
+    prefix = join(dir, beside);
   }
   CreatedTemporary temp;
   if (!create_temporary(prefix, false, temp)) return io_error(path, "cannot create a temporary file beside it");

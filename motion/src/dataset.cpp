@@ -41,13 +41,14 @@ using dataset_internal::missing_speech;
 using dataset_internal::process_take;
 using dataset_internal::TakeData;
 
-// A directory removed (with everything in it) on destruction and on a terminating signal.
+// A directory removed (with everything in it) on destruction, unless moved into place, and on a
+// terminating signal.
 struct TempDirectory {
-  CreatedTemporary created;
-  fs::path path;
+  CreatedTemporary created;  // its path is empty until created and once moved into place
+  fs::path path() const { return created.path; }
   ~TempDirectory() {
     std::error_code ec;
-    if (!path.empty()) fs::remove_all(path, ec);
+    if (!created.path.empty()) fs::remove_all(created.path, ec);
   }
 };
 
@@ -175,8 +176,7 @@ Expected<DatasetReport> build_dataset(const std::vector<TakeFiles>& takes, const
   TempDirectory temp;
   if (!create_temporary(target.string() + ".tmp-", true, temp.created))
     return file_error(out_dir, std::string("cannot create a temporary directory beside it: ") + std::strerror(errno));
-  temp.path = temp.created.path;
-  fs::create_directory(temp.path / "skeletons", ec);
+  fs::create_directory(temp.path() / "skeletons", ec);
 
   struct Task {
     const TakeFiles* take;
@@ -198,7 +198,7 @@ Expected<DatasetReport> build_dataset(const std::vector<TakeFiles>& takes, const
   }
   DatasetReport report;
   std::vector<std::pair<std::string, std::string>> skipped;
-  DatasetWriter writer(temp.path, options);
+  DatasetWriter writer(temp.path(), options);
   const unsigned threads = std::max(1u, options.threads > 0 ? options.threads : std::thread::hardware_concurrency());
   TakePipeline pipeline(tasks.size(), threads, [&](std::size_t i) {
     return process_take(*tasks[i].take, tasks[i].mirrored, options, retarget_target ? &*retarget_target : nullptr);
@@ -232,8 +232,8 @@ Expected<DatasetReport> build_dataset(const std::vector<TakeFiles>& takes, const
                                     std::to_string(skipped.size()) + " takes skipped): nothing to write");
   }
   if (Status s = writer.finish(report, skipped); !s) return s.error();
-  if (Status s = move_into_place(temp.path, target, options.overwrite, options.overwrite_remedy); !s) return s.error();
-  temp.path.clear();
+  if (Status s = move_into_place(temp.path(), target, options.overwrite, options.overwrite_remedy); !s) return s.error();
+  temp.created.path.clear();
   return report;
 }
 

@@ -57,7 +57,8 @@ Expected<std::string> resolved_config(Expected<std::unique_ptr<Plugin>> fresh, c
 /// resumed as `request` asks, whatever its kind: no training state (`finished` names what it is then),
 /// or a given config other than the checkpoint's. Both configs are compared resolved by `resolve`
 /// (YAML -> Expected<std::string>, resolved_config with --precision applied to both, as the run will
-/// apply it), so the YAML a run was started with is accepted again, written any way.
+/// apply it), so the YAML a run was started with is accepted again, written any way. The stored config
+/// is resolved too, not taken as written: a checkpoint of an older bvhtok lacks keys added since.
 template <class File, class Resolve>
 Status check_resumable(const File& checkpoint, const std::string& checkpoint_config, const TrainRequest& request,
                        const std::string& finished, const Resolve& resolve) {
