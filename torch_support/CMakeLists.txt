@@ -17,9 +17,12 @@ add_library(bvhtok_torch_support STATIC
   src/winograd_transforms.cpp
   src/fused_adamw.cpp
   src/adamw_update.cpp
+  src/sharded_step.cpp
 )
-# The update's square root vectorises only without errno (which the precompiled header must not see).
-set_source_files_properties(src/adamw_update.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno" SKIP_PRECOMPILE_HEADERS ON)
+# The update's square root vectorises only without errno (which the precompiled header must not see);
+# its short copies stay vector loops (GCC makes them `rep movs`, which runs slower here).
+set_source_files_properties(src/adamw_update.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-fno-tree-loop-distribute-patterns"
+                            SKIP_PRECOMPILE_HEADERS ON)
 set_source_files_properties(src/winograd_transforms.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
 target_include_directories(bvhtok_torch_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(bvhtok_torch_support PUBLIC torch bvhtok::plugins bvhtok::base PRIVATE ${DNNL_LIBRARY})

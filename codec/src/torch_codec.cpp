@@ -1,6 +1,7 @@
 #include "torch_codec.hpp"
 
 #include "bvhtok/torch_support/mixed_precision.hpp"
+#include "bvhtok/torch_support/sharded_step.hpp"
 #include "bvhtok/torch_support/torch_support.hpp"
 #include "bvhtok/torch_support/training_loop.hpp"
 
@@ -82,8 +83,7 @@ TorchCodec::StepResult TorchCodec::train_step(const BatchPart& batch, double var
   torch_support::drop_gradients(*net_);
   loss.backward();
   torch_support::zero_missing_gradients(*net_);
-  torch_support::sum_gradients(ranks, *net_);
-  run_.optimizer->step();
+  torch_support::sum_gradients_and_step(ranks, *net_, *run_.optimizer);
   ++run_.step;
   const torch::Tensor per_stream = out.indices.reshape({out.indices.size(0), out.layers_used, out.indices.size(-1)});  // (n, used, L)
   std::vector<torch::Tensor> stream_counts;

@@ -30,4 +30,11 @@ struct AdamWSpan {
 /// m <- b1 m + (1 - b1) g;  v <- b2 v + (1 - b2) g^2;  p <- p decay - step m / (sqrt(v) / sqrt_correction2 + eps).
 void adamw_update(const AdamWSpan& span);
 
+/// The same span of every rank's copy of a model (`ranks` of them, rank order): the update of
+/// adamw_update with g the ranks' gradients added in rank order (g_0 + g_1 + ...), on rank 0's
+/// parameter and moments with rank 0's terms; the new parameter is then written to every rank's
+/// copy. The result is the one each rank would get from adamw_update after its gradient had been
+/// replaced by that sum, to the bit.
+void adamw_update_summed(const AdamWSpan* const* ranks, int count);
+
 }  // namespace bvhtok::torch_support

@@ -98,6 +98,13 @@ void Collective::sum(const std::vector<torch::Tensor>& tensors) {
   }
 }
 
+void Collective::meet_threads(const void* mine, const std::function<void(const std::vector<const void*>& all)>& work) {
+  if (!threads_) throw std::logic_error("Collective::meet_threads: the ranks are not threads of one process");
+  const auto start = std::chrono::steady_clock::now();
+  threads_->meet(rank(), mine, work);
+  seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
 void Collective::broadcast(torch::Tensor& tensor, int root) {
   if (!distributed()) return;
   if (threads_) return exchange_between_threads({tensor}, root);

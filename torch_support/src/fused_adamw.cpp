@@ -1,6 +1,6 @@
 #include "bvhtok/torch_support/fused_adamw.hpp"
 
-#include "adamw_update.hpp"
+#include "adamw_pass.hpp"
 
 #include <ATen/Parallel.h>
 
@@ -11,8 +11,6 @@
 namespace bvhtok::torch_support {
 
 namespace {
-
-constexpr std::int64_t kSpan = 1 << 14;  // elements per work item: 64 KiB of each array
 
 // Whether t has p's sizes and its elements in the same memory order (strides equal where a size is not 1).
 bool same_layout(const torch::Tensor& p, const torch::Tensor& t) {
@@ -44,15 +42,12 @@ bool FusedAdamW::fusable(const LossClosure& closure) const {
   return true;
 }
 
-torch::Tensor FusedAdamW::step(LossClosure closure) {
-  if (!fusable(closure)) return torch::optim::AdamW::step(closure);
+bool FusedAdamW::prepare_pass(AdamWPass& pass) {
+  if (!fusable(nullptr)) return false;
   torch::NoGradGuard no_grad;
-  std::vector<AdamWTerms> terms;
-  std::vector<AdamWSpan> spans;
-  std::vector<torch::Tensor> gradients;  // copies of gradients in other layouts than their parameter's, alive until the pass
   std::size_t parameters = 0;
   for (const auto& group : param_groups_) parameters += group.params().size();
-  terms.reserve(parameters);  // spans point into it
+  pass.terms.reserve(parameters);  // spans point into it
   for (auto& group : param_groups_) {
     const auto& options = static_cast<const torch::optim::AdamWOptions&>(group.options());
     const double beta1 = std::get<0>(options.betas()), beta2 = std::get<1>(options.betas());
@@ -73,22 +68,28 @@ torch::Tensor FusedAdamW::step(LossClosure closure) {
       state.step(state.step() + 1);
       const double correction1 = 1 - std::pow(beta1, static_cast<double>(state.step()));
       const double correction2 = 1 - std::pow(beta2, static_cast<double>(state.step()));
-      terms.push_back({static_cast<float>(1 - options.lr() * options.weight_decay()), static_cast<float>(beta1),
-                       static_cast<float>(1 - beta1), static_cast<float>(beta2), static_cast<float>(1 - beta2),
-                       static_cast<float>(std::sqrt(correction2)), static_cast<float>(options.eps()),
-                       static_cast<float>(-options.lr() / correction1)});
-      p.unsafeGetTensorImpl()->bump_version();  // written below through its pointer: what caches its values sees the change
+      pass.terms.push_back({static_cast<float>(1 - options.lr() * options.weight_decay()), static_cast<float>(beta1),
+                            static_cast<float>(1 - beta1), static_cast<float>(beta2), static_cast<float>(1 - beta2),
+                            static_cast<float>(std::sqrt(correction2)), static_cast<float>(options.eps()),
+                            static_cast<float>(-options.lr() / correction1)});
+      p.unsafeGetTensorImpl()->bump_version();  // written through its pointer: what caches its values sees the change
       float* param = p.data_ptr<float>();
-      const torch::Tensor& g = same_layout(p, p.grad()) ? p.grad() : gradients.emplace_back(in_layout_of(p, p.grad()));
+      const torch::Tensor& g = same_layout(p, p.grad()) ? p.grad() : pass.gradients.emplace_back(in_layout_of(p, p.grad()));
       const float* grad = g.data_ptr<float>();
       float* m = state.exp_avg().data_ptr<float>();
       float* v = state.exp_avg_sq().data_ptr<float>();
-      for (std::int64_t at = 0; at < p.numel(); at += kSpan)
-        spans.push_back({param + at, grad + at, m + at, v + at, std::min(kSpan, p.numel() - at), &terms.back()});
+      for (std::int64_t at = 0; at < p.numel(); at += kAdamWSpan)
+        pass.spans.push_back({param + at, grad + at, m + at, v + at, std::min(kAdamWSpan, p.numel() - at), &pass.terms.back()});
     }
   }
-  at::parallel_for(0, static_cast<std::int64_t>(spans.size()), 1, [&](std::int64_t begin, std::int64_t end) {
-    for (std::int64_t i = begin; i < end; ++i) adamw_update(spans[static_cast<std::size_t>(i)]);
+  return true;
+}
+
+torch::Tensor FusedAdamW::step(LossClosure closure) {
+  AdamWPass pass;
+  if (closure || !prepare_pass(pass)) return torch::optim::AdamW::step(closure);
+  at::parallel_for(0, static_cast<std::int64_t>(pass.spans.size()), 1, [&](std::int64_t begin, std::int64_t end) {
+    for (std::int64_t i = begin; i < end; ++i) adamw_update(pass.spans[static_cast<std::size_t>(i)]);
   });
   return {};
 }

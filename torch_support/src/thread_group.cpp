@@ -12,16 +12,20 @@ namespace {
 constexpr auto kSpin = std::chrono::microseconds(50);  // a rank polls this long before it sleeps
 
 // Adds the ranks' elements [begin, end) of tensor `index` in rank order and writes the sum to all.
+// Rank r's tensor `index` of a sum or broadcast.
+const torch::Tensor& tensor_of(const std::vector<const void*>& slots, std::size_t r, std::size_t index) {
+  return (*static_cast<const std::vector<torch::Tensor>*>(slots[r]))[index];
+}
+
 template <class T>
-void sum_slice(const std::vector<const std::vector<torch::Tensor>*>& slots, std::size_t index, std::int64_t begin,
-               std::int64_t end) {
-  T* __restrict total = static_cast<T*>((*slots[0])[index].data_ptr()) + begin;  // rank 0's, then everyone's
+void sum_slice(const std::vector<const void*>& slots, std::size_t index, std::int64_t begin, std::int64_t end) {
+  T* __restrict total = static_cast<T*>(tensor_of(slots, 0, index).data_ptr()) + begin;  // rank 0's, then everyone's
   const std::int64_t n = end - begin;
   for (std::size_t r = 1; r < slots.size(); ++r) {
-    const T* __restrict add = static_cast<const T*>((*slots[r])[index].data_ptr()) + begin;
+    const T* __restrict add = static_cast<const T*>(tensor_of(slots, r, index).data_ptr()) + begin;
     for (std::int64_t i = 0; i < n; ++i) total[i] += add[i];
   }
-  for (std::size_t r = 1; r < slots.size(); ++r) std::copy_n(total, n, static_cast<T*>((*slots[r])[index].data_ptr()) + begin);
+  for (std::size_t r = 1; r < slots.size(); ++r) std::copy_n(total, n, static_cast<T*>(tensor_of(slots, r, index).data_ptr()) + begin);
 }
 
 }  // namespace
@@ -82,10 +86,16 @@ void ThreadGroup::broadcast(int rank, const std::vector<torch::Tensor>& tensors,
   arrive_and_wait();
   if (rank != root) {
     torch::NoGradGuard no_grad;
-    const std::vector<torch::Tensor>& source = *slots_[static_cast<std::size_t>(root)];
-    for (std::size_t i = 0; i < tensors.size(); ++i) tensors[i].copy_(source[i]);
+    for (std::size_t i = 0; i < tensors.size(); ++i) tensors[i].copy_(tensor_of(slots_, static_cast<std::size_t>(root), i));
   }
   arrive_and_wait();  // the root's tensors stay unchanged until every rank has copied them
+}
+
+void ThreadGroup::meet(int rank, const void* mine, const std::function<void(const std::vector<const void*>& all)>& work) {
+  slots_[static_cast<std::size_t>(rank)] = mine;
+  arrive_and_wait();
+  work(slots_);
+  arrive_and_wait();  // every rank's work is done before any rank goes on (or reuses its slot)
 }
 
 }  // namespace bvhtok::torch_support

@@ -7,6 +7,7 @@
 
 #include <atomic>
 #include <condition_variable>
+#include <functional>
 #include <mutex>
 #include <stdexcept>
 #include <vector>
@@ -30,6 +31,10 @@ class ThreadGroup {
   void sum(int rank, const std::vector<torch::Tensor>& tensors);
   /// Every rank's `tensors` take rank `root`'s values (same sizes on every rank).
   void broadcast(int rank, const std::vector<torch::Tensor>& tensors, int root);
+  /// Every rank calls it with its own `mine`; once all have, each runs `work` with every rank's
+  /// (in rank order), and returns when every rank's work is done, so that what one rank's work
+  /// writes is seen by all after it.
+  void meet(int rank, const void* mine, const std::function<void(const std::vector<const void*>& all)>& work);
   /// Marks the group failed: every rank waiting in a collective, or entering one later, throws
   /// RankGroupFailed.
   void fail();
@@ -44,7 +49,7 @@ class ThreadGroup {
   int arrived_ = 0;
   std::atomic<long> generation_{0};
   std::atomic<bool> failed_{false};
-  std::vector<const std::vector<torch::Tensor>*> slots_;  // each rank's tensors of the collective in progress
+  std::vector<const void*> slots_;  // what each rank brought to the collective in progress (sum, broadcast: its tensors)
 };
 
 }  // namespace bvhtok::torch_support

@@ -54,7 +54,12 @@ class Collective {
   void broadcast(const std::vector<torch::Tensor>& tensors);
   /// Whether every rank holds exactly rank 0's values of `tensors` (the same answer on every rank).
   bool same_everywhere(const std::vector<torch::Tensor>& tensors);
-  /// Seconds spent in sum() and broadcast() so far (communication time, for benchmarks).
+  /// Thread ranks only (shares_data()): every rank brings `mine`; once all have, each runs `work` with
+  /// every rank's, in rank order, and returns when every rank's work is done, so that what one rank's
+  /// work writes is seen by all after it. Counted as communication time. Throws std::logic_error
+  /// where the ranks are not threads.
+  void meet_threads(const void* mine, const std::function<void(const std::vector<const void*>& all)>& work);
+  /// Seconds spent in sum(), broadcast() and meet_threads() so far (communication time, for benchmarks).
   double seconds_communicating() const { return seconds_; }
 
  private:

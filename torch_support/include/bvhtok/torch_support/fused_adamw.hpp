@@ -25,12 +25,21 @@ namespace bvhtok::torch_support {
 /// as libtorch's optimizers and FusedAdamW file it.
 inline std::string optimizer_state_key(const torch::Tensor& p) { return c10::guts::to_string(p.unsafeGetTensorImpl()); }
 
+struct AdamWPass;  // one prepared step (src/adamw_pass.hpp)
+
 class FusedAdamW : public torch::optim::AdamW {
  public:
   using torch::optim::AdamW::AdamW;
 
   /// One optimisation step over every parameter that has a gradient; returns an undefined tensor.
   torch::Tensor step(LossClosure closure = nullptr) override;
+
+  /// The first half of step(): advances the step count of every parameter with a gradient (creating
+  /// its moments at the first) and fills `pass` with the spans that update it; false (nothing
+  /// changed) where the fused pass cannot take these parameters. Running every span of the pass with
+  /// adamw_update is the rest of the step (torch_support's sum_gradients_and_step runs them across
+  /// thread ranks).
+  bool prepare_pass(AdamWPass& pass);
 
  private:
   /// Whether every parameter with a gradient can take the fused pass.
