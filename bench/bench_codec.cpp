@@ -5,7 +5,7 @@
 // Where the processor has bfloat16 instructions, also the same figures with `precision: bf16` (mixed
 // precision) against float32's of the same run.
 // float32 and bfloat16 run in turns in this process, so that the machine's drift falls on both alike.
-// Usage: bench_codec [--threads N] [--python /usr/bin/python3] [--steps 10] [--windows 1024] [--repeats 7]
+// Usage: bench_codec [--threads N] [--python /usr/bin/python3] [--steps 10] [--warmup 30] [--windows 1024] [--repeats 7]
 #include <torch/torch.h>
 
 #include <unistd.h>
@@ -30,12 +30,16 @@ struct Options {
   int threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   std::string python = "/usr/bin/python3";
   std::string reference = BVHTOK_CODEC_REFERENCE;
-  long steps = 10;
+  long steps = 10;   // timed training steps per turn (kTrainTurns turns), and the reference's timed steps
+  // Untimed training steps first, here and in the reference: until then the heaps still grow, and a
+  // float32 step touches ~90 fresh pages (about 1 ms at ~12 us each) that a long run no longer does.
+  long warmup = 30;
   int windows = 1024;
   int repeats = 7;  // timed runs of encode and decode (the fastest counts), here and in the reference
 };
 
 constexpr int kFrames = 64, kFeatures = 108, kCodebook = 128, kBatch = 32;  // GENEA upper body, the paper's |V|
+constexpr int kTrainTurns = 4;  // turns of timed training steps, precisions alternating
 
 // GFLOP of one window through the encoder and through the decoder (2 x the multiply-adds of every
 // convolution; the quantizer's few are left out).
@@ -158,16 +162,16 @@ void keep_faster(Timing& best, Run&& run) {
 
 // The codec in each of `precisions`, measured in turns so that a drift of the machine's speed (up
 // to 15 % between minutes on these VMs) falls on every precision alike:
-// - training: 2 untimed warm-up steps each, then 2 turns of 2 untimed and o.steps timed steps each
-//   (each turn one training call); the rate is over both turns' timed steps (as the reference's one
-//   run of o.steps after 2 warm-up steps, no choosing);
+// - training: o.warmup untimed steps each, then kTrainTurns turns of 2 untimed and o.steps timed
+//   steps each (each turn one training call); the rate is over all turns' timed steps (as the
+//   reference's one run of o.steps after o.warmup untimed steps, no choosing);
 // - encode and decode: a warm-up each, then o.repeats turns; the fastest run counts (the reference
 //   does the same): the least disturbed by the rest of a shared machine.
 std::vector<Rates> measure_cpp(int width, const Options& o, const std::vector<std::string>& precisions) {
   std::vector<Subject> subjects;
   for (const std::string& precision : precisions) subjects.push_back(make_subject(width, o, precision));
-  for (Subject& s : subjects) train_more(s, o, 2);
-  for (int turn = 0; turn < 2; ++turn)
+  for (Subject& s : subjects) train_more(s, o, o.warmup);
+  for (int turn = 0; turn < kTrainTurns; ++turn)
     for (Subject& s : subjects) {
       const Timing t = train_more(s, o, o.steps, 2);
       s.rates.train_timing.seconds = (turn == 0 ? 0 : s.rates.train_timing.seconds) + t.seconds;
@@ -187,7 +191,7 @@ std::vector<Rates> measure_cpp(int width, const Options& o, const std::vector<st
   std::vector<Rates> out;
   for (Subject& s : subjects) {
     Rates r = s.rates;
-    r.train = static_cast<double>(2 * o.steps) / r.train_timing.seconds;
+    r.train = static_cast<double>(kTrainTurns * o.steps) / r.train_timing.seconds;
     r.encode = o.windows / r.encode_timing.seconds;
     r.decode = o.windows / r.decode_timing.seconds;
     out.push_back(r);
@@ -207,7 +211,7 @@ Rates measure_python(int width, const Options& o, const std::string& environment
   const std::string command = environment + " OMP_WAIT_POLICY=PASSIVE " + o.python + " " + o.reference + " --width " +
                               std::to_string(width) + " --features " + std::to_string(kFeatures) + " --codebook " +
                               std::to_string(kCodebook) + " --batch " + std::to_string(kBatch) + " --threads " +
-                              std::to_string(o.threads) + " --steps " + std::to_string(o.steps) + " --windows " +
+                              std::to_string(o.threads) + " --steps " + std::to_string(o.steps) + " --warmup " + std::to_string(o.warmup) + " --windows " +
                               std::to_string(o.windows) + " --repeats " + std::to_string(o.repeats);
   FILE* pipe = popen(command.c_str(), "r");
   if (!pipe) die("cannot run " + command);
@@ -241,9 +245,10 @@ int run(int argc, char** argv) {
     if (flag == "--threads") o.threads = static_cast<int>(count_flag(flag, value, 1, 1024));
     else if (flag == "--python") o.python = value;
     else if (flag == "--steps") o.steps = count_flag(flag, value, 1, 1000000);
+    else if (flag == "--warmup") o.warmup = count_flag(flag, value, 1, 1000000);
     else if (flag == "--windows") o.windows = static_cast<int>(count_flag(flag, value, 1, 1 << 20));
     else if (flag == "--repeats") o.repeats = static_cast<int>(count_flag(flag, value, 1, 1000));
-    else die("unknown flag " + flag + " (--threads N, --python PATH, --steps N, --windows N, --repeats N)");
+    else die("unknown flag " + flag + " (--threads N, --python PATH, --steps N, --warmup N, --windows N, --repeats N)");
   }
   torch::set_num_threads(o.threads);
   Report report;

@@ -113,7 +113,8 @@ def main():
     a.add_argument("--frames", type=int, default=64)
     a.add_argument("--batch", type=int, default=32)
     a.add_argument("--windows", type=int, default=1024, help="windows for the encode/decode timing")
-    a.add_argument("--steps", type=int, default=10, help="timed training steps (after 2 untimed)")
+    a.add_argument("--steps", type=int, default=10, help="timed training steps (after --warmup untimed)")
+    a.add_argument("--warmup", type=int, default=2, help="untimed training steps first")
     a.add_argument("--threads", type=int, default=1)
     a.add_argument("--repeats", type=int, default=7, help="timed encode/decode runs (the fastest counts)")
     a.add_argument("--seconds", type=float, default=10.0, help="at most this long per timing")
@@ -136,7 +137,7 @@ def main():
         optimizer.step()
 
     model.train()
-    for _ in range(2):
+    for _ in range(o.warmup):
         step()
     start, done = time.perf_counter(), 0
     while done < o.steps and (done < 3 or time.perf_counter() - start < o.seconds):
