@@ -53,6 +53,58 @@ inline void store_row(const float* from, std::int64_t count, void* to, std::int6
   round_to_bfloat16(from, count, static_cast<std::uint16_t*>(to) + offset);
 }
 
+// The per-channel arithmetic of one tile, over `n` channels, with every row its own restrict-qualified
+// pointer (inlined into each clone): with the rows as an array of pointers the compiler cannot tell the
+// stores from the loads, and these loops stayed scalar.
+#define BVHTOK_TILE_KERNEL __attribute__((always_inline)) inline
+
+// v = B^T d: the 6 products' inputs of a tile from its 6 input rows.
+BVHTOK_TILE_KERNEL void input_tile(const float* __restrict d0, const float* __restrict d1, const float* __restrict d2,
+                                   const float* __restrict d3, const float* __restrict d4, const float* __restrict d5,
+                                   float* __restrict v0, float* __restrict v1, float* __restrict v2, float* __restrict v3,
+                                   float* __restrict v4, float* __restrict v5, std::int64_t n) {
+  for (std::int64_t c = 0; c < n; ++c) {
+    v0[c] = 4 * d0[c] - 5 * d2[c] + d4[c];
+    v1[c] = -4 * (d1[c] + d2[c]) + d3[c] + d4[c];
+    v2[c] = 4 * (d1[c] - d2[c]) - d3[c] + d4[c];
+    v3[c] = 2 * (d3[c] - d1[c]) - d2[c] + d4[c];
+    v4[c] = 2 * (d1[c] - d3[c]) - d2[c] + d4[c];
+    v5[c] = 4 * d1[c] - 5 * d3[c] + d5[c];
+  }
+}
+
+// v = A g: the 6 products' gradients of a tile from its 4 output gradients.
+BVHTOK_TILE_KERNEL void output_gradient_tile(const float* __restrict g0, const float* __restrict g1, const float* __restrict g2,
+                                             const float* __restrict g3, float* __restrict v0, float* __restrict v1,
+                                             float* __restrict v2, float* __restrict v3, float* __restrict v4,
+                                             float* __restrict v5, std::int64_t n) {
+  for (std::int64_t c = 0; c < n; ++c) {
+    const float even = g0[c] + g2[c], odd = g1[c] + g3[c], even4 = g0[c] + 4 * g2[c], odd2 = 2 * g1[c] + 8 * g3[c];
+    v0[c] = g0[c];
+    v1[c] = even + odd;
+    v2[c] = even - odd;
+    v3[c] = even4 + odd2;
+    v4[c] = even4 - odd2;
+    v5[c] = g3[c];
+  }
+}
+
+// d += B u: a tile's 6 input frames' shares of the gradient from its 6 products' gradients.
+BVHTOK_TILE_KERNEL void input_gradient_tile(const float* __restrict u0, const float* __restrict u1, const float* __restrict u2,
+                                            const float* __restrict u3, const float* __restrict u4, const float* __restrict u5,
+                                            float* __restrict d0, float* __restrict d1, float* __restrict d2,
+                                            float* __restrict d3, float* __restrict d4, float* __restrict d5, std::int64_t n) {
+  for (std::int64_t c = 0; c < n; ++c) {
+    const float s12 = u1[c] + u2[c], s34 = u3[c] + u4[c];
+    d0[c] += 4 * u0[c];
+    d1[c] += 4 * (u2[c] - u1[c]) + 2 * (u4[c] - u3[c]) + 4 * u5[c];
+    d2[c] += -5 * u0[c] - 4 * s12 - s34;
+    d3[c] += (u1[c] - u2[c]) + 2 * (u3[c] - u4[c]) - 5 * u5[c];
+    d4[c] += u0[c] + s12 + s34;
+    d5[c] += u5[c];
+  }
+}
+
 }  // namespace
 
 Tiling tiling(std::int64_t windows, std::int64_t length, std::int64_t dilation) {
@@ -101,16 +153,9 @@ void transform_input(const void* x, bool bfloat16_input, std::int64_t channels, 
     for (int r = 0; r < kInputs; ++r)
       d[r] = load_row(x, bfloat16_input, channels, t, at.window, frame_of(t, at.phase, kTile * at.tile - 1 + r), zeros.data(),
                       scratch.data() + r * channels);
-    float *v0 = rows.data(), *v1 = v0 + channels, *v2 = v1 + channels, *v3 = v2 + channels, *v4 = v3 + channels, *v5 = v4 + channels;
-    for (std::int64_t c = 0; c < channels; ++c) {
-      const float d0 = d[0][c], d1 = d[1][c], d2 = d[2][c], d3 = d[3][c], d4 = d[4][c], d5 = d[5][c];
-      v0[c] = 4 * d0 - 5 * d2 + d4;
-      v1[c] = -4 * (d1 + d2) + d3 + d4;
-      v2[c] = 4 * (d1 - d2) - d3 + d4;
-      v3[c] = 2 * (d3 - d1) - d2 + d4;
-      v4[c] = 2 * (d1 - d3) - d2 + d4;
-      v5[c] = 4 * d1 - 5 * d3 + d5;
-    }
+    float* v = rows.data();
+    input_tile(d[0], d[1], d[2], d[3], d[4], d[5], v, v + channels, v + 2 * channels, v + 3 * channels, v + 4 * channels,
+               v + 5 * channels, channels);
     for (int r = 0; r < kInputs; ++r)
       store_row(rows.data() + r * channels, channels, u, r * row_stride + column * channels, bfloat16_output);
   }
@@ -153,17 +198,9 @@ void transform_output_gradient(const void* dy, bool bfloat16_input, std::int64_t
     for (int k = 0; k < kTile; ++k)
       g[k] = load_row(dy, bfloat16_input, channels, t, at.window, frame_of(t, at.phase, kTile * at.tile + k), zeros.data(),
                       scratch.data() + k * channels);
-    float *v0 = rows.data(), *v1 = v0 + channels, *v2 = v1 + channels, *v3 = v2 + channels, *v4 = v3 + channels, *v5 = v4 + channels;
-    for (std::int64_t c = 0; c < channels; ++c) {  // A (6 x 4) times the tile's 4 output gradients
-      const float g0 = g[0][c], g1 = g[1][c], g2 = g[2][c], g3 = g[3][c];
-      const float even = g0 + g2, odd = g1 + g3, even4 = g0 + 4 * g2, odd2 = 2 * g1 + 8 * g3;
-      v0[c] = g0;
-      v1[c] = even + odd;
-      v2[c] = even - odd;
-      v3[c] = even4 + odd2;
-      v4[c] = even4 - odd2;
-      v5[c] = g3;
-    }
+    float* v = rows.data();  // A (6 x 4) times the tile's 4 output gradients
+    output_gradient_tile(g[0], g[1], g[2], g[3], v, v + channels, v + 2 * channels, v + 3 * channels, v + 4 * channels,
+                         v + 5 * channels, channels);
     for (int r = 0; r < kInputs; ++r)
       store_row(rows.data() + r * channels, channels, dm, r * row_stride + column * channels, bfloat16_output);
   }
@@ -176,6 +213,8 @@ void transform_input_gradient(const float* du, std::int64_t channels, const Tili
   const std::int64_t phase_frames = ceil_div(t.length, t.dilation);  // the most frames a phase has
   // float32 sums of one phase's frames: dx itself in float32, else a scratch rounded into dx at the end.
   std::vector<float> scratch(bfloat16_output ? static_cast<std::size_t>(phase_frames * channels) : 0);
+  // Where the shares of frames outside the window go (one row per tile row, so that no two rows alias).
+  std::vector<float> discard(static_cast<std::size_t>(kInputs * channels));
   for (std::int64_t pair = begin; pair < end; ++pair) {
     const std::int64_t window = pair / t.dilation, phase = pair % t.dilation;
     const auto sums_of = [&](std::int64_t l) {  // frame l of the phase
@@ -188,21 +227,11 @@ void transform_input_gradient(const float* du, std::int64_t channels, const Tili
       float* d[kInputs];
       for (int r = 0; r < kInputs; ++r) {
         const std::int64_t l = kTile * j - 1 + r;
-        d[r] = frame_of(t, phase, l) < 0 ? nullptr : sums_of(l);
+        d[r] = frame_of(t, phase, l) < 0 ? discard.data() + r * channels : sums_of(l);
       }
-      for (std::int64_t c = 0; c < channels; ++c) {  // B (6 x 6) times the tile's 6 products' gradients
-        const float u0 = v[c], u1 = v[row_stride + c], u2 = v[2 * row_stride + c], u3 = v[3 * row_stride + c],
-                    u4 = v[4 * row_stride + c], u5 = v[5 * row_stride + c];
-        const float s12 = u1 + u2, s34 = u3 + u4;
-        const float g[kInputs] = {4 * u0,
-                                  4 * (u2 - u1) + 2 * (u4 - u3) + 4 * u5,
-                                  -5 * u0 - 4 * s12 - s34,
-                                  (u1 - u2) + 2 * (u3 - u4) - 5 * u5,
-                                  u0 + s12 + s34,
-                                  u5};
-        for (int r = 0; r < kInputs; ++r)
-          if (d[r]) d[r][c] += g[r];
-      }
+      // B (6 x 6) times the tile's 6 products' gradients
+      input_gradient_tile(v, v + row_stride, v + 2 * row_stride, v + 3 * row_stride, v + 4 * row_stride, v + 5 * row_stride,
+                          d[0], d[1], d[2], d[3], d[4], d[5], channels);
     }
     if (bfloat16_output)
       for (std::int64_t l = 0; frame_of(t, phase, l) >= 0; ++l)
