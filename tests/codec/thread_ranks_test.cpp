@@ -8,6 +8,8 @@
 
 #include <chrono>
 #include <mutex>
+#include <thread>
+#include <atomic>
 
 #include "bvhtok/torch_support/collective.hpp"
 #include "codec_test_support.hpp"
@@ -106,6 +108,43 @@ TEST_CASE("a thread rank that fails stops the others at their next collective wi
           return {};
         }).ok());
   CHECK(calls == 1);
+}
+
+TEST_CASE("thread ranks meet: each rank's work sees every rank's slot, and a failing work leaves only after the others'") {
+  constexpr int kRanks = 3;
+  std::vector<std::vector<int>> seen(kRanks);
+  CHECK(run_on_thread_ranks(kRanks, [&](Collective& ranks) -> Status {
+          const int mine = 10 * ranks.rank();
+          ranks.meet_threads(&mine, [&](const std::vector<const void*>& all) {
+            for (const void* slot : all) seen[static_cast<std::size_t>(ranks.rank())].push_back(*static_cast<const int*>(slot));
+          });
+          return {};
+        }).ok());
+  for (const std::vector<int>& values : seen) CHECK(values == std::vector<int>{0, 10, 20});
+  // Rank 1's work throws at once; rank 0's reads rank 1's slot (on rank 1's stack) a while later. Rank 1 must
+  // not leave (and free it) before then.
+  std::atomic<bool> rank1_left{false}, read_while_there{false};
+  const Status s = run_on_thread_ranks(2, [&](Collective& ranks) -> Status {
+    const std::vector<int> mine(100, ranks.rank() + 1);
+    try {
+      ranks.meet_threads(&mine, [&](const std::vector<const void*>& all) {
+        if (ranks.rank() == 1) throw std::runtime_error("rank 1's work failed");
+        std::this_thread::sleep_for(std::chrono::milliseconds(100));
+        read_while_there = !rank1_left && static_cast<const std::vector<int>*>(all[1])->at(99) == 2;
+      });
+    } catch (const std::exception& e) {
+      rank1_left = true;
+      return general_error(e.what());
+    }
+    return {};
+  });
+  REQUIRE(!s.ok());
+  CHECK(s.error().message == "rank 1's work failed");
+  CHECK(read_while_there);
+  // Only thread ranks meet.
+  Collective alone(DistributedOptions{});
+  const int mine = 0;
+  CHECK_THROWS_AS(alone.meet_threads(&mine, [](const std::vector<const void*>&) {}), std::logic_error);
 }
 
 namespace {

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdint>
+#include <exception>
 #include <thread>
 
 namespace bvhtok::torch_support {
@@ -94,8 +95,14 @@ void ThreadGroup::broadcast(int rank, const std::vector<torch::Tensor>& tensors,
 void ThreadGroup::meet(int rank, const void* mine, const std::function<void(const std::vector<const void*>& all)>& work) {
   slots_[static_cast<std::size_t>(rank)] = mine;
   arrive_and_wait();
-  work(slots_);
-  arrive_and_wait();  // every rank's work is done before any rank goes on (or reuses its slot)
+  std::exception_ptr error;  // held until every rank's work is done: another rank may still read this one's slot
+  try {
+    work(slots_);
+  } catch (...) {
+    error = std::current_exception();
+  }
+  arrive_and_wait();  // every rank's work is done before any rank goes on (or frees what its slot points to)
+  if (error) std::rethrow_exception(error);
 }
 
 }  // namespace bvhtok::torch_support

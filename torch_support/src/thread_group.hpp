@@ -33,7 +33,7 @@ class ThreadGroup {
   void broadcast(int rank, const std::vector<torch::Tensor>& tensors, int root);
   /// Every rank calls it with its own `mine`; once all have, each runs `work` with every rank's
   /// (in rank order), and returns when every rank's work is done, so that what one rank's work
-  /// writes is seen by all after it.
+  /// writes is seen by all after it. An exception from `work` leaves this rank only after that.
   void meet(int rank, const void* mine, const std::function<void(const std::vector<const void*>& all)>& work);
   /// Marks the group failed: every rank waiting in a collective, or entering one later, throws
   /// RankGroupFailed.
