@@ -12,12 +12,12 @@ namespace {
 
 constexpr auto kSpin = std::chrono::microseconds(50);  // a rank polls this long before it sleeps
 
-// Adds the ranks' elements [begin, end) of tensor `index` in rank order and writes the sum to all.
 // Rank r's tensor `index` of a sum or broadcast.
 const torch::Tensor& tensor_of(const std::vector<const void*>& slots, std::size_t r, std::size_t index) {
   return (*static_cast<const std::vector<torch::Tensor>*>(slots[r]))[index];
 }
 
+// Adds the ranks' elements [begin, end) of tensor `index` in rank order and writes the sum to all.
 template <class T>
 void sum_slice(const std::vector<const void*>& slots, std::size_t index, std::int64_t begin, std::int64_t end) {
   T* __restrict total = static_cast<T*>(tensor_of(slots, 0, index).data_ptr()) + begin;  // rank 0's, then everyone's
