@@ -58,7 +58,7 @@ command -v python3 >/dev/null 2>&1 && HAVE_PY=1
 W=$(mktemp -d "${TMPDIR:-/tmp}/bvhtok-hostile.XXXXXX") || exit 2
 READER_PID=
 cleanup() {
-  if [ -n "$READER_PID" ]; then kill "$READER_PID" 2>/dev/null; fi
+  if [ -n "$READER_PID" ]; then kill -KILL "$READER_PID" 2>/dev/null; fi
   rm -rf "$W"
 }
 trap cleanup EXIT
@@ -256,6 +256,7 @@ chk_absent() { [ ! -e "$1" ] || reasons+=("$1 exists"); }
 pre_chardev() { mknod sp/null c 1 3 2>/dev/null || { skip_this="cannot mknod a char device (not root?)"; }; }
 chk_chardev() { [ -c sp/null ] || reasons+=("sp/null is no longer a char device ($(stat -c %F sp/null 2>&1))"); }
 pre_fifo() {
+  [ -n "$skip_this" ] && return  # a skipped case starts no reader (one killed before its exec could block forever)
   mkfifo sp/fifo || { skip_this="cannot mkfifo"; return; }
   cat sp/fifo > sp/captured &
   READER_PID=$!
@@ -265,7 +266,7 @@ chk_fifo() {
   local i
   for i in 1 2 3 4 5 6 7 8 9 10; do kill -0 "$READER_PID" 2>/dev/null || break; sleep 0.2; done
   if kill -0 "$READER_PID" 2>/dev/null; then
-    kill "$READER_PID" 2>/dev/null
+    kill -KILL "$READER_PID" 2>/dev/null  # SIGKILL: a TERM caught before cat's exec would leave it blocked in open()
     reasons+=("the FIFO's reader never got an end of file")
   fi
   wait "$READER_PID" 2>/dev/null
@@ -298,7 +299,7 @@ t() {
     n_skip=$((n_skip + 1))
     SKIP_REASONS[$skip_this]=$(( ${SKIP_REASONS[$skip_this]:-0} + 1 ))
     echo "skip $id: bvhtok $shown($skip_this)"
-    if [ -n "$READER_PID" ]; then kill "$READER_PID" 2>/dev/null; wait "$READER_PID" 2>/dev/null; READER_PID=; fi
+    if [ -n "$READER_PID" ]; then kill -KILL "$READER_PID" 2>/dev/null; wait "$READER_PID" 2>/dev/null; READER_PID=; fi
     return
   fi
   local start end rc
