@@ -11,6 +11,7 @@ add_library(bvhtok_torch_support STATIC
   src/dropout.cpp
   src/mixed_precision.cpp
   src/onednn_products.cpp
+  src/column_sums.cpp
   src/onednn_linear.cpp
   src/onednn_conv.cpp
   src/winograd_conv.cpp
@@ -23,7 +24,7 @@ add_library(bvhtok_torch_support STATIC
 # its short copies stay vector loops (GCC makes them `rep movs`, which runs slower here).
 set_source_files_properties(src/adamw_update.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-fno-tree-loop-distribute-patterns"
                             SKIP_PRECOMPILE_HEADERS ON)
-set_source_files_properties(src/winograd_transforms.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
+set_source_files_properties(src/winograd_transforms.cpp src/column_sums.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
 target_include_directories(bvhtok_torch_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(bvhtok_torch_support PUBLIC torch bvhtok::plugins bvhtok::base PRIVATE ${DNNL_LIBRARY})
 target_include_directories(bvhtok_torch_support PRIVATE ${DNNL_INCLUDE_DIR})

@@ -6,6 +6,8 @@
 #include <string>
 #include <unordered_map>
 
+#include "column_sums.hpp"
+
 namespace bvhtok::torch_support {
 
 void sgemm(bool transpose_a, bool transpose_b, std::int64_t m, std::int64_t n, std::int64_t k, const float* a,
@@ -46,12 +48,10 @@ void onednn_matmul(const torch::Tensor& a, const torch::Tensor& b, torch::Tensor
 torch::Tensor frames_by_channels(const torch::Tensor& x) { return x.permute({0, 2, 3, 1}).reshape({-1, x.size(1)}); }
 
 torch::Tensor column_sums(const torch::Tensor& rows) {
-  if (rows.scalar_type() == torch::kFloat) return rows.sum(0);
-  torch::Tensor sums = torch::empty({1, rows.size(1)}, rows.options().dtype(torch::kFloat));
-  const torch::Tensor ones = torch::ones({1, rows.size(0)}, rows.options().memory_format(at::MemoryFormat::Contiguous));
-  if (rows.size(0) > 0) onednn_matmul(ones, rows, sums);
-  else sums.zero_();
-  return sums.view({-1});
+  const torch::Tensor x = rows.contiguous();
+  torch::Tensor sums = torch::empty({x.size(1)}, x.options().dtype(torch::kFloat));
+  sum_columns(x.data_ptr(), x.scalar_type() == torch::kBFloat16, x.size(0), x.size(1), sums.data_ptr<float>());
+  return sums;
 }
 
 }  // namespace bvhtok::torch_support

@@ -22,8 +22,9 @@ void onednn_matmul(const torch::Tensor& a, const torch::Tensor& b, torch::Tensor
 /// (N, C, 1, L) channels-last -> the (N L, C) matrix of its memory (a view).
 torch::Tensor frames_by_channels(const torch::Tensor& x);
 
-/// The float32 sums (n) of the columns of `rows` (m, n), bfloat16 or float32; for bfloat16 a product
-/// with ones, since summing with libtorch would first widen all of it to float32.
+/// The float32 sums (n) of the columns of `rows` (m, n), bfloat16 or float32 (column_sums.hpp's
+/// vector loops: libtorch's sum widens a bfloat16 matrix to float32 first, and a product with ones
+/// costs a oneDNN call).
 torch::Tensor column_sums(const torch::Tensor& rows);
 
 }  // namespace bvhtok::torch_support
