@@ -20,7 +20,13 @@ __attribute__((target("avx512f,avx512bf16,avx512vl,avx512bw"))) void round_with_
     const __m512bh pair = _mm512_cvtne2ps_pbh(_mm512_loadu_ps(in + i + 16), _mm512_loadu_ps(in + i));
     _mm512_storeu_si512(reinterpret_cast<void*>(out + i), reinterpret_cast<__m512i>(pair));
   }
-  round_in_scalar_code(in + i, count - i, out + i);
+  // The last 1 to 31 values in masked vectors (rows of 90 channels would leave 26 to scalar code).
+  for (; i < count; i += 16) {
+    const std::int64_t left = count - i;
+    const __mmask16 mask = left >= 16 ? static_cast<__mmask16>(0xffff) : static_cast<__mmask16>((1u << left) - 1);
+    const __m256bh half = _mm512_cvtneps_pbh(_mm512_maskz_loadu_ps(mask, in + i));
+    _mm256_mask_storeu_epi16(reinterpret_cast<void*>(out + i), mask, reinterpret_cast<__m256i>(half));
+  }
 }
 
 // The instructions themselves (not cpu_has_bf16(), which a test may turn off).

@@ -58,3 +58,19 @@ TEST_CASE("round_to_bfloat16 gives bfloat16_from_float's bits for every value, i
   CHECK(differ == 0);
   CHECK(std::count_if(values.begin(), values.end(), [](float v) { return std::isnan(v); }) > 10);
 }
+
+TEST_CASE("round_to_bfloat16 writes exactly `count` values for every count, the masked tail included") {
+  std::mt19937 random(7);
+  std::vector<float> values(80);
+  for (float& v : values) v = std::ldexp(static_cast<float>(random() % 20001) - 10000.0f, -7);
+  for (std::int64_t count = 0; count <= 72; ++count) {
+    CAPTURE(count);
+    std::vector<std::uint16_t> got(static_cast<std::size_t>(count) + 8, 0xabcd);
+    round_to_bfloat16(values.data(), count, got.data());
+    std::int64_t wrong = 0, overwritten = 0;
+    for (std::int64_t i = 0; i < count; ++i) wrong += got[i] != bfloat16_from_float(values[i]);
+    for (std::size_t i = static_cast<std::size_t>(count); i < got.size(); ++i) overwritten += got[i] != 0xabcd;
+    CHECK(wrong == 0);
+    CHECK(overwritten == 0);
+  }
+}
