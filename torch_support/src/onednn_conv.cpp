@@ -7,6 +7,7 @@
 #include <cstring>
 #include <vector>
 
+#include "bvhtok/base/bfloat16.hpp"
 #include "bvhtok/base/cpu_features.hpp"
 #include "onednn_products.hpp"
 #include "winograd_conv.hpp"
@@ -125,6 +126,21 @@ torch::Tensor weight_gradient(const torch::Tensor& rows, const torch::Tensor& co
   return product.view({out, taps, in}).permute({0, 2, 1}).unsqueeze(2);
 }
 
+// The weight (C_out, C_in, 1, K) in `precision` and the channels-last layout, as the products and oneDNN's
+// convolutions read it: the weight itself where it is both already (libtorch's `to` copies a K = 1
+// weight, which is contiguous in both layouts), a bfloat16 copy of a channels-last float32 weight in
+// one pass of the processor's conversion (base/bfloat16.hpp; libtorch's is slower), else `to`.
+torch::Tensor product_weight(const torch::Tensor& weight, c10::ScalarType precision) {
+  const bool channels_last = weight.is_contiguous(at::MemoryFormat::ChannelsLast);
+  if (channels_last && weight.scalar_type() == precision) return weight;
+  if (channels_last && precision == torch::kBFloat16 && weight.scalar_type() == torch::kFloat) {
+    torch::Tensor rounded = torch::empty_strided(weight.sizes(), weight.strides(), weight.options().dtype(torch::kBFloat16));
+    round_to_bfloat16(weight.data_ptr<float>(), weight.numel(), static_cast<std::uint16_t*>(rounded.data_ptr()));
+    return rounded;
+  }
+  return weight.to(precision, false, false, at::MemoryFormat::ChannelsLast);
+}
+
 // Whether the forward pass and input gradient run as products: with at least 64 channels in and out.
 // Narrower layers (the prior's audio encoder: 1 to 64 channels, kernel 15, strides 4 to 8) make
 // products too thin for oneDNN's matmul, and oneDNN's convolutions are faster there.
@@ -140,7 +156,7 @@ struct ConvFunction : torch::autograd::Function<ConvFunction> {
                                c10::ScalarType precision) {
     const torch::Tensor xb = x.to(precision).contiguous(at::MemoryFormat::ChannelsLast);
     // In the layout of x, as oneDNN's convolutions take it (else libtorch copies it there, in both passes).
-    const torch::Tensor wb = weight.to(precision, false, false, at::MemoryFormat::ChannelsLast);
+    const torch::Tensor wb = product_weight(weight, precision);
     const ConvAlongLength g{stride, padding, dilation};
     const bool products = products_pay(weight);
     ctx->saved_data["stride"] = stride;
@@ -205,7 +221,7 @@ torch::Tensor conv_along_length(const torch::Tensor& x, const torch::Tensor& wei
     const torch::Tensor w = x.size(0) == 0 ? weight.contiguous() : weight;
     return torch::conv2d(x, w, bias, Sizes{1, geometry.stride}, Sizes{0, geometry.padding}, Sizes{1, geometry.dilation});
   }
-  if (winograd_pays(x.size(3), weight, geometry, *precision)) return winograd_conv(x, weight, bias, geometry.dilation, *precision);
+  if (winograd_pays(x.size(3), weight, geometry)) return winograd_conv(x, weight, bias, geometry.dilation, *precision);
   return ConvFunction::apply(x, weight, bias, geometry.stride, geometry.padding, geometry.dilation, *precision);
 }
 
