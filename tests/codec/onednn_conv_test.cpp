@@ -16,6 +16,7 @@
 #include "bvhtok/torch_support/mixed_precision.hpp"
 #include "bvhtok/torch_support/onednn_conv.hpp"
 #include "bvhtok/torch_support/torch_support.hpp"
+#include "winograd_conv.hpp"  // torch_support/src
 
 using namespace bvhtok;
 using torch_support::ConvAlongLength;
@@ -90,20 +91,28 @@ TEST_CASE("conv_along_length under bfloat16 autocast: autocast's values, float32
     REQUIRE(fast.y.sizes() == exact.y.sizes());
     CHECK((fast.y.scalar_type() == torch::kBFloat16));  // as autocast's convolution gives it
     CHECK((fast.dx.scalar_type() == autocast.dx.scalar_type()));
+    CHECK((fast.dw.scalar_type() == torch::kFloat));
+    REQUIRE(fast.dw.sizes() == exact.dw.sizes());
+    CHECK(relative(fast.db, exact.db) < 1e-2);
+    CHECK(exact.dw.abs().max().item<double>() > 0.1);  // not trivially zero
+    if (torch_support::winograd_pays(c.length, w, c.geometry)) {
+      // Winograd's transforms (factors up to 8) on bfloat16 operands: about twice the direct products'
+      // error, within winograd_training_test's bound (measured up to 1.2e-2 here).
+      CHECK(relative(fast.y, exact.y) < 3e-2);
+      CHECK(relative(fast.dx, exact.dx) < 3e-2);
+      CHECK(relative(fast.dw, exact.dw) < 3e-2);
+      continue;
+    }
     // Products of bfloat16 operands with float32 sums, the output rounded to bfloat16 (2^-9 relative):
     // as near float32 arithmetic as autocast's convolution, whose kernels sum in another order.
     CHECK(relative(fast.y, exact.y) < 1e-2);
     CHECK(relative(fast.y, exact.y) <= relative(autocast.y, exact.y) * 1.5 + 1e-3);
     CHECK(relative(fast.dx, exact.dx) < 1e-2);
     CHECK(relative(fast.dx, exact.dx) <= relative(autocast.dx, exact.dx) * 1.5 + 1e-3);
-    CHECK((fast.dw.scalar_type() == torch::kFloat));
-    REQUIRE(fast.dw.sizes() == exact.dw.sizes());
     // bfloat16 operands (2^-9 relative rounding each), float32 sums: close to float32 arithmetic,
     // and no further from it than autocast's own weight gradient.
     CHECK(relative(fast.dw, exact.dw) < 1e-2);
     CHECK(relative(fast.dw, exact.dw) <= relative(autocast.dw, exact.dw) * 1.5 + 1e-3);
-    CHECK(relative(fast.db, exact.db) < 1e-2);
-    CHECK(exact.dw.abs().max().item<double>() > 0.1);  // not trivially zero
   }
 }
 

@@ -82,11 +82,14 @@ TEST_CASE("Winograd F(4,3) training convolution: conv2d's output and gradients i
 TEST_CASE("Winograd F(4,3) training convolution in bfloat16: within bfloat16's rounding of float32 arithmetic") {
   REQUIRE_MESSAGE(cpu_has_bf16(), "this processor has no bfloat16 instructions: bf16 training is refused on it");
   torch::manual_seed(4);
-  for (const auto& [channels, d] : {std::pair<std::int64_t, std::int64_t>{512, 1}, {512, 3}, {256, 1}, {256, 9}}) {
-    CAPTURE(channels);
+  // The codec's layers: residual ones at 512 and 256 channels, and its narrow first and last ones
+  // (90 features, 128-dimensional codes).
+  for (const auto& [in, out, d] : {std::tuple<std::int64_t, std::int64_t, std::int64_t>{512, 512, 1}, {512, 512, 3}, {256, 256, 1},
+                                   {256, 256, 9}, {90, 256, 1}, {256, 90, 1}, {128, 256, 1}}) {
+    CAPTURE(in);
+    CAPTURE(out);
     CAPTURE(d);
-    const torch::Tensor x = torch::randn({2, channels, 1, 32}), w = torch::randn({channels, channels, 1, 3}) * 0.03,
-                        b = torch::randn({channels});
+    const torch::Tensor x = torch::randn({2, in, 1, 32}), w = torch::randn({out, in, 1, 3}) * 0.03, b = torch::randn({out});
     const Pass fast = run(x, w, b, d, true, torch::kBFloat16), exact = run(x, w, b, d, false);
     CHECK((fast.y.scalar_type() == torch::kBFloat16));
     CHECK((fast.dw.scalar_type() == torch::kFloat));  // for the float32 master weight
@@ -101,15 +104,14 @@ TEST_CASE("conv_along_length runs Winograd where it pays, direct products elsewh
   using torch_support::winograd_pays;
   const torch::Tensor w256 = torch::zeros({256, 256, 1, 3}), w512 = torch::zeros({512, 512, 1, 3});
   // The codec's residual convolutions at 32 frames, float32: all three dilations.
-  for (std::int64_t d : {1, 3, 9}) CHECK(winograd_pays(32, w256, {1, d, d}, torch::kFloat));
-  CHECK(winograd_pays(16, w256, {1, 3, 3}, torch::kFloat));        // 36 products per pair against 48
-  CHECK_FALSE(winograd_pays(16, w256, {1, 9, 9}, torch::kFloat));  // 54 against 48: mostly padding
-  CHECK_FALSE(winograd_pays(32, w256, {2, 1, 1}, torch::kFloat));  // strided
-  CHECK_FALSE(winograd_pays(32, torch::zeros({256, 256, 1, 4}), {1, 1, 1}, torch::kFloat));
-  CHECK_FALSE(winograd_pays(32, w256, {1, 0, 1}, torch::kFloat));  // not "same" padding
-  CHECK_FALSE(winograd_pays(32, torch::zeros({128, 256, 1, 3}), {1, 1, 1}, torch::kBFloat16));  // bf16: from 256 channels
-  CHECK(winograd_pays(32, w256, {1, 1, 1}, torch::kBFloat16));
-  CHECK(winograd_pays(32, w512, {1, 1, 1}, torch::kBFloat16));
+  for (std::int64_t d : {1, 3, 9}) CHECK(winograd_pays(32, w256, {1, d, d}));
+  CHECK(winograd_pays(16, w256, {1, 3, 3}));        // 36 products per pair against 48
+  CHECK_FALSE(winograd_pays(16, w256, {1, 9, 9}));  // 54 against 48: mostly padding
+  CHECK_FALSE(winograd_pays(32, w256, {2, 1, 1}));  // strided
+  CHECK_FALSE(winograd_pays(32, torch::zeros({256, 256, 1, 4}), {1, 1, 1}));
+  CHECK_FALSE(winograd_pays(32, w256, {1, 0, 1}));  // not "same" padding
+  CHECK(winograd_pays(32, w512, {1, 1, 1}));
+  CHECK(winograd_pays(64, torch::zeros({256, 90, 1, 3}), {1, 1, 1}));  // narrow layers too, in both precisions
 
   torch::manual_seed(5);
   const torch::Tensor x = torch::randn({2, 64, 1, 32}).contiguous(at::MemoryFormat::ChannelsLast).requires_grad_(true);

@@ -94,9 +94,8 @@ struct WinogradFunction : torch::autograd::Function<WinogradFunction> {
 
 }  // namespace
 
-bool winograd_pays(std::int64_t length, const torch::Tensor& weight, ConvAlongLength g, c10::ScalarType precision) {
+bool winograd_pays(std::int64_t length, const torch::Tensor& weight, ConvAlongLength g) {
   if (weight.size(3) != 3 || g.stride != 1 || g.padding != g.dilation || g.dilation < 1 || length < 1) return false;
-  if (precision == torch::kBFloat16 && std::min(weight.size(0), weight.size(1)) < 256) return false;
   const wg::Tiling t = wg::tiling(1, length, g.dilation);
   return 5 * wg::kInputs * t.dilation * t.tiles <= 4 * 3 * length;
 }

@@ -12,13 +12,12 @@
 namespace bvhtok::torch_support {
 
 /// Whether a convolution with `weight` (C_out, C_in, 1, K) over `length` frames with geometry `g`
-/// in `precision` is one Winograd runs (3 taps, stride 1, padding = dilation) and one where it pays:
-/// - its products at most 80 % of the direct ones' (3 per output frame): short windows at a large
-///   dilation are mostly padding, and stay direct;
-/// - in bfloat16, at least 256 channels in and out: bfloat16 products run twice as fast as float32's
-///   while the transforms cost the same, so their share grows as the channels shrink (at 256 a codec
-///   training step is 6 % faster with Winograd; narrower layers stay direct).
-bool winograd_pays(std::int64_t length, const torch::Tensor& weight, ConvAlongLength g, c10::ScalarType precision);
+/// (in either precision) is one Winograd runs (3 taps, stride 1, padding = dilation) and one where it pays:
+/// its products at most 80 % of the direct ones' (3 per output frame); short windows at a large
+/// dilation are mostly padding, and stay direct. The same in both precisions: with the transforms
+/// vectorised, bfloat16 Winograd is faster than the direct products at the codec's 90- and 128-channel
+/// layers too (at W = 256 a bf16 training step 0.5 ms faster than with those layers direct).
+bool winograd_pays(std::int64_t length, const torch::Tensor& weight, ConvAlongLength g);
 
 /// conv2d(x, weight, bias, 1, (0, d), (1, d)) in training for x (N, C_in, 1, L) and weight
 /// (C_out, C_in, 1, 3), both float32, as Winograd products of `precision` (float32, or bfloat16 with

@@ -6,8 +6,8 @@
 // the output is the input's unfolded taps (N L_out, K C_in) times the weight's (K C_in, C_out), the
 // input gradient the output gradient times the weight, folded back onto the frames, and the weight
 // gradient the output gradient against the unfolded taps. The stride-1 kernel-3 convolutions run as
-// Winograd F(4,3) where that pays: half the multiply-adds (src/winograd_conv.hpp says where: float32
-// at any width, bfloat16 from 256 channels, not at dilations that leave mostly padding). oneDNN 2.6's
+// Winograd F(4,3) where that pays: half the multiply-adds (src/winograd_conv.hpp says where: in both
+// precisions at any width, not at dilations that leave mostly padding). oneDNN 2.6's
 // bfloat16 backward-weights kernel runs these shapes (16 to 64 frames, 256 to 512 channels) at about a
 // third of its float32 kernel's speed, and libtorch's convolutions reorder their operands around every
 // call.
