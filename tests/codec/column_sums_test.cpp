@@ -33,6 +33,7 @@ TEST_CASE("column sums: a transposed (strided) matrix is summed by its logical c
   const torch::Tensor x = torch::arange(12, torch::kFloat).reshape({3, 4}).t();  // (4, 3), strides (1, 4)
   const torch::Tensor got = torch_support::column_sums(x);
   CHECK(torch::equal(got, torch::tensor({6.0f, 22.0f, 38.0f})));
+  CHECK_THROWS_AS(torch_support::column_sums(x.to(torch::kDouble)), std::invalid_argument);  // not read as float32
 }
 
 TEST_CASE("column sums: the kernel adds exactly where the values are exact in float32") {

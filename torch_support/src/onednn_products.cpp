@@ -48,6 +48,8 @@ void onednn_matmul(const torch::Tensor& a, const torch::Tensor& b, torch::Tensor
 torch::Tensor frames_by_channels(const torch::Tensor& x) { return x.permute({0, 2, 3, 1}).reshape({-1, x.size(1)}); }
 
 torch::Tensor column_sums(const torch::Tensor& rows) {
+  if (rows.scalar_type() != torch::kFloat && rows.scalar_type() != torch::kBFloat16)
+    throw std::invalid_argument(std::string("column_sums: rows must be float32 or bfloat16, not ") + c10::toString(rows.scalar_type()));
   const torch::Tensor x = rows.contiguous();
   torch::Tensor sums = torch::empty({x.size(1)}, x.options().dtype(torch::kFloat));
   sum_columns(x.data_ptr(), x.scalar_type() == torch::kBFloat16, x.size(0), x.size(1), sums.data_ptr<float>());

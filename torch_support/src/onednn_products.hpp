@@ -24,7 +24,7 @@ torch::Tensor frames_by_channels(const torch::Tensor& x);
 
 /// The float32 sums (n) of the columns of `rows` (m, n), bfloat16 or float32 (column_sums.hpp's
 /// vector loops: libtorch's sum widens a bfloat16 matrix to float32 first, and a product with ones
-/// costs a oneDNN call).
+/// costs a oneDNN call); std::invalid_argument for rows of another type.
 torch::Tensor column_sums(const torch::Tensor& rows);
 
 }  // namespace bvhtok::torch_support
