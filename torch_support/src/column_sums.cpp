@@ -12,24 +12,30 @@ namespace {
 
 constexpr std::int64_t kBlockRows = 32;
 
-// block[c] = sum of the rows [begin, end) of x at column c (float32 rows).
+inline float value_as_float(float v) { return v; }
+inline float value_as_float(std::uint16_t bits) { return float_from_bfloat16(bits); }
+
+// block[c] = sum of the rows [begin, end) of x at column c; inlined into each cloned caller below
+// so that it vectorises for that caller's target.
+template <typename Value>
+__attribute__((always_inline)) inline void sum_rows(const Value* __restrict x, std::int64_t begin, std::int64_t end,
+                                                    std::int64_t columns, float* __restrict block) {
+  for (std::int64_t c = 0; c < columns; ++c) block[c] = value_as_float(x[begin * columns + c]);
+  for (std::int64_t r = begin + 1; r < end; ++r) {
+    const Value* __restrict row = x + r * columns;
+    for (std::int64_t c = 0; c < columns; ++c) block[c] += value_as_float(row[c]);
+  }
+}
+
 BVHTOK_VECTOR_CLONES void sum_float_rows(const float* __restrict x, std::int64_t begin, std::int64_t end, std::int64_t columns,
                                          float* __restrict block) {
-  std::copy_n(x + begin * columns, columns, block);
-  for (std::int64_t r = begin + 1; r < end; ++r) {
-    const float* __restrict row = x + r * columns;
-    for (std::int64_t c = 0; c < columns; ++c) block[c] += row[c];
-  }
+  sum_rows(x, begin, end, columns, block);
 }
 
 // The same for bfloat16 rows (their raw bits).
 BVHTOK_VECTOR_CLONES void sum_bfloat16_rows(const std::uint16_t* __restrict x, std::int64_t begin, std::int64_t end,
                                             std::int64_t columns, float* __restrict block) {
-  for (std::int64_t c = 0; c < columns; ++c) block[c] = float_from_bfloat16(x[begin * columns + c]);
-  for (std::int64_t r = begin + 1; r < end; ++r) {
-    const std::uint16_t* __restrict row = x + r * columns;
-    for (std::int64_t c = 0; c < columns; ++c) block[c] += float_from_bfloat16(row[c]);
-  }
+  sum_rows(x, begin, end, columns, block);
 }
 
 BVHTOK_VECTOR_CLONES void add_block(const float* __restrict block, std::int64_t columns, float* __restrict sums) {
