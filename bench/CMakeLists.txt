@@ -14,6 +14,7 @@
 #   cmake --build build --target bench_distributed                           (data-parallel, 1 and 2 ranks)
 #   bash bench/bench_generate_codecs.sh             (`bvhtok generate` speed per built-in codec: vqvae, rvq, parts)
 #   bash bench/bench_prior_streams.sh               (the prior's depth, parallel and interleaved streams on body-part tokens)
+#   bash bench/bench_precision_seeds.sh [FIRST] [LAST]  (bf16 against float32 held-out error over many seeds, with its 95 % interval)
 add_library(bvhtok_bench_support STATIC bench_support.cpp)
 target_link_libraries(bvhtok_bench_support PUBLIC bvhtok::skeleton)
 

@@ -1,0 +1,49 @@
+#!/usr/bin/env bash
+# bf16 against float32 training on the tokenizers issue's held-out protocol (issue 20: held-out error
+# within 3 % of float32's), over many seeds. One seed's held-out error lies up to 12 % from its
+# precision's mean (7 held-out windows), so one pair of runs cannot tell 3 % apart: this runs
+# `bench_codec_quality --steps 2200 --codecs vqvae --seed S --precision P` for every seed in
+# [FIRST, LAST] and both precisions, then prints each precision's mean, standard deviation and
+# standard error, and bf16's difference from float32 in % with its 95 % interval (Welch, normal).
+# Usage: bash bench/bench_precision_seeds.sh [FIRST] [LAST] [OUT_DIR] [BUILD_DIR]
+#   (defaults 0 29 bench-precision-seeds build; ~4.2 min per seed on 2 cores, both precisions)
+#   Results are kept in OUT_DIR as fp32.S.txt and bf16.S.txt: a second call skips the seeds it has,
+#   so an interrupted run resumes, and LAST can be raised later.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+first=${1:-0}
+last=${2:-29}
+out=${3:-bench-precision-seeds}
+quality=${4:-build}/bench/bench_codec_quality
+clips=(../shared/data/naogestures_trinity/rand_21.bvh ../shared/data/naogestures_trinity/sampled_3_temp100_0k_2.bvh
+       ../shared/data/gesticulator_demo/gen_motion.bvh)
+mkdir -p "$out"
+for seed in $(seq "$first" "$last"); do
+  for precision in fp32 bf16; do
+    result=$out/$precision.$seed.txt
+    grep -q '^all_targets_pass=' "$result" 2> /dev/null && continue
+    echo "seed $seed, $precision ..." >&2
+    "$quality" --steps 2200 --codecs vqvae --seed "$seed" --precision "$precision" "${clips[@]}" > "$result.partial" 2>&1
+    mv "$result.partial" "$result"
+  done
+done
+python3 - "$out" "$first" "$last" <<'EOF'
+import math, statistics, sys
+out, first, last = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
+keys = [('vqvae_heldout_degrees', 'held-out deg'), ('vqvae_heldout_cm', 'held-out cm'),
+        ('vqvae_train_degrees', 'training deg'), ('vqvae_train_cm', 'training cm')]
+def facts(path):
+    return dict(line.strip().split('=', 1) for line in open(path) if '=' in line and not line.startswith(' '))
+runs = {p: [facts(f'{out}/{p}.{s}.txt') for s in range(first, last + 1)] for p in ('fp32', 'bf16')}
+print(f'seeds {first}-{last} ({last - first + 1} per precision), 2200 steps, vqvae, W = 256')
+for key, name in keys:
+    a = [float(r[key]) for r in runs['fp32']]
+    b = [float(r[key]) for r in runs['bf16']]
+    ma, mb = statistics.mean(a), statistics.mean(b)
+    se = math.sqrt(statistics.variance(a) / len(a) + statistics.variance(b) / len(b))
+    diff = 100 * (mb / ma - 1)
+    half = 100 * 1.96 * se / ma
+    print(f'{name:13s} fp32 {ma:.3f} (sd {statistics.stdev(a):.3f}, se {statistics.stdev(a) / math.sqrt(len(a)):.3f})  '
+          f'bf16 {mb:.3f} (sd {statistics.stdev(b):.3f}, se {statistics.stdev(b) / math.sqrt(len(b)):.3f})  '
+          f'bf16 {diff:+.1f} % (95 %: {diff - half:+.1f} to {diff + half:+.1f} %)')
+EOF
