@@ -10,7 +10,8 @@
 // Codecs: vqvae (|V| = 128), rvq (6 x 512), fsq ([5, 5, 5] = 125 codes), parts (arms-torso, vqvae
 // |V| = 128 inside; its steps are per part, so it trains 3 x --steps) (--codecs vqvae,rvq,fsq,parts), and
 // parts-together (the same, its parts trained at once, each on threads / 3 compute threads).
-// Besides all joints, the arm joints' errors (clavicle to hand) are reported alone.
+// Besides all joints, the arm joints' errors (clavicle to hand) are reported alone, and the held-out
+// errors of each trained codec encoded and decoded in the other precision (fp32 / bf16).
 // Usage: bench_codec_quality [--steps 2200] [--codecs vqvae,rvq,fsq] [--config YAML] [--seed N] [--threads N]
 //                            [--precision fp32|bf16] CLIP.bvh [CLIP.bvh ...]
 // (--precision bf16: mixed precision, issue 20: held-out error within 3 % of fp32's; --seed shows the spread of runs)
@@ -25,6 +26,7 @@
 #include <thread>
 
 #include "bench_support.hpp"
+#include "bvhtok/base/cpu_features.hpp"
 #include "bvhtok/codec/codecs.hpp"
 #include "bvhtok/motion/clip_windows.hpp"
 #include "bvhtok/pipeline/codec_eval.hpp"
@@ -84,6 +86,21 @@ void report_errors(Report& report, const std::string& key, const std::string& la
     report.add({k + "_codes_used", what + " codes used", static_cast<double>(st.codes_used), "codes"});
     report.add({k + "_perplexity", what + " perplexity", st.perplexity, ""});
   }
+}
+
+// The held-out errors of the trained codec when encoded and decoded in the other precision (fp32 for a
+// bf16-trained codec, bf16 for an fp32-trained one where the processor has it): how much of the two
+// precisions' difference comes from inference rather than from training. Leaves `trained_in` set.
+void report_other_inference(Report& report, const std::string& key, const bvhtok::ModelFile& model, bvhtok::Codec& codec,
+                            bvhtok::Precision trained_in, const std::vector<float>& heldout) {
+  const bvhtok::Precision other =
+      trained_in == bvhtok::Precision::Float32 ? bvhtok::Precision::BFloat16 : bvhtok::Precision::Float32;
+  if (other == bvhtok::Precision::BFloat16 && !bvhtok::cpu_has_bf16()) return;
+  if (bvhtok::Status s = codec.set_precision(other); !s) die(s.error().to_string());
+  const std::string name = bvhtok::precision_name(other);
+  report_errors(report, key + "_heldout_" + name + "_inference", "  held out, " + name + " inference", model, codec,
+                heldout, -1, false);
+  if (bvhtok::Status s = codec.set_precision(trained_in); !s) die(s.error().to_string());
 }
 
 }  // namespace
@@ -165,6 +182,7 @@ int run(int argc, char** argv) {
     report.add({k + "_step_time_ratio", "  its time per step / " + codecs.front() + "'s", per_step / reference_seconds_per_step, "x"});
     report_errors(report, k + "_heldout", "  held out", model, codec, w->validation, -1, true);
     report_errors(report, k + "_train", "  training windows", model, codec, w->train, -1, true);
+    report_other_inference(report, k, model, codec, *arithmetic, w->validation);
     const int stream_count = static_cast<int>(codec.streams().size());
     if (codec.decodes_stream_prefixes())
       for (int s = 1; s < stream_count; ++s) {
