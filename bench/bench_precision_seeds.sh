@@ -3,8 +3,8 @@
 # within 3 % of float32's), over many seeds. One seed's held-out error lies up to 12 % from its
 # precision's mean (7 held-out windows), so one pair of runs cannot tell 3 % apart: this runs
 # `bench_codec_quality --steps 2200 --codecs vqvae --seed S --precision P` for every seed in
-# [FIRST, LAST] and both precisions, then prints each precision's mean, standard deviation and
-# standard error, and bf16's difference from float32 in % with its 95 % interval (Welch, normal).
+# [FIRST, LAST] and both precisions, then prints each precision's mean and standard deviation, and
+# bf16's difference from float32 in %: of the means, and paired (seed by seed) with its 95 % interval.
 # Usage: bash bench/bench_precision_seeds.sh [FIRST] [LAST] [OUT_DIR] [BUILD_DIR]
 #   (defaults 0 29 bench-precision-seeds build; ~4.2 min per seed on 2 cores, both precisions)
 #   Results are kept in OUT_DIR as fp32.S.txt and bf16.S.txt: a second call skips the seeds it has,
@@ -34,16 +34,21 @@ keys = [('vqvae_heldout_degrees', 'held-out deg'), ('vqvae_heldout_cm', 'held-ou
         ('vqvae_train_degrees', 'training deg'), ('vqvae_train_cm', 'training cm')]
 def facts(path):
     return dict(line.strip().split('=', 1) for line in open(path) if '=' in line and not line.startswith(' '))
+def t975(df):  # Student's t two-sided 95 % quantile (Cornish-Fisher, two terms): within 0.01 from 9 seeds on
+    z = 1.959964
+    return z + (z**3 + z) / (4 * df) + (5 * z**5 + 16 * z**3 + 3 * z) / (96 * df**2)
 runs = {p: [facts(f'{out}/{p}.{s}.txt') for s in range(first, last + 1)] for p in ('fp32', 'bf16')}
-print(f'seeds {first}-{last} ({last - first + 1} per precision), 2200 steps, vqvae, W = 256')
+n = last - first + 1
+print(f'seeds {first}-{last} ({n} per precision), 2200 steps, vqvae, W = 256')
+print("paired: the mean over seeds of bf16 / fp32 - 1 at the same seed (the same initial weights and batches;")
+print("        one seed's two runs are correlated, so this is the sharper comparison)")
 for key, name in keys:
     a = [float(r[key]) for r in runs['fp32']]
     b = [float(r[key]) for r in runs['bf16']]
     ma, mb = statistics.mean(a), statistics.mean(b)
-    se = math.sqrt(statistics.variance(a) / len(a) + statistics.variance(b) / len(b))
-    diff = 100 * (mb / ma - 1)
-    half = 100 * 1.96 * se / ma
-    print(f'{name:13s} fp32 {ma:.3f} (sd {statistics.stdev(a):.3f}, se {statistics.stdev(a) / math.sqrt(len(a)):.3f})  '
-          f'bf16 {mb:.3f} (sd {statistics.stdev(b):.3f}, se {statistics.stdev(b) / math.sqrt(len(b)):.3f})  '
-          f'bf16 {diff:+.1f} % (95 %: {diff - half:+.1f} to {diff + half:+.1f} %)')
+    ratios = [100 * (y / x - 1) for x, y in zip(a, b)]
+    paired, half = statistics.mean(ratios), t975(n - 1) * statistics.stdev(ratios) / math.sqrt(n)
+    print(f'{name:13s} fp32 {ma:.3f} (sd {statistics.stdev(a):.3f})  bf16 {mb:.3f} (sd {statistics.stdev(b):.3f})  '
+          f'means {100 * (mb / ma - 1):+.1f} %  paired {paired:+.1f} % (95 %: {paired - half:+.1f} to {paired + half:+.1f} %; '
+          f'bf16 higher at {sum(r > 0 for r in ratios)} of {n} seeds)')
 EOF
