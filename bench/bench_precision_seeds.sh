@@ -6,24 +6,37 @@
 # [FIRST, LAST] and both precisions, then prints each precision's mean and standard deviation, and
 # bf16's difference from float32 in %: of the means, and paired (seed by seed) with its 95 % interval.
 # Usage: bash bench/bench_precision_seeds.sh [FIRST] [LAST] [OUT_DIR] [BUILD_DIR]
-#   (defaults 0 29 bench-precision-seeds build; ~4.2 min per seed on 2 cores, both precisions)
+#   (defaults 0 29, the repository's bench-precision-seeds/ and build/; about 3.6-4.2 min per seed on
+#   2 cores, both precisions)
 #   Results are kept in OUT_DIR as fp32.S.txt and bf16.S.txt: a second call skips the seeds it has,
 #   so an interrupted run resumes, and LAST can be raised later.
 set -euo pipefail
-cd "$(dirname "$0")/.."
 first=${1:-0}
 last=${2:-29}
-out=${3:-bench-precision-seeds}
-quality=${4:-build}/bench/bench_codec_quality
+if ! [[ $first =~ ^[0-9]+$ && $last =~ ^[0-9]+$ ]] || ((first >= last)); then
+  echo "bench_precision_seeds.sh: FIRST and LAST must be seeds (whole numbers) with FIRST < LAST, not '$first' '$last'" >&2
+  exit 2
+fi
+# OUT_DIR and BUILD_DIR are taken from the caller's directory; the clips from the repository's.
+out=$(realpath -m "${3:-$(dirname "$0")/../bench-precision-seeds}")
+quality=$(realpath -m "${4:-$(dirname "$0")/../build}")/bench/bench_codec_quality
+cd "$(dirname "$0")/.."
 clips=(../shared/data/naogestures_trinity/rand_21.bvh ../shared/data/naogestures_trinity/sampled_3_temp100_0k_2.bvh
        ../shared/data/gesticulator_demo/gen_motion.bvh)
 mkdir -p "$out"
 for seed in $(seq "$first" "$last"); do
   for precision in fp32 bf16; do
     result=$out/$precision.$seed.txt
-    grep -q '^all_targets_pass=' "$result" 2> /dev/null && continue
+    if [[ -e $result ]]; then
+      grep -q '^all_targets_pass=' "$result" && continue
+      echo "bench_precision_seeds.sh: $result exists but is not a bench_codec_quality result; not replacing it" >&2
+      exit 1
+    fi
     echo "seed $seed, $precision ..." >&2
-    "$quality" --steps 2200 --codecs vqvae --seed "$seed" --precision "$precision" "${clips[@]}" > "$result.partial" 2>&1
+    if ! "$quality" --steps 2200 --codecs vqvae --seed "$seed" --precision "$precision" "${clips[@]}" > "$result.partial" 2>&1; then
+      echo "bench_precision_seeds.sh: seed $seed, $precision failed; its output is in $result.partial" >&2
+      exit 1
+    fi
     mv "$result.partial" "$result"
   done
 done
