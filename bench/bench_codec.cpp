@@ -3,7 +3,8 @@
 // training steps/s at batch 32 for W = 256 and 512, tokenize (encode) and decode windows/s, and the
 // fraction of the machine's matrix-multiply peak (measured here with torch::mm) that they reach.
 // Where the processor has bfloat16 instructions, also the same figures with `precision: bf16` (mixed
-// precision) against float32's of the same run.
+// precision) against float32's of the same run, and bf16 training with the encoder rounding
+// stochastically (training.stochastic_rounding: true) beside it: what stochastic rounding costs.
 // float32 and bfloat16 run in turns in this process, so that the machine's drift falls on both alike.
 // Usage: bench_codec [--threads N] [--python /usr/bin/python3] [--steps 10] [--warmup 30] [--windows 1024] [--repeats 7]
 #include <torch/torch.h>
@@ -114,9 +115,13 @@ struct Subject {
   Rates rates;
 };
 
+// `precision` "bf16-stochastic": bf16 with the encoder's training pass rounding stochastically
+// (training.stochastic_rounding: true).
 Subject make_subject(int width, const Options& o, const std::string& precision) {
-  const std::string yaml = "precision: " + precision + "\nnetwork: {width: " + std::to_string(width) + "}\nvq: {codebook_size: " +
-                           std::to_string(kCodebook) + "}\ntraining: {batch_size: " + std::to_string(kBatch) + "}\n";
+  const bool stochastic = precision == "bf16-stochastic";
+  const std::string yaml = "precision: " + std::string(stochastic ? "bf16" : precision) + "\nnetwork: {width: " + std::to_string(width) +
+                           "}\nvq: {codebook_size: " + std::to_string(kCodebook) + "}\ntraining: {batch_size: " + std::to_string(kBatch) +
+                           (stochastic ? ", stochastic_rounding: true" : "") + "}\n";
   bvhtok::Expected<std::unique_ptr<bvhtok::Codec>> made = bvhtok::codec::create_codec("vqvae", yaml, kFrames, kFeatures);
   if (!made) die(made.error().to_string());
   Subject s;
@@ -263,8 +268,8 @@ int run(int argc, char** argv) {
     const std::string w = std::to_string(width);
     // The reference as a user runs it: without the OpenBLAS setting this process has.
     // float32 and (where the processor has it) bfloat16 in turns, in this process.
-    const std::vector<Rates> rates = measure_cpp(width, o, bvhtok::cpu_has_bf16() ? std::vector<std::string>{"fp32", "bf16"}
-                                                                                   : std::vector<std::string>{"fp32"});
+    const std::vector<Rates> rates =
+        measure_cpp(width, o, bvhtok::cpu_has_bf16() ? std::vector<std::string>{"fp32", "bf16", "bf16-stochastic"} : std::vector<std::string>{"fp32"});
     const Rates& cpp = rates[0];
     const Rates python = measure_python(width, o, "env -u OPENBLAS_THREAD_TIMEOUT");
     // The reference again with glibc keeping freed memory in the heap, as bvhtok's codec does
@@ -307,6 +312,11 @@ int run(int argc, char** argv) {
     report.add({"w" + w + "_train_steps_s_bf16", "W=" + w + ": training steps/s, bvhtok bf16", bf16.train, "steps/s"},
                &bf16.train_timing);
     report.add({"w" + w + "_train_bf16_speedup", "  bf16 speed / fp32's", bf16.train / cpp.train, "x", Goal::AtLeast, 1.6});
+    const Rates& stochastic = rates[2];
+    report.add({"w" + w + "_train_steps_s_bf16_stochastic", "  the same rounding stochastically (stochastic_rounding: true)",
+                stochastic.train, "steps/s"},
+               &stochastic.train_timing);
+    report.add({"w" + w + "_train_bf16_stochastic_speedup", "    its speed / fp32's", stochastic.train / cpp.train, "x"});
     report.add({"w" + w + "_encode_windows_s_bf16", "W=" + w + ": tokenize windows/s, bvhtok bf16", bf16.encode, "windows/s"},
                &bf16.encode_timing);
     report.add({"w" + w + "_encode_bf16_speedup", "  bf16 speed / fp32's", bf16.encode / cpp.encode, "x", Goal::AtLeast, 1.6});

@@ -123,7 +123,7 @@ add_dependencies(cli_tests test_kmeans_plugin)
 
 # The built-in torch codecs, linked directly (the CLI loads them as a plugin library).
 if(BVHTOK_WITH_TORCH)
-  bvhtok_test(codec_tests codec/codec_test.cpp codec/rvq_test.cpp codec/parts_test.cpp codec/conv_program_test.cpp codec/onednn_conv_test.cpp codec/winograd_training_test.cpp codec/fused_adamw_test.cpp codec/fgd_test.cpp codec/distributed_test.cpp codec/thread_ranks_test.cpp
+  bvhtok_test(codec_tests codec/codec_test.cpp codec/rvq_test.cpp codec/parts_test.cpp codec/conv_program_test.cpp codec/onednn_conv_test.cpp codec/winograd_training_test.cpp codec/stochastic_rounding_test.cpp codec/fused_adamw_test.cpp codec/fgd_test.cpp codec/distributed_test.cpp codec/thread_ranks_test.cpp
               codec/precision_test.cpp codec/sharded_step_test.cpp codec/column_sums_test.cpp)
   add_dependencies(codec_tests bvhtok bvhtok_codecs)
   target_link_libraries(codec_tests PRIVATE bvhtok_codec_core bvhtok::pipeline torch bvhtok_torch_support)

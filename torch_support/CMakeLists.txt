@@ -10,6 +10,7 @@ add_library(bvhtok_torch_support STATIC
   src/training_run.cpp
   src/dropout.cpp
   src/mixed_precision.cpp
+  src/stochastic_rounding.cpp
   src/onednn_products.cpp
   src/column_sums.cpp
   src/onednn_linear.cpp

@@ -91,7 +91,8 @@ Expected<CodecConfig> parse_codec_config(const std::string& yaml, const std::str
           {"residual", {{"layers", into(c.residual.layers)}, {"dropout_probability", into(c.residual.dropout_probability)}}},
           {"training", {{"batch_size", into(t.batch_size)}, {"learning_rate", into(t.learning_rate)}, {"beta1", into(t.beta1)},
                         {"beta2", into(t.beta2)}, {"weight_decay", into(t.weight_decay)}, {"warmup_steps", into(t.warmup_steps)},
-                        {"velocity_weight", into(t.velocity_weight)}, {"validate_every", into(t.validate_every)}}}};
+                        {"velocity_weight", into(t.velocity_weight)}, {"validate_every", into(t.validate_every)},
+                        {"stochastic_rounding", into(t.stochastic_rounding)}}}};
       for (const auto& item : root) {
         const std::string key = item.first.as<std::string>();
         if (key == "precision") {
@@ -142,7 +143,8 @@ std::string codec_config_yaml(const CodecConfig& c) {
   const TrainingConfig& t = c.training;
   out << "training:\n  batch_size: " << t.batch_size << "\n  learning_rate: " << number(t.learning_rate) << "\n  beta1: " << number(t.beta1)
       << "\n  beta2: " << number(t.beta2) << "\n  weight_decay: " << number(t.weight_decay) << "\n  warmup_steps: " << t.warmup_steps
-      << "\n  velocity_weight: " << number(t.velocity_weight) << "\n  validate_every: " << t.validate_every << "\n";
+      << "\n  velocity_weight: " << number(t.velocity_weight) << "\n  validate_every: " << t.validate_every
+      << "\n  stochastic_rounding: " << (t.stochastic_rounding ? "true" : "false") << "\n";
   return out.str();
 }
 

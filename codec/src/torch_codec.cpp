@@ -75,9 +75,14 @@ TorchCodec::StepResult TorchCodec::train_step(const BatchPart& batch, double var
     }
     return context;
   };
+  // The encoder's stochastic rounding in bfloat16: a seed per step and rank (drawn only then, so that
+  // float32 runs keep their batches).
+  std::optional<std::uint64_t> rounding_seed;
+  if (config_.precision == Precision::BFloat16 && config_.training.stochastic_rounding)
+    rounding_seed = run_.rng() ^ (0x9e3779b97f4a7c15ull * static_cast<std::uint64_t>(ranks.rank() + 1));
   const VqVaeOutput out = [&] {
     MixedPrecision mixed(config_.precision);  // the backward pass follows the forward's types
-    return net_->forward(batch.windows, {batch.batch_size, variance}, run_.rng, whole_batch);
+    return net_->forward(batch.windows, {batch.batch_size, variance}, run_.rng, whole_batch, rounding_seed);
   }();
   const torch::Tensor& loss = out.loss;
   torch_support::drop_gradients(*net_);

@@ -1,6 +1,7 @@
 #include "vqvae.hpp"
 
 #include "bvhtok/torch_support/mixed_precision.hpp"
+#include "bvhtok/torch_support/stochastic_rounding.hpp"
 
 namespace bvhtok::codec {
 
@@ -17,10 +18,14 @@ VqVaeImpl::VqVaeImpl(const CodecConfig& config, int feature_size)
 }
 
 VqVaeOutput VqVaeImpl::forward(const torch::Tensor& x, const LossScale& scale, std::mt19937_64& rng,
-                               const BatchContextOf& batch) {
+                               const BatchContextOf& batch, std::optional<std::uint64_t> rounding_seed) {
   const std::int64_t frames = x.size(2), features = x.size(1);
   // Under mixed precision the convolutions give bfloat16; the quantizer and the losses run in float32.
-  const torch::Tensor z = encoder(x).to(torch::kFloat);                    // (n, d, T / 4)
+  const torch::Tensor z = [&] {
+    if (!rounding_seed) return encoder(x).to(torch::kFloat);
+    torch_support::StochasticRounding stochastic(*rounding_seed);
+    return encoder(x).to(torch::kFloat);                                   // (n, d, T / 4)
+  }();
   const Quantized q = quantize_in_float32(z, rng, batch);                  // latents (n, d, T / 4), indices (n, [Q,] T / 4)
   const torch::Tensor x_hat = decoder(q.latents).to(torch::kFloat);        // (n, P, T)
   const double values = static_cast<double>(scale.batch_size) * frames * features;

@@ -10,6 +10,7 @@
 
 #include <functional>
 #include <memory>
+#include <optional>
 #include <random>
 
 #include "bvhtok/codec/codec_config.hpp"
@@ -40,9 +41,12 @@ struct VqVaeImpl : torch::nn::Module {
   VqVaeImpl(const CodecConfig& config, int feature_size);
 
   /// The training pass: encoder -> quantize (updating the codebook; `batch` gives what the quantizer
-  /// must know of the whole batch, from this rank's latents) -> decoder, and the losses.
+  /// must know of the whole batch, from this rank's latents) -> decoder, and the losses. With a
+  /// `rounding_seed`, under bfloat16, the encoder's pass (forward and backward) rounds stochastically,
+  /// its random streams drawn from the seed (torch_support::StochasticRounding); nullopt rounds to
+  /// nearest (training.stochastic_rounding).
   VqVaeOutput forward(const torch::Tensor& x, const LossScale& scale, std::mt19937_64& rng,
-                      const BatchContextOf& batch);
+                      const BatchContextOf& batch, std::optional<std::uint64_t> rounding_seed);
   /// Inference: features (N, P, T) -> indices (N, T / 4) int64 ((N, Q, T / 4) for residual VQ),
   /// through the encoder's inference pass. Within a torch_support::MixedPrecision scope the
   /// convolutions of forward, encode and decode run in bfloat16, the quantizer always in float32.

@@ -51,6 +51,12 @@ TEST_CASE("the codec config reads YAML overrides, writes itself back, and names 
   CHECK(c->vq.dead_fraction == 0.2);
   CHECK(c->training.learning_rate == 0.001);
   CHECK(c->training.batch_size == 32);
+  CHECK_FALSE(c->training.stochastic_rounding);  // the default: bf16 rounds to nearest
+  Expected<codec::CodecConfig> stochastic = codec::parse_codec_config("training: {stochastic_rounding: true}\n", "vq", 64, 90);
+  REQUIRE(stochastic.ok());
+  CHECK(stochastic->training.stochastic_rounding);
+  CHECK(codec::codec_config_yaml(*stochastic).find("stochastic_rounding: true\n") != std::string::npos);
+  CHECK_FALSE(codec::parse_codec_config("training: {stochastic_rounding: sometimes}\n", "vq", 64, 90).ok());
   const std::string yaml = codec::codec_config_yaml(*c);
   CHECK(yaml.find("learning_rate: 0.001\n") != std::string::npos);
   Expected<codec::CodecConfig> back = codec::parse_codec_config(yaml, "vq", 64, 90);
@@ -356,7 +362,7 @@ TEST_CASE("VqVae::forward: encoder -> quantize -> decoder with the paper's shape
   const torch::Tensor x = torch::randn({6, 90, 64});  // (N, P, T)
   std::mt19937_64 rng(1);
   const codec::VqVaeOutput out =
-      net->forward(x, {12, 2.0}, rng, [](const torch::Tensor&) { return codec::BatchContext{}; });  // one process
+      net->forward(x, {12, 2.0}, rng, [](const torch::Tensor&) { return codec::BatchContext{}; }, std::nullopt);  // one process
   CHECK(out.reconstruction.sizes() == x.sizes());
   CHECK(out.indices.sizes() == torch::IntArrayRef({6, 16}));  // 64 frames -> 16 tokens
   // The reconstruction loss is normalised by the whole batch (12 windows, not this part's 6) and the variance.

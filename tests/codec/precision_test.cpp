@@ -164,3 +164,21 @@ TEST_CASE("training in bf16 reaches float32's validation loss within 5 %, with f
   MESSAGE("mean validation loss fp32 " << mean[0] << ", bf16 " << mean[1]);
   CHECK(std::abs(mean[1] - mean[0]) <= 0.05 * mean[0]);
 }
+
+TEST_CASE("bf16 training rounds to nearest by default; stochastic_rounding: true rounds the encoder stochastically, repeatably") {
+  if (!cpu_has_bf16()) return;  // bf16 training is refused there (the case above)
+  const DatasetWindows& w = trinity_windows();
+  auto trained = [&](const std::string& extra, unsigned seed) {
+    std::unique_ptr<Codec> c = make("vqvae", std::string(kTinyConfig) + "precision: bf16\n" + extra, w);
+    REQUIRE(c->train(training_data(w), steps(20, seed), {}).ok());
+    return saved(*c);
+  };
+  const std::string on = "training: {stochastic_rounding: true}\n";
+  const std::string stochastic = trained(on, 3), again = trained(on, 3), other_seed = trained(on, 4);
+  const std::string nearest = trained("", 3), nearest_again = trained("training: {stochastic_rounding: false}\n", 3);
+  CHECK(stochastic == again);         // the rounding's noise comes from the run's seed
+  CHECK(nearest == nearest_again);
+  CHECK(stochastic != nearest);       // the switch changes the arithmetic
+  CHECK(stochastic != other_seed);
+  CHECK(stochastic.size() == nearest.size());
+}

@@ -9,6 +9,7 @@
 
 #include "bvhtok/base/bfloat16.hpp"
 #include "bvhtok/base/cpu_features.hpp"
+#include "bvhtok/torch_support/stochastic_rounding.hpp"
 #include "onednn_products.hpp"
 #include "winograd_conv.hpp"
 
@@ -81,13 +82,29 @@ torch::Tensor taps_of(const torch::Tensor& xb, std::int64_t taps, ConvAlongLengt
   return is_pointwise(taps, g) ? frames_by_channels(xb) : unfold_taps(xb, taps, g);
 }
 
+// A float32 result `sums` in the type `type`: itself, rounded to nearest, or (with a stream, to bfloat16)
+// stochastically.
+torch::Tensor stored_as(const torch::Tensor& sums, c10::ScalarType type, const std::optional<std::uint64_t>& stream) {
+  if (stream && type == torch::kBFloat16) return round_stochastically(sums, *stream);
+  return sums.to(type);
+}
+
+// The type a product writes its result in: `type` itself, or float32 where the result is then
+// rounded stochastically (oneDNN rounds to nearest).
+c10::ScalarType product_type(c10::ScalarType type, const std::optional<std::uint64_t>& stream) {
+  return stream ? torch::kFloat : type;
+}
+
 // y (N, out, 1, L_out) channels-last, in the type of `columns` (xb's unfolded taps): the columns times
-// the weight's matrix, plus the bias (float32), as one product with float32 sums.
-torch::Tensor forward_product(const torch::Tensor& columns, std::int64_t n, const torch::Tensor& wb, const torch::Tensor& bias) {
-  torch::Tensor y = torch::empty({n, wb.size(0), 1, columns.size(0) / n}, columns.options().memory_format(at::MemoryFormat::ChannelsLast));
+// the weight's matrix, plus the bias (float32), as one product with float32 sums, rounded with
+// `stream` where it is given.
+torch::Tensor forward_product(const torch::Tensor& columns, std::int64_t n, const torch::Tensor& wb, const torch::Tensor& bias,
+                              const std::optional<std::uint64_t>& stream) {
+  torch::Tensor y = torch::empty({n, wb.size(0), 1, columns.size(0) / n},
+                                 columns.options().dtype(product_type(columns.scalar_type(), stream)).memory_format(at::MemoryFormat::ChannelsLast));
   torch::Tensor rows = frames_by_channels(y);  // a view of y's memory
   onednn_matmul(columns, taps_by_channels(wb).t(), rows, bias.to(torch::kFloat).contiguous());
-  return y;
+  return stream ? stored_as(y, columns.scalar_type(), stream) : y;
 }
 
 // dx (N, in, 1, L) channels-last in gb's type for the output gradient gb (N, out, 1, L_out):
@@ -95,24 +112,26 @@ torch::Tensor forward_product(const torch::Tensor& columns, std::int64_t n, cons
 //   and transposed: g's unfolded taps times that matrix, written straight into dx;
 // - otherwise g's rows times the weight's matrix, each tap's share then added to the input frame it
 //   read (fold_taps).
-torch::Tensor input_gradient(const torch::Tensor& gb, const torch::Tensor& wb, torch::IntArrayRef x_sizes, ConvAlongLength g) {
+//   In gb's type, rounded with `stream` where it is given.
+torch::Tensor input_gradient(const torch::Tensor& gb, const torch::Tensor& wb, torch::IntArrayRef x_sizes, ConvAlongLength g,
+                             const std::optional<std::uint64_t>& stream) {
   const std::int64_t taps = wb.size(3), out = wb.size(0), in = wb.size(1);
   const torch::Tensor rows = frames_by_channels(gb);  // (N L_out, out)
   if (g.stride == 1) {
-    torch::Tensor dx = torch::empty(x_sizes, gb.options().memory_format(at::MemoryFormat::ChannelsLast));
+    torch::Tensor dx = torch::empty(x_sizes, gb.options().dtype(product_type(gb.scalar_type(), stream)).memory_format(at::MemoryFormat::ChannelsLast));
     torch::Tensor dx_rows = frames_by_channels(dx);
     if (is_pointwise(taps, g)) {
       onednn_matmul(rows, taps_by_channels(wb), dx_rows);
-      return dx;
+    } else {
+      const ConvAlongLength back{1, (taps - 1) * g.dilation - g.padding, g.dilation};
+      const torch::Tensor reversed = wb.flip(3).permute({3, 0, 1, 2}).reshape({taps * out, in});  // row k out + o: W[o][.][K-1-k]
+      onednn_matmul(unfold_taps(gb, taps, back), reversed, dx_rows);
     }
-    const ConvAlongLength back{1, (taps - 1) * g.dilation - g.padding, g.dilation};
-    const torch::Tensor reversed = wb.flip(3).permute({3, 0, 1, 2}).reshape({taps * out, in});  // row k out + o: W[o][.][K-1-k]
-    onednn_matmul(unfold_taps(gb, taps, back), reversed, dx_rows);
-    return dx;
+    return stream ? stored_as(dx, gb.scalar_type(), stream) : dx;
   }
   torch::Tensor columns = torch::empty({rows.size(0), taps * in}, rows.options().dtype(torch::kFloat));
   onednn_matmul(rows, taps_by_channels(wb), columns);
-  return fold_taps(columns, x_sizes[0], x_sizes[1], x_sizes[3], taps, g).to(gb.scalar_type());
+  return stored_as(fold_taps(columns, x_sizes[0], x_sizes[1], x_sizes[3], taps, g), gb.scalar_type(), stream);
 }
 
 // dW (out, in, 1, K) float32 = g^T (x's unfolded taps), for `rows` (N L_out, out) the output gradient
@@ -154,23 +173,30 @@ struct ConvFunction : torch::autograd::Function<ConvFunction> {
   static torch::Tensor forward(torch::autograd::AutogradContext* ctx, const torch::Tensor& x, const torch::Tensor& weight,
                                const torch::Tensor& bias, std::int64_t stride, std::int64_t padding, std::int64_t dilation,
                                c10::ScalarType precision) {
-    const torch::Tensor xb = x.to(precision).contiguous(at::MemoryFormat::ChannelsLast);
-    // In the layout of x, as oneDNN's convolutions take it (else libtorch copies it there, in both passes).
-    const torch::Tensor wb = product_weight(weight, precision);
     const ConvAlongLength g{stride, padding, dilation};
     const bool products = products_pay(weight);
+    // Stochastic rounding (of the input where it is float32, the output, the input gradient) on products only.
+    const std::optional<std::uint64_t> x_stream = products && precision == torch::kBFloat16 ? next_rounding_stream() : std::nullopt;
+    const std::optional<std::uint64_t> y_stream = x_stream ? next_rounding_stream() : std::nullopt;
+    const std::optional<std::uint64_t> dx_stream = x_stream ? next_rounding_stream() : std::nullopt;
+    const torch::Tensor xb = (x.scalar_type() == torch::kFloat ? stored_as(x.contiguous(at::MemoryFormat::ChannelsLast), precision, x_stream)
+                                                               : x.to(precision)).contiguous(at::MemoryFormat::ChannelsLast);
+    // In the layout of x, as oneDNN's convolutions take it (else libtorch copies it there, in both passes).
+    const torch::Tensor wb = product_weight(weight, precision);
     ctx->saved_data["stride"] = stride;
     ctx->saved_data["padding"] = padding;
     ctx->saved_data["dilation"] = dilation;
     ctx->saved_data["products"] = products;
     ctx->saved_data["x_sizes"] = xb.sizes();
+    ctx->saved_data["stochastic"] = dx_stream.has_value();
+    ctx->saved_data["dx_stream"] = static_cast<std::int64_t>(dx_stream.value_or(0));
     if (!products) {
       ctx->save_for_backward({xb, wb});
       return torch::conv2d(xb, wb, bias.to(precision), Sizes{1, stride}, Sizes{0, padding}, Sizes{1, dilation});
     }
     const torch::Tensor columns = taps_of(xb, wb.size(3), g);
     ctx->save_for_backward({columns, wb});
-    return forward_product(columns, xb.size(0), wb, bias);
+    return forward_product(columns, xb.size(0), wb, bias, y_stream);
   }
 
   static torch::autograd::variable_list backward(torch::autograd::AutogradContext* ctx, torch::autograd::variable_list grads) {
@@ -180,11 +206,13 @@ struct ConvFunction : torch::autograd::Function<ConvFunction> {
                             ctx->saved_data["dilation"].toInt()};
     const bool products = ctx->saved_data["products"].toBool();
     const std::vector<std::int64_t> x_sizes = ctx->saved_data["x_sizes"].toIntVector();
+    const std::optional<std::uint64_t> dx_stream =
+        ctx->saved_data["stochastic"].toBool() ? std::optional<std::uint64_t>(static_cast<std::uint64_t>(ctx->saved_data["dx_stream"].toInt())) : std::nullopt;
     const torch::Tensor gb = grads[0].to(kept.scalar_type()).contiguous(at::MemoryFormat::ChannelsLast);  // (N, out, 1, L_out)
     torch::Tensor dx, dw, db;
     const torch::Tensor rows = frames_by_channels(gb);  // (N L_out, out)
     if (ctx->needs_input_grad(0))
-      dx = products ? input_gradient(gb, wb, x_sizes, g)
+      dx = products ? input_gradient(gb, wb, x_sizes, g, dx_stream)
                     : std::get<0>(at::convolution_backward(gb, kept, wb, c10::nullopt, Sizes{1, g.stride}, Sizes{0, g.padding},
                                                            Sizes{1, g.dilation}, false, Sizes{0, 0}, 1, {true, false, false}));
     if (ctx->needs_input_grad(1)) dw = weight_gradient(rows, products ? kept : taps_of(kept, wb.size(3), g), wb.sizes());

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 
+#include "bvhtok/torch_support/stochastic_rounding.hpp"
 #include "onednn_products.hpp"
 #include "winograd_transforms.hpp"
 
@@ -20,7 +21,7 @@ torch::Tensor transformed_weight(const torch::Tensor& weight, c10::ScalarType pr
   const torch::Tensor taps = weight.squeeze(2).permute({0, 2, 1}).contiguous();  // (out, 3, in): the codec stores its weights so
   torch::Tensor transformed = torch::empty({wg::kInputs, out, in}, taps.options().dtype(precision));
   at::parallel_for(0, out, 16, [&](std::int64_t begin, std::int64_t end) {
-    wg::transform_weight(taps.data_ptr<float>(), out, in, begin, end, transformed.data_ptr(), precision == torch::kBFloat16);
+    wg::transform_weight(taps.data_ptr<float>(), out, in, begin, end, transformed.data_ptr(), {precision == torch::kBFloat16, {}});
   });
   return transformed;
 }
@@ -38,25 +39,49 @@ torch::Tensor weight_gradient(const torch::Tensor& transformed_gradient) {
 
 bool is_bfloat16(const torch::Tensor& t) { return t.scalar_type() == torch::kBFloat16; }
 
+// How a transform stores into `t`: bfloat16 stochastically where a StochasticRounding scope asks.
+wg::Output output_to(const torch::Tensor& t, const std::optional<std::uint64_t>& stream) { return {is_bfloat16(t), is_bfloat16(t) ? stream : std::nullopt}; }
+
+// The random streams of one convolution's stored values (nullopt: round to nearest): U and Y in the
+// forward pass, dM and dX in the backward pass.
+struct Streams {
+  std::optional<std::uint64_t> u, y, dm, dx;
+};
+Streams draw_streams(c10::ScalarType precision) {
+  if (precision != torch::kBFloat16) return {};
+  Streams s;
+  s.u = next_rounding_stream();
+  if (!s.u) return s;
+  s.y = next_rounding_stream();
+  s.dm = next_rounding_stream();
+  s.dx = next_rounding_stream();
+  return s;
+}
+
 struct WinogradFunction : torch::autograd::Function<WinogradFunction> {
   static torch::Tensor forward(torch::autograd::AutogradContext* ctx, const torch::Tensor& x, const torch::Tensor& weight,
                                const torch::Tensor& bias, std::int64_t dilation, c10::ScalarType precision) {
-    const torch::Tensor xb = x.to(precision).contiguous(at::MemoryFormat::ChannelsLast);
+    const Streams streams = draw_streams(precision);
+    // A float32 input rounded stochastically is read as it is: its transform is what gets rounded.
+    const torch::Tensor xb = (streams.u ? x : x.to(precision)).contiguous(at::MemoryFormat::ChannelsLast);
     const std::int64_t in = x.size(1), out = weight.size(0);
     const wg::Tiling t = wg::tiling(x.size(0), x.size(3), dilation);
-    torch::Tensor ub = torch::empty({wg::kInputs, t.columns(), in}, xb.options().memory_format(at::MemoryFormat::Contiguous));
+    torch::Tensor ub = torch::empty({wg::kInputs, t.columns(), in}, xb.options().dtype(precision).memory_format(at::MemoryFormat::Contiguous));
     at::parallel_for(0, t.columns(), 4, [&](std::int64_t begin, std::int64_t end) {
-      wg::transform_input(xb.data_ptr(), is_bfloat16(xb), in, t, begin, end, ub.data_ptr(), is_bfloat16(ub));
+      wg::transform_input(xb.data_ptr(), is_bfloat16(xb), in, t, begin, end, ub.data_ptr(), output_to(ub, streams.u));
     });
     const torch::Tensor gw = transformed_weight(weight, precision);  // (6, out, in)
     torch::Tensor m = torch::empty({wg::kInputs, t.columns(), out}, ub.options().dtype(torch::kFloat));
     onednn_matmul(ub, gw.transpose(1, 2), m);
-    torch::Tensor y = torch::empty({x.size(0), out, 1, x.size(3)}, xb.options().memory_format(at::MemoryFormat::ChannelsLast));
+    torch::Tensor y = torch::empty({x.size(0), out, 1, x.size(3)}, ub.options().memory_format(at::MemoryFormat::ChannelsLast));
     const torch::Tensor b = bias.to(torch::kFloat).contiguous();
     at::parallel_for(0, t.columns(), 4, [&](std::int64_t begin, std::int64_t end) {
-      wg::transform_output(m.data_ptr<float>(), b.data_ptr<float>(), out, t, begin, end, y.data_ptr(), is_bfloat16(y));
+      wg::transform_output(m.data_ptr<float>(), b.data_ptr<float>(), out, t, begin, end, y.data_ptr(), output_to(y, streams.y));
     });
     ctx->save_for_backward({ub, gw});
+    ctx->saved_data["stochastic"] = streams.dm.has_value();
+    ctx->saved_data["dm_stream"] = static_cast<std::int64_t>(streams.dm.value_or(0));
+    ctx->saved_data["dx_stream"] = static_cast<std::int64_t>(streams.dx.value_or(0));
     ctx->saved_data["dilation"] = dilation;
     ctx->saved_data["in"] = in;
     return y;
@@ -66,11 +91,16 @@ struct WinogradFunction : torch::autograd::Function<WinogradFunction> {
     const auto saved = ctx->get_saved_variables();
     const torch::Tensor &ub = saved[0], &gw = saved[1];
     const torch::Tensor dy = grads[0].to(ub.scalar_type()).contiguous(at::MemoryFormat::ChannelsLast);  // (N, out, 1, L)
+    std::optional<std::uint64_t> dm_stream, dx_stream;
+    if (ctx->saved_data["stochastic"].toBool()) {
+      dm_stream = static_cast<std::uint64_t>(ctx->saved_data["dm_stream"].toInt());
+      dx_stream = static_cast<std::uint64_t>(ctx->saved_data["dx_stream"].toInt());
+    }
     const std::int64_t out = dy.size(1), in = ctx->saved_data["in"].toInt();
     const wg::Tiling t = wg::tiling(dy.size(0), dy.size(3), ctx->saved_data["dilation"].toInt());
     torch::Tensor dmb = torch::empty({wg::kInputs, t.columns(), out}, ub.options());
     at::parallel_for(0, t.columns(), 4, [&](std::int64_t begin, std::int64_t end) {
-      wg::transform_output_gradient(dy.data_ptr(), is_bfloat16(dy), out, t, begin, end, dmb.data_ptr(), is_bfloat16(dmb));
+      wg::transform_output_gradient(dy.data_ptr(), is_bfloat16(dy), out, t, begin, end, dmb.data_ptr(), output_to(dmb, dm_stream));
     });
     const torch::TensorOptions sums = ub.options().dtype(torch::kFloat);
     torch::Tensor dx, dw, db;
@@ -79,7 +109,7 @@ struct WinogradFunction : torch::autograd::Function<WinogradFunction> {
       onednn_matmul(dmb, gw, du);
       dx = torch::empty({dy.size(0), in, 1, dy.size(3)}, ub.options().memory_format(at::MemoryFormat::ChannelsLast));
       at::parallel_for(0, t.windows * t.dilation, 1, [&](std::int64_t begin, std::int64_t end) {
-        wg::transform_input_gradient(du.data_ptr<float>(), in, t, begin, end, dx.data_ptr(), is_bfloat16(dx));
+        wg::transform_input_gradient(du.data_ptr<float>(), in, t, begin, end, dx.data_ptr(), output_to(dx, dx_stream));
       });
     }
     if (ctx->needs_input_grad(1)) {

@@ -44,13 +44,15 @@ const float* load_row(const void* x, bool bfloat16, std::int64_t channels, const
   return scratch;
 }
 
-// Stores `count` float32 values at `to`, as float32 or as bfloat16 (rounded to nearest even).
-inline void store_row(const float* from, std::int64_t count, void* to, std::int64_t offset, bool bfloat16) {
-  if (!bfloat16) {
+// Stores `count` float32 values at value `offset` of `to`, as `output` says.
+inline void store_row(const float* from, std::int64_t count, void* to, std::int64_t offset, const Output& output) {
+  if (!output.bfloat16) {
     std::copy_n(from, count, static_cast<float*>(to) + offset);
     return;
   }
-  round_to_bfloat16(from, count, static_cast<std::uint16_t*>(to) + offset);
+  auto* target = static_cast<std::uint16_t*>(to) + offset;
+  if (output.stochastic) round_to_bfloat16_stochastic(from, count, target, *output.stochastic, offset);
+  else round_to_bfloat16(from, count, target);
 }
 
 // The per-channel arithmetic of one tile, over `n` channels, with every row its own restrict-qualified
@@ -113,14 +115,14 @@ Tiling tiling(std::int64_t windows, std::int64_t length, std::int64_t dilation) 
 
 BVHTOK_VECTOR_CLONES
 void transform_weight(const float* g, std::int64_t out, std::int64_t in, std::int64_t begin, std::int64_t end, void* gw,
-                      bool bfloat16_output) {
+                      const Output& output) {
   std::vector<float> row(static_cast<std::size_t>(in));
   for (std::int64_t o = begin; o < end; ++o) {
     const float *g0 = g + o * 3 * in, *g1 = g0 + in, *g2 = g1 + in;
     for (int r = 0; r < kInputs; ++r) {
       const float a = kWeightTransform[r * 3], b = kWeightTransform[r * 3 + 1], c = kWeightTransform[r * 3 + 2];
       for (std::int64_t i = 0; i < in; ++i) row[static_cast<std::size_t>(i)] = a * g0[i] + b * g1[i] + c * g2[i];
-      store_row(row.data(), in, gw, (r * out + o) * in, bfloat16_output);
+      store_row(row.data(), in, gw, (r * out + o) * in, output);
     }
   }
 }
@@ -143,7 +145,7 @@ void transform_weight_gradient(const float* dgw, std::int64_t out, std::int64_t 
 
 BVHTOK_VECTOR_CLONES
 void transform_input(const void* x, bool bfloat16_input, std::int64_t channels, const Tiling& t, std::int64_t begin,
-                     std::int64_t end, void* u, bool bfloat16_output) {
+                     std::int64_t end, void* u, const Output& output) {
   const std::vector<float> zeros(static_cast<std::size_t>(channels), 0.f);
   std::vector<float> scratch(static_cast<std::size_t>(kInputs * channels)), rows(static_cast<std::size_t>(kInputs * channels));
   const std::int64_t row_stride = t.columns() * channels;  // from one of the 6 rows of U to the next
@@ -157,13 +159,13 @@ void transform_input(const void* x, bool bfloat16_input, std::int64_t channels, 
     input_tile(d[0], d[1], d[2], d[3], d[4], d[5], v, v + channels, v + 2 * channels, v + 3 * channels, v + 4 * channels,
                v + 5 * channels, channels);
     for (int r = 0; r < kInputs; ++r)
-      store_row(rows.data() + r * channels, channels, u, r * row_stride + column * channels, bfloat16_output);
+      store_row(rows.data() + r * channels, channels, u, r * row_stride + column * channels, output);
   }
 }
 
 BVHTOK_VECTOR_CLONES
 void transform_output(const float* m, const float* bias, std::int64_t channels, const Tiling& t, std::int64_t begin,
-                      std::int64_t end, void* y, bool bfloat16_output) {
+                      std::int64_t end, void* y, const Output& output) {
   std::vector<float> out(static_cast<std::size_t>(kTile * channels));
   const std::int64_t row_stride = t.columns() * channels;
   for (std::int64_t column = begin; column < end; ++column) {
@@ -181,14 +183,14 @@ void transform_output(const float* m, const float* bias, std::int64_t channels, 
     for (int k = 0; k < kTile; ++k) {
       const std::int64_t frame = frame_of(t, at.phase, kTile * at.tile + k);
       if (frame < 0) break;
-      store_row(out.data() + k * channels, channels, y, (at.window * t.length + frame) * channels, bfloat16_output);
+      store_row(out.data() + k * channels, channels, y, (at.window * t.length + frame) * channels, output);
     }
   }
 }
 
 BVHTOK_VECTOR_CLONES
 void transform_output_gradient(const void* dy, bool bfloat16_input, std::int64_t channels, const Tiling& t,
-                               std::int64_t begin, std::int64_t end, void* dm, bool bfloat16_output) {
+                               std::int64_t begin, std::int64_t end, void* dm, const Output& output) {
   const std::vector<float> zeros(static_cast<std::size_t>(channels), 0.f);
   std::vector<float> scratch(static_cast<std::size_t>(kTile * channels)), rows(static_cast<std::size_t>(kInputs * channels));
   const std::int64_t row_stride = t.columns() * channels;
@@ -202,23 +204,23 @@ void transform_output_gradient(const void* dy, bool bfloat16_input, std::int64_t
     output_gradient_tile(g[0], g[1], g[2], g[3], v, v + channels, v + 2 * channels, v + 3 * channels, v + 4 * channels,
                          v + 5 * channels, channels);
     for (int r = 0; r < kInputs; ++r)
-      store_row(rows.data() + r * channels, channels, dm, r * row_stride + column * channels, bfloat16_output);
+      store_row(rows.data() + r * channels, channels, dm, r * row_stride + column * channels, output);
   }
 }
 
 BVHTOK_VECTOR_CLONES
 void transform_input_gradient(const float* du, std::int64_t channels, const Tiling& t, std::int64_t begin,
-                              std::int64_t end, void* dx, bool bfloat16_output) {
+                              std::int64_t end, void* dx, const Output& output) {
   const std::int64_t row_stride = t.columns() * channels;
   const std::int64_t phase_frames = ceil_div(t.length, t.dilation);  // the most frames a phase has
   // float32 sums of one phase's frames: dx itself in float32, else a scratch rounded into dx at the end.
-  std::vector<float> scratch(bfloat16_output ? static_cast<std::size_t>(phase_frames * channels) : 0);
+  std::vector<float> scratch(output.bfloat16 ? static_cast<std::size_t>(phase_frames * channels) : 0);
   // Where the shares of frames outside the window go (one row per tile row, so that no two rows alias).
   std::vector<float> discard(static_cast<std::size_t>(kInputs * channels));
   for (std::int64_t pair = begin; pair < end; ++pair) {
     const std::int64_t window = pair / t.dilation, phase = pair % t.dilation;
     const auto sums_of = [&](std::int64_t l) {  // frame l of the phase
-      return bfloat16_output ? scratch.data() + l * channels
+      return output.bfloat16 ? scratch.data() + l * channels
                              : static_cast<float*>(dx) + (window * t.length + frame_of(t, phase, l)) * channels;
     };
     for (std::int64_t l = 0; frame_of(t, phase, l) >= 0; ++l) std::fill_n(sums_of(l), channels, 0.f);
@@ -233,9 +235,9 @@ void transform_input_gradient(const float* du, std::int64_t channels, const Tili
       input_gradient_tile(v, v + row_stride, v + 2 * row_stride, v + 3 * row_stride, v + 4 * row_stride, v + 5 * row_stride,
                           d[0], d[1], d[2], d[3], d[4], d[5], channels);
     }
-    if (bfloat16_output)
+    if (output.bfloat16)
       for (std::int64_t l = 0; frame_of(t, phase, l) >= 0; ++l)
-        store_row(sums_of(l), channels, dx, (window * t.length + frame_of(t, phase, l)) * channels, true);
+        store_row(sums_of(l), channels, dx, (window * t.length + frame_of(t, phase, l)) * channels, output);
   }
 }
 

@@ -12,8 +12,17 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 
 namespace bvhtok::torch_support::winograd {
+
+/// How a transform stores its float32 results: as float32; or as bfloat16, rounded to nearest even,
+/// or with a random stream stochastically (value i of the buffer, counted from its start, with
+/// base/bfloat16.hpp's rounding_noise(*stochastic, i): the same bits however the work is split).
+struct Output {
+  bool bfloat16 = false;
+  std::optional<std::uint64_t> stochastic;
+};
 
 constexpr int kTile = 4;    ///< outputs per tile
 constexpr int kInputs = 6;  ///< inputs per tile, and products per tile
@@ -34,9 +43,9 @@ extern const float kWeightTransform[kInputs * 3];
 
 /// (G g) for the output channels [begin, end) of a weight g (out, 3, in) float32 (tap k of output
 /// channel o at (o * 3 + k) * in, input channels innermost): gw (6, out, in), row r of output o at
-/// (r * out + o) * in, float32 or bfloat16 (rounded to nearest even, `bfloat16_output`).
+/// (r * out + o) * in, stored as `output` says.
 void transform_weight(const float* g, std::int64_t out, std::int64_t in, std::int64_t begin, std::int64_t end, void* gw,
-                      bool bfloat16_output);
+                      const Output& output);
 
 /// The weight's gradient dg = G^T d(G g) for the output channels [begin, end): d(G g) (6, out, in)
 /// float32, dg (out, 3, in) float32, the layouts of transform_weight.
@@ -44,26 +53,26 @@ void transform_weight_gradient(const float* dgw, std::int64_t out, std::int64_t 
                                float* dg);
 
 /// u = B^T x for the columns [begin, end): x (windows, length, channels) float32 or bfloat16 (the
-/// raw 16 bits, `bfloat16_input`), u (6, columns, channels) float32 or bfloat16 (rounded to nearest
-/// even, `bfloat16_output`), computed in float32.
+/// raw 16 bits, `bfloat16_input`), u (6, columns, channels) stored as `output` says, computed in
+/// float32.
 void transform_input(const void* x, bool bfloat16_input, std::int64_t channels, const Tiling& t, std::int64_t begin,
-                     std::int64_t end, void* u, bool bfloat16_output);
+                     std::int64_t end, void* u, const Output& output);
 
 /// y = A^T m + bias for the columns [begin, end): m (6, columns, channels) float32, bias (channels)
-/// float32, y (windows, length, channels) float32 or bfloat16 (rounded to nearest even,
-/// `bfloat16_output`); frames past the end of a window are not written.
+/// float32, y (windows, length, channels) stored as `output` says; frames past the end of a window
+/// are not written.
 void transform_output(const float* m, const float* bias, std::int64_t channels, const Tiling& t, std::int64_t begin,
-                      std::int64_t end, void* y, bool bfloat16_output);
+                      std::int64_t end, void* y, const Output& output);
 
 /// dm = A dy for the columns [begin, end): dy (windows, length, channels) and dm (6, columns,
-/// channels) each float32 or bfloat16, as transform_input.
+/// channels) as transform_input's x and u.
 void transform_output_gradient(const void* dy, bool bfloat16_input, std::int64_t channels, const Tiling& t,
-                               std::int64_t begin, std::int64_t end, void* dm, bool bfloat16_output);
+                               std::int64_t begin, std::int64_t end, void* dm, const Output& output);
 
 /// dx = B du for the phases [begin, end) of (window, phase) pairs n d + p: du (6, columns,
-/// channels) float32, dx (windows, length, channels) float32 or bfloat16 (each frame's sum rounded once
-/// to nearest even, `bfloat16_output`), every frame of those phases written.
+/// channels) float32, dx (windows, length, channels) stored as `output` says (each frame's sum rounded
+/// once), every frame of those phases written.
 void transform_input_gradient(const float* du, std::int64_t channels, const Tiling& t, std::int64_t begin,
-                              std::int64_t end, void* dx, bool bfloat16_output);
+                              std::int64_t end, void* dx, const Output& output);
 
 }  // namespace bvhtok::torch_support::winograd

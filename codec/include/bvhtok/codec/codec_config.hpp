@@ -62,6 +62,11 @@ struct TrainingConfig {
   long warmup_steps = 1000;     ///< linear warm-up, never longer than a tenth of the first run's steps (a resumed run keeps it)
   double velocity_weight = 0.5; ///< weight of the L1 loss on frame differences (0: off)
   long validate_every = 100;    ///< steps between validation measurements
+  /// Under bf16: the encoder's training pass rounds its bfloat16 values stochastically
+  /// (torch_support/stochastic_rounding.hpp) rather than to nearest. Measured on the tokenizer
+  /// protocol over 17 seeds it moves the held-out error from +4.7 % (cm) / +1.8 % (deg) above
+  /// float32's to +2.8 % / +3.1 %, not a clear gain, at 3 % more time per step. Nothing under fp32.
+  bool stochastic_rounding = false;
 };
 
 /// Everything the built-in codecs are configured by. `quantizer` is "vq" (codec vqvae), "fsq" or
