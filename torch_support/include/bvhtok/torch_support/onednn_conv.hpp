@@ -34,7 +34,8 @@ bool bf16_training_products();
 /// (C_out, C_in, 1, K), the result (N, C_out, 1, L_out) channels-last:
 /// - under bfloat16 autocast with gradients, on a processor with bfloat16 instructions (cpu_has_bf16),
 ///   with a bias: products of bfloat16 operands with float32 sums, the output and input gradient
-///   rounded to bfloat16 as autocast's convolution gives them, the weight's gradient float32 for its
+///   rounded to bfloat16 as autocast's convolution gives them (to nearest; stochastically within a
+///   StochasticRounding scope, stochastic_rounding.hpp), the weight's gradient float32 for its
 ///   float32 master copy, the bias's gradient summed in float32;
 /// - with gradients, without autocast, all float32 with a bias: the same products in float32;
 /// - in both, a stride-1 kernel-3 "same" convolution where Winograd pays is its F(4,3) form, within
