@@ -22,8 +22,8 @@ VqVaeOutput VqVaeImpl::forward(const torch::Tensor& x, const LossScale& scale, s
   const std::int64_t frames = x.size(2), features = x.size(1);
   // Under mixed precision the convolutions give bfloat16; the quantizer and the losses run in float32.
   const torch::Tensor z = [&] {
-    if (!rounding_seed) return encoder(x).to(torch::kFloat);
-    torch_support::StochasticRounding stochastic(*rounding_seed);
+    std::optional<torch_support::StochasticRounding> stochastic;  // the encoder's pass only
+    if (rounding_seed) stochastic.emplace(*rounding_seed);
     return encoder(x).to(torch::kFloat);                                   // (n, d, T / 4)
   }();
   const Quantized q = quantize_in_float32(z, rng, batch);                  // latents (n, d, T / 4), indices (n, [Q,] T / 4)

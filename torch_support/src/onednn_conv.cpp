@@ -188,8 +188,7 @@ struct ConvFunction : torch::autograd::Function<ConvFunction> {
     ctx->saved_data["dilation"] = dilation;
     ctx->saved_data["products"] = products;
     ctx->saved_data["x_sizes"] = xb.sizes();
-    ctx->saved_data["stochastic"] = dx_stream.has_value();
-    ctx->saved_data["dx_stream"] = static_cast<std::int64_t>(dx_stream.value_or(0));
+    save_stream(ctx, "dx_stream", dx_stream);
     if (!products) {
       ctx->save_for_backward({xb, wb});
       return torch::conv2d(xb, wb, bias.to(precision), Sizes{1, stride}, Sizes{0, padding}, Sizes{1, dilation});
@@ -206,8 +205,7 @@ struct ConvFunction : torch::autograd::Function<ConvFunction> {
                             ctx->saved_data["dilation"].toInt()};
     const bool products = ctx->saved_data["products"].toBool();
     const std::vector<std::int64_t> x_sizes = ctx->saved_data["x_sizes"].toIntVector();
-    const std::optional<std::uint64_t> dx_stream =
-        ctx->saved_data["stochastic"].toBool() ? std::optional<std::uint64_t>(static_cast<std::uint64_t>(ctx->saved_data["dx_stream"].toInt())) : std::nullopt;
+    const std::optional<std::uint64_t> dx_stream = saved_stream(ctx, "dx_stream");
     const torch::Tensor gb = grads[0].to(kept.scalar_type()).contiguous(at::MemoryFormat::ChannelsLast);  // (N, out, 1, L_out)
     torch::Tensor dx, dw, db;
     const torch::Tensor rows = frames_by_channels(gb);  // (N L_out, out)

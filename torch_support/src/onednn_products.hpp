@@ -5,6 +5,8 @@
 #include <torch/torch.h>
 
 #include <cstdint>
+#include <optional>
+#include <string>
 
 namespace bvhtok::torch_support {
 
@@ -26,5 +28,18 @@ torch::Tensor frames_by_channels(const torch::Tensor& x);
 /// vector loops: libtorch's sum widens a bfloat16 matrix to float32 first, and a product with ones
 /// costs a oneDNN call); std::invalid_argument for rows of another type.
 torch::Tensor column_sums(const torch::Tensor& rows);
+
+/// Keeps a rounding stream (stochastic_rounding.hpp; nullopt: round to nearest) in an autograd
+/// context for the backward pass, as None or its 64 bits.
+inline void save_stream(torch::autograd::AutogradContext* ctx, const std::string& key, const std::optional<std::uint64_t>& stream) {
+  ctx->saved_data[key] = stream ? c10::IValue(static_cast<std::int64_t>(*stream)) : c10::IValue();
+}
+
+/// The stream save_stream kept under `key`.
+inline std::optional<std::uint64_t> saved_stream(torch::autograd::AutogradContext* ctx, const std::string& key) {
+  const c10::IValue& value = ctx->saved_data[key];
+  if (value.isNone()) return std::nullopt;
+  return static_cast<std::uint64_t>(value.toInt());
+}
 
 }  // namespace bvhtok::torch_support

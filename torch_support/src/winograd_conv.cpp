@@ -79,9 +79,8 @@ struct WinogradFunction : torch::autograd::Function<WinogradFunction> {
       wg::transform_output(m.data_ptr<float>(), b.data_ptr<float>(), out, t, begin, end, y.data_ptr(), output_to(y, streams.y));
     });
     ctx->save_for_backward({ub, gw});
-    ctx->saved_data["stochastic"] = streams.dm.has_value();
-    ctx->saved_data["dm_stream"] = static_cast<std::int64_t>(streams.dm.value_or(0));
-    ctx->saved_data["dx_stream"] = static_cast<std::int64_t>(streams.dx.value_or(0));
+    save_stream(ctx, "dm_stream", streams.dm);
+    save_stream(ctx, "dx_stream", streams.dx);
     ctx->saved_data["dilation"] = dilation;
     ctx->saved_data["in"] = in;
     return y;
@@ -91,11 +90,7 @@ struct WinogradFunction : torch::autograd::Function<WinogradFunction> {
     const auto saved = ctx->get_saved_variables();
     const torch::Tensor &ub = saved[0], &gw = saved[1];
     const torch::Tensor dy = grads[0].to(ub.scalar_type()).contiguous(at::MemoryFormat::ChannelsLast);  // (N, out, 1, L)
-    std::optional<std::uint64_t> dm_stream, dx_stream;
-    if (ctx->saved_data["stochastic"].toBool()) {
-      dm_stream = static_cast<std::uint64_t>(ctx->saved_data["dm_stream"].toInt());
-      dx_stream = static_cast<std::uint64_t>(ctx->saved_data["dx_stream"].toInt());
-    }
+    const std::optional<std::uint64_t> dm_stream = saved_stream(ctx, "dm_stream"), dx_stream = saved_stream(ctx, "dx_stream");
     const std::int64_t out = dy.size(1), in = ctx->saved_data["in"].toInt();
     const wg::Tiling t = wg::tiling(dy.size(0), dy.size(3), ctx->saved_data["dilation"].toInt());
     torch::Tensor dmb = torch::empty({wg::kInputs, t.columns(), out}, ub.options());
